@@ -1,0 +1,174 @@
+"""`lpsph` command line. Thin: parse, call the library, print.
+
+Exit codes: 0 complete; 2 bad input (one-line message); 3 run diverged (the NetCDF is
+written with status "diverged"); 130 interrupted (NetCDF written with status
+"interrupted"); 1 any other failure.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import click
+
+from lpsph import LpsphError, __version__
+from lpsph.params import RUN_PARAMS
+
+EXIT_BAD_INPUT = 2
+EXIT_DIVERGED = 3
+EXIT_INTERRUPTED = 130
+
+# options with a dedicated name or handled by the command itself
+_SKIP = set()
+
+
+def _opt_name(p):
+    return "--" + p.name.replace("_", "-")
+
+
+def run_param_options(func, skip=()):
+    """Decorate a click command with one option per run parameter (unit and default in help)."""
+    for p in reversed(RUN_PARAMS):
+        if p.name in skip:
+            continue
+        if p.kind is bool:
+            flag = p.name.replace("_", "-")
+            opt = click.option(f"--{flag}/--no-{flag}", p.name, default=None, help=p.describe())
+        elif p.choices:
+            opt = click.option(_opt_name(p), p.name, type=click.Choice(p.choices), default=None,
+                               help=p.describe())
+        else:
+            mv = {float: "FLOAT", int: "INT"}.get(p.kind, "TEXT")
+            opt = click.option(_opt_name(p), p.name, type=str, default=None, metavar=mv,
+                               help=p.describe())
+        func = opt(func)
+    return func
+
+
+def parse_sets(values) -> dict:
+    out = {}
+    for item in values:
+        if "=" not in item:
+            raise LpsphError(f"--set expects KEY=VALUE, got {item!r}")
+        k, v = item.split("=", 1)
+        out[k.strip()] = v.strip()
+    return out
+
+
+def collect_overrides(kwargs: dict, sets) -> dict:
+    ov = parse_sets(sets)
+    for p in RUN_PARAMS:
+        v = kwargs.pop(p.name, None)
+        if v is not None:
+            ov[p.name] = v
+    return ov
+
+
+class Ctx:
+    def __init__(self, verbosity: int):
+        self.verbosity = verbosity
+
+    def log(self, msg: str, level: int = 1) -> None:
+        if self.verbosity >= level:
+            click.echo(msg, err=True)
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+@click.version_option(__version__, prog_name="lpsph")
+@click.option("-q", "--quiet", count=True, help="less output (repeatable)")
+@click.option("-v", "--verbose", count=True, help="more output (repeatable)")
+@click.pass_context
+def cli(ctx, quiet, verbose):
+    """lpsph: Local Poisson SPH (He et al. 2012) with WCSPH and PCISPH baselines."""
+    ctx.obj = Ctx(1 + verbose - quiet)
+
+
+@cli.command("scenes")
+@click.option("--counts/--no-counts", default=True,
+              help="build each scene to count its particles (default: yes)")
+def scenes_cmd(counts):
+    """List the scenes with their default particle counts and geometry parameters."""
+    from lpsph.scenes import SCENES
+
+    for name, sd in SCENES.items():
+        line = f"{name:22s} {sd.dim}D  {sd.description}"
+        click.echo(line)
+        if counts:
+            sc = sd.make("1")
+            click.echo(f"    fluid {sc.n_fluid:,}  boundary {sc.n_boundary:,}  dx {sc.dx:.5g} m  "
+                       f"h {sc.h:.5g} m  H {sc.height:.4g} m")
+        if sd.named_resolutions:
+            click.echo("    named resolutions: " + ", ".join(
+                f"{k} (x{v:g})" for k, v in sd.named_resolutions.items()))
+        for p in sd.params.values():
+            click.echo(f"    --set {p.name}=...  {p.describe()}")
+
+
+@cli.command("run")
+@click.argument("scene")
+@click.option("--out", "-o", type=click.Path(dir_okay=False), default=None,
+              help="NetCDF time-series output (default: runs/<scene>_<solver>.nc)")
+@click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
+              help="any scene or run parameter, e.g. --set column_width=0.5 (repeatable)")
+@click.option("--threads", type=click.IntRange(min=1), default=None,
+              help="numba threads (default: all cores)")
+@click.option("--progress/--no-progress", default=None,
+              help="progress bar with ETA on stderr (default: on when stderr is a terminal)")
+@click.option("--convergence-at", default="", metavar="T1,T2,...",
+              help="[s] record the density error after every iteration of the steps at these "
+                   "times (default: none)")
+@click.option("--overwrite/--no-overwrite", default=False,
+              help="replace an existing output file (default: no)")
+@run_param_options
+@click.pass_obj
+def run_cmd(obj, scene, out, sets, threads, progress, convergence_at, overwrite, **kwargs):
+    """Run one simulation of SCENE and write its time series to NetCDF."""
+    from lpsph.params import resolve
+    from lpsph.simulate import simulate
+
+    overrides = collect_overrides(kwargs, sets)
+    cfg = resolve(scene, overrides)
+    times = []
+    if convergence_at.strip():
+        try:
+            times = [float(t) for t in convergence_at.split(",") if t.strip()]
+        except ValueError:
+            raise LpsphError(f"--convergence-at expects times in seconds, got "
+                             f"{convergence_at!r}") from None
+    if out is None:
+        out = f"runs/{scene}_{cfg.get('solver')}.nc"
+    res = simulate(cfg, out, threads=threads, progress=progress, convergence_at=times,
+                   overwrite=overwrite, log=obj.log)
+    obj.log(f"wrote {out}")
+    if res.status == "diverged":
+        click.echo(f"Error: run diverged: {res.reason}", err=True)
+        sys.exit(EXIT_DIVERGED)
+    if res.status == "interrupted":
+        click.echo(f"Error: run interrupted: {res.reason}", err=True)
+        sys.exit(EXIT_INTERRUPTED)
+
+
+def main(argv=None):
+    """Entry point: every error is one line on stderr and a non-zero exit, never a traceback."""
+    try:
+        rv = cli.main(args=argv, prog_name="lpsph", standalone_mode=False)
+    except click.exceptions.Exit as e:
+        sys.exit(e.exit_code)
+    except click.exceptions.Abort:
+        click.echo("Error: interrupted", err=True)
+        sys.exit(EXIT_INTERRUPTED)
+    except click.ClickException as e:
+        click.echo(f"Error: {e.format_message()}", err=True)
+        sys.exit(EXIT_BAD_INPUT if isinstance(e, click.UsageError) else e.exit_code)
+    except LpsphError as e:
+        click.echo(f"Error: {e}", err=True)
+        sys.exit(EXIT_BAD_INPUT)
+    except KeyboardInterrupt:
+        click.echo("Error: interrupted", err=True)
+        sys.exit(EXIT_INTERRUPTED)
+    if isinstance(rv, int) and rv:
+        sys.exit(rv)
+
+
+if __name__ == "__main__":
+    main()

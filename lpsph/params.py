@@ -1,0 +1,216 @@
+"""Run parameters: one table with type, default, unit and help for every option.
+
+The CLI builds its options from this table, ``--set KEY=VALUE`` and the experiment specs
+validate against it, so a parameter has one name, one unit and one default everywhere.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+
+from . import LpsphError
+
+SOLVERS = ("wcsph", "pcisph", "lpsph", "ilpsph")
+LMAX_NAMES = ("0", "h", "2h", "3h", "inf")
+
+
+@dataclass(frozen=True)
+class Param:
+    name: str
+    kind: type  # float, int, bool or str
+    default: object
+    unit: str
+    help: str
+    choices: tuple | None = None
+    positive: bool = False  # must be > 0
+    nonneg: bool = False  # must be >= 0
+    optional: bool = False  # None allowed (meaning "automatic")
+
+    def describe(self) -> str:
+        d = "auto" if self.default is None else self.default
+        if isinstance(d, bool):
+            d = "yes" if d else "no"
+        unit = f"[{self.unit}] " if self.unit else ""
+        return f"{unit}{self.help} (default: {d})"
+
+    def parse(self, value, where: str = "") -> object:
+        """Convert a string (or TOML value) to this parameter's type, or raise LpsphError."""
+        loc = f"{where}: " if where else ""
+        if value is None or (isinstance(value, str) and value.lower() in ("auto", "none")):
+            if self.optional:
+                return None
+            raise LpsphError(f"{loc}{self.name} needs a value")
+        try:
+            if self.kind is bool:
+                if isinstance(value, bool):
+                    out = value
+                elif str(value).lower() in ("1", "true", "yes", "on"):
+                    out = True
+                elif str(value).lower() in ("0", "false", "no", "off"):
+                    out = False
+                else:
+                    raise ValueError
+            elif self.kind is int:
+                if isinstance(value, bool) or (isinstance(value, float) and not value.is_integer()):
+                    raise ValueError
+                out = int(value)
+            elif self.kind is float:
+                if isinstance(value, bool):
+                    raise ValueError
+                out = float(value)
+            else:
+                if not isinstance(value, str | int | float) or isinstance(value, bool):
+                    raise ValueError
+                out = str(value)
+        except (TypeError, ValueError):
+            raise LpsphError(
+                f"{loc}{self.name} must be {self.kind.__name__}, got {value!r}") from None
+        if self.kind is float and not math.isfinite(out):
+            raise LpsphError(f"{loc}{self.name} must be finite, got {value!r}")
+        if self.choices is not None and out not in self.choices:
+            raise LpsphError(
+                f"{loc}{self.name} must be one of {', '.join(map(str, self.choices))}, "
+                f"got {value!r}")
+        if self.positive and not out > 0:
+            raise LpsphError(f"{loc}{self.name} must be positive, got {value!r}")
+        if self.nonneg and not out >= 0:
+            raise LpsphError(f"{loc}{self.name} must be non-negative, got {value!r}")
+        return out
+
+
+P = Param
+RUN_PARAMS: tuple[Param, ...] = (
+    P("solver", str, "wcsph", "", "pressure solver", choices=SOLVERS),
+    P("t_end", float, 1.0, "s", "simulated time", positive=True),
+    P("dt", float, None, "s",
+      "time step; auto: BT07 adaptive for wcsph, 1e-3 for pcisph/ilpsph, 5e-4 for lpsph",
+      positive=True, optional=True),
+    P("eta", float, 0.01, "1",
+      "allowed density error (fraction); sets the Tait B of wcsph and the iteration stop",
+      positive=True),
+    P("resolution", str, "1", "1",
+      "linear resolution factor (dx = dx_default / factor) or a named resolution of the scene"),
+    P("rho0", float, 1000.0, "kg/m^3", "rest density", positive=True),
+    P("gravity", float, 9.81, "m/s^2", "gravitational acceleration (along -y)", nonneg=True),
+    P("alpha", float, 0.0, "1", "Monaghan artificial viscosity coefficient (0: off)",
+      nonneg=True),
+    P("mu", float, 0.0, "Pa s", "dynamic viscosity of the Laplacian term, paper eq. 6 (0: off)",
+      nonneg=True),
+    P("density", str, "summation", "", "density estimate: summation or shepard (Randles-Libersky)",
+      choices=("summation", "shepard")),
+    P("B", float, None, "Pa", "Tait stiffness of wcsph; auto: rho0 c_s^2 / gamma with "
+      "c_s = sqrt(2 g H / eta), H the scene height", positive=True, optional=True),
+    P("gamma", float, 7.0, "1", "Tait exponent", positive=True),
+    P("cfl", float, 0.4, "1", "wcsph sound-speed time-step factor: dt <= cfl h / (c_s (1 + 0.6 alpha))",
+      positive=True),
+    P("cfl_force", float, 0.25, "1", "wcsph force time-step factor: dt <= cfl_force sqrt(h / |a|max)",
+      positive=True),
+    P("cfl_cap", float, None, "1", "optional cap for the fixed-dt solvers: dt <= cfl_cap h / |v|max "
+      "(reported when it limits dt)", positive=True, optional=True),
+    P("error_norm", str, "mean", "", "density-error norm that stops the iteration (compression only)",
+      choices=("max", "mean")),
+    P("min_iterations", int, 1, "1", "minimum pressure iterations per step (SP09 use 3)",
+      positive=True),
+    P("max_iterations", int, 100, "1", "maximum pressure iterations per step", positive=True),
+    P("relaxation", float, 1.0, "1", "PCISPH pressure-update relaxation factor", positive=True),
+    P("lmax", str, "0", "m or h", "LPSPH local-domain radius cap: 0, h, 2h, 3h, inf or metres"),
+    P("green", str, "free", "", "LPSPH Green's function: free (paper) or dirichlet (p = 0 on the "
+      "local sphere)", choices=("free", "dirichlet")),
+    P("redistance", bool, True, "", "LPSPH: l_i = min(distance to surface, lmax); off: l_i = lmax"),
+    P("redistance_every", int, 20, "steps", "LPSPH: recompute the surface distance every N steps",
+      positive=True),
+    P("domain", str, "local", "", "LPSPH integration domain: local ball or global (whole fluid)",
+      choices=("local", "global")),
+    P("clamp_negative", bool, True, "", "clamp negative pressures at 0 (LPSPH; PCISPH always)"),
+    P("particle_radius", str, "ball", "", "LPSPH particle radius r_j: ball of volume m/rho*_j, or "
+      "rest (volume m/rho0)", choices=("ball", "rest")),
+    P("surface_threshold", float, 0.75, "1", "free-surface flag: kernel-weighted volume sum below "
+      "this", positive=True),
+    P("max_density_error", float, 0.5, "1", "divergence: stop when the max density error exceeds "
+      "this", positive=True),
+    P("cap_streak", int, 200, "steps", "divergence: stop after this many consecutive steps at "
+      "max_iterations", positive=True),
+    P("domain_margin", float, 0.1, "m", "fluid particles farther than this outside the scene "
+      "domain are removed (counted in particles_lost)", nonneg=True),
+    P("max_lost_fraction", float, 0.01, "1", "divergence: stop when more than this fraction of "
+      "the fluid particles has left the domain", nonneg=True),
+)
+RUN_PARAM_INDEX = {p.name: p for p in RUN_PARAMS}
+
+
+def parse_lmax(text: str, h: float) -> float:
+    """l_max from '0', 'h', '2h', '3h', 'inf' or a length in metres -> metres (inf allowed)."""
+    s = str(text).strip().lower()
+    if s in ("inf", "infinity"):
+        return math.inf
+    try:
+        if s.endswith("h"):
+            k = float(s[:-1]) if s[:-1] else 1.0
+            val = k * h
+        else:
+            val = float(s)
+    except ValueError:
+        raise LpsphError(
+            f"lmax must be 0, h, 2h, 3h, inf or a positive length in metres, got {text!r}"
+        ) from None
+    if not val >= 0 or not math.isfinite(val):
+        raise LpsphError(
+            f"lmax must be 0, h, 2h, 3h, inf or a positive length in metres, got {text!r}")
+    return val
+
+
+def check_lmax_text(text: str) -> str:
+    parse_lmax(text, 1.0)
+    return str(text).strip().lower()
+
+
+@dataclass
+class RunConfig:
+    """A fully resolved run: scene, scene parameters and run parameters."""
+
+    scene: str
+    params: dict = field(default_factory=dict)  # run parameters (RUN_PARAMS names)
+    scene_params: dict = field(default_factory=dict)
+
+    def get(self, name: str):
+        if name in self.params:
+            return self.params[name]
+        return RUN_PARAM_INDEX[name].default
+
+    def to_dict(self) -> dict:
+        return {"scene": self.scene, "params": dict(self.params),
+                "scene_params": dict(self.scene_params)}
+
+
+def resolve(scene: str, overrides: dict, where: str = "") -> RunConfig:
+    """Validate overrides (run or scene parameter names) and return a RunConfig.
+
+    Every run parameter is filled with its default so the resolved config is complete.
+    """
+    from .scenes import SCENES
+
+    if scene not in SCENES:
+        raise LpsphError(f"unknown scene {scene!r}; choose from {', '.join(SCENES)}")
+    sdef = SCENES[scene]
+    params = {p.name: p.default for p in RUN_PARAMS}
+    sparams = {k: v.default for k, v in sdef.params.items()}
+    for key, value in overrides.items():
+        if key in RUN_PARAM_INDEX:
+            params[key] = RUN_PARAM_INDEX[key].parse(value, where)
+        elif key in sdef.params:
+            sparams[key] = sdef.params[key].parse(value, where)
+        else:
+            allowed = sorted(list(RUN_PARAM_INDEX) + list(sdef.params))
+            raise LpsphError(
+                f"{where + ': ' if where else ''}unknown parameter {key!r} for scene {scene}; "
+                f"allowed: {', '.join(allowed)}")
+    params["lmax"] = check_lmax_text(params["lmax"])
+    sdef.check_resolution(params["resolution"])
+    if params["min_iterations"] > params["max_iterations"]:
+        raise LpsphError("min_iterations must not exceed max_iterations")
+    return RunConfig(scene, params, sparams)
+
+
+def fields_of(obj) -> list[str]:
+    return [f.name for f in fields(obj)]

@@ -1,0 +1,113 @@
+"""NetCDF output: one time-series file per run (ARCHITECTURE.md "minimum content").
+
+Every variable carries ``units`` and ``long_name``. A file is written under a temporary
+name and renamed when complete, so a killed run never leaves a file that looks complete.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from . import LpsphError
+
+# name -> (units, long_name); units of energy are per metre of depth in 2D
+SERIES_VARS = {
+    "dt": ("s", "time step"),
+    "iterations": ("1", "pressure iterations in the step"),
+    "density_error_mean": ("1", "mean compression error max(rho - rho0, 0) / rho0 over fluid "
+                           "particles at the end of the step"),
+    "density_error_max": ("1", "max compression error max(rho - rho0, 0) / rho0 over fluid "
+                          "particles at the end of the step"),
+    "kinetic_energy": ("J", "kinetic energy of the fluid at the end of the step"),
+    "wall_time": ("s", "wall-clock time of the step"),
+    "hit_max_iterations": ("1", "1 if the step stopped at max_iterations without meeting eta"),
+    "dt_limited": ("1", "1 if the CFL cap reduced the requested dt"),
+    "particles_lost": ("1", "fluid particles removed so far for leaving the domain"),
+}
+
+
+def _attr(v):
+    if v is None:
+        return "auto"
+    if isinstance(v, bool | np.bool_):
+        return int(v)
+    if isinstance(v, dict | list | tuple):
+        return json.dumps(v, sort_keys=True, default=str)
+    if isinstance(v, np.generic):
+        return v.item()
+    return v
+
+
+def check_writable(path: Path, overwrite: bool) -> None:
+    """Fail early (before simulating) if the output cannot be written."""
+    path = Path(path)
+    if path.exists() and not overwrite:
+        raise LpsphError(f"output {path} exists; pass --overwrite to replace it")
+    if path.is_dir():
+        raise LpsphError(f"output {path} is a directory")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        probe = path.parent / f".{path.name}.probe"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as e:
+        raise LpsphError(f"cannot write output {path}: {e.strerror or e}") from None
+
+
+def build_dataset(series: dict, attrs: dict, dim: int, convergence=None) -> xr.Dataset:
+    time = np.asarray(series["time"], dtype=np.float64)
+    coords = {"time": ("step", time, {"units": "s", "long_name": "simulated time at the end "
+                                      "of the step"})}
+    data = {}
+    for name, (units, long_name) in SERIES_VARS.items():
+        vals = np.asarray(series.get(name, np.zeros(time.size)))
+        if name in ("iterations", "hit_max_iterations", "dt_limited", "particles_lost"):
+            vals = vals.astype(np.int32)
+        else:
+            vals = vals.astype(np.float64)
+        if name == "kinetic_energy" and dim == 2:
+            units = "J m-1"
+        data[name] = ("step", vals, {"units": units, "long_name": long_name})
+    for name, (arr, units, long_name) in series.get("_extra", {}).items():
+        data[name] = ("step", np.asarray(arr), {"units": units, "long_name": long_name})
+    ds = xr.Dataset(data, coords=coords)
+    ds = ds.assign_coords(step=("step", np.arange(time.size, dtype=np.int64),
+                                {"units": "1", "long_name": "step index"}))
+    if convergence:
+        steps = np.array([c[0] for c in convergence], dtype=np.int64)
+        maxlen = max(len(c[2]) for c in convergence)
+        e_mean = np.full((len(convergence), maxlen), np.nan)
+        e_max = np.full((len(convergence), maxlen), np.nan)
+        for k, (_, _, tr) in enumerate(convergence):
+            arr = np.asarray(tr, dtype=np.float64)
+            e_mean[k, : len(arr)] = arr[:, 0]
+            e_max[k, : len(arr)] = arr[:, 1]
+        ds = ds.assign_coords(
+            step_sel=("step_sel", steps, {"units": "1", "long_name": "index of the traced step"}),
+            iteration=("iteration", np.arange(maxlen, dtype=np.int32),
+                       {"units": "1", "long_name": "pressure iteration (0: after prediction)"}),
+        )
+        ds["convergence_time"] = ("step_sel", np.array([c[1] for c in convergence]),
+                                  {"units": "s", "long_name": "start time of the traced step"})
+        ds["convergence_mean"] = (("step_sel", "iteration"), e_mean,
+                                  {"units": "1", "long_name": "mean density error after each "
+                                   "iteration of the traced step"})
+        ds["convergence_max"] = (("step_sel", "iteration"), e_max,
+                                 {"units": "1", "long_name": "max density error after each "
+                                  "iteration of the traced step"})
+    ds.attrs = {k: _attr(v) for k, v in attrs.items()}
+    return ds
+
+
+def write_atomic(ds: xr.Dataset, path: Path) -> None:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    enc = {v: {"zlib": True, "complevel": 1} for v in ds.data_vars}
+    ds.to_netcdf(tmp, engine="netcdf4", encoding=enc)
+    os.replace(tmp, path)

@@ -1,0 +1,216 @@
+"""The time loop: scene -> particles -> solver.step() loop -> recorder.
+
+A run ends in one of three states, recorded in the NetCDF attribute ``status``:
+complete, diverged (with ``status_reason`` naming the step, time and check) or
+interrupted (SIGINT/SIGTERM). The loop never branches on the solver's name.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import signal
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numba
+import numpy as np
+
+from . import LpsphError, __version__, sph
+from ._jit import set_threads
+from .params import RunConfig
+from .recorder import build_dataset, check_writable, write_atomic
+from .scenes import SCENES
+from .solvers import make_solver
+from .state import State, make_fluid
+
+
+class Interrupted(Exception):
+    pass
+
+
+@dataclass
+class RunResult:
+    status: str
+    reason: str
+    steps: int
+    t: float
+    wall_seconds: float
+    path: Path | None
+    dataset: object = None
+    attrs: dict = field(default_factory=dict)
+    state: object = None
+    solver: object = None
+
+
+class Progress:
+    """A one-line progress bar with ETA on stderr, only when stderr is a terminal."""
+
+    def __init__(self, t_end: float, enabled: bool | None):
+        self.t_end = t_end
+        self.enabled = sys.stderr.isatty() if enabled is None else enabled
+        self.t0 = time.perf_counter()
+        self.last = 0.0
+
+    def update(self, t: float, step: int, final: bool = False) -> None:
+        if not self.enabled:
+            return
+        now = time.perf_counter()
+        if not final and now - self.last < 0.25:
+            return
+        self.last = now
+        frac = min(max(t / self.t_end, 0.0), 1.0)
+        el = now - self.t0
+        eta = el * (1 - frac) / frac if frac > 0 else float("nan")
+        bar = "#" * int(30 * frac) + "." * (30 - int(30 * frac))
+        sys.stderr.write(f"\r[{bar}] {100 * frac:5.1f}% t={t:.4f}/{self.t_end:g} s "
+                         f"step {step} elapsed {el:.0f} s ETA {eta:.0f} s ")
+        if final:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+
+def _divergence(state: State, info, cfg: RunConfig, scene, cap_streak: int) -> str | None:
+    if not (math.isfinite(info.density_error_max) and math.isfinite(info.density_error_mean)):
+        return "non-finite density"
+    if state.n and not np.isfinite(state.v).all():
+        return "non-finite velocity"
+    if info.density_error_max > cfg.get("max_density_error"):
+        return (f"density error {info.density_error_max:.3g} above max_density_error "
+                f"{cfg.get('max_density_error'):g}")
+    lost_frac = 1.0 - state.n / max(scene.n_fluid, 1)
+    if lost_frac > cfg.get("max_lost_fraction"):
+        return (f"{scene.n_fluid - state.n} fluid particles ({100 * lost_frac:.2g} %) left the "
+                f"domain, above max_lost_fraction {cfg.get('max_lost_fraction'):g}")
+    if cap_streak >= cfg.get("cap_streak"):
+        return f"max_iterations hit in {cap_streak} consecutive steps"
+    return None
+
+
+def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | None = None,
+             progress: bool | None = False, convergence_at=(), overwrite: bool = False,
+             extra_attrs: dict | None = None, log=None) -> RunResult:
+    """Run one simulation to cfg t_end and write its time series to ``out`` (NetCDF)."""
+    out = Path(out) if out is not None else None
+    if out is not None:
+        check_writable(out, overwrite)
+    nthreads = set_threads(threads)
+    sdef = SCENES[cfg.scene]
+    scene = sdef.make(cfg.get("resolution"), **cfg.scene_params)
+    fluid = make_fluid(scene, cfg.get("rho0"), cfg.get("gravity"))
+    solver = make_solver(cfg, fluid, scene)
+    state = State(scene, fluid)
+    solver.initialize(state)
+
+    t_end = cfg.get("t_end")
+    dt_user = cfg.get("dt")
+    trace_times = sorted(float(t) for t in convergence_at)
+    series = {k: [] for k in ("time", "dt", "iterations", "density_error_mean",
+                              "density_error_max", "kinetic_energy", "wall_time",
+                              "hit_max_iterations", "dt_limited")}
+    convergence = []
+    status, reason = "complete", ""
+    cap_streak = 0
+    lost_total = 0
+    series["particles_lost"] = []
+    bar = Progress(t_end, progress)
+    t_wall0 = time.perf_counter()
+
+    def on_term(signum, frame):
+        raise Interrupted(f"signal {signum}")
+
+    old = None
+    try:
+        old = signal.signal(signal.SIGTERM, on_term)
+    except ValueError:  # not in the main thread
+        old = None
+    try:
+        while state.t < t_end * (1 - 1e-12) and state.n:
+            dt, limited = solver.choose_dt(state, dt_user)
+            if dt_user is None and state.t + dt > t_end:
+                dt = t_end - state.t
+            trace = bool(trace_times) and state.t + 0.5 * dt >= trace_times[0]
+            tw = time.perf_counter()
+            try:
+                info = solver.step(state, dt, trace=trace)
+            except LpsphError as e:
+                status, reason = "diverged", f"step {state.step}, t = {state.t:.6g} s: {e}"
+                break
+            if trace:
+                convergence.append((state.step, state.t, info.convergence))
+                while trace_times and state.t + 0.5 * dt >= trace_times[0]:
+                    trace_times.pop(0)
+            state.t += dt
+            state.step += 1
+            series["time"].append(state.t)
+            series["dt"].append(dt)
+            series["iterations"].append(info.iterations)
+            series["density_error_mean"].append(info.density_error_mean)
+            series["density_error_max"].append(info.density_error_max)
+            series["kinetic_energy"].append(sph.kinetic_energy(state.v, fluid.mass))
+            series["wall_time"].append(time.perf_counter() - tw)
+            series["hit_max_iterations"].append(int(info.hit_cap))
+            series["dt_limited"].append(int(limited or info.dt_limited))
+            cap_streak = cap_streak + 1 if info.hit_cap else 0
+            if state.n:
+                d = scene.dim
+                m = cfg.get("domain_margin")
+                keep = ((state.x[:, :d] >= scene.domain_lo - m).all(axis=1)
+                        & (state.x[:, :d] <= scene.domain_hi + m).all(axis=1)
+                        & np.isfinite(state.x).all(axis=1))
+                lost_total += state.remove(keep)
+            series["particles_lost"].append(lost_total)
+            why = _divergence(state, info, cfg, scene, cap_streak)
+            if why is not None:
+                status = "diverged"
+                reason = f"step {state.step - 1}, t = {state.t:.6g} s: {why}"
+                break
+            bar.update(state.t, state.step)
+    except (KeyboardInterrupt, Interrupted) as e:
+        status = "interrupted"
+        reason = f"step {state.step}, t = {state.t:.6g} s: {type(e).__name__} {e}".strip()
+    finally:
+        if old is not None:
+            signal.signal(signal.SIGTERM, old)
+    bar.update(state.t, state.step, final=True)
+    wall = time.perf_counter() - t_wall0
+
+    attrs = {
+        "title": f"lpsph {cfg.get('solver')} run of {cfg.scene}",
+        "scene": cfg.scene, "solver": cfg.get("solver"), "lmax": cfg.get("lmax"),
+        "eta": cfg.get("eta"), "dim": scene.dim, "n_fluid": scene.n_fluid,
+        "n_boundary": scene.n_boundary, "dx": scene.dx, "h": scene.h,
+        "h_over_dx": scene.h / scene.dx, "rho0": fluid.rho0, "mass": fluid.mass,
+        "scene_height": scene.height, "t_end": t_end,
+        "dt_requested": dt_user, "resolution": cfg.get("resolution"),
+        "error_norm": cfg.get("error_norm"), "green": cfg.get("green"),
+        "status": status, "status_reason": reason,
+        "spec": json.dumps(cfg.to_dict(), sort_keys=True),
+        "lpsph_version": __version__, "numba_version": numba.__version__,
+        "threads": nthreads, "steps": state.step, "t_final": state.t,
+        "wall_seconds": wall,
+        "boundary_model": (f"{scene.boundary_model}: "
+                           + ("one layer, Akinci 2012 volumes V_b = 1/sum W"
+                              if scene.boundary_model == "akinci"
+                              else "layers filling the kernel support, V_b = dx^d")
+                           + "; pressure mirrored (p_b = p_i); free-slip"),
+        "kernel": "cubic spline (Monaghan 1992), support 2h",
+        "passes": ",".join(sorted(solver.passes)) or "none",
+        "phase_seconds": json.dumps(solver.timer.seconds, sort_keys=True),
+        "Conventions": "CF-1.8",
+    }
+    attrs.update({f"scene_{k}": v for k, v in scene.attrs.items()})
+    attrs.update(scene.attrs)
+    attrs.update(solver.attrs())
+    if extra_attrs:
+        attrs.update(extra_attrs)
+    attrs["particles_lost"] = lost_total
+    ds = build_dataset(series, attrs, scene.dim, convergence)
+    if out is not None:
+        write_atomic(ds, out)
+    if log is not None:
+        log(f"{status}: {state.step} steps, t = {state.t:.4g} s, {wall:.1f} s wall"
+            + (f" ({reason})" if reason else ""))
+    return RunResult(status, reason, state.step, state.t, wall, out, ds, attrs, state, solver)

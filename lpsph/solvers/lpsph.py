@@ -1,0 +1,257 @@
+r"""Local Poisson SPH (He et al. 2012) and its iterative form i-LPSPH.
+
+Pressure Poisson equation with the small gradient term dropped (paper eq. 12):
+
+    -lap p = f,   f_j = (rho*_j - rho0) rho*_j / (rho0 dt^2)      [Pa/m^2]
+
+solved by the integral with the fundamental solution Phi over a local ball Omega_i of
+radius l_i around x_i, with rho* constant over each particle's ball of radius r_j
+(V_j = m / rho*_j):
+
+    p_i = sum_{j in Omega_i} f_j \int_{ball_j} Phi(x_i - x') dx'.
+
+Near term (j = i, or |x_ij| <= eps_j, the particle's own ball centred on x_i) and far term
+(the integrand taken at the centre, times V_j):
+
+3D, Phi(x) = 1 / (4 pi |x|):
+    near_j = f_j r_j^2 / 2                     [int_0^r (1/(4 pi s)) 4 pi s^2 ds = r^2 / 2]
+    far_j  = m (rho*_j - rho0) / (4 pi rho0 dt^2 |x_ij|)
+    r_j = (3 V_j / (4 pi))^(1/3), eps_j = 2 r_j / 3 (near = far for a reference particle)
+
+2D, Phi(x) = -ln|x| / (2 pi). Derivation from eq. 9 (polar coordinates):
+    near_j = f_j int_0^r (-ln s / (2 pi)) 2 pi s ds = -f_j [s^2 ln s / 2 - s^2 / 4]_0^r
+           = f_j (r_j^2 / 4) (1 - 2 ln r_j)
+    far_j  = f_j V_j (-ln|x_ij| / (2 pi)) = - m (rho*_j - rho0) ln|x_ij| / (2 pi rho0 dt^2)
+    r_j = sqrt(V_j / pi), eps_j = r_j e^(-1/2) (near = far for a reference particle)
+The paper prints near = (2 log r_j - 1) f_j r_j^2 / 2 and far = sum m_j (rho*_j - rho0)
+log|x_ij| / (rho0 dt^2): a factor -2 (near) and -2 pi (far) away from the derivation, so a
+compressed fluid would get negative pressure. We use the derived form.
+
+Dirichlet option (``green = dirichlet``): Phi_D(x) = Phi(x) - Phi(l_i), the Green's function
+of the ball at its centre with p = 0 on the sphere |x - x_i| = l_i:
+    3D: near_j = f_j (r_j^2 / 2 - r_j^3 / (3 l_i)),  far_j *= (1 - |x_ij| / l_i)
+    2D: near_j = f_j (r_j^2 / 4) (1 - 2 ln(r_j / l_i)),  far_j = -m (rho*_j - rho0)
+        ln(|x_ij| / l_i) / (2 pi rho0 dt^2)
+with l_i >= r_i (the domain is at least the particle's own ball). In 2D the free-space form
+depends on the length unit (ln r_j changes sign between metres and millimetres); the
+Dirichlet form does not.
+
+Local domain: l_i = min(distance to the free surface, l_max) when redistancing (every
+``redistance_every`` steps), else l_i = l_max; ``domain = global`` sums over the whole fluid.
+With l_max <= eps only the self term remains: no neighbour scan, no redistancing.
+
+Non-iterative LPSPH (Table 1) applies one correction per step; i-LPSPH (Algorithm i-LPSPH,
+lines 9-21) repeats it until the density error meets eta. Each correction computes p from
+the current predicted density and applies its acceleration as an increment:
+    v* += dt a_p,  x* += dt^2 a_p.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import prange
+
+from .. import LpsphError, sph
+from .._jit import pjit
+from ..params import parse_lmax
+from ..surface import surface_distance
+from .base import Solver, StepInfo
+
+INV_4PI = 1.0 / (4.0 * math.pi)
+INV_2PI = 1.0 / (2.0 * math.pi)
+
+
+@pjit
+def _radii(rho, m, dim, use_rest, rho0, out):
+    for i in prange(rho.shape[0]):
+        V = m / (rho0 if use_rest else rho[i])
+        if dim == 3:
+            out[i] = (3.0 * V / (4.0 * math.pi)) ** (1.0 / 3.0)
+        else:
+            out[i] = math.sqrt(V / math.pi)
+
+
+@pjit
+def lp_pressure(x, rho, rad, lrad, cell_start, origin, inv_cell, dims, m, rho0, dt, dim,
+                dirichlet, clamp, out):
+    """Local Poisson pressure p_i [Pa] (module docstring), gathering over the fluid grid.
+
+    x (n, 3) [m] positions sorted by the grid; rho (n,) predicted densities [kg/m^3];
+    rad (n,) particle radii r_j [m]; lrad (n,) local-domain radii l_i [m] (inf allowed).
+    """
+    nx, ny, nz = dims[0], dims[1], dims[2]
+    c = 1.0 / (rho0 * dt * dt)
+    for i in prange(x.shape[0]):
+        ri = rad[i]
+        li = lrad[i]
+        fi = (rho[i] - rho0) * rho[i] * c
+        if dirichlet:
+            le = li if li > ri else ri
+            if dim == 3:
+                p = fi * (0.5 * ri * ri - ri * ri * ri / (3.0 * le))
+            else:
+                p = fi * 0.25 * ri * ri * (1.0 - 2.0 * math.log(ri / le))
+        else:
+            if dim == 3:
+                p = fi * 0.5 * ri * ri
+            else:
+                p = fi * 0.25 * ri * ri * (1.0 - 2.0 * math.log(ri))
+        eps_i = (2.0 / 3.0) * ri if dim == 3 else ri * 0.6065306597126334
+        if li > eps_i:
+            cx = int(np.floor((x[i, 0] - origin[0]) * inv_cell))
+            cy = int(np.floor((x[i, 1] - origin[1]) * inv_cell))
+            cz = int(np.floor((x[i, 2] - origin[2]) * inv_cell))
+            if li * inv_cell < 1e9:
+                reach = int(math.ceil(li * inv_cell))
+            else:
+                reach = 1 << 30
+            xlo = max(cx - reach, 0)
+            xhi = min(cx + reach, nx - 1)
+            l2 = li * li
+            inv_l = 1.0 / li
+            for z in range(max(cz - reach, 0), min(cz + reach, nz - 1) + 1):
+                for y in range(max(cy - reach, 0), min(cy + reach, ny - 1) + 1):
+                    base = (z * ny + y) * nx
+                    for j in range(cell_start[base + xlo], cell_start[base + xhi + 1]):
+                        if j == i:
+                            continue
+                        d0 = x[i, 0] - x[j, 0]
+                        d1 = x[i, 1] - x[j, 1]
+                        d2 = x[i, 2] - x[j, 2]
+                        r2 = d0 * d0 + d1 * d1 + d2 * d2
+                        if r2 > l2:
+                            continue
+                        r = math.sqrt(r2)
+                        rj = rad[j]
+                        eps_j = (2.0 / 3.0) * rj if dim == 3 else rj * 0.6065306597126334
+                        if r <= eps_j:
+                            fj = (rho[j] - rho0) * rho[j] * c
+                            if dim == 3:
+                                g = 0.5 * rj * rj
+                                if dirichlet:
+                                    g -= rj * rj * rj * inv_l / 3.0
+                            else:
+                                if dirichlet:
+                                    g = 0.25 * rj * rj * (1.0 - 2.0 * math.log(rj * inv_l))
+                                else:
+                                    g = 0.25 * rj * rj * (1.0 - 2.0 * math.log(rj))
+                            p += fj * g
+                        else:
+                            s = m * (rho[j] - rho0) * c
+                            if dim == 3:
+                                g = INV_4PI / r
+                                if dirichlet:
+                                    g -= INV_4PI * inv_l
+                            else:
+                                if dirichlet:
+                                    g = -INV_2PI * math.log(r * inv_l)
+                                else:
+                                    g = -INV_2PI * math.log(r)
+                            p += s * g
+        if clamp and p < 0.0:
+            p = 0.0
+        out[i] = p
+
+
+@pjit
+def _increment(xs, vs, a, dt, clamp_dummy):
+    for i in prange(xs.shape[0]):
+        for k in range(3):
+            vs[i, k] += dt * a[i, k]
+            xs[i, k] += dt * dt * a[i, k]
+
+
+class LPSPH(Solver):
+    """LPSPH (non-iterative, one correction per step) or i-LPSPH (iterative)."""
+
+    def __init__(self, cfg, fluid, scene, iterative: bool):
+        super().__init__(cfg, fluid, scene, name="ilpsph" if iterative else "lpsph",
+                         iterative=iterative)
+        self.lmax_text = cfg.get("lmax")
+        self.lmax = parse_lmax(self.lmax_text, fluid.h)
+        self.dirichlet = cfg.get("green") == "dirichlet"
+        self.global_domain = cfg.get("domain") == "global"
+        self.redistance = bool(cfg.get("redistance")) and self.lmax > 0 and not self.global_domain
+        self.every = cfg.get("redistance_every")
+        self.clamp = bool(cfg.get("clamp_negative"))
+        self.use_rest = cfg.get("particle_radius") == "rest"
+        self.threshold = cfg.get("surface_threshold")
+        self.norm_max = cfg.get("error_norm") == "max"
+        self.min_it = cfg.get("min_iterations") if iterative else 1
+        self.max_it = cfg.get("max_iterations") if iterative else 1
+        if self.dirichlet and fluid.dim == 2 and (self.global_domain or
+                                                  (math.isinf(self.lmax) and not self.redistance)):
+            raise LpsphError("green = dirichlet in 2D needs a finite local radius "
+                             "(domain = local with a finite lmax or redistancing)")
+        self._steps = 0
+
+    def default_dt(self):
+        return 1e-3 if self.iterative else 5e-4
+
+    def attrs(self):
+        return {**super().attrs(), "lmax_m": self.lmax if math.isfinite(self.lmax) else -1.0,
+                "domain": "global" if self.global_domain else "local",
+                "redistance": int(self.redistance), "redistance_every": self.every,
+                "clamp_negative": int(self.clamp),
+                "particle_radius": "rest" if self.use_rest else "ball"}
+
+    def initialize(self, state):
+        super().initialize(state)
+        self.rad = np.zeros(state.n)
+        lr = np.inf if self.global_domain else self.lmax
+        if state.persistent.get("lrad", np.zeros(0)).shape[0] != state.n:
+            state.persistent["lrad"] = np.full(state.n, lr)
+
+    def _update_radius(self, state):
+        if not self.redistance or self._steps % self.every:
+            return
+        self.timer.start("redistance")
+        self.passes.add("redistance")
+        d = surface_distance(state, self.threshold, cutoff=self.lmax)
+        state.persistent["lrad"] = np.minimum(d, self.lmax)
+
+    def pressure(self, state, rho, out):
+        f = self.fluid
+        _radii(rho, f.mass, f.dim, self.use_rest, f.rho0, self.rad)
+        lrad = state.persistent["lrad"]
+        g = state.grid
+        if self.lmax > 0 or self.global_domain:
+            self.passes.add("far_field")
+        lp_pressure(state.x, rho, self.rad, lrad, g.cell_start, g.origin, 1.0 / g.cell,
+                    g.dims, f.mass, f.rho0, self._dt, f.dim, self.dirichlet, self.clamp, out)
+
+    def step(self, state, dt, trace=False):
+        self._dt = dt
+        self.prepare(state)
+        self._update_radius(state)
+        t = self.timer
+        t.start("pressure")
+        sph.euler_update(state.x, state.v, self.a_np, dt, self.x_star, self.v_star)
+        self.density(state, self.x_star, self.rho_star)
+        mean, mx = self.errors(self.rho_star)
+        conv = [(mean, mx)] if trace else None
+        it = 0
+        while it < self.max_it:
+            it += 1
+            self.pressure(state, self.rho_star, state.p)
+            self.pressure_accel(state, self.x_star, self.rho_star, state.p, self.a_p)
+            _increment(self.x_star, self.v_star, self.a_p, dt, 0)
+            if not self.iterative:
+                t.start("monitor")
+            self.density(state, self.x_star, self.rho_star)
+            mean, mx = self.errors(self.rho_star)
+            if trace:
+                conv.append((mean, mx))
+            e = mx if self.norm_max else mean
+            if it >= self.min_it and e <= self.eta:
+                break
+        hit = self.iterative and not ((mx if self.norm_max else mean) <= self.eta)
+        state.x, self.x_star = self.x_star, state.x
+        state.v, self.v_star = self.v_star, state.v
+        state.rho, self.rho_star = self.rho_star, state.rho
+        self._steps += 1
+        t.stop()
+        return StepInfo(dt=dt, iterations=it, density_error_mean=mean, density_error_max=mx,
+                        hit_cap=hit, convergence=conv)

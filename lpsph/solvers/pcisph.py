@@ -1,0 +1,115 @@
+"""Predictive-corrective incompressible SPH (Solenthaler & Pajarola 2009)."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import prange
+
+from .. import sph
+from .._jit import pjit
+from ..kernels import kernel_grad
+from .base import Solver, StepInfo
+
+
+def prototype_gradients(dx: float, h: float, dim: int) -> np.ndarray:
+    """grad W_ij [m^-(d+1)] of a prototype particle at the origin of a filled lattice of
+    spacing dx (square in 2D, cubic in 3D), over its neighbours j != i within 2h."""
+    k = int(np.ceil(2.0 * h / dx)) + 1
+    axis = np.arange(-k, k + 1) * dx
+    mesh = np.meshgrid(*([axis] * dim), indexing="ij")
+    pts = np.stack([m.ravel() for m in mesh], axis=1)
+    r = np.sqrt((pts**2).sum(1))
+    pts = pts[(r > 0) & (r < 2.0 * h)]
+    return kernel_grad(-pts, h, dim)  # grad_i W(x_i - x_j), x_i = 0
+
+
+def pcisph_delta(dx: float, h: float, dim: int, dt: float, mass: float, rho0: float) -> float:
+    """SP09 scaling factor delta [Pa m^3/kg = Pa per (kg/m^3)]:
+
+        delta = -1 / (beta (-sum_j grad W_ij . sum_j grad W_ij - sum_j grad W_ij . grad W_ij)),
+        beta  = 2 (dt m / rho0)^2,
+    on a prototype particle with a filled lattice neighbourhood (its density error maps to
+    p = delta (rho* - rho0)).
+    """
+    g = prototype_gradients(dx, h, dim)
+    s = g.sum(0)
+    beta = 2.0 * (dt * mass / rho0) ** 2
+    return -1.0 / (beta * (-(s @ s) - (g * g).sum()))
+
+
+@pjit
+def pcisph_update_pressure(p, rho_star, rho0, delta, out_p):
+    """p_i += delta (rho*_i - rho0), clamped at 0 [Pa]."""
+    for i in prange(p.shape[0]):
+        q = p[i] + delta * (rho_star[i] - rho0)
+        out_p[i] = q if q > 0.0 else 0.0
+
+
+class PCISPH(Solver):
+    """PCISPH: predict with non-pressure forces, then correct the pressure until the density
+    error of the predicted positions meets eta.
+
+    Loop (one row per step; neighbour lists of time t are reused by every iteration):
+        v* = v + dt a_np,  x* = x + dt v*,  rho* = rho(x*),  e_0 = err(rho*)
+        repeat k = 1, 2, ...:
+            p += relaxation * delta (rho* - rho0), p >= 0
+            a_p = pressure acceleration(p, rho*) at the positions of time t
+            v* = v + dt (a_np + a_p),  x* = x + dt v*,  rho* = rho(x*),  e_k = err(rho*)
+        until k >= min_iterations and e_k <= eta, or k = max_iterations.
+    The recorded error is e_k: the error of the state the step ends in.
+    """
+
+    def __init__(self, cfg, fluid, scene):
+        super().__init__(cfg, fluid, scene, name="pcisph", iterative=True)
+        self.norm_max = cfg.get("error_norm") == "max"
+        self.min_it = cfg.get("min_iterations")
+        self.max_it = cfg.get("max_iterations")
+        self.relax = cfg.get("relaxation")
+        self._dt_delta = None
+        self.delta = None
+
+    def attrs(self):
+        return {**super().attrs(), "delta": float(self.delta or 0.0),
+                "delta_dt": float(self._dt_delta or 0.0)}
+
+    def _delta(self, dt: float) -> float:
+        if self._dt_delta != dt:
+            f = self.fluid
+            self.delta = pcisph_delta(f.dx, f.h, f.dim, dt, f.mass, f.rho0)
+            self._dt_delta = dt
+        return self.delta
+
+    def step(self, state, dt, trace=False):
+        f = self.fluid
+        delta = self.relax * self._delta(dt)
+        self.prepare(state)
+        t = self.timer
+        t.start("pressure")
+        p = state.p
+        p[:] = 0.0
+        self.a_p[:] = 0.0
+        sph.euler_update(state.x, state.v, self.a_np, dt, self.x_star, self.v_star)
+        self.density(state, self.x_star, self.rho_star)
+        mean, mx = self.errors(self.rho_star)
+        conv = [(mean, mx)] if trace else None
+        it = 0
+        while it < self.max_it:
+            it += 1
+            pcisph_update_pressure(p, self.rho_star, f.rho0, delta, p)
+            self.pressure_accel(state, self.x_star, self.rho_star, p, self.a_p)
+            sph.predict_update(state.x, state.v, self.a_np, self.a_p, dt, self.x_star,
+                               self.v_star)
+            self.density(state, self.x_star, self.rho_star)
+            mean, mx = self.errors(self.rho_star)
+            if trace:
+                conv.append((mean, mx))
+            e = mx if self.norm_max else mean
+            if it >= self.min_it and e <= self.eta:
+                break
+        hit = not ((mx if self.norm_max else mean) <= self.eta)
+        state.x, self.x_star = self.x_star, state.x
+        state.v, self.v_star = self.v_star, state.v
+        state.rho, self.rho_star = self.rho_star, state.rho
+        t.stop()
+        return StepInfo(dt=dt, iterations=it, density_error_mean=mean, density_error_max=mx,
+                        hit_cap=hit, convergence=conv)

@@ -1,0 +1,73 @@
+"""Weakly compressible SPH (Monaghan 1994; Becker & Teschner 2007), the baseline."""
+
+from __future__ import annotations
+
+import math
+
+from numba import prange
+
+from .. import LpsphError, sph
+from .._jit import pjit
+from .base import Solver, StepInfo
+
+
+@pjit
+def tait(rho, rho0, B, gamma, out):
+    """Tait equation of state, clamped at 0 [Pa]: p = B ((rho/rho0)^gamma - 1)."""
+    for i in prange(rho.shape[0]):
+        p = B * ((rho[i] / rho0) ** gamma - 1.0)
+        out[i] = p if p > 0.0 else 0.0
+
+
+class WCSPH(Solver):
+    """WCSPH: p from the Tait EOS of the density at time t, one force pass per step.
+
+    B = rho0 c_s^2 / gamma with c_s = sqrt(2 g H / eta) (BT07; H the scene height) unless
+    given. Adaptive time step (Monaghan 1992, the paper's section 5.3 with the square root
+    the paper's print drops):
+        dt = min(cfl_force * min_i sqrt(h / |a_i|), cfl * h / (c_s (1 + 0.6 alpha)))
+    """
+
+    def __init__(self, cfg, fluid, scene):
+        super().__init__(cfg, fluid, scene, name="wcsph")
+        self.gamma = cfg.get("gamma")
+        B = cfg.get("B")
+        if B is None:
+            B = fluid.rho0 * self.c_s**2 / self.gamma
+        if not B > 0:
+            raise LpsphError("wcsph needs gravity > 0 (B from the scene height) or an explicit B")
+        self.B = B
+        self.c_sound = math.sqrt(self.gamma * B / fluid.rho0)
+        self.a_max = float(max(abs(fluid.gravity).max(), 1e-12))
+
+    def default_dt(self):
+        return None
+
+    def choose_dt(self, state, dt_user):
+        if dt_user is not None:
+            return super().choose_dt(state, dt_user)
+        h = self.fluid.h
+        dt_f = self.cfg.get("cfl_force") * math.sqrt(h / self.a_max)
+        dt_c = self.cfg.get("cfl") * h / (self.c_sound * (1.0 + 0.6 * self.alpha))
+        return min(dt_f, dt_c), False
+
+    def attrs(self):
+        return {**super().attrs(), "B": self.B, "c_sound": self.c_sound}
+
+    def step(self, state, dt, trace=False):
+        f = self.fluid
+        self.prepare(state)
+        t = self.timer
+        t.start("pressure")
+        tait(state.rho, f.rho0, self.B, self.gamma, state.p)
+        self.pressure_accel(state, state.x, state.rho, state.p, self.a_p)
+        self.a_p += self.a_np
+        self.a_max = max(sph.max_norm(self.a_p), 1e-12)
+        t.start("integrate")
+        sph.euler_update(state.x, state.v, self.a_p, dt, state.x, state.v)
+        t.start("monitor")
+        self.density(state, state.x, self.rho_star)
+        mean, mx = self.errors(self.rho_star)
+        state.rho, self.rho_star = self.rho_star, state.rho
+        t.stop()
+        return StepInfo(dt=dt, iterations=0, density_error_mean=mean, density_error_max=mx)

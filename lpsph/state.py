@@ -1,0 +1,177 @@
+"""Particle state (structure of arrays) and the per-step neighbour update shared by solvers."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import LpsphError
+from .kernels import sigma
+from .neighbors import Grid, Neighbors, build_grid, query
+from .scenes import Scene
+from .sph import boundary_psi
+
+
+def pad3(x: np.ndarray) -> np.ndarray:
+    x = np.asarray(x, dtype=np.float64)
+    if x.ndim != 2 or x.shape[1] not in (2, 3):
+        raise LpsphError(f"positions must be (n, 2) or (n, 3), got {x.shape}")
+    out = np.zeros((x.shape[0], 3))
+    out[:, : x.shape[1]] = x
+    return out
+
+
+@dataclass
+class Fluid:
+    """Constant parameters of the fluid and its discretisation."""
+
+    dim: int
+    dx: float  # [m]
+    h: float  # smoothing length [m]
+    rho0: float  # [kg/m^3]
+    gravity: np.ndarray  # (3,) [m/s^2]
+
+    @property
+    def mass(self) -> float:
+        """Particle mass rho0 dx^d [kg] (2D: kg per metre of depth)."""
+        return self.rho0 * self.dx**self.dim
+
+    @property
+    def support(self) -> float:
+        return 2.0 * self.h
+
+    @property
+    def inv_h(self) -> float:
+        return 1.0 / self.h
+
+    @property
+    def sig(self) -> float:
+        return sigma(self.h, self.dim)
+
+
+class State:
+    """Fluid particles (sorted by grid cell after every neighbour update) and static walls.
+
+    Per-particle arrays are (n, 3) or (n,). ``ids`` keeps each particle's original index, so
+    outputs can be written in a stable order. Arrays in ``persistent`` (e.g. the LPSPH local
+    radius) are permuted with the particles.
+    """
+
+    def __init__(self, scene: Scene, fluid: Fluid):
+        self.scene = scene
+        self.fluid = fluid
+        n = scene.n_fluid
+        self.x = pad3(scene.x_fluid)
+        self.v = np.zeros((n, 3)) if scene.v_fluid is None else pad3(scene.v_fluid)
+        self.ids = np.arange(n, dtype=np.int64)
+        self.rho = np.full(n, fluid.rho0)
+        self.p = np.zeros(n)
+        self.t = 0.0
+        self.step = 0
+        self.persistent: dict[str, np.ndarray] = {}
+        self.skin = 0.0  # neighbour lists out to support * (1 + skin)
+        self.grid: Grid | None = None
+        self.nf: Neighbors | None = None
+        self.nb: Neighbors | None = None
+        # static boundary: sorted once, Akinci volumes once
+        xb = pad3(scene.x_boundary)
+        self.grid_b = build_grid(xb, fluid.support) if xb.shape[0] else None
+        if self.grid_b is not None:
+            xb = np.ascontiguousarray(xb[self.grid_b.order])
+        self.xb = xb
+        self.psi = np.full(xb.shape[0], fluid.mass)  # filled layers: Psi_b = rho0 dx^d
+        if xb.shape[0] and scene.boundary_model == "akinci":
+            bb = query(xb, xb, self.grid_b, fluid.support, capacity=32)
+            boundary_psi(xb, bb.idx, bb.cnt, fluid.rho0, fluid.inv_h, fluid.sig, self.psi)
+        self._empty_grid = build_grid(np.zeros((0, 3)), fluid.support)
+
+    @property
+    def n(self) -> int:
+        return self.x.shape[0]
+
+    def update_neighbors(self) -> None:
+        """Rebuild the fluid grid, reorder the particles by cell, rebuild both lists."""
+        f = self.fluid
+        g = build_grid(self.x, f.support * (1.0 + self.skin))
+        o = g.order
+        self.x = self.x[o]
+        self.v = self.v[o]
+        self.ids = self.ids[o]
+        self.rho = self.rho[o]
+        self.p = self.p[o]
+        for k, arr in self.persistent.items():
+            self.persistent[k] = arr[o]
+        self.grid = g
+        self.nf = query(self.x, self.x, g, f.support * (1.0 + self.skin), capacity=64 if f.dim == 3 else 32,
+                        out=self.nf)
+        if self.grid_b is not None:
+            self.nb = query(self.x, self.xb, self.grid_b, f.support, capacity=32, out=self.nb)
+        else:
+            self.nb = Neighbors(np.zeros((self.n, 1), np.int32), np.zeros(self.n, np.int32))
+
+    def remove(self, keep: np.ndarray) -> int:
+        """Drop the fluid particles where keep is False (they left the domain). Returns the
+        number removed; neighbour lists are invalid until the next update."""
+        lost = int(keep.size - np.count_nonzero(keep))
+        if lost:
+            self.x = np.ascontiguousarray(self.x[keep])
+            self.v = np.ascontiguousarray(self.v[keep])
+            self.ids = self.ids[keep]
+            self.rho = self.rho[keep]
+            self.p = self.p[keep]
+            for k, arr in self.persistent.items():
+                self.persistent[k] = arr[keep]
+            self.nf = self.nb = None
+        return lost
+
+    def in_original_order(self, arr: np.ndarray, fill=np.nan) -> np.ndarray:
+        """Per-particle values in the scene's original particle order (lost ones: fill)."""
+        out = np.full((self.scene.n_fluid,) + arr.shape[1:], fill, dtype=np.float64)
+        out[self.ids] = arr
+        return out
+
+    def nbytes(self) -> int:
+        total = 0
+        for a in (self.x, self.v, self.ids, self.rho, self.p, self.xb, self.psi):
+            total += a.nbytes
+        for a in self.persistent.values():
+            total += a.nbytes
+        for nb in (self.nf, self.nb):
+            if nb is not None:
+                total += nb.idx.nbytes + nb.cnt.nbytes
+        if self.grid is not None:
+            total += self.grid.cell_start.nbytes + self.grid.order.nbytes
+        return total
+
+
+class PhaseTimer:
+    """Accumulates wall time per named phase (neighbour search, density, ...)."""
+
+    def __init__(self):
+        self.seconds: dict[str, float] = {}
+        self._t = 0.0
+        self._name = None
+
+    def start(self, name: str) -> None:
+        now = time.perf_counter()
+        if self._name is not None:
+            self.seconds[self._name] = self.seconds.get(self._name, 0.0) + now - self._t
+        self._name = name
+        self._t = now
+
+    def stop(self) -> None:
+        if self._name is not None:
+            self.start("_")
+            self.seconds.pop("_", None)
+            self._name = None
+
+
+def make_fluid(scene: Scene, rho0: float, gravity: float) -> Fluid:
+    g = np.zeros(3)
+    g[1] = -gravity
+    if not (scene.dx > 0 and scene.h > 0 and math.isfinite(scene.h)):
+        raise LpsphError("scene has a non-positive spacing or smoothing length")
+    return Fluid(scene.dim, scene.dx, scene.h, rho0, g)

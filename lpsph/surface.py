@@ -1,0 +1,94 @@
+"""Free-surface detection and distance to the free surface (redistancing).
+
+The paper takes l_i = min(distance from x_i to the free surface, l_max) and computes the
+distance with the redistancing of Adams et al. (2007). We use the practical variant of
+PHYSICS.md section 4:
+
+1. Surface flag: the kernel-weighted volume sum
+       s_i = sum_f (m / rho0) W_if + sum_b (Psi_b / rho0) W_ib   [1]
+   is about 1 inside the fluid and next to walls (the boundary particles fill the support,
+   so solid walls are not free surface) and about 1/2 at a flat free surface. Particles
+   with s_i < threshold (default 0.75) are surface particles.
+2. Distance: a multi-source Dijkstra over the fluid neighbour graph with edge length
+   |x_ij|, from every surface particle at distance dx / 2 (a surface particle sits half a
+   spacing inside the surface). It stops at ``cutoff`` (l_max): farther particles get inf.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+
+import numpy as np
+from numba import prange
+
+from ._jit import njit, pjit
+from .kernels import w_cubic
+
+
+@pjit
+def volume_sum(x, nf_idx, nf_cnt, xb, nb_idx, nb_cnt, psi, m, rho0, inv_h, sig, out):
+    """s_i = sum_f (m / rho0) W_if + sum_b (Psi_b / rho0) W_ib [1]."""
+    for i in prange(x.shape[0]):
+        s = 0.0
+        for k in range(nf_cnt[i]):
+            j = nf_idx[i, k]
+            d0 = x[i, 0] - x[j, 0]
+            d1 = x[i, 1] - x[j, 1]
+            d2 = x[i, 2] - x[j, 2]
+            s += m / rho0 * w_cubic(math.sqrt(d0 * d0 + d1 * d1 + d2 * d2), inv_h, sig)
+        for k in range(nb_cnt[i]):
+            j = nb_idx[i, k]
+            d0 = x[i, 0] - xb[j, 0]
+            d1 = x[i, 1] - xb[j, 1]
+            d2 = x[i, 2] - xb[j, 2]
+            s += psi[j] / rho0 * w_cubic(math.sqrt(d0 * d0 + d1 * d1 + d2 * d2), inv_h, sig)
+        out[i] = s
+
+
+@njit
+def _dijkstra(x, nf_idx, nf_cnt, is_surface, offset, cutoff, dist):
+    n = x.shape[0]
+    for i in range(n):
+        dist[i] = np.inf
+    heap = [(0.0, np.int64(0))]
+    heap.pop()
+    for i in range(n):
+        if is_surface[i]:
+            dist[i] = offset
+            heap.append((offset, np.int64(i)))
+    heapq.heapify(heap)
+    while len(heap) > 0:
+        d, i = heapq.heappop(heap)
+        if d > dist[i]:
+            continue
+        for k in range(nf_cnt[i]):
+            j = nf_idx[i, k]
+            if j == i:
+                continue
+            e0 = x[i, 0] - x[j, 0]
+            e1 = x[i, 1] - x[j, 1]
+            e2 = x[i, 2] - x[j, 2]
+            nd = d + math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+            if nd < dist[j] and nd <= cutoff:
+                dist[j] = nd
+                heapq.heappush(heap, (nd, np.int64(j)))
+
+
+def surface_flags(state, threshold: float) -> np.ndarray:
+    f = state.fluid
+    s = np.empty(state.n)
+    volume_sum(state.x, state.nf.idx, state.nf.cnt, state.xb, state.nb.idx, state.nb.cnt,
+               state.psi, f.mass, f.rho0, f.inv_h, f.sig, s)
+    return s < threshold
+
+
+def surface_distance(state, threshold: float = 0.75, cutoff: float = math.inf) -> np.ndarray:
+    """Distance [m] of every fluid particle to the free surface (inf beyond ``cutoff``),
+    with the state's current neighbour lists."""
+    flags = surface_flags(state, threshold)
+    dist = np.empty(state.n)
+    if state.n:
+        _dijkstra(state.x, state.nf.idx, state.nf.cnt, flags, 0.5 * state.fluid.dx,
+                  float(cutoff), dist)
+    return dist

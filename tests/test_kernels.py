@@ -1,0 +1,58 @@
+"""Cubic spline kernel: normalisation, gradient sum on a lattice, compact support (2D, 3D)."""
+
+import numpy as np
+import pytest
+from scipy import integrate
+
+from lpsph.kernels import kernel_grad, kernel_w, sigma
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_normalisation(dim):
+    h = 0.7
+    if dim == 2:
+        val, _ = integrate.quad(lambda r: kernel_w(np.array([r]), h, 2)[0] * 2 * np.pi * r, 0, 2 * h)
+    else:
+        val, _ = integrate.quad(lambda r: kernel_w(np.array([r]), h, 3)[0] * 4 * np.pi * r * r,
+                                0, 2 * h)
+    assert val == pytest.approx(1.0, rel=1e-8)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_compact_support_and_positivity(dim):
+    h = 0.1
+    r = np.linspace(0, 3 * h, 301)
+    w = kernel_w(r, h, dim)
+    assert (w[r >= 2 * h] == 0).all()
+    assert (w[r < 2 * h] > 0).all()
+    assert w[0] == pytest.approx(sigma(h, dim))
+    assert np.all(np.diff(w) <= 1e-12)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("h_over_dx", [1.0, 1.2, 1.5])
+def test_gradient_sum_on_lattice_vanishes(dim, h_over_dx):
+    dx = 0.01
+    h = h_over_dx * dx
+    k = np.arange(-4, 5) * dx
+    pts = np.stack(np.meshgrid(*([k] * dim), indexing="ij"), -1).reshape(-1, dim)
+    g = kernel_grad(-pts, h, dim)
+    assert np.abs(g.sum(0)).max() < 1e-9 * np.abs(g).max()
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_gradient_matches_finite_difference(dim, rng):
+    h = 0.05
+    for _ in range(20):
+        x = rng.uniform(-2 * h, 2 * h, dim)
+        r = np.linalg.norm(x)
+        eps = 1e-7
+        fd = np.zeros(dim)
+        for k in range(dim):
+            e = np.zeros(dim)
+            e[k] = eps
+            fd[k] = (kernel_w(np.array([np.linalg.norm(x + e)]), h, dim)[0]
+                     - kernel_w(np.array([np.linalg.norm(x - e)]), h, dim)[0]) / (2 * eps)
+        g = kernel_grad(x[None, :], h, dim)[0]
+        if r > 1e-3 * h:
+            np.testing.assert_allclose(g, fd, rtol=1e-4, atol=1e-6 * sigma(h, dim) / h)
