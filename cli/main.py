@@ -148,6 +148,84 @@ def run_cmd(obj, scene, out, sets, threads, progress, convergence_at, overwrite,
         sys.exit(EXIT_INTERRUPTED)
 
 
+# -- the experiment pipeline: sweep, table, figure, report ---------------------------------
+
+@cli.command("sweep")
+@click.argument("spec", type=click.Path(dir_okay=False))
+@click.option("--jobs", "-j", type=click.IntRange(min=1), default=1,
+              help="parallel runs (local executor; each run gets one numba thread when > 1) "
+                   "(default: 1)")
+@click.option("--executor", type=click.Choice(["local", "dask"]), default="local",
+              help="local process pool or a dask.distributed scheduler (default: local)")
+@click.option("--scheduler", default=None, metavar="ADDR",
+              help="dask scheduler address, e.g. tcp://127.0.0.1:8786 (executor dask)")
+@click.option("--dry-run", is_flag=True, help="print the expanded runs and run nothing")
+@click.option("--quick", is_flag=True, help="the spec's quick variant ([quick] block)")
+@click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
+              help="override a parameter in every run (repeatable)")
+@click.option("--results", type=click.Path(file_okay=False), default="results",
+              help="results directory (default: results)")
+@click.pass_obj
+def sweep_cmd(obj, spec, jobs, executor, scheduler, dry_run, quick, sets, results):
+    """Expand the experiment SPEC (TOML) and run every run not already done."""
+    from lpsph.spec import load_runs
+
+    runs = load_runs(spec, quick=quick, sets=parse_sets(sets))
+    if dry_run:
+        click.echo(f"{len(runs)} runs of {runs[0].experiment}"
+                   + (" (quick variant)" if quick else ""))
+        for rs in runs:
+            vary = " ".join(f"{k}={'auto' if v is None else v}" for k, v in rs.varying.items())
+            click.echo(f"{rs.run_id}  {rs.label:32s}  {vary}")
+        return
+    from lpsph.runner import run_sweep
+
+    summary = run_sweep(runs, results, jobs=jobs, executor=executor, scheduler=scheduler,
+                        log=obj.log)
+    with __import__("pandas").option_context("display.width", 160, "display.max_colwidth", 60):
+        click.echo(summary.to_string(index=False))
+    if (summary["status"] == "failed").any():
+        return 1
+
+
+@cli.command("table")
+@click.argument("name", type=click.Choice(["table1", "table2"]))
+@click.option("--results", type=click.Path(file_okay=False), default="results",
+              help="results directory (default: results)")
+@click.pass_obj
+def table_cmd(obj, name, results):
+    """Aggregate the runs into NAME: writes results/tables/NAME.csv, .md and .tex."""
+    from lpsph.tables import write_table
+
+    paths = write_table(name, results, log=obj.log)
+    for p in paths:
+        obj.log(f"wrote {p}")
+
+
+@cli.command("figure")
+@click.argument("name")
+@click.option("--results", type=click.Path(file_okay=False), default="results",
+              help="results directory (default: results)")
+@click.pass_obj
+def figure_cmd(obj, name, results):
+    """Plot figure NAME (fig4, fig5, fig6): writes results/figures/NAME.png and .pdf."""
+    from lpsph.figures import write_figure
+
+    for p in write_figure(name, results, log=obj.log):
+        obj.log(f"wrote {p}")
+
+
+@cli.command("report")
+@click.option("--results", type=click.Path(file_okay=False), default="results",
+              help="results directory (default: results)")
+@click.pass_obj
+def report_cmd(obj, results):
+    """Write results/REPORT.md: tables, figures, settings, machine, the paper's claims."""
+    from lpsph.report import write_report
+
+    obj.log(f"wrote {write_report(results, log=obj.log)}")
+
+
 def main(argv=None):
     """Entry point: every error is one line on stderr and a non-zero exit, never a traceback."""
     try:

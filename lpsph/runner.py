@@ -1,0 +1,154 @@
+"""Sweep execution: run a list of RunSpecs, each into results/runs/<experiment>/<run_id>.nc.
+
+A run whose file exists with status complete or diverged is skipped (a diverged run is a
+result, not a gap to fill); interrupted or failed runs are run again. A run that raises is
+recorded in ``<run_id>.failed.json`` (status failed, the message) and the sweep goes on.
+
+Executors: ``local`` (a spawn-context process pool with ``jobs`` workers, each limited to
+one numba thread when jobs > 1) or ``dask`` (``dask.distributed.Client(scheduler)``; the
+dask extra: ``pip install 'lpsph[dask]'``).
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing as mp
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+import pandas as pd
+
+from . import LpsphError
+from .spec import RunSpec
+
+DONE_STATUSES = ("complete", "diverged")
+SUMMARY_COLUMNS = ["run_id", "label", "status", "steps", "wall_seconds", "reason", "cached"]
+
+
+def run_path(results: Path | str, rs: RunSpec) -> Path:
+    return Path(results) / "runs" / rs.experiment / f"{rs.run_id}.nc"
+
+
+def failed_path(nc: Path) -> Path:
+    return nc.with_name(nc.stem + ".failed.json")
+
+
+def read_status(nc: Path) -> dict | None:
+    """Status attributes of an existing run file, or None if missing or unreadable."""
+    if not nc.exists():
+        return None
+    try:
+        import netCDF4
+
+        with netCDF4.Dataset(nc) as ds:
+            a = {k: ds.getncattr(k) for k in ds.ncattrs()}
+    except Exception:  # a truncated or foreign file is simply run again
+        return None
+    return {"status": str(a.get("status", "")), "steps": int(a.get("steps", 0)),
+            "wall_seconds": float(a.get("wall_seconds", float("nan"))),
+            "reason": str(a.get("status_reason", ""))}
+
+
+def _worker_init() -> None:
+    os.environ["NUMBA_NUM_THREADS"] = "1"
+    import numba
+
+    numba.set_num_threads(1)
+
+
+def run_one(rs: RunSpec, path: str, threads: int | None = None) -> dict:
+    """Run one spec into ``path``; never raises (a failure is recorded and returned)."""
+    nc = Path(path)
+    row = {"run_id": rs.run_id, "label": rs.label, "cached": False}
+    t0 = time.perf_counter()
+    try:
+        from .simulate import simulate
+
+        res = simulate(rs.config, nc, threads=threads, progress=False,
+                       convergence_at=rs.convergence_at, overwrite=True,
+                       extra_attrs=rs.attrs())
+        failed_path(nc).unlink(missing_ok=True)
+        row.update(status=res.status, steps=res.steps, wall_seconds=res.wall_seconds,
+                   reason=res.reason)
+    except Exception as e:  # recorded, and the sweep goes on
+        msg = f"{type(e).__name__}: {e}".replace("\n", " ")
+        row.update(status="failed", steps=0, wall_seconds=time.perf_counter() - t0, reason=msg)
+        try:
+            nc.parent.mkdir(parents=True, exist_ok=True)
+            failed_path(nc).write_text(json.dumps(
+                {**rs.attrs(), "status": "failed", "status_reason": msg,
+                 "spec": rs.config.to_dict()}, indent=1, sort_keys=True) + "\n")
+        except OSError:
+            pass
+    return row
+
+
+def _dask_client(scheduler):
+    try:
+        from dask.distributed import Client
+    except ImportError:
+        raise LpsphError("executor 'dask' needs dask.distributed; install it with "
+                         "pip install 'lpsph[dask]'") from None
+    if scheduler is None:
+        raise LpsphError("executor 'dask' needs a scheduler address (--scheduler ADDR)")
+    if isinstance(scheduler, Client):
+        return scheduler, False
+    try:
+        return Client(scheduler, timeout=30), True
+    except OSError as e:
+        raise LpsphError(f"cannot connect to dask scheduler {scheduler}: {e}") from None
+
+
+def run_sweep(runs: list[RunSpec], results: Path | str = "results", *, jobs: int = 1,
+              executor: str = "local", scheduler=None, threads: int | None = None,
+              log=None) -> pd.DataFrame:
+    """Run every spec not already done; return the summary (one row per run, in order)."""
+    if executor not in ("local", "dask"):
+        raise LpsphError(f"executor must be local or dask, got {executor!r}")
+    if jobs < 1:
+        raise LpsphError(f"jobs must be >= 1, got {jobs}")
+    rows: dict[str, dict] = {}
+    todo = []
+    for rs in runs:
+        nc = run_path(results, rs)
+        st = read_status(nc)
+        if st is not None and st["status"] in DONE_STATUSES:
+            rows[rs.run_id] = {"run_id": rs.run_id, "label": rs.label, **st, "cached": True}
+        else:
+            todo.append((rs, nc))
+    if log:
+        log(f"{len(runs)} runs: {len(runs) - len(todo)} done already, {len(todo)} to run")
+
+    def done(row):
+        rows[row["run_id"]] = row
+        if log:
+            log(f"[{len(rows)}/{len(runs)}] {row['run_id']} {row['label']}: {row['status']} "
+                f"({row['steps']} steps, {row['wall_seconds']:.1f} s)"
+                + (f" {row['reason']}" if row["reason"] else ""))
+
+    if todo and executor == "dask":
+        client, own = _dask_client(scheduler)
+        try:
+            from dask.distributed import as_completed as dask_completed
+
+            futs = client.map(run_one, [rs for rs, _ in todo], [str(p.resolve()) for _, p in todo],
+                              [threads or 1] * len(todo), pure=False)
+            for fut in dask_completed(futs):
+                done(fut.result())
+        finally:
+            if own:
+                client.close()
+    elif todo and jobs == 1:
+        for rs, nc in todo:
+            done(run_one(rs, str(nc), threads))
+    elif todo:
+        ctx = mp.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=min(jobs, len(todo)), mp_context=ctx,
+                                 initializer=_worker_init) as pool:
+            futs = [pool.submit(run_one, rs, str(nc), 1) for rs, nc in todo]
+            for fut in as_completed(futs):
+                done(fut.result())
+    return pd.DataFrame([rows[rs.run_id] for rs in runs if rs.run_id in rows],
+                        columns=SUMMARY_COLUMNS)

@@ -1,0 +1,349 @@
+"""Experiment specs: declarative TOML, validated when loaded, expanded into runs.
+
+A spec names one scene and the runs of one table or figure::
+
+    schema_version = 1
+    name = "table1"                  # results/runs/<name>/
+    description = "..."
+    scene = "dam_break_2d"
+    convergence_at = [0.0]           # [s] optional: record the error inside these steps
+
+    [fixed]                          # run or scene parameters shared by every run
+    t_end = 4.0
+    [sweep]                          # axes (lists); the runs are their cartesian product
+    solver = ["wcsph", "lpsph"]
+    lmax = ["0", "h", "2h"]
+    [[exclude]]                      # a combination matching every key is not expanded
+    solver = "wcsph"
+    lmax = "2h"
+    [[rule]]                         # when every key matches, set these values
+    when = { solver = "wcsph" }      # (duplicates produced by a rule are expanded once)
+    set = { lmax = "0" }
+    [[runs]]                         # or/and explicit runs: overrides on top of [fixed]
+    solver = "lpsph"
+    lmax = "h"
+    label = "LPSPH h"                # optional display label
+    [quick]                          # the quick variant: replaces fixed/sweep values
+    t_end = 0.2                      # (a list replaces a sweep axis; scene and
+    resolution = "0.5"               # convergence_at may be replaced too)
+
+Every value is checked with the parameter table (``lpsph.params``) when the spec is
+loaded; any error is one line naming the file, the key and the allowed values.
+
+The run id is a 12-hex-digit sha256 of the canonical JSON of the resolved config (plus the
+convergence times and the quick flag when set): the same spec gives the same ids, any
+change of a value gives a new id.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import re
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from . import LpsphError
+from .params import RUN_PARAM_INDEX, RunConfig, check_lmax_text, resolve
+
+SCHEMA_VERSION = 1
+TOP_KEYS = ("schema_version", "name", "description", "scene", "convergence_at", "fixed",
+            "sweep", "exclude", "rule", "runs", "quick")
+RULE_KEYS = ("when", "set", "drop")
+QUICK_EXTRA = ("scene", "convergence_at", "runs")
+_NAME_RE = re.compile(r"^[A-Za-z0-9_.-]+$")
+_SCALAR = (str, int, float, bool)
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One expanded run: the experiment it belongs to, its resolved config and its id."""
+
+    experiment: str
+    config: RunConfig
+    run_id: str
+    label: str
+    convergence_at: tuple[float, ...] = ()
+    quick: bool = False
+    varying: dict = field(default_factory=dict)  # the parameters that differ between runs
+
+    def attrs(self) -> dict:
+        """Attributes stored in the run's NetCDF file."""
+        return {"experiment": self.experiment, "run_id": self.run_id, "label": self.label,
+                "quick": int(self.quick),
+                "convergence_at": json.dumps(list(self.convergence_at))}
+
+
+@dataclass
+class Spec:
+    path: Path
+    name: str
+    description: str
+    scene: str
+    fixed: dict
+    sweep: dict
+    exclude: list
+    rules: list
+    runs: list
+    convergence_at: tuple[float, ...]
+    quick: bool
+
+
+def run_id(cfg: RunConfig, convergence_at=(), quick: bool = False) -> str:
+    """12 hex digits of sha256 over the canonical JSON of the resolved run."""
+    d = cfg.to_dict()
+    if convergence_at:
+        d["convergence_at"] = [float(t) for t in convergence_at]
+    if quick:
+        d["quick"] = True
+    text = json.dumps(d, sort_keys=True, separators=(",", ":"), default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:12]
+
+
+class _Checker:
+    def __init__(self, path: Path):
+        self.path = path
+
+    def fail(self, msg: str):
+        raise LpsphError(f"{self.path}: {msg}")
+
+    def table(self, obj, key: str) -> dict:
+        if not isinstance(obj, dict):
+            self.fail(f"{key} must be a table, got {type(obj).__name__}")
+        return obj
+
+    def tables(self, obj, key: str) -> list:
+        if not isinstance(obj, list) or not all(isinstance(t, dict) for t in obj):
+            self.fail(f"{key} must be an array of tables ([[{key}]])")
+        return obj
+
+    def keys(self, d: dict, allowed, where: str) -> None:
+        for k in d:
+            if k not in allowed:
+                self.fail(f"unknown key {k!r} in {where}; allowed: {', '.join(allowed)}")
+
+    def times(self, obj, key: str) -> tuple[float, ...]:
+        if not isinstance(obj, list) or not all(
+                isinstance(t, int | float) and not isinstance(t, bool) and t >= 0 for t in obj):
+            self.fail(f"{key} must be a list of non-negative times in seconds, got {obj!r}")
+        return tuple(float(t) for t in obj)
+
+
+def _param_names(scene: str) -> dict:
+    from .scenes import SCENES
+
+    names = dict(RUN_PARAM_INDEX)
+    if scene in SCENES:
+        names.update(SCENES[scene].params)
+    return names
+
+
+def _norm(c: _Checker, names: dict, key: str, value, where: str):
+    """Parse one parameter value (for comparison and validation)."""
+    if key not in names:
+        c.fail(f"unknown parameter {key!r} in {where}; allowed: {', '.join(sorted(names))}")
+    if not isinstance(value, _SCALAR):
+        c.fail(f"{where}.{key} must be a string, number or boolean, got {type(value).__name__}")
+    out = names[key].parse(value, f"{c.path} [{where}]")
+    if key == "lmax":
+        try:
+            out = check_lmax_text(out)
+        except LpsphError as e:
+            c.fail(f"[{where}] {e}")
+    return out
+
+
+def _check_params(c: _Checker, names: dict, d: dict, where: str, lists: bool = False) -> dict:
+    out = {}
+    for k, v in d.items():
+        if lists:
+            if not isinstance(v, list) or not v:
+                c.fail(f"[{where}] {k} must be a non-empty list of values, got {v!r}")
+            out[k] = [_norm(c, names, k, x, where) for x in v]
+        else:
+            if isinstance(v, list):  # a match key may list alternatives
+                if where.startswith(("exclude", "rule")) and ".set" not in where and v:
+                    out[k] = [_norm(c, names, k, x, where) for x in v]
+                    continue
+                c.fail(f"[{where}] {k} must be a single value, got a list")
+            out[k] = _norm(c, names, k, v, where)
+    return out
+
+
+def load(path: Path | str, quick: bool = False, sets: dict | None = None) -> Spec:
+    """Read and validate a spec (the quick variant if ``quick``); raise LpsphError."""
+    path = Path(path)
+    c = _Checker(path)
+    try:
+        raw = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise LpsphError(f"{path}: spec file not found") from None
+    except OSError as e:
+        raise LpsphError(f"{path}: cannot read spec: {e.strerror or e}") from None
+    except tomllib.TOMLDecodeError as e:
+        raise LpsphError(f"{path}: invalid TOML: {e}") from None
+    c.keys(raw, TOP_KEYS, "the spec")
+    if "schema_version" not in raw:
+        c.fail(f"schema_version is missing; allowed: {SCHEMA_VERSION}")
+    if raw["schema_version"] != SCHEMA_VERSION or isinstance(raw["schema_version"], bool):
+        c.fail(f"schema_version must be {SCHEMA_VERSION}, got {raw['schema_version']!r}")
+    for key in ("name", "scene"):
+        if key not in raw:
+            c.fail(f"{key} is missing")
+    for key in ("name", "description", "scene"):
+        if key in raw and not isinstance(raw[key], str):
+            c.fail(f"{key} must be a string, got {raw[key]!r}")
+    if not _NAME_RE.match(raw["name"]):
+        c.fail(f"name must use letters, digits, '_', '-' or '.', got {raw['name']!r}")
+
+    fixed = dict(c.table(raw.get("fixed", {}), "fixed"))
+    sweep = dict(c.table(raw.get("sweep", {}), "sweep"))
+    exclude = c.tables(raw.get("exclude", []), "exclude")
+    rules = c.tables(raw.get("rule", []), "rule")
+    runs = c.tables(raw.get("runs", []), "runs")
+    q = c.table(raw.get("quick", {}), "quick")
+    scene = raw["scene"]
+    conv = c.times(raw.get("convergence_at", []), "convergence_at")
+
+    # the structural checks of the quick block run for both variants
+    for k, v in q.items():
+        if k in ("scene",) and not isinstance(v, str):
+            c.fail(f"quick.scene must be a string, got {v!r}")
+        if k == "convergence_at":
+            c.times(v, "quick.convergence_at")
+        if k == "runs":
+            c.tables(v, "quick.runs")
+    if quick:
+        for k, v in q.items():
+            if k == "scene":
+                scene = v
+            elif k == "convergence_at":
+                conv = c.times(v, "quick.convergence_at")
+            elif k == "runs":
+                runs = v
+            elif isinstance(v, list):
+                sweep[k] = v
+                fixed.pop(k, None)
+            else:
+                fixed[k] = v
+                sweep.pop(k, None)
+    if sets:
+        for k, v in sets.items():
+            fixed[k] = v
+            sweep.pop(k, None)
+
+    from .scenes import SCENES
+
+    if scene not in SCENES:
+        c.fail(f"unknown scene {scene!r}; allowed: {', '.join(SCENES)}")
+    names = _param_names(scene)
+    for k in q:
+        if k not in QUICK_EXTRA and k not in names:
+            c.fail(f"unknown parameter {k!r} in quick; allowed: "
+                   f"{', '.join(sorted(list(names) + list(QUICK_EXTRA)))}")
+    fixed_n = _check_params(c, names, fixed, "fixed")
+    sweep_n = _check_params(c, names, sweep, "sweep", lists=True)
+    excl_n = []
+    for i, e in enumerate(exclude):
+        if not e:
+            c.fail(f"exclude[{i}] is empty")
+        excl_n.append(_check_params(c, names, e, f"exclude[{i}]"))
+    rules_n = []
+    for i, r in enumerate(rules):
+        c.keys(r, RULE_KEYS, f"rule[{i}]")
+        when = c.table(r.get("when", {}), f"rule[{i}].when")
+        if not when:
+            c.fail(f"rule[{i}].when is missing or empty")
+        st = c.table(r.get("set", {}), f"rule[{i}].set")
+        drop = r.get("drop", [])
+        if not isinstance(drop, list) or not all(isinstance(x, str) for x in drop):
+            c.fail(f"rule[{i}].drop must be a list of parameter names")
+        for x in drop:
+            if x not in names:
+                c.fail(f"unknown parameter {x!r} in rule[{i}].drop; allowed: "
+                       f"{', '.join(sorted(names))}")
+        rules_n.append((_check_params(c, names, when, f"rule[{i}].when"),
+                        _check_params(c, names, st, f"rule[{i}].set"),
+                        {x: names[x].default for x in drop}))
+    runs_n = []
+    for i, r in enumerate(runs):
+        r = dict(r)
+        label = r.pop("label", None)
+        if label is not None and not isinstance(label, str):
+            c.fail(f"runs[{i}].label must be a string, got {label!r}")
+        runs_n.append((_check_params(c, names, r, f"runs[{i}]"), label))
+    spec = Spec(path, raw["name"], raw.get("description", ""), scene, fixed_n, sweep_n, excl_n,
+                rules_n, runs_n, conv, quick)
+    expand(spec)  # resolve every run now, so a bad combination fails on load
+    return spec
+
+
+def _matches(values: dict, cond: dict) -> bool:
+    for k, want in cond.items():
+        have = values.get(k)
+        if isinstance(want, list):
+            if have not in want:
+                return False
+        elif have != want:
+            return False
+    return True
+
+
+def _fmt(v) -> str:
+    return "auto" if v is None else str(v)
+
+
+def expand(spec: Spec) -> list[RunSpec]:
+    """The runs of a spec: [fixed] x product([sweep]) (or each [[runs]] entry), minus
+    exclusions, with the rules applied; duplicates (same run id) are expanded once."""
+    c = _Checker(spec.path)
+    names = _param_names(spec.scene)
+    defaults = {k: p.default for k, p in names.items()}
+    combos = []
+    if spec.runs:
+        base_axes = [dict(zip(spec.sweep, vals, strict=True))
+                     for vals in itertools.product(*spec.sweep.values())] if spec.sweep else [{}]
+        for entry, label in spec.runs:
+            for ax in base_axes:
+                combos.append(({**spec.fixed, **ax, **entry}, label))
+    else:
+        for vals in itertools.product(*spec.sweep.values()):
+            combos.append(({**spec.fixed, **dict(zip(spec.sweep, vals, strict=True))}, None))
+    out, seen = [], set()
+    for values, label in combos:
+        full = {**defaults, **values}
+        if any(_matches(full, e) for e in spec.exclude):
+            continue
+        for when, st, drop in spec.rules:
+            if _matches(full, when):
+                values = {k: v for k, v in values.items() if k not in drop}
+                values.update(st)
+                full = {**defaults, **values}
+        try:
+            cfg = resolve(spec.scene, values, where=str(spec.path))
+        except LpsphError as e:
+            msg = str(e)
+            if not msg.startswith(str(spec.path)):
+                msg = f"{spec.path}: {msg}"
+            raise LpsphError(msg) from None
+        rid = run_id(cfg, spec.convergence_at, spec.quick)
+        if rid in seen:
+            continue
+        seen.add(rid)
+        out.append((cfg, rid, label))
+    if not out:
+        c.fail("the spec expands to no runs (check [sweep], [[runs]] and [[exclude]])")
+    flat = [{**cfg.params, **cfg.scene_params} for cfg, _, _ in out]
+    vary = [k for k in flat[0] if len({json.dumps(f[k], default=str) for f in flat}) > 1]
+    runs = []
+    for (cfg, rid, label), f in zip(out, flat, strict=True):
+        varying = {k: f[k] for k in vary}
+        lab = label or (" ".join(f"{k}={_fmt(v)}" for k, v in varying.items()) or spec.name)
+        runs.append(RunSpec(spec.name, cfg, rid, lab, spec.convergence_at, spec.quick, varying))
+    return runs
+
+
+def load_runs(path, quick: bool = False, sets: dict | None = None) -> list[RunSpec]:
+    return expand(load(path, quick=quick, sets=sets))

@@ -1,0 +1,251 @@
+"""The paper's tables from our runs, each beside the paper's numbers (results/paper/).
+
+Aggregation reads the runs' NetCDF files only (xarray, then pandas). A corrupt or foreign
+``.nc`` among the results is skipped with a warning naming the file.
+
+table1: per method / lmax / redistancing: mean and std over time of the density error in
+kg/m^3, taken as rho0 * (mean over fluid particles of the compression error
+max(rho - rho0, 0)/rho0) -- the paper does not state its unit; this is our assumption.
+table2: per case / method: particles, B, dt, dt ratio, wall time, average iterations and
+the speed-up over WCSPH, all ratios of our own run times.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import xarray as xr
+
+from . import LpsphError
+
+PAPER_DIR = Path(__file__).resolve().parent.parent / "results" / "paper"
+TABLES = ("table1", "table2")
+METHODS = {"WCSPH": "wcsph", "PCISPH": "pcisph", "i-LPSPH": "ilpsph", "LPSPH": "lpsph"}
+TABLE2_CASES = {"dam_break_2d": "table2", "water_drop_3d": "table2_3d"}
+
+
+@dataclass
+class Run:
+    path: Path
+    ds: xr.Dataset
+    attrs: dict
+    params: dict  # resolved run parameters (from the spec attribute)
+    quick: bool
+
+
+def _warn(msg: str, log=None) -> None:
+    if log is not None:
+        log(f"warning: {msg}")
+    else:
+        warnings.warn(msg, RuntimeWarning, stacklevel=3)
+
+
+def open_run(path: Path, log=None) -> Run | None:
+    """One run file, or None (with a warning) if it is unreadable or not an lpsph run."""
+    try:
+        with xr.open_dataset(path) as ds:
+            ds = ds.load()
+    except Exception as e:
+        _warn(f"skipping {path}: not a readable NetCDF file ({type(e).__name__})", log)
+        return None
+    if "spec" not in ds.attrs or "status" not in ds.attrs or "density_error_mean" not in ds:
+        _warn(f"skipping {path}: not an lpsph run file", log)
+        return None
+    try:
+        spec = json.loads(ds.attrs["spec"])
+        params = {**spec["scene_params"], **spec["params"], "scene": spec["scene"]}
+    except (ValueError, KeyError, TypeError):
+        _warn(f"skipping {path}: unreadable spec attribute", log)
+        return None
+    return Run(Path(path), ds, dict(ds.attrs), params, bool(int(ds.attrs.get("quick", 0))))
+
+
+def collect(results: Path | str, experiment: str, log=None) -> list[Run]:
+    """The runs of one experiment; full-variant runs if any exist, else the quick ones."""
+    d = Path(results) / "runs" / experiment
+    runs = [r for f in sorted(d.glob("*.nc")) if (r := open_run(f, log)) is not None]
+    full = [r for r in runs if not r.quick]
+    runs = full or runs
+    return sorted(runs, key=lambda r: r.path.stat().st_mtime)
+
+
+def _pick(runs: list[Run], pred) -> Run | None:
+    """The most recent run matching pred (complete or diverged preferred)."""
+    hits = [r for r in runs if pred(r)]
+    done = [r for r in hits if r.attrs["status"] in ("complete", "diverged")]
+    return (done or hits or [None])[-1]
+
+
+def read_paper(name: str) -> pd.DataFrame:
+    return pd.read_csv(PAPER_DIR / f"paper_{name}.csv", comment="#", dtype=str,
+                       keep_default_na=False)
+
+
+def _f(s) -> float:
+    try:
+        return float(s)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def _variant(runs: list[Run]) -> str:
+    if not runs:
+        return "no runs"
+    r = runs[0]
+    return (("quick variant" if any(x.quick for x in runs) else "full spec")
+            + f": t_end = {r.params.get('t_end')} s, resolution = {r.params.get('resolution')}")
+
+
+def table1(results: Path | str = "results", log=None) -> tuple[pd.DataFrame, list[str]]:
+    runs = collect(results, "table1", log)
+    rows = []
+    for _, p in read_paper("table1").iterrows():
+        solver = METHODS[p["method"]]
+        lmax, redist = p["lmax"], p["redistance"]
+
+        def pred(r, solver=solver, lmax=lmax, redist=redist):
+            if r.params["solver"] != solver:
+                return False
+            if solver == "wcsph":
+                return True
+            if r.params["lmax"] != lmax:
+                return False
+            return lmax == "0" or bool(r.params["redistance"]) == (redist == "yes")
+
+        r = _pick(runs, pred)
+        row = {"method": p["method"], "lmax": lmax, "redistance": redist,
+               "paper_mean_kgm3": _f(p["mean"])}
+        if r is None:
+            row.update(mean_kgm3=math.nan, paper_std_kgm3=_f(p["std"]), std_kgm3=math.nan,
+                       paper_tsim_min=_f(p["tsim_min"]), wall_min=math.nan, status="not run",
+                       t_final_s=math.nan, run_id="")
+        else:
+            e = float(r.attrs["rho0"]) * r.ds["density_error_mean"].values
+            row.update(mean_kgm3=float(np.mean(e)) if e.size else math.nan,
+                       paper_std_kgm3=_f(p["std"]),
+                       std_kgm3=float(np.std(e)) if e.size else math.nan,
+                       paper_tsim_min=_f(p["tsim_min"]),
+                       wall_min=float(r.attrs["wall_seconds"]) / 60.0,
+                       status=r.attrs["status"], t_final_s=float(r.attrs["t_final"]),
+                       run_id=r.attrs.get("run_id", r.path.stem))
+        rows.append(row)
+    notes = [
+        "He et al. 2012 Table 1 (paper_*) beside our runs; 2D dam break.",
+        "Density error unit (assumption; the paper states none): kg/m^3 = rho0 * mean over "
+        "fluid particles of max(rho - rho0, 0)/rho0; mean and std over the time steps.",
+        "Wall time: ours [min] on this machine vs the paper's tsim [min] on a 2012 dual-core PC.",
+        "Our runs: " + _variant(runs) + ". A diverged run's statistics cover the steps "
+        "before it stopped (t_final_s).",
+    ]
+    return pd.DataFrame(rows), notes
+
+
+def table2(results: Path | str = "results", log=None) -> tuple[pd.DataFrame, list[str]]:
+    rows, variants = [], []
+    paper = read_paper("table2")
+    for case, experiment in TABLE2_CASES.items():
+        runs = collect(results, experiment, log)
+        if runs:
+            variants.append(f"{case}: " + _variant(runs))
+        picked = {m: _pick(runs, lambda r, s=METHODS[m]: r.params["solver"] == s)
+                  for m in ("WCSPH", "PCISPH", "i-LPSPH")}
+        w = picked["WCSPH"]
+        dt_w = float(np.mean(w.ds["dt"].values)) if w is not None and w.ds["dt"].size else math.nan
+        wall_w = float(w.attrs["wall_seconds"]) if w is not None else math.nan
+        for _, p in paper[paper["case"] == case].iterrows():
+            r = picked[p["method"]]
+            row = {"case": case, "method": p["method"], "paper_particles": _f(p["particles"])}
+            if r is None:
+                row.update(particles=math.nan, paper_B_Pa=_f(p["B_Pa"]), B_Pa=math.nan,
+                           paper_dt_s=_f(p["dt_s"]), dt_s=math.nan,
+                           paper_dt_ratio=_f(p["dt_ratio"]), dt_ratio=math.nan,
+                           paper_tsim_min=_f(p["tsim_min"]), wall_min=math.nan,
+                           paper_avg_iterations=_f(p["avg_iterations"]),
+                           avg_iterations=math.nan, paper_speedup=_f(p["speedup"]),
+                           speedup=math.nan, status="not run", run_id="")
+                rows.append(row)
+                continue
+            dt = float(np.mean(r.ds["dt"].values)) if r.ds["dt"].size else math.nan
+            wall = float(r.attrs["wall_seconds"])
+            wc = p["method"] == "WCSPH"
+            row.update(
+                particles=int(r.attrs["n_fluid"]), paper_B_Pa=_f(p["B_Pa"]),
+                B_Pa=_f(r.attrs.get("B")) if wc else math.nan,
+                paper_dt_s=_f(p["dt_s"]), dt_s=dt, paper_dt_ratio=_f(p["dt_ratio"]),
+                dt_ratio=math.nan if wc else dt / dt_w,
+                paper_tsim_min=_f(p["tsim_min"]), wall_min=wall / 60.0,
+                paper_avg_iterations=_f(p["avg_iterations"]),
+                avg_iterations=(math.nan if wc or not r.ds["iterations"].size
+                                else float(np.mean(r.ds["iterations"].values))),
+                paper_speedup=_f(p["speedup"]), speedup=math.nan if wc else wall_w / wall,
+                status=r.attrs["status"], run_id=r.attrs.get("run_id", r.path.stem))
+            rows.append(row)
+    notes = [
+        "He et al. 2012 Table 2 (paper_*) beside our runs; eta = 1 %.",
+        "dt_s: mean time step (WCSPH adapts it); dt_ratio = dt / dt_WCSPH; speedup = our WCSPH "
+        "wall time / our wall time for the same case (ratios of our own run times).",
+        "Our runs: " + ("; ".join(variants) if variants else "none") + ".",
+    ]
+    return pd.DataFrame(rows), notes
+
+
+def _cell(v) -> str:
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "-"
+        return f"{v:.4g}"
+    return str(v) if v != "" else "-"
+
+
+def to_markdown(df: pd.DataFrame, notes: list[str]) -> str:
+    lines = ["| " + " | ".join(df.columns) + " |", "|" + "---|" * len(df.columns)]
+    for _, row in df.iterrows():
+        lines.append("| " + " | ".join(_cell(v) for v in row) + " |")
+    return "\n".join(lines) + "\n\n" + "\n".join(f"- {n}" for n in notes) + "\n"
+
+
+def _tex(s: str) -> str:
+    return (s.replace("\\", "\\textbackslash{}").replace("_", "\\_").replace("%", "\\%")
+            .replace("&", "\\&").replace("#", "\\#").replace("^", "\\^{}"))
+
+
+def to_latex(df: pd.DataFrame, notes: list[str]) -> str:
+    out = ["% " + n for n in notes]
+    out.append("\\begin{tabular}{" + "l" * len(df.columns) + "}")
+    out.append("\\hline")
+    out.append(" & ".join(_tex(c) for c in df.columns) + " \\\\")
+    out.append("\\hline")
+    for _, row in df.iterrows():
+        out.append(" & ".join(_tex(_cell(v)) for v in row) + " \\\\")
+    out += ["\\hline", "\\end{tabular}"]
+    return "\n".join(out) + "\n"
+
+
+def build(name: str, results: Path | str = "results", log=None):
+    if name == "table1":
+        return table1(results, log)
+    if name == "table2":
+        return table2(results, log)
+    raise LpsphError(f"unknown table {name!r}; choose from {', '.join(TABLES)}")
+
+
+def write_table(name: str, results: Path | str = "results", log=None) -> list[Path]:
+    """Write results/tables/NAME.csv, .md and .tex; return the paths."""
+    df, notes = build(name, results, log)
+    d = Path(results) / "tables"
+    d.mkdir(parents=True, exist_ok=True)
+    csv = d / f"{name}.csv"
+    with open(csv, "w") as fh:
+        fh.write("".join(f"# {n}\n" for n in notes))
+        df.to_csv(fh, index=False)
+    md = d / f"{name}.md"
+    md.write_text(to_markdown(df, notes))
+    tex = d / f"{name}.tex"
+    tex.write_text(to_latex(df, notes))
+    return [csv, md, tex]
