@@ -170,6 +170,162 @@ def hydrostatic_2d(res: float, width: float, depth: float, tank_height: float, d
                  boundary_model=boundary, attrs=dict(tank_width=nx * d, fluid_depth=ny * d, tank_height=nh * d))
 
 
+# ---------------------------------------------------------------------------------------------
+# 3D scenes. The tank is centred at x = z = 0 with its floor at y = 0 (y is up); h = dx.
+
+
+def _ball(centre, radius, dx) -> np.ndarray:
+    """Points of a cubic lattice of spacing dx, symmetric about ``centre``, inside the ball."""
+    m = int(math.floor(radius / dx - 1e-9))
+    k = np.arange(-m, m + 1) * dx
+    mesh = np.meshgrid(k, k, k, indexing="ij")
+    off = np.stack([g.ravel() for g in mesh], axis=1)
+    off = off[(off**2).sum(axis=1) <= radius**2 * (1 + 1e-12)]
+    return np.asarray(centre, dtype=np.float64)[None, :] + off
+
+
+def _cells(length: float, dx: float) -> int:
+    return max(1, int(round(length / dx)))
+
+
+def _centred_cells(length: float, dx: float, inner: int) -> int:
+    """Cells across a tank of about ``length`` that holds ``inner`` centred cells on the same
+    lattice (the tank count has the parity of ``inner``)."""
+    return inner + 2 * max(0, int(round((length / dx - inner) / 2)))
+
+
+def _pool_tank(name, res, dx0, width, depth, wall_height, h_over_dx, boundary):
+    """A square tank width x width centred at x = z = 0, filled to ``depth``: returns
+    (dx, n cells across, fluid cells deep, wall cells high, lo, pool particles, walls)."""
+    dx = dx0 / res
+    n = _cells(width, dx)
+    nd = _cells(depth, dx)
+    nh = max(nd, _cells(wall_height, dx))
+    lo = (-0.5 * n * dx, 0.0, -0.5 * n * dx)
+    xf = lattice(lo, (n, nd, n), dx)
+    xb = box_walls(lo, (n, nh, n), dx, nh, wall_layers(h_over_dx, boundary))
+    return dx, n, nd, nh, lo, xf, xb
+
+
+def _drop_scene(name, res, dx0, tank_width, pool_depth, wall_height, drop_radius, drop_top,
+                h_over_dx, boundary) -> Scene:
+    _check_positive(tank_width=tank_width, pool_depth=pool_depth, wall_height=wall_height,
+                    drop_radius=drop_radius, drop_top=drop_top, dx=dx0, h_over_dx=h_over_dx)
+    dx, n, nd, nh, lo, xpool, xb = _pool_tank(name, res, dx0, tank_width, pool_depth,
+                                              wall_height, h_over_dx, boundary)
+    W = n * dx
+    if 2 * drop_radius > W - 2 * dx:
+        raise LpsphError(f"{name}: drop diameter {2 * drop_radius:g} m does not fit the tank "
+                         f"({W:g} m)")
+    yc = drop_top - drop_radius
+    if yc - drop_radius < nd * dx + dx:
+        raise LpsphError(f"{name}: the drop (bottom at {yc - drop_radius:g} m) must start above "
+                         f"the pool surface ({nd * dx:g} m)")
+    xdrop = _ball((0.0, yc, 0.0), drop_radius, dx)
+    xf = np.concatenate([xpool, xdrop])
+    top = max(drop_top, nh * dx)
+    return Scene(name, 3, dx, h_over_dx * dx, xf, xb, height=drop_top,
+                 domain_lo=np.array([lo[0], 0.0, lo[2]]),
+                 domain_hi=np.array([-lo[0], 2 * top, -lo[2]]),
+                 boundary_model=boundary,
+                 attrs=dict(tank_width=W, tank_depth_z=W, wall_height=nh * dx,
+                            pool_depth=nd * dx, drop_radius=drop_radius,
+                            drop_centre_y=yc, drop_top=drop_top,
+                            n_pool=int(xpool.shape[0]), n_drop=int(xdrop.shape[0])))
+
+
+def water_drop_3d(res: float, tank_width: float, pool_depth: float, wall_height: float,
+                  drop_radius: float, drop_top: float, dx: float, h_over_dx: float,
+                  boundary: str) -> Scene:
+    """3D water drop (paper Fig. 6): a sphere of water of radius 0.11 m, its top at 0.792 m,
+    released at rest above the centre of a pool 0.3 m deep in a tank 0.6 x 0.6 m (x, z;
+    walls 0.6 m high, no lid). dx = 0.01 m: pool 60 x 30 x 60 = 108,000 + sphere 5,569 =
+    113,569 fluid particles. H = 0.792 m gives the paper's B = 2.22e5 Pa at eta = 1 %."""
+    return _drop_scene("water_drop_3d", res, dx, tank_width, pool_depth, wall_height,
+                       drop_radius, drop_top, h_over_dx, boundary)
+
+
+def drop_splash_3d(res: float, tank_width: float, pool_depth: float, wall_height: float,
+                   drop_radius: float, drop_top: float, dx: float, h_over_dx: float,
+                   boundary: str) -> Scene:
+    """3D drop splash (water crown): a sphere of radius 0.1 m, its top at 0.85 m (it falls
+    0.25 m onto the surface, about 2.2 m/s at impact), into a deep pool 0.4 m deep in a tank
+    0.68 x 0.68 m (walls 0.8 m high, no lid). dx = 0.01 m: pool 68 x 40 x 68 = 184,960 +
+    sphere 4,163 = 189,123 fluid particles."""
+    return _drop_scene("drop_splash_3d", res, dx, tank_width, pool_depth, wall_height,
+                       drop_radius, drop_top, h_over_dx, boundary)
+
+
+def double_dam_break_3d(res: float, tank_width: float, column_width: float,
+                        column_height: float, wall_height: float, dx: float, h_over_dx: float,
+                        boundary: str) -> Scene:
+    """3D double dam break: two columns 0.3 x 0.48 x 0.3 m (x, y, z) in opposite corners
+    (-x, -z) and (+x, +z) of a tank 1 x 1 m (walls 0.96 m high, no lid). dx = 0.01 m:
+    2 x 30 x 48 x 30 = 86,400 fluid particles; H = 0.48 m."""
+    _check_positive(tank_width=tank_width, column_width=column_width,
+                    column_height=column_height, wall_height=wall_height, dx=dx,
+                    h_over_dx=h_over_dx)
+    d = dx / res
+    n = _cells(tank_width, d)
+    c = _cells(column_width, d)
+    ch = _cells(column_height, d)
+    if 2 * c > n:
+        raise LpsphError("double_dam_break_3d: two columns do not fit across the tank")
+    nh = max(ch, _cells(wall_height, d))
+    lo = (-0.5 * n * d, 0.0, -0.5 * n * d)
+    a = lattice(lo, (c, ch, c), d)
+    b = lattice((lo[0] + (n - c) * d, 0.0, lo[2] + (n - c) * d), (c, ch, c), d)
+    xf = np.concatenate([a, b])
+    xb = box_walls(lo, (n, nh, n), d, nh, wall_layers(h_over_dx, boundary))
+    W = n * d
+    return Scene("double_dam_break_3d", 3, d, h_over_dx * d, xf, xb, height=ch * d,
+                 domain_lo=np.array([lo[0], 0.0, lo[2]]),
+                 domain_hi=np.array([-lo[0], 2 * nh * d, -lo[2]]), boundary_model=boundary,
+                 attrs=dict(tank_width=W, tank_depth_z=W, wall_height=nh * d,
+                            column_width=c * d, column_height=ch * d))
+
+
+def dam_break_3d(res: float, tank_length: float, tank_height: float, tank_width: float,
+                 column_size: float, particles_across: int, h_over_dx: float, boundary: str,
+                 lid: bool) -> Scene:
+    """3D dam break: a tank 4 x 3 x 1.5 m (x in [-2, 2], y in [0, 3], z in [-0.75, 0.75])
+    with a 1 m cube of water on the floor against the wall x = -2 m, centred in z.
+    48^3 = 110,592 fluid particles at resolution 1 (dx = 1/48 m); "small" is 31^3 = 29,791
+    (dx = 1/31 m; the tank is then 47 cells = 1.516 m across z so that the cube stays on
+    the wall lattice and centred). Walls 3 m high, no lid unless ``lid``. H = 1 m."""
+    _check_positive(tank_length=tank_length, tank_height=tank_height, tank_width=tank_width,
+                    column_size=column_size, h_over_dx=h_over_dx)
+    c = max(1, int(round(particles_across * res)))
+    d = column_size / c
+    nx = max(c, _cells(tank_length, d))
+    ny = max(c, _cells(tank_height, d))
+    nz = max(c, _centred_cells(tank_width, d, c))
+    lo = (-0.5 * nx * d, 0.0, -0.5 * nz * d)
+    xf = lattice((lo[0], 0.0, -0.5 * c * d), (c, c, c), d)
+    xb = box_walls(lo, (nx, ny, nz), d, ny, wall_layers(h_over_dx, boundary), lid=lid)
+    return Scene("dam_break_3d", 3, d, h_over_dx * d, xf, xb, height=c * d,
+                 domain_lo=np.array([lo[0], 0.0, lo[2]]),
+                 domain_hi=np.array([-lo[0], (ny if lid else 2 * ny) * d, -lo[2]]),
+                 boundary_model=boundary,
+                 attrs=dict(tank_length=nx * d, tank_height=ny * d, tank_width=nz * d,
+                            column_size=c * d, wall_x=lo[0], lid=int(lid)))
+
+
+def hydrostatic_3d(res: float, width: float, depth: float, tank_height: float, dx: float,
+                   h_over_dx: float, boundary: str) -> Scene:
+    """3D resting tank: water ``depth`` deep filling a square tank ``width`` across
+    (default 0.2 x 0.2 x 0.2 m at dx = 0.01 m: 8,000 fluid particles). The pressure at
+    depth z must approach rho0 g z."""
+    _check_positive(width=width, depth=depth, tank_height=tank_height, dx=dx,
+                    h_over_dx=h_over_dx)
+    d, n, nd, nh, lo, xf, xb = _pool_tank("hydrostatic_3d", res, dx, width, depth, tank_height,
+                                          h_over_dx, boundary)
+    return Scene("hydrostatic_3d", 3, d, h_over_dx * d, xf, xb, height=nd * d,
+                 domain_lo=np.array([lo[0], 0.0, lo[2]]),
+                 domain_hi=np.array([-lo[0], 2 * nh * d, -lo[2]]), boundary_model=boundary,
+                 attrs=dict(tank_width=n * d, fluid_depth=nd * d, tank_height=nh * d))
+
+
 def _h(default=1.2):
     return Param("h_over_dx", float, default, "1", "smoothing length over particle spacing "
                  "(kernel support 2h)", positive=True)
@@ -217,6 +373,80 @@ register(SceneDef(
         "boundary": _bnd(),
     },
     "2D resting tank (hydrostatic pressure check)",
+))
+
+
+def _drop_params(width, depth, wall, radius, top):
+    return {
+        "tank_width": Param("tank_width", float, width, "m", "tank width in x and z",
+                            positive=True),
+        "pool_depth": Param("pool_depth", float, depth, "m", "pool water depth", positive=True),
+        "wall_height": Param("wall_height", float, wall, "m", "side-wall height", positive=True),
+        "drop_radius": Param("drop_radius", float, radius, "m", "drop (sphere) radius",
+                             positive=True),
+        "drop_top": Param("drop_top", float, top, "m",
+                          "height of the top of the drop (also the scene height H)",
+                          positive=True),
+        "dx": Param("dx", float, 0.01, "m", "particle spacing at resolution 1", positive=True),
+        "h_over_dx": _h(1.0),
+        "boundary": _bnd(),
+    }
+
+
+# named resolutions: linear factors giving about the named fluid count
+register(SceneDef(
+    "water_drop_3d", 3, water_drop_3d, _drop_params(0.6, 0.3, 0.6, 0.11, 0.792),
+    "3D water drop: sphere r = 0.11 m falling into a 0.3 m pool, tank 0.6 x 0.6 m (Fig. 6)",
+    named_resolutions={"33k": 2 / 3, "74k": 0.8667, "113k": 1.0},
+))
+register(SceneDef(
+    "double_dam_break_3d", 3, double_dam_break_3d,
+    {
+        "tank_width": Param("tank_width", float, 1.0, "m", "tank width in x and z",
+                            positive=True),
+        "column_width": Param("column_width", float, 0.3, "m", "column width in x and z",
+                              positive=True),
+        "column_height": Param("column_height", float, 0.48, "m", "column height",
+                               positive=True),
+        "wall_height": Param("wall_height", float, 0.96, "m", "side-wall height", positive=True),
+        "dx": Param("dx", float, 0.01, "m", "particle spacing at resolution 1", positive=True),
+        "h_over_dx": _h(1.0),
+        "boundary": _bnd(),
+    },
+    "3D double dam break: two columns 0.3 x 0.48 x 0.3 m in opposite corners of a 1 x 1 m tank",
+))
+register(SceneDef(
+    "drop_splash_3d", 3, drop_splash_3d, _drop_params(0.68, 0.4, 0.8, 0.1, 0.85),
+    "3D drop splash: sphere r = 0.1 m into a deep 0.4 m pool, tank 0.68 x 0.68 m (water crown)",
+))
+register(SceneDef(
+    "hydrostatic_3d", 3, hydrostatic_3d,
+    {
+        "width": Param("width", float, 0.2, "m", "tank width in x and z", positive=True),
+        "depth": Param("depth", float, 0.2, "m", "water depth", positive=True),
+        "tank_height": Param("tank_height", float, 0.3, "m", "side-wall height", positive=True),
+        "dx": Param("dx", float, 0.01, "m", "particle spacing at resolution 1", positive=True),
+        "h_over_dx": _h(1.0),
+        "boundary": _bnd(),
+    },
+    "3D resting tank 0.2 x 0.2 x 0.2 m (hydrostatic pressure check)",
+))
+register(SceneDef(
+    "dam_break_3d", 3, dam_break_3d,
+    {
+        "tank_length": Param("tank_length", float, 4.0, "m", "tank length in x", positive=True),
+        "tank_height": Param("tank_height", float, 3.0, "m", "side-wall height", positive=True),
+        "tank_width": Param("tank_width", float, 1.5, "m", "tank width in z", positive=True),
+        "column_size": Param("column_size", float, 1.0, "m", "edge of the water cube",
+                             positive=True),
+        "particles_across": Param("particles_across", int, 48, "1",
+                                  "particles along the cube edge at resolution 1", positive=True),
+        "h_over_dx": _h(1.0),
+        "boundary": _bnd(),
+        "lid": Param("lid", bool, False, "", "close the tank with a lid at tank_height"),
+    },
+    "3D dam break: 1 m cube against the wall x = -2 m of a 4 x 3 x 1.5 m tank",
+    named_resolutions={"small": 31 / 48},
 ))
 
 
