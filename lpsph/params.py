@@ -108,7 +108,7 @@ RUN_PARAMS: tuple[Param, ...] = (
       positive=True),
     P("cfl_cap", float, None, "1", "optional cap for the fixed-dt solvers: dt <= cfl_cap h / |v|max "
       "(reported when it limits dt)", positive=True, optional=True),
-    P("error_norm", str, "mean", "", "density-error norm that stops the iteration (compression only)",
+    P("error_norm", str, "max", "", "density-error norm that stops the iteration (compression only)",
       choices=("max", "mean")),
     P("min_iterations", int, 1, "1", "minimum pressure iterations per step (SP09 use 3)",
       positive=True),
@@ -125,7 +125,7 @@ RUN_PARAMS: tuple[Param, ...] = (
     P("clamp_negative", bool, True, "", "clamp negative pressures at 0 (LPSPH; PCISPH always)"),
     P("particle_radius", str, "ball", "", "LPSPH particle radius r_j: ball of volume m/rho*_j, or "
       "rest (volume m/rho0)", choices=("ball", "rest")),
-    P("surface_threshold", float, 0.75, "1", "free-surface flag: kernel-weighted volume sum below "
+    P("surface_threshold", float, 0.9, "1", "free-surface flag: kernel-weighted volume sum below "
       "this", positive=True),
     P("max_density_error", float, 0.5, "1", "divergence: stop when the max density error exceeds "
       "this", positive=True),

@@ -8,7 +8,8 @@ PHYSICS.md section 4:
        s_i = sum_f (m / rho0) W_if + sum_b (Psi_b / rho0) W_ib   [1]
    is about 1 inside the fluid and next to walls (the boundary particles fill the support,
    so solid walls are not free surface) and about 1/2 at a flat free surface. Particles
-   with s_i < threshold (default 0.75) are surface particles.
+   with s_i < threshold (default 0.9) are surface particles. Measured on lattices (2D h =
+   1.0-1.2 dx, 3D h = 1.0-1.2 dx): the outermost layer has s = 0.49-0.85, the next >= 0.993.
 2. Distance: a multi-source Dijkstra over the fluid neighbour graph with edge length
    |x_ij|, from every surface particle at distance dx / 2 (a surface particle sits half a
    spacing inside the surface). It stops at ``cutoff`` (l_max): farther particles get inf.
@@ -83,7 +84,7 @@ def surface_flags(state, threshold: float) -> np.ndarray:
     return s < threshold
 
 
-def surface_distance(state, threshold: float = 0.75, cutoff: float = math.inf) -> np.ndarray:
+def surface_distance(state, threshold: float = 0.9, cutoff: float = math.inf) -> np.ndarray:
     """Distance [m] of every fluid particle to the free surface (inf beyond ``cutoff``),
     with the state's current neighbour lists."""
     flags = surface_flags(state, threshold)
