@@ -38,12 +38,13 @@ def test_self_term_equals_quadrature(dim, dirichlet):
     r = (3 * V / (4 * math.pi)) ** (1 / 3) if dim == 3 else math.sqrt(V / math.pi)
     l_dom = 3 * r
     f = (rho - rho0) * rho / (rho0 * dt * dt)
-    if dim == 3:
-        phi = (lambda s: 1 / (4 * math.pi * s) - (1 / (4 * math.pi * l_dom) if dirichlet else 0))
-        q, _ = integrate.quad(lambda s: phi(s) * 4 * math.pi * s * s, 0, r)
-    else:
-        phi = (lambda s: -math.log(s / l_dom if dirichlet else s) / (2 * math.pi))
-        q, _ = integrate.quad(lambda s: phi(s) * 2 * math.pi * s, 0, r)
+    def phi(s):
+        if dim == 3:
+            return 1 / (4 * math.pi * s) - (1 / (4 * math.pi * l_dom) if dirichlet else 0)
+        return -math.log(s / l_dom if dirichlet else s) / (2 * math.pi)
+
+    shell = (lambda s: 4 * math.pi * s * s) if dim == 3 else (lambda s: 2 * math.pi * s)
+    q, _ = integrate.quad(lambda s: phi(s) * shell(s), 0, r)
     x = np.zeros((1, dim))
     # l_i just above eps so only the self term contributes (no neighbours exist anyway)
     p = _pressure(x, np.array([rho]), np.array([r]), np.array([l_dom if dirichlet else 0.0]),
