@@ -1,0 +1,176 @@
+"""results/REPORT.md: every table and figure present, the settings, the machine, versions,
+and the paper's claims, each marked reproduced / not reproduced / not measured."""
+
+from __future__ import annotations
+
+import math
+import os
+import platform
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from . import LpsphError, __version__
+from .figures import FIGURES, write_figure
+from .tables import TABLES, build, collect, to_markdown, write_table
+
+EXPERIMENTS = ("table1", "table2", "table2_3d", "fig5", "fig6")
+LMAX_ORDER = [("0", "no"), ("h", "yes"), ("2h", "yes"), ("3h", "yes"), ("inf", "yes")]
+
+
+def _versions() -> str:
+    import matplotlib
+    import numba
+    import pandas
+    import xarray
+
+    return (f"lpsph {__version__}, Python {sys.version.split()[0]}, numpy {np.__version__}, "
+            f"numba {numba.__version__}, xarray {xarray.__version__}, pandas {pandas.__version__}, "
+            f"matplotlib {matplotlib.__version__}")
+
+
+def _num(v) -> bool:
+    return isinstance(v, int | float) and math.isfinite(v)
+
+
+def claims(t1, t2) -> list[tuple[str, str, str]]:
+    """(claim, verdict, our numbers) for each claim of the paper we check."""
+    out = []
+    # 1. iterations: i-LPSPH about half of PCISPH (2D)
+    c = "i-LPSPH needs about half the iterations of PCISPH (2D dam break: 1.70 vs 3.35)"
+    if t2 is not None:
+        d = t2[(t2.case == "dam_break_2d")].set_index("method")
+        ip, pc = d.loc["i-LPSPH", "avg_iterations"], d.loc["PCISPH", "avg_iterations"]
+        if _num(ip) and _num(pc) and pc > 0:
+            ratio = ip / pc
+            ok = 0.36 <= ratio <= 0.66
+            out.append((c, "reproduced" if ok else "not reproduced",
+                        f"{ip:.2f} vs {pc:.2f} (ratio {ratio:.2f}; criterion 0.36-0.66 around "
+                        f"the paper's 0.51)"))
+        else:
+            out.append((c, "not measured", "no PCISPH/i-LPSPH runs in table2"))
+    else:
+        out.append((c, "not measured", "table2 missing"))
+    # 2. Table 1: mean density error falls as lmax grows
+    c = ("Table 1: the mean density error of LPSPH falls as lmax grows (8.96 at 0 to 4.58 at "
+         "inf, with redistancing)")
+    if t1 is not None:
+        vals, ok_all = [], True
+        for lmax, red in LMAX_ORDER:
+            row = t1[(t1.method == "LPSPH") & (t1.lmax == lmax) & (t1.redistance == red)]
+            v = float(row.mean_kgm3.iloc[0]) if len(row) else math.nan
+            st = row.status.iloc[0] if len(row) else "not run"
+            ok_all &= st == "complete"
+            vals.append((lmax, v, st))
+        if all(_num(v) for _, v, _ in vals):
+            mono = all(b <= a * 1.05 for (_, a, _), (_, b, _) in zip(vals, vals[1:], strict=False)) and \
+                vals[-1][1] < vals[0][1]
+            text = ", ".join(f"{lm}: {v:.3g}" + ("" if st == "complete" else f" ({st})")
+                             for lm, v, st in vals) + " kg/m^3"
+            verdict = "reproduced" if mono and ok_all else "not reproduced"
+            if mono and not ok_all:
+                text += "; some runs did not complete, so the trend is not a result"
+            out.append((c, verdict, text + " (criterion: each within 5 % of or below the "
+                        "previous, last below first, all runs complete)"))
+        else:
+            out.append((c, "not measured", "LPSPH rows of table1 missing"))
+    else:
+        out.append((c, "not measured", "table1 missing"))
+    # 3. WCSPH error above LPSPH
+    c = "Table 1: WCSPH has a larger mean density error than every LPSPH variant (23.28 kg/m^3)"
+    if t1 is not None and _num(t1.mean_kgm3.iloc[0]):
+        w = float(t1.mean_kgm3.iloc[0])
+        lp = [float(v) for v in t1.mean_kgm3.iloc[1:] if _num(v)]
+        ok = bool(lp) and all(w > v for v in lp)
+        out.append((c, "reproduced" if ok else "not reproduced",
+                    f"WCSPH {w:.3g}, LPSPH {min(lp):.3g}-{max(lp):.3g} kg/m^3" if lp
+                    else f"WCSPH {w:.3g}"))
+    else:
+        out.append((c, "not measured", "table1 missing"))
+    # 4/5. Table 2 speed-ups
+    for case, paper in (("dam_break_2d", "PCISPH 10.39, i-LPSPH 16.38"),
+                        ("water_drop_3d", "PCISPH 16.78, i-LPSPH 22.76")):
+        c = f"Table 2 ({case}): speed-up over WCSPH {paper}; i-LPSPH faster than PCISPH"
+        if t2 is None:
+            out.append((c, "not measured", "table2 missing"))
+            continue
+        d = t2[t2.case == case].set_index("method")
+        sp, si = d.loc["PCISPH", "speedup"], d.loc["i-LPSPH", "speedup"]
+        if _num(sp) and _num(si):
+            ok = sp > 1 and si > sp
+            out.append((c, "reproduced" if ok else "not reproduced",
+                        f"PCISPH {sp:.2f}, i-LPSPH {si:.2f} (criterion: both > 1 and i-LPSPH > "
+                        f"PCISPH; magnitudes depend on machine and run length)"))
+        else:
+            out.append((c, "not measured", f"no complete WCSPH/PCISPH/i-LPSPH runs for {case}"))
+    return out
+
+
+def _settings(results, log) -> list[str]:
+    lines = ["| experiment | variant | runs | scene | t_end [s] | resolution | statuses |",
+             "|---|---|---|---|---|---|---|"]
+    for e in EXPERIMENTS:
+        runs = collect(results, e, log)
+        if not runs:
+            continue
+        st = {}
+        for r in runs:
+            st[r.attrs["status"]] = st.get(r.attrs["status"], 0) + 1
+        lines.append(
+            f"| {e} | {'quick' if any(r.quick for r in runs) else 'full'} | {len(runs)} | "
+            f"{runs[0].params['scene']} | "
+            f"{', '.join(sorted({str(r.params['t_end']) for r in runs}))} | "
+            f"{', '.join(sorted({str(r.params['resolution']) for r in runs}))} | "
+            f"{', '.join(f'{k} {v}' for k, v in sorted(st.items()))} |")
+    return lines
+
+
+def write_report(results: Path | str = "results", log=None) -> Path:
+    results = Path(results)
+    md = ["# lpsph reproduction report",
+          "",
+          "He et al. 2012, *Local Poisson SPH for Viscous Incompressible Fluids*: our runs "
+          "beside the paper's published numbers. Generated by `lpsph report` from the NetCDF "
+          "files under `runs/`; rerun it after new sweeps.",
+          "",
+          "## Machine and versions",
+          "",
+          f"- platform: {platform.platform()}; processor: {platform.processor() or 'unknown'}; "
+          f"cpu count: {os.cpu_count()}",
+          f"- versions: {_versions()}",
+          "",
+          "## Settings",
+          "",
+          *_settings(results, log),
+          ""]
+    tabs = {}
+    for name in TABLES:
+        df, notes = build(name, results, log)
+        has = (df.status != "not run").any()
+        tabs[name] = df if has else None
+        if has:
+            write_table(name, results, log)
+            md += [f"## {name}", "", to_markdown(df, notes),
+                   f"Files: `tables/{name}.csv`, `.md`, `.tex`.", ""]
+    for name in FIGURES:
+        try:
+            write_figure(name, results, log)
+        except LpsphError as e:
+            if log:
+                log(f"{name}: {e}")
+            continue
+        md += [f"## {name}", "", f"![{name}](figures/{name}.png)", ""]
+    quick = any(r.quick for e in EXPERIMENTS for r in collect(results, e))
+    md += ["## The paper's claims", ""]
+    if quick:
+        md += ["Some runs are the quick variants (short, coarse): the verdicts below are "
+               "indicative only.", ""]
+    md += ["| claim | verdict | our numbers |", "|---|---|---|"]
+    for c, v, n in claims(tabs.get("table1"), tabs.get("table2")):
+        md.append(f"| {c} | **{v}** | {n} |")
+    md.append("")
+    out = results / "REPORT.md"
+    results.mkdir(parents=True, exist_ok=True)
+    out.write_text("\n".join(md) + "\n")
+    return out
