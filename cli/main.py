@@ -119,9 +119,13 @@ def scenes_cmd(counts):
                    "times (default: none)")
 @click.option("--overwrite/--no-overwrite", default=False,
               help="replace an existing output file (default: no)")
+@click.option("--snapshot-every", type=float, default=None, metavar="SECONDS",
+              help="[s] write particle snapshots every SECONDS of simulated time to "
+                   "<out stem>.snapshots.nc (default: none)")
 @run_param_options
 @click.pass_obj
-def run_cmd(obj, scene, out, sets, threads, progress, convergence_at, overwrite, **kwargs):
+def run_cmd(obj, scene, out, sets, threads, progress, convergence_at, overwrite, snapshot_every,
+            **kwargs):
     """Run one simulation of SCENE and write its time series to NetCDF."""
     from lpsph.params import resolve
     from lpsph.simulate import simulate
@@ -137,8 +141,11 @@ def run_cmd(obj, scene, out, sets, threads, progress, convergence_at, overwrite,
                              f"{convergence_at!r}") from None
     if out is None:
         out = f"runs/{scene}_{cfg.get('solver')}.nc"
+    if snapshot_every is not None and not (0 < snapshot_every < float("inf")):
+        raise LpsphError(f"--snapshot-every must be a positive number of seconds, got "
+                         f"{snapshot_every}")
     res = simulate(cfg, out, threads=threads, progress=progress, convergence_at=times,
-                   overwrite=overwrite, log=obj.log)
+                   overwrite=overwrite, log=obj.log, snapshot_every=snapshot_every)
     obj.log(f"wrote {out}")
     if res.status == "diverged":
         click.echo(f"Error: run diverged: {res.reason}", err=True)

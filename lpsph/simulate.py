@@ -91,7 +91,8 @@ def _divergence(state: State, info, cfg: RunConfig, scene, cap_streak: int) -> s
 
 def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | None = None,
              progress: bool | None = False, convergence_at=(), overwrite: bool = False,
-             extra_attrs: dict | None = None, log=None) -> RunResult:
+             extra_attrs: dict | None = None, log=None,
+             snapshot_every: float | None = None) -> RunResult:
     """Run one simulation to cfg t_end and write its time series to ``out`` (NetCDF)."""
     out = Path(out) if out is not None else None
     if out is not None:
@@ -103,6 +104,10 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
     solver = make_solver(cfg, fluid, scene)
     state = State(scene, fluid)
     solver.initialize(state)
+    snaps = None
+    if snapshot_every is not None:  # particle snapshots to <out stem>.snapshots.nc
+        from . import snapshots
+        snaps = snapshots.start(out, overwrite, snapshot_every, scene, state, cfg.get("solver"))
 
     t_end = cfg.get("t_end")
     dt_user = cfg.get("dt")
@@ -162,6 +167,8 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
                         & np.isfinite(state.x).all(axis=1))
                 lost_total += state.remove(keep)
             series["particles_lost"].append(lost_total)
+            if snaps is not None:
+                snaps.maybe(state)
             why = _divergence(state, info, cfg, scene, cap_streak)
             if why is not None:
                 status = "diverged"
@@ -207,9 +214,14 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
     if extra_attrs:
         attrs.update(extra_attrs)
     attrs["particles_lost"] = lost_total
+    if snaps is not None:
+        attrs["snapshot_file"] = snaps.path.name
+        attrs["snapshot_every"] = snapshot_every
     ds = build_dataset(series, attrs, scene.dim, convergence)
     if out is not None:
         write_atomic(ds, out)
+    if snaps is not None:
+        snaps.close(state, attrs)
     if log is not None:
         log(f"{status}: {state.step} steps, t = {state.t:.4g} s, {wall:.1f} s wall"
             + (f" ({reason})" if reason else ""))

@@ -1,0 +1,183 @@
+"""Particle snapshots: per-particle fields every ``snapshot_every`` seconds of simulated time.
+
+One NetCDF file ``<out stem>.snapshots.nc`` per run, dims (frame, particle, dim), coordinate
+``time(frame)`` [s]. Fields are written in the scene's original particle order (the solvers
+reorder particles every step); particles removed for leaving the domain are NaN. Per-particle
+fields are stored as float32 (zlib), boundary positions once. Frames are appended to a
+temporary file while the run goes, so memory does not grow with the number of frames; the
+file is renamed to its final name when the run ends (complete, diverged or interrupted).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+import netCDF4
+import numpy as np
+
+from . import LpsphError
+from .recorder import _attr
+
+SUFFIX = ".snapshots.nc"
+
+# name -> (dims after frame, units, long_name)
+FIELDS = {
+    "position": (("particle", "dim"), "m", "fluid particle position (y up)"),
+    "velocity": (("particle", "dim"), "m s-1", "fluid particle velocity"),
+    "density": (("particle",), "kg m-3", "fluid particle density"),
+    "pressure": (("particle",), "Pa", "fluid particle pressure"),
+    "density_error": (("particle",), "1", "signed density error (rho - rho0) / rho0 "
+                      "(positive: compressed)"),
+    "local_radius": (("particle",), "m", "LPSPH local-domain radius l_i (inf: whole fluid)"),
+}
+
+
+def snapshot_path(out: Path | str) -> Path:
+    """runs/drop.nc -> runs/drop.snapshots.nc"""
+    out = Path(out)
+    return out.with_name(out.stem + SUFFIX)
+
+
+def snapshot_stem(path: Path | str) -> str:
+    """runs/drop.snapshots.nc -> drop"""
+    name = Path(path).name
+    return name[: -len(SUFFIX)] if name.endswith(SUFFIX) else Path(name).stem
+
+
+class Recorder:
+    """Takes a snapshot at t = 0 and whenever state.t crosses the next multiple of ``every``,
+    plus the final state; ``close()`` finishes the file and renames it into place."""
+
+    def __init__(self, path: Path | str, every: float, scene, state, with_radius: bool):
+        if not (every > 0 and math.isfinite(every)):
+            raise LpsphError(f"snapshot interval must be a positive number of seconds, got {every}")
+        self.path = Path(path)
+        self.every = float(every)
+        self.dim = scene.dim
+        self.rho0 = state.fluid.rho0
+        self.with_radius = with_radius
+        self.next_k = 0
+        self.last_t = -math.inf
+        self.frames = 0
+        self.tmp = self.path.with_name(self.path.name + ".tmp")
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        n = scene.n_fluid
+        nc = netCDF4.Dataset(self.tmp, "w", format="NETCDF4")
+        self.nc = nc
+        nc.createDimension("frame", None)
+        nc.createDimension("particle", n)
+        nc.createDimension("dim", self.dim)
+        nc.createDimension("boundary", scene.n_boundary)
+        t = nc.createVariable("time", "f8", ("frame",), zlib=True, complevel=1)
+        t.units, t.long_name = "s", "simulated time of the frame"
+        t.axis = "T"
+        c = nc.createVariable("n_active", "i4", ("frame",), zlib=True, complevel=1)
+        c.units, c.long_name = "1", "fluid particles still in the domain"
+        c.coordinates = "time"
+        for name, (dims, units, long_name) in FIELDS.items():
+            if name == "local_radius" and not with_radius:
+                continue
+            chunks = (1, max(n, 1)) + ((self.dim,) if "dim" in dims else ())
+            v = nc.createVariable(name, "f4", ("frame",) + dims, zlib=True, complevel=1,
+                                  chunksizes=chunks, fill_value=np.float32(np.nan))
+            v.units, v.long_name = units, long_name
+            v.coordinates = "time"
+        b = nc.createVariable("boundary_position", "f4", ("boundary", "dim"), zlib=True,
+                              complevel=1)
+        b.units, b.long_name = "m", "boundary (wall) particle position, static"
+        if scene.n_boundary:
+            b[:] = np.asarray(scene.x_boundary, dtype=np.float32)[:, : self.dim]
+        nc.setncattr("Conventions", "CF-1.8")
+        nc.setncattr("content", "lpsph particle snapshots")
+        nc.setncattr("snapshot_every", self.every)
+        nc.setncattr("axes", "xyz"[: self.dim])
+        nc.setncattr("domain_lo", np.asarray(scene.domain_lo, dtype=np.float64))
+        nc.setncattr("domain_hi", np.asarray(scene.domain_hi, dtype=np.float64))
+
+    def maybe(self, state) -> None:
+        """Snapshot if state.t reached the next multiple of ``every`` (t = 0 included)."""
+        target = self.next_k * self.every
+        if state.t >= target * (1 - 1e-9) - 1e-12:
+            self.take(state)
+            self.next_k = int(math.floor(state.t / self.every * (1 + 1e-9) + 1e-9)) + 1
+
+    def take(self, state) -> None:
+        if state.t <= self.last_t:
+            return
+        k = self.frames
+        d = self.dim
+        nc = self.nc
+        nc["time"][k] = state.t
+        nc["n_active"][k] = state.n
+        nc["position"][k] = state.in_original_order(state.x[:, :d]).astype(np.float32)
+        nc["velocity"][k] = state.in_original_order(state.v[:, :d]).astype(np.float32)
+        nc["density"][k] = state.in_original_order(state.rho).astype(np.float32)
+        nc["pressure"][k] = state.in_original_order(state.p).astype(np.float32)
+        err = (state.rho - self.rho0) / self.rho0
+        nc["density_error"][k] = state.in_original_order(err).astype(np.float32)
+        if self.with_radius:
+            lr = state.persistent.get("lrad")
+            if lr is not None and lr.shape[0] == state.n:
+                nc["local_radius"][k] = state.in_original_order(lr).astype(np.float32)
+            else:
+                nc["local_radius"][k] = np.full(state.scene.n_fluid, np.nan, np.float32)
+        self.frames += 1
+        self.last_t = state.t
+
+    def close(self, state, attrs: dict) -> Path:
+        """Add the final state (if not already a frame) and the run's attributes, then
+        rename the file into place."""
+        self.take(state)
+        for k, v in attrs.items():
+            if k in ("Conventions",):
+                continue
+            self.nc.setncattr(k, _attr(v))
+        self.nc.close()
+        os.replace(self.tmp, self.path)
+        return self.path
+
+    def abort(self) -> None:
+        try:
+            self.nc.close()
+        except Exception:  # noqa: BLE001 - best effort clean-up
+            pass
+        self.tmp.unlink(missing_ok=True)
+
+
+def open_snapshots(path: Path | str):
+    """Open a snapshot file with xarray, or raise LpsphError with a one-line reason."""
+    import xarray as xr
+
+    path = Path(path)
+    if not path.exists():
+        raise LpsphError(f"snapshot file {path} not found")
+    if path.is_dir():
+        raise LpsphError(f"{path} is a directory, not a snapshot file")
+    try:
+        ds = xr.open_dataset(path, decode_timedelta=False)
+    except Exception as e:  # noqa: BLE001 - any reader failure is bad input
+        raise LpsphError(f"{path} is not a NetCDF snapshot file ({type(e).__name__})") from None
+    if "position" not in ds or "frame" not in ds.dims or "time" not in ds:
+        ds.close()
+        raise LpsphError(f"{path} is not an lpsph snapshot file (no position(frame, particle, "
+                         f"dim)); write one with lpsph run --snapshot-every")
+    if ds.sizes["frame"] == 0:
+        ds.close()
+        raise LpsphError(f"{path} holds no frames")
+    return ds
+
+
+def start(out, overwrite: bool, every: float, scene, state, solver_name: str) -> Recorder:
+    """The Recorder for a run writing its time series to ``out``; takes the t = 0 frame."""
+    from .recorder import check_writable
+
+    if out is None:
+        raise LpsphError("snapshots need an output path (--out)")
+    path = snapshot_path(out)
+    check_writable(path, overwrite)
+    rec = Recorder(path, every, scene, state,
+                   with_radius=solver_name in ("lpsph", "ilpsph") or "lrad" in state.persistent)
+    rec.maybe(state)
+    return rec
