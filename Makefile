@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv test test-slow lint quick demo bench clean clean-results
+.PHONY: venv test test-slow lint quick paper table1 table2 tables figures report demo bench clean clean-results
 
 $(STAMP): pyproject.toml
 	@command -v $(PY) >/dev/null 2>&1 || { echo "Error: $(PY) not found (set PY=...)"; exit 2; }
@@ -24,11 +24,44 @@ test-slow: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/python -m ruff check .
 
-# the quick reproduction (until the pipeline lands: the 2D dam break with each solver)
+# the experiment pipeline (experiments/*.toml -> results/); sweeps are resumable: finished
+# runs (complete or diverged) are skipped
+JOBS ?= 2
+RESULTS ?= results
+QUICK_SPECS := table1 table2 fig5 fig6
+PAPER_SPECS := table1 table2 fig5 fig6
+LPSPH := $(BIN)/lpsph
+
+# the quick reproduction: short, coarse variants ([quick] blocks), about 10 minutes on 2 cores
 quick: $(STAMP)
-	$(BIN)/lpsph run dam_break_2d --solver wcsph  --t-end 1.0 --out runs/dam_break_2d_wcsph.nc --overwrite
-	$(BIN)/lpsph run dam_break_2d --solver pcisph --dt 1e-3 --t-end 1.0 --out runs/dam_break_2d_pcisph.nc --overwrite || true
-	$(BIN)/lpsph run dam_break_2d --solver ilpsph --lmax 0 --dt 1e-3 --t-end 1.0 --out runs/dam_break_2d_ilpsph.nc --overwrite || true
+	for s in $(QUICK_SPECS); do $(LPSPH) sweep experiments/$$s.toml --quick --jobs $(JOBS) --results $(RESULTS) || exit 1; done
+	$(LPSPH) table table1 --results $(RESULTS)
+	$(LPSPH) table table2 --results $(RESULTS)
+	for f in fig4 fig5 fig6; do $(LPSPH) figure $$f --results $(RESULTS) || exit 1; done
+	$(LPSPH) report --results $(RESULTS)
+
+# the full specs (hours to days; rerun to resume)
+paper: $(STAMP)
+	for s in $(PAPER_SPECS); do $(LPSPH) sweep experiments/$$s.toml --jobs $(JOBS) --results $(RESULTS) || exit 1; done
+	$(MAKE) tables figures report
+
+table1: $(STAMP)
+	$(LPSPH) sweep experiments/table1.toml --jobs $(JOBS) --results $(RESULTS)
+	$(LPSPH) table table1 --results $(RESULTS)
+
+table2: $(STAMP)
+	$(LPSPH) sweep experiments/table2.toml --jobs $(JOBS) --results $(RESULTS)
+	$(LPSPH) table table2 --results $(RESULTS)
+
+tables: $(STAMP)
+	$(LPSPH) table table1 --results $(RESULTS)
+	$(LPSPH) table table2 --results $(RESULTS)
+
+figures: $(STAMP)
+	for f in fig4 fig5 fig6; do $(LPSPH) figure $$f --results $(RESULTS) || exit 1; done
+
+report: $(STAMP)
+	$(LPSPH) report --results $(RESULTS)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_core.py
