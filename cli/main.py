@@ -233,6 +233,49 @@ def report_cmd(obj, results):
     obj.log(f"wrote {write_report(results, log=obj.log)}")
 
 
+@cli.group("export")
+def export_grp():
+    """Export particle snapshots to other formats."""
+
+
+@export_grp.command("vtk")
+@click.argument("snapshots", metavar="SNAPSHOTS.nc")
+@click.argument("outdir", metavar="OUTDIR")
+@click.pass_obj
+def export_vtk_cmd(obj, snapshots, outdir):
+    """Write one VTU per frame of SNAPSHOTS.nc and a <stem>.pvd time series into OUTDIR
+    (open the .pvd in ParaView)."""
+    from lpsph.export import export_vtk
+
+    written = export_vtk(snapshots, outdir)
+    obj.log(f"wrote {len(written) - 1} VTU files and {written[-1]}")
+
+
+@cli.command("render")
+@click.argument("snapshots", nargs=-1, required=True, metavar="SNAP1.nc [SNAP2.nc ...]")
+@click.option("--time", "time_", type=float, required=True, metavar="SECONDS",
+              help="[s] simulated time to draw; the nearest frame of each run (required)")
+@click.option("--out", "-o", type=click.Path(dir_okay=False), required=True,
+              help="PNG output file (required)")
+@click.option("--vmin", type=float, default=None,
+              help="[1] density error at the low end of the colour scale "
+                   "(default: auto, symmetric: -max |error|)")
+@click.option("--vmax", type=float, default=None,
+              help="[1] density error at the high end of the colour scale "
+                   "(default: auto, symmetric: max |error|)")
+@click.option("--width-px", type=click.IntRange(min=16), default=1600,
+              help="[px] picture width (default: 1600)")
+@click.option("--height-px", type=click.IntRange(min=16), default=900,
+              help="[px] picture height (default: 900)")
+@click.pass_obj
+def render_cmd(obj, snapshots, time_, out, vmin, vmax, width_px, height_px):
+    """Draw snapshot files side by side at one time: 2D runs as particles, 3D runs as a
+    mid-plane slice and a projection, coloured by the density error."""
+    from lpsph.render import render
+
+    obj.log(f"wrote {render(snapshots, time_, out, vmin, vmax, width_px, height_px)}")
+
+
 def main(argv=None):
     """Entry point: every error is one line on stderr and a non-zero exit, never a traceback."""
     try:
