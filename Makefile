@@ -29,7 +29,7 @@ lint: $(STAMP)
 JOBS ?= 2
 RESULTS ?= results
 QUICK_SPECS := table1 table2 fig5 fig6
-PAPER_SPECS := table1 table2 fig5 fig6
+PAPER_SPECS := table1 table2 table2_3d fig5 fig6
 LPSPH := $(BIN)/lpsph
 
 # the quick reproduction: short, coarse variants ([quick] blocks), about 10 minutes on 2 cores
