@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv test test-slow lint quick paper table1 table2 tables figures report demo bench clean clean-results
+.PHONY: venv test test-slow lint quick paper table1 table2 tables figures report demo bench bench-scaling pareto pareto-quick clean clean-results
 
 $(STAMP): pyproject.toml
 	@command -v $(PY) >/dev/null 2>&1 || { echo "Error: $(PY) not found (set PY=...)"; exit 2; }
@@ -63,8 +63,28 @@ figures: $(STAMP)
 report: $(STAMP)
 	$(LPSPH) report --results $(RESULTS)
 
+# performance (issue 7): the standard benchmark set -> results/bench/standard.{csv,md,jsonl}
+BENCH_STEPS ?= 200
 bench: $(STAMP)
-	$(BIN)/python benchmarks/bench_core.py
+	$(LPSPH) bench dam_break_2d --solver wcsph --solver pcisph --solver ilpsph --solver lpsph --threads 1 --threads 2 --steps $(BENCH_STEPS) --results $(RESULTS) --tag standard_2d
+	$(LPSPH) bench dam_break_3d --solver wcsph --solver pcisph --solver ilpsph --threads 1 --threads 2 --steps 10 --results $(RESULTS) --tag standard_3d
+
+# cost and memory against particle count, dam_break_3d at about 33k..1M fluid particles
+SCALING_RES := --resolution 0.668 --resolution 0.874 --resolution 1.0066 --resolution 1.312 --resolution 1.654 --resolution 2.083
+bench-scaling: $(STAMP)
+	$(LPSPH) bench dam_break_3d --solver wcsph --solver pcisph --solver ilpsph $(SCALING_RES) --threads 2 --steps 5 --warmup 1 --results $(RESULTS) --tag scaling
+	$(LPSPH) figure scaling --results $(RESULTS)
+
+# run time against density error (dt x eta per solver), 2D dam break and reduced 3D drop
+pareto: $(STAMP)
+	$(LPSPH) sweep experiments/pareto.toml --jobs 1 --results $(RESULTS)
+	$(LPSPH) sweep experiments/pareto_3d.toml --jobs 1 --results $(RESULTS)
+	$(LPSPH) figure pareto --results $(RESULTS)
+
+pareto-quick: $(STAMP)
+	$(LPSPH) sweep experiments/pareto.toml --quick --jobs 1 --results $(RESULTS)
+	$(LPSPH) sweep experiments/pareto_3d.toml --quick --jobs 1 --results $(RESULTS)
+	$(LPSPH) figure pareto --results $(RESULTS)
 
 clean-results:
 	rm -rf runs results/runs results/tables results/figures results/bench results/REPORT.md

@@ -8,6 +8,7 @@ written with status "diverged"); 130 interrupted (NetCDF written with status
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 import click
 
@@ -215,9 +216,25 @@ def table_cmd(obj, name, results):
               help="results directory (default: results)")
 @click.pass_obj
 def figure_cmd(obj, name, results):
-    """Plot figure NAME (fig4, fig5, fig6): writes results/figures/NAME.png and .pdf."""
+    """Plot figure NAME (fig2-fig9 of the paper; pareto, scaling): writes
+    results/figures/NAME.png and .pdf (pareto and scaling also results/tables/NAME.csv, .md)."""
     from lpsph.figures import write_figure
 
+    if name in ("pareto", "scaling"):
+        from lpsph.figures import _plt
+        from lpsph.perf_figures import MAKERS, write_table_md
+
+        fig = MAKERS[name](results, log=obj.log)
+        d = Path(results) / "figures"
+        d.mkdir(parents=True, exist_ok=True)
+        fig.tight_layout()
+        for ext in ("png", "pdf"):
+            fig.savefig(d / f"{name}.{ext}", dpi=150)
+            obj.log(f"wrote {d / f'{name}.{ext}'}")
+        _plt().close(fig)
+        for p in write_table_md(name, results, log=obj.log):
+            obj.log(f"wrote {p}")
+        return
     for p in write_figure(name, results, log=obj.log):
         obj.log(f"wrote {p}")
 
@@ -274,6 +291,11 @@ def render_cmd(obj, snapshots, time_, out, vmin, vmax, width_px, height_px):
     from lpsph.render import render
 
     obj.log(f"wrote {render(snapshots, time_, out, vmin, vmax, width_px, height_px)}")
+
+
+from cli.bench import bench_cmd  # noqa: E402  (registered after the group exists)
+
+cli.add_command(bench_cmd)
 
 
 def main(argv=None):

@@ -33,7 +33,12 @@ MAX_CAPACITY = 4096
 
 @dataclass
 class Grid:
-    origin: np.ndarray  # (3,) lower corner [m]
+    """Cells are boxes of a global lattice: particle x lies in global cell floor(x / cell);
+    this grid covers global cells lo_cell .. lo_cell + dims - 1 (local index = global - lo_cell).
+    Two grids with the same ``cell`` therefore align exactly (the same floating-point formula
+    bins both), which the per-cell query between the fluid and the wall grid relies on."""
+
+    lo_cell: np.ndarray  # (3,) int64 global index of the first cell
     cell: float  # cell edge [m]
     dims: np.ndarray  # (3,) int64 number of cells per axis
     cell_start: np.ndarray  # (ncells + 1,) int64 start of each cell in the sorted order
@@ -42,6 +47,15 @@ class Grid:
     @property
     def n_cells(self) -> int:
         return int(self.dims.prod())
+
+    @property
+    def origin(self) -> np.ndarray:
+        """Lower corner of the first cell [m]."""
+        return self.lo_cell * self.cell
+
+    @property
+    def inv_cell(self) -> float:
+        return 1.0 / self.cell
 
 
 @dataclass
@@ -57,13 +71,38 @@ class Neighbors:
         return int(self.cnt.sum())
 
 
+@dataclass
+class CSRNeighbors:
+    """Compressed rows: the neighbours of query point i are ``idx[start[i]:start[i] + cnt[i]]``.
+    Used for the fluid-wall lists, where most fluid particles have no wall neighbour, so fixed
+    rows would waste memory (measured: 128 B per fluid particle at capacity 32)."""
+
+    start: np.ndarray  # (n,) int64
+    idx: np.ndarray  # (>= nnz,) int32
+    cnt: np.ndarray  # (n,) int32
+
+    def pairs(self) -> int:
+        return int(self.cnt.sum())
+
+
+# a grid cell is this much larger than the search radius, so rounding in floor(x / cell) can
+# never put two points closer than the radius two cells apart
+CELL_SLACK = 1e-9
+
+
+@njit
+def cell_of(x0, inv_cell, lo):
+    """Local cell index along one axis (unclamped)."""
+    return int(np.floor(x0 * inv_cell)) - lo
+
+
 @pjit
-def _cell_keys(x, origin, inv_cell, dims, keys):
+def _cell_keys(x, lo_cell, inv_cell, dims, keys):
     nx, ny, nz = dims[0], dims[1], dims[2]
     for i in prange(x.shape[0]):
-        cx = int(np.floor((x[i, 0] - origin[0]) * inv_cell))
-        cy = int(np.floor((x[i, 1] - origin[1]) * inv_cell))
-        cz = int(np.floor((x[i, 2] - origin[2]) * inv_cell))
+        cx = int(np.floor(x[i, 0] * inv_cell)) - lo_cell[0]
+        cy = int(np.floor(x[i, 1] * inv_cell)) - lo_cell[1]
+        cz = int(np.floor(x[i, 2] * inv_cell)) - lo_cell[2]
         cx = min(max(cx, 0), nx - 1)
         cy = min(max(cy, 0), ny - 1)
         cz = min(max(cz, 0), nz - 1)
@@ -71,59 +110,115 @@ def _cell_keys(x, origin, inv_cell, dims, keys):
 
 
 @njit
-def _counting_sort(keys, ncells):
-    """Stable counting sort: returns (order, cell_start)."""
+def _counting_sort(keys, ncells, start, order):
+    """Stable counting sort of cell keys: fills order (n,) and start (ncells + 1,)."""
     n = keys.shape[0]
-    start = np.zeros(ncells + 1, dtype=np.int64)
+    for c in range(ncells + 1):
+        start[c] = 0
     for i in range(n):
         start[keys[i] + 1] += 1
     for c in range(ncells):
         start[c + 1] += start[c]
-    fill = start[:-1].copy()
-    order = np.empty(n, dtype=np.int64)
-    for i in range(n):
+    for i in range(n):  # start[k] walks through cell k; afterwards it is cell k's end
         k = keys[i]
-        order[fill[k]] = i
-        fill[k] += 1
-    return order, start
-
-
-def build_grid(x: np.ndarray, cell_size: float, max_cells: int | None = None) -> Grid:
-    """Bin points x (n, 3) [m] into a uniform grid of edge >= cell_size [m]."""
-    n = x.shape[0]
-    if not cell_size > 0:
-        raise LpsphError(f"grid cell size must be positive, got {cell_size}")
-    if n == 0:
-        return Grid(np.zeros(3), cell_size, np.ones(3, np.int64), np.zeros(2, np.int64),
-                    np.zeros(0, np.int64))
-    if not np.isfinite(x).all():
-        raise LpsphError("non-finite particle position in neighbour search")
-    lo = x.min(axis=0)
-    hi = x.max(axis=0)
-    limit = max(4 * n, 1 << 16) if max_cells is None else max_cells
-    cell = float(cell_size)
-    while True:
-        dims = np.floor((hi - lo) / cell).astype(np.int64) + 1
-        if dims.prod() <= limit:
-            break
-        cell *= 1.5
-    keys = np.empty(n, dtype=np.int64)
-    _cell_keys(x, lo, 1.0 / cell, dims, keys)
-    order, start = _counting_sort(keys, int(dims.prod()))
-    return Grid(lo.copy(), cell, dims, start, order)
+        order[start[k]] = i
+        start[k] += 1
+    for c in range(ncells, 0, -1):  # shift the ends back into starts
+        start[c] = start[c - 1]
+    start[0] = 0
 
 
 @pjit
-def _query(xq, xt, cell_start, origin, inv_cell, dims, r2, idx, cnt):
+def _bounds(x):
+    """Per-axis min and max of x (n, 3), in parallel chunks (deterministic: min/max exact)."""
+    n = x.shape[0]
+    nch = 64
+    lo = np.empty((nch, 3))
+    hi = np.empty((nch, 3))
+    for c in prange(nch):
+        a = c * n // nch
+        b = (c + 1) * n // nch
+        for k in range(3):
+            lo[c, k] = np.inf
+            hi[c, k] = -np.inf
+        for i in range(a, b):
+            for k in range(3):
+                v = x[i, k]
+                if v < lo[c, k]:
+                    lo[c, k] = v
+                if v > hi[c, k]:
+                    hi[c, k] = v
+    out_lo = np.empty(3)
+    out_hi = np.empty(3)
+    for k in range(3):
+        out_lo[k] = lo[:, k].min()
+        out_hi[k] = hi[:, k].max()
+    return out_lo, out_hi
+
+
+class GridWork:
+    """Reusable buffers for ``build_grid`` (no allocation per step once sizes settle)."""
+
+    def __init__(self):
+        self.keys = np.empty(0, np.int64)
+        self.order = np.empty(0, np.int64)
+        self.start = np.empty(0, np.int64)
+
+    def get(self, n: int, ncells: int):
+        if self.keys.shape[0] < n:
+            self.keys = np.empty(int(n * 1.1) + 16, np.int64)
+            self.order = np.empty(int(n * 1.1) + 16, np.int64)
+        if self.start.shape[0] < ncells + 1:
+            self.start = np.empty(int(ncells * 1.2) + 16, np.int64)
+        return self.keys[:n], self.order[:n], self.start[: ncells + 1]
+
+
+def build_grid(x: np.ndarray, cell_size: float, max_cells: int | None = None,
+               work: GridWork | None = None) -> Grid:
+    """Bin points x (n, 3) [m] into a uniform grid of edge >= cell_size [m].
+
+    With ``work`` the returned grid's arrays are views of its buffers, valid until the next
+    call with the same ``work``."""
+    n = x.shape[0]
+    if not cell_size > 0:
+        raise LpsphError(f"grid cell size must be positive, got {cell_size}")
+    cell = float(cell_size) * (1.0 + CELL_SLACK)
+    if n == 0:
+        return Grid(np.zeros(3, np.int64), cell, np.ones(3, np.int64), np.zeros(2, np.int64),
+                    np.zeros(0, np.int64))
+    lo, hi = _bounds(x)
+    if not (np.isfinite(lo).all() and np.isfinite(hi).all()):
+        raise LpsphError("non-finite particle position in neighbour search")
+    limit = max(4 * n, 1 << 16) if max_cells is None else max_cells
+    while True:
+        inv = 1.0 / cell
+        lo_cell = np.floor(lo * inv).astype(np.int64)
+        dims = np.floor(hi * inv).astype(np.int64) - lo_cell + 1
+        if dims.prod() <= limit:
+            break
+        cell *= 1.5
+    ncells = int(dims.prod())
+    if work is None:
+        keys, order, start = np.empty(n, np.int64), np.empty(n, np.int64), np.empty(ncells + 1, np.int64)
+    else:
+        keys, order, start = work.get(n, ncells)
+    _cell_keys(x, lo_cell, 1.0 / cell, dims, keys)
+    _counting_sort(keys, ncells, start, order)
+    return Grid(lo_cell, cell, dims, start, order)
+
+
+@pjit
+def _query(xq, xt, cell_start, lo_cell, inv_cell, dims, r2, idx, cnt):
+    """Per query point: scan the 3 x-contiguous cell rows of each (y, z) neighbour row."""
     nx, ny, nz = dims[0], dims[1], dims[2]
     cap = idx.shape[1]
     for i in prange(xq.shape[0]):
         xi0 = xq[i, 0]
         xi1 = xq[i, 1]
         xi2 = xq[i, 2]
-        cx = int(np.floor((xi0 - origin[0]) * inv_cell))
-        cy = int(np.floor((xi1 - origin[1]) * inv_cell))
-        cz = int(np.floor((xi2 - origin[2]) * inv_cell))
+        cx = int(np.floor(xi0 * inv_cell)) - lo_cell[0]
+        cy = int(np.floor(xi1 * inv_cell)) - lo_cell[1]
+        cz = int(np.floor(xi2 * inv_cell)) - lo_cell[2]
         xlo = max(cx - 1, 0)
         xhi = min(cx + 1, nx - 1)
         c = 0
@@ -142,39 +237,265 @@ def _query(xq, xt, cell_start, origin, inv_cell, dims, r2, idx, cnt):
         cnt[i] = c
 
 
+@njit
+def _gather(cx, cy, cz, xt, t_start, tnx, tny, tnz, bx, by, bz, bj, dd):
+    """Copy the target points of the 3^d cells around target cell (cx, cy, cz) into the
+    buffers (grown when too small). Returns (count, bx, by, bz, bj, dd)."""
+    xlo = max(cx - 1, 0)
+    xhi = min(cx + 1, tnx - 1)
+    m = 0
+    if xlo > xhi:
+        return m, bx, by, bz, bj, dd
+    for z in range(max(cz - 1, 0), min(cz + 1, tnz - 1) + 1):
+        for y in range(max(cy - 1, 0), min(cy + 1, tny - 1) + 1):
+            base = (z * tny + y) * tnx
+            s = t_start[base + xlo]
+            e = t_start[base + xhi + 1]
+            if m + e - s > bx.shape[0]:
+                size = bx.shape[0]
+                while m + e - s > size:
+                    size *= 2
+                nbx = np.empty(size)
+                nby = np.empty(size)
+                nbz = np.empty(size)
+                nbj = np.empty(size, np.int32)
+                nbx[:m] = bx[:m]
+                nby[:m] = by[:m]
+                nbz[:m] = bz[:m]
+                nbj[:m] = bj[:m]
+                bx, by, bz, bj = nbx, nby, nbz, nbj
+                dd = np.empty(size)
+            for j in range(s, e):
+                bx[m] = xt[j, 0]
+                by[m] = xt[j, 1]
+                bz[m] = xt[j, 2]
+                bj[m] = j
+                m += 1
+    return m, bx, by, bz, bj, dd
+
+
+@njit
+def _distances(xi0, xi1, xi2, m, bx, by, bz, dd):
+    for a in range(m):  # all squared distances first: a loop the compiler vectorises
+        d0 = xi0 - bx[a]
+        d1 = xi1 - by[a]
+        d2 = xi2 - bz[a]
+        dd[a] = d0 * d0 + d1 * d1 + d2 * d2
+
+
+@pjit
+def _query_cells(xq, q_start, qdims, chunks, xt, t_start, tdims, off, r2, idx, cnt):
+    """Per query cell: copy the candidates of its 3^d neighbour cells once into a contiguous
+    buffer (structure of arrays), then test every query point of the cell against it: all
+    squared distances first (a SIMD loop), then the compaction (about 1.25x faster than the
+    fused test, 1 thread, 48^3 lattice, h = dx). Fixed-stride rows ``idx[i, :cnt[i]]``.
+
+    ``xq`` is sorted by the query grid (``q_start``), ``xt`` by the target grid; query cell
+    (cx, cy, cz) is target cell (cx, cy, cz) + off. ``chunks`` splits the query cells into
+    runs holding about equal numbers of query points (load balance for prange). Candidates
+    come in the same (z, y, x) order as in ``_query``, so both give identical lists.
+    """
+    qnx, qny = qdims[0], qdims[1]
+    cap = idx.shape[1]
+    for ch in prange(chunks.shape[0] - 1):
+        bx = np.empty(256)
+        by = np.empty(256)
+        bz = np.empty(256)
+        bj = np.empty(256, np.int32)
+        dd = np.empty(256)
+        for c in range(chunks[ch], chunks[ch + 1]):
+            qs = q_start[c]
+            qe = q_start[c + 1]
+            if qs == qe:
+                continue
+            m, bx, by, bz, bj, dd = _gather(c % qnx + off[0], (c // qnx) % qny + off[1],
+                                            c // (qnx * qny) + off[2], xt, t_start, tdims[0],
+                                            tdims[1], tdims[2], bx, by, bz, bj, dd)
+            for i in range(qs, qe):
+                _distances(xq[i, 0], xq[i, 1], xq[i, 2], m, bx, by, bz, dd)
+                k = 0
+                for a in range(m):
+                    if dd[a] < r2:
+                        if k < cap:
+                            idx[i, k] = bj[a]
+                        k += 1
+                cnt[i] = k
+
+
+@pjit
+def _query_cells_csr(xq, q_start, qdims, chunks, xt, t_start, tdims, off, r2, start, flat,
+                     cnt, fill):
+    """``_query_cells`` into compressed rows ``flat[start[i]:start[i] + cnt[i]]``: a count
+    pass (fill False) sets cnt, the caller sets start (prefix sum), a fill pass writes."""
+    qnx, qny = qdims[0], qdims[1]
+    for ch in prange(chunks.shape[0] - 1):
+        bx = np.empty(256)
+        by = np.empty(256)
+        bz = np.empty(256)
+        bj = np.empty(256, np.int32)
+        dd = np.empty(256)
+        for c in range(chunks[ch], chunks[ch + 1]):
+            qs = q_start[c]
+            qe = q_start[c + 1]
+            if qs == qe:
+                continue
+            m, bx, by, bz, bj, dd = _gather(c % qnx + off[0], (c // qnx) % qny + off[1],
+                                            c // (qnx * qny) + off[2], xt, t_start, tdims[0],
+                                            tdims[1], tdims[2], bx, by, bz, bj, dd)
+            for i in range(qs, qe):
+                _distances(xq[i, 0], xq[i, 1], xq[i, 2], m, bx, by, bz, dd)
+                k = 0
+                if fill:
+                    s0 = start[i]
+                    for a in range(m):
+                        if dd[a] < r2:
+                            flat[s0 + k] = bj[a]
+                            k += 1
+                else:
+                    for a in range(m):
+                        if dd[a] < r2:
+                            k += 1
+                cnt[i] = k
+
+
+@njit
+def _max(a):
+    m = 0
+    for i in range(a.shape[0]):
+        if a[i] > m:
+            m = a[i]
+    return m
+
+
+CHUNK_POINTS = 512  # query points per prange chunk of the per-cell query
+
+
+def _chunks(cell_start: np.ndarray) -> np.ndarray:
+    n = int(cell_start[-1])
+    ncell = cell_start.shape[0] - 1
+    k = max(1, -(-n // CHUNK_POINTS))
+    first = np.searchsorted(cell_start, np.arange(k) * CHUNK_POINTS, side="right") - 1
+    return np.unique(np.concatenate([np.maximum(first, 0), [ncell]])).astype(np.int64)
+
+
+def _rows(n: int, capacity: int, out: Neighbors | None) -> Neighbors:
+    if out is not None and out.idx.shape[0] == n:
+        return out
+    cap = max(capacity, out.capacity if out is not None else 0)
+    return Neighbors(np.empty((n, cap), np.int32), np.zeros(n, np.int32))
+
+
+def _regrow(nb: Neighbors, n: int) -> Neighbors | None:
+    need = int(_max(nb.cnt))
+    if need <= nb.capacity:
+        return None
+    cap = -(-int(need * 1.25) // 8) * 8  # 25 % slack, multiple of 8
+    if need > MAX_CAPACITY:
+        raise LpsphError(
+            f"neighbour count {need} exceeds the list capacity limit {MAX_CAPACITY}: "
+            "particles are collapsing onto each other (the run is unstable)")
+    return Neighbors(np.empty((n, min(cap, MAX_CAPACITY)), np.int32), nb.cnt)
+
+
 def query(xq: np.ndarray, xt_sorted: np.ndarray, grid: Grid, radius: float,
           capacity: int = 32, out: Neighbors | None = None) -> Neighbors:
-    """Target points (already sorted by ``grid``) within ``radius`` [m] of each query point.
+    """Target points (already sorted by ``grid``) within ``radius`` [m] of each query point
+    (any order, any position). Per-point scan; ``query_sorted`` is faster when the query
+    points are sorted by a grid aligned with ``grid``.
 
     ``radius`` must not exceed ``grid.cell``. ``out`` is reused when its shape fits (no
     allocation in the time loop); rows regrow on overflow.
     """
-    if radius > grid.cell * (1 + 1e-12):
+    if radius > grid.cell:
         raise LpsphError(f"search radius {radius} exceeds grid cell {grid.cell}")
     n = xq.shape[0]
-    if out is not None and out.idx.shape[0] == n:
-        nb = out
-    else:
-        cap = max(capacity, out.capacity if out is not None else 0)
-        nb = Neighbors(np.empty((n, cap), np.int32), np.zeros(n, np.int32))
+    nb = _rows(n, capacity, out)
     if n == 0 or xt_sorted.shape[0] == 0:
         nb.cnt[:] = 0
         return nb
     r2 = float(radius) ** 2
-    inv = 1.0 / grid.cell
     while True:
-        _query(xq, xt_sorted, grid.cell_start, grid.origin, inv, grid.dims, r2, nb.idx, nb.cnt)
-        need = int(nb.cnt.max())
-        if need <= nb.capacity:
+        _query(xq, xt_sorted, grid.cell_start, grid.lo_cell, grid.inv_cell, grid.dims, r2,
+               nb.idx, nb.cnt)
+        bigger = _regrow(nb, n)
+        if bigger is None:
             return nb
-        cap = nb.capacity
-        while cap < need:
-            cap *= 2
-        if cap > MAX_CAPACITY:
-            raise LpsphError(
-                f"neighbour count {need} exceeds the list capacity limit {MAX_CAPACITY}: "
-                "particles are collapsing onto each other (the run is unstable)")
-        nb = Neighbors(np.empty((n, cap), np.int32), nb.cnt)
+        nb = bigger
+
+
+def query_sorted(xq_sorted: np.ndarray, gq: Grid, xt_sorted: np.ndarray, gt: Grid,
+                 radius: float, capacity: int = 32, out: Neighbors | None = None) -> Neighbors:
+    """Like ``query`` for query points sorted by their own grid ``gq``: the per-cell
+    candidate-buffer search (about 2x faster than the per-point scan in 3D). Falls back to
+    ``query`` when the two grids' cells differ (one was enlarged for a huge domain)."""
+    if gq.cell != gt.cell:
+        return query(xq_sorted, xt_sorted, gt, radius, capacity, out)
+    if radius > gt.cell:
+        raise LpsphError(f"search radius {radius} exceeds grid cell {gt.cell}")
+    n = xq_sorted.shape[0]
+    nb = _rows(n, capacity, out)
+    if n == 0 or xt_sorted.shape[0] == 0:
+        nb.cnt[:] = 0
+        return nb
+    r2 = float(radius) ** 2
+    off = (gq.lo_cell - gt.lo_cell).astype(np.int64)
+    chunks = _chunks(gq.cell_start)
+    while True:
+        _query_cells(xq_sorted, gq.cell_start, gq.dims, chunks, xt_sorted, gt.cell_start,
+                     gt.dims, off, r2, nb.idx, nb.cnt)
+        bigger = _regrow(nb, n)
+        if bigger is None:
+            return nb
+        nb = bigger
+
+
+def query_sorted_csr(xq_sorted: np.ndarray, gq: Grid, xt_sorted: np.ndarray, gt: Grid,
+                     radius: float, out: CSRNeighbors | None = None) -> CSRNeighbors:
+    """``query_sorted`` into compressed rows (count pass, prefix sum, fill pass). The grids
+    must share the cell size. ``out`` is reused when large enough."""
+    n = xq_sorted.shape[0]
+    if gq.cell != gt.cell:  # a grid was enlarged (huge domain): per-point scan, then compress
+        rows = query(xq_sorted, xt_sorted, gt, radius, capacity=32)
+        start = np.zeros(n, np.int64)
+        nnz = _exclusive_scan(rows.cnt, start)
+        flat = np.empty(max(int(nnz), 1), np.int32)
+        _compress(rows.idx, rows.cnt, start, flat)
+        return CSRNeighbors(start, flat, rows.cnt)
+    if out is not None and out.cnt.shape[0] == n:
+        nb = out
+    else:
+        nb = CSRNeighbors(np.zeros(n, np.int64), np.empty(max(n, 16), np.int32),
+                          np.zeros(n, np.int32))
+    if n == 0 or xt_sorted.shape[0] == 0:
+        nb.cnt[:] = 0
+        nb.start[:] = 0
+        return nb
+    r2 = float(radius) ** 2
+    off = (gq.lo_cell - gt.lo_cell).astype(np.int64)
+    chunks = _chunks(gq.cell_start)
+    args = (xq_sorted, gq.cell_start, gq.dims, chunks, xt_sorted, gt.cell_start, gt.dims, off, r2)
+    _query_cells_csr(*args, nb.start, nb.idx, nb.cnt, False)
+    nnz = _exclusive_scan(nb.cnt, nb.start)
+    if nnz > nb.idx.shape[0]:
+        nb.idx = np.empty(int(nnz * 1.25) + 16, np.int32)
+    _query_cells_csr(*args, nb.start, nb.idx, nb.cnt, True)
+    return nb
+
+
+@pjit
+def _compress(idx, cnt, start, flat):
+    for i in prange(cnt.shape[0]):
+        for k in range(cnt[i]):
+            flat[start[i] + k] = idx[i, k]
+
+
+@njit
+def _exclusive_scan(cnt, start):
+    s = 0
+    for i in range(cnt.shape[0]):
+        start[i] = s
+        s += cnt[i]
+    return s
 
 
 def neighbor_lists(x: np.ndarray, radius: float):
@@ -184,4 +505,4 @@ def neighbor_lists(x: np.ndarray, radius: float):
         x = np.concatenate([x, np.zeros((x.shape[0], 1))], axis=1)
     g = build_grid(x, radius)
     xs = np.ascontiguousarray(x[g.order])
-    return xs, g.order, query(xs, xs, g, radius)
+    return xs, g.order, query_sorted(xs, g, xs, g, radius)

@@ -18,7 +18,7 @@ from .kernels import f_cubic, w_cubic
 
 
 @pjit
-def density_summation(x, nf_idx, nf_cnt, xb, nb_idx, nb_cnt, psi, m, inv_h, sig, out):
+def density_summation(x, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, inv_h, sig, out):
     """Summation density (Akinci et al. 2012, eq. 4):
 
         rho_i = sum_f m W_if + sum_b Psi_b W_ib   [kg/m^3]
@@ -34,8 +34,8 @@ def density_summation(x, nf_idx, nf_cnt, xb, nb_idx, nb_cnt, psi, m, inv_h, sig,
             d1 = xi1 - x[j, 1]
             d2 = xi2 - x[j, 2]
             s += m * w_cubic(math.sqrt(d0 * d0 + d1 * d1 + d2 * d2), inv_h, sig)
-        for k in range(nb_cnt[i]):
-            j = nb_idx[i, k]
+        for k in range(nb_start[i], nb_start[i] + nb_cnt[i]):
+            j = nb_idx[k]
             d0 = xi0 - xb[j, 0]
             d1 = xi1 - xb[j, 1]
             d2 = xi2 - xb[j, 2]
@@ -44,7 +44,7 @@ def density_summation(x, nf_idx, nf_cnt, xb, nb_idx, nb_cnt, psi, m, inv_h, sig,
 
 
 @pjit
-def density_shepard(x, rho_prev, nf_idx, nf_cnt, xb, nb_idx, nb_cnt, psi, m, rho0, inv_h,
+def density_shepard(x, rho_prev, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, rho0, inv_h,
                     sig, out):
     """Randles & Libersky (1996) normalised (Shepard) density:
 
@@ -67,8 +67,8 @@ def density_shepard(x, rho_prev, nf_idx, nf_cnt, xb, nb_idx, nb_cnt, psi, m, rho
             w = w_cubic(math.sqrt(d0 * d0 + d1 * d1 + d2 * d2), inv_h, sig)
             num += m * w
             den += m / rho_prev[j] * w
-        for k in range(nb_cnt[i]):
-            j = nb_idx[i, k]
+        for k in range(nb_start[i], nb_start[i] + nb_cnt[i]):
+            j = nb_idx[k]
             d0 = xi0 - xb[j, 0]
             d1 = xi1 - xb[j, 1]
             d2 = xi2 - xb[j, 2]
@@ -138,7 +138,7 @@ def viscosity_accel(x, v, rho, nf_idx, nf_cnt, m, h, inv_h, sig, alpha, c_s, mu,
 
 
 @pjit
-def pressure_accel(x, rho, p, nf_idx, nf_cnt, xb, nb_idx, nb_cnt, psi, m, inv_h, sig, bfac,
+def pressure_accel(x, rho, p, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, inv_h, sig, bfac,
                    out):
     """Symmetric, momentum-conserving pressure acceleration [m/s^2] (Monaghan 1992) and the
     Akinci et al. (2012) wall term with the fluid particle's own pressure:
@@ -172,8 +172,8 @@ def pressure_accel(x, rho, p, nf_idx, nf_cnt, xb, nb_idx, nb_cnt, psi, m, inv_h,
                 a1 += c * d1
                 a2 += c * d2
         if pi != 0.0:
-            for k in range(nb_cnt[i]):
-                j = nb_idx[i, k]
+            for k in range(nb_start[i], nb_start[i] + nb_cnt[i]):
+                j = nb_idx[k]
                 d0 = xi0 - xb[j, 0]
                 d1 = xi1 - xb[j, 1]
                 d2 = xi2 - xb[j, 2]

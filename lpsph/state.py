@@ -7,12 +7,23 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from numba import prange
 
 from . import LpsphError
+from ._jit import pjit
 from .kernels import sigma
-from .neighbors import Grid, Neighbors, build_grid, query
+from .neighbors import CSRNeighbors, Grid, GridWork, Neighbors, build_grid, query, query_sorted, query_sorted_csr
 from .scenes import Scene
 from .sph import boundary_psi
+
+
+@pjit
+def _permute_inplace(arr, order, scratch):
+    """arr[:] = arr[order] through ``scratch`` (same shape and dtype), in parallel."""
+    for k in prange(order.shape[0]):
+        scratch[k] = arr[order[k]]
+    for k in prange(order.shape[0]):
+        arr[k] = scratch[k]
 
 
 def pad3(x: np.ndarray) -> np.ndarray:
@@ -78,7 +89,10 @@ class State:
         self.nb: Neighbors | None = None
         # static boundary: sorted once, Akinci volumes once
         xb = pad3(scene.x_boundary)
-        self.grid_b = build_grid(xb, fluid.support) if xb.shape[0] else None
+        # the wall grid may cover a box with more cells than walls: allow as many cells as the
+        # fluid grid would, so both keep the same cell size (aligned per-cell queries)
+        nb_cells = max(4 * (xb.shape[0] + scene.n_fluid), 1 << 16)
+        self.grid_b = build_grid(xb, fluid.support, max_cells=nb_cells) if xb.shape[0] else None
         if self.grid_b is not None:
             xb = np.ascontiguousarray(xb[self.grid_b.order])
         self.xb = xb
@@ -87,30 +101,50 @@ class State:
             bb = query(xb, xb, self.grid_b, fluid.support, capacity=32)
             boundary_psi(xb, bb.idx, bb.cnt, fluid.rho0, fluid.inv_h, fluid.sig, self.psi)
         self._empty_grid = build_grid(np.zeros((0, 3)), fluid.support)
+        self._scratch = np.empty((0, 3))
+        self._grid_work = GridWork()
 
     @property
     def n(self) -> int:
         return self.x.shape[0]
 
-    def update_neighbors(self) -> None:
-        """Rebuild the fluid grid, reorder the particles by cell, rebuild both lists."""
-        f = self.fluid
-        g = build_grid(self.x, f.support * (1.0 + self.skin))
-        o = g.order
-        self.x = self.x[o]
-        self.v = self.v[o]
-        self.ids = self.ids[o]
-        self.rho = self.rho[o]
-        self.p = self.p[o]
-        for k, arr in self.persistent.items():
-            self.persistent[k] = arr[o]
-        self.grid = g
-        self.nf = query(self.x, self.x, g, f.support * (1.0 + self.skin), capacity=64 if f.dim == 3 else 32,
-                        out=self.nf)
-        if self.grid_b is not None:
-            self.nb = query(self.x, self.xb, self.grid_b, f.support, capacity=32, out=self.nb)
+    def _permute(self, arr: np.ndarray, order: np.ndarray) -> None:
+        """Reorder arr in place (one shared scratch buffer of n x 3 floats: no allocation
+        per step, and arrays keep their identity)."""
+        n = order.shape[0]
+        if self._scratch.shape[0] < n:
+            self._scratch = np.empty((n, 3))
+        flat = self._scratch.reshape(-1)
+        if arr.ndim == 2 and arr.shape[1] == 3 and arr.dtype == np.float64:
+            _permute_inplace(arr, order, self._scratch[:n])
+        elif arr.ndim == 1 and arr.dtype.itemsize == 8:
+            _permute_inplace(arr, order, flat[:n].view(arr.dtype))
         else:
-            self.nb = Neighbors(np.zeros((self.n, 1), np.int32), np.zeros(self.n, np.int32))
+            arr[:] = arr[order]
+
+    def update_neighbors(self) -> None:
+        """Rebuild the fluid grid, reorder the particles by cell, rebuild both lists.
+
+        The fluid grid and the (static) wall grid share the global cell lattice, so both
+        lists come from the per-cell candidate search (``neighbors.query_sorted``)."""
+        f = self.fluid
+        r = f.support * (1.0 + self.skin)
+        g = build_grid(self.x, r, work=self._grid_work)
+        o = g.order
+        for arr in (self.x, self.v, self.ids, self.rho, self.p, *self.persistent.values()):
+            self._permute(arr, o)
+        self.grid = g
+        if self.nf is None:  # first rows: the lattice count in the support plus 30 %
+            full = (4.0 / 3.0 * math.pi if f.dim == 3 else math.pi) * (r / f.dx) ** f.dim
+            cap0 = max(8, -(-int(1.3 * full) // 8) * 8)
+        else:
+            cap0 = self.nf.capacity
+        self.nf = query_sorted(self.x, g, self.x, g, r, capacity=cap0, out=self.nf)
+        if self.grid_b is not None:
+            self.nb = query_sorted_csr(self.x, g, self.xb, self.grid_b, f.support, out=self.nb)
+        elif self.nb is None or self.nb.cnt.shape[0] != self.n:
+            self.nb = CSRNeighbors(np.zeros(self.n, np.int64), np.zeros(1, np.int32),
+                                   np.zeros(self.n, np.int32))
 
     def remove(self, keep: np.ndarray) -> int:
         """Drop the fluid particles where keep is False (they left the domain). Returns the
@@ -141,9 +175,10 @@ class State:
             total += a.nbytes
         for nb in (self.nf, self.nb):
             if nb is not None:
-                total += nb.idx.nbytes + nb.cnt.nbytes
+                total += nb.idx.nbytes + nb.cnt.nbytes + getattr(nb, "start", nb.cnt[:0]).nbytes
         if self.grid is not None:
             total += self.grid.cell_start.nbytes + self.grid.order.nbytes
+        total += self._scratch.nbytes
         return total
 
 

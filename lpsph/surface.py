@@ -28,7 +28,7 @@ from .kernels import w_cubic
 
 
 @pjit
-def volume_sum(x, nf_idx, nf_cnt, xb, nb_idx, nb_cnt, psi, m, rho0, inv_h, sig, out):
+def volume_sum(x, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, rho0, inv_h, sig, out):
     """s_i = sum_f (m / rho0) W_if + sum_b (Psi_b / rho0) W_ib [1]."""
     for i in prange(x.shape[0]):
         s = 0.0
@@ -38,8 +38,8 @@ def volume_sum(x, nf_idx, nf_cnt, xb, nb_idx, nb_cnt, psi, m, rho0, inv_h, sig, 
             d1 = x[i, 1] - x[j, 1]
             d2 = x[i, 2] - x[j, 2]
             s += m / rho0 * w_cubic(math.sqrt(d0 * d0 + d1 * d1 + d2 * d2), inv_h, sig)
-        for k in range(nb_cnt[i]):
-            j = nb_idx[i, k]
+        for k in range(nb_start[i], nb_start[i] + nb_cnt[i]):
+            j = nb_idx[k]
             d0 = x[i, 0] - xb[j, 0]
             d1 = x[i, 1] - xb[j, 1]
             d2 = x[i, 2] - xb[j, 2]
@@ -79,7 +79,7 @@ def _dijkstra(x, nf_idx, nf_cnt, is_surface, offset, cutoff, dist):
 def surface_flags(state, threshold: float) -> np.ndarray:
     f = state.fluid
     s = np.empty(state.n)
-    volume_sum(state.x, state.nf.idx, state.nf.cnt, state.xb, state.nb.idx, state.nb.cnt,
+    volume_sum(state.x, state.nf.idx, state.nf.cnt, state.xb, state.nb.start, state.nb.idx, state.nb.cnt,
                state.psi, f.mass, f.rho0, f.inv_h, f.sig, s)
     return s < threshold
 

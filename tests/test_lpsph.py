@@ -21,8 +21,8 @@ def _pressure(x, rho, rad, lrad, dim, dirichlet, dt=1e-3, m=None, rho0=1000.0, c
     g = build_grid(x3, cell)
     xs = np.ascontiguousarray(x3[g.order])
     out = np.empty(len(x))
-    lp_pressure(xs, rho[g.order], rad[g.order], lrad[g.order], g.cell_start, g.origin,
-                1.0 / g.cell, g.dims, m, rho0, dt, dim, dirichlet, False, out)
+    lp_pressure(xs, rho[g.order], rad[g.order], lrad[g.order], g.cell_start, g.lo_cell,
+                g.inv_cell, g.dims, m, rho0, dt, dim, dirichlet, False, out)
     res = np.empty_like(out)
     res[g.order] = out
     return res

@@ -63,3 +63,34 @@ def test_huge_domain_few_particles_bounded_grid():
     xs = np.ascontiguousarray(x[g.order])
     nb = query(xs, xs, g, 0.1)
     assert sorted(nb.cnt.tolist()) == [1, 2, 2]
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_aligned_grids_per_cell_and_compressed_queries_match_point_scan(dim, rng):
+    # fluid-like query set and a wall-like target set, each sorted by its own grid; the
+    # per-cell fixed-row and compressed-row searches must equal the per-point scan exactly
+    from lpsph.neighbors import query_sorted, query_sorted_csr
+
+    r = 0.08
+    xq = np.zeros((900, 3))
+    xq[:, :dim] = rng.uniform(0.1, 0.9, (900, dim))
+    xt = np.zeros((600, 3))
+    xt[:, :dim] = rng.uniform(-0.05, 0.5, (600, dim))
+    gq, gt = build_grid(xq, r), build_grid(xt, r)
+    xq, xt = np.ascontiguousarray(xq[gq.order]), np.ascontiguousarray(xt[gt.order])
+    ref = query(xq, xt, gt, r, capacity=4)
+    rows = query_sorted(xq, gq, xt, gt, r, capacity=4)
+    csr = query_sorted_csr(xq, gq, xt, gt, r)
+    assert ref.pairs() > 0
+    np.testing.assert_array_equal(rows.cnt, ref.cnt)
+    np.testing.assert_array_equal(csr.cnt, ref.cnt)
+    for i in range(len(xq)):
+        want = ref.idx[i, : ref.cnt[i]]
+        np.testing.assert_array_equal(rows.idx[i, : rows.cnt[i]], want)
+        np.testing.assert_array_equal(csr.idx[csr.start[i]: csr.start[i] + csr.cnt[i]], want)
+    # grids with different cells (one enlarged): the compressed query falls back, same lists
+    gbig = build_grid(np.ascontiguousarray(xt), 2 * r)
+    xt2 = np.ascontiguousarray(xt[gbig.order])
+    csr2 = query_sorted_csr(xq, gq, xt2, gbig, r)
+    ref2 = query(xq, xt2, gbig, r)
+    np.testing.assert_array_equal(csr2.cnt, ref2.cnt)

@@ -25,16 +25,16 @@ def test_density_and_pressure_match_numpy(dim, rng):
     xs, _, nb = neighbor_lists(x, 2 * h)
     n = len(xs)
     m = 1000 * dx**dim
-    emp, e0, c0 = np.zeros((0, 3)), np.zeros((n, 1), np.int32), np.zeros(n, np.int32)
+    emp, s0, e0, c0 = np.zeros((0, 3)), np.zeros(n, np.int64), np.zeros(1, np.int32), np.zeros(n, np.int32)
     rho = np.empty(n)
-    sph.density_summation(xs, nb.idx, nb.cnt, emp, e0, c0, np.zeros(0), m, 1 / h,
+    sph.density_summation(xs, nb.idx, nb.cnt, emp, s0, e0, c0, np.zeros(0), m, 1 / h,
                           sigma(h, dim), rho)
     ref = np.array([(m * kernel_w(np.linalg.norm(xs[i] - xs, axis=1), h, dim)).sum()
                     for i in range(n)])
     np.testing.assert_allclose(rho, ref, rtol=1e-12)
     p = rng.uniform(0, 1e3, n)
     a = np.empty((n, 3))
-    sph.pressure_accel(xs, rho, p, nb.idx, nb.cnt, emp, e0, c0, np.zeros(0), m, 1 / h,
+    sph.pressure_accel(xs, rho, p, nb.idx, nb.cnt, emp, s0, e0, c0, np.zeros(0), m, 1 / h,
                        sigma(h, dim), 1.0, a)
     ref = np.zeros((n, 3))
     for i in range(n):
@@ -54,8 +54,8 @@ def test_interior_lattice_density_is_rho0(dim, hdx):
     xs, order, nb = neighbor_lists(x, 2 * h)
     n = len(xs)
     rho = np.empty(n)
-    sph.density_summation(xs, nb.idx, nb.cnt, np.zeros((0, 3)), np.zeros((n, 1), np.int32),
-                          np.zeros(n, np.int32), np.zeros(0), 1000 * dx**dim, 1 / h,
+    sph.density_summation(xs, nb.idx, nb.cnt, np.zeros((0, 3)), np.zeros(n, np.int64),
+                          np.zeros(1, np.int32), np.zeros(n, np.int32), np.zeros(0), 1000 * dx**dim, 1 / h,
                           sigma(h, dim), rho)
     centre = np.argmin(np.linalg.norm(xs[:, :dim] - 4 * dx, axis=1))
     assert rho[centre] == pytest.approx(1000.0, rel=5e-3)

@@ -94,10 +94,10 @@ class Solver:
         f = self.fluid
         if self.shepard:
             sph.density_shepard(x, state.rho, state.nf.idx, state.nf.cnt, state.xb,
-                                state.nb.idx, state.nb.cnt, state.psi, f.mass, f.rho0,
+                                state.nb.start, state.nb.idx, state.nb.cnt, state.psi, f.mass, f.rho0,
                                 f.inv_h, f.sig, out)
         else:
-            sph.density_summation(x, state.nf.idx, state.nf.cnt, state.xb, state.nb.idx,
+            sph.density_summation(x, state.nf.idx, state.nf.cnt, state.xb, state.nb.start, state.nb.idx,
                                   state.nb.cnt, state.psi, f.mass, f.inv_h, f.sig, out)
 
     def errors(self, rho: np.ndarray) -> tuple[float, float]:
@@ -130,7 +130,7 @@ class Solver:
         """Pressure acceleration at positions x with the neighbour lists of time t."""
         f = self.fluid
         sph.pressure_accel(x, rho, p, state.nf.idx, state.nf.cnt, state.xb,
-                           state.nb.idx, state.nb.cnt, state.psi, f.mass, f.inv_h, f.sig,
+                           state.nb.start, state.nb.idx, state.nb.cnt, state.psi, f.mass, f.inv_h, f.sig,
                            BFAC, out)
 
     def step(self, state: State, dt: float, trace: bool = False) -> StepInfo:

@@ -74,7 +74,7 @@ def _radii(rho, m, dim, use_rest, rho0, out):
 
 
 @pjit
-def lp_pressure(x, rho, rad, lrad, cell_start, origin, inv_cell, dims, m, rho0, dt, dim,
+def lp_pressure(x, rho, rad, lrad, cell_start, lo_cell, inv_cell, dims, m, rho0, dt, dim,
                 dirichlet, clamp, out):
     """Local Poisson pressure p_i [Pa] (module docstring), gathering over the fluid grid.
 
@@ -100,9 +100,9 @@ def lp_pressure(x, rho, rad, lrad, cell_start, origin, inv_cell, dims, m, rho0, 
                 p = fi * 0.25 * ri * ri * (1.0 - 2.0 * math.log(ri))
         eps_i = (2.0 / 3.0) * ri if dim == 3 else ri * 0.6065306597126334
         if li > eps_i:
-            cx = int(np.floor((x[i, 0] - origin[0]) * inv_cell))
-            cy = int(np.floor((x[i, 1] - origin[1]) * inv_cell))
-            cz = int(np.floor((x[i, 2] - origin[2]) * inv_cell))
+            cx = int(np.floor(x[i, 0] * inv_cell)) - lo_cell[0]
+            cy = int(np.floor(x[i, 1] * inv_cell)) - lo_cell[1]
+            cz = int(np.floor(x[i, 2] * inv_cell)) - lo_cell[2]
             if li * inv_cell < 1e9:
                 reach = int(math.ceil(li * inv_cell))
             else:
@@ -219,7 +219,7 @@ class LPSPH(Solver):
         g = state.grid
         if self.lmax > 0 or self.global_domain:
             self.passes.add("far_field")
-        lp_pressure(state.x, rho, self.rad, lrad, g.cell_start, g.origin, 1.0 / g.cell,
+        lp_pressure(state.x, rho, self.rad, lrad, g.cell_start, g.lo_cell, g.inv_cell,
                     g.dims, f.mass, f.rho0, self._dt, f.dim, self.dirichlet, self.clamp, out)
 
     def step(self, state, dt, trace=False):

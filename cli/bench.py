@@ -1,0 +1,89 @@
+"""`lpsph bench`: per-step cost, phases and memory (lpsph/bench.py does the measuring)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import click
+
+from lpsph import LpsphError
+
+SOLVERS = ("wcsph", "pcisph", "lpsph", "ilpsph")
+
+
+@click.command("bench")
+@click.argument("scene")
+@click.option("--solver", "solvers", multiple=True, type=click.Choice(SOLVERS),
+              help="solver to measure (repeatable; default: wcsph)")
+@click.option("--threads", "threads", multiple=True, type=click.IntRange(min=1),
+              help="[1] numba threads (repeatable; default: 1)")
+@click.option("--resolution", "resolutions", multiple=True,
+              help="[1] linear resolution factor or named resolution (repeatable; default: 1)")
+@click.option("--lmax", "lmaxes", multiple=True,
+              help="[m or 0/h/2h/3h/inf] LPSPH local-domain radius (repeatable; lpsph/ilpsph "
+                   "only; default: the run default 0)")
+@click.option("--eta", default=None, metavar="FLOAT",
+              help="[1] density-error tolerance (default: the run default 0.01)")
+@click.option("--dt", default=None, metavar="FLOAT",
+              help="[s] fixed time step (default: the solver's default; WCSPH adaptive)")
+@click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
+              help="any other run or scene parameter (repeatable; see `lpsph run --help`)")
+@click.option("--steps", type=click.IntRange(min=1), default=20, show_default=True,
+              help="[steps] timed steps per configuration")
+@click.option("--warmup", type=click.IntRange(min=0), default=2, show_default=True,
+              help="[steps] untimed steps on the measured scene before timing")
+@click.option("--format", "fmt", type=click.Choice(["table", "json"]), default="table",
+              show_default=True, help="table: markdown on stdout; json: one object per line")
+@click.option("--results", type=click.Path(file_okay=False), default="results", show_default=True,
+              help="results directory; the CSV goes to RESULTS/bench/TAG.csv")
+@click.option("--tag", default="bench", show_default=True,
+              help="name of the CSV (and markdown) file under RESULTS/bench/")
+@click.option("--timeout", type=click.FloatRange(min=1), default=3600, show_default=True,
+              help="[s] wall-time limit per configuration (recorded as failed when hit)")
+@click.pass_obj
+def bench_cmd(obj, scene, solvers, threads, resolutions, lmaxes, eta, dt, sets, steps, warmup,
+              fmt, results, tag, timeout):
+    """Measure the per-step cost of SOLVERs on SCENE: numba compile excluded (reported as
+    compile_seconds), phases, iterations, density error, peak memory. Each configuration runs
+    in a fresh process."""
+    from lpsph.bench import markdown, run_isolated, write_csv
+    from lpsph.params import resolve
+
+    from .main import parse_sets
+
+    over = parse_sets(sets)
+    if eta is not None:
+        over["eta"] = eta
+    if dt is not None:
+        over["dt"] = dt
+    solvers = solvers or ("wcsph",)
+    threads = threads or (1,)
+    resolutions = resolutions or ("1",)
+    jobs = []
+    for s in solvers:
+        for lm in (lmaxes or (None,)) if s in ("lpsph", "ilpsph") else (None,):
+            o = dict(over)
+            if lm is not None:
+                o["lmax"] = lm
+            for r in resolutions:
+                resolve(scene, {**o, "solver": s, "resolution": r}, where="bench")  # bad input: now
+                for t in threads:
+                    jobs.append((s, t, r, o))
+    rows = []
+    for s, t, r, o in jobs:
+        obj.log(f"bench {scene} {s} resolution {r} threads {t} ...", 2)
+        row = run_isolated(scene, s, t, r, steps, warmup, o, timeout=timeout)
+        rows.append(row)
+        if fmt == "json":
+            click.echo(json.dumps(row))
+        elif row.get("status") != "complete":
+            obj.log(f"{scene} {s} threads {t}: {row['status']}: {row.get('reason', '')}")
+    if fmt == "table":
+        click.echo(markdown(rows))
+    if not rows:
+        raise LpsphError("nothing to measure")
+    out = write_csv(rows, Path(results) / "bench" / f"{tag}.csv")
+    out.with_suffix(".md").write_text(markdown(rows) + "\n")
+    out.with_suffix(".jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    obj.log(f"wrote {out} (and .md, .jsonl)")

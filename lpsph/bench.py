@@ -1,0 +1,293 @@
+"""`lpsph bench`: per-step cost, phases and memory of one solver on one scene.
+
+Every measured configuration (scene, solver, threads, resolution) runs in its own Python
+process, so its peak memory and its numba start-up are its own:
+
+1. a warm-up run of the same solver and options on a tiny scene of the same dimension
+   (``hydrostatic_2d`` / ``hydrostatic_3d`` at low resolution) loads or compiles every
+   kernel: its first step's wall time is ``compile_seconds`` (seconds; a cold numba cache
+   compiles, a warm one loads the cached machine code);
+2. the resident set size after that is the baseline for ``bytes_per_particle``;
+3. the scene is built and ``warmup`` steps run untimed, then ``steps`` steps are timed with
+   the solvers' phase timer (phases: neighbors, density, nonpressure, pressure, redistance,
+   integrate, monitor) plus ``output`` (appending the time-series row and, at the end,
+   writing the run's NetCDF to a temporary file) and ``other`` (time-step choice, loop).
+
+Reported per configuration (JSON keys; units in the names or below):
+
+* ``us_per_particle_step``: wall time per step / (fluid + boundary particles) [us]
+  (the peers' convention); ``us_per_fluid_particle_step``: per fluid particle [us];
+* ``us_per_particle_iteration``: the ``pressure`` phase per pressure iteration per fluid
+  particle [us] (explicit solvers count their single pressure pass as one iteration);
+* ``iterations_mean``: pressure iterations per step (0 for WCSPH and LPSPH's explicit form);
+* ``phase_seconds``: seconds per phase over the timed steps (they sum to ``wall_seconds``);
+* ``peak_rss_mb``: the process's peak resident set [MiB]; ``bytes_per_particle``: (peak RSS
+  - baseline) / (fluid + boundary particles) [B]; ``state_bytes_per_particle``: the arrays
+  the state and solver hold / (fluid + boundary) [B];
+* ``passes``: the optional passes that ran (viscosity, redistance, far_field, ...).
+
+Numbers are wall times on a shared machine: compare ratios measured in one run.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import platform
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import LpsphError
+
+PHASES = ("neighbors", "density", "nonpressure", "pressure", "redistance", "integrate",
+          "monitor", "output", "other")
+FIELDS = ("scene", "solver", "lmax", "resolution", "threads", "n_fluid", "n_boundary", "steps",
+          "dt", "us_per_particle_step", "us_per_fluid_particle_step", "us_per_particle_iteration",
+          "ms_per_step", "iterations_mean", "density_error_mean", "density_error_max",
+          "compile_seconds", "setup_seconds", "wall_seconds", "peak_rss_mb", "bytes_per_particle",
+          "state_bytes_per_particle", "passes", "status", "reason")
+
+
+def _rss_bytes() -> int:
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+
+def _peak_rss_bytes() -> int:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024  # Linux: KiB
+
+
+def _array_bytes(obj) -> int:
+    total = 0
+    for v in vars(obj).values():
+        if isinstance(v, np.ndarray):
+            total += v.nbytes
+    return total
+
+
+def _setup(scene_name: str, over: dict):
+    from .params import resolve
+    from .scenes import SCENES
+    from .solvers import make_solver
+    from .state import State, make_fluid
+
+    cfg = resolve(scene_name, over, where="bench")
+    scene = SCENES[scene_name].make(cfg.get("resolution"), **cfg.scene_params)
+    fluid = make_fluid(scene, cfg.get("rho0"), cfg.get("gravity"))
+    solver = make_solver(cfg, fluid, scene)
+    state = State(scene, fluid)
+    solver.initialize(state)
+    return cfg, scene, solver, state
+
+
+def _step(solver, state, dt_user):
+    dt, _ = solver.choose_dt(state, dt_user)
+    info = solver.step(state, dt)
+    state.t += dt
+    state.step += 1
+    return dt, info
+
+
+def measure(scene: str, solver: str, threads: int = 1, resolution: str = "1", steps: int = 20,
+            warmup: int = 2, overrides: dict | None = None) -> dict:
+    """Measure one configuration in this process (see the module docstring)."""
+    from ._jit import set_threads
+    from .recorder import build_dataset, write_atomic
+    from .scenes import SCENES
+
+    over = {**(overrides or {}), "solver": solver, "resolution": str(resolution)}
+    if scene not in SCENES:
+        raise LpsphError(f"unknown scene {scene!r}")
+    nthreads = set_threads(threads)
+    # 1. warm-up on a tiny scene of the same dimension: compile / load every kernel
+    from .params import resolve
+
+    probe_cfg = resolve(scene, over, where="bench")
+    dim = SCENES[scene].dim
+    tiny = "hydrostatic_3d" if dim == 3 else "hydrostatic_2d"
+    tiny_over = {k: v for k, v in over.items()
+                 if k not in ("resolution",) and k not in SCENES[scene].params}
+    tiny_over["resolution"] = "0.3" if dim == 3 else "0.25"
+    t0 = time.perf_counter()
+    try:
+        _, _, s0, st0 = _setup(tiny, tiny_over)
+        _step(s0, st0, probe_cfg.get("dt"))
+    except LpsphError:
+        pass  # a tiny warm-up that diverges still compiled its kernels
+    with tempfile.TemporaryDirectory() as tmp:  # load xarray / netCDF4 outside the timing
+        write_atomic(build_dataset({"time": [0.0]}, {}, dim, []), Path(tmp) / "warm.nc")
+    compile_seconds = time.perf_counter() - t0
+    base_rss = _rss_bytes()
+    # 2. the measured scene
+    t0 = time.perf_counter()
+    cfg, sc, s, st = _setup(scene, over)
+    setup_seconds = time.perf_counter() - t0
+    dt_user = cfg.get("dt")
+    n_total = sc.n_fluid + sc.n_boundary
+    row = {"scene": scene, "solver": solver, "lmax": cfg.get("lmax"), "resolution": str(resolution),
+           "threads": nthreads, "n_fluid": sc.n_fluid, "n_boundary": sc.n_boundary, "steps": 0,
+           "status": "complete", "reason": "", "compile_seconds": compile_seconds,
+           "setup_seconds": setup_seconds}
+    series = {k: [] for k in ("time", "dt", "iterations", "density_error_mean",
+                              "density_error_max", "kinetic_energy", "wall_time",
+                              "hit_max_iterations", "dt_limited", "particles_lost")}
+    try:
+        for _ in range(warmup):
+            _step(s, st, dt_user)
+        s.timer.seconds.clear()
+        s.passes.clear()
+        out_s = 0.0
+        its = []
+        errs = []
+        dts = []
+        t_start = time.perf_counter()
+        for _ in range(steps):
+            tw = time.perf_counter()
+            dt, info = _step(s, st, dt_user)
+            t1 = time.perf_counter()
+            series["time"].append(st.t)
+            series["dt"].append(dt)
+            series["iterations"].append(info.iterations)
+            series["density_error_mean"].append(info.density_error_mean)
+            series["density_error_max"].append(info.density_error_max)
+            series["kinetic_energy"].append(0.0)
+            series["wall_time"].append(t1 - tw)
+            series["hit_max_iterations"].append(int(info.hit_cap))
+            series["dt_limited"].append(0)
+            series["particles_lost"].append(0)
+            its.append(info.iterations)
+            errs.append((info.density_error_mean, info.density_error_max))
+            dts.append(dt)
+            out_s += time.perf_counter() - t1
+            if not np.isfinite(info.density_error_max):
+                raise LpsphError("non-finite density")
+        t1 = time.perf_counter()
+        with tempfile.TemporaryDirectory() as tmp:
+            ds = build_dataset(series, {"scene": scene, "solver": solver}, sc.dim, [])
+            write_atomic(ds, Path(tmp) / "bench.nc")
+        out_s += time.perf_counter() - t1
+        wall = time.perf_counter() - t_start
+    except LpsphError as e:
+        row.update(status="diverged", reason=str(e))
+        return row
+    ph = {k: float(v) for k, v in s.timer.seconds.items()}
+    ph["output"] = out_s
+    ph["other"] = max(wall - sum(ph.values()), 0.0)
+    for k in PHASES:
+        ph.setdefault(k, 0.0)
+    it_mean = float(np.mean(its))
+    per_step = wall / steps
+    n_it = steps * max(it_mean, 1.0)
+    row.update({
+        "steps": steps, "dt": float(np.mean(dts)),
+        "us_per_particle_step": per_step / n_total * 1e6,
+        "us_per_fluid_particle_step": per_step / sc.n_fluid * 1e6,
+        "us_per_particle_iteration": ph["pressure"] / n_it / sc.n_fluid * 1e6,
+        "ms_per_step": per_step * 1e3, "iterations_mean": it_mean,
+        "density_error_mean": float(np.mean([e[0] for e in errs])),
+        "density_error_max": float(np.mean([e[1] for e in errs])),
+        "wall_seconds": wall, "phase_seconds": ph,
+        "peak_rss_mb": _peak_rss_bytes() / 2**20,
+        "bytes_per_particle": max(_peak_rss_bytes() - base_rss, 0) / n_total,
+        "state_bytes_per_particle": (st.nbytes() + _array_bytes(s)) / n_total,
+        "passes": ",".join(sorted(s.passes)) or "none",
+    })
+    return row
+
+
+def run_isolated(scene: str, solver: str, threads: int, resolution: str, steps: int,
+                 warmup: int, overrides: dict, timeout: float | None = None) -> dict:
+    """``measure`` in a fresh Python process (its own peak memory and numba start-up)."""
+    job = json.dumps({"scene": scene, "solver": solver, "threads": threads,
+                      "resolution": resolution, "steps": steps, "warmup": warmup,
+                      "overrides": overrides})
+    env = {**os.environ, "NUMBA_NUM_THREADS": str(max(threads, 1))}
+    base = {"scene": scene, "solver": solver, "threads": threads, "resolution": resolution,
+            "steps": 0, "status": "failed"}
+    try:
+        p = subprocess.run([sys.executable, "-m", "lpsph.bench", job], capture_output=True,
+                           text=True, timeout=timeout, env=env)
+    except subprocess.TimeoutExpired:
+        return {**base, "reason": f"timed out after {timeout:g} s"}
+    lines = [ln for ln in p.stdout.splitlines() if ln.startswith("{")]
+    if p.returncode != 0 or not lines:
+        err = (p.stderr.strip().splitlines() or ["no output"])[-1]
+        return {**base, "reason": err[:300]}
+    return json.loads(lines[-1])
+
+
+def environment() -> dict:
+    import numba
+
+    return {"host": platform.node(), "cpu_count": os.cpu_count(), "python": platform.python_version(),
+            "numba": numba.__version__, "numpy": np.__version__,
+            "date": time.strftime("%Y-%m-%dT%H:%M:%S")}
+
+
+def flat_row(r: dict) -> dict:
+    out = {k: r.get(k, "") for k in FIELDS}
+    for k in PHASES:
+        out[f"phase_{k}_s"] = r.get("phase_seconds", {}).get(k, "")
+    return out
+
+
+def write_csv(rows: list[dict], path: Path) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    env = environment()
+    recs = [{**flat_row(r), **env} for r in rows]
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(recs[0]))
+        w.writeheader()
+        w.writerows(recs)
+    tmp.replace(path)
+    return path
+
+
+def markdown(rows: list[dict]) -> str:
+    head = ("| scene | solver | threads | fluid | wall | ms/step | us/p-step | us/fluid-p-step | "
+            "it/step | us/p-it | err mean | err max | nbr | dens | press | B/p | compile s | status |")
+    lines = [head, "|" + "---|" * 18]
+    for r in rows:
+        if r.get("status") != "complete":
+            lines.append(f"| {r['scene']} | {r['solver']} | {r['threads']} | {r.get('n_fluid', '')} | "
+                         f"{r.get('n_boundary', '')} |" + " |" * 12 + f" {r['status']}: {r.get('reason', '')} |")
+            continue
+        ph = r["phase_seconds"]
+        n = r["n_fluid"] + r["n_boundary"]
+        per = {k: ph.get(k, 0.0) / r["steps"] / n * 1e6 for k in ("neighbors", "density", "pressure")}
+        name = r["solver"] + (f" {r['lmax']}" if r["solver"] in ("lpsph", "ilpsph") else "")
+        lines.append(
+            f"| {r['scene']} | {name} "
+            f"| {r['threads']} | {r['n_fluid']} | {r['n_boundary']} | {r['ms_per_step']:.2f} | "
+            f"{r['us_per_particle_step']:.3f} | {r['us_per_fluid_particle_step']:.3f} | "
+            f"{r['iterations_mean']:.2f} | {r['us_per_particle_iteration']:.3f} | "
+            f"{100 * r['density_error_mean']:.3f} % | {100 * r['density_error_max']:.2f} % | "
+            f"{per['neighbors']:.3f} | {per['density']:.3f} | {per['pressure']:.3f} | "
+            f"{r['bytes_per_particle']:.0f} | {r['compile_seconds']:.1f} | {r['status']} |")
+    return "\n".join(lines)
+
+
+def _worker(job: str) -> int:
+    a = json.loads(job)
+    try:
+        r = measure(a["scene"], a["solver"], a["threads"], a["resolution"], a["steps"], a["warmup"],
+                    a["overrides"])
+    except LpsphError as e:
+        print(json.dumps({"scene": a["scene"], "solver": a["solver"], "threads": a["threads"],
+                          "resolution": a["resolution"], "steps": 0, "status": "failed",
+                          "reason": str(e)}))
+        return 0
+    print(json.dumps(r))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(_worker(sys.argv[1]))

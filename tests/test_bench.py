@@ -1,0 +1,67 @@
+"""`lpsph bench`: every field present and sane on a tiny scene; JSON valid; bad input."""
+
+import json
+import math
+import subprocess
+import sys
+
+import pandas as pd
+
+from lpsph.bench import PHASES
+from lpsph.perf_figures import pareto_front
+
+NUMERIC = ("n_fluid", "n_boundary", "threads", "steps", "us_per_particle_step",
+           "us_per_fluid_particle_step", "us_per_particle_iteration", "ms_per_step",
+           "peak_rss_mb", "bytes_per_particle", "state_bytes_per_particle", "compile_seconds",
+           "wall_seconds", "dt")
+
+
+def _lpsph(*args, cwd=None):
+    return subprocess.run([sys.executable, "-c", "from cli.main import main; main()", *args],
+                          capture_output=True, text=True, cwd=cwd)
+
+
+def test_bench_json_fields_and_csv(tmp_path):
+    p = _lpsph("bench", "hydrostatic_2d", "--solver", "wcsph", "--solver", "pcisph",
+               "--resolution", "0.25", "--steps", "4", "--warmup", "1", "--format", "json",
+               "--results", str(tmp_path), "--tag", "t")
+    assert p.returncode == 0, p.stderr
+    rows = [json.loads(ln) for ln in p.stdout.splitlines() if ln.strip()]
+    assert [r["solver"] for r in rows] == ["wcsph", "pcisph"]
+    for r in rows:
+        assert r["status"] == "complete", r
+        for k in NUMERIC:
+            assert isinstance(r[k], (int, float)) and math.isfinite(r[k]) and r[k] > 0, (k, r[k])
+        assert r["scene"] == "hydrostatic_2d" and r["steps"] == 4
+        assert set(PHASES) <= set(r["phase_seconds"])
+        ph = r["phase_seconds"]
+        assert all(v >= 0 for v in ph.values())
+        assert abs(sum(ph.values()) - r["wall_seconds"]) <= 0.02 * r["wall_seconds"] + 1e-3
+        assert ph["neighbors"] > 0 and ph["pressure"] > 0 and ph["output"] > 0
+        # the per-particle numbers are the per-step time over the particle counts
+        n = r["n_fluid"] + r["n_boundary"]
+        assert math.isclose(r["us_per_particle_step"], r["ms_per_step"] * 1e3 / n, rel_tol=1e-9)
+        assert r["us_per_fluid_particle_step"] > r["us_per_particle_step"]
+        assert 0 <= r["density_error_mean"] <= r["density_error_max"] < 0.5
+    assert rows[0]["iterations_mean"] == 0 and rows[1]["iterations_mean"] >= 1
+    assert "viscosity" not in rows[0]["passes"]  # alpha = mu = 0: no viscosity pass
+    df = pd.read_csv(tmp_path / "bench" / "t.csv")
+    assert len(df) == 2 and {"us_per_particle_step", "phase_neighbors_s", "numba"} <= set(df.columns)
+    assert (tmp_path / "bench" / "t.md").read_text().count("| hydrostatic_2d |") == 2
+
+
+def test_bench_bad_input_one_line(tmp_path):
+    p = _lpsph("bench", "no_such_scene", "--results", str(tmp_path))
+    assert p.returncode == 2
+    assert p.stderr.count("\n") == 1 and "unknown scene" in p.stderr
+    p = _lpsph("bench", "hydrostatic_2d", "--solver", "lpsph", "--lmax", "4q", "--results",
+               str(tmp_path))
+    assert p.returncode == 2 and p.stderr.startswith("Error:") and "Traceback" not in p.stderr
+
+
+def test_pareto_front_non_dominated():
+    cost = [5.0, 3.0, 4.0, 1.0, 2.0]
+    err = [0.01, 0.02, 0.015, 0.05, 0.05]
+    f = pareto_front(cost, err)
+    # (0.01, 5) (0.015, 4) (0.02, 3) (0.05, 1) are non-dominated; (0.05, 2) is dominated
+    assert sorted(f.tolist()) == [0, 1, 2, 3]
