@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv test test-slow lint quick paper table1 table2 tables figures report demo bench clean clean-results
+.PHONY: venv test test-slow lint validate quick paper table1 table2 tables figures report demo bench clean clean-results
 
 $(STAMP): pyproject.toml
 	@command -v $(PY) >/dev/null 2>&1 || { echo "Error: $(PY) not found (set PY=...)"; exit 2; }
@@ -63,11 +63,17 @@ figures: $(STAMP)
 report: $(STAMP)
 	$(LPSPH) report --results $(RESULTS)
 
+# physical validation: hydrostatics, dam-break surge front vs Koshizuka & Oka 1996, resolution
+# study (results/validation/); VALIDATE_FLAGS=--quick for the seconds-long smoke variant
+VALIDATE_FLAGS ?=
+validate: $(STAMP)
+	$(LPSPH) validate --results $(RESULTS) --study resolution $(VALIDATE_FLAGS)
+
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_core.py
 
 clean-results:
-	rm -rf runs results/runs results/tables results/figures results/bench results/REPORT.md
+	rm -rf runs results/runs results/tables results/figures results/bench results/validation results/REPORT.md
 
 clean: clean-results
 	rm -rf $(VENV) .pytest_cache .ruff_cache

@@ -34,6 +34,9 @@ def run_param_options(func, skip=()):
         if p.kind is bool:
             flag = p.name.replace("_", "-")
             opt = click.option(f"--{flag}/--no-{flag}", p.name, default=None, help=p.describe())
+        elif p.multi:
+            opt = click.option(_opt_name(p), p.name, type=str, multiple=True, metavar="TEXT",
+                               help=p.describe() + " (repeatable)")
         elif p.choices:
             opt = click.option(_opt_name(p), p.name, type=click.Choice(p.choices), default=None,
                                help=p.describe())
@@ -59,6 +62,8 @@ def collect_overrides(kwargs: dict, sets) -> dict:
     ov = parse_sets(sets)
     for p in RUN_PARAMS:
         v = kwargs.pop(p.name, None)
+        if isinstance(v, tuple):  # a repeatable option: values joined with ";"
+            v = ";".join(v) if v else None
         if v is not None:
             ov[p.name] = v
     return ov
@@ -231,6 +236,11 @@ def report_cmd(obj, results):
     from lpsph.report import write_report
 
     obj.log(f"wrote {write_report(results, log=obj.log)}")
+
+
+from cli.validate import validate_cmd  # noqa: E402  (lpsph validate)
+
+cli.add_command(validate_cmd)
 
 
 @cli.group("export")

@@ -26,9 +26,13 @@ class Param:
     positive: bool = False  # must be > 0
     nonneg: bool = False  # must be >= 0
     optional: bool = False  # None allowed (meaning "automatic")
+    multi: bool = False  # a repeatable CLI option; the values are joined with ";"
+    normalize: object = None  # optional callable (value, name) -> canonical value or LpsphError
 
     def describe(self) -> str:
         d = "auto" if self.default is None else self.default
+        if d == "":
+            d = "none"
         if isinstance(d, bool):
             d = "yes" if d else "no"
         unit = f"[{self.unit}] " if self.unit else ""
@@ -38,6 +42,8 @@ class Param:
         """Convert a string (or TOML value) to this parameter's type, or raise LpsphError."""
         loc = f"{where}: " if where else ""
         if value is None or (isinstance(value, str) and value.lower() in ("auto", "none")):
+            if self.default == "":  # an empty list (e.g. no probes)
+                return ""
             if self.optional:
                 return None
             raise LpsphError(f"{loc}{self.name} needs a value")
@@ -76,7 +82,40 @@ class Param:
             raise LpsphError(f"{loc}{self.name} must be positive, got {value!r}")
         if self.nonneg and not out >= 0:
             raise LpsphError(f"{loc}{self.name} must be non-negative, got {value!r}")
+        if self.normalize is not None:
+            try:
+                out = self.normalize(out, self.name)
+            except LpsphError as e:
+                raise LpsphError(f"{loc}{e}") from None
         return out
+
+
+def parse_points(text: str, ncoord: int | None, name: str) -> list[tuple[float, ...]]:
+    """'X,Y; X,Y' -> [(X, Y), ...]: points separated by ';', coordinates by ','; each point
+    has exactly ``ncoord`` finite coordinates [m] (None: 1 to 3). Empty text: no points."""
+    out = []
+    for item in str(text).split(";"):
+        item = item.strip()
+        if not item:
+            continue
+        try:
+            vals = tuple(float(v) for v in item.split(","))
+        except ValueError:
+            raise LpsphError(f"{name}: expected numbers separated by ',', got {item!r}") from None
+        ok = len(vals) == ncoord if ncoord is not None else 1 <= len(vals) <= 3
+        if not ok or not all(math.isfinite(v) for v in vals):
+            need = f"{ncoord}" if ncoord is not None else "1 to 3"
+            raise LpsphError(f"{name}: each point needs {need} finite coordinates in metres"
+                             f"{' for this scene' if ncoord is not None else ''}, got {item!r}")
+        out.append(vals)
+    return out
+
+
+def normalize_points(text: str, name: str) -> str:
+    """Check a point list's syntax and return the canonical 'x,y;x,y' text (the number of
+    coordinates is checked against the scene in ``resolve``)."""
+    pts = parse_points(text, None, name)
+    return ";".join(",".join(f"{v:.9g}" for v in p) for p in pts)
 
 
 P = Param
@@ -135,6 +174,12 @@ RUN_PARAMS: tuple[Param, ...] = (
       "domain are removed (counted in particles_lost)", nonneg=True),
     P("max_lost_fraction", float, 0.01, "1", "divergence: stop when more than this fraction of "
       "the fluid particles has left the domain", nonneg=True),
+    P("probe_pressure", str, "", "m", "pressure probes: points X,Y (3D: X,Y,Z), several separated "
+      "by ';' or the option repeated; records probe_pressure_<k> [Pa], the Shepard-normalised "
+      "SPH pressure at the point", multi=True, normalize=normalize_points),
+    P("probe_height", str, "", "m", "free-surface height probes: horizontal positions X (3D: X,Z), "
+      "several separated by ';' or the option repeated; records probe_height_<k> [m]",
+      multi=True, normalize=normalize_points),
 )
 RUN_PARAM_INDEX = {p.name: p for p in RUN_PARAMS}
 
@@ -207,6 +252,8 @@ def resolve(scene: str, overrides: dict, where: str = "") -> RunConfig:
                 f"allowed: {', '.join(allowed)}")
     params["lmax"] = check_lmax_text(params["lmax"])
     sdef.check_resolution(params["resolution"])
+    parse_points(params["probe_pressure"], sdef.dim, "probe_pressure")
+    parse_points(params["probe_height"], sdef.dim - 1, "probe_height")
     if params["min_iterations"] > params["max_iterations"]:
         raise LpsphError("min_iterations must not exceed max_iterations")
     return RunConfig(scene, params, sparams)

@@ -126,6 +126,20 @@ def _settings(results, log) -> list[str]:
     return lines
 
 
+def _validation(results: Path) -> list[str]:
+    """The `lpsph validate` tables and figures, when present."""
+    vdir = results / "validation"
+    out = []
+    for name, title in (("hydrostatic", "Validation: hydrostatic pressure"),
+                        ("surge_front", "Validation: dam-break surge front (Koshizuka & Oka 1996)"),
+                        ("resolution_study", "Validation: resolution study")):
+        if (vdir / f"{name}.md").is_file():
+            out += [f"## {title}", "", (vdir / f"{name}.md").read_text().strip(), ""]
+            if (vdir / f"{name}.png").is_file():
+                out += [f"![{name}](validation/{name}.png)", ""]
+    return out
+
+
 def write_report(results: Path | str = "results", log=None) -> Path:
     results = Path(results)
     md = ["# lpsph reproduction report",
@@ -161,6 +175,7 @@ def write_report(results: Path | str = "results", log=None) -> Path:
                 log(f"{name}: {e}")
             continue
         md += [f"## {name}", "", f"![{name}](figures/{name}.png)", ""]
+    md += _validation(results)
     quick = any(r.quick for e in EXPERIMENTS for r in collect(results, e))
     md += ["## The paper's claims", ""]
     if quick:

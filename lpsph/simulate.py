@@ -21,6 +21,7 @@ import numpy as np
 from . import LpsphError, __version__, sph
 from ._jit import set_threads
 from .params import RunConfig
+from .probes import ObserverSeries, make_observers
 from .recorder import build_dataset, check_writable, write_atomic
 from .scenes import SCENES
 from .solvers import make_solver
@@ -120,6 +121,7 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
     cap_streak = 0
     lost_total = 0
     series["particles_lost"] = []
+    probes = ObserverSeries(make_observers(cfg, scene, fluid))  # probes.py: pressure, height, front
     bar = Progress(t_end, progress)
     t_wall0 = time.perf_counter()
 
@@ -167,6 +169,7 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
                         & np.isfinite(state.x).all(axis=1))
                 lost_total += state.remove(keep)
             series["particles_lost"].append(lost_total)
+            probes.sample(state)
             if snaps is not None:
                 snaps.maybe(state)
             why = _divergence(state, info, cfg, scene, cap_streak)
@@ -214,6 +217,8 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
     if extra_attrs:
         attrs.update(extra_attrs)
     attrs["particles_lost"] = lost_total
+    attrs.update(probes.attrs())
+    series["_extra"] = probes.series(len(series["time"]))
     if snaps is not None:
         attrs["snapshot_file"] = snaps.path.name
         attrs["snapshot_every"] = snapshot_every

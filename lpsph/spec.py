@@ -91,9 +91,15 @@ class Spec:
     quick: bool
 
 
+_ID_IF_SET = ("probe_pressure", "probe_height")
+
+
 def run_id(cfg: RunConfig, convergence_at=(), quick: bool = False) -> str:
     """12 hex digits of sha256 over the canonical JSON of the resolved run."""
     d = cfg.to_dict()
+    # parameters added after the first run ids were issued enter only when set, so the ids
+    # (and the cached results) of runs that do not use them stay the same
+    d["params"] = {k: v for k, v in d["params"].items() if not (k in _ID_IF_SET and v == "")}
     if convergence_at:
         d["convergence_at"] = [float(t) for t in convergence_at]
     if quick:

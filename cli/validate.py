@@ -1,0 +1,52 @@
+"""`lpsph validate`: physical validation against exact solutions and the dam-break experiment."""
+
+from __future__ import annotations
+
+import click
+
+from lpsph import LpsphError
+
+
+@click.command("validate")
+@click.option("--results", type=click.Path(file_okay=False), default="results",
+              help="results directory; writes <results>/validation/ (default: results)")
+@click.option("--quick", is_flag=True,
+              help="coarse and short (resolution 0.5, 2D tank 0.3 s, front to T = 2): seconds, "
+                   "for tests; not a validation result (default: no)")
+@click.option("--resolution", default=None, metavar="FACTOR",
+              help="[1] linear resolution factor of every scene (default: 1; quick: 0.5)")
+@click.option("--study", type=click.Choice(["none", "resolution"]), default="none",
+              help="also run the resolution study (WCSPH at factors 0.5, 1, 2; quick: 0.25, "
+                   "0.375, 0.5) (default: none)")
+@click.option("--study-resolutions", default=None, metavar="R1,R2,R3",
+              help="[1] resolution factors of the study (default: 0.5,1,2; quick: 0.25,0.375,0.5)")
+@click.option("--part", "parts", multiple=True, type=click.Choice(["hydrostatic", "surge"]),
+              help="run only these parts (repeatable) (default: both)")
+@click.option("--threads", type=click.IntRange(min=1), default=None,
+              help="numba threads (default: all cores)")
+@click.pass_obj
+def validate_cmd(obj, results, quick, resolution, study, study_resolutions, parts, threads):
+    """Hydrostatic pressure (2D, 3D) against rho0 g z and the 2D dam-break surge front of every
+    solver against Koshizuka & Oka (1996): tables and figures in <results>/validation/."""
+    from lpsph.scenes import SCENES
+    from lpsph.validate import run_validation
+
+    if resolution is not None:
+        SCENES["dam_break_2d"].check_resolution(resolution)
+    sres = None
+    if study_resolutions:
+        sres = [r.strip() for r in study_resolutions.split(",") if r.strip()]
+        for r in sres:
+            SCENES["dam_break_2d"].check_resolution(r)
+        if len(sres) < 2:
+            raise LpsphError("--study-resolutions needs at least two factors")
+    log = obj.log if obj is not None else None
+    paths = run_validation(results, quick=quick, resolution=resolution,
+                           study=study == "resolution", parts=parts or ("hydrostatic", "surge"),
+                           threads=threads, log=log, study_resolutions=sres)
+    for p in paths:
+        if p.suffix == ".md":
+            click.echo(p.read_text())
+    if log:
+        for p in paths:
+            log(f"wrote {p}")

@@ -1,0 +1,328 @@
+"""Physical validation (`lpsph validate`): hydrostatics, the dam-break surge front, resolution.
+
+Outputs go to ``<results>/validation/`` (the runs' NetCDF files to ``validation/runs/``):
+
+* **Hydrostatics** (hydrostatic_2d, hydrostatic_3d; WCSPH, artificial viscosity alpha = 0.3
+  to damp the start-up sound waves). Pressure probes (``probes.py``) in the middle of the
+  tank at 7 depths z_k = k D / 8 and a height probe there; each probe is averaged over the
+  last quarter of the run. Exact: p = rho0 g z with z measured from the measured free
+  surface (its level differs from the initial depth D by the compression, O(eta) D).
+  Relative error (p - rho0 g z) / (rho0 g z) per depth; velocity residual max |v| at the
+  end, also over sqrt(2 g D). ``hydrostatic.csv`` (per depth), ``hydrostatic.md``.
+* **Surge front** (dam_break_2d, every solver): ``front_position`` x_f (``probes.py``) in the
+  dimensionless form of Koshizuka & Oka (1996), Z = x_f / a against T = t sqrt(2 g / a),
+  a = column width, against their experiment (``lpsph/data``). Z_sim is interpolated
+  linearly in time at the experiment's T > 0 up to the end of the run (T = 0 is Z = 1 by
+  construction and left out); the table gives the RMS and max of Z_sim - Z_exp.
+  ``surge_front.csv``/``.md`` (table), ``surge_front_series.csv``, ``surge_front.png``/``.pdf``.
+* **Resolution study** (``--study resolution``; WCSPH at three resolution factors): the
+  front RMS deviation from the experiment and from the finest run, and the RMS relative
+  hydrostatic pressure error (hydrostatic_2d), against dx. ``resolution_study.csv``/``.md``,
+  ``resolution_study.png``/``.pdf``.
+
+The solvers run with the settings of the paper's experiments (table1/table2 specs), except
+that the fixed-dt solvers PCISPH and i-LPSPH get ``cfl_cap = 0.4``: at dt = 1e-3 s PCISPH
+diverges at t = 0.39 s in this scene (README, measured findings), inside the experiment's
+window. No parameter is tuned to the experiment.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from . import LpsphError
+
+DATA = Path(__file__).parent / "data" / "koshizuka_oka_1996_surge_front.csv"
+DAM_SOLVERS = (
+    ("WCSPH", {"solver": "wcsph"}),
+    ("PCISPH", {"solver": "pcisph", "dt": 1e-3, "cfl_cap": 0.4}),
+    ("LPSPH lmax=0", {"solver": "lpsph", "lmax": "0", "dt": 5e-4}),
+    ("i-LPSPH", {"solver": "ilpsph", "lmax": "0", "dt": 1e-3, "cfl_cap": 0.4}),
+)
+HYDRO = {"solver": "wcsph", "alpha": 0.3}
+T_MAX = 3.2  # [1] dimensionless end time of the dam-break runs (experiment up to 3.10)
+N_DEPTHS = 7
+
+
+def load_experiment(path: Path = DATA) -> np.ndarray:
+    """(T, Z) rows of the Koshizuka & Oka (1996) surge front."""
+    rows = []
+    for line in Path(path).read_text().splitlines():
+        line = line.strip()
+        if line and not line.startswith("#") and line[0] not in "TZ":
+            rows.append([float(v) for v in line.split(",")])
+    return np.array(rows, dtype=np.float64)
+
+
+def _settings(quick: bool, resolution: str | None, study_resolutions=None) -> dict:
+    if quick:
+        s = {"resolution": resolution or "0.5", "t_hydro_2d": 1.0, "t_hydro_3d": 0.3,
+             "T_max": 2.0, "study": ("0.25", "0.375", "0.5")}
+    else:
+        s = {"resolution": resolution or "1", "t_hydro_2d": 2.0, "t_hydro_3d": 0.5,
+             "T_max": T_MAX, "study": ("0.5", "1", "2")}
+    if study_resolutions:
+        s["study"] = tuple(study_resolutions)
+    return s
+
+
+def _run(scene, params, out: Path, threads, log):
+    from .params import resolve
+    from .simulate import simulate
+
+    cfg = resolve(scene, params)
+    if log:
+        log(f"validate: {scene} {params}")
+    return simulate(cfg, out, threads=threads, overwrite=True, log=log)
+
+
+# -- hydrostatics -------------------------------------------------------------------------
+
+
+def hydrostatic(scene: str, resolution: str, t_end: float, outdir: Path, threads=None, log=None):
+    """One settled-tank run; returns (rows per depth, summary dict)."""
+    from .scenes import SCENES
+
+    sc = SCENES[scene].make(resolution)
+    D = sc.attrs["fluid_depth"]
+    if sc.dim == 2:
+        xc = [0.5 * sc.attrs["tank_width"]]
+        zc = []
+    else:
+        xc, zc = [0.0], [0.0]
+    ys = [D - k * D / (N_DEPTHS + 1) for k in range(1, N_DEPTHS + 1)]
+    pts = ";".join(",".join(f"{v:.9g}" for v in [*xc, y, *zc]) for y in ys)
+    hpt = ",".join(f"{v:.9g}" for v in [*xc, *zc])
+    params = {**HYDRO, "t_end": t_end, "resolution": resolution, "probe_pressure": pts,
+              "probe_height": hpt}
+    r = _run(scene, params, outdir / f"{scene}_r{resolution}.nc", threads, log)
+    ds = r.dataset
+    t = ds.time.values
+    late = t >= 0.75 * t[-1] if t.size else np.zeros(0, bool)
+    g, rho0 = 9.81, r.attrs["rho0"]
+    surf = float(np.nanmean(ds["probe_height_0"].values[late]))
+    rows = []
+    for k, y in enumerate(ys):
+        p = float(np.nanmean(ds[f"probe_pressure_{k}"].values[late]))
+        z = surf - y
+        exact = rho0 * g * z
+        rows.append({"scene": scene, "resolution": resolution, "dx_m": r.attrs["dx"],
+                     "depth_m": z, "p_sim_Pa": p, "p_exact_Pa": exact,
+                     "rel_error": (p - exact) / exact})
+    vmax = float(np.sqrt((r.state.v**2).sum(axis=1)).max()) if r.state.n else math.nan
+    err = np.array([row["rel_error"] for row in rows])
+    summary = {"scene": scene, "solver": "wcsph (alpha 0.3)", "resolution": resolution,
+               "dx_m": r.attrs["dx"], "n_fluid": r.attrs["n_fluid"], "t_end_s": t_end,
+               "status": r.status, "surface_m": surf, "initial_depth_m": D,
+               "max_abs_rel_error": float(np.max(np.abs(err))),
+               "rms_rel_error": float(np.sqrt(np.mean(err**2))),
+               "v_max_m_s": vmax, "v_max_over_sqrt_2gD": vmax / math.sqrt(2 * g * D),
+               "wall_s": r.wall_seconds}
+    return rows, summary
+
+
+# -- surge front --------------------------------------------------------------------------
+
+
+def front_metrics(t, xf, a, exp, g=9.81):
+    """Z_sim - Z_exp at the experiment's T in (0, T_end]: (rms, max |dev|, points, T, Z)."""
+    T = np.asarray(t) * math.sqrt(2 * g / a)
+    Z = np.asarray(xf) / a
+    ok = np.isfinite(Z)
+    T, Z = np.concatenate([[0.0], T[ok]]), np.concatenate([[1.0], Z[ok]])
+    sel = (exp[:, 0] > 0) & (exp[:, 0] <= T[-1] * (1 + 1e-9))
+    if not sel.any():
+        return math.nan, math.nan, 0, T, Z
+    dev = np.interp(exp[sel, 0], T, Z) - exp[sel, 1]
+    return float(np.sqrt(np.mean(dev**2))), float(np.max(np.abs(dev))), int(sel.sum()), T, Z
+
+
+def surge_front(label, params, resolution, T_max, outdir, threads=None, log=None, g=9.81):
+    from .scenes import SCENES
+
+    sc = SCENES["dam_break_2d"].make(resolution)
+    a = sc.attrs["column_width"]
+    t_end = T_max / math.sqrt(2 * g / a)
+    slug = label.lower().replace(" ", "_").replace("=", "").replace("-", "")
+    r = _run("dam_break_2d", {**params, "t_end": t_end, "resolution": resolution},
+             outdir / f"dam_break_2d_{slug}_r{resolution}.nc", threads, log)
+    ds = r.dataset
+    exp = load_experiment()
+    rms, mx, npts, T, Z = front_metrics(ds.time.values, ds["front_position"].values, a, exp, g)
+    row = {"method": label, "solver": params["solver"], "resolution": resolution,
+           "dx_m": r.attrs["dx"], "n_fluid": r.attrs["n_fluid"],
+           "dt": "auto" if params.get("dt") is None else params["dt"],
+           "status": r.status, "T_end": float(T[-1]), "points": npts, "rms_dZ": rms,
+           "max_abs_dZ": mx, "Z_at_T_end": float(Z[-1]), "steps": r.steps,
+           "wall_s": r.wall_seconds}
+    return row, T, Z
+
+
+# -- output -------------------------------------------------------------------------------
+
+
+def _md(df, floatfmt=".4g") -> str:
+    cols = list(df.columns)
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    for _, row in df.iterrows():
+        cells = []
+        for c in cols:
+            v = row[c]
+            cells.append(format(v, floatfmt) if isinstance(v, float) else str(v))
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _front_figure(curves, exp, path: Path, title: str) -> list[Path]:
+    from .figures import SOLVER_STYLE
+
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    ax.plot(exp[:, 0], exp[:, 1], "ko", mfc="none", label="Koshizuka & Oka 1996 (experiment)")
+    for k, (label, solver, T, Z) in enumerate(curves):
+        st = SOLVER_STYLE.get(solver, {"color": "grey"})
+        ax.plot(T, Z, color=st["color"], linestyle=["-", "--", "-.", ":"][k % 4], label=label)
+    ax.set_xlabel("T = t sqrt(2 g / a)")
+    ax.set_ylabel("Z = x_front / a")
+    ax.set_title(title, fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    out = [path.with_suffix(".png"), path.with_suffix(".pdf")]
+    for p in out:
+        fig.savefig(p, dpi=150)
+    plt.close(fig)
+    return out
+
+
+def _study_figure(df, path: Path) -> list[Path]:
+    plt = _plt()
+    fig, axs = plt.subplots(1, 2, figsize=(9, 3.6))
+    axs[0].loglog(df.front_dx_m, df.front_rms_dZ_vs_experiment, "s-", label="vs experiment")
+    fin = df.front_rms_dZ_vs_finest.values[:-1]
+    axs[0].loglog(df.front_dx_m.values[:-1], fin, "o--", label="vs finest run")
+    axs[0].set_xlabel("dx [m] (dam_break_2d)")
+    axs[0].set_ylabel("RMS of Z deviation")
+    axs[0].legend(fontsize=8)
+    axs[1].loglog(df.hydro_dx_m, df.hydro_rms_rel_error, "s-")
+    axs[1].set_xlabel("dx [m] (hydrostatic_2d)")
+    axs[1].set_ylabel("RMS relative pressure error")
+    for ax in axs:
+        ax.grid(alpha=0.3, which="both")
+    fig.suptitle("Resolution study, WCSPH", fontsize=10)
+    fig.tight_layout()
+    out = [path.with_suffix(".png"), path.with_suffix(".pdf")]
+    for p in out:
+        fig.savefig(p, dpi=150)
+    plt.close(fig)
+    return out
+
+
+def run_validation(results: Path | str = "results", quick: bool = False,
+                   resolution: str | None = None, study: bool = False, parts=("hydrostatic", "surge"),
+                   threads: int | None = None, log=None, study_resolutions=None) -> list[Path]:
+    """Run the validation cases and write the tables and figures; returns the paths."""
+    import pandas as pd
+
+    bad = [p for p in parts if p not in ("hydrostatic", "surge")]
+    if bad:
+        raise LpsphError(f"unknown validation part {bad[0]!r}; choose from hydrostatic, surge")
+    s = _settings(quick, resolution, study_resolutions)
+    res = s["resolution"]
+    vdir = Path(results) / "validation"
+    rdir = vdir / "runs"
+    rdir.mkdir(parents=True, exist_ok=True)
+    written = []
+    tag = f"resolution {res}" + (" (quick)" if quick else "")
+    if "hydrostatic" in parts:
+        rows, summ = [], []
+        for scene, t_end in (("hydrostatic_2d", s["t_hydro_2d"]), ("hydrostatic_3d", s["t_hydro_3d"])):
+            r, sm = hydrostatic(scene, res, t_end, rdir, threads, log)
+            rows += r
+            summ.append(sm)
+        per = pd.DataFrame(rows)
+        sm = pd.DataFrame(summ)
+        per.to_csv(vdir / "hydrostatic.csv", index=False)
+        sm.to_csv(vdir / "hydrostatic_summary.csv", index=False)
+        show = per.assign(rel_error_pct=100 * per.rel_error).drop(columns=["rel_error"])
+        text = (f"Hydrostatic tanks, WCSPH alpha = 0.3, {tag}: pressure probes in the middle of "
+                "the tank, averaged over the last quarter of the run, against rho0 g z (z below "
+                "the measured free surface).\n\n" + _md(show) + "\nSummary (v_max: largest "
+                "particle speed at the end):\n\n" + _md(sm))
+        (vdir / "hydrostatic.md").write_text(text)
+        written += [vdir / "hydrostatic.csv", vdir / "hydrostatic_summary.csv", vdir / "hydrostatic.md"]
+    if "surge" in parts:
+        exp = load_experiment()
+        rows, curves, series = [], [], []
+        for label, params in DAM_SOLVERS:
+            row, T, Z = surge_front(label, params, res, s["T_max"], rdir, threads, log)
+            rows.append(row)
+            curves.append((label, params["solver"], T, Z))
+            series.append(pd.DataFrame({"method": label, "T": T, "Z": Z}))
+        df = pd.DataFrame(rows)
+        df.to_csv(vdir / "surge_front.csv", index=False)
+        pd.concat(series).to_csv(vdir / "surge_front_series.csv", index=False)
+        (vdir / "surge_front.md").write_text(
+            f"Dam-break surge front Z = x/a against T = t sqrt(2g/a), {tag}, against Koshizuka "
+            f"& Oka (1996) at their T in (0, T_end]: RMS and max |Z_sim - Z_exp|.\n\n" + _md(df))
+        written += [vdir / "surge_front.csv", vdir / "surge_front_series.csv", vdir / "surge_front.md"]
+        written += _front_figure(curves, exp, vdir / "surge_front",
+                                 f"2D dam break surge front, {tag}")
+    if study:
+        written += resolution_study(vdir, s, threads, log, quick)
+    return written
+
+
+def resolution_study(vdir: Path, s: dict, threads=None, log=None, quick=False) -> list[Path]:
+    import pandas as pd
+
+    from .scenes import SCENES
+
+    rdir = vdir / "runs"
+    exp = load_experiment()
+    label, params = DAM_SOLVERS[0]
+    rows, fronts = [], []
+    order = sorted(s["study"], key=lambda r: SCENES["dam_break_2d"].resolution_factor(r))
+    for res in order:
+        fr, T, Z = surge_front(label, params, res, s["T_max"], rdir, threads, log)
+        _, hs = hydrostatic("hydrostatic_2d", res, s["t_hydro_2d"], rdir, threads, log)
+        fronts.append((T, Z))
+        rows.append({"resolution": res, "front_dx_m": fr["dx_m"], "front_status": fr["status"],
+                     "front_rms_dZ_vs_experiment": fr["rms_dZ"],
+                     "front_max_abs_dZ_vs_experiment": fr["max_abs_dZ"],
+                     "hydro_dx_m": hs["dx_m"], "hydro_status": hs["status"],
+                     "hydro_rms_rel_error": hs["rms_rel_error"],
+                     "hydro_max_abs_rel_error": hs["max_abs_rel_error"],
+                     "hydro_v_max_m_s": hs["v_max_m_s"]})
+    # self-convergence: deviation from the finest run on the experiment's T points
+    Tf, Zf = fronts[-1]
+    sel = (exp[:, 0] > 0) & (exp[:, 0] <= Tf[-1])
+    for row, (T, Z) in zip(rows, fronts, strict=True):
+        m = sel & (exp[:, 0] <= T[-1])
+        d = np.interp(exp[m, 0], T, Z) - np.interp(exp[m, 0], Tf, Zf)
+        row["front_rms_dZ_vs_finest"] = float(np.sqrt(np.mean(d**2))) if m.any() else math.nan
+    df = pd.DataFrame(rows)
+    df.to_csv(vdir / "resolution_study.csv", index=False)
+
+    def falls(c):
+        return bool(np.all(np.diff(df[c].values) < 0))
+
+    verdict = (f"front deviation from the experiment falls with dx: {falls('front_rms_dZ_vs_experiment')}; "
+               f"hydrostatic error falls with dx: {falls('hydro_rms_rel_error')}")
+    (vdir / "resolution_study.md").write_text(
+        f"Resolution study, WCSPH{' (quick)' if quick else ''}: dam_break_2d to T = {s['T_max']}, "
+        f"hydrostatic_2d to t = {s['t_hydro_2d']} s.\n\n" + _md(df) + f"\n{verdict}\n")
+    return [vdir / "resolution_study.csv", vdir / "resolution_study.md",
+            *_study_figure(df, vdir / "resolution_study")]
