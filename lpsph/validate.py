@@ -319,8 +319,14 @@ def resolution_study(vdir: Path, s: dict, threads=None, log=None, quick=False) -
     def falls(c):
         return bool(np.all(np.diff(df[c].values) < 0))
 
-    verdict = (f"front deviation from the experiment falls with dx: {falls('front_rms_dZ_vs_experiment')}; "
-               f"hydrostatic error falls with dx: {falls('hydro_rms_rel_error')}")
+    def change(c):
+        v = df[c].values
+        return f"{v[0]:.4g} -> {v[-1]:.4g} (x{v[-1] / v[0]:.2f} from the coarsest to the finest)"
+
+    verdict = (f"Front RMS deviation from the experiment: {change('front_rms_dZ_vs_experiment')}, "
+               f"falls at every refinement: {falls('front_rms_dZ_vs_experiment')}. Hydrostatic RMS "
+               f"error: {change('hydro_rms_rel_error')}, falls at every refinement: "
+               f"{falls('hydro_rms_rel_error')}.")
     (vdir / "resolution_study.md").write_text(
         f"Resolution study, WCSPH{' (quick)' if quick else ''}: dam_break_2d to T = {s['T_max']}, "
         f"hydrostatic_2d to t = {s['t_hydro_2d']} s.\n\n" + _md(df) + f"\n{verdict}\n")
