@@ -122,10 +122,15 @@ def scenes_cmd(counts):
 @click.option("--snapshot-every", type=float, default=None, metavar="SECONDS",
               help="[s] write particle snapshots every SECONDS of simulated time to "
                    "<out stem>.snapshots.nc (default: none)")
+@click.option("--checkpoint-every", type=float, default=None, metavar="SECONDS",
+              help="[s] save the full state every SECONDS of simulated time to "
+                   "<out stem>.checkpoint.npz (default: none)")
+@click.option("--resume/--no-resume", default=False,
+              help="continue from <out stem>.checkpoint.npz; the spec must match (default: no)")
 @run_param_options
 @click.pass_obj
 def run_cmd(obj, scene, out, sets, threads, progress, convergence_at, overwrite, snapshot_every,
-            **kwargs):
+            checkpoint_every, resume, **kwargs):
     """Run one simulation of SCENE and write its time series to NetCDF."""
     from lpsph.params import resolve
     from lpsph.simulate import simulate
@@ -145,7 +150,8 @@ def run_cmd(obj, scene, out, sets, threads, progress, convergence_at, overwrite,
         raise LpsphError(f"--snapshot-every must be a positive number of seconds, got "
                          f"{snapshot_every}")
     res = simulate(cfg, out, threads=threads, progress=progress, convergence_at=times,
-                   overwrite=overwrite, log=obj.log, snapshot_every=snapshot_every)
+                   overwrite=overwrite, log=obj.log, snapshot_every=snapshot_every,
+                   checkpoint_every=checkpoint_every, resume=resume)
     obj.log(f"wrote {out}")
     if res.status == "diverged":
         click.echo(f"Error: run diverged: {res.reason}", err=True)

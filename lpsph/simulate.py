@@ -18,7 +18,7 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from . import LpsphError, __version__, sph
+from . import LpsphError, __version__, checkpoint, sph
 from ._jit import set_threads
 from .params import RunConfig
 from .recorder import build_dataset, check_writable, write_atomic
@@ -92,11 +92,19 @@ def _divergence(state: State, info, cfg: RunConfig, scene, cap_streak: int) -> s
 def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | None = None,
              progress: bool | None = False, convergence_at=(), overwrite: bool = False,
              extra_attrs: dict | None = None, log=None,
-             snapshot_every: float | None = None) -> RunResult:
-    """Run one simulation to cfg t_end and write its time series to ``out`` (NetCDF)."""
+             snapshot_every: float | None = None, checkpoint_every: float | None = None,
+             resume: bool = False, stop_after_steps: int | None = None) -> RunResult:
+    """Run one simulation to cfg t_end and write its time series to ``out`` (NetCDF).
+
+    checkpoint_every [s of simulated time]: save the full state to <out stem>.checkpoint.npz
+    (lpsph.checkpoint); resume: continue from that checkpoint (it replaces ``out``);
+    stop_after_steps: a test hook, interrupt the run after this many steps.
+    """
     out = Path(out) if out is not None else None
     if out is not None:
-        check_writable(out, overwrite)
+        check_writable(out, overwrite or resume)
+    ck = checkpoint.open_checkpoint(out, cfg, checkpoint_every, convergence_at, resume, overwrite,
+                                    snapshot_every)
     nthreads = set_threads(threads)
     sdef = SCENES[cfg.scene]
     scene = sdef.make(cfg.get("resolution"), **cfg.scene_params)
@@ -120,6 +128,10 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
     cap_streak = 0
     lost_total = 0
     series["particles_lost"] = []
+    wall_before = 0.0
+    if resume:
+        cap_streak, lost_total, trace_times, wall_before = ck.restore(state, solver, series,
+                                                                      convergence)
     bar = Progress(t_end, progress)
     t_wall0 = time.perf_counter()
 
@@ -144,7 +156,8 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
                 status, reason = "diverged", f"step {state.step}, t = {state.t:.6g} s: {e}"
                 break
             if trace:
-                convergence.append((state.step, state.t, info.convergence))
+                if info.convergence is not None:  # explicit solvers (wcsph) have no iterations
+                    convergence.append((state.step, state.t, info.convergence))
                 while trace_times and state.t + 0.5 * dt >= trace_times[0]:
                     trace_times.pop(0)
             state.t += dt
@@ -174,6 +187,11 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
                 status = "diverged"
                 reason = f"step {state.step - 1}, t = {state.t:.6g} s: {why}"
                 break
+            if ck is not None:
+                ck.maybe(state, solver, series, convergence, cap_streak, lost_total, trace_times,
+                         time.perf_counter() - t_wall0 + wall_before)
+            if stop_after_steps is not None and state.step >= stop_after_steps:
+                raise Interrupted(f"stop_after_steps {stop_after_steps}")
             bar.update(state.t, state.step)
     except (KeyboardInterrupt, Interrupted) as e:
         status = "interrupted"
@@ -182,7 +200,7 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
         if old is not None:
             signal.signal(signal.SIGTERM, old)
     bar.update(state.t, state.step, final=True)
-    wall = time.perf_counter() - t_wall0
+    wall = time.perf_counter() - t_wall0 + wall_before
 
     attrs = {
         "title": f"lpsph {cfg.get('solver')} run of {cfg.scene}",
@@ -222,6 +240,8 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
         write_atomic(ds, out)
     if snaps is not None:
         snaps.close(state, attrs)
+    if ck is not None:
+        ck.finish(status)
     if log is not None:
         log(f"{status}: {state.step} steps, t = {state.t:.4g} s, {wall:.1f} s wall"
             + (f" ({reason})" if reason else ""))

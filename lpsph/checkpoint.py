@@ -1,0 +1,213 @@
+"""Checkpoint and resume: the full state of a run in ``<out stem>.checkpoint.npz``.
+
+``simulate(..., checkpoint_every=S)`` saves, after the first step that ends at or past each
+multiple of S seconds of simulated time, everything the time loop needs to go on exactly as
+if it had never stopped:
+
+* the particle arrays in their current (cell-sorted) order: x, v, ids, rho, p and every
+  array of ``State.persistent`` (e.g. the LPSPH local radius l_i from the last redistancing);
+* t, step, the consecutive iteration-cap count, the lost-particle count;
+* the solver's scalar attributes (the LPSPH redistancing counter, the PCISPH delta and the
+  dt it was computed for, the WCSPH |a|max that sets the next adaptive dt, ...), its set of
+  passes and its phase timer;
+* the time series recorded so far, the convergence traces and the trace times still due;
+* the resolved config (``RunConfig.to_dict()``), which ``resume`` compares with the new one.
+
+Nothing else carries over between steps: every step rebuilds the neighbour lists and the
+density from these arrays, and the solver work arrays are overwritten before they are read.
+A resumed run therefore repeats the uninterrupted run's arithmetic in the same order and its
+NetCDF data equal the uninterrupted run's bit for bit (wall-clock fields aside).
+
+The file is written under ``<name>.tmp`` and renamed into place (never half-written). It is
+deleted when the run ends complete or diverged and kept when it is interrupted.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import LpsphError
+
+FORMAT = 1
+SUFFIX = ".checkpoint.npz"
+_STATE_ARRAYS = ("x", "v", "ids", "rho", "p")
+
+
+def checkpoint_path(out: Path | str) -> Path:
+    """runs/drop.nc -> runs/drop.checkpoint.npz"""
+    out = Path(out)
+    return out.with_name(out.stem + SUFFIX)
+
+
+def _spec(cfg) -> str:
+    return json.dumps(cfg.to_dict(), sort_keys=True, default=str)
+
+
+def _flat(d: dict, prefix: str = "") -> dict:
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(_flat(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def _spec_difference(old: str, new: str) -> str:
+    a, b = _flat(json.loads(old)), _flat(json.loads(new))
+    keys = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
+    parts = [f"{k.split('.')[-1]} {b.get(k)!r} here, {a.get(k)!r} in the checkpoint" for k in keys[:4]]
+    return "; ".join(parts) + (" ..." if len(keys) > 4 else "")
+
+
+def _solver_scalars(solver) -> dict:
+    return {k: v for k, v in vars(solver).items()
+            if v is None or isinstance(v, bool | int | float | str | np.integer | np.floating)}
+
+
+def _py(v):
+    return v.item() if isinstance(v, np.generic) else v
+
+
+class Checkpointer:
+    """Saves checkpoints during a run and restores one at its start (see module docstring)."""
+
+    def __init__(self, out: Path, cfg, every: float | None, convergence_at, resume: bool,
+                 overwrite: bool):
+        if every is not None and not (every > 0 and math.isfinite(every)):
+            raise LpsphError(f"checkpoint interval must be a positive number of seconds, got {every}")
+        self.path = checkpoint_path(out)
+        self.spec = _spec(cfg)
+        self.trace_at = [float(t) for t in sorted(convergence_at)]
+        self.every = every
+        self.next_t = every
+        self.meta = None
+        if resume:
+            self.meta, self.arrays = self._load()
+            if self.meta["spec"] != self.spec:
+                raise LpsphError(f"checkpoint {self.path} is for a different spec "
+                                 f"({_spec_difference(self.meta['spec'], self.spec)}); resume "
+                                 "with the same options or run without --resume")
+            if self.meta["convergence_at"] != self.trace_at:
+                raise LpsphError(f"checkpoint {self.path} was written with --convergence-at "
+                                 f"{self.meta['convergence_at']}; resume with the same times")
+            if every is None:
+                self.every = self.meta["every"]
+                self.next_t = self.meta["next_t"]
+            else:
+                self.next_t = self.meta["t"] + every
+        elif self.path.exists() and not overwrite:
+            raise LpsphError(f"checkpoint {self.path} exists; pass --resume to continue that run "
+                             "or --overwrite to start over")
+
+    def _load(self):
+        if not self.path.exists():
+            raise LpsphError(f"no checkpoint {self.path} to resume from (run with "
+                             "--checkpoint-every first)")
+        try:
+            with np.load(self.path, allow_pickle=False) as z:
+                arrays = {k: z[k] for k in z.files}
+            meta = json.loads(str(arrays.pop("meta")))
+        except Exception as e:
+            raise LpsphError(f"checkpoint {self.path} is unreadable ({type(e).__name__})") from None
+        if meta.get("format") != FORMAT:
+            raise LpsphError(f"checkpoint {self.path} has format {meta.get('format')!r}, "
+                             f"this lpsph reads format {FORMAT}")
+        return meta, arrays
+
+    # -- resume ---------------------------------------------------------------------------
+    def restore(self, state, solver, series: dict, convergence: list):
+        """Put the checkpointed state into state, solver, series and convergence (in place).
+
+        Returns (cap_streak, lost_total, trace_times, wall_seconds_so_far)."""
+        m, a = self.meta, self.arrays
+        for k in _STATE_ARRAYS:
+            setattr(state, k, np.ascontiguousarray(a[f"state/{k}"]))
+        state.persistent = {k[len("persistent/"):]: np.ascontiguousarray(v)
+                            for k, v in a.items() if k.startswith("persistent/")}
+        state.t = m["t"]
+        state.step = m["step"]
+        state.nf = state.nb = None
+        for k, v in m["solver"].items():
+            setattr(solver, k, v)
+        solver.passes = set(m["passes"])
+        solver.timer.seconds = dict(m["phase_seconds"])
+        for k in series:
+            if f"series/{k}" in a:
+                series[k][:] = a[f"series/{k}"].tolist()
+        lens = a["conv/len"]
+        data = a["conv/data"]
+        start = 0
+        for s, t, n in zip(a["conv/step"].tolist(), a["conv/time"].tolist(), lens.tolist(), strict=True):
+            convergence.append((s, t, [tuple(r) for r in data[start:start + n].tolist()]))
+            start += n
+        return m["cap_streak"], m["lost_total"], list(m["trace_times"]), m["wall_seconds"]
+
+    # -- save -----------------------------------------------------------------------------
+    def maybe(self, state, solver, series, convergence, cap_streak, lost_total, trace_times,
+              wall_seconds) -> bool:
+        """Save if state.t reached the next checkpoint time. Returns True if it saved."""
+        if self.every is None or state.t < self.next_t * (1 - 1e-12):
+            return False
+        while self.next_t <= state.t * (1 + 1e-12):
+            self.next_t += self.every
+        self.save(state, solver, series, convergence, cap_streak, lost_total, trace_times,
+                  wall_seconds)
+        return True
+
+    def save(self, state, solver, series, convergence, cap_streak, lost_total, trace_times,
+             wall_seconds) -> None:
+        meta = {
+            "format": FORMAT, "spec": self.spec, "convergence_at": self.trace_at,
+            "t": float(state.t), "step": int(state.step), "cap_streak": int(cap_streak),
+            "lost_total": int(lost_total), "trace_times": [float(t) for t in trace_times],
+            "every": self.every, "next_t": self.next_t, "wall_seconds": float(wall_seconds),
+            "saved_at": time.strftime("%Y-%m-%dT%H:%M:%S"),
+            "solver": {k: _py(v) for k, v in _solver_scalars(solver).items()},
+            "passes": sorted(solver.passes), "phase_seconds": dict(solver.timer.seconds),
+        }
+        arrays = {"meta": np.array(json.dumps(meta, sort_keys=True))}
+        for k in _STATE_ARRAYS:
+            arrays[f"state/{k}"] = getattr(state, k)
+        for k, v in state.persistent.items():
+            arrays[f"persistent/{k}"] = v
+        for k, v in series.items():
+            if isinstance(v, list):
+                arrays[f"series/{k}"] = np.asarray(v)
+        arrays["conv/step"] = np.array([c[0] for c in convergence], dtype=np.int64)
+        arrays["conv/time"] = np.array([c[1] for c in convergence], dtype=np.float64)
+        arrays["conv/len"] = np.array([len(c[2]) for c in convergence], dtype=np.int64)
+        rows = [r for c in convergence for r in c[2]]
+        arrays["conv/data"] = np.array(rows, dtype=np.float64).reshape(len(rows), 2)
+        buf = io.BytesIO()
+        np.savez(buf, **arrays)
+        tmp = self.path.with_name(self.path.name + ".tmp")
+        with open(tmp, "wb") as f:
+            f.write(buf.getvalue())
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, self.path)
+
+    def finish(self, status: str) -> None:
+        """A finished run (complete or diverged) needs no checkpoint any more."""
+        if status in ("complete", "diverged"):
+            self.path.unlink(missing_ok=True)
+
+
+def open_checkpoint(out, cfg, every, convergence_at, resume, overwrite,
+                    snapshot_every=None) -> Checkpointer | None:
+    """The run's Checkpointer, or None when it neither saves nor resumes."""
+    if every is None and not resume:
+        return None
+    if out is None:
+        raise LpsphError("checkpoints need an output file (--out)")
+    if resume and snapshot_every is not None:
+        raise LpsphError("--resume cannot continue a snapshot file; drop --snapshot-every")
+    return Checkpointer(Path(out), cfg, every, convergence_at, resume, overwrite)

@@ -1,0 +1,164 @@
+"""Checkpoint and resume: a resumed run equals an uninterrupted one bit for bit; the
+checkpoint refuses a different spec; an interrupted sweep reruns only the missing runs; a
+temporary (killed) file is never taken for a result."""
+
+import json
+
+import numpy as np
+import pytest
+import xarray as xr
+from click.testing import CliRunner
+
+from cli.main import cli
+from lpsph import LpsphError
+from lpsph.checkpoint import checkpoint_path
+from lpsph.params import resolve
+from lpsph.simulate import simulate
+
+# wall-clock fields: the only ones allowed to differ between a resumed and an uninterrupted run
+WALL_VARS = {"wall_time"}
+WALL_ATTRS = {"wall_seconds", "phase_seconds"}
+
+CASES = {
+    "wcsph": {"cfl": 3.0, "cfl_force": 0.02},  # force-limited dt: depends on the saved |a|max
+    "pcisph": {"min_iterations": 2},
+    "lpsph": {"lmax": "2h", "redistance_every": 3},
+    "ilpsph": {"lmax": "h", "redistance_every": 4},
+}
+
+
+def cfg_for(solver, **extra):
+    return resolve("dam_break_2d", {"solver": solver, "resolution": "0.3", "t_end": 0.01,
+                                    **CASES[solver], **extra})
+
+
+def assert_same_run(a: xr.Dataset, b: xr.Dataset):
+    assert set(a.data_vars) == set(b.data_vars)
+    assert a.sizes == b.sizes
+    for v in list(a.data_vars) + list(a.coords):
+        if v in WALL_VARS:
+            continue
+        np.testing.assert_array_equal(a[v].values, b[v].values, err_msg=v)
+    ka = {k: v for k, v in a.attrs.items() if k not in WALL_ATTRS}
+    kb = {k: v for k, v in b.attrs.items() if k not in WALL_ATTRS}
+    assert ka == kb
+
+
+@pytest.mark.parametrize("solver", list(CASES))
+def test_resumed_run_equals_uninterrupted(tmp_path, solver):
+    cfg = cfg_for(solver)
+    conv = (0.002, 0.008)
+    a = simulate(cfg, tmp_path / "a.nc", threads=1, convergence_at=conv)
+    assert a.status == "complete" and a.steps >= 6
+    stop = int(0.8 * a.steps)
+    b_out = tmp_path / "b.nc"
+    b1 = simulate(cfg, b_out, threads=1, convergence_at=conv, checkpoint_every=0.01 / 3,
+                  stop_after_steps=stop)
+    assert b1.status == "interrupted" and b1.steps == stop
+    ck = checkpoint_path(b_out)
+    assert ck.exists()
+    with np.load(ck) as z:
+        meta = json.loads(str(z["meta"]))
+    assert 0 < meta["step"] < stop  # the resumed run repeats some steps
+    if solver in ("lpsph", "ilpsph"):  # the redistancing counter travels with the state
+        assert meta["solver"]["_steps"] == meta["step"]
+    if solver == "pcisph":
+        assert meta["solver"]["delta"] > 0
+    b2 = simulate(cfg, b_out, threads=1, convergence_at=conv, resume=True)
+    assert b2.status == "complete" and b2.steps == a.steps
+    assert not ck.exists()  # a finished run needs no checkpoint
+    with xr.open_dataset(tmp_path / "a.nc") as da, xr.open_dataset(b_out) as db:
+        assert ("convergence_max" in da) == (solver != "wcsph")
+        assert_same_run(da, db)
+
+
+def test_resume_refuses_a_different_spec(tmp_path):
+    out = tmp_path / "r.nc"
+    simulate(cfg_for("pcisph"), out, checkpoint_every=0.003, stop_after_steps=5)
+    with pytest.raises(LpsphError, match="different spec") as e:
+        simulate(cfg_for("pcisph", eta=0.02), out, resume=True)
+    assert "\n" not in str(e.value) and "eta" in str(e.value)
+    # through the CLI: one line, exit 2, the output and the checkpoint untouched
+    before = (out.read_bytes(), checkpoint_path(out).read_bytes())
+    r = CliRunner().invoke(cli, ["run", "dam_break_2d", "--solver", "pcisph", "--resolution", "0.3",
+                                 "--t-end", "0.01", "--min-iterations", "2", "--eta", "0.03",
+                                 "--out", str(out), "--resume"], catch_exceptions=True)
+    assert r.exit_code != 0 and "different spec" in str(r.exception)
+    assert (out.read_bytes(), checkpoint_path(out).read_bytes()) == before
+
+
+def test_cli_resume(tmp_path):
+    out = tmp_path / "c.nc"
+    args = ["run", "dam_break_2d", "--solver", "ilpsph", "--resolution", "0.3", "--t-end", "0.01",
+            "--lmax", "h", "--redistance-every", "4", "--out", str(out)]
+    r = CliRunner().invoke(cli, args + ["--resume"])
+    assert r.exit_code != 0 and "no checkpoint" in str(r.exception)
+    simulate(cfg_for("ilpsph"), out, checkpoint_every=0.004, stop_after_steps=7)
+    r = CliRunner().invoke(cli, args + ["--checkpoint-every", "0.004"])
+    assert r.exit_code != 0 and "exists" in str(r.exception)  # neither file overwritten
+    r = CliRunner().invoke(cli, args + ["--resume"])
+    assert r.exit_code == 0, r.output
+    with xr.open_dataset(out) as ds:
+        assert ds.attrs["status"] == "complete" and ds.sizes["step"] == 10
+    assert not checkpoint_path(out).exists()
+
+
+TINY_SPEC = """schema_version = 1
+name = "tiny"
+scene = "dam_break_2d"
+[sweep]
+solver = ["wcsph", "pcisph", "ilpsph"]
+[fixed]
+resolution = "0.3"
+t_end = 0.003
+dt = 1e-3
+"""
+
+
+def test_interrupted_sweep_reruns_only_missing_runs(tmp_path, monkeypatch):
+    import lpsph.simulate
+    from lpsph.runner import run_path, run_sweep
+    from lpsph.spec import load_runs
+    from lpsph.tables import collect
+
+    spec = tmp_path / "tiny.toml"
+    spec.write_text(TINY_SPEC)
+    runs = load_runs(spec)
+    res = tmp_path / "res"
+    real = lpsph.simulate.simulate
+
+    def second_interrupted(cfg, out, **kw):  # run 2 is interrupted (SIGTERM-like) after 1 step
+        if cfg.get("solver") == "pcisph":
+            kw["stop_after_steps"] = 1
+        return real(cfg, out, **kw)
+
+    monkeypatch.setattr(lpsph.simulate, "simulate", second_interrupted)
+    s1 = run_sweep(runs, res)
+    assert list(s1["status"]) == ["complete", "interrupted", "complete"]
+    monkeypatch.setattr(lpsph.simulate, "simulate", real)
+    files = [run_path(res, r) for r in runs]
+    # a kill -9 during the write of run 3 would leave only its temporary name behind
+    files[2].rename(files[2].with_name(files[2].name + ".tmp"))
+    assert len(collect(res, "tiny")) == 2  # the temporary file is not a result
+    mtime0 = files[0].stat().st_mtime_ns
+    s2 = run_sweep(runs, res)
+    assert list(s2["cached"]) == [True, False, False]
+    assert list(s2["status"]) == ["complete"] * 3
+    assert files[0].stat().st_mtime_ns == mtime0
+    assert len(collect(res, "tiny")) == 3
+
+
+def test_killed_write_leaves_only_a_temporary_name(tmp_path, monkeypatch):
+    """A write that dies half way (kill -9) leaves <out>.tmp, never <out>."""
+    import lpsph.recorder
+
+    def die(self, path, **kw):
+        open(path, "wb").write(b"CDF\x01 half a file")
+        raise SystemExit(137)
+
+    monkeypatch.setattr(xr.Dataset, "to_netcdf", die)
+    out = tmp_path / "k.nc"
+    with pytest.raises(SystemExit):
+        simulate(cfg_for("pcisph"), out, checkpoint_every=0.003)
+    assert not out.exists() and out.with_name("k.nc.tmp").exists()
+    assert lpsph.recorder.check_writable(out, False) is None  # the next run may write it
