@@ -50,6 +50,11 @@ def check_writable(path: Path, overwrite: bool) -> None:
         raise LpsphError(f"output {path} exists; pass --overwrite to replace it")
     if path.is_dir():
         raise LpsphError(f"output {path} is a directory")
+    for parent in path.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise LpsphError(f"cannot write output {path}: {parent} is not a directory")
+            break
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         probe = path.parent / f".{path.name}.probe"

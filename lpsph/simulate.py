@@ -101,10 +101,10 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
     stop_after_steps: a test hook, interrupt the run after this many steps.
     """
     out = Path(out) if out is not None else None
-    if out is not None:
-        check_writable(out, overwrite or resume)
     ck = checkpoint.open_checkpoint(out, cfg, checkpoint_every, convergence_at, resume, overwrite,
                                     snapshot_every)
+    if out is not None:
+        check_writable(out, overwrite or resume)
     nthreads = set_threads(threads)
     sdef = SCENES[cfg.scene]
     scene = sdef.make(cfg.get("resolution"), **cfg.scene_params)

@@ -1,0 +1,127 @@
+"""Bad input: every case gets one line on stderr starting with "Error:", a non-zero exit, no
+traceback, and nothing overwritten (the README table "Bad input and what it gets")."""
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from cli.main import main
+
+
+def run_main(argv, capsys):
+    with pytest.raises(SystemExit) as e:
+        main(argv)
+    cap = capsys.readouterr()
+    return e.value.code, cap.err
+
+
+def one_line(err):
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1, err
+    assert lines[0].startswith("Error:") and "Traceback" not in err
+    return lines[0]
+
+
+RUN = ["run", "dam_break_2d", "--t-end", "1e-4"]
+
+CASES = [
+    (["run", "no_such_scene"], "unknown scene 'no_such_scene'"),
+    (RUN + ["--solver", "sph9"], "Invalid value for '--solver'"),
+    (RUN + ["--bogus", "1"], "No such option"),
+    (RUN + ["--set", "nope=1"], "unknown parameter 'nope'"),
+    (RUN + ["--set", "column_width"], "--set expects KEY=VALUE"),
+    (RUN + ["--dt", "0"], "dt must be positive"),
+    (RUN + ["--dt", "-1e-3"], "dt must be positive"),
+    (RUN + ["--dt", "abc"], "dt must be float"),
+    (["run", "dam_break_2d", "--t-end", "0"], "t_end must be positive"),
+    (["run", "dam_break_2d", "--t-end", "abc"], "t_end must be float"),
+    (["run", "dam_break_2d", "--t-end", "nan"], "t_end must be finite"),
+    (RUN + ["--eta", "0"], "eta must be positive"),
+    (RUN + ["--eta", "x"], "eta must be float"),
+    (RUN + ["--resolution", "-2"], "resolution must be positive"),
+    (RUN + ["--resolution", "abc"], "resolution must be a positive number or a named resolution"),
+    (RUN + ["--lmax", "5q"], "lmax must be 0, h, 2h, 3h, inf or a positive length"),
+    (RUN + ["--lmax", "-1"], "lmax must be 0, h, 2h, 3h, inf or a positive length"),
+    (RUN + ["--max-iterations", "0"], "max_iterations must be positive"),
+    (RUN + ["--min-iterations", "5", "--max-iterations", "2"], "min_iterations must not exceed"),
+    (RUN + ["--threads", "0"], "Invalid value for '--threads'"),
+    (RUN + ["--convergence-at", "x"], "--convergence-at expects times in seconds"),
+    (RUN + ["--snapshot-every", "0"], "--snapshot-every must be a positive number"),
+    (RUN + ["--checkpoint-every", "-1"], "checkpoint interval must be a positive number"),
+    (["sweep", "no_such_spec.toml"], "spec file not found"),
+    (["table", "table9"], "Invalid value"),
+]
+
+
+@pytest.mark.parametrize("argv, needle", CASES, ids=[" ".join(c[0][1:])[:40] for c in CASES])
+def test_bad_run_input(argv, needle, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    code, err = run_main(argv, capsys)
+    assert code == 2
+    assert needle in one_line(err)
+    assert not (tmp_path / "runs").exists()  # nothing written, not even the default folder
+
+
+def test_unwritable_output(tmp_path, capsys):
+    (tmp_path / "afile").write_text("keep")
+    code, err = run_main(RUN + ["--out", str(tmp_path / "afile" / "x.nc")], capsys)
+    assert code == 2 and "is not a directory" in one_line(err)
+    code, err = run_main(RUN + ["--out", str(tmp_path)], capsys)
+    assert code == 2 and "is a directory" in one_line(err)
+    assert (tmp_path / "afile").read_text() == "keep"
+
+
+def test_existing_output_and_checkpoint_not_overwritten(tmp_path, capsys):
+    out = tmp_path / "x.nc"
+    out.write_bytes(b"keep")
+    code, err = run_main(RUN + ["--out", str(out)], capsys)
+    assert code == 2 and "exists; pass --overwrite" in one_line(err)
+    assert out.read_bytes() == b"keep"
+    ck = tmp_path / "y.checkpoint.npz"
+    ck.write_bytes(b"keep")
+    code, err = run_main(RUN + ["--out", str(tmp_path / "y.nc"), "--checkpoint-every", "1e-4"], capsys)
+    assert code == 2 and "pass --resume" in one_line(err)
+    code, err = run_main(RUN + ["--out", str(tmp_path / "y.nc"), "--resume"], capsys)
+    assert code == 2 and "is unreadable" in one_line(err)
+    assert ck.read_bytes() == b"keep" and not (tmp_path / "y.nc").exists()
+
+
+def test_bad_spec_through_the_cli(tmp_path, capsys):
+    p = tmp_path / "s.toml"
+    p.write_text('schema_version = 1\nname = "s"\nscene = "dam_break_2d"\n[fixed]\nt_ned = 0.1\n')
+    code, err = run_main(["sweep", str(p), "--results", str(tmp_path / "res")], capsys)
+    assert code == 2 and "unknown parameter 't_ned'" in one_line(err)
+    p.write_text("schema_version = 1\nname = [")
+    code, err = run_main(["sweep", str(p)], capsys)
+    assert code == 2 and "invalid TOML" in one_line(err)
+    assert not (tmp_path / "res").exists()
+
+
+def test_corrupt_and_foreign_netcdf_skipped_in_aggregation(tmp_path, capsys):
+    from lpsph.params import resolve
+    from lpsph.simulate import simulate
+
+    d = tmp_path / "res" / "runs" / "table1"
+    d.mkdir(parents=True)
+    good = d / "good.nc"
+    simulate(resolve("dam_break_2d", {"solver": "pcisph", "resolution": "0.3", "t_end": 0.002}),
+             good, extra_attrs={"experiment": "table1", "quick": 0})
+    (d / "junk.nc").write_bytes(b"not a netcdf file")
+    (d / "truncated.nc").write_bytes(good.read_bytes()[:200])
+    xr.Dataset({"foo": ("x", np.arange(3.0))}).to_netcdf(d / "foreign.nc")
+    xr.Dataset({"density_error_mean": ("x", np.arange(3.0))},
+               attrs={"spec": "{oops", "status": "complete"}).to_netcdf(d / "badspec.nc")
+    from lpsph.tables import collect
+
+    msgs = []
+    runs = collect(tmp_path / "res", "table1", log=msgs.append)
+    assert [r.path.name for r in runs] == ["good.nc"]
+    for name in ("junk.nc", "truncated.nc", "foreign.nc", "badspec.nc"):
+        assert sum(name in m and m.startswith("warning: skipping") for m in msgs) == 1, msgs
+    try:
+        main(["table", "table1", "--results", str(tmp_path / "res")])
+    except SystemExit as e:
+        assert e.code == 0
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and "skipping" in err and "foreign.nc" in err
+    assert (tmp_path / "res" / "tables" / "table1.md").exists()
