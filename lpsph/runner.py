@@ -143,6 +143,10 @@ def run_sweep(runs: list[RunSpec], results: Path | str = "results", *, jobs: int
     elif todo and jobs == 1:
         for rs, nc in todo:
             done(run_one(rs, str(nc), threads))
+            if rows[rs.run_id]["status"] == "interrupted":  # Ctrl-C/SIGTERM stops the sweep
+                if log:
+                    log("sweep interrupted; run it again to finish the missing runs")
+                break
     elif todo:
         ctx = mp.get_context("spawn")
         with ProcessPoolExecutor(max_workers=min(jobs, len(todo)), mp_context=ctx,

@@ -376,6 +376,43 @@ register(SceneDef(
 ))
 
 
+def jet_2d(res: float, jet_width: float, jet_height: float, speed: float, gap: float, dx: float,
+           h_over_dx: float, boundary: str) -> Scene:
+    """2D fast jet against a wall (stress test): a block jet_width x jet_height on the floor
+    of a tank, moving at ``speed`` [m/s] in +x towards the right wall ``gap`` away. The scene
+    height for the Tait stiffness is H = max(jet_height, speed^2 / (2 g0)), g0 = 9.81 m/s^2,
+    so c_s = sqrt(2 g0 H / eta) >= speed / sqrt(eta) (10 x speed at eta = 1 %)."""
+    _check_positive(jet_width=jet_width, jet_height=jet_height, speed=speed, gap=gap, dx=dx)
+    d = dx / res
+    nx, ny, ng = _cells(jet_width, d), _cells(jet_height, d), _cells(gap, d)
+    nt, nh = nx + ng, max(4 * ny, _cells(2 * jet_height, d))
+    xf = lattice((0.0, 0.0), (nx, ny), d)
+    v = np.zeros_like(xf)
+    v[:, 0] = speed
+    xb = box_walls((0.0, 0.0), (nt, nh), d, nh, wall_layers(h_over_dx, boundary))
+    return Scene("jet_2d", 2, d, h_over_dx * d, xf, xb,
+                 height=max(ny * d, speed**2 / (2 * 9.81)), domain_lo=np.array([0.0, 0.0]),
+                 domain_hi=np.array([nt * d, 2 * nh * d]), v_fluid=v, boundary_model=boundary,
+                 attrs=dict(jet_width=nx * d, jet_height=ny * d, jet_speed=speed,
+                            wall_x=nt * d, tank_height=nh * d))
+
+
+register(SceneDef(
+    "jet_2d", 2, jet_2d,
+    {
+        "jet_width": Param("jet_width", float, 0.1, "m", "jet block width", positive=True),
+        "jet_height": Param("jet_height", float, 0.05, "m", "jet block height", positive=True),
+        "speed": Param("speed", float, 5.0, "m/s", "initial jet speed towards the wall",
+                       positive=True),
+        "gap": Param("gap", float, 0.15, "m", "distance from the jet front to the wall",
+                     positive=True),
+        "dx": Param("dx", float, 0.005, "m", "particle spacing at resolution 1", positive=True),
+        "h_over_dx": _h(),
+        "boundary": _bnd(),
+    },
+    "2D fast jet (block at 5 m/s) hitting a wall (stress test)",
+))
+
 def _drop_params(width, depth, wall, radius, top):
     return {
         "tank_width": Param("tank_width", float, width, "m", "tank width in x and z",

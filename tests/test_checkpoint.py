@@ -127,18 +127,19 @@ def test_interrupted_sweep_reruns_only_missing_runs(tmp_path, monkeypatch):
     res = tmp_path / "res"
     real = lpsph.simulate.simulate
 
-    def second_interrupted(cfg, out, **kw):  # run 2 is interrupted (SIGTERM-like) after 1 step
+    def second_interrupted(cfg, out, **kw):  # run 2 is interrupted (as by SIGTERM) after 1 step
         if cfg.get("solver") == "pcisph":
             kw["stop_after_steps"] = 1
         return real(cfg, out, **kw)
 
     monkeypatch.setattr(lpsph.simulate, "simulate", second_interrupted)
     s1 = run_sweep(runs, res)
-    assert list(s1["status"]) == ["complete", "interrupted", "complete"]
+    assert list(s1["status"]) == ["complete", "interrupted"]  # the sweep stopped there
     monkeypatch.setattr(lpsph.simulate, "simulate", real)
     files = [run_path(res, r) for r in runs]
-    # a kill -9 during the write of run 3 would leave only its temporary name behind
-    files[2].rename(files[2].with_name(files[2].name + ".tmp"))
+    assert not files[2].exists()
+    # a kill -9 while run 3 was being written would leave only its temporary name behind
+    files[2].with_name(files[2].name + ".tmp").write_bytes(files[0].read_bytes()[:300])
     assert len(collect(res, "tiny")) == 2  # the temporary file is not a result
     mtime0 = files[0].stat().st_mtime_ns
     s2 = run_sweep(runs, res)

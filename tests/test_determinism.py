@@ -1,4 +1,5 @@
-"""Gather-style loops: 1 and 2 threads give identical arrays."""
+"""Determinism: the same spec gives identical NetCDF data on repeated runs and with 1 and 2
+threads, for every solver (gather-style loops; wall-clock fields excluded)."""
 
 import subprocess
 import sys
@@ -8,20 +9,36 @@ import pytest
 import xarray as xr
 
 SOLVERS = ["wcsph", "pcisph", "lpsph", "ilpsph"]
+WALL_VARS = {"wall_time"}
+WALL_ATTRS = {"wall_seconds", "phase_seconds", "threads"}
+
+
+def cli_run(out, solver, threads):
+    extra = ["--lmax", "h", "--redistance-every", "3"] if solver in ("lpsph", "ilpsph") else []
+    r = subprocess.run([sys.executable, "-m", "cli.main", "-q", "run", "dam_break_2d",
+                        "--solver", solver, "--resolution", "0.5", "--t-end", "0.01",
+                        "--convergence-at", "0.005", "--threads", str(threads), "--out", str(out),
+                        *extra], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    with xr.open_dataset(out) as ds:
+        return ds.load()
+
+
+def assert_identical(a, b):
+    assert set(a.data_vars) == set(b.data_vars) and a.sizes == b.sizes
+    for v in list(a.data_vars) + list(a.coords):
+        if v not in WALL_VARS:
+            np.testing.assert_array_equal(a[v].values, b[v].values, err_msg=v)
+    assert ({k: v for k, v in a.attrs.items() if k not in WALL_ATTRS}
+            == {k: v for k, v in b.attrs.items() if k not in WALL_ATTRS})
 
 
 @pytest.mark.parametrize("solver", SOLVERS)
-def test_one_and_two_threads_identical(tmp_path, solver):
-    outs = []
-    for t in (1, 2):
-        out = tmp_path / f"{solver}_{t}.nc"
-        extra = ["--lmax", "h"] if solver == "lpsph" else []
-        r = subprocess.run([sys.executable, "-m", "cli.main", "-q", "run", "dam_break_2d",
-                            "--solver", solver, "--resolution", "0.5", "--t-end", "0.01",
-                            "--threads", str(t), "--out", str(out), *extra],
-                           capture_output=True, text=True, timeout=300)
-        assert r.returncode == 0, r.stderr
-        outs.append(xr.open_dataset(out))
-    a, b = outs
-    for v in ("density_error_mean", "density_error_max", "kinetic_energy", "iterations", "dt"):
-        np.testing.assert_array_equal(a[v].values, b[v].values)
+def test_repeated_and_one_vs_two_threads_identical(tmp_path, solver):
+    a1 = cli_run(tmp_path / "a1.nc", solver, 1)
+    a2 = cli_run(tmp_path / "a2.nc", solver, 2)
+    b2 = cli_run(tmp_path / "b2.nc", solver, 2)
+    assert a1.attrs["threads"] == 1 and a2.attrs["threads"] in (1, 2)
+    assert a1.sizes["step"] >= 5
+    assert_identical(a1, a2)
+    assert_identical(a2, b2)
