@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv test test-slow lint quick paper table1 table2 tables figures report demo bench clean clean-results
+.PHONY: venv test test-slow lint quick paper table1 table2 tables figures report demo bench bench-peers clean clean-results
 
 $(STAMP): pyproject.toml
 	@command -v $(PY) >/dev/null 2>&1 || { echo "Error: $(PY) not found (set PY=...)"; exit 2; }
@@ -65,6 +65,13 @@ report: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_core.py
+
+# ours next to PySPH (2D) and SPlisHSPlasH (3D); the peers get their own environment,
+# benchmarks/peers/.venv (never a dependency of lpsph); about 10-15 minutes on 2 cores.
+# PEERS_ARGS="--quick" for a smoke test, e.g. "--threads 1 --steps 10"
+PEERS_ARGS ?=
+bench-peers: $(STAMP)
+	$(BIN)/python benchmarks/peers/run_peers.py $(PEERS_ARGS)
 
 clean-results:
 	rm -rf runs results/runs results/tables results/figures results/bench results/REPORT.md
