@@ -43,7 +43,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
-PEER_VENV = HERE / ".venv"
+PEER_VENV = Path(os.environ.get("LPSPH_PEER_VENV", HERE / ".venv"))  # or --peer-venv
 PEER_PY = PEER_VENV / "bin" / "python"
 
 # what each peer needs, in install order (pip arguments)
@@ -318,6 +318,7 @@ def run_3d(a, th: int, n3d: int, status: dict) -> list[dict]:
 
 
 def main(argv=None) -> int:
+    global PEER_VENV, PEER_PY
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--threads", default="1,2",
                     help="comma-separated thread counts (OMP_NUM_THREADS / numba) (default 1,2)")
@@ -336,6 +337,9 @@ def main(argv=None) -> int:
                     help="smoke test: tiny scenes (2D 12 x 24, 3D 8^3), 3 steps, 1 warm-up")
     ap.add_argument("--no-install", action="store_true",
                     help="do not create or install the peer environment; use what is there")
+    ap.add_argument("--peer-venv", default=str(PEER_VENV),
+                    help="the peers' virtual environment, created if missing "
+                         "(default benchmarks/peers/.venv or $LPSPH_PEER_VENV)")
     ap.add_argument("--out", default=str(ROOT / "results" / "bench"),
                     help="output folder for peers.csv and peers.md (default results/bench)")
     ap.add_argument("--timeout", type=float, default=900.0,
@@ -356,6 +360,8 @@ def main(argv=None) -> int:
         return 2
     if a.quick:
         a.steps, a.steps_2d, a.warmup = 3, 3, 1
+    PEER_VENV = Path(a.peer_venv).resolve()
+    PEER_PY = PEER_VENV / "bin" / "python"
     n2d = 12 if a.quick else 48
     n3d = 8 if a.quick else 48
 
