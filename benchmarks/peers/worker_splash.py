@@ -3,10 +3,12 @@
     benchmarks/peers/.venv/bin/python benchmarks/peers/worker_splash.py JOB.json
 
 Run by run_peers.py in the peer environment. Writes a scene file (and a box OBJ for the
-tank) into the job's temporary folder, initialises SPlisHSPlasH without GUI, then calls
-``SimulatorBase.timeStepNoGUI`` warm-up + timed times, timing each call. After each step
-it reads the fluid densities (their own estimate, computed at the start of the step) and
-forms our error e_i = max(rho_i / rho0 - 1, 0); the read-out is outside the timed region.
+tank) into the job's temporary folder, initialises SPlisHSPlasH without GUI and runs
+warm-up + timed steps in ``runSimulation`` (stopAt just past them; calling timeStepNoGUI
+directly segfaults in 2.19 because the deferred init is not exposed to python). A per-step
+callback takes time stamps, reads the fluid densities (their own estimate, computed at the
+start of the step) and forms our error e_i = max(rho_i / rho0 - 1, 0); the read-out is
+outside the timed region. Their Real is single precision (dt 1e-3 reads back 1.00000005e-3).
 Prints one line ``RESULT {json}``.
 
 Settings (see README "Peers"): fixed dt (cflMethod 0), particleRadius = dx/2 (support
