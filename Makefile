@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv test test-slow lint validate quick paper table1 table2 tables figures report demo bench bench-scaling pareto pareto-quick clean clean-results
+.PHONY: venv test test-slow lint validate quick paper table1 table2 tables figures report demo bench bench-peers bench-scaling pareto pareto-quick clean clean-results
 
 $(STAMP): pyproject.toml
 	@command -v $(PY) >/dev/null 2>&1 || { echo "Error: $(PY) not found (set PY=...)"; exit 2; }
@@ -91,6 +91,13 @@ pareto-quick: $(STAMP)
 	$(LPSPH) sweep experiments/pareto.toml --quick --jobs 1 --results $(RESULTS)
 	$(LPSPH) sweep experiments/pareto_3d.toml --quick --jobs 1 --results $(RESULTS)
 	$(LPSPH) figure pareto --results $(RESULTS)
+
+# ours next to PySPH (2D) and SPlisHSPlasH (3D); the peers get their own environment,
+# benchmarks/peers/.venv (never a dependency of lpsph); about 10-15 minutes on 2 cores.
+# PEERS_ARGS="--quick" for a smoke test, e.g. "--threads 1 --steps 10"
+PEERS_ARGS ?=
+bench-peers: $(STAMP)
+	$(BIN)/python benchmarks/peers/run_peers.py $(PEERS_ARGS)
 
 clean-results:
 	rm -rf runs results/runs results/tables results/figures results/bench results/validation results/REPORT.md
