@@ -3,6 +3,10 @@
 A run whose file exists with status complete or diverged is skipped (a diverged run is a
 result, not a gap to fill); interrupted or failed runs are run again. A run that raises is
 recorded in ``<run_id>.failed.json`` (status failed, the message) and the sweep goes on.
+A run whose spec asks for particle snapshots ([output] snapshot_every) writes
+``<run_id>.snapshots.nc`` beside it; a finished run whose snapshot file is missing is run
+again, and a cached run whose stored ``frames`` attribute differs from the spec's gets the
+attribute rewritten in place (frames only choose what a figure shows).
 
 Executors: ``local`` (a spawn-context process pool with ``jobs`` workers, each limited to
 one numba thread when jobs > 1) or ``dask`` (``dask.distributed.Client(scheduler)``; the
@@ -21,6 +25,7 @@ from pathlib import Path
 import pandas as pd
 
 from . import LpsphError
+from .snapshots import snapshot_path
 from .spec import RunSpec
 
 DONE_STATUSES = ("complete", "diverged")
@@ -68,7 +73,7 @@ def run_one(rs: RunSpec, path: str, threads: int | None = None) -> dict:
 
         res = simulate(rs.config, nc, threads=threads, progress=False,
                        convergence_at=rs.convergence_at, overwrite=True,
-                       extra_attrs=rs.attrs())
+                       extra_attrs=rs.attrs(), snapshot_every=rs.snapshot_every)
         failed_path(nc).unlink(missing_ok=True)
         row.update(status=res.status, steps=res.steps, wall_seconds=res.wall_seconds,
                    reason=res.reason)
@@ -83,6 +88,25 @@ def run_one(rs: RunSpec, path: str, threads: int | None = None) -> dict:
         except OSError:
             pass
     return row
+
+
+def _refresh_frames(rs: RunSpec, nc: Path) -> None:
+    """Rewrite the ``frames`` attribute of a cached run (and its snapshot file) when the
+    spec's frames changed; frames are display settings, not part of the run id."""
+    if rs.snapshot_every is None:
+        return
+    import netCDF4
+
+    from .snapshots import snapshot_path
+
+    want = rs.attrs()["frames"]
+    for f in (nc, snapshot_path(nc)):
+        try:
+            with netCDF4.Dataset(f, "a") as ds:
+                if ds.ncattrs() and str(getattr(ds, "frames", "")) != want:
+                    ds.setncattr("frames", want)
+        except OSError:
+            pass
 
 
 def _dask_client(scheduler):
@@ -114,7 +138,10 @@ def run_sweep(runs: list[RunSpec], results: Path | str = "results", *, jobs: int
     for rs in runs:
         nc = run_path(results, rs)
         st = read_status(nc)
+        if rs.snapshot_every is not None and not snapshot_path(nc).exists():
+            st = None  # the figure needs the snapshots: run it again
         if st is not None and st["status"] in DONE_STATUSES:
+            _refresh_frames(rs, nc)
             rows[rs.run_id] = {"run_id": rs.run_id, "label": rs.label, **st, "cached": True}
         else:
             todo.append((rs, nc))

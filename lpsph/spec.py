@@ -23,16 +23,24 @@ A spec names one scene and the runs of one table or figure::
     solver = "lpsph"
     lmax = "h"
     label = "LPSPH h"                # optional display label
+    [output]                         # optional: what the runs write besides the time series
+    snapshot_every = 0.1             # [s] particle snapshots (<run id>.snapshots.nc)
+    frames = [0.0, 0.5, 1.0]         # [s] the frames a figure shows (display only)
     [quick]                          # the quick variant: replaces fixed/sweep values
-    t_end = 0.2                      # (a list replaces a sweep axis; scene and
-    resolution = "0.5"               # convergence_at may be replaced too)
+    t_end = 0.2                      # (a list replaces a sweep axis; scene,
+    resolution = "0.5"               # convergence_at, runs and [quick.output] keys
+                                     # replace theirs too)
 
 Every value is checked with the parameter table (``lpsph.params``) when the spec is
 loaded; any error is one line naming the file, the key and the allowed values.
 
 The run id is a 12-hex-digit sha256 of the canonical JSON of the resolved config (plus the
-convergence times and the quick flag when set): the same spec gives the same ids, any
-change of a value gives a new id.
+convergence times, the quick flag and ``snapshot_every`` when set): the same spec gives the
+same ids, any change of a value gives a new id. ``snapshot_every`` is left out of the hash
+when it is not set, so specs without an [output] table keep their ids; setting it gives new
+ids (the run must write snapshots). ``frames`` only chooses which snapshots a figure shows:
+it is stored in the run files' ``frames`` attribute, not hashed, and a sweep refreshes the
+attribute of cached runs when it changes.
 """
 
 from __future__ import annotations
@@ -50,9 +58,10 @@ from .params import RUN_PARAM_INDEX, RunConfig, check_lmax_text, resolve
 
 SCHEMA_VERSION = 1
 TOP_KEYS = ("schema_version", "name", "description", "scene", "convergence_at", "fixed",
-            "sweep", "exclude", "rule", "runs", "quick")
+            "sweep", "exclude", "rule", "runs", "output", "quick")
+OUTPUT_KEYS = ("snapshot_every", "frames")
 RULE_KEYS = ("when", "set", "drop")
-QUICK_EXTRA = ("scene", "convergence_at", "runs")
+QUICK_EXTRA = ("scene", "convergence_at", "runs", "output")
 _NAME_RE = re.compile(r"^[A-Za-z0-9_.-]+$")
 _SCALAR = (str, int, float, bool)
 
@@ -68,12 +77,19 @@ class RunSpec:
     convergence_at: tuple[float, ...] = ()
     quick: bool = False
     varying: dict = field(default_factory=dict)  # the parameters that differ between runs
+    snapshot_every: float | None = None  # [s] particle snapshots ([output]); None: none
+    frames: tuple[float, ...] = ()  # [s] frames a figure shows ([output]; not hashed)
+    index: int = 0  # the run's place in the expanded spec (figure order; not hashed)
 
     def attrs(self) -> dict:
         """Attributes stored in the run's NetCDF file."""
-        return {"experiment": self.experiment, "run_id": self.run_id, "label": self.label,
-                "quick": int(self.quick),
-                "convergence_at": json.dumps(list(self.convergence_at))}
+        a = {"experiment": self.experiment, "run_id": self.run_id, "label": self.label,
+             "quick": int(self.quick),
+             "convergence_at": json.dumps(list(self.convergence_at))}
+        if self.snapshot_every is not None:
+            a["frames"] = json.dumps(list(self.frames))
+            a["run_index"] = self.index
+        return a
 
 
 @dataclass
@@ -89,15 +105,21 @@ class Spec:
     runs: list
     convergence_at: tuple[float, ...]
     quick: bool
+    snapshot_every: float | None = None
+    frames: tuple[float, ...] = ()
 
 
-def run_id(cfg: RunConfig, convergence_at=(), quick: bool = False) -> str:
-    """12 hex digits of sha256 over the canonical JSON of the resolved run."""
+def run_id(cfg: RunConfig, convergence_at=(), quick: bool = False,
+           snapshot_every: float | None = None) -> str:
+    """12 hex digits of sha256 over the canonical JSON of the resolved run
+    (``snapshot_every`` enters only when set, so runs without snapshots keep their ids)."""
     d = cfg.to_dict()
     if convergence_at:
         d["convergence_at"] = [float(t) for t in convergence_at]
     if quick:
         d["quick"] = True
+    if snapshot_every is not None:
+        d["snapshot_every"] = float(snapshot_every)
     text = json.dumps(d, sort_keys=True, separators=(",", ":"), default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:12]
 
@@ -129,6 +151,27 @@ class _Checker:
                 isinstance(t, int | float) and not isinstance(t, bool) and t >= 0 for t in obj):
             self.fail(f"{key} must be a list of non-negative times in seconds, got {obj!r}")
         return tuple(float(t) for t in obj)
+
+    def interval(self, obj, key: str) -> float:
+        if isinstance(obj, str):
+            try:
+                obj = float(obj)
+            except ValueError:
+                pass
+        if (not isinstance(obj, int | float) or isinstance(obj, bool)
+                or not (0 < obj < float("inf"))):
+            self.fail(f"{key} must be a positive number of seconds, got {obj!r}")
+        return float(obj)
+
+    def output(self, obj, key: str) -> dict:
+        """Check an [output] table; return its validated values."""
+        self.keys(self.table(obj, key), OUTPUT_KEYS, f"[{key}]")
+        out = {}
+        if "snapshot_every" in obj:
+            out["snapshot_every"] = self.interval(obj["snapshot_every"], f"{key}.snapshot_every")
+        if "frames" in obj:
+            out["frames"] = self.times(obj["frames"], f"{key}.frames")
+        return out
 
 
 def _param_names(scene: str) -> dict:
@@ -206,6 +249,7 @@ def load(path: Path | str, quick: bool = False, sets: dict | None = None) -> Spe
     q = c.table(raw.get("quick", {}), "quick")
     scene = raw["scene"]
     conv = c.times(raw.get("convergence_at", []), "convergence_at")
+    output = c.output(raw.get("output", {}), "output")
 
     # the structural checks of the quick block run for both variants
     for k, v in q.items():
@@ -215,6 +259,8 @@ def load(path: Path | str, quick: bool = False, sets: dict | None = None) -> Spe
             c.times(v, "quick.convergence_at")
         if k == "runs":
             c.tables(v, "quick.runs")
+        if k == "output":
+            c.output(v, "quick.output")
     if quick:
         for k, v in q.items():
             if k == "scene":
@@ -223,6 +269,8 @@ def load(path: Path | str, quick: bool = False, sets: dict | None = None) -> Spe
                 conv = c.times(v, "quick.convergence_at")
             elif k == "runs":
                 runs = v
+            elif k == "output":
+                output.update(c.output(v, "quick.output"))
             elif isinstance(v, list):
                 sweep[k] = v
                 fixed.pop(k, None)
@@ -231,8 +279,13 @@ def load(path: Path | str, quick: bool = False, sets: dict | None = None) -> Spe
                 sweep.pop(k, None)
     if sets:
         for k, v in sets.items():
+            if k == "snapshot_every":  # --set snapshot_every=SECONDS: an [output] value
+                output[k] = c.interval(v, "--set snapshot_every")
+                continue
             fixed[k] = v
             sweep.pop(k, None)
+    if "frames" in output and "snapshot_every" not in output:
+        c.fail("output.frames needs output.snapshot_every (the frames are particle snapshots)")
 
     from .scenes import SCENES
 
@@ -275,7 +328,8 @@ def load(path: Path | str, quick: bool = False, sets: dict | None = None) -> Spe
             c.fail(f"runs[{i}].label must be a string, got {label!r}")
         runs_n.append((_check_params(c, names, r, f"runs[{i}]"), label))
     spec = Spec(path, raw["name"], raw.get("description", ""), scene, fixed_n, sweep_n, excl_n,
-                rules_n, runs_n, conv, quick)
+                rules_n, runs_n, conv, quick, output.get("snapshot_every"),
+                tuple(output.get("frames", ())))
     expand(spec)  # resolve every run now, so a bad combination fails on load
     return spec
 
@@ -328,7 +382,7 @@ def expand(spec: Spec) -> list[RunSpec]:
             if not msg.startswith(str(spec.path)):
                 msg = f"{spec.path}: {msg}"
             raise LpsphError(msg) from None
-        rid = run_id(cfg, spec.convergence_at, spec.quick)
+        rid = run_id(cfg, spec.convergence_at, spec.quick, spec.snapshot_every)
         if rid in seen:
             continue
         seen.add(rid)
@@ -338,10 +392,11 @@ def expand(spec: Spec) -> list[RunSpec]:
     flat = [{**cfg.params, **cfg.scene_params} for cfg, _, _ in out]
     vary = [k for k in flat[0] if len({json.dumps(f[k], default=str) for f in flat}) > 1]
     runs = []
-    for (cfg, rid, label), f in zip(out, flat, strict=True):
+    for i, ((cfg, rid, label), f) in enumerate(zip(out, flat, strict=True)):
         varying = {k: f[k] for k in vary}
         lab = label or (" ".join(f"{k}={_fmt(v)}" for k, v in varying.items()) or spec.name)
-        runs.append(RunSpec(spec.name, cfg, rid, lab, spec.convergence_at, spec.quick, varying))
+        runs.append(RunSpec(spec.name, cfg, rid, lab, spec.convergence_at, spec.quick, varying,
+                            spec.snapshot_every, spec.frames, i))
     return runs
 
 

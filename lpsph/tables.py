@@ -69,7 +69,8 @@ def open_run(path: Path, log=None) -> Run | None:
 def collect(results: Path | str, experiment: str, log=None) -> list[Run]:
     """The runs of one experiment; full-variant runs if any exist, else the quick ones."""
     d = Path(results) / "runs" / experiment
-    runs = [r for f in sorted(d.glob("*.nc")) if (r := open_run(f, log)) is not None]
+    files = [f for f in sorted(d.glob("*.nc")) if not f.name.endswith(".snapshots.nc")]
+    runs = [r for f in files if (r := open_run(f, log)) is not None]
     full = [r for r in runs if not r.quick]
     runs = full or runs
     return sorted(runs, key=lambda r: r.path.stat().st_mtime)
