@@ -215,7 +215,9 @@ def table_cmd(obj, name, results):
               help="results directory (default: results)")
 @click.pass_obj
 def figure_cmd(obj, name, results):
-    """Plot figure NAME (fig4, fig5, fig6): writes results/figures/NAME.png and .pdf."""
+    """Plot figure NAME (fig2 to fig9): writes results/figures/NAME.png and .pdf (fig8 and
+    fig9 also an animation, NAME.mp4 with ffmpeg, else NAME.gif). fig2, fig3, fig7-fig9 need
+    the runs' particle snapshots (the spec's [output] snapshot_every)."""
     from lpsph.figures import write_figure
 
     for p in write_figure(name, results, log=obj.log):

@@ -12,10 +12,11 @@ from pathlib import Path
 import numpy as np
 
 from . import LpsphError, __version__
-from .figures import FIGURES, write_figure
+from .figures import ANIMATED, FIGURES, animation_path, write_figure
 from .tables import TABLES, build, collect, to_markdown, write_table
 
-EXPERIMENTS = ("table1", "table2", "table2_3d", "fig5", "fig6")
+EXPERIMENTS = ("table1", "table2", "table2_3d", "fig2", "fig3", "fig5", "fig6", "fig7", "fig8",
+               "fig9")
 LMAX_ORDER = [("0", "no"), ("h", "yes"), ("2h", "yes"), ("3h", "yes"), ("inf", "yes")]
 
 
@@ -126,6 +127,20 @@ def _settings(results, log) -> list[str]:
     return lines
 
 
+FIGURE_EXPERIMENT = {"fig4": "table1"}  # else the figure's own name
+
+
+def _fresh(name: str, results: Path) -> bool:
+    """The figure's PNG (and animation) exist and are newer than every file of its runs
+    (then the report links it without drawing it again)."""
+    png = results / "figures" / f"{name}.png"
+    runs = [f for f in (results / "runs" / FIGURE_EXPERIMENT.get(name, name)).glob("*")
+            if f.suffix in (".nc", ".json")]
+    if not png.exists() or not runs or (name in ANIMATED and animation_path(name, results) is None):
+        return False
+    return png.stat().st_mtime >= max(f.stat().st_mtime for f in runs)
+
+
 def write_report(results: Path | str = "results", log=None) -> Path:
     results = Path(results)
     md = ["# lpsph reproduction report",
@@ -153,14 +168,19 @@ def write_report(results: Path | str = "results", log=None) -> Path:
             write_table(name, results, log)
             md += [f"## {name}", "", to_markdown(df, notes),
                    f"Files: `tables/{name}.csv`, `.md`, `.tex`.", ""]
-    for name in FIGURES:
+    for name in FIGURES:  # every figure: the picture, or why it is missing
         try:
-            write_figure(name, results, log)
+            if not _fresh(name, results):
+                write_figure(name, results, log)
         except LpsphError as e:
             if log:
                 log(f"{name}: {e}")
+            md += [f"## {name}", "", f"not produced: {e}", ""]
             continue
         md += [f"## {name}", "", f"![{name}](figures/{name}.png)", ""]
+        anim = animation_path(name, results) if name in ANIMATED else None
+        if anim is not None:
+            md += [f"Animation: [{anim.name}](figures/{anim.name}).", ""]
     quick = any(r.quick for e in EXPERIMENTS for r in collect(results, e))
     md += ["## The paper's claims", ""]
     if quick:
