@@ -152,7 +152,7 @@ def test_table_figure_report_and_foreign_file(swept):
     for ext in ("csv", "md", "tex"):
         assert (results / "tables" / f"table2.{ext}").exists()
     r = CliRunner().invoke(cli, ["figure", "fig2", "--results", str(results)])
-    assert r.exit_code != 0 and "not available yet" in str(r.exception)
+    assert r.exit_code != 0 and "no runs of experiment fig2" in str(r.exception)
     r = CliRunner().invoke(cli, ["report", "--results", str(results)])
     assert r.exit_code == 0, r.output
     text = (results / "REPORT.md").read_text()
