@@ -28,8 +28,9 @@ lint: $(STAMP)
 # runs (complete or diverged) are skipped
 JOBS ?= 2
 RESULTS ?= results
-QUICK_SPECS := table1 table2 fig5 fig6
-PAPER_SPECS := table1 table2 table2_3d fig5 fig6
+QUICK_SPECS := table1 table2 fig5 fig6 fig2 fig3 fig7 fig8 fig9
+PAPER_SPECS := table1 table2 table2_3d fig5 fig6 fig2 fig3 fig7 fig8 fig9
+FIGS := fig2 fig3 fig4 fig5 fig6 fig7 fig8 fig9
 LPSPH := $(BIN)/lpsph
 
 # the quick reproduction: short, coarse variants ([quick] blocks), about 10 minutes on 2 cores
@@ -37,7 +38,7 @@ quick: $(STAMP)
 	for s in $(QUICK_SPECS); do $(LPSPH) sweep experiments/$$s.toml --quick --jobs $(JOBS) --results $(RESULTS) || exit 1; done
 	$(LPSPH) table table1 --results $(RESULTS)
 	$(LPSPH) table table2 --results $(RESULTS)
-	for f in fig4 fig5 fig6; do $(LPSPH) figure $$f --results $(RESULTS) || exit 1; done
+	for f in $(FIGS); do $(LPSPH) figure $$f --results $(RESULTS) || exit 1; done
 	$(LPSPH) report --results $(RESULTS)
 
 # the full specs (hours to days; rerun to resume)
@@ -58,7 +59,7 @@ tables: $(STAMP)
 	$(LPSPH) table table2 --results $(RESULTS)
 
 figures: $(STAMP)
-	for f in fig4 fig5 fig6; do $(LPSPH) figure $$f --results $(RESULTS) || exit 1; done
+	for f in $(FIGS); do $(LPSPH) figure $$f --results $(RESULTS) || exit 1; done
 
 report: $(STAMP)
 	$(LPSPH) report --results $(RESULTS)
