@@ -169,7 +169,8 @@ def run_cmd(obj, scene, out, sets, threads, progress, convergence_at, overwrite,
 @click.option("--dry-run", is_flag=True, help="print the expanded runs and run nothing")
 @click.option("--quick", is_flag=True, help="the spec's quick variant ([quick] block)")
 @click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
-              help="override a parameter in every run (repeatable)")
+              help="override a parameter in every run, or snapshot_every=SECONDS (the "
+                   "spec's [output]) (repeatable)")
 @click.option("--results", type=click.Path(file_okay=False), default="results",
               help="results directory (default: results)")
 @click.pass_obj

@@ -276,7 +276,8 @@ def _draw(ax, s: _Snaps, k, note: str, norm, view: str = "xy", window=None, size
     if window is not None:
         xl, yl = window
     else:
-        pad = 0.02 * float(max(s.hi[i] - s.lo[i], s.hi[j] - s.lo[j]))
+        pad = (0.02 * float(max(s.hi[i] - s.lo[i], s.hi[j] - s.lo[j]))
+               + (0.5 * s.dx if math.isfinite(s.dx) else 0.0))  # whole particles at the edge
         xl = (s.lo[i] - pad, s.hi[i] + pad)
         yl = (s.lo[j] - pad, s.hi[j] + pad)
     sc = None
@@ -312,15 +313,16 @@ def _row_label(ax, s: _Snaps, extra: str = ""):
     ax.set_ylabel(s.label + (f"\n{extra}" if extra else ""), color=st["color"], fontsize=8)
 
 
-def _size_markers(fig, sized, dpi):
-    """Markers one particle spacing across, once the layout is fixed."""
+def _size_markers(fig, sized):
+    """Markers one particle spacing across (in points, so any output dpi), once the
+    layout is fixed."""
     fig.canvas.draw()
     for art, ax, dx in sized:
-        bb = ax.get_window_extent()
+        bb = ax.get_window_extent()  # pixels at fig.dpi
         xr = ax.get_xlim()
         ppm = bb.width / max(xr[1] - xr[0], 1e-12)
         d = dx if math.isfinite(dx) else 0.0
-        art.set_sizes([max((d * ppm * 72.0 / dpi) ** 2, 0.05)])
+        art.set_sizes([max((d * ppm * 72.0 / fig.dpi) ** 2, 0.05)])
     fig.set_layout_engine("none")
 
 
@@ -363,7 +365,7 @@ def _frame_grid(snaps, times, title, views=("xy",), window_of=None, col_titles=N
                      label="density error (rho - rho0)/rho0")
     runs = [s.run for s in snaps]
     fig.suptitle(f"{title}, {_subtitle(runs)}", fontsize=9)
-    _size_markers(fig, sized, 150)
+    _size_markers(fig, sized)
     return fig
 
 
@@ -468,7 +470,7 @@ def write_animation(name: str, results: Path | str = "results", log=None) -> Pat
                 panels.append((s, view, sc, ax.title, note))
         fig.colorbar(panels[0][2], cax=cax, extend="both", label="density error (rho - rho0)/rho0")
         head = fig.suptitle("", fontsize=9)
-        _size_markers(fig, sized, dpi)
+        _size_markers(fig, sized)
 
         def draw(f):
             for s, view, sc, title, note in panels:
