@@ -181,7 +181,8 @@ def run_cmd(obj, scene, out, sets, threads, progress, convergence_at, overwrite,
 @click.option("--dry-run", is_flag=True, help="print the expanded runs and run nothing")
 @click.option("--quick", is_flag=True, help="the spec's quick variant ([quick] block)")
 @click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
-              help="override a parameter in every run (repeatable)")
+              help="override a parameter in every run, or snapshot_every=SECONDS (the "
+                   "spec's [output]) (repeatable)")
 @click.option("--results", type=click.Path(file_okay=False), default="results",
               help="results directory (default: results)")
 @click.pass_obj
@@ -227,8 +228,10 @@ def table_cmd(obj, name, results):
               help="results directory (default: results)")
 @click.pass_obj
 def figure_cmd(obj, name, results):
-    """Plot figure NAME (fig2-fig9 of the paper; pareto, scaling): writes
-    results/figures/NAME.png and .pdf (pareto and scaling also results/tables/NAME.csv, .md)."""
+    """Plot figure NAME (fig2 to fig9; pareto, scaling): writes results/figures/NAME.png and
+    .pdf (fig8 and fig9 also an animation, NAME.mp4 with ffmpeg, else NAME.gif; pareto and
+    scaling also results/tables/NAME.csv, .md). fig2, fig3, fig7-fig9 need the runs' particle
+    snapshots (the spec's [output] snapshot_every)."""
     from lpsph.figures import write_figure
 
     if name in ("pareto", "scaling"):

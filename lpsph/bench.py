@@ -21,8 +21,10 @@ Reported per configuration (JSON keys; units in the names or below):
   particle [us] (explicit solvers count their single pressure pass as one iteration);
 * ``iterations_mean``: pressure iterations per step (0 for WCSPH and LPSPH's explicit form);
 * ``phase_seconds``: seconds per phase over the timed steps (they sum to ``wall_seconds``);
-* ``peak_rss_mb``: the process's peak resident set [MiB]; ``bytes_per_particle``: (peak RSS
-  - baseline) / (fluid + boundary particles) [B]; ``state_bytes_per_particle``: the arrays
+* ``peak_rss_mb``: the process's peak resident set [MiB]; ``bytes_per_particle``: (the
+  larger of the process peak and the resident set sampled after every timed step, minus the
+  baseline) / (fluid + boundary particles) [B] (0 for scenes too small to show above the
+  warm-up's own peak); ``state_bytes_per_particle``: the arrays
   the state and solver hold / (fluid + boundary) [B];
 * ``passes``: the optional passes that ran (viscosity, redistance, far_field, ...).
 
@@ -143,6 +145,7 @@ def measure(scene: str, solver: str, threads: int = 1, resolution: str = "1", st
             _step(s, st, dt_user)
         s.timer.seconds.clear()
         s.passes.clear()
+        rss_max = _rss_bytes()
         out_s = 0.0
         its = []
         errs = []
@@ -165,6 +168,7 @@ def measure(scene: str, solver: str, threads: int = 1, resolution: str = "1", st
             its.append(info.iterations)
             errs.append((info.density_error_mean, info.density_error_max))
             dts.append(dt)
+            rss_max = max(rss_max, _rss_bytes())
             out_s += time.perf_counter() - t1
             if not np.isfinite(info.density_error_max):
                 raise LpsphError("non-finite density")
@@ -195,7 +199,7 @@ def measure(scene: str, solver: str, threads: int = 1, resolution: str = "1", st
         "density_error_max": float(np.mean([e[1] for e in errs])),
         "wall_seconds": wall, "phase_seconds": ph,
         "peak_rss_mb": _peak_rss_bytes() / 2**20,
-        "bytes_per_particle": max(_peak_rss_bytes() - base_rss, 0) / n_total,
+        "bytes_per_particle": max(_peak_rss_bytes() - base_rss, rss_max - base_rss, 0) / n_total,
         "state_bytes_per_particle": (st.nbytes() + _array_bytes(s)) / n_total,
         "passes": ",".join(sorted(s.passes)) or "none",
     })

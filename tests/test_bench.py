@@ -12,7 +12,7 @@ from lpsph.perf_figures import pareto_front
 
 NUMERIC = ("n_fluid", "n_boundary", "threads", "steps", "us_per_particle_step",
            "us_per_fluid_particle_step", "us_per_particle_iteration", "ms_per_step",
-           "peak_rss_mb", "bytes_per_particle", "state_bytes_per_particle", "compile_seconds",
+           "peak_rss_mb", "state_bytes_per_particle", "compile_seconds",
            "wall_seconds", "dt")
 
 
@@ -33,6 +33,7 @@ def test_bench_json_fields_and_csv(tmp_path):
         for k in NUMERIC:
             assert isinstance(r[k], (int, float)) and math.isfinite(r[k]) and r[k] > 0, (k, r[k])
         assert r["scene"] == "hydrostatic_2d" and r["steps"] == 4
+        assert r["bytes_per_particle"] >= 0  # tiny scene: may not rise above the warm-up peak
         assert set(PHASES) <= set(r["phase_seconds"])
         ph = r["phase_seconds"]
         assert all(v >= 0 for v in ph.values())

@@ -21,7 +21,7 @@ WALL_ATTRS = {"wall_seconds", "phase_seconds"}
 
 CASES = {
     "wcsph": {"cfl": 3.0, "cfl_force": 0.02},  # force-limited dt: depends on the saved |a|max
-    "pcisph": {"min_iterations": 2},
+    "pcisph": {"min_iterations": 2, "probe_pressure": "0.05,0.02"},  # probe series resume too
     "lpsph": {"lmax": "2h", "redistance_every": 3},
     "ilpsph": {"lmax": "h", "redistance_every": 4},
 }
