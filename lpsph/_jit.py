@@ -1,13 +1,17 @@
 """The one place that decides numba compilation flags.
 
-Every kernel is compiled with ``cache=True`` (a second process starts in seconds) and
-``fastmath=True``. Parallel loops are gather-style (each iteration writes only its own
+Every kernel is compiled with ``cache=True`` (a second process starts in seconds) and the
+fast-math flags that reorder and contract arithmetic (reassoc, contract, arcp, nsz, afn) but
+NOT ``nnan``/``ninf``: with those, LLVM may assume no NaN or infinity exists, which breaks
+the divergence checks (NaN detection) and the inf sentinels (l_max = inf, empty probes).
+Parallel loops are gather-style (each iteration writes only its own
 output), so the results do not depend on the number of threads.
 """
 
 import numba
 
-FLAGS = dict(cache=True, fastmath=True, nogil=True, error_model="numpy")
+FASTMATH = {"reassoc", "contract", "arcp", "nsz", "afn"}
+FLAGS = dict(cache=True, fastmath=FASTMATH, nogil=True, error_model="numpy")
 
 
 def njit(func=None, **kw):

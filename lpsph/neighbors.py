@@ -85,9 +85,10 @@ class CSRNeighbors:
         return int(self.cnt.sum())
 
 
-# a grid cell is this much larger than the search radius, so rounding in floor(x / cell) can
-# never put two points closer than the radius two cells apart
-CELL_SLACK = 1e-9
+# The cell edge equals the search radius. Rounding in floor(x / cell) could only separate two
+# points by two cells when their distance is within a few ulps of the radius, where the
+# kernel (zero at the support radius, with a cubic zero) contributes nothing: no slack.
+CELL_SLACK = 0.0
 
 
 @njit
