@@ -335,6 +335,15 @@ def main(argv=None):
     except KeyboardInterrupt:
         click.echo("Error: interrupted", err=True)
         sys.exit(EXIT_INTERRUPTED)
+    except Exception as e:  # a bug, not bad input: still one line (set LPSPH_TRACEBACK=1 for it)
+        import os
+
+        if os.environ.get("LPSPH_TRACEBACK"):
+            raise
+        msg = str(e).strip().splitlines()[0] if str(e).strip() else ""
+        click.echo(f"Error: internal error {type(e).__name__}: {msg} (set LPSPH_TRACEBACK=1 to "
+                   "see where)", err=True)
+        sys.exit(1)
     if isinstance(rv, int) and rv:
         sys.exit(rv)
 

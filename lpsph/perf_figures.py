@@ -24,6 +24,7 @@ from .figures import SOLVER_STYLE, _plt
 from .tables import collect, to_markdown
 
 PARETO_EXPERIMENTS = ("pareto", "pareto_3d")
+ERROR_FLOOR = 1e-6  # errors below this are drawn at it (log axes; an exact lattice reads 0)
 ERROR_LEVELS = {"density_error_max": (0.01, 0.02, 0.05), "density_error_mean": (0.001, 0.003, 0.01)}
 
 
@@ -33,7 +34,7 @@ def _run_rows(results, log=None) -> pd.DataFrame:
         for r in collect(results, exp, log):
             ds = r.ds
             t_final = float(r.attrs.get("t_final", 0.0))
-            n = int(ds.sizes.get("time", 0))
+            n = int(ds.sizes.get("step", 0))
             rows.append({
                 "experiment": exp, "scene": r.attrs["scene"], "solver": r.params["solver"],
                 "dt": r.params.get("dt"), "eta": r.params.get("eta"), "lmax": r.params.get("lmax"),
@@ -82,8 +83,11 @@ def pareto_table(results="results", log=None) -> tuple[pd.DataFrame, list[str]]:
                     continue
                 ranked = sorted(best.items(), key=lambda kv: kv[1]["wall_per_sim_second"])
                 w0 = ranked[0][1]["wall_per_sim_second"]
-                parts = [f"{SOLVER_STYLE.get(s, {}).get('name', s)} {r['wall_per_sim_second']:.3g} s/s "
-                         f"(x{r['wall_per_sim_second'] / w0:.2f}; dt {r['dt']}, eta {r['eta']})"
+                parts = [f"{SOLVER_STYLE.get(s, {}).get('name', s)} "
+                         f"{r['wall_per_sim_second']:.3g} s/s "
+                         f"(x{r['wall_per_sim_second'] / w0:.2f}; "
+                         f"dt {r['dt'] if pd.notna(r['dt']) else 'adaptive'}, "
+                         f"eta {r['eta']})"
                          for s, r in ranked]
                 missing = sorted(set(d.solver) - set(best))
                 notes.append(f"  {norm} <= {lev:g}: cheapest " + "; ".join(parts)
@@ -102,23 +106,28 @@ def pareto(results="results", log=None):
             for s, g in d.groupby("solver"):
                 st = SOLVER_STYLE.get(s, {"color": "grey", "marker": "x", "name": s})
                 ok = g[g.status == "complete"]
-                ax.scatter(ok[norm], ok.wall_per_sim_second, color=st["color"], marker=st["marker"],
+                ax.scatter(ok[norm].clip(lower=ERROR_FLOOR), ok.wall_per_sim_second, color=st["color"],
+                           marker=st["marker"],
                            label=st["name"], s=28, zorder=3)
                 bad = g[g.status != "complete"]
                 if len(bad):
-                    ax.scatter(bad[norm].fillna(1.0), bad.wall_per_sim_second.fillna(0.0), color=st["color"],
+                    ax.scatter(bad[norm].fillna(1.0).clip(lower=ERROR_FLOOR),
+                               bad.wall_per_sim_second.fillna(0.0).clip(lower=1e-3), color=st["color"],
                                marker="x", s=40, zorder=3, label=f"{st['name']} diverged")
                     for _, b in bad.iterrows():
-                        ax.annotate(f"diverged t={b.t_final:.2g} s", (b[norm] if np.isfinite(b[norm]) else 1.0,
-                                    b.wall_per_sim_second), fontsize=6, color=st["color"])
+                        e = b[norm] if np.isfinite(b[norm]) else 1.0
+                        ax.annotate(f"diverged t={b.t_final:.2g} s", (max(e, ERROR_FLOOR),
+                                    max(b.wall_per_sim_second, 1e-3)), fontsize=6, color=st["color"])
             ok = d[d.status == "complete"]
             if len(ok):
                 f = pareto_front(ok.wall_per_sim_second.values, ok[norm].values)
-                ax.plot(ok[norm].values[f], ok.wall_per_sim_second.values[f], "k--", lw=0.8,
+                ax.plot(np.maximum(ok[norm].values[f], ERROR_FLOOR), ok.wall_per_sim_second.values[f], "k--",
+                        lw=0.8,
                         label="Pareto front", zorder=2)
             ax.set_xscale("log")
             ax.set_yscale("log")
-            ax.set_xlabel(f"time-averaged {norm.split('_')[-1]} density error [1]")
+            ax.set_xlabel(f"time-averaged {norm.split('_')[-1]} density error [1] (below {ERROR_FLOOR:g}: "
+                          f"drawn at {ERROR_FLOOR:g})")
             ax.set_ylabel("wall time per simulated second [s/s]")
             ax.set_title(f"{scene} (n = {int(d.n_fluid.iloc[0])})"
                          + (" (quick variant)" if d.quick.any() else ""), fontsize=9)

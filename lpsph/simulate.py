@@ -76,7 +76,7 @@ class Progress:
 def _divergence(state: State, info, cfg: RunConfig, scene, cap_streak: int) -> str | None:
     if not (math.isfinite(info.density_error_max) and math.isfinite(info.density_error_mean)):
         return "non-finite density"
-    if state.n and not np.isfinite(state.v).all():
+    if state.n and not sph.all_finite(state.v):
         return "non-finite velocity"
     if info.density_error_max > cfg.get("max_density_error"):
         return (f"density error {info.density_error_max:.3g} above max_density_error "
@@ -129,6 +129,11 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
     cap_streak = 0
     lost_total = 0
     series["particles_lost"] = []
+    keep_buf = np.empty(0, dtype=np.bool_)
+    dom_lo = np.zeros(3)
+    dom_hi = np.zeros(3)
+    dom_lo[: scene.dim] = scene.domain_lo
+    dom_hi[: scene.dim] = scene.domain_hi
     probes = ObserverSeries(make_observers(cfg, scene, fluid))  # probes.py: pressure, height, front
     for name, values in probes.values.items():  # the same lists: checkpointed and restored in place
         series[f"_probe/{name}"] = values
@@ -179,10 +184,10 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
             if state.n:
                 d = scene.dim
                 m = cfg.get("domain_margin")
-                keep = ((state.x[:, :d] >= scene.domain_lo - m).all(axis=1)
-                        & (state.x[:, :d] <= scene.domain_hi + m).all(axis=1)
-                        & np.isfinite(state.x).all(axis=1))
-                lost_total += state.remove(keep)
+                if keep_buf.shape[0] != state.n:
+                    keep_buf = np.empty(state.n, dtype=np.bool_)
+                if sph.inside_domain(state.x, dom_lo - m, dom_hi + m, d, keep_buf) < state.n:
+                    lost_total += state.remove(keep_buf)
             series["particles_lost"].append(lost_total)
             probes.sample(state)
             if snaps is not None:

@@ -249,5 +249,31 @@ def max_norm(a):
     return math.sqrt(mx)
 
 
+@pjit
+def inside_domain(x, lo, hi, dim, keep):
+    """keep[i] = x_i finite and lo <= x_i <= hi in the first dim axes [m]; returns the number
+    kept. One parallel pass, no temporaries (the per-step domain check of the time loop)."""
+    n = x.shape[0]
+    k = 0
+    for i in prange(n):
+        ok = math.isfinite(x[i, 0]) and math.isfinite(x[i, 1]) and math.isfinite(x[i, 2])
+        for a in range(dim):
+            if not (x[i, a] >= lo[a] and x[i, a] <= hi[a]):
+                ok = False
+        keep[i] = ok
+        k += 1 if ok else 0
+    return k
+
+
+@pjit
+def all_finite(a):
+    """True when every entry of the (n, 3) array is finite."""
+    bad = 0
+    for i in prange(a.shape[0]):
+        if not (math.isfinite(a[i, 0]) and math.isfinite(a[i, 1]) and math.isfinite(a[i, 2])):
+            bad += 1
+    return bad == 0
+
+
 def permute_rows(arr: np.ndarray, order: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(arr[order])

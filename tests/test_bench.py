@@ -66,3 +66,20 @@ def test_pareto_front_non_dominated():
     f = pareto_front(cost, err)
     # (0.01, 5) (0.015, 4) (0.02, 3) (0.05, 1) are non-dominated; (0.05, 2) is dominated
     assert sorted(f.tolist()) == [0, 1, 2, 3]
+
+
+def test_pareto_sweep_figure_and_table(tmp_path):
+    # the quick pareto spec, cut to a few steps: every run (diverged ones too) is in the
+    # table, the figure and the table files are written
+    res = str(tmp_path)
+    p = _lpsph("sweep", "experiments/pareto.toml", "--quick", "--jobs", "1", "--results", res,
+               "--set", "t_end=0.004")
+    assert p.returncode == 0, p.stderr
+    p = _lpsph("figure", "pareto", "--results", res)
+    assert p.returncode == 0, p.stderr
+    for f in ("figures/pareto.png", "figures/pareto.pdf", "tables/pareto.csv", "tables/pareto.md"):
+        assert (tmp_path / f).stat().st_size > 0, f
+    df = pd.read_csv(tmp_path / "tables" / "pareto.csv")
+    assert len(df) == 17 and set(df.solver) == {"wcsph", "pcisph", "ilpsph", "lpsph"}
+    assert (df.wall_per_sim_second > 0).all() and df.density_error_max.notna().all()
+    assert "cheapest" in (tmp_path / "tables" / "pareto.md").read_text()
