@@ -208,36 +208,6 @@ def build_grid(x: np.ndarray, cell_size: float, max_cells: int | None = None,
     return Grid(lo_cell, cell, dims, start, order)
 
 
-@pjit
-def _query(xq, xt, cell_start, lo_cell, inv_cell, dims, r2, idx, cnt):
-    """Per query point: scan the 3 x-contiguous cell rows of each (y, z) neighbour row."""
-    nx, ny, nz = dims[0], dims[1], dims[2]
-    cap = idx.shape[1]
-    for i in prange(xq.shape[0]):
-        xi0 = xq[i, 0]
-        xi1 = xq[i, 1]
-        xi2 = xq[i, 2]
-        cx = int(np.floor(xi0 * inv_cell)) - lo_cell[0]
-        cy = int(np.floor(xi1 * inv_cell)) - lo_cell[1]
-        cz = int(np.floor(xi2 * inv_cell)) - lo_cell[2]
-        xlo = max(cx - 1, 0)
-        xhi = min(cx + 1, nx - 1)
-        c = 0
-        if xlo <= xhi:
-            for z in range(max(cz - 1, 0), min(cz + 1, nz - 1) + 1):
-                for y in range(max(cy - 1, 0), min(cy + 1, ny - 1) + 1):
-                    base = (z * ny + y) * nx
-                    for j in range(cell_start[base + xlo], cell_start[base + xhi + 1]):
-                        d0 = xi0 - xt[j, 0]
-                        d1 = xi1 - xt[j, 1]
-                        d2 = xi2 - xt[j, 2]
-                        if d0 * d0 + d1 * d1 + d2 * d2 < r2:
-                            if c < cap:
-                                idx[i, c] = j
-                            c += 1
-        cnt[i] = c
-
-
 @njit
 def _gather(cx, cy, cz, xt, t_start, tnx, tny, tnz, bx, by, bz, bj, dd):
     """Copy the target points of the 3^d cells around target cell (cx, cy, cz) into the
@@ -294,7 +264,7 @@ def _query_cells(xq, q_start, qdims, chunks, xt, t_start, tdims, off, r2, idx, c
     ``xq`` is sorted by the query grid (``q_start``), ``xt`` by the target grid; query cell
     (cx, cy, cz) is target cell (cx, cy, cz) + off. ``chunks`` splits the query cells into
     runs holding about equal numbers of query points (load balance for prange). Candidates
-    come in the same (z, y, x) order as in ``_query``, so both give identical lists.
+    come in the same (z, y, x) order as in ``_query_csr``, so both give identical lists.
     """
     qnx, qny = qdims[0], qdims[1]
     cap = idx.shape[1]
@@ -324,9 +294,11 @@ def _query_cells(xq, q_start, qdims, chunks, xt, t_start, tdims, off, r2, idx, c
 
 
 @pjit
-def _query_csr(xq, xt, cell_start, lo_cell, inv_cell, dims, r2, start, flat, cnt, fill):
-    """``_query`` into compressed rows ``flat[start[i]:start[i] + cnt[i]]``: a count pass
-    (fill False) sets cnt, the caller sets start (prefix sum), a fill pass writes. Measured
+def _query_csr(xq, xt, cell_start, lo_cell, inv_cell, dims, r2, start, flat, cnt, fill, cap):
+    """Per query point (any order, any position): scan the 3 x-contiguous cell rows of each
+    (y, z) neighbour row of the target grid. Writes ``flat[start[i] + k]`` for k < cap and
+    counts all: compressed rows (a count pass with fill False, the caller's prefix sum into
+    start, a fill pass; cap unlimited) or fixed rows (start[i] = i cap, flat = idx.ravel()). Measured
     faster than the per-cell search for fluid-wall lists, where most cells have no candidate
     (3D block of 103,823: 0.13 against 0.28 us per particle for both passes, 1 thread)."""
     nx, ny, nz = dims[0], dims[1], dims[2]
@@ -350,7 +322,7 @@ def _query_csr(xq, xt, cell_start, lo_cell, inv_cell, dims, r2, start, flat, cnt
                         d1 = xi1 - xt[j, 1]
                         d2 = xi2 - xt[j, 2]
                         if d0 * d0 + d1 * d1 + d2 * d2 < r2:
-                            if fill:
+                            if fill and c < cap:
                                 flat[s0 + c] = j
                             c += 1
         cnt[i] = c
@@ -413,8 +385,9 @@ def query(xq: np.ndarray, xt_sorted: np.ndarray, grid: Grid, radius: float,
         return nb
     r2 = float(radius) ** 2
     while True:
-        _query(xq, xt_sorted, grid.cell_start, grid.lo_cell, grid.inv_cell, grid.dims, r2,
-               nb.idx, nb.cnt)
+        cap = nb.capacity
+        _query_csr(xq, xt_sorted, grid.cell_start, grid.lo_cell, grid.inv_cell, grid.dims, r2,
+                   np.arange(n, dtype=np.int64) * cap, nb.idx.reshape(-1), nb.cnt, True, cap)
         bigger = _regrow(nb, n)
         if bigger is None:
             return nb
@@ -465,11 +438,12 @@ def query_sorted_csr(xq: np.ndarray, gq: Grid, xt_sorted: np.ndarray, gt: Grid,
         nb.start[:] = 0
         return nb
     args = (xq, xt_sorted, gt.cell_start, gt.lo_cell, gt.inv_cell, gt.dims, float(radius) ** 2)
-    _query_csr(*args, nb.start, nb.idx, nb.cnt, False)
+    unlimited = np.iinfo(np.int64).max
+    _query_csr(*args, nb.start, nb.idx, nb.cnt, False, unlimited)
     nnz = _exclusive_scan(nb.cnt, nb.start)
     if nnz > nb.idx.shape[0]:
         nb.idx = np.empty(int(nnz * 1.25) + 16, np.int32)
-    _query_csr(*args, nb.start, nb.idx, nb.cnt, True)
+    _query_csr(*args, nb.start, nb.idx, nb.cnt, True, unlimited)
     return nb
 
 
