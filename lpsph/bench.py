@@ -26,7 +26,10 @@ Reported per configuration (JSON keys; units in the names or below):
   baseline) / (fluid + boundary particles) [B] (0 for scenes too small to show above the
   warm-up's own peak); ``state_bytes_per_particle``: the arrays
   the state and solver hold / (fluid + boundary) [B];
-* ``passes``: the optional passes that ran (viscosity, redistance, far_field, ...).
+* ``passes``: the optional passes that ran (viscosity, redistance, far_field, ...);
+* ``neighbor_skin`` [1] and ``neighbor_rebuilds``: the Verlet skin and how many of the timed
+  steps rebuilt the neighbour lists (a run from rest rebuilds rarely: the per-step time of a
+  whole run, ``lpsph run``'s ``wall_time`` series, is the fairer figure for WCSPH).
 
 Numbers are wall times on a shared machine: compare ratios measured in one run.
 """
@@ -54,7 +57,8 @@ FIELDS = ("scene", "solver", "lmax", "resolution", "threads", "n_fluid", "n_boun
           "dt", "us_per_particle_step", "us_per_fluid_particle_step", "us_per_particle_iteration",
           "ms_per_step", "iterations_mean", "density_error_mean", "density_error_max",
           "compile_seconds", "setup_seconds", "wall_seconds", "peak_rss_mb", "bytes_per_particle",
-          "state_bytes_per_particle", "passes", "status", "reason")
+          "state_bytes_per_particle", "passes", "neighbor_skin", "neighbor_rebuilds", "status",
+          "reason")
 
 
 def _rss_bytes() -> int:
@@ -145,6 +149,7 @@ def measure(scene: str, solver: str, threads: int = 1, resolution: str = "1", st
             _step(s, st, dt_user)
         s.timer.seconds.clear()
         s.passes.clear()
+        rebuilds0 = st.rebuilds
         rss_max = _rss_bytes()
         out_s = 0.0
         its = []
@@ -202,6 +207,7 @@ def measure(scene: str, solver: str, threads: int = 1, resolution: str = "1", st
         "bytes_per_particle": max(_peak_rss_bytes() - base_rss, rss_max - base_rss, 0) / n_total,
         "state_bytes_per_particle": (st.nbytes() + _array_bytes(s)) / n_total,
         "passes": ",".join(sorted(s.passes)) or "none",
+        "neighbor_skin": s.skin, "neighbor_rebuilds": st.rebuilds - rebuilds0,
     })
     return row
 

@@ -135,6 +135,10 @@ class Checkpointer:
         state.t = m["t"]
         state.step = m["step"]
         state.nf = state.nb = None
+        state.invalidate_lists()
+        if "neighbors/x_ref" in a:
+            state.restore_lists(np.ascontiguousarray(a["neighbors/x_ref"]))
+        state.rebuilds, state.reuses = m.get("neighbor_counts", [0, 0])
         for k, v in m["solver"].items():
             setattr(solver, k, v)
         solver.passes = set(m["passes"])
@@ -172,12 +176,16 @@ class Checkpointer:
             "saved_at": time.strftime("%Y-%m-%dT%H:%M:%S"),
             "solver": {k: _py(v) for k, v in _solver_scalars(solver).items()},
             "passes": sorted(solver.passes), "phase_seconds": dict(solver.timer.seconds),
+            "neighbor_counts": [int(state.rebuilds), int(state.reuses)],
         }
         arrays = {"meta": np.array(json.dumps(meta, sort_keys=True))}
         for k in _STATE_ARRAYS:
             arrays[f"state/{k}"] = getattr(state, k)
         for k, v in state.persistent.items():
             arrays[f"persistent/{k}"] = v
+        x_ref = state.list_reference()
+        if x_ref is not None:  # Verlet lists in use: the resumed run rebuilds the same lists
+            arrays["neighbors/x_ref"] = x_ref
         for k, v in series.items():
             if isinstance(v, list):
                 arrays[f"series/{k}"] = np.asarray(v)

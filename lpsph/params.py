@@ -147,6 +147,11 @@ RUN_PARAMS: tuple[Param, ...] = (
       positive=True),
     P("cfl_cap", float, None, "1", "optional cap for the fixed-dt solvers: dt <= cfl_cap h / |v|max "
       "(reported when it limits dt)", positive=True, optional=True),
+    P("neighbor_skin", float, None, "1", "Verlet skin, a fraction of the kernel support 2h: "
+      "neighbour lists reach 2h (1 + skin) and are rebuilt only once a particle has moved "
+      "skin h; auto: wcsph 0.4 in 2D and 0.1 in 3D (small steps), the others 0 (rebuild every "
+      "step)",
+      nonneg=True, optional=True),
     P("error_norm", str, "max", "", "density-error norm that stops the iteration (compression only)",
       choices=("max", "mean")),
     P("min_iterations", int, 1, "1", "minimum pressure iterations per step (SP09 use 3)",

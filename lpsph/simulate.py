@@ -233,6 +233,7 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
                            + "; pressure mirrored (p_b = p_i); free-slip"),
         "kernel": "cubic spline (Monaghan 1992), support 2h",
         "passes": ",".join(sorted(solver.passes)) or "none",
+        "neighbor_rebuilds": int(state.rebuilds), "neighbor_reuses": int(state.reuses),
         "phase_seconds": json.dumps(solver.timer.seconds, sort_keys=True),
         "Conventions": "CF-1.8",
     }

@@ -23,6 +23,7 @@ def density_summation(x, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, i
 
         rho_i = sum_f m W_if + sum_b Psi_b W_ib   [kg/m^3]
     """
+    s2 = 4.0 / (inv_h * inv_h)  # support^2: lists kept by a Verlet skin hold farther pairs
     for i in prange(x.shape[0]):
         xi0 = x[i, 0]
         xi1 = x[i, 1]
@@ -33,13 +34,17 @@ def density_summation(x, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, i
             d0 = xi0 - x[j, 0]
             d1 = xi1 - x[j, 1]
             d2 = xi2 - x[j, 2]
-            s += m * w_cubic(math.sqrt(d0 * d0 + d1 * d1 + d2 * d2), inv_h, sig)
+            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            if r2 < s2:
+                s += m * w_cubic(math.sqrt(r2), inv_h, sig)
         for k in range(nb_start[i], nb_start[i] + nb_cnt[i]):
             j = nb_idx[k]
             d0 = xi0 - xb[j, 0]
             d1 = xi1 - xb[j, 1]
             d2 = xi2 - xb[j, 2]
-            s += psi[j] * w_cubic(math.sqrt(d0 * d0 + d1 * d1 + d2 * d2), inv_h, sig)
+            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            if r2 < s2:
+                s += psi[j] * w_cubic(math.sqrt(r2), inv_h, sig)
         out[i] = s
 
 
@@ -121,6 +126,8 @@ def viscosity_accel(x, v, rho, nf_idx, nf_cnt, m, h, inv_h, sig, alpha, c_s, mu,
             d1 = x[i, 1] - x[j, 1]
             d2 = x[i, 2] - x[j, 2]
             r2 = d0 * d0 + d1 * d1 + d2 * d2
+            if r2 >= 4.0 / (inv_h * inv_h):  # beyond the support (Verlet-skin pairs)
+                continue
             f = f_cubic(math.sqrt(r2), inv_h, sig)
             vx = (v[i, 0] - v[j, 0]) * d0 + (v[i, 1] - v[j, 1]) * d1 + (v[i, 2] - v[j, 2]) * d2
             coef = 0.0
@@ -152,6 +159,7 @@ def pressure_accel(x, rho, p, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi,
     is not conservative: a resting 2D tank under WCSPH without viscosity gains kinetic energy
     from 1e-4 to 60 J/m in 0.5 s and blows up, while bfac = 1 stays bounded (0.3 J/m).
     """
+    s2 = 4.0 / (inv_h * inv_h)  # support^2: lists kept by a Verlet skin hold farther pairs
     for i in prange(x.shape[0]):
         xi0 = x[i, 0]
         xi1 = x[i, 1]
@@ -165,8 +173,9 @@ def pressure_accel(x, rho, p, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi,
             d0 = xi0 - x[j, 0]
             d1 = xi1 - x[j, 1]
             d2 = xi2 - x[j, 2]
-            r = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-            if r > 0.0:
+            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            if r2 > 0.0 and r2 < s2:
+                r = math.sqrt(r2)
                 c = -m * (pi + p[j] / (rho[j] * rho[j])) * f_cubic(r, inv_h, sig)
                 a0 += c * d0
                 a1 += c * d1
@@ -177,8 +186,9 @@ def pressure_accel(x, rho, p, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi,
                 d0 = xi0 - xb[j, 0]
                 d1 = xi1 - xb[j, 1]
                 d2 = xi2 - xb[j, 2]
-                r = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-                if r > 0.0:
+                r2 = d0 * d0 + d1 * d1 + d2 * d2
+                if r2 > 0.0 and r2 < s2:
+                    r = math.sqrt(r2)
                     c = -psi[j] * bfac * pi * f_cubic(r, inv_h, sig)
                     a0 += c * d0
                     a1 += c * d1

@@ -18,6 +18,26 @@ from .sph import boundary_psi
 
 
 @pjit
+def max_displacement2(x, x_ref):
+    """max_i |x_i - x_ref_i|^2 [m^2] over (n, 3) arrays, in parallel chunks (max is exact, so
+    the result does not depend on the thread count)."""
+    n = x.shape[0]
+    nch = 64
+    part = np.zeros(nch)
+    for c in prange(nch):
+        m = 0.0
+        for i in range(c * n // nch, (c + 1) * n // nch):
+            d0 = x[i, 0] - x_ref[i, 0]
+            d1 = x[i, 1] - x_ref[i, 1]
+            d2 = x[i, 2] - x_ref[i, 2]
+            d = d0 * d0 + d1 * d1 + d2 * d2
+            if d > m:
+                m = d
+        part[c] = m
+    return part.max()
+
+
+@pjit
 def _permute_inplace(arr, order, scratch):
     """arr[:] = arr[order] through ``scratch`` (same shape and dtype), in parallel."""
     for k in prange(order.shape[0]):
@@ -83,7 +103,16 @@ class State:
         self.t = 0.0
         self.step = 0
         self.persistent: dict[str, np.ndarray] = {}
-        self.skin = 0.0  # neighbour lists out to support * (1 + skin)
+        # Verlet skin [1, fraction of the support 2h]: lists reach support * (1 + skin) and are
+        # reused until a particle has moved skin * support / 2 since they were built
+        self.skin = 0.0
+        self.x_ref = np.empty((0, 3))  # positions when the lists were built
+        self.rebuilds = 0  # neighbour-list builds so far
+        self.reuses = 0  # steps that reused the lists
+        self._stale = True
+        # rho holds the density of x computed with the current lists (set by the solvers
+        # after a step's final density pass; any list rebuild clears it)
+        self.density_current = False
         self.grid: Grid | None = None
         self.nf: Neighbors | None = None
         self.nb: Neighbors | None = None
@@ -122,13 +151,64 @@ class State:
         else:
             arr[:] = arr[order]
 
+    def invalidate_lists(self) -> None:
+        """Make the next ``update_neighbors`` rebuild (particles removed, state replaced)."""
+        self._stale = True
+
+    def lists_valid(self) -> bool:
+        """True when the lists of the last build still hold every pair closer than the
+        support: skin > 0 and no particle has moved skin * support / 2 or more since then
+        (two particles closing in on each other cover at most twice that; walls are static).
+        """
+        if self.skin <= 0.0 or self._stale or self.nf is None:
+            return False
+        if self.x_ref.shape != self.x.shape or self.nf.cnt.shape[0] != self.n:
+            return False
+        half = 0.5 * self.skin * self.fluid.support
+        return max_displacement2(self.x, self.x_ref) < half * half
+
+    def list_reference(self) -> np.ndarray | None:
+        """Positions the current Verlet lists were built from (None: no reusable lists)."""
+        if self.skin > 0.0 and not self._stale and self.nf is not None \
+                and self.x_ref.shape == self.x.shape:
+            return self.x_ref
+        return None
+
+    def restore_lists(self, x_ref: np.ndarray) -> None:
+        """Rebuild the lists exactly as they were built from x_ref (a checkpoint's), without
+        reordering the particles: x_ref is already in cell order, so the stable counting sort
+        returns the identity and the lists come out identical. Anything else: rebuild."""
+        if self.skin <= 0.0 or x_ref.shape != self.x.shape:
+            return
+        x_ref = np.ascontiguousarray(x_ref, dtype=np.float64)
+        g = build_grid(x_ref, self.fluid.support * (1.0 + self.skin))
+        if not np.array_equal(g.order, np.arange(self.n)):
+            return  # not a list reference of these particles: the next step rebuilds
+        saved = self.x
+        self.x = x_ref
+        counts = (self.rebuilds, self.reuses)
+        try:
+            self._build()  # identity permutation: the other arrays keep their order
+        finally:
+            self.x = saved
+        self.rebuilds, self.reuses = counts
+
     def update_neighbors(self) -> None:
-        """Rebuild the fluid grid, reorder the particles by cell, rebuild both lists.
+        """Rebuild the fluid grid, reorder the particles by cell, rebuild both lists; or,
+        with a Verlet skin, keep the lists while ``lists_valid`` (no reorder then).
 
         The fluid grid and the (static) wall grid share the global cell lattice, so both
         lists come from the per-cell candidate search (``neighbors.query_sorted``)."""
+        if self.lists_valid():
+            self.reuses += 1
+            return
+        self._build()
+
+    def _build(self) -> None:
         f = self.fluid
         r = f.support * (1.0 + self.skin)
+        if self.grid_b is not None and self.grid_b.cell < r:
+            self._regrid_walls(r)
         g = build_grid(self.x, r, work=self._grid_work)
         o = g.order
         for arr in (self.x, self.v, self.ids, self.rho, self.p, *self.persistent.values()):
@@ -141,10 +221,27 @@ class State:
             cap0 = self.nf.capacity
         self.nf = query_sorted(self.x, g, self.x, g, r, capacity=cap0, out=self.nf)
         if self.grid_b is not None:
-            self.nb = query_sorted_csr(self.x, g, self.xb, self.grid_b, f.support, out=self.nb)
+            self.nb = query_sorted_csr(self.x, g, self.xb, self.grid_b, r, out=self.nb)
         elif self.nb is None or self.nb.cnt.shape[0] != self.n:
             self.nb = CSRNeighbors(np.zeros(self.n, np.int64), np.zeros(1, np.int32),
                                    np.zeros(self.n, np.int32))
+        self.rebuilds += 1
+        self._stale = False
+        self.density_current = False
+        if self.skin > 0.0:
+            if self.x_ref.shape != self.x.shape:
+                self.x_ref = np.empty_like(self.x)
+            self.x_ref[:] = self.x
+
+    def _regrid_walls(self, r: float) -> None:
+        """Re-bin the static walls into cells of edge r (a skin widened the search radius);
+        the wall arrays (positions, Psi) are reordered together."""
+        nb_cells = max(4 * (self.xb.shape[0] + self.scene.n_fluid), 1 << 16)
+        gb = build_grid(self.xb, r, max_cells=nb_cells)
+        self.xb = np.ascontiguousarray(self.xb[gb.order])
+        self.psi = np.ascontiguousarray(self.psi[gb.order])
+        self.grid_b = gb
+        self.nb = None
 
     def remove(self, keep: np.ndarray) -> int:
         """Drop the fluid particles where keep is False (they left the domain). Returns the
@@ -159,6 +256,7 @@ class State:
             for k, arr in self.persistent.items():
                 self.persistent[k] = arr[keep]
             self.nf = self.nb = None
+            self._stale = True
         return lost
 
     def in_original_order(self, arr: np.ndarray, fill=np.nan) -> np.ndarray:
@@ -169,7 +267,7 @@ class State:
 
     def nbytes(self) -> int:
         total = 0
-        for a in (self.x, self.v, self.ids, self.rho, self.p, self.xb, self.psi):
+        for a in (self.x, self.v, self.ids, self.rho, self.p, self.xb, self.psi, self.x_ref):
             total += a.nbytes
         for a in self.persistent.values():
             total += a.nbytes

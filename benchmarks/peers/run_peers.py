@@ -306,6 +306,11 @@ def run_3d(a, th: int, n3d: int, status: dict) -> list[dict]:
                            dict(geo, method=method, name=peer_name, dt=dt,
                                 stiffness=ow.get("B"), min_iterations=min_it,
                                 max_iterations=100), th, a.timeout)
+        if peer_name == "WCSPH":  # also ours rebuilding its lists every step, as theirs do:
+            # 20 steps from rest keep the Verlet lists almost for free (README "Peers")
+            o0 = our("wcsph, skin 0", "wcsph", "auto", neighbor_skin=0.0)
+            rows.append(row("dam_break_3d", th, "wcsph, skin 0", f"SPlisHSPlasH {peer_name}", o0,
+                            p, dt))
         for label, spec in mine:
             if spec is None:
                 o = ow
@@ -323,8 +328,9 @@ def main(argv=None) -> int:
     ap.add_argument("--threads", default="1,2",
                     help="comma-separated thread counts (OMP_NUM_THREADS / numba) (default 1,2)")
     ap.add_argument("--steps", type=int, default=20, help="timed steps per 3D case (default 20)")
-    ap.add_argument("--steps-2d", type=int, default=400,
-                    help="timed steps per 2D case (default 400)")
+    ap.add_argument("--steps-2d", type=int, default=5500,
+                    help="timed steps per 2D case (default 5500: the collapse's first 0.5 s at "
+                         "our BT07 step, so our Verlet lists are rebuilt as often as in a run)")
     ap.add_argument("--warmup", type=int, default=3, help="untimed steps first (default 3)")
     ap.add_argument("--eta", type=float, default=0.01,
                     help="density-error tolerance, fraction (default 0.01 = 1 %%)")

@@ -61,9 +61,17 @@ class Solver:
             self.c_s = math.sqrt(cfg.get("gamma") * cfg.get("B") / f.rho0)
         self.viscous = self.alpha > 0.0 or self.mu > 0.0
         self.passes: set[str] = set()
+        skin = cfg.get("neighbor_skin")
+        self.skin = self.default_skin() if skin is None else float(skin)
+
+    def default_skin(self) -> float:
+        """Verlet skin used when the user gives none (state.State.lists_valid): 0 rebuilds the
+        lists every step, the right choice when a step moves particles a good part of h."""
+        return 0.0
 
     # -- set-up -------------------------------------------------------------------------
     def initialize(self, state: State) -> None:
+        state.skin = self.skin
         n = state.n
         self.a_np = np.zeros((n, 3))
         self.a_p = np.zeros((n, 3))
@@ -87,7 +95,7 @@ class Solver:
         return dt, False
 
     def attrs(self) -> dict:
-        return {"c_s": self.c_s}
+        return {"c_s": self.c_s, "neighbor_skin": self.skin}
 
     # -- shared pieces of a step ----------------------------------------------------------
     def density(self, state: State, x: np.ndarray, out: np.ndarray) -> None:
@@ -113,8 +121,11 @@ class Solver:
         if self.a_np.shape[0] != state.n:
             self.initialize(state)
         t.start("density")
-        self.density(state, state.x, self.rho_star)
-        state.rho, self.rho_star = self.rho_star, state.rho
+        if not (state.density_current and not self.shepard):
+            # (lists kept by a Verlet skin: the last step's final density is this one, bit
+            # for bit: same positions, same lists, same order; Shepard's depends on rho_prev)
+            self.density(state, state.x, self.rho_star)
+            state.rho, self.rho_star = self.rho_star, state.rho
         t.start("nonpressure")
         if self.viscous:
             self.passes.add("viscosity")

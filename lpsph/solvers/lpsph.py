@@ -185,6 +185,9 @@ class LPSPH(Solver):
                                                   (math.isinf(self.lmax) and not self.redistance)):
             raise LpsphError("green = dirichlet in 2D needs a finite local radius "
                              "(domain = local with a finite lmax or redistancing)")
+        if self.skin > 0 and (self.lmax > 0 or self.global_domain):
+            raise LpsphError("neighbor_skin > 0 needs lmax = 0 for lpsph/ilpsph (the far-field "
+                             "sum scans the grid of the current positions)")
         self._steps = 0
 
     def default_dt(self):
@@ -251,6 +254,7 @@ class LPSPH(Solver):
         state.x, self.x_star = self.x_star, state.x
         state.v, self.v_star = self.v_star, state.v
         state.rho, self.rho_star = self.rho_star, state.rho
+        state.density_current = True  # rho of the new x, with these lists
         self._steps += 1
         t.stop()
         return StepInfo(dt=dt, iterations=it, density_error_mean=mean, density_error_max=mx,

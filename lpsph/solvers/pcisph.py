@@ -110,6 +110,7 @@ class PCISPH(Solver):
         state.x, self.x_star = self.x_star, state.x
         state.v, self.v_star = self.v_star, state.v
         state.rho, self.rho_star = self.rho_star, state.rho
+        state.density_current = True  # rho of the new x, with these lists
         t.stop()
         return StepInfo(dt=dt, iterations=it, density_error_mean=mean, density_error_max=mx,
                         hit_cap=hit, convergence=conv)

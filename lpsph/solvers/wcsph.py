@@ -11,6 +11,11 @@ from .._jit import pjit
 from .base import Solver, StepInfo
 
 
+# [1] default Verlet skin by dimension, the fastest measured over whole dam-break runs
+# (README "Performance"): 2D 0.4 of {0, 0.25, 0.4, 0.6}, 3D 0.1 of {0, 0.1, 0.2, 0.3}
+WCSPH_SKIN = {2: 0.4, 3: 0.1}
+
+
 @pjit
 def tait(rho, rho0, B, gamma, out):
     """Tait equation of state, clamped at 0 [Pa]: p = B ((rho/rho0)^gamma - 1)."""
@@ -43,6 +48,11 @@ class WCSPH(Solver):
     def default_dt(self):
         return None
 
+    def default_skin(self):
+        # BT07 steps move a particle about 0.4 h |v| / c_s (under 0.05 h at |v| <= 0.1 c_s):
+        # the lists are rebuilt every few steps at the fastest, rarely at rest
+        return WCSPH_SKIN[self.fluid.dim]
+
     def choose_dt(self, state, dt_user):
         if dt_user is not None:
             return super().choose_dt(state, dt_user)
@@ -69,5 +79,6 @@ class WCSPH(Solver):
         self.density(state, state.x, self.rho_star)
         mean, mx = self.errors(self.rho_star)
         state.rho, self.rho_star = self.rho_star, state.rho
+        state.density_current = True  # rho of the new x, with these lists
         t.stop()
         return StepInfo(dt=dt, iterations=0, density_error_mean=mean, density_error_max=mx)
