@@ -114,31 +114,38 @@ def viscosity_accel(x, v, rho, nf_idx, nf_cnt, m, h, inv_h, sig, alpha, c_s, mu,
     """
     eps2 = 0.01 * h * h
     lapc = 2.0 * (dim + 2)
+    s2 = 4.0 / (inv_h * inv_h)  # support^2: lists kept by a Verlet skin hold farther pairs
+    ach = alpha * c_s * h
     for i in prange(x.shape[0]):
+        xi0 = x[i, 0]
+        xi1 = x[i, 1]
+        xi2 = x[i, 2]
+        vi0 = v[i, 0]
+        vi1 = v[i, 1]
+        vi2 = v[i, 2]
+        rhoi = rho[i]
+        cmu = mu / rhoi * lapc * m
         a0 = g0
         a1 = g1
         a2 = g2
         for k in range(nf_cnt[i]):
             j = nf_idx[i, k]
-            if j == i:
-                continue
-            d0 = x[i, 0] - x[j, 0]
-            d1 = x[i, 1] - x[j, 1]
-            d2 = x[i, 2] - x[j, 2]
+            d0 = xi0 - x[j, 0]
+            d1 = xi1 - x[j, 1]
+            d2 = xi2 - x[j, 2]
             r2 = d0 * d0 + d1 * d1 + d2 * d2
-            if r2 >= 4.0 / (inv_h * inv_h):  # beyond the support (Verlet-skin pairs)
-                continue
-            f = f_cubic(math.sqrt(r2), inv_h, sig)
-            vx = (v[i, 0] - v[j, 0]) * d0 + (v[i, 1] - v[j, 1]) * d1 + (v[i, 2] - v[j, 2]) * d2
-            coef = 0.0
-            if alpha > 0.0 and vx < 0.0:
-                pi_ij = -alpha * c_s * h * vx / (0.5 * (rho[i] + rho[j]) * (r2 + eps2))
-                coef -= m * pi_ij
-            if mu > 0.0:
-                coef += mu / rho[i] * lapc * m / rho[j] * vx / (r2 + eps2)
-            a0 += coef * f * d0
-            a1 += coef * f * d1
-            a2 += coef * f * d2
+            if r2 > 0.0 and r2 < s2:  # not self, inside the support (no `continue`: 2.3x
+                # faster measured, the loop stays one block)
+                vx = (vi0 - v[j, 0]) * d0 + (vi1 - v[j, 1]) * d1 + (vi2 - v[j, 2]) * d2
+                coef = 0.0
+                if alpha > 0.0:  # - m Pi_ij, only for approaching pairs (vx < 0)
+                    coef = m * ach * min(vx, 0.0) / (0.5 * (rhoi + rho[j]) * (r2 + eps2))
+                if mu > 0.0:
+                    coef += cmu / rho[j] * vx / (r2 + eps2)
+                f = f_cubic(math.sqrt(r2), inv_h, sig)
+                a0 += coef * f * d0
+                a1 += coef * f * d1
+                a2 += coef * f * d2
         out[i, 0] = a0
         out[i, 1] = a1
         out[i, 2] = a2

@@ -336,8 +336,9 @@ def main(argv=None) -> int:
                     help="density-error tolerance, fraction (default 0.01 = 1 %%)")
     ap.add_argument("--dt-3d", type=float, default=1e-3,
                     help="fixed time step of the iterative 3D solvers [s] (default 1e-3)")
-    ap.add_argument("--alpha", type=float, default=0.0,
-                    help="artificial viscosity of both 2D WCSPH codes (default 0, ours)")
+    ap.add_argument("--alpha", type=float, default=0.1,
+                    help="artificial viscosity of both 2D WCSPH codes (default 0.1: without it "
+                         "PySPH's run breaks down within 2000 steps, measured)")
     ap.add_argument("--cases", default="2d,3d", help="which cases: 2d, 3d or 2d,3d")
     ap.add_argument("--quick", action="store_true",
                     help="smoke test: tiny scenes (2D 12 x 24, 3D 8^3), 3 steps, 1 warm-up")
