@@ -150,9 +150,13 @@ def scaling_table(results="results") -> tuple[pd.DataFrame, list[str]]:
     for (s, th), g in df.groupby(["solver", "threads"]):
         if len(g) >= 2:
             slope = np.polyfit(np.log(g.n_total), np.log(g.ms_per_step), 1)[0]
+            # the walls grow as N^(2/3): against the fluid count alone the slope is lower
+            slope_f = np.polyfit(np.log(g.n_fluid), np.log(g.ms_per_step), 1)[0]
             big = g.sort_values("n_total").iloc[-1]
             notes.append(f"{s}, {th} thread(s): slope of log(time per step) against log(N) = {slope:.3f} "
-                         f"over N = {int(g.n_total.min()):,}..{int(g.n_total.max()):,}; "
+                         f"over N = {int(g.n_total.min()):,}..{int(g.n_total.max()):,} fluid + wall "
+                         f"particles, {slope_f:.3f} against the fluid count "
+                         f"{int(g.n_fluid.min()):,}..{int(g.n_fluid.max()):,}; "
                          f"{big.bytes_per_particle:.0f} B/particle (peak RSS above baseline) and "
                          f"{big.state_bytes_per_particle:.0f} B/particle (arrays) at N = {int(big.n_total):,}")
     return df, notes
