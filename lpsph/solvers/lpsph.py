@@ -115,41 +115,38 @@ def lp_pressure(x, rho, rad, lrad, cell_start, lo_cell, inv_cell, dims, m, rho0,
                 for y in range(max(cy - reach, 0), min(cy + reach, ny - 1) + 1):
                     base = (z * ny + y) * nx
                     for j in range(cell_start[base + xlo], cell_start[base + xhi + 1]):
-                        if j == i:
-                            continue
                         d0 = x[i, 0] - x[j, 0]
                         d1 = x[i, 1] - x[j, 1]
                         d2 = x[i, 2] - x[j, 2]
                         r2 = d0 * d0 + d1 * d1 + d2 * d2
-                        if r2 > l2:
-                            continue
-                        r = math.sqrt(r2)
-                        rj = rad[j]
-                        eps_j = (2.0 / 3.0) * rj if dim == 3 else rj * 0.6065306597126334
-                        if r <= eps_j:
-                            fj = (rho[j] - rho0) * rho[j] * c
-                            if dim == 3:
-                                g = 0.5 * rj * rj
-                                if dirichlet:
-                                    g -= rj * rj * rj * inv_l / 3.0
-                            else:
-                                if dirichlet:
-                                    g = 0.25 * rj * rj * (1.0 - 2.0 * math.log(rj * inv_l))
+                        if j != i and r2 <= l2:  # one block, no `continue` (faster, measured)
+                            r = math.sqrt(r2)
+                            rj = rad[j]
+                            eps_j = (2.0 / 3.0) * rj if dim == 3 else rj * 0.6065306597126334
+                            if r <= eps_j:
+                                fj = (rho[j] - rho0) * rho[j] * c
+                                if dim == 3:
+                                    g = 0.5 * rj * rj
+                                    if dirichlet:
+                                        g -= rj * rj * rj * inv_l / 3.0
                                 else:
-                                    g = 0.25 * rj * rj * (1.0 - 2.0 * math.log(rj))
-                            p += fj * g
-                        else:
-                            s = m * (rho[j] - rho0) * c
-                            if dim == 3:
-                                g = INV_4PI / r
-                                if dirichlet:
-                                    g -= INV_4PI * inv_l
+                                    if dirichlet:
+                                        g = 0.25 * rj * rj * (1.0 - 2.0 * math.log(rj * inv_l))
+                                    else:
+                                        g = 0.25 * rj * rj * (1.0 - 2.0 * math.log(rj))
+                                p += fj * g
                             else:
-                                if dirichlet:
-                                    g = -INV_2PI * math.log(r * inv_l)
+                                sj = m * (rho[j] - rho0) * c
+                                if dim == 3:
+                                    g = INV_4PI / r
+                                    if dirichlet:
+                                        g -= INV_4PI * inv_l
                                 else:
-                                    g = -INV_2PI * math.log(r)
-                            p += s * g
+                                    if dirichlet:
+                                        g = -INV_2PI * math.log(r * inv_l)
+                                    else:
+                                        g = -INV_2PI * math.log(r)
+                                p += sj * g
         if clamp and p < 0.0:
             p = 0.0
         out[i] = p
