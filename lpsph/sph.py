@@ -188,18 +188,79 @@ def pressure_accel(x, rho, p, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi,
                 a1 += c * d1
                 a2 += c * d2
         if pi != 0.0:
-            for k in range(nb_start[i], nb_start[i] + nb_cnt[i]):
-                j = nb_idx[k]
-                d0 = xi0 - xb[j, 0]
-                d1 = xi1 - xb[j, 1]
-                d2 = xi2 - xb[j, 2]
-                r2 = d0 * d0 + d1 * d1 + d2 * d2
-                if r2 > 0.0 and r2 < s2:
-                    r = math.sqrt(r2)
-                    c = -psi[j] * bfac * pi * f_cubic(r, inv_h, sig)
-                    a0 += c * d0
-                    a1 += c * d1
-                    a2 += c * d2
+            w0, w1, w2 = _wall_pressure(xi0, xi1, xi2, pi, nb_start[i], nb_start[i] + nb_cnt[i],
+                                        nb_idx, xb, psi, bfac, inv_h, sig, s2)
+            a0 += w0
+            a1 += w1
+            a2 += w2
+        out[i, 0] = a0
+        out[i, 1] = a1
+        out[i, 2] = a2
+
+
+@njit
+def _wall_pressure(xi0, xi1, xi2, pi, s, e, nb_idx, xb, psi, bfac, inv_h, sig, s2):
+    """Akinci wall term - bfac sum_b Psi_b p_i/rho_i^2 grad W_ib over nb_idx[s:e] [m/s^2]."""
+    a0 = 0.0
+    a1 = 0.0
+    a2 = 0.0
+    for k in range(s, e):
+        j = nb_idx[k]
+        d0 = xi0 - xb[j, 0]
+        d1 = xi1 - xb[j, 1]
+        d2 = xi2 - xb[j, 2]
+        r2 = d0 * d0 + d1 * d1 + d2 * d2
+        if r2 > 0.0 and r2 < s2:
+            c = -psi[j] * bfac * pi * f_cubic(math.sqrt(r2), inv_h, sig)
+            a0 += c * d0
+            a1 += c * d1
+            a2 += c * d2
+    return a0, a1, a2
+
+
+@pjit
+def wcsph_accel(x, v, rho, p, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, h, inv_h,
+                sig, bfac, alpha, c_s, g0, g1, g2, out):
+    """Gravity + Monaghan artificial viscosity + pressure in one pass over the pairs [m/s^2]
+    (WCSPH with alpha > 0 and mu = 0): the sum of ``viscosity_accel`` and ``pressure_accel``
+    (same formulas, see there), one gather per pair instead of two (2D flowing dam break,
+    1 thread: 1.49 ms against 1.29 + 1.00 ms, measured)."""
+    eps2 = 0.01 * h * h
+    s2 = 4.0 / (inv_h * inv_h)
+    ach = alpha * c_s * h
+    for i in prange(x.shape[0]):
+        xi0 = x[i, 0]
+        xi1 = x[i, 1]
+        xi2 = x[i, 2]
+        vi0 = v[i, 0]
+        vi1 = v[i, 1]
+        vi2 = v[i, 2]
+        rhoi = rho[i]
+        pi = p[i] / (rhoi * rhoi)
+        a0 = g0
+        a1 = g1
+        a2 = g2
+        for k in range(nf_cnt[i]):
+            j = nf_idx[i, k]
+            d0 = xi0 - x[j, 0]
+            d1 = xi1 - x[j, 1]
+            d2 = xi2 - x[j, 2]
+            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            if r2 > 0.0 and r2 < s2:
+                vx = (vi0 - v[j, 0]) * d0 + (vi1 - v[j, 1]) * d1 + (vi2 - v[j, 2]) * d2
+                rj = rho[j]
+                coef = (m * ach * min(vx, 0.0) / (0.5 * (rhoi + rj) * (r2 + eps2))
+                        - m * (pi + p[j] / (rj * rj)))
+                f = f_cubic(math.sqrt(r2), inv_h, sig)
+                a0 += coef * f * d0
+                a1 += coef * f * d1
+                a2 += coef * f * d2
+        if pi != 0.0:
+            w0, w1, w2 = _wall_pressure(xi0, xi1, xi2, pi, nb_start[i], nb_start[i] + nb_cnt[i],
+                                        nb_idx, xb, psi, bfac, inv_h, sig, s2)
+            a0 += w0
+            a1 += w1
+            a2 += w2
         out[i, 0] = a0
         out[i, 1] = a1
         out[i, 2] = a2

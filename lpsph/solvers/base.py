@@ -61,6 +61,7 @@ class Solver:
             self.c_s = math.sqrt(cfg.get("gamma") * cfg.get("B") / f.rho0)
         self.viscous = self.alpha > 0.0 or self.mu > 0.0
         self.passes: set[str] = set()
+        self.fused_forces = False  # WCSPH: gravity, viscosity and pressure in one pass
         skin = cfg.get("neighbor_skin")
         self.skin = self.default_skin() if skin is None else float(skin)
 
@@ -127,7 +128,9 @@ class Solver:
             self.density(state, state.x, self.rho_star)
             state.rho, self.rho_star = self.rho_star, state.rho
         t.start("nonpressure")
-        if self.viscous:
+        if self.fused_forces:  # the solver adds gravity and viscosity in its force pass
+            self.passes.add("viscosity")
+        elif self.viscous:
             self.passes.add("viscosity")
             sph.viscosity_accel(state.x, state.v, state.rho, state.nf.idx, state.nf.cnt,
                                 f.mass, f.h, f.inv_h, f.sig, self.alpha, self.c_s, self.mu,

@@ -8,7 +8,7 @@ from numba import prange
 
 from .. import LpsphError, sph
 from .._jit import pjit
-from .base import Solver, StepInfo
+from .base import BFAC, Solver, StepInfo
 
 # [1] default Verlet skin by dimension, the fastest measured over whole dam-break runs
 # (README "Performance"): 2D 0.4 of {0, 0.25, 0.4, 0.6}, 3D 0.1 of {0, 0.1, 0.2, 0.3}
@@ -43,6 +43,8 @@ class WCSPH(Solver):
         self.B = B
         self.c_sound = math.sqrt(self.gamma * B / fluid.rho0)
         self.a_max = float(max(abs(fluid.gravity).max(), 1e-12))
+        # artificial viscosity alone: fused into the pressure pass (sph.wcsph_accel)
+        self.fused_forces = self.alpha > 0.0 and self.mu == 0.0
 
     def default_dt(self):
         return None
@@ -69,8 +71,15 @@ class WCSPH(Solver):
         t = self.timer
         t.start("pressure")
         tait(state.rho, f.rho0, self.B, self.gamma, state.p)
-        self.pressure_accel(state, state.x, state.rho, state.p, self.a_p)
-        self.a_p += self.a_np
+        if self.fused_forces:  # one pass over the pairs: gravity + viscosity + pressure
+            g = f.gravity
+            sph.wcsph_accel(state.x, state.v, state.rho, state.p, state.nf.idx, state.nf.cnt,
+                            state.xb, state.nb.start, state.nb.idx, state.nb.cnt, state.psi,
+                            f.mass, f.h, f.inv_h, f.sig, BFAC, self.alpha, self.c_s, g[0], g[1],
+                            g[2], self.a_p)
+        else:
+            self.pressure_accel(state, state.x, state.rho, state.p, self.a_p)
+            self.a_p += self.a_np
         self.a_max = max(sph.max_norm(self.a_p), 1e-12)
         t.start("integrate")
         sph.euler_update(state.x, state.v, self.a_p, dt, state.x, state.v)
