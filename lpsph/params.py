@@ -123,7 +123,11 @@ RUN_PARAMS: tuple[Param, ...] = (
     P("solver", str, "wcsph", "", "pressure solver", choices=SOLVERS),
     P("t_end", float, 1.0, "s", "simulated time", positive=True),
     P("dt", float, None, "s",
-      "time step; auto: BT07 adaptive for wcsph, 1e-3 for pcisph/ilpsph, 5e-4 for lpsph",
+      "largest time step (with fixed_dt: the time step); auto: none for wcsph (BT07 adaptive), "
+      "1e-3 for pcisph/ilpsph, 5e-4 for lpsph", positive=True, optional=True),
+    P("fixed_dt", bool, False, "", "keep dt fixed at the dt option instead of adapting it"),
+    P("cfl_velocity", float, None, "1", "velocity time-step limit of pcisph/lpsph/ilpsph: "
+      "dt <= cfl_velocity h / |v|max; auto: 0.3 for pcisph and ilpsph, 0.1 for lpsph",
       positive=True, optional=True),
     P("eta", float, 0.01, "1",
       "allowed density error (fraction); sets the Tait B of wcsph and the iteration stop",
@@ -136,31 +140,39 @@ RUN_PARAMS: tuple[Param, ...] = (
       nonneg=True),
     P("mu", float, 0.0, "Pa s", "dynamic viscosity of the Laplacian term, paper eq. 6 (0: off)",
       nonneg=True),
-    P("density", str, "summation", "", "density estimate: summation or shepard (Randles-Libersky)",
-      choices=("summation", "shepard")),
+    P("density", str, "summation", "", "density estimate: summation or shepard (Randles-Libersky "
+      "1996 normalisation, volumes from the summation)", choices=("summation", "shepard")),
+    P("wall_pressure", str, "auto", "", "wall model: adami (pressure extrapolated to the walls, "
+      "Adami et al. 2012), akinci (the fluid particle's own pressure, counted once), mirrored "
+      "(counted twice); auto: adami, except akinci for wcsph with alpha = 0",
+      choices=("auto", "adami", "akinci", "mirrored")),
     P("B", float, None, "Pa", "Tait stiffness of wcsph; auto: rho0 c_s^2 / gamma with "
       "c_s = sqrt(2 g H / eta), H the scene height", positive=True, optional=True),
     P("gamma", float, 7.0, "1", "Tait exponent", positive=True),
     P("cfl", float, 0.4, "1", "wcsph sound-speed time-step factor: dt <= cfl h / (c_s (1 + 0.6 alpha))",
       positive=True),
-    P("cfl_force", float, 0.25, "1", "wcsph force time-step factor: dt <= cfl_force sqrt(h / |a|max)",
-      positive=True),
-    P("cfl_cap", float, None, "1", "optional cap for the fixed-dt solvers: dt <= cfl_cap h / |v|max "
-      "(reported when it limits dt)", positive=True, optional=True),
+    P("cfl_force", float, 0.25, "1", "force time-step factor: dt <= cfl_force sqrt(h / |a|max), "
+      "|a|max of the last step", positive=True),
     P("neighbor_skin", float, None, "1", "Verlet skin, a fraction of the kernel support 2h: "
       "neighbour lists reach 2h (1 + skin) and are rebuilt only once a particle has moved "
       "skin h; auto: wcsph 0.4 in 2D and 0.1 in 3D (small steps), the others 0 (rebuild every "
       "step)",
       nonneg=True, optional=True),
-    P("error_norm", str, "max", "", "density-error norm that stops the iteration (compression only)",
-      choices=("max", "mean")),
+    P("error_norm", str, "max", "", "density-error norm that stops the iteration (compression "
+      "only): max, mean, or mean_max (mean <= eta and max <= max_error_factor eta)",
+      choices=("max", "mean", "mean_max")),
+    P("max_error_factor", float, 10.0, "1", "error_norm mean_max: the max error bound in units of "
+      "eta", positive=True),
+    P("stall_iterations", int, 3, "1", "stop the pressure iteration (marking the step stalled) "
+      "when the error has not fallen for this many iterations; 0: off", nonneg=True),
     P("min_iterations", int, 1, "1", "minimum pressure iterations per step (SP09 use 3)",
       positive=True),
     P("max_iterations", int, 100, "1", "maximum pressure iterations per step", positive=True),
     P("relaxation", float, 1.0, "1", "PCISPH pressure-update relaxation factor", positive=True),
     P("lmax", str, "0", "m or h", "LPSPH local-domain radius cap: 0, h, 2h, 3h, inf or metres"),
-    P("green", str, "free", "", "LPSPH Green's function: free (paper) or dirichlet (p = 0 on the "
-      "local sphere)", choices=("free", "dirichlet")),
+    P("green", str, "auto", "", "LPSPH Green's function: free (the paper's) or dirichlet (p = 0 on "
+      "the local sphere); auto: dirichlet when lmax > 0 with a local domain, else free",
+      choices=("auto", "free", "dirichlet")),
     P("redistance", bool, True, "", "LPSPH: l_i = min(distance to surface, lmax); off: l_i = lmax"),
     P("redistance_every", int, 20, "steps", "LPSPH: recompute the surface distance every N steps",
       positive=True),

@@ -26,8 +26,13 @@ SERIES_VARS = {
     "kinetic_energy": ("J", "kinetic energy of the fluid at the end of the step"),
     "wall_time": ("s", "wall-clock time of the step"),
     "hit_max_iterations": ("1", "1 if the step stopped at max_iterations without meeting eta"),
-    "dt_limited": ("1", "1 if the CFL cap reduced the requested dt"),
+    "dt_limited": ("1", "the limit that set dt: 0 dt_max (the dt option), 1 velocity (C h / |v|max; "
+                   "wcsph: the sound speed), 2 force (cfl_force sqrt(h / |a|max)), 3 t_end"),
+    "stalled": ("1", "1 if the pressure iteration stopped because the density error had stopped "
+                "falling (stall_iterations)"),
     "particles_lost": ("1", "fluid particles removed so far for leaving the domain"),
+    "particles_lost_low": ("1", "of those, removed below the top of the walls (crossed a wall or "
+                           "the floor, or flew over a wall and fell outside it)"),
 }
 
 
@@ -71,7 +76,8 @@ def build_dataset(series: dict, attrs: dict, dim: int, convergence=None) -> xr.D
     data = {}
     for name, (units, long_name) in SERIES_VARS.items():
         vals = np.asarray(series.get(name, np.zeros(time.size)))
-        if name in ("iterations", "hit_max_iterations", "dt_limited", "particles_lost"):
+        if name in ("iterations", "hit_max_iterations", "dt_limited", "stalled", "particles_lost",
+                    "particles_lost_low"):
             vals = vals.astype(np.int32)
         else:
             vals = vals.astype(np.float64)

@@ -25,6 +25,7 @@ from .probes import ObserverSeries, make_observers
 from .recorder import build_dataset, check_writable, write_atomic
 from .scenes import SCENES
 from .solvers import make_solver
+from .solvers.base import DT_END, DT_MAX
 from .state import State, make_fluid
 
 
@@ -123,12 +124,15 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
     trace_times = sorted(float(t) for t in convergence_at)
     series = {k: [] for k in ("time", "dt", "iterations", "density_error_mean",
                               "density_error_max", "kinetic_energy", "wall_time",
-                              "hit_max_iterations", "dt_limited")}
+                              "hit_max_iterations", "dt_limited", "stalled")}
     convergence = []
     status, reason = "complete", ""
     cap_streak = 0
     lost_total = 0
+    lost_low = 0  # of those, removed below the top of the walls (through a wall or the floor?)
+    wall_top = float(scene.x_boundary[:, 1].max()) if scene.n_boundary else math.inf
     series["particles_lost"] = []
+    series["particles_lost_low"] = []
     keep_buf = np.empty(0, dtype=np.bool_)
     dom_lo = np.zeros(3)
     dom_hi = np.zeros(3)
@@ -141,6 +145,7 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
     if resume:
         cap_streak, lost_total, trace_times, wall_before = ck.restore(state, solver, series,
                                                                       convergence)
+        lost_low = series["particles_lost_low"][-1] if series["particles_lost_low"] else 0
     bar = Progress(t_end, progress)
     t_wall0 = time.perf_counter()
 
@@ -155,8 +160,8 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
     try:
         while state.t < t_end * (1 - 1e-12) and state.n:
             dt, limited = solver.choose_dt(state, dt_user)
-            if dt_user is None and state.t + dt > t_end:
-                dt = t_end - state.t
+            if limited != DT_MAX and state.t + dt > t_end:  # an adaptive step ends at t_end
+                dt, limited = t_end - state.t, DT_END
             trace = bool(trace_times) and state.t + 0.5 * dt >= trace_times[0]
             tw = time.perf_counter()
             try:
@@ -179,7 +184,8 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
             series["kinetic_energy"].append(sph.kinetic_energy(state.v, fluid.mass))
             series["wall_time"].append(time.perf_counter() - tw)
             series["hit_max_iterations"].append(int(info.hit_cap))
-            series["dt_limited"].append(int(limited or info.dt_limited))
+            series["dt_limited"].append(int(limited))
+            series["stalled"].append(int(info.stalled))
             cap_streak = cap_streak + 1 if info.hit_cap else 0
             if state.n:
                 d = scene.dim
@@ -187,8 +193,10 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
                 if keep_buf.shape[0] != state.n:
                     keep_buf = np.empty(state.n, dtype=np.bool_)
                 if sph.inside_domain(state.x, dom_lo - m, dom_hi + m, d, keep_buf) < state.n:
+                    lost_low += int((state.x[~keep_buf, 1] < wall_top).sum())
                     lost_total += state.remove(keep_buf)
             series["particles_lost"].append(lost_total)
+            series["particles_lost_low"].append(lost_low)
             probes.sample(state)
             if snaps is not None:
                 snaps.maybe(state)
@@ -243,6 +251,10 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
     if extra_attrs:
         attrs.update(extra_attrs)
     attrs["particles_lost"] = lost_total
+    # a particle that flies over a wall is removed above the walls' top; one removed below it
+    # crossed a wall or the floor (or flew over and fell outside: a closer look is needed)
+    attrs["particles_lost_below_wall_top"] = lost_low
+    attrs["wall_top_m"] = wall_top
     attrs.update(probes.attrs())
     series["_extra"] = probes.series(len(series["time"]))
     if snaps is not None:

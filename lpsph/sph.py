@@ -49,15 +49,19 @@ def density_summation(x, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, i
 
 
 @pjit
-def density_shepard(x, rho_prev, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, rho0, inv_h,
+def density_shepard(x, rho_sum, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, rho0, inv_h,
                     sig, out):
-    """Randles & Libersky (1996) normalised (Shepard) density:
+    """Randles & Libersky (1996) normalised (Shepard) density, second of two passes:
 
         rho_i = (sum_f m W_if + sum_b Psi_b W_ib) / (sum_f (m / rho_f) W_if + sum_b (Psi_b / rho0) W_ib)
 
-    rho_prev [kg/m^3] are the densities of the previous evaluation (the volumes m/rho_f).
-    Near a free surface the kernel deficiency cancels between numerator and denominator.
+    with the volumes m / rho_f taken from ``rho_sum`` [kg/m^3], the summation density of the
+    same positions (first pass, ``density_summation``). Near a free surface the kernel
+    deficiency cancels between numerator and denominator. Taking the volumes from this
+    function's own previous output instead has rho = rho0 as a fixed point (a resting start
+    never leaves it), which is why the volumes come from the summation.
     """
+    s2 = 4.0 / (inv_h * inv_h)  # support^2: lists kept by a Verlet skin hold farther pairs
     for i in prange(x.shape[0]):
         xi0 = x[i, 0]
         xi1 = x[i, 1]
@@ -69,17 +73,21 @@ def density_shepard(x, rho_prev, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, p
             d0 = xi0 - x[j, 0]
             d1 = xi1 - x[j, 1]
             d2 = xi2 - x[j, 2]
-            w = w_cubic(math.sqrt(d0 * d0 + d1 * d1 + d2 * d2), inv_h, sig)
-            num += m * w
-            den += m / rho_prev[j] * w
+            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            if r2 < s2:
+                w = w_cubic(math.sqrt(r2), inv_h, sig)
+                num += m * w
+                den += m / rho_sum[j] * w
         for k in range(nb_start[i], nb_start[i] + nb_cnt[i]):
             j = nb_idx[k]
             d0 = xi0 - xb[j, 0]
             d1 = xi1 - xb[j, 1]
             d2 = xi2 - xb[j, 2]
-            w = w_cubic(math.sqrt(d0 * d0 + d1 * d1 + d2 * d2), inv_h, sig)
-            num += psi[j] * w
-            den += psi[j] / rho0 * w
+            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            if r2 < s2:
+                w = w_cubic(math.sqrt(r2), inv_h, sig)
+                num += psi[j] * w
+                den += psi[j] / rho0 * w
         out[i] = num / den
 
 
@@ -152,19 +160,21 @@ def viscosity_accel(x, v, rho, nf_idx, nf_cnt, m, h, inv_h, sig, alpha, c_s, mu,
 
 
 @pjit
-def pressure_accel(x, rho, p, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, inv_h, sig, bfac,
-                   out):
-    """Symmetric, momentum-conserving pressure acceleration [m/s^2] (Monaghan 1992) and the
-    Akinci et al. (2012) wall term with the fluid particle's own pressure:
+def pressure_accel(x, rho, p, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, pw, inv_rho_w2, m,
+                   inv_h, sig, bfac, out):
+    """Symmetric, momentum-conserving pressure acceleration [m/s^2] (Monaghan 1992) with the
+    wall particles b as neighbours of mass Psi_b:
 
         a_i = - sum_f m (p_i/rho_i^2 + p_f/rho_f^2) grad W_if
-              - bfac sum_b Psi_b p_i/rho_i^2 grad W_ib
+              - sum_b Psi_b (bfac p_i/rho_i^2 + p_b/rho_w^2) grad W_ib
 
-    bfac = 1 is Akinci's eq. and the one derivable from the SPH Lagrangian (the wall term is
-    -d/dx_i of the internal energy through rho_i), so energy is conserved. bfac = 2 is the
-    "mirrored" reading (p_b = p_i, rho_b = rho_i in the symmetric pair form); measured here it
-    is not conservative: a resting 2D tank under WCSPH without viscosity gains kinetic energy
-    from 1e-4 to 60 J/m in 0.5 s and blows up, while bfac = 1 stays bounded (0.3 J/m).
+    pw (n_wall,) [Pa] the wall pressures p_b, inv_rho_w2 = 1/rho_w^2 [m^6/kg^2]. The wall
+    models (``lpsph.solvers.base.WALL_MODELS``):
+    * adami (Adami, Hu & Adams 2012, eq. 27): bfac = 1, p_b extrapolated from the fluid
+      (``wall_pressure_adami``), rho_w = rho0: the wall pushes back as fluid would;
+    * akinci (Akinci et al. 2012): bfac = 1, p_b = 0: the term derivable from the SPH
+      Lagrangian (-d/dx_i of the internal energy through rho_i), energy-conserving;
+    * mirrored: bfac = 2, p_b = 0 (p_b = p_i, rho_b = rho_i in the symmetric form).
     """
     s2 = 4.0 / (inv_h * inv_h)  # support^2: lists kept by a Verlet skin hold farther pairs
     for i in prange(x.shape[0]):
@@ -187,20 +197,17 @@ def pressure_accel(x, rho, p, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi,
                 a0 += c * d0
                 a1 += c * d1
                 a2 += c * d2
-        if pi != 0.0:
-            w0, w1, w2 = _wall_pressure(xi0, xi1, xi2, pi, nb_start[i], nb_start[i] + nb_cnt[i],
-                                        nb_idx, xb, psi, bfac, inv_h, sig, s2)
-            a0 += w0
-            a1 += w1
-            a2 += w2
-        out[i, 0] = a0
-        out[i, 1] = a1
-        out[i, 2] = a2
+        w0, w1, w2 = _wall_pressure(xi0, xi1, xi2, bfac * pi, nb_start[i], nb_start[i] + nb_cnt[i],
+                                    nb_idx, xb, psi, pw, inv_rho_w2, inv_h, sig, s2)
+        out[i, 0] = a0 + w0
+        out[i, 1] = a1 + w1
+        out[i, 2] = a2 + w2
 
 
-@njit
-def _wall_pressure(xi0, xi1, xi2, pi, s, e, nb_idx, xb, psi, bfac, inv_h, sig, s2):
-    """Akinci wall term - bfac sum_b Psi_b p_i/rho_i^2 grad W_ib over nb_idx[s:e] [m/s^2]."""
+@njit(inline="always")
+def _wall_pressure(xi0, xi1, xi2, bpi, s, e, nb_idx, xb, psi, pw, inv_rho_w2, inv_h, sig, s2):
+    """Wall term - sum_b Psi_b (bpi + p_b/rho_w^2) grad W_ib over nb_idx[s:e] [m/s^2], bpi =
+    bfac p_i/rho_i^2 (see ``pressure_accel``)."""
     a0 = 0.0
     a1 = 0.0
     a2 = 0.0
@@ -211,7 +218,7 @@ def _wall_pressure(xi0, xi1, xi2, pi, s, e, nb_idx, xb, psi, bfac, inv_h, sig, s
         d2 = xi2 - xb[j, 2]
         r2 = d0 * d0 + d1 * d1 + d2 * d2
         if r2 > 0.0 and r2 < s2:
-            c = -psi[j] * bfac * pi * f_cubic(math.sqrt(r2), inv_h, sig)
+            c = -psi[j] * (bpi + pw[j] * inv_rho_w2) * f_cubic(math.sqrt(r2), inv_h, sig)
             a0 += c * d0
             a1 += c * d1
             a2 += c * d2
@@ -219,8 +226,63 @@ def _wall_pressure(xi0, xi1, xi2, pi, s, e, nb_idx, xb, psi, bfac, inv_h, sig, s
 
 
 @pjit
-def wcsph_accel(x, v, rho, p, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, h, inv_h,
-                sig, bfac, alpha, c_s, g0, g1, g2, out):
+def wall_pressure_adami(xb, wf_start, wf_idx, wf_cnt, x, rho, p, g0, g1, g2, inv_h, sig, out):
+    """Extrapolated wall pressure of Adami, Hu & Adams 2012 (J. Comput. Phys. 231, 7057,
+    eq. 27) for static walls (wall acceleration a_w = 0), clamped at 0 [Pa]:
+
+        p_w = (sum_f p_f W_wf + g . sum_f rho_f (x_w - x_f) W_wf) / sum_f W_wf
+
+    over the fluid neighbours f of wall particle w (wall-to-fluid lists wf_*, compressed
+    rows); g = (g0, g1, g2) [m/s^2]. A wall particle below the fluid (x_w - x_f along g)
+    carries the fluid's pressure plus the hydrostatic head between them. No fluid neighbour:
+    p_w = 0.
+    """
+    s2 = 4.0 / (inv_h * inv_h)
+    for w in prange(xb.shape[0]):
+        sw = 0.0
+        sp = 0.0
+        xw0 = xb[w, 0]
+        xw1 = xb[w, 1]
+        xw2 = xb[w, 2]
+        for k in range(wf_start[w], wf_start[w] + wf_cnt[w]):
+            f = wf_idx[k]
+            d0 = xw0 - x[f, 0]
+            d1 = xw1 - x[f, 1]
+            d2 = xw2 - x[f, 2]
+            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            if r2 < s2:
+                wk = w_cubic(math.sqrt(r2), inv_h, sig)
+                sw += wk
+                sp += (p[f] + rho[f] * (g0 * d0 + g1 * d1 + g2 * d2)) * wk
+        q = sp / sw if sw > 0.0 else 0.0
+        out[w] = q if q > 0.0 else 0.0
+
+
+@njit
+def transpose_csr(start, idx, cnt, n_cols, t_start, t_idx, t_cnt):
+    """The transpose of compressed rows (row i -> columns idx[start[i]:start[i]+cnt[i]]):
+    for each column c, the rows that hold it, in increasing row order. t_start, t_cnt (n_cols,)
+    and t_idx (>= sum cnt) are filled in place (serial, O(pairs))."""
+    for c in range(n_cols):
+        t_cnt[c] = 0
+    for i in range(start.shape[0]):
+        for k in range(start[i], start[i] + cnt[i]):
+            t_cnt[idx[k]] += 1
+    s = 0
+    for c in range(n_cols):
+        t_start[c] = s
+        s += t_cnt[c]
+        t_cnt[c] = 0
+    for i in range(start.shape[0]):
+        for k in range(start[i], start[i] + cnt[i]):
+            c = idx[k]
+            t_idx[t_start[c] + t_cnt[c]] = i
+            t_cnt[c] += 1
+
+
+@pjit
+def wcsph_accel(x, v, rho, p, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, pw, inv_rho_w2, m,
+                h, inv_h, sig, bfac, alpha, c_s, g0, g1, g2, out):
     """Gravity + Monaghan artificial viscosity + pressure in one pass over the pairs [m/s^2]
     (WCSPH with alpha > 0 and mu = 0): the sum of ``viscosity_accel`` and ``pressure_accel``
     (same formulas, see there), one gather per pair instead of two (2D flowing dam break,
@@ -255,15 +317,11 @@ def wcsph_accel(x, v, rho, p, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi,
                 a0 += coef * f * d0
                 a1 += coef * f * d1
                 a2 += coef * f * d2
-        if pi != 0.0:
-            w0, w1, w2 = _wall_pressure(xi0, xi1, xi2, pi, nb_start[i], nb_start[i] + nb_cnt[i],
-                                        nb_idx, xb, psi, bfac, inv_h, sig, s2)
-            a0 += w0
-            a1 += w1
-            a2 += w2
-        out[i, 0] = a0
-        out[i, 1] = a1
-        out[i, 2] = a2
+        w0, w1, w2 = _wall_pressure(xi0, xi1, xi2, bfac * pi, nb_start[i], nb_start[i] + nb_cnt[i],
+                                    nb_idx, xb, psi, pw, inv_rho_w2, inv_h, sig, s2)
+        out[i, 0] = a0 + w0
+        out[i, 1] = a1 + w1
+        out[i, 2] = a2 + w2
 
 
 @pjit
@@ -322,6 +380,20 @@ def max_norm(a):
     mx = 0.0
     for i in range(a.shape[0]):
         s = a[i, 0] * a[i, 0] + a[i, 1] * a[i, 1] + a[i, 2] * a[i, 2]
+        if s > mx:
+            mx = s
+    return math.sqrt(mx)
+
+
+@njit
+def max_norm_sum(a, b):
+    """max_i |a_i + b_i| over (n, 3) arrays."""
+    mx = 0.0
+    for i in range(a.shape[0]):
+        c0 = a[i, 0] + b[i, 0]
+        c1 = a[i, 1] + b[i, 1]
+        c2 = a[i, 2] + b[i, 2]
+        s = c0 * c0 + c1 * c1 + c2 * c2
         if s > mx:
             mx = s
     return math.sqrt(mx)

@@ -14,7 +14,7 @@ from ._jit import pjit
 from .kernels import sigma
 from .neighbors import CSRNeighbors, Grid, GridWork, Neighbors, build_grid, query, query_sorted, query_sorted_csr
 from .scenes import Scene
-from .sph import boundary_psi
+from .sph import boundary_psi, transpose_csr
 
 
 @pjit
@@ -129,6 +129,11 @@ class State:
         if xb.shape[0] and scene.boundary_model == "akinci":
             bb = query(xb, xb, self.grid_b, fluid.support, capacity=32)
             boundary_psi(xb, bb.idx, bb.cnt, fluid.rho0, fluid.inv_h, fluid.sig, self.psi)
+        # wall pressures p_b [Pa] (zero unless the solver's wall model extrapolates them) and,
+        # when ``wall_lists`` is set, the wall-to-fluid lists (the transpose of ``nb``)
+        self.pw = np.zeros(xb.shape[0])
+        self.wall_lists = False
+        self.wf: CSRNeighbors | None = None
         self._empty_grid = build_grid(np.zeros((0, 3)), fluid.support)
         self._scratch = np.empty((0, 3))
         self._grid_work = GridWork()
@@ -225,6 +230,8 @@ class State:
         elif self.nb is None or self.nb.cnt.shape[0] != self.n:
             self.nb = CSRNeighbors(np.zeros(self.n, np.int64), np.zeros(1, np.int32),
                                    np.zeros(self.n, np.int32))
+        if self.wall_lists:
+            self._build_wall_lists()
         self.rebuilds += 1
         self._stale = False
         self.density_current = False
@@ -233,6 +240,18 @@ class State:
                 self.x_ref = np.empty_like(self.x)
             self.x_ref[:] = self.x
 
+    def _build_wall_lists(self) -> None:
+        """Wall-to-fluid lists ``wf`` (for each wall particle, its fluid neighbours): the
+        transpose of the fluid-to-wall lists ``nb``, same pairs."""
+        nw = self.xb.shape[0]
+        nnz = int(self.nb.cnt.sum())
+        wf = self.wf
+        if wf is None or wf.cnt.shape[0] != nw or wf.idx.shape[0] < nnz:
+            wf = CSRNeighbors(np.zeros(nw, np.int64), np.zeros(max(nnz, 1) + nnz // 4, np.int32),
+                              np.zeros(nw, np.int32))
+        transpose_csr(self.nb.start, self.nb.idx, self.nb.cnt, nw, wf.start, wf.idx, wf.cnt)
+        self.wf = wf
+
     def _regrid_walls(self, r: float) -> None:
         """Re-bin the static walls into cells of edge r (a skin widened the search radius);
         the wall arrays (positions, Psi) are reordered together."""
@@ -240,8 +259,10 @@ class State:
         gb = build_grid(self.xb, r, max_cells=nb_cells)
         self.xb = np.ascontiguousarray(self.xb[gb.order])
         self.psi = np.ascontiguousarray(self.psi[gb.order])
+        self.pw = np.ascontiguousarray(self.pw[gb.order])
         self.grid_b = gb
         self.nb = None
+        self.wf = None
 
     def remove(self, keep: np.ndarray) -> int:
         """Drop the fluid particles where keep is False (they left the domain). Returns the
@@ -267,11 +288,11 @@ class State:
 
     def nbytes(self) -> int:
         total = 0
-        for a in (self.x, self.v, self.ids, self.rho, self.p, self.xb, self.psi, self.x_ref):
+        for a in (self.x, self.v, self.ids, self.rho, self.p, self.xb, self.psi, self.pw, self.x_ref):
             total += a.nbytes
         for a in self.persistent.values():
             total += a.nbytes
-        for nb in (self.nf, self.nb):
+        for nb in (self.nf, self.nb, self.wf):
             if nb is not None:
                 total += nb.idx.nbytes + nb.cnt.nbytes + getattr(nb, "start", nb.cnt[:0]).nbytes
         if self.grid is not None:

@@ -20,10 +20,9 @@ Outputs go to ``<results>/validation/`` (the runs' NetCDF files to ``validation/
   hydrostatic pressure error (hydrostatic_2d), against dx. ``resolution_study.csv``/``.md``,
   ``resolution_study.png``/``.pdf``.
 
-The solvers run with the settings of the paper's experiments (table1/table2 specs), except
-that the fixed-dt solvers PCISPH and i-LPSPH get ``cfl_cap = 0.4``: at dt = 1e-3 s PCISPH
-diverges at t = 0.39 s in this scene (README, measured findings), inside the experiment's
-window. No parameter is tuned to the experiment.
+The solvers run at their default settings (the largest dt of the table1/table2 specs, the
+adaptive time step, the default wall model and stop test). No parameter is tuned to the
+experiment.
 """
 
 from __future__ import annotations
@@ -38,9 +37,9 @@ from . import LpsphError
 DATA = Path(__file__).parent / "data" / "koshizuka_oka_1996_surge_front.csv"
 DAM_SOLVERS = (
     ("WCSPH", {"solver": "wcsph"}),
-    ("PCISPH", {"solver": "pcisph", "dt": 1e-3, "cfl_cap": 0.4}),
+    ("PCISPH", {"solver": "pcisph", "dt": 1e-3}),
     ("LPSPH lmax=0", {"solver": "lpsph", "lmax": "0", "dt": 5e-4}),
-    ("i-LPSPH", {"solver": "ilpsph", "lmax": "0", "dt": 1e-3, "cfl_cap": 0.4}),
+    ("i-LPSPH", {"solver": "ilpsph", "lmax": "0", "dt": 1e-3}),
 )
 HYDRO = {"solver": "wcsph", "alpha": 0.3}
 T_MAX = 3.2  # [1] dimensionless end time of the dam-break runs (experiment up to 3.10)

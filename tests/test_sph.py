@@ -34,8 +34,8 @@ def test_density_and_pressure_match_numpy(dim, rng):
     np.testing.assert_allclose(rho, ref, rtol=1e-12)
     p = rng.uniform(0, 1e3, n)
     a = np.empty((n, 3))
-    sph.pressure_accel(xs, rho, p, nb.idx, nb.cnt, emp, s0, e0, c0, np.zeros(0), m, 1 / h,
-                       sigma(h, dim), 1.0, a)
+    sph.pressure_accel(xs, rho, p, nb.idx, nb.cnt, emp, s0, e0, c0, np.zeros(0), np.zeros(0), 1e-6,
+                       m, 1 / h, sigma(h, dim), 1.0, a)
     ref = np.zeros((n, 3))
     for i in range(n):
         g = kernel_grad(xs[i, :dim] - xs[:, :dim], h, dim)

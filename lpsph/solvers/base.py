@@ -18,13 +18,21 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import LpsphError, sph
+from .. import sph
 from ..params import RunConfig
 from ..scenes import Scene
 from ..state import Fluid, PhaseTimer, State
 
-# wall term p_i/rho_i^2 counted once (Akinci 2012): conservative; see sph.pressure_accel
-BFAC = 1.0
+# wall models (sph.pressure_accel): name -> (bfac, wall pressure extrapolated)
+WALL_MODELS = {"adami": (1.0, True), "akinci": (1.0, False), "mirrored": (2.0, False)}
+
+# time-step limits, the codes of the ``dt_limited`` series
+DT_MAX, DT_VELOCITY, DT_FORCE, DT_END = 0, 1, 2, 3
+DT_LIMIT_NAMES = ("dt_max", "velocity", "force", "t_end")
+
+# an iteration whose error is not at least this fraction below the best so far has not
+# improved (the stall test of ``Solver.stop``)
+STALL_REL = 1e-3
 
 
 @dataclass
@@ -35,7 +43,57 @@ class StepInfo:
     density_error_max: float = 0.0
     hit_cap: bool = False
     convergence: list | None = None  # [(mean, max)] after each iteration (0: prediction)
-    dt_limited: bool = False  # the CFL cap reduced the requested dt
+    stalled: bool = False  # the iteration stopped because the error had stopped falling
+
+
+class StopTest:
+    """When a pressure iteration ends (one per step; ``Solver.stop_test``).
+
+    It ends when the density error meets the tolerance (after at least ``min_it``
+    iterations), or, marked as stalled, when the error has not fallen below the best value
+    seen in this step by at least STALL_REL for ``stall`` consecutive iterations (the error
+    of an iteration that has stopped converging, e.g. at a wall corner or a pairing clump,
+    otherwise grows while the pressure winds up), or at ``max_it``.
+    Norms: max (max_i e_i <= eta), mean (mean_i e_i <= eta), mean_max (mean <= eta and
+    max <= factor eta); for the stall test the norm is that ratio to its bound.
+    """
+
+    def __init__(self, norm: str, eta: float, factor: float, min_it: int, max_it: int,
+                 stall: int):
+        self.norm, self.eta, self.factor = norm, eta, factor
+        self.min_it, self.max_it, self.stall = min_it, max_it, stall
+
+    def measure(self, mean: float, mx: float) -> float:
+        if self.norm == "max":
+            return mx / self.eta
+        if self.norm == "mean":
+            return mean / self.eta
+        return max(mean / self.eta, mx / (self.factor * self.eta))
+
+    def begin(self, mean: float, mx: float) -> None:
+        self.best = self.measure(mean, mx)
+        self.since = 0
+        self.stalled = False
+
+    def done(self, it: int, mean: float, mx: float) -> bool:
+        """After iteration ``it`` (1-based) with these errors: stop now?"""
+        m = self.measure(mean, mx)
+        if m < self.best * (1.0 - STALL_REL):
+            self.best = m
+            self.since = 0
+        else:
+            self.since += 1
+        if it < self.min_it:
+            return False
+        if m <= 1.0:
+            return True
+        if self.stall and self.since >= self.stall:
+            self.stalled = True
+            return True
+        return it >= self.max_it
+
+    def met(self, mean: float, mx: float) -> bool:
+        return self.measure(mean, mx) <= 1.0
 
 
 @dataclass
@@ -60,10 +118,28 @@ class Solver:
         if cfg.get("B") is not None:
             self.c_s = math.sqrt(cfg.get("gamma") * cfg.get("B") / f.rho0)
         self.viscous = self.alpha > 0.0 or self.mu > 0.0
+        wm = cfg.get("wall_pressure")
+        self.wall_model = self.default_wall_model() if wm == "auto" else wm
+        self.bfac, self.adami = WALL_MODELS[self.wall_model]
+        self.a_max = float(max(np.abs(f.gravity).max(), 1e-12))  # |a|max of the last step
         self.passes: set[str] = set()
         self.fused_forces = False  # WCSPH: gravity, viscosity and pressure in one pass
         skin = cfg.get("neighbor_skin")
         self.skin = self.default_skin() if skin is None else float(skin)
+
+    def default_wall_model(self) -> str:
+        """Wall model used when ``wall_pressure = auto``: the extrapolated pressure of Adami
+        et al. 2012 (docs/robustness.md)."""
+        return "adami"
+
+    def default_cfl_velocity(self) -> float:
+        """Velocity limit dt <= C h / |v|max used when ``cfl_velocity = auto``."""
+        return 0.3
+
+    def stop_test(self, min_it: int, max_it: int) -> StopTest:
+        c = self.cfg
+        return StopTest(c.get("error_norm"), self.eta, c.get("max_error_factor"), min_it, max_it,
+                        c.get("stall_iterations"))
 
     def default_skin(self) -> float:
         """Verlet skin used when the user gives none (state.State.lists_valid): 0 rebuilds the
@@ -73,41 +149,61 @@ class Solver:
     # -- set-up -------------------------------------------------------------------------
     def initialize(self, state: State) -> None:
         state.skin = self.skin
+        if self.adami and not state.wall_lists:
+            state.wall_lists = True
+            state.invalidate_lists()
         n = state.n
         self.a_np = np.zeros((n, 3))
         self.a_p = np.zeros((n, 3))
         self.err = np.zeros(n)
         self.rho_star = np.full(n, self.fluid.rho0)
+        self.rho_sum = np.zeros(n)  # first pass of the Randles-Libersky density
         self.x_star = np.zeros((n, 3))
         self.v_star = np.zeros((n, 3))
 
     def default_dt(self) -> float | None:
-        """Fixed time step [s] used when the user gives none (None: adaptive)."""
+        """Largest time step [s] used when the user gives none (None: the solver's own rule)."""
         return 1e-3
 
-    def choose_dt(self, state: State, dt_user: float | None) -> tuple[float, bool]:
-        """Time step for the next step and whether a cap reduced it."""
+    def choose_dt(self, state: State, dt_user: float | None) -> tuple[float, int]:
+        """Time step [s] for the next step and the limit that set it (DT_* codes):
+
+            dt = min(dt_max, C h / |v|max, cfl_force sqrt(h / |a|max))
+
+        dt_max = ``dt`` (or the solver's default), C = ``cfl_velocity``, |a|max the largest
+        total acceleration of the last step; ``fixed_dt`` gives dt = dt_max always.
+        """
         dt = dt_user if dt_user is not None else self.default_dt()
-        cap = self.cfg.get("cfl_cap")
-        if cap is not None and state.n:
-            vmax = sph.max_norm(state.v)
-            if vmax > 0 and cap * self.fluid.h / vmax < dt:
-                return cap * self.fluid.h / vmax, True
-        return dt, False
+        if self.cfg.get("fixed_dt"):
+            return dt, DT_MAX
+        h = self.fluid.h
+        code = DT_MAX
+        c = self.cfg.get("cfl_velocity")
+        c = self.default_cfl_velocity() if c is None else c
+        vmax = sph.max_norm(state.v) if state.n else 0.0
+        if vmax > 0.0 and c * h / vmax < dt:
+            dt, code = c * h / vmax, DT_VELOCITY
+        dt_f = self.cfg.get("cfl_force") * math.sqrt(h / self.a_max)
+        if dt_f < dt:
+            dt, code = dt_f, DT_FORCE
+        return dt, code
 
     def attrs(self) -> dict:
-        return {"c_s": self.c_s, "neighbor_skin": self.skin}
+        return {"c_s": self.c_s, "neighbor_skin": self.skin, "wall_pressure": self.wall_model,
+                "wall_pressure_bfac": self.bfac}
 
     # -- shared pieces of a step ----------------------------------------------------------
     def density(self, state: State, x: np.ndarray, out: np.ndarray) -> None:
         f = self.fluid
-        if self.shepard:
-            sph.density_shepard(x, state.rho, state.nf.idx, state.nf.cnt, state.xb,
-                                state.nb.start, state.nb.idx, state.nb.cnt, state.psi, f.mass, f.rho0,
-                                f.inv_h, f.sig, out)
+        args = (state.nf.idx, state.nf.cnt, state.xb, state.nb.start, state.nb.idx, state.nb.cnt,
+                state.psi)
+        if self.shepard:  # two passes: the summation gives the volumes m / rho_f
+            if self.rho_sum.shape[0] != out.shape[0]:
+                self.rho_sum = np.zeros(out.shape[0])
+            sph.density_summation(x, *args, f.mass, f.inv_h, f.sig, self.rho_sum)
+            sph.density_shepard(x, self.rho_sum, *args, f.mass, f.rho0, f.inv_h, f.sig, out)
         else:
-            sph.density_summation(x, state.nf.idx, state.nf.cnt, state.xb, state.nb.start, state.nb.idx,
-                                  state.nb.cnt, state.psi, f.mass, f.inv_h, f.sig, out)
+            sph.density_summation(x, *args, f.mass, f.inv_h, f.sig, out)
 
     def errors(self, rho: np.ndarray) -> tuple[float, float]:
         sph.density_error(rho, self.fluid.rho0, self.err)
@@ -122,9 +218,9 @@ class Solver:
         if self.a_np.shape[0] != state.n:
             self.initialize(state)
         t.start("density")
-        if not (state.density_current and not self.shepard):
+        if not state.density_current:
             # (lists kept by a Verlet skin: the last step's final density is this one, bit
-            # for bit: same positions, same lists, same order; Shepard's depends on rho_prev)
+            # for bit: same positions, same lists, same order)
             self.density(state, state.x, self.rho_star)
             state.rho, self.rho_star = self.rho_star, state.rho
         t.start("nonpressure")
@@ -139,18 +235,27 @@ class Solver:
             self.a_np[:] = f.gravity
         t.stop()
 
-    def pressure_accel(self, state: State, x: np.ndarray, rho: np.ndarray, p: np.ndarray,
-                       out: np.ndarray) -> None:
-        """Pressure acceleration at positions x with the neighbour lists of time t."""
+    def wall_pressure(self, state: State, x: np.ndarray, rho: np.ndarray, p: np.ndarray,
+                      gravity: bool = True) -> None:
+        """Wall pressures state.pw [Pa] of the wall model from the fluid at x (adami only;
+        gravity False leaves out the hydrostatic term, for pressure increments)."""
+        if not self.adami or state.wf is None:
+            return
         f = self.fluid
+        g = f.gravity if gravity else (0.0, 0.0, 0.0)
+        sph.wall_pressure_adami(state.xb, state.wf.start, state.wf.idx, state.wf.cnt, x, rho, p,
+                                g[0], g[1], g[2], f.inv_h, f.sig, state.pw)
+
+    def pressure_accel(self, state: State, x: np.ndarray, rho: np.ndarray, p: np.ndarray,
+                       out: np.ndarray, gravity: bool = True) -> None:
+        """Pressure acceleration at positions x with the neighbour lists of time t, walls
+        included (the wall pressures are extrapolated from this p first)."""
+        f = self.fluid
+        self.wall_pressure(state, x, rho, p, gravity)
         sph.pressure_accel(x, rho, p, state.nf.idx, state.nf.cnt, state.xb,
-                           state.nb.start, state.nb.idx, state.nb.cnt, state.psi, f.mass, f.inv_h, f.sig,
-                           BFAC, out)
+                           state.nb.start, state.nb.idx, state.nb.cnt, state.psi, state.pw,
+                           1.0 / f.rho0**2, f.mass, f.inv_h, f.sig, self.bfac, out)
 
     def step(self, state: State, dt: float, trace: bool = False) -> StepInfo:
         raise NotImplementedError
 
-
-def require(cond: bool, msg: str) -> None:
-    if not cond:
-        raise LpsphError(msg)

@@ -153,11 +153,14 @@ def lp_pressure(x, rho, rad, lrad, cell_start, lo_cell, inv_cell, dims, m, rho0,
 
 
 @pjit
-def _increment(xs, vs, a, dt, clamp_dummy):
+def _increment(xs, vs, a, dt, p_acc, p_inc):
+    """Correction increment (Algorithm i-LPSPH, lines 15-19): v* += dt a_p, x* += dt^2 a_p;
+    the pressure applied so far accumulates, p_acc += p_inc [Pa]."""
     for i in prange(xs.shape[0]):
         for k in range(3):
             vs[i, k] += dt * a[i, k]
             xs[i, k] += dt * dt * a[i, k]
+        p_acc[i] += p_inc[i]
 
 
 class LPSPH(Solver):
@@ -168,14 +171,21 @@ class LPSPH(Solver):
                          iterative=iterative)
         self.lmax_text = cfg.get("lmax")
         self.lmax = parse_lmax(self.lmax_text, fluid.h)
-        self.dirichlet = cfg.get("green") == "dirichlet"
         self.global_domain = cfg.get("domain") == "global"
         self.redistance = bool(cfg.get("redistance")) and self.lmax > 0 and not self.global_domain
+        green = cfg.get("green")
+        if green == "auto":
+            # Dirichlet once the local domain reaches beyond the particle: the free form's
+            # jump Phi(l) at |x| = l makes the correction indefinite (lpsph.stability); free
+            # where the Dirichlet form has no finite radius (2D, lmax inf, no redistancing)
+            bounded = math.isfinite(self.lmax) or self.redistance or fluid.dim == 3
+            green = "dirichlet" if self.lmax > 0 and not self.global_domain and bounded else "free"
+        self.green = green
+        self.dirichlet = green == "dirichlet"
         self.every = cfg.get("redistance_every")
         self.clamp = bool(cfg.get("clamp_negative"))
         self.use_rest = cfg.get("particle_radius") == "rest"
         self.threshold = cfg.get("surface_threshold")
-        self.norm_max = cfg.get("error_norm") == "max"
         self.min_it = cfg.get("min_iterations") if iterative else 1
         self.max_it = cfg.get("max_iterations") if iterative else 1
         if self.dirichlet and fluid.dim == 2 and (self.global_domain or
@@ -186,20 +196,27 @@ class LPSPH(Solver):
             raise LpsphError("neighbor_skin > 0 needs lmax = 0 for lpsph/ilpsph (the far-field "
                              "sum scans the grid of the current positions)")
         self._steps = 0
+        self.a_sum = np.zeros((0, 3))
 
     def default_dt(self):
         return 1e-3 if self.iterative else 5e-4
+
+    def default_cfl_velocity(self):
+        # non-iterative LPSPH at lmax 0 acts as an equation of state with c_eff dt / h of
+        # about 0.82 (2D), whatever dt: the velocity limit is tighter (docs/robustness.md)
+        return 0.3 if self.iterative else 0.1
 
     def attrs(self):
         return {**super().attrs(), "lmax_m": self.lmax if math.isfinite(self.lmax) else -1.0,
                 "domain": "global" if self.global_domain else "local",
                 "redistance": int(self.redistance), "redistance_every": self.every,
                 "clamp_negative": int(self.clamp),
-                "particle_radius": "rest" if self.use_rest else "ball"}
+                "particle_radius": "rest" if self.use_rest else "ball", "green": self.green}
 
     def initialize(self, state):
         super().initialize(state)
         self.rad = np.zeros(state.n)
+        self.p_inc = np.zeros(state.n)  # the pressure of one correction [Pa]
         lr = np.inf if self.global_domain else self.lmax
         if state.persistent.get("lrad", np.zeros(0)).shape[0] != state.n:
             state.persistent["lrad"] = np.full(state.n, lr)
@@ -223,6 +240,7 @@ class LPSPH(Solver):
                     g.dims, f.mass, f.rho0, self._dt, f.dim, self.dirichlet, self.clamp, out)
 
     def step(self, state, dt, trace=False):
+        """One step; state.p ends as the sum of the step's corrections (the pressure applied)."""
         self._dt = dt
         self.prepare(state)
         self._update_radius(state)
@@ -232,27 +250,40 @@ class LPSPH(Solver):
         self.density(state, self.x_star, self.rho_star)
         mean, mx = self.errors(self.rho_star)
         conv = [(mean, mx)] if trace else None
+        stop = self.stop_test(self.min_it, self.max_it)
+        stop.begin(mean, mx)
+        state.p[:] = 0.0
+        self.a_p[:] = 0.0
+        if self.iterative:  # the corrections' total acceleration, for the time-step limit
+            if self.a_sum.shape[0] != state.n:
+                self.a_sum = np.zeros((state.n, 3))
+            self.a_sum[:] = 0.0
         it = 0
-        while it < self.max_it:
+        while True:
             it += 1
-            self.pressure(state, self.rho_star, state.p)
-            self.pressure_accel(state, self.x_star, self.rho_star, state.p, self.a_p)
-            _increment(self.x_star, self.v_star, self.a_p, dt, 0)
-            if not self.iterative:
+            self.pressure(state, self.rho_star, self.p_inc)
+            # walls: the increment's extrapolation, the hydrostatic head once (first correction)
+            self.pressure_accel(state, self.x_star, self.rho_star, self.p_inc, self.a_p,
+                                gravity=it == 1)
+            _increment(self.x_star, self.v_star, self.a_p, dt, state.p, self.p_inc)
+            if self.iterative:
+                self.a_sum += self.a_p
+            else:
                 t.start("monitor")
             self.density(state, self.x_star, self.rho_star)
             mean, mx = self.errors(self.rho_star)
             if trace:
                 conv.append((mean, mx))
-            e = mx if self.norm_max else mean
-            if it >= self.min_it and e <= self.eta:
+            if stop.done(it, mean, mx):
                 break
-        hit = self.iterative and not ((mx if self.norm_max else mean) <= self.eta)
+        self.a_max = max(sph.max_norm_sum(self.a_np, self.a_sum if self.iterative else self.a_p),
+                         1e-12)
         state.x, self.x_star = self.x_star, state.x
         state.v, self.v_star = self.v_star, state.v
         state.rho, self.rho_star = self.rho_star, state.rho
         state.density_current = True  # rho of the new x, with these lists
         self._steps += 1
         t.stop()
+        hit = self.iterative and not stop.met(mean, mx) and not stop.stalled
         return StepInfo(dt=dt, iterations=it, density_error_mean=mean, density_error_max=mx,
-                        hit_cap=hit, convergence=conv)
+                        hit_cap=hit, stalled=stop.stalled and self.iterative, convergence=conv)

@@ -61,22 +61,22 @@ class PCISPH(Solver):
 
     def __init__(self, cfg, fluid, scene):
         super().__init__(cfg, fluid, scene, name="pcisph", iterative=True)
-        self.norm_max = cfg.get("error_norm") == "max"
         self.min_it = cfg.get("min_iterations")
         self.max_it = cfg.get("max_iterations")
         self.relax = cfg.get("relaxation")
-        self._dt_delta = None
+        f = fluid
+        self._delta_dt2 = pcisph_delta(f.dx, f.h, f.dim, 1.0, f.mass, f.rho0)  # delta dt^2
         self.delta = None
+        self._dt_delta = None
 
     def attrs(self):
         return {**super().attrs(), "delta": float(self.delta or 0.0),
                 "delta_dt": float(self._dt_delta or 0.0)}
 
     def _delta(self, dt: float) -> float:
-        if self._dt_delta != dt:
-            f = self.fluid
-            self.delta = pcisph_delta(f.dx, f.h, f.dim, dt, f.mass, f.rho0)
-            self._dt_delta = dt
+        """delta [Pa m^3/kg] at this dt (delta is proportional to 1/dt^2)."""
+        self.delta = self._delta_dt2 / (dt * dt)
+        self._dt_delta = dt
         return self.delta
 
     def step(self, state, dt, trace=False):
@@ -92,8 +92,10 @@ class PCISPH(Solver):
         self.density(state, self.x_star, self.rho_star)
         mean, mx = self.errors(self.rho_star)
         conv = [(mean, mx)] if trace else None
+        stop = self.stop_test(self.min_it, self.max_it)
+        stop.begin(mean, mx)
         it = 0
-        while it < self.max_it:
+        while True:
             it += 1
             pcisph_update_pressure(p, self.rho_star, f.rho0, delta, p)
             self.pressure_accel(state, self.x_star, self.rho_star, p, self.a_p)
@@ -103,14 +105,14 @@ class PCISPH(Solver):
             mean, mx = self.errors(self.rho_star)
             if trace:
                 conv.append((mean, mx))
-            e = mx if self.norm_max else mean
-            if it >= self.min_it and e <= self.eta:
+            if stop.done(it, mean, mx):
                 break
-        hit = not ((mx if self.norm_max else mean) <= self.eta)
+        self.a_max = max(sph.max_norm_sum(self.a_np, self.a_p), 1e-12)
         state.x, self.x_star = self.x_star, state.x
         state.v, self.v_star = self.v_star, state.v
         state.rho, self.rho_star = self.rho_star, state.rho
         state.density_current = True  # rho of the new x, with these lists
         t.stop()
         return StepInfo(dt=dt, iterations=it, density_error_mean=mean, density_error_max=mx,
-                        hit_cap=hit, convergence=conv)
+                        hit_cap=not stop.met(mean, mx) and not stop.stalled,
+                        stalled=stop.stalled, convergence=conv)

@@ -8,7 +8,7 @@ from numba import prange
 
 from .. import LpsphError, sph
 from .._jit import pjit
-from .base import BFAC, Solver, StepInfo
+from .base import DT_FORCE, DT_MAX, DT_VELOCITY, Solver, StepInfo
 
 # [1] default Verlet skin by dimension, the fastest measured over whole dam-break runs
 # (README "Performance"): 2D 0.4 of {0, 0.25, 0.4, 0.6}, 3D 0.1 of {0, 0.1, 0.2, 0.3}
@@ -42,12 +42,16 @@ class WCSPH(Solver):
             raise LpsphError("wcsph needs gravity > 0 (B from the scene height) or an explicit B")
         self.B = B
         self.c_sound = math.sqrt(self.gamma * B / fluid.rho0)
-        self.a_max = float(max(abs(fluid.gravity).max(), 1e-12))
         # artificial viscosity alone: fused into the pressure pass (sph.wcsph_accel)
         self.fused_forces = self.alpha > 0.0 and self.mu == 0.0
 
     def default_dt(self):
         return None
+
+    def default_wall_model(self):
+        # the extrapolated wall pressure injects energy into an undamped resting tank
+        # (docs/robustness.md): with alpha = 0 keep the conservative Akinci term
+        return "adami" if self.alpha > 0.0 else "akinci"
 
     def default_skin(self):
         # BT07 steps move a particle about 0.4 h |v| / c_s (under 0.05 h at |v| <= 0.1 c_s):
@@ -55,12 +59,17 @@ class WCSPH(Solver):
         return WCSPH_SKIN[self.fluid.dim]
 
     def choose_dt(self, state, dt_user):
-        if dt_user is not None:
-            return super().choose_dt(state, dt_user)
+        """BT07 adaptive step (class docstring), at most ``dt`` when given; exactly ``dt`` with
+        ``fixed_dt``."""
+        if dt_user is not None and self.cfg.get("fixed_dt"):
+            return dt_user, DT_MAX
         h = self.fluid.h
         dt_f = self.cfg.get("cfl_force") * math.sqrt(h / self.a_max)
         dt_c = self.cfg.get("cfl") * h / (self.c_sound * (1.0 + 0.6 * self.alpha))
-        return min(dt_f, dt_c), False
+        dt, code = (dt_f, DT_FORCE) if dt_f < dt_c else (dt_c, DT_VELOCITY)
+        if dt_user is not None and dt_user <= dt:
+            return dt_user, DT_MAX
+        return dt, code
 
     def attrs(self):
         return {**super().attrs(), "B": self.B, "c_sound": self.c_sound}
@@ -73,10 +82,11 @@ class WCSPH(Solver):
         tait(state.rho, f.rho0, self.B, self.gamma, state.p)
         if self.fused_forces:  # one pass over the pairs: gravity + viscosity + pressure
             g = f.gravity
+            self.wall_pressure(state, state.x, state.rho, state.p)
             sph.wcsph_accel(state.x, state.v, state.rho, state.p, state.nf.idx, state.nf.cnt,
                             state.xb, state.nb.start, state.nb.idx, state.nb.cnt, state.psi,
-                            f.mass, f.h, f.inv_h, f.sig, BFAC, self.alpha, self.c_s, g[0], g[1],
-                            g[2], self.a_p)
+                            state.pw, 1.0 / f.rho0**2, f.mass, f.h, f.inv_h, f.sig, self.bfac,
+                            self.alpha, self.c_s, g[0], g[1], g[2], self.a_p)
         else:
             self.pressure_accel(state, state.x, state.rho, state.p, self.a_p)
             self.a_p += self.a_np

@@ -1,0 +1,212 @@
+"""Wall models, the Randles-Libersky density, the stop test and the adaptive time step,
+against NumPy references and small runs."""
+
+import numpy as np
+import pytest
+
+from lpsph import sph
+from lpsph.kernels import kernel_grad, kernel_w
+from lpsph.params import resolve
+from lpsph.scenes import build_scene
+from lpsph.simulate import simulate
+from lpsph.solvers import make_solver
+from lpsph.solvers.base import DT_END, DT_FORCE, DT_MAX, DT_VELOCITY, StopTest
+from lpsph.state import State, make_fluid
+
+G = np.array([0.0, -9.81, 0.0])
+
+
+def _state(scene="hydrostatic_2d", res="0.5", jitter=0.0, seed=3, **params):
+    sc = build_scene(scene, res, **params)
+    fl = make_fluid(sc, 1000.0, 9.81)
+    st = State(sc, fl)
+    st.wall_lists = True
+    if jitter:
+        rng = np.random.default_rng(seed)
+        st.x[:, : sc.dim] += rng.normal(scale=jitter * fl.dx, size=(st.n, sc.dim))
+    st.update_neighbors()
+    return sc, fl, st
+
+
+def _dist(a, b):
+    return np.sqrt(((a[:, None, :] - b[None, :, :]) ** 2).sum(-1))
+
+
+@pytest.mark.parametrize("scene", ["hydrostatic_2d", "hydrostatic_3d"])
+def test_wall_lists_are_the_transpose_of_the_fluid_wall_lists(scene):
+    sc, fl, st = _state(scene, "0.4" if scene.endswith("3d") else "0.5", jitter=0.1)
+    d = _dist(st.xb, st.x)
+    for w in np.nonzero((d < fl.support).any(1))[0][:200]:
+        got = st.wf.idx[st.wf.start[w]: st.wf.start[w] + st.wf.cnt[w]]
+        assert list(got) == sorted(got)
+        ref = set(np.nonzero(d[w] < fl.support)[0])
+        assert ref <= set(got)  # every pair inside the support (lists may hold a few more)
+    assert st.wf.cnt.sum() == st.nb.cnt.sum()
+
+
+@pytest.mark.parametrize("scene", ["hydrostatic_2d", "hydrostatic_3d"])
+def test_adami_wall_pressure_matches_numpy(scene, rng):
+    sc, fl, st = _state(scene, "0.4" if scene.endswith("3d") else "0.5", jitter=0.1)
+    rho = rng.uniform(990.0, 1010.0, st.n)
+    p = rng.uniform(0.0, 3e3, st.n)
+    out = np.full(st.xb.shape[0], -1.0)
+    sph.wall_pressure_adami(st.xb, st.wf.start, st.wf.idx, st.wf.cnt, st.x, rho, p, *G,
+                            fl.inv_h, fl.sig, out)
+    d = _dist(st.xb, st.x)
+    W = kernel_w(d, fl.h, sc.dim)
+    W[d >= fl.support] = 0.0
+    num = (W * (p[None, :] + rho[None, :] * ((st.xb @ G)[:, None] - (st.x @ G)[None, :]))).sum(1)
+    sw = W.sum(1)
+    ref = np.where(sw > 0, num / np.where(sw > 0, sw, 1.0), 0.0)
+    ref = np.maximum(ref, 0.0)
+    np.testing.assert_allclose(out, ref, rtol=1e-10, atol=1e-9 * ref.max())
+    assert (out[sw > 0] > 0).any() and (out[sw == 0] == 0).all()
+
+
+def test_adami_floor_pressure_extends_the_hydrostatic_profile():
+    """A resting column with p = rho0 g depth: a wall particle a distance s below the
+    lowest fluid row gets about rho0 g (depth of that row + s) (Adami 2012, eq. 27)."""
+    sc, fl, st = _state("hydrostatic_2d", "0.5")
+    top = st.x[:, 1].max() + 0.5 * fl.dx
+    rho = np.full(st.n, 1000.0)
+    p = 1000.0 * 9.81 * (top - st.x[:, 1])
+    out = np.empty(st.xb.shape[0])
+    sph.wall_pressure_adami(st.xb, st.wf.start, st.wf.idx, st.wf.cnt, st.x, rho, p, *G,
+                            fl.inv_h, fl.sig, out)
+    x_mid = 0.5 * (st.x[:, 0].min() + st.x[:, 0].max())
+    floor = (np.abs(st.xb[:, 0] - x_mid) < 2 * fl.dx) & (st.xb[:, 1] < 0) & (out > 0)
+    exact = 1000.0 * 9.81 * (top - st.xb[floor, 1])
+    np.testing.assert_allclose(out[floor], exact, rtol=1e-6)
+
+
+def test_pressure_accel_wall_term_matches_numpy(rng):
+    sc, fl, st = _state("hydrostatic_2d", "0.5", jitter=0.1)
+    rho = rng.uniform(990.0, 1010.0, st.n)
+    p = rng.uniform(0.0, 3e3, st.n)
+    pw = rng.uniform(0.0, 3e3, st.xb.shape[0])
+    for bfac in (1.0, 2.0):
+        out = np.empty((st.n, 3))
+        sph.pressure_accel(st.x, rho, p, st.nf.idx, st.nf.cnt, st.xb, st.nb.start, st.nb.idx,
+                           st.nb.cnt, st.psi, pw, 1e-6, fl.mass, fl.inv_h, fl.sig, bfac, out)
+        ref = np.zeros((st.n, 3))
+        for i in range(st.n):
+            df = st.x[i, :2] - st.x[:, :2]
+            gf = kernel_grad(df, fl.h, 2)
+            ref[i, :2] -= (fl.mass * (p[i] / rho[i] ** 2 + p / rho**2)[:, None] * gf).sum(0)
+            db = st.x[i, :2] - st.xb[:, :2]
+            gb = kernel_grad(db, fl.h, 2)
+            ref[i, :2] -= ((st.psi * (bfac * p[i] / rho[i] ** 2 + pw * 1e-6))[:, None] * gb).sum(0)
+        np.testing.assert_allclose(out, ref, rtol=1e-8, atol=1e-9 * np.abs(ref).max())
+
+
+def _shepard_numpy(x, xb, psi, m, rho0, h, dim):
+    W = kernel_w(_dist(x, x), h, dim)
+    Wb = kernel_w(_dist(x, xb), h, dim) if len(xb) else np.zeros((len(x), 0))
+    rho_sum = m * W.sum(1) + Wb @ psi
+    num = m * W.sum(1) + Wb @ psi
+    den = W @ (m / rho_sum) + Wb @ (psi / rho0)
+    return rho_sum, num / den
+
+
+@pytest.mark.parametrize("case", ["compressed", "free_surface"])
+def test_shepard_density_two_passes_matches_numpy(case):
+    """RL96 with summation volumes: on a uniformly compressed lattice it returns the
+    compressed density (as the summation does); at a free surface it is closer to rho0 than
+    the summation, whose kernel deficiency makes the surface look light (only partly: the
+    light surface volumes m / rho_sum enlarge the denominator too)."""
+    sc, fl, st = _state("hydrostatic_2d", "0.5")
+    if case == "compressed":  # scale positions about the centre by 0.99: rho -> rho0 / 0.99^2
+        c = st.x.mean(0)
+        st.x[:] = c + 0.99 * (st.x - c)
+        st.invalidate_lists()
+        st.update_neighbors()
+    cfg = resolve("hydrostatic_2d", {"solver": "pcisph", "density": "shepard", "resolution": "0.5"})
+    solver = make_solver(cfg, fl, sc)
+    solver.initialize(st)
+    out = np.empty(st.n)
+    solver.density(st, st.x, out)
+    rho_sum, ref = _shepard_numpy(st.x[:, :2], st.xb[:, :2], st.psi, fl.mass, 1000.0, fl.h, 2)
+    np.testing.assert_allclose(out, ref, rtol=1e-10)
+    top = st.x[:, 1] > st.x[:, 1].max() - 0.5 * fl.dx
+    bulk = (np.abs(st.x[:, 1] - st.x[:, 1].mean()) < 2 * fl.dx) & \
+           (np.abs(st.x[:, 0] - st.x[:, 0].mean()) < 4 * fl.dx)
+    if case == "compressed":
+        np.testing.assert_allclose(out[bulk], 1000.0 / 0.99**2, rtol=2e-3)
+    else:
+        # (measured: the top row reads 833 kg/m^3 against the summation's 785)
+        assert (np.abs(out[top] - 1000.0) < 0.9 * np.abs(rho_sum[top] - 1000.0)).all()
+    # not a fixed point of rho0 (the one-pass form returned rho0 for ever)
+    assert np.abs(out - 1000.0).max() > 1.0
+
+
+def test_stop_test_meets_eta_and_notices_a_stall():
+    st = StopTest("max", 0.01, 10.0, 1, 100, 3)
+    st.begin(0.01, 0.05)
+    assert not st.done(1, 0.005, 0.02)
+    assert st.done(2, 0.004, 0.009) and not st.stalled
+    st.begin(0.01, 0.05)
+    errs = [0.03, 0.02, 0.0147, 0.015, 0.016, 0.02]  # falls, then grows
+    stops = [st.done(k + 1, 0.001, e) for k, e in enumerate(errs)]
+    assert stops == [False, False, False, False, False, True] and st.stalled
+    assert not st.met(0.001, 0.02)
+    # mean_max: the mean meets eta, the max must stay within factor * eta
+    mm = StopTest("mean_max", 0.01, 5.0, 1, 100, 0)
+    mm.begin(0.02, 0.2)
+    assert not mm.done(1, 0.009, 0.06) and mm.done(2, 0.009, 0.049)
+    # stall off: runs to max_iterations
+    off = StopTest("max", 0.01, 10.0, 1, 4, 0)
+    off.begin(0.01, 0.05)
+    assert [off.done(k, 0.01, 0.05) for k in (1, 2, 3, 4)] == [False, False, False, True]
+    assert not off.stalled
+
+
+def test_adaptive_time_step_limits():
+    cfg = resolve("hydrostatic_2d", {"solver": "pcisph", "dt": 1e-3, "resolution": "0.5"})
+    sc = build_scene("hydrostatic_2d", "0.5")
+    fl = make_fluid(sc, 1000.0, 9.81)
+    st = State(sc, fl)
+    s = make_solver(cfg, fl, sc)
+    s.initialize(st)
+    assert s.choose_dt(st, 1e-3) == (1e-3, DT_MAX)
+    st.v[0, 0] = 10.0  # 0.3 h / 10 m/s
+    dt, code = s.choose_dt(st, 1e-3)
+    assert code == DT_VELOCITY and dt == pytest.approx(0.3 * fl.h / 10.0)
+    st.v[0, 0] = 0.0
+    s.a_max = 1e4  # 0.25 sqrt(h / 1e4)
+    dt, code = s.choose_dt(st, 1e-3)
+    assert code == DT_FORCE and dt == pytest.approx(0.25 * np.sqrt(fl.h / 1e4))
+    fixed = make_solver(resolve("hydrostatic_2d", {"solver": "pcisph", "fixed_dt": True}), fl, sc)
+    fixed.a_max = 1e4
+    assert fixed.choose_dt(st, 1e-3) == (1e-3, DT_MAX)
+
+
+def test_run_records_dt_limits_and_ends_at_t_end(tmp_path):
+    cfg = resolve("dam_break_2d", {"solver": "pcisph", "resolution": "0.3", "t_end": 0.31,
+                                   "dt": 0.01})
+    r = simulate(cfg, tmp_path / "a.nc")
+    assert r.status == "complete" and r.t == pytest.approx(0.31, abs=1e-12)
+    lim = r.dataset["dt_limited"].values
+    dt = r.dataset["dt"].values
+    assert (lim == DT_VELOCITY).any()  # the collapse front is fast enough to limit dt
+    assert (dt[lim == DT_MAX] == 0.01).all() and (dt[lim == DT_VELOCITY] < 0.01).all()
+    assert lim[-1] == DT_END or dt[-1] == 0.01
+    assert r.attrs["wall_pressure"] == "adami"
+
+
+@pytest.mark.parametrize("solver", ["pcisph", "ilpsph"])
+def test_resting_tank_pressure_is_hydrostatic(solver):
+    """state.p of PCISPH and i-LPSPH (the sum of the step's corrections) in a resting
+    tank approaches rho0 g depth; the floor row too (Adami walls)."""
+    cfg = resolve("hydrostatic_2d", {"solver": solver, "resolution": "0.5", "t_end": 0.3,
+                                     "eta": 0.005})
+    r = simulate(cfg, None)
+    st = r.state
+    assert r.status == "complete"
+    depth = st.x[:, 1].max() + 0.5 * st.fluid.dx - st.x[:, 1]
+    ref = 1000.0 * 9.81 * depth
+    bulk = depth > 3 * st.fluid.dx
+    ratio = st.p[bulk].sum() / ref[bulk].sum()
+    assert 0.8 < ratio < 1.2, ratio
+    floor = st.x[:, 1] < st.x[:, 1].min() + 0.5 * st.fluid.dx
+    fr = st.p[floor].mean() / ref[floor].mean()
+    assert 0.8 < fr < 1.2, fr
