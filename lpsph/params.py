@@ -163,7 +163,7 @@ RUN_PARAMS: tuple[Param, ...] = (
       choices=("max", "mean", "mean_max")),
     P("max_error_factor", float, 10.0, "1", "error_norm mean_max: the max error bound in units of "
       "eta", positive=True),
-    P("stall_iterations", int, 3, "1", "stop the pressure iteration (marking the step stalled) "
+    P("stall_iterations", int, 10, "1", "stop the pressure iteration (marking the step stalled) "
       "when the error has not fallen for this many iterations; 0: off", nonneg=True),
     P("min_iterations", int, 1, "1", "minimum pressure iterations per step (SP09 use 3)",
       positive=True),

@@ -31,8 +31,9 @@ SERIES_VARS = {
     "stalled": ("1", "1 if the pressure iteration stopped because the density error had stopped "
                 "falling (stall_iterations)"),
     "particles_lost": ("1", "fluid particles removed so far for leaving the domain"),
-    "particles_lost_low": ("1", "of those, removed below the top of the walls (crossed a wall or "
-                           "the floor, or flew over a wall and fell outside it)"),
+    "wall_penetrations": ("1", "fluid particles found past the first wall layer (dx/2 beyond a "
+                          "wall face or the floor) below the walls' top so far, each time one "
+                          "gets there (flying over a wall is not counted)"),
 }
 
 
@@ -77,7 +78,7 @@ def build_dataset(series: dict, attrs: dict, dim: int, convergence=None) -> xr.D
     for name, (units, long_name) in SERIES_VARS.items():
         vals = np.asarray(series.get(name, np.zeros(time.size)))
         if name in ("iterations", "hit_max_iterations", "dt_limited", "stalled", "particles_lost",
-                    "particles_lost_low"):
+                    "wall_penetrations"):
             vals = vals.astype(np.int32)
         else:
             vals = vals.astype(np.float64)

@@ -25,7 +25,7 @@ from .probes import ObserverSeries, make_observers
 from .recorder import build_dataset, check_writable, write_atomic
 from .scenes import SCENES
 from .solvers import make_solver
-from .solvers.base import DT_END, DT_MAX
+from .solvers.base import DT_END
 from .state import State, make_fluid
 
 
@@ -129,10 +129,13 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
     status, reason = "complete", ""
     cap_streak = 0
     lost_total = 0
-    lost_low = 0  # of those, removed below the top of the walls (through a wall or the floor?)
-    wall_top = float(scene.x_boundary[:, 1].max()) if scene.n_boundary else math.inf
+    # fluid particles found past the first layer of wall particles (dx/2 beyond a wall face)
+    # below the walls' top: they have passed between wall particles
+    penetrations = 0
+    half_dx = 0.5 * scene.dx
+    wall_top = float(scene.x_boundary[:, 1].max()) if scene.n_boundary else -math.inf
     series["particles_lost"] = []
-    series["particles_lost_low"] = []
+    series["wall_penetrations"] = []
     keep_buf = np.empty(0, dtype=np.bool_)
     dom_lo = np.zeros(3)
     dom_hi = np.zeros(3)
@@ -145,7 +148,7 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
     if resume:
         cap_streak, lost_total, trace_times, wall_before = ck.restore(state, solver, series,
                                                                       convergence)
-        lost_low = series["particles_lost_low"][-1] if series["particles_lost_low"] else 0
+        penetrations = series["wall_penetrations"][-1] if series["wall_penetrations"] else 0
     bar = Progress(t_end, progress)
     t_wall0 = time.perf_counter()
 
@@ -160,7 +163,7 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
     try:
         while state.t < t_end * (1 - 1e-12) and state.n:
             dt, limited = solver.choose_dt(state, dt_user)
-            if limited != DT_MAX and state.t + dt > t_end:  # an adaptive step ends at t_end
+            if state.t + dt > t_end * (1 + 1e-12):  # the last step ends at t_end
                 dt, limited = t_end - state.t, DT_END
             trace = bool(trace_times) and state.t + 0.5 * dt >= trace_times[0]
             tw = time.perf_counter()
@@ -192,11 +195,15 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
                 m = cfg.get("domain_margin")
                 if keep_buf.shape[0] != state.n:
                     keep_buf = np.empty(state.n, dtype=np.bool_)
+                beyond = state.persistent.get("beyond_wall")
+                if beyond is None or beyond.shape[0] != state.n:
+                    beyond = state.persistent["beyond_wall"] = np.zeros(state.n)
+                penetrations += sph.wall_penetrations(state.x, beyond, dom_lo - half_dx,
+                                                      dom_hi + half_dx, d, wall_top)
                 if sph.inside_domain(state.x, dom_lo - m, dom_hi + m, d, keep_buf) < state.n:
-                    lost_low += int((state.x[~keep_buf, 1] < wall_top).sum())
                     lost_total += state.remove(keep_buf)
             series["particles_lost"].append(lost_total)
-            series["particles_lost_low"].append(lost_low)
+            series["wall_penetrations"].append(penetrations)
             probes.sample(state)
             if snaps is not None:
                 snaps.maybe(state)
@@ -251,9 +258,7 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
     if extra_attrs:
         attrs.update(extra_attrs)
     attrs["particles_lost"] = lost_total
-    # a particle that flies over a wall is removed above the walls' top; one removed below it
-    # crossed a wall or the floor (or flew over and fell outside: a closer look is needed)
-    attrs["particles_lost_below_wall_top"] = lost_low
+    attrs["wall_penetrations"] = penetrations
     attrs["wall_top_m"] = wall_top
     attrs.update(probes.attrs())
     series["_extra"] = probes.series(len(series["time"]))

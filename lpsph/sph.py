@@ -49,17 +49,22 @@ def density_summation(x, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, i
 
 
 @pjit
-def density_shepard(x, rho_sum, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, rho0, inv_h,
-                    sig, out):
+def density_shepard(x, rho_sum, nf_idx, nf_cnt, m, inv_h, sig, out):
     """Randles & Libersky (1996) normalised (Shepard) density, second of two passes:
 
-        rho_i = (sum_f m W_if + sum_b Psi_b W_ib) / (sum_f (m / rho_f) W_if + sum_b (Psi_b / rho0) W_ib)
+        rho_i = sum_f m W_if / sum_f (m / rho_f) W_if        [kg/m^3]
 
-    with the volumes m / rho_f taken from ``rho_sum`` [kg/m^3], the summation density of the
-    same positions (first pass, ``density_summation``). Near a free surface the kernel
-    deficiency cancels between numerator and denominator. Taking the volumes from this
-    function's own previous output instead has rho = rho0 as a fixed point (a resting start
-    never leaves it), which is why the volumes come from the summation.
+    over the fluid neighbours f (self included), with the volumes m / rho_f taken from
+    ``rho_sum``, the summation density of the same positions (first pass,
+    ``density_summation``, walls included there). So rho_i is the kernel-weighted mean of the
+    summation densities around i: near a free surface the kernel deficiency cancels between
+    numerator and denominator, while compression against a wall still shows through the
+    summation densities. Two choices, both measured (docs/robustness.md):
+    * the volumes come from the summation: taken from this function's own previous output,
+      rho = rho0 is a fixed point (a resting start never leaves it);
+    * the walls stay out of the normalisation (as if they carried the density of particle
+      i, where their terms cancel): counted with their rest volumes Psi_b / rho0 they pull
+      rho_i towards rho0 at a wall, and a WCSPH dam-break front then passes through the wall.
     """
     s2 = 4.0 / (inv_h * inv_h)  # support^2: lists kept by a Verlet skin hold farther pairs
     for i in prange(x.shape[0]):
@@ -78,16 +83,6 @@ def density_shepard(x, rho_sum, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, ps
                 w = w_cubic(math.sqrt(r2), inv_h, sig)
                 num += m * w
                 den += m / rho_sum[j] * w
-        for k in range(nb_start[i], nb_start[i] + nb_cnt[i]):
-            j = nb_idx[k]
-            d0 = xi0 - xb[j, 0]
-            d1 = xi1 - xb[j, 1]
-            d2 = xi2 - xb[j, 2]
-            r2 = d0 * d0 + d1 * d1 + d2 * d2
-            if r2 < s2:
-                w = w_cubic(math.sqrt(r2), inv_h, sig)
-                num += psi[j] * w
-                den += psi[j] / rho0 * w
         out[i] = num / den
 
 
@@ -412,6 +407,27 @@ def inside_domain(x, lo, hi, dim, keep):
                 ok = False
         keep[i] = ok
         k += 1 if ok else 0
+    return k
+
+
+@njit
+def wall_penetrations(x, beyond, lo, hi, dim, wall_top):
+    """Count the fluid particles that are newly beyond a wall face or the floor while below
+    the walls' top: beyond the faces means x_a < lo[a] or x_a > hi[a] on a lateral axis
+    (x; 3D also z), or y < lo[1]. ``beyond`` (n,) [0/1] holds each particle's state of the
+    last call and is updated; a particle that flies over a wall is beyond it only above
+    wall_top [m] and is not counted. Serial, O(n)."""
+    k = 0
+    for i in range(x.shape[0]):
+        out = x[i, 0] < lo[0] or x[i, 0] > hi[0] or x[i, 1] < lo[1]
+        if dim == 3:
+            out = out or x[i, 2] < lo[2] or x[i, 2] > hi[2]
+        if out and beyond[i] == 0.0 and x[i, 1] < wall_top:
+            k += 1
+        if out:
+            beyond[i] = 1.0
+        elif x[i, 1] < wall_top:  # back inside, below the top
+            beyond[i] = 0.0
     return k
 
 

@@ -103,43 +103,55 @@ def _variant(runs: list[Run]) -> str:
             + f": t_end = {r.params.get('t_end')} s, resolution = {r.params.get('resolution')}")
 
 
+def _green(r: Run) -> str:
+    """The Green's function a run used (resolved by the solver; older runs: the parameter)."""
+    return str(r.attrs.get("green", r.params.get("green", "free")))
+
+
 def table1(results: Path | str = "results", log=None) -> tuple[pd.DataFrame, list[str]]:
     runs = collect(results, "table1", log)
     rows = []
     for _, p in read_paper("table1").iterrows():
         solver = METHODS[p["method"]]
         lmax, redist = p["lmax"], p["redistance"]
+        # every LPSPH row with lmax > 0 twice: the default Dirichlet form and the paper's free
+        greens = ("dirichlet", "free") if solver == "lpsph" and lmax != "0" else ("",)
+        for green in greens:
 
-        def pred(r, solver=solver, lmax=lmax, redist=redist):
-            if r.params["solver"] != solver:
-                return False
-            if solver == "wcsph":
-                return True
-            if r.params["lmax"] != lmax:
-                return False
-            return lmax == "0" or bool(r.params["redistance"]) == (redist == "yes")
+            def pred(r, solver=solver, lmax=lmax, redist=redist, green=green):
+                if r.params["solver"] != solver:
+                    return False
+                if solver == "wcsph":
+                    return True
+                if r.params["lmax"] != lmax or (green and _green(r) != green):
+                    return False
+                return lmax == "0" or bool(r.params["redistance"]) == (redist == "yes")
 
-        r = _pick(runs, pred)
-        row = {"method": p["method"], "lmax": lmax, "redistance": redist,
-               "paper_mean_kgm3": _f(p["mean"])}
-        if r is None:
-            row.update(mean_kgm3=math.nan, paper_std_kgm3=_f(p["std"]), std_kgm3=math.nan,
-                       paper_tsim_min=_f(p["tsim_min"]), wall_min=math.nan, status="not run",
-                       t_final_s=math.nan, run_id="")
-        else:
-            e = float(r.attrs["rho0"]) * r.ds["density_error_mean"].values
-            row.update(mean_kgm3=float(np.mean(e)) if e.size else math.nan,
-                       paper_std_kgm3=_f(p["std"]),
-                       std_kgm3=float(np.std(e)) if e.size else math.nan,
-                       paper_tsim_min=_f(p["tsim_min"]),
-                       wall_min=float(r.attrs["wall_seconds"]) / 60.0,
-                       status=r.attrs["status"], t_final_s=float(r.attrs["t_final"]),
-                       run_id=r.attrs.get("run_id", r.path.stem))
-        rows.append(row)
+            r = _pick(runs, pred)
+            row = {"method": p["method"], "lmax": lmax, "redistance": redist,
+                   "green": green or ("free" if solver == "lpsph" else "-"),
+                   "paper_mean_kgm3": _f(p["mean"])}
+            if r is None:
+                row.update(mean_kgm3=math.nan, paper_std_kgm3=_f(p["std"]), std_kgm3=math.nan,
+                           paper_tsim_min=_f(p["tsim_min"]), wall_min=math.nan,
+                           status="not run", t_final_s=math.nan, run_id="")
+            else:
+                e = float(r.attrs["rho0"]) * r.ds["density_error_mean"].values
+                row.update(mean_kgm3=float(np.mean(e)) if e.size else math.nan,
+                           paper_std_kgm3=_f(p["std"]),
+                           std_kgm3=float(np.std(e)) if e.size else math.nan,
+                           paper_tsim_min=_f(p["tsim_min"]),
+                           wall_min=float(r.attrs["wall_seconds"]) / 60.0,
+                           status=r.attrs["status"], t_final_s=float(r.attrs["t_final"]),
+                           run_id=r.attrs.get("run_id", r.path.stem))
+            rows.append(row)
     notes = [
         "He et al. 2012 Table 1 (paper_*) beside our runs; 2D dam break.",
         "Density error unit (assumption; the paper states none): kg/m^3 = rho0 * mean over "
         "fluid particles of max(rho - rho0, 0)/rho0; mean and std over the time steps.",
+        "green: LPSPH rows with lmax > 0 appear twice, with the Dirichlet Green's function "
+        "(our default: the free form's correction is indefinite, lpsph.stability) and with "
+        "the paper's free-space one; the paper's numbers are the free form's.",
         "Wall time: ours [min] on this machine vs the paper's tsim [min] on a 2012 dual-core PC.",
         "Our runs: " + _variant(runs) + ". A diverged run's statistics cover the steps "
         "before it stopped (t_final_s).",

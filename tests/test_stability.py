@@ -72,7 +72,7 @@ def test_green_symbol_matches_lp_pressure(dim, dx, h, lh, green):
 @pytest.mark.parametrize("green", ["free", "dirichlet"])
 @pytest.mark.parametrize("lh", [0.0, 1.0, 2.0, 3.0])
 def test_kappa_is_uniform_excess_stiffness(lh, green):
-    """kappa = G^(0) is dp/drho of a uniform excess (as benchmarks/stiffness.py measures it:
+    """kappa = G^(0) is dp/drho of a uniform excess (a uniform density excess on a lattice through lp_pressure:
     ball radii at the compressed density), for the 2D dam-break lattice."""
     l = lh * H2
     x = _lattice_points(2, DX2, int(math.ceil(l / DX2)) + 2)

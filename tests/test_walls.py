@@ -103,9 +103,7 @@ def _shepard_numpy(x, xb, psi, m, rho0, h, dim):
     W = kernel_w(_dist(x, x), h, dim)
     Wb = kernel_w(_dist(x, xb), h, dim) if len(xb) else np.zeros((len(x), 0))
     rho_sum = m * W.sum(1) + Wb @ psi
-    num = m * W.sum(1) + Wb @ psi
-    den = W @ (m / rho_sum) + Wb @ (psi / rho0)
-    return rho_sum, num / den
+    return rho_sum, (m * W.sum(1)) / (W @ (m / rho_sum))
 
 
 @pytest.mark.parametrize("case", ["compressed", "free_surface"])
@@ -210,3 +208,20 @@ def test_resting_tank_pressure_is_hydrostatic(solver):
     floor = st.x[:, 1] < st.x[:, 1].min() + 0.5 * st.fluid.dx
     fr = st.p[floor].mean() / ref[floor].mean()
     assert 0.8 < fr < 1.2, fr
+
+
+def test_wall_penetrations_count_crossings_below_the_wall_top_once():
+    lo, hi = np.array([0.0, 0.0, 0.0]), np.array([1.0, 2.0, 1.0])
+    x = np.array([[0.5, 0.5, 0.0], [1.01, 0.5, 0.0], [1.01, 1.5, 0.0], [0.5, -0.01, 0.0]])
+    beyond = np.zeros(4)
+    ref = [int(x[i, 0] > hi[0] or x[i, 1] < lo[1]) * int(x[i, 1] < 1.2) for i in range(4)]
+    assert sph.wall_penetrations(x, beyond, lo, hi, 2, 1.2) == sum(ref) == 2
+    assert sph.wall_penetrations(x, beyond, lo, hi, 2, 1.2) == 0  # already beyond: once
+    x[2, 1] = 1.1  # flew over the wall (above the top), now falls outside: not a crossing
+    assert sph.wall_penetrations(x, beyond, lo, hi, 2, 1.2) == 0
+    x[1, 0] = 0.9  # back inside, then through the wall again
+    sph.wall_penetrations(x, beyond, lo, hi, 2, 1.2)
+    x[1, 0] = 1.02
+    assert sph.wall_penetrations(x, beyond, lo, hi, 2, 1.2) == 1
+    x3 = np.array([[0.5, 0.5, 1.05], [0.5, 0.5, 0.5]])
+    assert sph.wall_penetrations(x3, np.zeros(2), lo, hi, 3, 1.2) == 1

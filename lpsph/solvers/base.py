@@ -201,7 +201,8 @@ class Solver:
             if self.rho_sum.shape[0] != out.shape[0]:
                 self.rho_sum = np.zeros(out.shape[0])
             sph.density_summation(x, *args, f.mass, f.inv_h, f.sig, self.rho_sum)
-            sph.density_shepard(x, self.rho_sum, *args, f.mass, f.rho0, f.inv_h, f.sig, out)
+            sph.density_shepard(x, self.rho_sum, state.nf.idx, state.nf.cnt, f.mass, f.inv_h, f.sig,
+                                out)
         else:
             sph.density_summation(x, *args, f.mass, f.inv_h, f.sig, out)
 
