@@ -70,7 +70,7 @@ VALIDATE_FLAGS ?=
 validate: $(STAMP)
 	$(LPSPH) validate --results $(RESULTS) --study resolution $(VALIDATE_FLAGS)
 
-# performance (issue 7): the standard benchmark set -> results/bench/standard.{csv,md,jsonl}
+# performance: the standard benchmark set -> results/bench/standard.{csv,md,jsonl}
 BENCH_STEPS ?= 200
 bench: $(STAMP)
 	$(LPSPH) bench dam_break_2d --solver wcsph --solver pcisph --solver ilpsph --solver lpsph --threads 1 --threads 2 --steps $(BENCH_STEPS) --results $(RESULTS) --tag standard_2d

@@ -1,5 +1,5 @@
 """Core benchmark: microseconds per particle per step for WCSPH, 1 and 2 threads, with the
-split between neighbour search, density and forces (issue 2, item 8).
+split between neighbour search, density and forces .
 
     .venv/bin/python benchmarks/bench_core.py [--steps N] [--n3d SIDE]
 

@@ -4,7 +4,7 @@ tests, and a before/after table of the robustness sweeps.
     .venv/bin/python benchmarks/robustness.py walls   [--quick] [--threads N]
     .venv/bin/python benchmarks/robustness.py stop    [--quick] [--threads N]
     .venv/bin/python benchmarks/robustness.py dt      [--quick] [--threads N]
-    .venv/bin/python benchmarks/robustness.py compare --before DIR [--after DIR]
+    .venv/bin/python benchmarks/robustness.py compare --before DIR [--after DIR] [--labels A B]
 
 walls: each wall model (adami, akinci, mirrored) on a resting tank without damping (kinetic
 energy over 2 s, WCSPH), the floor row's pressure against rho0 g z and the corner pressure
@@ -157,12 +157,12 @@ def _front_rms(ds):
     return rms
 
 
-def compare(before: Path, after: Path):
+def compare(before: Path, after: Path, labels=("before", "after")):
     from lpsph.tables import collect
 
     rows = []
     for exp in ("robustness_2d", "robustness_3d"):
-        for tag, d in (("before", before), ("after", after)):
+        for tag, d in zip(labels, (before, after), strict=True):
             for r in collect(d, exp):
                 ds, a = r.ds, r.attrs
                 it = ds["iterations"].values
@@ -176,11 +176,11 @@ def compare(before: Path, after: Path):
                     dt_mean=float(ds["dt"].values.mean()),
                     wall_s=float(a["wall_seconds"]), lost=int(a.get("particles_lost", 0)),
                     penetrations=a.get("wall_penetrations", "not counted"),
-                    wall_model=a.get("wall_pressure", "akinci (before)"),
+                    wall_model=a.get("wall_pressure", "akinci"), density=r.params.get("density"),
                     front_rms=_front_rms(ds) if exp.endswith("2d") else math.nan,
                     reason=a.get("status_reason", "")))
     order = {"wcsph": 0, "pcisph": 1, "ilpsph": 2, "lpsph": 3}
-    rows.sort(key=lambda r: (r["experiment"], order.get(r["solver"], 9), r["version"] != "before"))
+    rows.sort(key=lambda r: (r["experiment"], order.get(r["solver"], 9), r["version"] != labels[0]))
     return rows
 
 
@@ -239,6 +239,8 @@ def main():
     ap.add_argument("--before", type=Path, help="compare: results directory of the old code")
     ap.add_argument("--after", type=Path, default=Path("results"),
                     help="compare: results directory of the new code (default: results)")
+    ap.add_argument("--labels", nargs=2, default=("before", "after"),
+                    help="compare: the names of the two directories' rows (default: before after)")
     a = ap.parse_args()
     t0 = time.perf_counter()
     if a.study == "walls":
@@ -250,7 +252,7 @@ def main():
     else:
         if a.before is None:
             ap.error("compare needs --before DIR")
-        rows = compare(a.before, a.after)
+        rows = compare(a.before, a.after, tuple(a.labels))
     wall = time.perf_counter() - t0
     print(_markdown(rows))
     if not a.quick:

@@ -1,4 +1,4 @@
-"""The stress-test table of issue 8: every case of lpsph.stress for every solver, as markdown.
+"""The stress-test table: every case of lpsph.stress for every solver, as markdown.
 
     .venv/bin/python benchmarks/stress_table.py [--fast] [--threads N]
 

@@ -26,7 +26,7 @@ SOLVERS = ("wcsph", "pcisph", "lpsph", "ilpsph")
 @click.option("--eta", default=None, metavar="FLOAT",
               help="[1] density-error tolerance (default: the run default 0.01)")
 @click.option("--dt", default=None, metavar="FLOAT",
-              help="[s] fixed time step (default: the solver's default; WCSPH adaptive)")
+              help="[s] largest time step (default: the solver's default; --set fixed_dt=true keeps it fixed)")
 @click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
               help="any other run or scene parameter (repeatable; see `lpsph run --help`)")
 @click.option("--steps", type=click.IntRange(min=1), default=20, show_default=True,

@@ -1,4 +1,4 @@
-"""Performance figures and tables (issue 7): run time against error, and scaling.
+"""Performance figures and tables: run time against error, and scaling.
 
 pareto: wall time per simulated second [s/s] against the time-averaged density error
   [1] (mean and max norms, one panel each) of every run of the experiments ``pareto`` (2D dam

@@ -1,4 +1,4 @@
-"""NetCDF output: one time-series file per run (ARCHITECTURE.md "minimum content").
+"""NetCDF output: one time-series file per run (schema: docs/output.md).
 
 Every variable carries ``units`` and ``long_name``. A file is written under a temporary
 name and renamed when complete, so a killed run never leaves a file that looks complete.
@@ -84,7 +84,11 @@ def build_dataset(series: dict, attrs: dict, dim: int, convergence=None) -> xr.D
             vals = vals.astype(np.float64)
         if name == "kinetic_energy" and dim == 2:
             units = "J m-1"
-        data[name] = ("step", vals, {"units": units, "long_name": long_name})
+        meta = {"units": units, "long_name": long_name}
+        if name == "dt_limited":  # CF flags: the limit that set dt
+            meta.update(flag_values=np.arange(4, dtype=np.int32),
+                        flag_meanings="dt_max velocity force t_end")
+        data[name] = ("step", vals, meta)
     for name, (arr, units, long_name) in series.get("_extra", {}).items():
         data[name] = ("step", np.asarray(arr), {"units": units, "long_name": long_name})
     ds = xr.Dataset(data, coords=coords)

@@ -1,4 +1,4 @@
-"""Scenes: pure functions from geometry parameters to initial particles (PHYSICS.md section 6).
+"""Scenes: pure functions from geometry parameters to initial particles (docs/physics.md, scenes).
 
 Conventions (recorded in every run's attributes):
 * y is up; gravity points along -y.

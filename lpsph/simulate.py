@@ -245,7 +245,7 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
                            + ("one layer, Akinci 2012 volumes V_b = 1/sum W"
                               if scene.boundary_model == "akinci"
                               else "layers filling the kernel support, V_b = dx^d")
-                           + "; pressure mirrored (p_b = p_i); free-slip"),
+                           + "; wall pressure: see wall_pressure; free-slip"),
         "kernel": "cubic spline (Monaghan 1992), support 2h",
         "passes": ",".join(sorted(solver.passes)) or "none",
         "neighbor_rebuilds": int(state.rebuilds), "neighbor_reuses": int(state.reuses),

@@ -1,4 +1,4 @@
-"""SPH operators shared by every solver (He et al. 2012, PHYSICS.md section 1).
+"""SPH operators shared by every solver (He et al. 2012; docs/physics.md).
 
 All kernels are gather-style numba loops over fixed-capacity neighbour rows: particle i
 sums over its fluid neighbours (``nf``, self included) and its boundary neighbours (``nb``)

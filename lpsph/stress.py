@@ -1,4 +1,4 @@
-"""Numerical stress cases (issue 8): each runs one short simulation and classifies its end.
+"""Numerical stress cases: each runs one short simulation and classifies its end.
 
 Outcomes:
 * ``completed``  explicit solver (wcsph, lpsph) ran to t_end;
@@ -146,7 +146,7 @@ def run(case: str, solver: str, scene: str, overrides: dict, build=None, **kw) -
 def case_cfl(solver: str, factor: float, t_end: float = 0.3) -> Outcome:
     dt = factor * cfl_dt(solver)
     return run(f"dt {factor:g}x CFL ({dt:.2g} s)", solver, "dam_break_2d",
-               {"resolution": "0.3", "t_end": t_end, "dt": dt})
+               {"resolution": "0.3", "t_end": t_end, "dt": dt, "fixed_dt": True})
 
 
 def case_jet(solver: str, t_end: float = 0.06) -> Outcome:

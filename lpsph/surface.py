@@ -1,8 +1,8 @@
 """Free-surface detection and distance to the free surface (redistancing).
 
 The paper takes l_i = min(distance from x_i to the free surface, l_max) and computes the
-distance with the redistancing of Adams et al. (2007). We use the practical variant of
-PHYSICS.md section 4:
+distance with the redistancing of Adams et al. (2007). We use a practical variant
+(docs/physics.md):
 
 1. Surface flag: the kernel-weighted volume sum
        s_i = sum_f (m / rho0) W_if + sum_b (Psi_b / rho0) W_ib   [1]

@@ -4,6 +4,7 @@ import json
 import math
 import subprocess
 import sys
+import time
 
 import pandas as pd
 
@@ -22,26 +23,42 @@ def _lpsph(*args, cwd=None):
 
 
 def test_bench_json_fields_and_csv(tmp_path):
+    """Every field present, finite and positive; the phases fit inside the timed wall time
+    and the main ones were timed; the wall, compile and setup times of both configurations
+    fit inside the time the command took, measured here; memory figures bounded by the
+    process's peak and by the arrays a state must hold at least."""
+    t0 = time.perf_counter()
     p = _lpsph("bench", "hydrostatic_2d", "--solver", "wcsph", "--solver", "pcisph",
                "--resolution", "0.25", "--steps", "4", "--warmup", "1", "--format", "json",
                "--results", str(tmp_path), "--tag", "t")
+    elapsed = time.perf_counter() - t0
     assert p.returncode == 0, p.stderr
     rows = [json.loads(ln) for ln in p.stdout.splitlines() if ln.strip()]
     assert [r["solver"] for r in rows] == ["wcsph", "pcisph"]
+    # the configurations run one after the other, each in its own process
+    assert sum(r["compile_seconds"] + r["setup_seconds"] + r["wall_seconds"] for r in rows) < elapsed
     for r in rows:
         assert r["status"] == "complete", r
         for k in NUMERIC:
             assert isinstance(r[k], (int, float)) and math.isfinite(r[k]) and r[k] > 0, (k, r[k])
         assert r["scene"] == "hydrostatic_2d" and r["steps"] == 4
-        assert r["bytes_per_particle"] >= 0  # tiny scene: may not rise above the warm-up peak
+        n = r["n_fluid"] + r["n_boundary"]
+        assert (r["n_fluid"], r["n_boundary"]) == (75, 70)  # build_scene("hydrostatic_2d", "0.25")
+        # memory: the growth over the warm-up baseline cannot exceed the process's peak; the
+        # state holds at least x, v, rho, p per fluid particle and x, Psi per wall particle
+        bpp = r["bytes_per_particle"]
+        assert isinstance(bpp, (int, float)) and math.isfinite(bpp)
+        assert 0 <= bpp <= r["peak_rss_mb"] * 2**20 / n
+        assert (8 * 8 * r["n_fluid"] + 4 * 8 * r["n_boundary"]) / n <= r["state_bytes_per_particle"] < 4096
         assert set(PHASES) <= set(r["phase_seconds"])
         ph = r["phase_seconds"]
-        assert all(v >= 0 for v in ph.values())
-        assert abs(sum(ph.values()) - r["wall_seconds"]) <= 0.02 * r["wall_seconds"] + 1e-3
-        assert ph["neighbors"] > 0 and ph["pressure"] > 0 and ph["output"] > 0
-        # the per-particle numbers are the per-step time over the particle counts
-        n = r["n_fluid"] + r["n_boundary"]
-        assert math.isclose(r["us_per_particle_step"], r["ms_per_step"] * 1e3 / n, rel_tol=1e-9)
+        timed = {k: v for k, v in ph.items() if k != "other"}  # "other" is the remainder
+        assert sum(timed.values()) <= r["wall_seconds"] * (1 + 1e-9)
+        assert 0 <= ph["other"] <= r["wall_seconds"]
+        for k in ("neighbors", "density", "nonpressure", "pressure", "output"):
+            assert ph[k] > 0, k
+        # the per-step cost times the steps is the timed loop, inside the command's time
+        assert r["us_per_particle_step"] * 1e-6 * n * r["steps"] < elapsed
         assert r["us_per_fluid_particle_step"] > r["us_per_particle_step"]
         assert 0 <= r["density_error_mean"] <= r["density_error_max"] < 0.5
     assert rows[0]["iterations_mean"] == 0 and rows[1]["iterations_mean"] >= 1

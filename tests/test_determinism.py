@@ -4,6 +4,7 @@ threads, for every solver (gather-style loops; wall-clock fields excluded)."""
 import subprocess
 import sys
 
+import numba
 import numpy as np
 import pytest
 import xarray as xr
@@ -33,12 +34,14 @@ def assert_identical(a, b):
             == {k: v for k, v in b.attrs.items() if k not in WALL_ATTRS})
 
 
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2,
+                    reason="one numba thread available: a 2-thread run would use 1 thread")
 @pytest.mark.parametrize("solver", SOLVERS)
 def test_repeated_and_one_vs_two_threads_identical(tmp_path, solver):
     a1 = cli_run(tmp_path / "a1.nc", solver, 1)
     a2 = cli_run(tmp_path / "a2.nc", solver, 2)
     b2 = cli_run(tmp_path / "b2.nc", solver, 2)
-    assert a1.attrs["threads"] == 1 and a2.attrs["threads"] in (1, 2)
+    assert a1.attrs["threads"] == 1 and a2.attrs["threads"] == 2 and b2.attrs["threads"] == 2
     assert a1.sizes["step"] >= 5
     assert_identical(a1, a2)
     assert_identical(a2, b2)

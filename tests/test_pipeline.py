@@ -1,6 +1,7 @@
 """The experiment pipeline: spec validation and expansion, run ids, the sweep cache, the CLI
 from spec to table and figure, stacking runs with xarray, the dask executor."""
 
+import re
 import textwrap
 
 import pytest
@@ -97,8 +98,9 @@ def test_explicit_runs(tmp_path):
 def test_run_id_stable_and_sensitive(tmp_path):
     p = write(tmp_path, spec_text("[sweep]\nsolver = [\"wcsph\", \"pcisph\"]\n"))
     a = [r.run_id for r in load_runs(p)]
-    assert a == [r.run_id for r in load_runs(p)]
-    assert all(len(i) == 12 and int(i, 16) >= 0 for i in a)
+    assert a == [r.run_id for r in load_runs(p)]  # stable across two expansions
+    assert all(re.fullmatch(r"[0-9a-f]{12}", i) for i in a), a  # 12 lowercase hex digits
+    assert len(set(a)) == len(a) == 2  # one per run
     p2 = write(tmp_path, spec_text("[sweep]\nsolver = [\"wcsph\", \"pcisph\"]\n",
                                    fixed=TINY + "eta = 0.02\n"), "s2.toml")
     b = [r.run_id for r in load_runs(p2)]

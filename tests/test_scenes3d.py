@@ -1,11 +1,14 @@
-"""3D scenes: documented particle counts, geometry, walls clear of the fluid (no simulation)."""
+"""3D scenes: documented particle counts, geometry, walls clear of the fluid, and the
+WCSPH stiffness a water-drop run records against the paper's published value."""
 
 import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
 from lpsph import LpsphError
+from lpsph.params import resolve
 from lpsph.scenes import SCENES, build_scene
+from lpsph.simulate import simulate
 
 # scene, resolution, documented fluid count
 COUNTS = [
@@ -49,10 +52,16 @@ def test_dam_break_3d_geometry():
 
 
 def test_water_drop_height_and_stiffness():
+    """The water drop's height H = 0.792 m is the one that gives the paper's published WCSPH
+    stiffness for this case (Table 2: B = 2.22e5 Pa at eta = 1 %); the B a WCSPH run records
+    is that published value (a one-step run at a coarse resolution: B depends on H only)."""
     sc = build_scene("water_drop_3d")
     assert sc.height == pytest.approx(0.792)
-    B = 1000 * (2 * 9.81 * sc.height / 0.01) / 7
-    assert B == pytest.approx(2.22e5, rel=0.005)
+    cfg = resolve("water_drop_3d", {"solver": "wcsph", "resolution": "0.1", "eta": 0.01,
+                                    "dt": 1e-5, "fixed_dt": True, "t_end": 1e-5})
+    res = simulate(cfg, None)
+    assert res.status == "complete" and res.steps == 1
+    assert res.dataset.attrs["B"] == pytest.approx(2.22e5, rel=0.01)
     assert sc.x_fluid[:, 1].max() <= 0.792
     assert sc.x_fluid[:, 1].max() > 0.78
 

@@ -89,4 +89,4 @@ def test_akinci_single_layer_overcounts_as_documented():
     s.initialize(st)
     s.prepare(st)
     corner = (st.x[:, 0] < sc.dx) & (st.x[:, 1] < sc.dx)
-    assert st.rho[corner].max() > 1050.0  # the over-count PHYSICS.md warns about
+    assert st.rho[corner].max() > 1050.0  # the over-count of one-layer volumes on several layers

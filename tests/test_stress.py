@@ -1,5 +1,6 @@
-"""Stress tests (issue 8): every case ends in a recorded outcome (completed, converged,
-capped iterations or diverged with a reason), never hangs, never writes NaN silently."""
+"""Stress tests: every case ends in a recorded outcome (completed, converged,
+capped iterations or diverged with a reason), never hangs, never writes NaN silently; where
+the outcome of a case is deterministic, the test asserts that outcome."""
 
 import time
 
@@ -8,10 +9,15 @@ import pytest
 
 from lpsph import stress
 from lpsph.neighbors import build_grid, query
-from lpsph.state import pad3
+from lpsph.state import State, make_fluid, pad3
 
 SOLVERS = stress.SOLVERS
 RECORDED = {"completed", "converged", "capped", "diverged"}
+
+
+def ended(solver: str) -> str:
+    """The outcome of a run that reaches t_end normally: iterative solvers also met eta."""
+    return "converged" if solver in ("pcisph", "ilpsph") else "completed"
 
 
 def check_recorded(o: stress.Outcome):
@@ -30,6 +36,7 @@ def check_recorded(o: stress.Outcome):
 def test_zero_fluid_particles(solver):
     o = stress.case_zero(solver)
     check_recorded(o)
+    assert o.outcome == ended(solver), o.reason
     assert o.steps == 0 and o.result.dataset.sizes["step"] == 0
 
 
@@ -37,7 +44,8 @@ def test_zero_fluid_particles(solver):
 def test_one_fluid_particle(solver):
     o = stress.case_one(solver)
     check_recorded(o)
-    assert o.outcome != "diverged", o.reason
+    assert o.outcome == ended(solver), o.reason
+    assert o.result.dataset.attrs["t_final"] == pytest.approx(0.1)
     st = o.result.state
     # it fell onto the floor (face y = 0, first wall layer at y = -dx/2 = -0.01 m) and stays
     # above the wall particles; measured: a lone particle sinks up to 6 mm past the face
@@ -65,15 +73,38 @@ def test_cell_face_neighbours_match_brute_force():
         assert set(nb.idx[i, :nb.cnt[i]]) == ref[i]
 
 
-@pytest.mark.parametrize("solver", SOLVERS)
+FACES_PCISPH = pytest.mark.xfail(strict=True, reason=(
+    "stress.scene_cell_faces shifts the lattice by dx/2 without widening the tank: the last "
+    "column sits dx/2 from the right wall layer (dx in every other scene) and PCISPH diverges "
+    "within 2 ms (wcsph and lpsph reach 30 % compression); with 15 columns all converge"))
+
+
+@pytest.mark.parametrize("solver", ["wcsph", pytest.param("pcisph", marks=FACES_PCISPH), "lpsph",
+                                    "ilpsph"])
 def test_particles_on_cell_faces(solver):
-    check_recorded(stress.case_faces(solver))
+    o = stress.case_faces(solver)
+    check_recorded(o)
+    assert o.outcome == ended(solver), o.reason
+    assert o.result.dataset.attrs["t_final"] == pytest.approx(0.02)
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "stress.scene_cell_faces: the last fluid column (x = 16 dx) lies on the tank face, dx/2 "
+    "from the wall particles at 16.5 dx"))
+def test_cell_face_scene_clears_the_walls():
+    """Like every built-in scene, the cell-face scene starts its fluid a full spacing dx from
+    the nearest wall particle (cell-centred fluid and walls on either side of a face)."""
+    sc = stress.scene_cell_faces()
+    d = np.sqrt(((sc.x_fluid[:, None, :] - sc.x_boundary[None, :, :]) ** 2).sum(-1)).min()
+    assert d >= sc.dx * (1 - 1e-9)
+    assert (sc.x_fluid > sc.domain_lo).all() and (sc.x_fluid < sc.domain_hi).all()
 
 
 @pytest.mark.parametrize("solver", SOLVERS)
 def test_huge_domain_few_particles(solver):
     o = stress.case_huge(solver)
     check_recorded(o)
+    assert o.outcome == ended(solver), o.reason
     st = o.result.state
     assert st.n == 201 and st.x[:, 0].max() > 999.0  # the far particle is still there
     assert st.grid.n_cells <= max(4 * st.n, 1 << 16)  # not the 1.7e9 cells of 2h edges
@@ -82,19 +113,26 @@ def test_huge_domain_few_particles(solver):
 
 @pytest.mark.parametrize("solver", SOLVERS)
 def test_neighbour_lists_regrow(solver):
-    """300 neighbours per particle (capacity 32): the lists regrow; the collapsed cluster then
-    explodes and the run reports it as diverged."""
+    """300 neighbours per particle (initial rows hold 24): the lists regrow to hold all of
+    them; the collapsed cluster then explodes and the run stops on the particles that left
+    the domain, not on the list capacity."""
+    sc = stress.scene_collapsed(1.0, 300)
+    st = State(sc, make_fluid(sc, 1000.0, 9.81))
+    st.update_neighbors()
+    assert (st.nf.cnt == 300).all() and st.nf.capacity >= 300
     o = stress.case_collapsed(solver, 300)
     check_recorded(o)
+    assert o.outcome == "diverged"
+    assert "left the domain, above max_lost_fraction" in o.reason, o.reason
     assert "neighbour count" not in o.reason
-    assert o.result.state.nf is None or o.result.state.nf.capacity >= 32
 
 
 @pytest.mark.parametrize("solver", SOLVERS)
 def test_neighbour_count_above_capacity_limit(solver):
     o = stress.case_collapsed(solver, 5000)
     check_recorded(o)
-    assert o.outcome == "diverged" and "neighbour count 5000 exceeds" in o.reason
+    assert o.outcome == "diverged" and o.steps == 0
+    assert "neighbour count 5000 exceeds the list capacity limit 4096" in o.reason, o.reason
 
 
 @pytest.mark.slow
@@ -106,7 +144,9 @@ def test_dt_above_cfl(solver, factor):
     check_recorded(o)
     assert time.perf_counter() - t0 < 900  # bounded: t_end / dt steps, max_iterations each
     ds = o.result.dataset
-    assert np.allclose(ds["dt"].values, factor * stress.cfl_dt(solver))
+    dt = ds["dt"].values  # fixed_dt: every step at dt, the last one cut to end at t_end
+    assert np.allclose(dt[:-1], factor * stress.cfl_dt(solver))
+    assert 0 < dt[-1] <= factor * stress.cfl_dt(solver) * (1 + 1e-12)
 
 
 @pytest.mark.slow

@@ -225,3 +225,23 @@ def test_wall_penetrations_count_crossings_below_the_wall_top_once():
     assert sph.wall_penetrations(x, beyond, lo, hi, 2, 1.2) == 1
     x3 = np.array([[0.5, 0.5, 1.05], [0.5, 0.5, 0.5]])
     assert sph.wall_penetrations(x3, np.zeros(2), lo, hi, 3, 1.2) == 1
+
+
+@pytest.mark.parametrize("solver,extra", [("pcisph", {"relaxation": 2.5, "stall_iterations": 2})])
+def test_a_stalled_step_ends_in_its_best_iterate(solver, extra):
+    """With the stall exit, a step whose error stopped falling goes back to the iterate with
+    the lowest error of the step (in the traced errors the last entry is the step's end).
+    Over-relaxed PCISPH (2.5 delta: lambda above 2) overshoots, so its error grows."""
+    cfg = resolve("hydrostatic_2d", {"solver": solver, "resolution": "0.5", "t_end": 0.05,
+                                     **extra})
+    r = simulate(cfg, None, convergence_at=[0.001 * k for k in range(1, 50)])
+    ds = r.dataset
+    stalled = ds["stalled"].values
+    checked = 0
+    for k, step in enumerate(ds["step_sel"].values):
+        trace = ds["convergence_max"].values[k]
+        trace = trace[np.isfinite(trace)]
+        if stalled[int(step)] and trace[-2] > trace[:-1].min():
+            assert trace[-1] == pytest.approx(trace[:-1].min(), rel=1e-12)
+            checked += 1
+    assert r.status == "complete" and checked > 0

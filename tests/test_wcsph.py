@@ -52,10 +52,22 @@ def test_wcsph_bt07_time_step_and_paper_B():
 
 def test_fixed_dt_honoured():
     cfg = resolve("dam_break_2d", {"solver": "wcsph", "t_end": 1e-3, "dt": 1e-4,
-                                   "resolution": "0.5"})
+                                   "resolution": "0.5", "fixed_dt": True})
     r = simulate(cfg, None)
     assert r.steps == 10
     assert np.allclose(r.dataset.dt, 1e-4)
+
+
+def test_dt_option_is_the_largest_step():
+    """Without fixed_dt, dt is a cap on the BT07 step: a cap above it changes nothing, one
+    below it sets every step."""
+    base = dict(solver="wcsph", t_end=2e-3, resolution="0.5")
+    auto = simulate(resolve("dam_break_2d", base), None).dataset.dt.values
+    big = simulate(resolve("dam_break_2d", {**base, "dt": 1.0}), None).dataset.dt.values
+    small = simulate(resolve("dam_break_2d", {**base, "dt": 0.5 * auto[0]}), None)
+    np.testing.assert_array_equal(auto, big)
+    assert np.allclose(small.dataset.dt.values[:-1], 0.5 * auto[0])
+    assert (small.dataset.dt_limited.values[:-1] == 0).all()
 
 
 def test_energy_bounded_without_viscosity():

@@ -25,7 +25,7 @@ Cases
   PCISPH, IISPH and DFSPH with fixed dt (cflMethod 0), particleRadius dx/2 (support
   4 r = 2 dx = 2h), the same 48^3 lattice, cubic spline, no viscosity, Akinci 2012 particle
   walls (boundaryHandlingMethod 0; their own sampling of the tank faces). Ours: wcsph,
-  pcisph and ilpsph (lmax 0) on the same lattice. See README "Peers" for the matching of
+  pcisph and ilpsph (lmax 0) on the same lattice. See docs/benchmarks.md (peers) for the matching of
   tolerances (their maxError is a mean error in percent) and minimum iterations.
 """
 
@@ -307,7 +307,7 @@ def run_3d(a, th: int, n3d: int, status: dict) -> list[dict]:
                                 stiffness=ow.get("B"), min_iterations=min_it,
                                 max_iterations=100), th, a.timeout)
         if peer_name == "WCSPH":  # also ours rebuilding its lists every step, as theirs do:
-            # 20 steps from rest keep the Verlet lists almost for free (README "Peers")
+            # 20 steps from rest keep the Verlet lists almost for free (docs/benchmarks.md)
             o0 = our("wcsph, skin 0", "wcsph", "auto", neighbor_skin=0.0)
             rows.append(row("dam_break_3d", th, "wcsph, skin 0", f"SPlisHSPlasH {peer_name}", o0,
                             p, dt))

@@ -11,7 +11,7 @@ start of the step) and forms our error e_i = max(rho_i / rho0 - 1, 0); the read-
 outside the timed region. Their Real is single precision (dt 1e-3 reads back 1.00000005e-3).
 Prints one line ``RESULT {json}``.
 
-Settings (see README "Peers"): fixed dt (cflMethod 0), particleRadius = dx/2 (support
+Settings (see docs/benchmarks.md, peers): fixed dt (cflMethod 0), particleRadius = dx/2 (support
 4 r = 2 dx, our h = dx), maxError = 100 eta percent (their stop test is on the MEAN density
 error), minIterations as given (PCISPH 3 is also their built-in default; IISPH/DFSPH 2),
 maxIterations 100, WCSPH stiffness = our Tait B, exponent 7, no viscosity / surface tension

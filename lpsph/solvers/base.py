@@ -52,8 +52,10 @@ class StopTest:
     It ends when the density error meets the tolerance (after at least ``min_it``
     iterations), or, marked as stalled, when the error has not fallen below the best value
     seen in this step by at least STALL_REL for ``stall`` consecutive iterations (the error
-    of an iteration that has stopped converging, e.g. at a wall corner or a pairing clump,
-    otherwise grows while the pressure winds up), or at ``max_it``.
+    of an iteration that has stopped converging, e.g. at a wall corner, a pairing clump or
+    two free surfaces meeting, otherwise grows while the pressure winds up), or at
+    ``max_it``. ``is_best`` says whether the last iteration has the lowest error of the step
+    so far: a stalled solver goes back to that iterate (``Solver`` subclasses keep it).
     Norms: max (max_i e_i <= eta), mean (mean_i e_i <= eta), mean_max (mean <= eta and
     max <= factor eta); for the stall test the norm is that ratio to its bound.
     """
@@ -71,13 +73,17 @@ class StopTest:
         return max(mean / self.eta, mx / (self.factor * self.eta))
 
     def begin(self, mean: float, mx: float) -> None:
-        self.best = self.measure(mean, mx)
+        self.best = self.lowest = self.measure(mean, mx)
         self.since = 0
         self.stalled = False
+        self.is_best = True  # the prediction (iteration 0) is the best so far
 
     def done(self, it: int, mean: float, mx: float) -> bool:
         """After iteration ``it`` (1-based) with these errors: stop now?"""
         m = self.measure(mean, mx)
+        self.is_best = m < self.lowest
+        if self.is_best:
+            self.lowest = m
         if m < self.best * (1.0 - STALL_REL):
             self.best = m
             self.since = 0
@@ -123,6 +129,7 @@ class Solver:
         self.bfac, self.adami = WALL_MODELS[self.wall_model]
         self.a_max = float(max(np.abs(f.gravity).max(), 1e-12))  # |a|max of the last step
         self.passes: set[str] = set()
+        self._best: list[np.ndarray] = []  # the step's best iterate (stall exit)
         self.fused_forces = False  # WCSPH: gravity, viscosity and pressure in one pass
         skin = cfg.get("neighbor_skin")
         self.skin = self.default_skin() if skin is None else float(skin)
@@ -140,6 +147,19 @@ class Solver:
         c = self.cfg
         return StopTest(c.get("error_norm"), self.eta, c.get("max_error_factor"), min_it, max_it,
                         c.get("stall_iterations"))
+
+    def keep_best(self, *arrays: np.ndarray) -> None:
+        """Copy the arrays of the step's best iterate so far (``StopTest.is_best``)."""
+        if len(self._best) != len(arrays) or any(b.shape != a.shape
+                                                 for b, a in zip(self._best, arrays, strict=True)):
+            self._best = [np.empty_like(a) for a in arrays]
+        for b, a in zip(self._best, arrays, strict=True):
+            b[:] = a
+
+    def restore_best(self, *arrays: np.ndarray) -> None:
+        """Put the kept best iterate back into the arrays (same order as ``keep_best``)."""
+        for b, a in zip(self._best, arrays, strict=True):
+            a[:] = b
 
     def default_skin(self) -> float:
         """Verlet skin used when the user gives none (state.State.lists_valid): 0 rebuilds the

@@ -258,6 +258,8 @@ class LPSPH(Solver):
             if self.a_sum.shape[0] != state.n:
                 self.a_sum = np.zeros((state.n, 3))
             self.a_sum[:] = 0.0
+            best = (state.p, self.x_star, self.v_star, self.rho_star, self.a_sum)
+            self.keep_best(*best)
         it = 0
         while True:
             it += 1
@@ -276,6 +278,13 @@ class LPSPH(Solver):
                 conv.append((mean, mx))
             if stop.done(it, mean, mx):
                 break
+            if self.iterative and stop.is_best:
+                self.keep_best(*best)
+        if self.iterative and stop.stalled and not stop.is_best:  # back to the best iterate
+            self.restore_best(*best)
+            mean, mx = self.errors(self.rho_star)
+            if trace:
+                conv.append((mean, mx))
         self.a_max = max(sph.max_norm_sum(self.a_np, self.a_sum if self.iterative else self.a_p),
                          1e-12)
         state.x, self.x_star = self.x_star, state.x

@@ -55,8 +55,9 @@ class PCISPH(Solver):
             p += relaxation * delta (rho* - rho0), p >= 0
             a_p = pressure acceleration(p, rho*) at the positions of time t
             v* = v + dt (a_np + a_p),  x* = x + dt v*,  rho* = rho(x*),  e_k = err(rho*)
-        until k >= min_iterations and e_k <= eta, or k = max_iterations.
-    The recorded error is e_k: the error of the state the step ends in.
+        until k >= min_iterations and e_k <= eta, or k = max_iterations, or the error has
+        stopped falling (base.StopTest: the step then goes back to its best iterate).
+    The recorded error is that of the state the step ends in.
     """
 
     def __init__(self, cfg, fluid, scene):
@@ -79,6 +80,12 @@ class PCISPH(Solver):
         self._dt_delta = dt
         return self.delta
 
+    def _correct(self, state, dt, p):
+        """a_p from p at x*, then v* = v + dt (a_np + a_p), x* = x + dt v*, rho* = rho(x*)."""
+        self.pressure_accel(state, self.x_star, self.rho_star, p, self.a_p)
+        sph.predict_update(state.x, state.v, self.a_np, self.a_p, dt, self.x_star, self.v_star)
+        self.density(state, self.x_star, self.rho_star)
+
     def step(self, state, dt, trace=False):
         f = self.fluid
         delta = self.relax * self._delta(dt)
@@ -94,19 +101,24 @@ class PCISPH(Solver):
         conv = [(mean, mx)] if trace else None
         stop = self.stop_test(self.min_it, self.max_it)
         stop.begin(mean, mx)
+        self.keep_best(p, self.x_star, self.v_star, self.rho_star)
         it = 0
         while True:
             it += 1
             pcisph_update_pressure(p, self.rho_star, f.rho0, delta, p)
-            self.pressure_accel(state, self.x_star, self.rho_star, p, self.a_p)
-            sph.predict_update(state.x, state.v, self.a_np, self.a_p, dt, self.x_star,
-                               self.v_star)
-            self.density(state, self.x_star, self.rho_star)
+            self._correct(state, dt, p)
             mean, mx = self.errors(self.rho_star)
             if trace:
                 conv.append((mean, mx))
             if stop.done(it, mean, mx):
                 break
+            if stop.is_best:
+                self.keep_best(p, self.x_star, self.v_star, self.rho_star)
+        if stop.stalled and not stop.is_best:  # back to the step's best iterate
+            self.restore_best(p, self.x_star, self.v_star, self.rho_star)
+            mean, mx = self.errors(self.rho_star)
+            if trace:
+                conv.append((mean, mx))
         self.a_max = max(sph.max_norm_sum(self.a_np, self.a_p), 1e-12)
         state.x, self.x_star = self.x_star, state.x
         state.v, self.v_star = self.v_star, state.v

@@ -11,7 +11,7 @@ from .._jit import pjit
 from .base import DT_FORCE, DT_MAX, DT_VELOCITY, Solver, StepInfo
 
 # [1] default Verlet skin by dimension, the fastest measured over whole dam-break runs
-# (README "Performance"): 2D 0.4 of {0, 0.25, 0.4, 0.6}, 3D 0.1 of {0, 0.1, 0.2, 0.3}
+# (docs/benchmarks.md): 2D 0.4 of {0, 0.25, 0.4, 0.6}, 3D 0.1 of {0, 0.1, 0.2, 0.3}
 WCSPH_SKIN = {2: 0.4, 3: 0.1}
 
 

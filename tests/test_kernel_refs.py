@@ -1,0 +1,344 @@
+"""NumPy references for numba kernels: each kernel against a slow, direct O(n^2) evaluation of
+the formula in its docstring on a small jittered lattice (or a real wall set), so a wrong
+neighbour row, a dropped term, a wrong constant or a wrong branch shows up as a mismatch.
+
+Kernels: Akinci boundary volumes (``sph.boundary_psi``), gravity plus viscosity
+(``sph.viscosity_accel``), the surface volume sum (``surface.volume_sum``), the domain check
+(``sph.inside_domain``) and the Local Poisson pressure (``solvers.lpsph.lp_pressure``).
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from lpsph import sph
+from lpsph.kernels import kernel_grad, kernel_w, sigma
+from lpsph.neighbors import build_grid, neighbor_lists, query
+from lpsph.scenes import build_scene
+from lpsph.solvers.lpsph import lp_pressure
+from lpsph.state import State, make_fluid, pad3
+from lpsph.surface import volume_sum
+
+RHO0 = 1000.0
+G = np.array([0.0, -9.81, 0.0])
+
+
+def _dist(a, b):
+    """All pairwise distances [m] between the rows of a (n, 3) and b (k, 3)."""
+    return np.sqrt(((a[:, None, :] - b[None, :, :]) ** 2).sum(-1))
+
+
+def _lattice(dim, side, dx, jitter, rng):
+    """side^dim points of spacing dx [m], each moved by a normal jitter (fraction of dx); (n, 3)."""
+    axis = np.arange(side) * dx
+    mesh = np.meshgrid(*([axis] * dim), indexing="ij")
+    x = np.stack([a.ravel() for a in mesh], axis=1)
+    x = x + rng.normal(scale=jitter * dx, size=x.shape)
+    return pad3(x)
+
+
+# -- Akinci boundary volumes ---------------------------------------------------------------------
+
+@pytest.mark.parametrize("scene,res", [("hydrostatic_2d", "0.5"), ("hydrostatic_3d", "0.3")])
+def test_boundary_psi_matches_direct_sum(scene, res):
+    """Psi_b = rho0 / sum_k W_bk over every wall particle k within the support, self included
+    (Akinci et al. 2012), on the walls of a real scene; wall particles at edges and corners
+    have fewer neighbours, so they carry a larger Psi than those in the middle of a wall."""
+    sc = build_scene(scene, res, boundary="akinci")
+    fl = make_fluid(sc, RHO0, 9.81)
+    xb = pad3(sc.x_boundary)
+    gb = build_grid(xb, fl.support)
+    xb = np.ascontiguousarray(xb[gb.order])
+    bb = query(xb, xb, gb, fl.support, capacity=8)  # small capacity: the rows regrow
+    out = np.full(xb.shape[0], -1.0)
+    sph.boundary_psi(xb, bb.idx, bb.cnt, RHO0, fl.inv_h, fl.sig, out)
+    W = kernel_w(_dist(xb, xb), fl.h, sc.dim)  # zero beyond 2h
+    ref = RHO0 / W.sum(1)
+    np.testing.assert_allclose(out, ref, rtol=1e-12)
+    assert out.max() > 1.2 * out.min()
+    # a single straight row of spacing dx: sum_k W = sum over the row, independent of the scene
+    if sc.dim == 2:
+        k = np.arange(-3, 4) * sc.dx
+        mid = np.median(out)
+        assert mid == pytest.approx(RHO0 / kernel_w(np.abs(k), fl.h, 2).sum(), rel=1e-12)
+
+
+# -- gravity plus viscosity ----------------------------------------------------------------------
+
+def _viscosity_numpy(x, v, rho, m, h, alpha, c_s, mu, dim, g):
+    """Gravity + Monaghan artificial viscosity + Morris Laplacian viscosity, summed over all
+    pairs j != i inside the support, one particle i at a time."""
+    n = x.shape[0]
+    eps2 = 0.01 * h * h
+    out = np.tile(g, (n, 1)).astype(float)
+    for i in range(n):
+        xij = x[i] - x
+        r2 = (xij * xij).sum(1)
+        nb = (r2 < 4 * h * h) & (np.arange(n) != i)
+        xij, r2 = xij[nb], r2[nb]
+        gw = kernel_grad(xij[:, :dim], h, dim)
+        vx = ((v[i] - v[nb]) * xij).sum(1)
+        if alpha > 0:  # approaching pairs only
+            rho_ij = 0.5 * (rho[i] + rho[nb])
+            pi_ij = np.where(vx < 0, -alpha * c_s * h * vx / (rho_ij * (r2 + eps2)), 0.0)
+            out[i, :dim] -= (m * pi_ij[:, None] * gw).sum(0)
+        if mu > 0:
+            lap = 2 * (dim + 2) * ((m / rho[nb] * vx / (r2 + eps2))[:, None] * gw).sum(0)
+            out[i, :dim] += mu / rho[i] * lap
+    return out
+
+
+@pytest.mark.parametrize("alpha,mu", [(0.5, 0.0), (0.0, 0.8), (0.3, 0.5), (0.0, 0.0)])
+@pytest.mark.parametrize("dim", [2, 3])
+def test_viscosity_accel_matches_pair_sum(dim, alpha, mu, rng):
+    """Both viscosity terms and gravity from ``viscosity_accel`` equal the docstring's pair sums
+    (Pi_ij only for approaching pairs, eps^2 = 0.01 h^2, rho_ij the mean, Laplacian factor
+    2(d + 2)) on a jittered lattice with random velocities and densities."""
+    dx = 0.02
+    h = 1.3 * dx
+    x = _lattice(dim, 9 if dim == 2 else 5, dx, 0.15, rng)
+    xs, _, nb = neighbor_lists(x, 2 * h)
+    n = xs.shape[0]
+    v = np.zeros((n, 3))
+    v[:, :dim] = rng.normal(scale=0.5, size=(n, dim))
+    rho = rng.uniform(980.0, 1020.0, n)
+    m = RHO0 * dx**dim
+    c_s = 20.0
+    out = np.empty((n, 3))
+    sph.viscosity_accel(xs, v, rho, nb.idx, nb.cnt, m, h, 1.0 / h, sigma(h, dim), alpha, c_s, mu,
+                        dim, *G, out)
+    ref = _viscosity_numpy(xs, v, rho, m, h, alpha, c_s, mu, dim, G)
+    scale = np.abs(ref - G).max() if alpha or mu else 1.0
+    np.testing.assert_allclose(out, ref, rtol=1e-9, atol=1e-10 * scale)
+    if alpha or mu:
+        assert np.abs(out - G).max() > 1e-3  # the viscosity terms are not negligible here
+    if dim == 2:
+        assert (out[:, 2] == 0).all()
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_viscosity_properties(dim, rng):
+    """Independent of the formula's details: a uniform translation feels gravity only (both
+    terms depend on velocity differences), and artificial viscosity conserves momentum
+    (Pi_ij symmetric, grad W antisymmetric: sum_i m (a_i - g) = 0)."""
+    dx = 0.02
+    h = 1.2 * dx
+    x = _lattice(dim, 8 if dim == 2 else 5, dx, 0.15, rng)
+    xs, _, nb = neighbor_lists(x, 2 * h)
+    n = xs.shape[0]
+    rho = rng.uniform(980.0, 1020.0, n)
+    m = RHO0 * dx**dim
+    out = np.empty((n, 3))
+    v = np.zeros((n, 3))
+    v[:, :dim] = [0.7, -0.3, 0.2][:dim]
+    sph.viscosity_accel(xs, v, rho, nb.idx, nb.cnt, m, h, 1.0 / h, sigma(h, dim), 0.5, 20.0, 0.8,
+                        dim, *G, out)
+    np.testing.assert_allclose(out, np.tile(G, (n, 1)), rtol=0, atol=1e-12)
+    v[:, :dim] = rng.normal(scale=0.5, size=(n, dim))
+    sph.viscosity_accel(xs, v, rho, nb.idx, nb.cnt, m, h, 1.0 / h, sigma(h, dim), 0.5, 20.0, 0.0,
+                        dim, *G, out)
+    visc = out - G
+    assert np.abs(visc).max() > 1.0
+    np.testing.assert_allclose((m * visc).sum(0), 0.0, atol=1e-10 * m * np.abs(visc).sum())
+
+
+# -- surface volume sum --------------------------------------------------------------------------
+
+def _state(scene, res, boundary, jitter, rng):
+    sc = build_scene(scene, res, boundary=boundary)
+    fl = make_fluid(sc, RHO0, 9.81)
+    st = State(sc, fl)
+    if jitter:
+        st.x[:, : sc.dim] += rng.normal(scale=jitter * fl.dx, size=(st.n, sc.dim))
+    st.update_neighbors()
+    return sc, fl, st
+
+
+@pytest.mark.parametrize("scene,res", [("hydrostatic_2d", "0.5"), ("hydrostatic_3d", "0.4")])
+@pytest.mark.parametrize("boundary", ["filled", "akinci"])
+def test_volume_sum_matches_direct_sum(scene, res, boundary, rng):
+    """s_i = sum_f (m / rho0) W_if + sum_b (Psi_b / rho0) W_ib over every fluid and wall
+    particle, with the state's lists (Akinci walls: Psi varies per wall particle)."""
+    sc, fl, st = _state(scene, res, boundary, 0.1, rng)
+    out = np.full(st.n, -1.0)
+    volume_sum(st.x, st.nf.idx, st.nf.cnt, st.xb, st.nb.start, st.nb.idx, st.nb.cnt, st.psi,
+               fl.mass, RHO0, fl.inv_h, fl.sig, out)
+    Wf = kernel_w(_dist(st.x, st.x), fl.h, sc.dim)
+    Wb = kernel_w(_dist(st.x, st.xb), fl.h, sc.dim)
+    ref = fl.mass / RHO0 * Wf.sum(1) + Wb @ (st.psi / RHO0)
+    np.testing.assert_allclose(out, ref, rtol=1e-12)
+
+
+def test_volume_sum_flags_the_free_surface_only():
+    """On the resting 2D tank (filled walls) the top row is the free surface (s < 0.9, the
+    default threshold) and every other particle, walls included in their sums, is not."""
+    sc, fl, st = _state("hydrostatic_2d", "0.5", "filled", 0.0, None)
+    out = np.empty(st.n)
+    volume_sum(st.x, st.nf.idx, st.nf.cnt, st.xb, st.nb.start, st.nb.idx, st.nb.cnt, st.psi,
+               fl.mass, RHO0, fl.inv_h, fl.sig, out)
+    top = st.x[:, 1] > st.x[:, 1].max() - 0.5 * fl.dx
+    assert (out[top] < 0.9).all() and (out[~top] >= 0.9).all()
+    assert np.abs(out[~top] - 1.0).max() < 0.05
+
+
+# -- domain check --------------------------------------------------------------------------------
+
+def _inside_numpy(x, lo, hi, dim):
+    ok = np.isfinite(x).all(1)
+    with np.errstate(invalid="ignore"):
+        ok &= ((x[:, :dim] >= lo[:dim]) & (x[:, :dim] <= hi[:dim])).all(1)
+    return ok
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_inside_domain_edge_rows(dim):
+    """Inside, on the faces (kept: closed box), outside along each axis, NaN and +-inf in any
+    component (never kept; in 2D, z outside [lo, hi] does not matter but a non-finite z does)."""
+    lo = np.array([0.0, 0.0, 0.0])
+    hi = np.array([1.0, 2.0, 3.0])
+    rows = [
+        ([0.5, 1.0, 1.5], True), ([0.0, 0.0, 0.0], True), ([1.0, 2.0, 3.0], True),
+        ([-1e-12, 1.0, 1.5], False), ([1.0 + 1e-12, 1.0, 1.5], False),
+        ([0.5, -1e-12, 1.5], False), ([0.5, 2.0 + 1e-9, 1.5], False),
+        ([0.5, 1.0, -0.1], dim == 2), ([0.5, 1.0, 3.5], dim == 2),
+        ([np.nan, 1.0, 1.5], False), ([0.5, np.nan, 1.5], False), ([0.5, 1.0, np.nan], False),
+        ([np.inf, 1.0, 1.5], False), ([0.5, -np.inf, 1.5], False), ([0.5, 1.0, np.inf], False),
+    ]
+    x = np.array([r for r, _ in rows])
+    want = np.array([k for _, k in rows])
+    keep = np.ones(len(rows), dtype=np.bool_)
+    k = sph.inside_domain(x, lo, hi, dim, keep)
+    np.testing.assert_array_equal(keep, want)
+    assert k == want.sum()
+    np.testing.assert_array_equal(keep, _inside_numpy(x, lo, hi, dim))
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_inside_domain_count_on_many_rows(dim, rng):
+    """The parallel count equals the NumPy mask's count on 20,000 rows with outliers, NaN and
+    inf scattered through them."""
+    n = 20_000
+    lo = np.array([-1.0, 0.0, -0.5])
+    hi = np.array([1.0, 2.0, 0.5])
+    x = rng.uniform(-1.2, 2.2, size=(n, 3))
+    bad = rng.choice(n, 300, replace=False)
+    x[bad[:100], rng.integers(0, 3, 100)] = np.nan
+    x[bad[100:200], rng.integers(0, 3, 100)] = np.inf
+    x[bad[200:], rng.integers(0, 3, 100)] = -np.inf
+    keep = np.zeros(n, dtype=np.bool_)
+    k = sph.inside_domain(x, lo, hi, dim, keep)
+    ref = _inside_numpy(x, lo, hi, dim)
+    np.testing.assert_array_equal(keep, ref)
+    assert k == ref.sum() and 0 < k < n
+
+
+# -- Local Poisson pressure ----------------------------------------------------------------------
+
+DT = 1e-3
+
+
+def _ball_radius(dim, V):
+    return (3.0 * V / (4.0 * math.pi)) ** (1.0 / 3.0) if dim == 3 else np.sqrt(V / math.pi)
+
+
+def _self_integral(dim, r, l, dirichlet):
+    """int over a ball of radius r centred on the pole of Phi (free) or Phi - Phi(l)."""
+    if dim == 3:
+        return 0.5 * r * r - (r**3 / (3.0 * l) if dirichlet else 0.0)
+    return 0.25 * r * r * (1.0 - 2.0 * np.log(r / l if dirichlet else r))
+
+
+def _lp_numpy(x, rho, lrad, m, dim, dirichlet, clamp):
+    """p_i of the lpsph module docstring by brute force, plus the per-particle sum of the
+    magnitudes of its terms (the scale of rounding)."""
+    n = x.shape[0]
+    c = 1.0 / (RHO0 * DT * DT)
+    f = (rho - RHO0) * rho * c  # source f_j [Pa/m^2]
+    rad = _ball_radius(dim, m / rho)
+    eps = (2.0 / 3.0) * rad if dim == 3 else rad * math.exp(-0.5)
+    p = np.empty(n)
+    scale = np.empty(n)
+    for i in range(n):
+        li = lrad[i]
+        terms = [f[i] * _self_integral(dim, rad[i], max(li, rad[i]), dirichlet)]
+        if li > eps[i]:  # otherwise the local ball holds the particle's own ball only
+            for j in range(n):
+                r = float(np.linalg.norm(x[i] - x[j]))
+                if j == i or r > li:
+                    continue
+                if r <= eps[j]:  # x_i inside j's own ball: the near form
+                    terms.append(f[j] * _self_integral(dim, rad[j], li, dirichlet))
+                else:  # far: Phi at the centre times V_j
+                    sj = m * (rho[j] - RHO0) * c
+                    if dim == 3:
+                        phi = 1.0 / (4.0 * math.pi * r) - (1.0 / (4.0 * math.pi * li) if dirichlet else 0.0)
+                    else:
+                        phi = -math.log(r / li if dirichlet else r) / (2.0 * math.pi)
+                    terms.append(sj * phi)
+        s = float(np.sum(terms))
+        p[i] = max(s, 0.0) if clamp else s
+        scale[i] = float(np.sum(np.abs(terms)))
+    return p, scale, rad, eps
+
+
+def _lp_case(dim, rng):
+    """A jittered lattice with a non-uniform density (expanded for x below the middle,
+    compressed above) and two particles moved close together, so the neighbour near form is
+    taken too."""
+    dx = 0.02
+    h = 1.2 * dx if dim == 2 else dx
+    x = _lattice(dim, 10 if dim == 2 else 6, dx, 0.12, rng)
+    x[1] = x[0] + np.array([0.2, 0.1, 0.0 if dim == 2 else 0.05]) * dx
+    n = x.shape[0]
+    xc = x[:, 0].mean()  # expanded on one side, compressed on the other: p of both signs
+    rho = RHO0 * (1.0 + 0.02 * np.tanh((x[:, 0] - xc) / dx) + rng.uniform(-0.005, 0.005, n))
+    return dx, h, x, rho
+
+
+LCASES = {"0": 0.0, "h": 1.0, "2h": 2.0, "3.5h": 3.5, "mixed": None, "inf": math.inf}
+
+
+@pytest.mark.parametrize("clamp", [False, True])
+@pytest.mark.parametrize("lcase", LCASES)
+@pytest.mark.parametrize("green", ["free", "dirichlet"])
+@pytest.mark.parametrize("dim", [2, 3])
+def test_lp_pressure_matches_brute_force(dim, green, lcase, clamp, rng):
+    """lp_pressure over the grid equals the O(n^2) sum of the near and far terms for a local
+    radius of 0 (self term only), h, 2h (the grid cell), 3.5h (beyond one cell), a random
+    radius per particle in [0, 3h] and inf (3D; 2D only with the free form)."""
+    dirichlet = green == "dirichlet"
+    if lcase == "inf" and dim == 2 and dirichlet:
+        pytest.skip("the 2D Dirichlet form needs a finite radius (the solver refuses it)")
+    dx, h, x, rho = _lp_case(dim, rng)
+    n = x.shape[0]
+    m = RHO0 * dx**dim
+    if lcase == "mixed":
+        lrad = rng.uniform(0.0, 3.0 * h, n)
+    elif lcase == "inf":
+        lrad = np.full(n, np.inf)
+    else:
+        lrad = np.full(n, LCASES[lcase] * h)
+    g = build_grid(x, 2.0 * h)
+    xs = np.ascontiguousarray(x[g.order])
+    rs, ls = rho[g.order], lrad[g.order]
+    ref, scale, rad, eps = _lp_numpy(xs, rs, ls, m, dim, dirichlet, clamp)
+    out = np.full(n, np.nan)
+    lp_pressure(xs, rs, rad, ls, g.cell_start, g.lo_cell, g.inv_cell, g.dims, m, RHO0, DT, dim,
+                dirichlet, clamp, out)
+    err = np.abs(out - ref)
+    assert (err <= 1e-10 * scale).all(), (err / scale).max()
+    close = np.linalg.norm(xs[:, None] - xs[None], axis=-1) <= eps[None, :]
+    np.fill_diagonal(close, False)
+    assert close.any()  # the near form for a neighbour is exercised
+    if clamp:  # the clamp acted on some particles and left the others
+        assert (out == 0).any() and (out > 0).any()
+    else:
+        assert (out < 0).any() and (out > 0).any()
+    if lcase == "0":  # self term only, in closed form: l_e = r_i in the Dirichlet form
+        f = (rs - RHO0) * rs / (RHO0 * DT * DT)
+        if dirichlet:
+            own = f * rad**2 / (6.0 if dim == 3 else 4.0)
+        else:
+            own = f * rad**2 / 2.0 if dim == 3 else f * rad**2 / 4.0 * (1.0 - 2.0 * np.log(rad))
+        np.testing.assert_allclose(out, np.maximum(own, 0.0) if clamp else own, rtol=1e-12)
