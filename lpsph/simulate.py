@@ -190,7 +190,9 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
             series["dt_limited"].append(int(limited))
             series["stalled"].append(int(info.stalled))
             cap_streak = cap_streak + 1 if info.hit_cap else 0
-            if state.n:
+            # a non-finite position is a blow-up, not a particle leaving the tank
+            finite = not state.n or sph.all_finite(state.x)
+            if state.n and finite:
                 d = scene.dim
                 m = cfg.get("domain_margin")
                 if keep_buf.shape[0] != state.n:
@@ -207,7 +209,8 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
             probes.sample(state)
             if snaps is not None:
                 snaps.maybe(state)
-            why = _divergence(state, info, cfg, scene, cap_streak)
+            why = _divergence(state, info, cfg, scene, cap_streak) if finite else \
+                "non-finite position"
             if why is not None:
                 status = "diverged"
                 reason = f"step {state.step - 1}, t = {state.t:.6g} s: {why}"

@@ -245,3 +245,53 @@ def test_a_stalled_step_ends_in_its_best_iterate(solver, extra):
             assert trace[-1] == pytest.approx(trace[:-1].min(), rel=1e-12)
             checked += 1
     assert r.status == "complete" and checked > 0
+
+
+def test_a_nan_position_is_a_divergence_not_a_lost_particle(monkeypatch):
+    from lpsph.solvers.wcsph import WCSPH
+
+    orig = WCSPH.step
+
+    def step(self, state, dt, trace=False):
+        info = orig(self, state, dt, trace)
+        if state.step == 4:
+            state.x[3, 0] = np.nan
+        return info
+
+    monkeypatch.setattr(WCSPH, "step", step)
+    r = simulate(resolve("hydrostatic_2d", {"solver": "wcsph", "resolution": "0.5",
+                                            "t_end": 0.01}), None)
+    assert r.status == "diverged" and "non-finite position" in r.reason
+    assert r.attrs["particles_lost"] == 0
+
+
+def test_lpsph_lmax_inf_gives_a_cut_off_particle_a_finite_radius(monkeypatch):
+    """With lmax = inf a particle that no surface particle reaches (the redistancing returns
+    inf for it: a clump cut off from the surface, seen in the 2D dam break as a film pressed
+    into the floor) gets l_i = 0, not inf: the 2D Dirichlet form ln(r / l) is infinite at
+    l = inf and gave NaN pressures (removed as lost particles before)."""
+    from lpsph.solvers import lpsph as lp
+
+    real = lp.surface_distance
+
+    def cut_off(state, threshold, cutoff):
+        d = real(state, threshold, cutoff=cutoff)
+        d[:3] = np.inf
+        return d
+
+    monkeypatch.setattr(lp, "surface_distance", cut_off)
+    sc = build_scene("dam_break_2d", "0.3")
+    fl = make_fluid(sc, 1000.0, 9.81)
+    st = State(sc, fl)
+    cfg = resolve("dam_break_2d", {"solver": "lpsph", "lmax": "inf", "resolution": "0.3"})
+    s = make_solver(cfg, fl, sc)
+    assert s.green == "dirichlet" and s.redistance
+    s.initialize(st)
+    s.prepare(st)
+    s._update_radius(st)
+    lrad = st.persistent["lrad"]
+    assert np.isfinite(lrad).all() and (lrad[:3] == 0.0).all()
+    s._dt = 5e-4
+    out = np.empty(st.n)
+    s.pressure(st, np.full(st.n, 1001.0), out)
+    assert np.isfinite(out).all() and (out > 0).all()

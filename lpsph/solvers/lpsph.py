@@ -227,6 +227,11 @@ class LPSPH(Solver):
         self.timer.start("redistance")
         self.passes.add("redistance")
         d = surface_distance(state, self.threshold, cutoff=self.lmax)
+        if math.isinf(self.lmax):
+            # no free surface in reach (a particle or clump cut off from the surface, e.g. a
+            # thin film on the floor): it is at a surface of its own, l_i = 0. An infinite l_i
+            # would make the 2D Dirichlet form ln(r / l) infinite and the pressure NaN.
+            d[np.isinf(d)] = 0.0
         state.persistent["lrad"] = np.minimum(d, self.lmax)
 
     def pressure(self, state, rho, out):
