@@ -43,14 +43,15 @@ def claims(t1, t2) -> list[tuple[str, str, str]]:
     if t2 is not None:
         d = t2[(t2.case == "dam_break_2d")].set_index("method")
         ip, pc = d.loc["i-LPSPH", "avg_iterations"], d.loc["PCISPH", "avg_iterations"]
-        if _num(ip) and _num(pc) and pc > 0:
+        done = all(d.loc[m, "status"] == "complete" for m in ("PCISPH", "i-LPSPH"))
+        if _num(ip) and _num(pc) and pc > 0 and done:
             ratio = ip / pc
             ok = 0.36 <= ratio <= 0.66
             out.append((c, "reproduced" if ok else "not reproduced",
                         f"{ip:.2f} vs {pc:.2f} (ratio {ratio:.2f}; criterion 0.36-0.66 around "
                         f"the paper's 0.51)"))
         else:
-            out.append((c, "not measured", "no PCISPH/i-LPSPH runs in table2"))
+            out.append((c, "not measured", "no complete PCISPH/i-LPSPH runs in table2"))
     else:
         out.append((c, "not measured", "table2 missing"))
     # 2. Table 1: mean density error falls as lmax grows
@@ -59,7 +60,10 @@ def claims(t1, t2) -> list[tuple[str, str, str]]:
     if t1 is not None:
         vals, ok_all = [], True
         for lmax, red in LMAX_ORDER:
-            row = t1[(t1.method == "LPSPH") & (t1.lmax == lmax) & (t1.redistance == red)]
+            # the paper's numbers are the free-space Green's function's (Table 1 also lists
+            # the Dirichlet rows; lmax 0 has one row)
+            row = t1[(t1.method == "LPSPH") & (t1.lmax == lmax) & (t1.redistance == red)
+                     & ((t1.green == "free") if "green" in t1 else True)]
             v = float(row.mean_kgm3.iloc[0]) if len(row) else math.nan
             st = row.status.iloc[0] if len(row) else "not run"
             ok_all &= st == "complete"
@@ -80,9 +84,10 @@ def claims(t1, t2) -> list[tuple[str, str, str]]:
         out.append((c, "not measured", "table1 missing"))
     # 3. WCSPH error above LPSPH
     c = "Table 1: WCSPH has a larger mean density error than every LPSPH variant (23.28 kg/m^3)"
-    if t1 is not None and _num(t1.mean_kgm3.iloc[0]):
+    if t1 is not None and _num(t1.mean_kgm3.iloc[0]) and t1.status.iloc[0] == "complete":
         w = float(t1.mean_kgm3.iloc[0])
-        lp = [float(v) for v in t1.mean_kgm3.iloc[1:] if _num(v)]
+        lp = [float(v) for v, st in zip(t1.mean_kgm3.iloc[1:], t1.status.iloc[1:], strict=True)
+              if _num(v) and st == "complete"]
         ok = bool(lp) and all(w > v for v in lp)
         out.append((c, "reproduced" if ok else "not reproduced",
                     f"WCSPH {w:.3g}, LPSPH {min(lp):.3g}-{max(lp):.3g} kg/m^3" if lp
@@ -98,7 +103,8 @@ def claims(t1, t2) -> list[tuple[str, str, str]]:
             continue
         d = t2[t2.case == case].set_index("method")
         sp, si = d.loc["PCISPH", "speedup"], d.loc["i-LPSPH", "speedup"]
-        if _num(sp) and _num(si):
+        done = all(d.loc[m, "status"] == "complete" for m in ("WCSPH", "PCISPH", "i-LPSPH"))
+        if _num(sp) and _num(si) and done:
             ok = sp > 1 and si > sp
             out.append((c, "reproduced" if ok else "not reproduced",
                         f"PCISPH {sp:.2f}, i-LPSPH {si:.2f} (criterion: both > 1 and i-LPSPH > "

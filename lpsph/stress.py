@@ -71,9 +71,10 @@ def scene_one_fluid(res=1.0):
 def scene_cell_faces(res=1.0):
     """dx = 1/64 m (exact in binary) and h = dx: the grid cell is 2h = 2 dx and grid cells
     are boxes of the global lattice floor(x / 2h), so with columns at x = dx, 2 dx, ... every
-    other column of particles lies exactly on a cell face."""
+    other column of particles lies exactly on a cell face. 15 columns (x = dx .. 15 dx) in the
+    16 dx wide tank keep every fluid particle at least dx from the wall particles."""
     dx = 1.0 / 64
-    xf = lattice((0.5 * dx, 0.0), (16, 8), dx)
+    xf = lattice((0.5 * dx, 0.0), (15, 8), dx)
     return _floor_scene("stress_faces", xf, dx, h_over_dx=1.0, hi=(0.25, 0.25), height=8 * dx)
 
 

@@ -106,9 +106,6 @@ def test_table1_trend_needs_complete_runs(tables):
     assert claims(t1, t2)[MONO][1] == "not measured"
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "report.claims takes the first Table 1 row of each (lmax, redistance), the Dirichlet one, "
-    "since table1 lists both Green's functions: the free-form rows (the paper's) never count"))
 def test_table1_trend_counts_the_papers_free_form(tables):
     """The claim quotes the paper's numbers, which are the free form's: when only the
     Dirichlet rows fall and the free-form rows grow, the claim is not reproduced."""
@@ -151,9 +148,6 @@ def test_speedup_verdict(tables, case, index, pcisph, ilpsph, verdict):
     assert claims(t1, t2)[other][1] == "reproduced"  # the other case keeps the paper's numbers
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "report.claims ignores the run status in Table 2: a diverged i-LPSPH run stops early, "
-    "its wall time is short and its speed-up counts as reproduced"))
 def test_speedup_needs_complete_runs(tables):
     """The claim's own fallback reads "no complete WCSPH/PCISPH/i-LPSPH runs": a speed-up of
     a run that diverged (it stopped before t_end) is no result."""

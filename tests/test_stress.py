@@ -73,14 +73,7 @@ def test_cell_face_neighbours_match_brute_force():
         assert set(nb.idx[i, :nb.cnt[i]]) == ref[i]
 
 
-FACES_PCISPH = pytest.mark.xfail(strict=True, reason=(
-    "stress.scene_cell_faces shifts the lattice by dx/2 without widening the tank: the last "
-    "column sits dx/2 from the right wall layer (dx in every other scene) and PCISPH diverges "
-    "within 2 ms (wcsph and lpsph reach 30 % compression); with 15 columns all converge"))
-
-
-@pytest.mark.parametrize("solver", ["wcsph", pytest.param("pcisph", marks=FACES_PCISPH), "lpsph",
-                                    "ilpsph"])
+@pytest.mark.parametrize("solver", ["wcsph", "pcisph", "lpsph", "ilpsph"])
 def test_particles_on_cell_faces(solver):
     o = stress.case_faces(solver)
     check_recorded(o)
@@ -88,9 +81,6 @@ def test_particles_on_cell_faces(solver):
     assert o.result.dataset.attrs["t_final"] == pytest.approx(0.02)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "stress.scene_cell_faces: the last fluid column (x = 16 dx) lies on the tank face, dx/2 "
-    "from the wall particles at 16.5 dx"))
 def test_cell_face_scene_clears_the_walls():
     """Like every built-in scene, the cell-face scene starts its fluid a full spacing dx from
     the nearest wall particle (cell-centred fluid and walls on either side of a face)."""
