@@ -65,7 +65,7 @@ def test_cell_face_neighbours_match_brute_force():
     g = build_grid(x, r)
     assert g.cell == r
     on_face = np.isclose(np.mod(x[:, 0] - g.origin[0], g.cell), 0.0)
-    assert on_face.sum() >= x.shape[0] // 2  # half the particles sit exactly on a face
+    assert on_face.sum() == 7 * 8  # every other column (7 of 15, 8 rows) sits exactly on a face
     xs = np.ascontiguousarray(x[g.order])
     nb = query(xs, xs, g, r)
     ref = brute_force(xs, r)
