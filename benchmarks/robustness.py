@@ -5,6 +5,8 @@ tests, and a before/after table of the robustness sweeps.
     .venv/bin/python benchmarks/robustness.py stop    [--quick] [--threads N]
     .venv/bin/python benchmarks/robustness.py dt      [--quick] [--threads N]
     .venv/bin/python benchmarks/robustness.py compare --before DIR [--after DIR] [--labels A B]
+    .venv/bin/python benchmarks/robustness.py summary RUN.nc ...
+    .venv/bin/python benchmarks/robustness.py render RECORD.jsonl ...
 
 walls: each wall model (adami, akinci, mirrored) on a resting tank without damping (kinetic
 energy over 2 s, WCSPH), the floor row's pressure against rho0 g z and the corner pressure
@@ -147,6 +149,29 @@ def dt_limits(quick=False, threads=None):
     return rows
 
 
+def summary(files):
+    """One row per run file: scene, size, status and the statistics of ``_series_stats``."""
+    import xarray as xr
+
+    rows = []
+    for f in files:
+        with xr.open_dataset(f) as ds:
+            ds = ds.load()
+        a = ds.attrs
+        it = ds["iterations"].values
+        rows.append(dict(
+            file=Path(f).name, scene=a["scene"], n_fluid=int(a["n_fluid"]), solver=a["solver"],
+            threads=int(a["threads"]), status=a["status"], t_final=float(a["t_final"]),
+            steps=int(a["steps"]), wall_s=round(float(a["wall_seconds"]), 1),
+            it_per_step=float(it.mean()) if it.size else math.nan,
+            err_mean=float(ds["density_error_mean"].values.mean()),
+            err_max=float(ds["density_error_max"].values.max()),
+            dt_mean=float(ds["dt"].values.mean()), stalled=int(ds["stalled"].values.sum()),
+            lost=int(a["particles_lost"]), penetrations=int(a["wall_penetrations"]),
+            reason=a.get("status_reason", "")))
+    return rows
+
+
 def _front_rms(ds):
     from lpsph.validate import front_metrics, load_experiment
 
@@ -205,7 +230,8 @@ def _table(rows) -> str:
 
     out = ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
     out += ["| " + " | ".join(fmt(r.get(k, "")) for k in keys) + " |" for r in rows]
-    notes = [f"- {r['solver']} {r['version']}: {r['reason']}" for r in rows if r.get("reason")]
+    notes = [f"- {r['solver']} {r.get('version', r.get('file', ''))}: {r['reason']}"
+             for r in rows if r.get("reason")]
     return "\n".join(out + ([""] + notes if notes else []))
 
 
@@ -233,7 +259,9 @@ def _record(study, rows, wall, args):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("study", choices=("walls", "stop", "dt", "compare"))
+    ap.add_argument("study", choices=("walls", "stop", "dt", "compare", "summary", "render"))
+    ap.add_argument("records", nargs="*", type=Path,
+                    help="render: record files (.jsonl); summary: run files (.nc)")
     ap.add_argument("--quick", action="store_true", help="reduced sizes and times")
     ap.add_argument("--threads", type=int, default=None, help="numba threads (default: all)")
     ap.add_argument("--before", type=Path, help="compare: results directory of the old code")
@@ -243,12 +271,23 @@ def main():
                     help="compare: the names of the two directories' rows (default: before after)")
     a = ap.parse_args()
     t0 = time.perf_counter()
+    if a.study == "render":  # a record's rows as the markdown the study printed
+        for rec in a.records:
+            lines = [json.loads(x) for x in rec.read_text().splitlines() if x.strip()]
+            meta = lines[0]["meta"]
+            print(f"`{rec.as_posix()}`: study {meta['study']}, commit {meta['commit']}, "
+                  f"{meta['date']}, {meta['machine']}, Python {meta['python']}, numba "
+                  f"{meta['numba']}, {meta['wall_seconds']} s\n")
+            print(_markdown(lines[1:]) + "\n")
+        return
     if a.study == "walls":
         rows = walls(a.quick, a.threads)
     elif a.study == "stop":
         rows = stop(a.quick, a.threads)
     elif a.study == "dt":
         rows = dt_limits(a.quick, a.threads)
+    elif a.study == "summary":
+        rows = summary(a.records)
     else:
         if a.before is None:
             ap.error("compare needs --before DIR")
@@ -256,7 +295,8 @@ def main():
     wall = time.perf_counter() - t0
     print(_markdown(rows))
     if not a.quick:
-        args = {k: str(v) if isinstance(v, Path) else v for k, v in vars(a).items()}
+        args = {k: [str(x) for x in v] if isinstance(v, list) else
+                (str(v) if isinstance(v, Path) else v) for k, v in vars(a).items()}
         print(f"\nrecord: {_record(a.study, rows, wall, args)}")
     print(f"{len(rows)} rows in {wall:.0f} s wall")
 
