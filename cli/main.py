@@ -19,9 +19,6 @@ EXIT_BAD_INPUT = 2
 EXIT_DIVERGED = 3
 EXIT_INTERRUPTED = 130
 
-# options with a dedicated name or handled by the command itself
-_SKIP = set()
-
 
 def _opt_name(p):
     return "--" + p.name.replace("_", "-")

@@ -85,18 +85,6 @@ class CSRNeighbors:
         return int(self.cnt.sum())
 
 
-# The cell edge equals the search radius. Rounding in floor(x / cell) could only separate two
-# points by two cells when their distance is within a few ulps of the radius, where the
-# kernel (zero at the support radius, with a cubic zero) contributes nothing: no slack.
-CELL_SLACK = 0.0
-
-
-@njit
-def cell_of(x0, inv_cell, lo):
-    """Local cell index along one axis (unclamped)."""
-    return int(np.floor(x0 * inv_cell)) - lo
-
-
 @pjit
 def _cell_keys(x, lo_cell, inv_cell, dims, keys):
     nx, ny, nz = dims[0], dims[1], dims[2]
@@ -183,7 +171,9 @@ def build_grid(x: np.ndarray, cell_size: float, max_cells: int | None = None,
     n = x.shape[0]
     if not cell_size > 0:
         raise LpsphError(f"grid cell size must be positive, got {cell_size}")
-    cell = float(cell_size) * (1.0 + CELL_SLACK)
+    # the cell edge equals the search radius: rounding in floor(x / cell) could only separate
+    # two points by two cells within a few ulps of the radius, where the kernel is zero
+    cell = float(cell_size)
     if n == 0:
         return Grid(np.zeros(3, np.int64), cell, np.ones(3, np.int64), np.zeros(2, np.int64),
                     np.zeros(0, np.int64))
@@ -445,13 +435,6 @@ def query_sorted_csr(xq: np.ndarray, gq: Grid, xt_sorted: np.ndarray, gt: Grid,
         nb.idx = np.empty(int(nnz * 1.25) + 16, np.int32)
     _query_csr(*args, nb.start, nb.idx, nb.cnt, True, unlimited)
     return nb
-
-
-@pjit
-def _compress(idx, cnt, start, flat):
-    for i in prange(cnt.shape[0]):
-        for k in range(cnt[i]):
-            flat[start[i] + k] = idx[i, k]
 
 
 @njit

@@ -7,12 +7,11 @@ validate against it, so a parameter has one name, one unit and one default every
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 
 from . import LpsphError
 
 SOLVERS = ("wcsph", "pcisph", "lpsph", "ilpsph")
-LMAX_NAMES = ("0", "h", "2h", "3h", "inf")
 
 
 @dataclass(frozen=True)
@@ -274,7 +273,3 @@ def resolve(scene: str, overrides: dict, where: str = "") -> RunConfig:
     if params["min_iterations"] > params["max_iterations"]:
         raise LpsphError("min_iterations must not exceed max_iterations")
     return RunConfig(scene, params, sparams)
-
-
-def fields_of(obj) -> list[str]:
-    return [f.name for f in fields(obj)]

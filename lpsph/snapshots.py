@@ -138,13 +138,6 @@ class Recorder:
         os.replace(self.tmp, self.path)
         return self.path
 
-    def abort(self) -> None:
-        try:
-            self.nc.close()
-        except Exception:  # noqa: BLE001 - best effort clean-up
-            pass
-        self.tmp.unlink(missing_ok=True)
-
 
 def open_snapshots(path: Path | str):
     """Open a snapshot file with xarray, or raise LpsphError with a one-line reason."""

@@ -10,7 +10,6 @@ accelerations [m/s^2].
 
 import math
 
-import numpy as np
 from numba import prange
 
 from ._jit import njit, pjit
@@ -439,7 +438,3 @@ def all_finite(a):
         if not (math.isfinite(a[i, 0]) and math.isfinite(a[i, 1]) and math.isfinite(a[i, 2])):
             bad += 1
     return bad == 0
-
-
-def permute_rows(arr: np.ndarray, order: np.ndarray) -> np.ndarray:
-    return np.ascontiguousarray(arr[order])

@@ -134,7 +134,6 @@ class State:
         self.pw = np.zeros(xb.shape[0])
         self.wall_lists = False
         self.wf: CSRNeighbors | None = None
-        self._empty_grid = build_grid(np.zeros((0, 3)), fluid.support)
         self._scratch = np.empty((0, 3))
         self._grid_work = GridWork()
 
