@@ -376,6 +376,11 @@ register(SceneDef(
 ))
 
 
+# [m/s^2] the gravity a scene uses to size itself (the jet's Tait height); the run's own
+# gravity is the run parameter ``gravity``
+G_SIZING = 9.81
+
+
 def jet_2d(res: float, jet_width: float, jet_height: float, speed: float, gap: float, dx: float,
            h_over_dx: float, boundary: str) -> Scene:
     """2D fast jet against a wall (stress test): a block jet_width x jet_height on the floor
@@ -391,7 +396,7 @@ def jet_2d(res: float, jet_width: float, jet_height: float, speed: float, gap: f
     v[:, 0] = speed
     xb = box_walls((0.0, 0.0), (nt, nh), d, nh, wall_layers(h_over_dx, boundary))
     return Scene("jet_2d", 2, d, h_over_dx * d, xf, xb,
-                 height=max(ny * d, speed**2 / (2 * 9.81)), domain_lo=np.array([0.0, 0.0]),
+                 height=max(ny * d, speed**2 / (2 * G_SIZING)), domain_lo=np.array([0.0, 0.0]),
                  domain_hi=np.array([nt * d, 2 * nh * d]), v_fluid=v, boundary_model=boundary,
                  attrs=dict(jet_width=nx * d, jet_height=ny * d, jet_speed=speed,
                             wall_x=nt * d, tank_height=nh * d))

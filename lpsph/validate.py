@@ -101,7 +101,7 @@ def hydrostatic(scene: str, resolution: str, t_end: float, outdir: Path, threads
     ds = r.dataset
     t = ds.time.values
     late = t >= 0.75 * t[-1] if t.size else np.zeros(0, bool)
-    g, rho0 = 9.81, r.attrs["rho0"]
+    g, rho0 = float(np.linalg.norm(r.state.fluid.gravity)), r.attrs["rho0"]
     surf = float(np.nanmean(ds["probe_height_0"].values[late]))
     rows = []
     for k, y in enumerate(ys):

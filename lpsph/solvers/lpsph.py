@@ -61,6 +61,10 @@ from .base import Solver, StepInfo
 
 INV_4PI = 1.0 / (4.0 * math.pi)
 INV_2PI = 1.0 / (2.0 * math.pi)
+# near/far boundary eps_j / r_j where near = far for a reference particle: 3D 2/3,
+# 2D e^(-1/2) (module docstring)
+EPS_3D = 2.0 / 3.0
+EPS_2D = math.exp(-0.5)
 
 
 @pjit
@@ -98,7 +102,7 @@ def lp_pressure(x, rho, rad, lrad, cell_start, lo_cell, inv_cell, dims, m, rho0,
                 p = fi * 0.5 * ri * ri
             else:
                 p = fi * 0.25 * ri * ri * (1.0 - 2.0 * math.log(ri))
-        eps_i = (2.0 / 3.0) * ri if dim == 3 else ri * 0.6065306597126334
+        eps_i = EPS_3D * ri if dim == 3 else EPS_2D * ri
         if li > eps_i:
             cx = int(np.floor(x[i, 0] * inv_cell)) - lo_cell[0]
             cy = int(np.floor(x[i, 1] * inv_cell)) - lo_cell[1]
@@ -122,7 +126,7 @@ def lp_pressure(x, rho, rad, lrad, cell_start, lo_cell, inv_cell, dims, m, rho0,
                         if j != i and r2 <= l2:  # one block, no `continue` (faster, measured)
                             r = math.sqrt(r2)
                             rj = rad[j]
-                            eps_j = (2.0 / 3.0) * rj if dim == 3 else rj * 0.6065306597126334
+                            eps_j = EPS_3D * rj if dim == 3 else EPS_2D * rj
                             if r <= eps_j:
                                 fj = (rho[j] - rho0) * rho[j] * c
                                 if dim == 3:
