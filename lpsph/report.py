@@ -35,6 +35,35 @@ def _num(v) -> bool:
     return isinstance(v, int | float) and math.isfinite(v)
 
 
+def _trend(t1, green: str) -> tuple[str, str, str]:
+    """Claim 2 on the Table 1 rows of one Green's function (lmax 0 has one row)."""
+    c = ("Table 1: the mean density error of LPSPH falls as lmax grows (8.96 at 0 to 4.58 at "
+         "inf, with redistancing)")
+    if green != "free":
+        c += f"; with the {green} Green's function (our default, not the paper's)"
+    if t1 is None:
+        return (c, "not measured", "table1 missing")
+    vals, ok_all = [], True
+    for lmax, red in LMAX_ORDER:
+        row = t1[(t1.method == "LPSPH") & (t1.lmax == lmax) & (t1.redistance == red)
+                 & (((t1.green == green) | (t1.lmax == "0")) if "green" in t1 else True)]
+        v = float(row.mean_kgm3.iloc[0]) if len(row) else math.nan
+        st = row.status.iloc[0] if len(row) else "not run"
+        ok_all &= st == "complete"
+        vals.append((lmax, v, st))
+    if not all(_num(v) for _, v, _ in vals):
+        return (c, "not measured", "LPSPH rows of table1 missing")
+    mono = all(b <= a * 1.05 for (_, a, _), (_, b, _) in zip(vals, vals[1:], strict=False)) and \
+        vals[-1][1] < vals[0][1]
+    text = ", ".join(f"{lm}: {v:.3g}" + ("" if st == "complete" else f" ({st})")
+                     for lm, v, st in vals) + " kg/m^3"
+    verdict = "reproduced" if mono and ok_all else "not reproduced"
+    if mono and not ok_all:
+        text += "; some runs did not complete, so the trend is not a result"
+    return (c, verdict, text + " (criterion: each within 5 % of or below the previous, last "
+            "below first, all runs complete)")
+
+
 def claims(t1, t2) -> list[tuple[str, str, str]]:
     """(claim, verdict, our numbers) for each claim of the paper we check."""
     out = []
@@ -54,34 +83,8 @@ def claims(t1, t2) -> list[tuple[str, str, str]]:
             out.append((c, "not measured", "no complete PCISPH/i-LPSPH runs in table2"))
     else:
         out.append((c, "not measured", "table2 missing"))
-    # 2. Table 1: mean density error falls as lmax grows
-    c = ("Table 1: the mean density error of LPSPH falls as lmax grows (8.96 at 0 to 4.58 at "
-         "inf, with redistancing)")
-    if t1 is not None:
-        vals, ok_all = [], True
-        for lmax, red in LMAX_ORDER:
-            # the paper's numbers are the free-space Green's function's (Table 1 also lists
-            # the Dirichlet rows; lmax 0 has one row)
-            row = t1[(t1.method == "LPSPH") & (t1.lmax == lmax) & (t1.redistance == red)
-                     & ((t1.green == "free") if "green" in t1 else True)]
-            v = float(row.mean_kgm3.iloc[0]) if len(row) else math.nan
-            st = row.status.iloc[0] if len(row) else "not run"
-            ok_all &= st == "complete"
-            vals.append((lmax, v, st))
-        if all(_num(v) for _, v, _ in vals):
-            mono = all(b <= a * 1.05 for (_, a, _), (_, b, _) in zip(vals, vals[1:], strict=False)) and \
-                vals[-1][1] < vals[0][1]
-            text = ", ".join(f"{lm}: {v:.3g}" + ("" if st == "complete" else f" ({st})")
-                             for lm, v, st in vals) + " kg/m^3"
-            verdict = "reproduced" if mono and ok_all else "not reproduced"
-            if mono and not ok_all:
-                text += "; some runs did not complete, so the trend is not a result"
-            out.append((c, verdict, text + " (criterion: each within 5 % of or below the "
-                        "previous, last below first, all runs complete)"))
-        else:
-            out.append((c, "not measured", "LPSPH rows of table1 missing"))
-    else:
-        out.append((c, "not measured", "table1 missing"))
+    # 2. Table 1: mean density error falls as lmax grows (the paper's free form)
+    out.append(_trend(t1, "free"))
     # 3. WCSPH error above LPSPH
     c = "Table 1: WCSPH has a larger mean density error than every LPSPH variant (23.28 kg/m^3)"
     if t1 is not None and _num(t1.mean_kgm3.iloc[0]) and t1.status.iloc[0] == "complete":
@@ -111,6 +114,8 @@ def claims(t1, t2) -> list[tuple[str, str, str]]:
                         f"PCISPH; magnitudes depend on machine and run length)"))
         else:
             out.append((c, "not measured", f"no complete WCSPH/PCISPH/i-LPSPH runs for {case}"))
+    # 6. the Table 1 trend with our default Green's function (a reading, listed last)
+    out.append(_trend(t1, "dirichlet"))
     return out
 
 

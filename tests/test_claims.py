@@ -52,12 +52,13 @@ def test_tables_have_the_expected_shape(tables):
 
 
 def test_paper_numbers_reproduce_every_claim(tables):
-    """The paper's own numbers meet every criterion: all five verdicts read reproduced."""
-    assert _verdicts(*tables) == ["reproduced"] * 5
+    """The paper's own numbers meet every criterion: all six verdicts read reproduced (the
+    Dirichlet rows carry the same numbers in the fixture)."""
+    assert _verdicts(*tables) == ["reproduced"] * 6
 
 
 def test_missing_tables_are_not_measured():
-    assert _verdicts(None, None) == ["not measured"] * 5
+    assert _verdicts(None, None) == ["not measured"] * 6
 
 
 @pytest.mark.parametrize("ratio,verdict", [(0.36, "reproduced"), (0.66, "reproduced"),
