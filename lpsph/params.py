@@ -184,6 +184,8 @@ RUN_PARAMS: tuple[Param, ...] = (
       "this", positive=True),
     P("max_density_error", float, 0.5, "1", "divergence: stop when the max density error exceeds "
       "this", positive=True),
+    P("min_dt_fraction", float, 1e-3, "1", "divergence: stop when an adaptive time step falls below "
+      "this fraction of the run's first step (a collapsing time step)", positive=True),
     P("cap_streak", int, 200, "steps", "divergence: stop after this many consecutive steps at "
       "max_iterations", positive=True),
     P("domain_margin", float, 0.1, "m", "fluid particles farther than this outside the scene "

@@ -25,7 +25,7 @@ from .probes import ObserverSeries, make_observers
 from .recorder import build_dataset, check_writable, write_atomic
 from .scenes import SCENES
 from .solvers import make_solver
-from .solvers.base import DT_END
+from .solvers.base import DT_END, DT_MAX
 from .state import State, make_fluid
 
 
@@ -74,7 +74,8 @@ class Progress:
         sys.stderr.flush()
 
 
-def _divergence(state: State, info, cfg: RunConfig, scene, cap_streak: int) -> str | None:
+def _divergence(state: State, info, cfg: RunConfig, scene, cap_streak: int,
+                dt_first: float, limited: int) -> str | None:
     if not (math.isfinite(info.density_error_max) and math.isfinite(info.density_error_mean)):
         return "non-finite density"
     if state.n and not sph.all_finite(state.v):
@@ -88,6 +89,10 @@ def _divergence(state: State, info, cfg: RunConfig, scene, cap_streak: int) -> s
                 f"domain, above max_lost_fraction {cfg.get('max_lost_fraction'):g}")
     if cap_streak >= cfg.get("cap_streak"):
         return f"max_iterations hit in {cap_streak} consecutive steps"
+    frac = cfg.get("min_dt_fraction")
+    if limited not in (DT_MAX, DT_END) and info.dt < frac * dt_first:
+        return (f"time step {info.dt:.3g} s below min_dt_fraction {frac:g} of the first step "
+                f"({dt_first:.3g} s): the step is collapsing")
     return None
 
 
@@ -209,8 +214,8 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
             probes.sample(state)
             if snaps is not None:
                 snaps.maybe(state)
-            why = _divergence(state, info, cfg, scene, cap_streak) if finite else \
-                "non-finite position"
+            why = _divergence(state, info, cfg, scene, cap_streak, series["dt"][0],
+                              limited) if finite else "non-finite position"
             if why is not None:
                 status = "diverged"
                 reason = f"step {state.step - 1}, t = {state.t:.6g} s: {why}"

@@ -295,3 +295,17 @@ def test_lpsph_lmax_inf_gives_a_cut_off_particle_a_finite_radius(monkeypatch):
     out = np.empty(st.n)
     s.pressure(st, np.full(st.n, 1001.0), out)
     assert np.isfinite(out).all() and (out > 0).all()
+
+
+def test_a_collapsing_time_step_is_a_divergence():
+    """An adaptive step below min_dt_fraction of the first step ends the run as diverged
+    (a blow-up that shrinks dt through the force limit would otherwise crawl on)."""
+    cfg = resolve("dam_break_2d", {"solver": "pcisph", "resolution": "0.3", "t_end": 0.3,
+                                   "dt": 0.01, "min_dt_fraction": 0.5})
+    r = simulate(cfg, None)
+    assert r.status == "diverged" and "collapsing" in r.reason
+    dt = r.dataset["dt"].values
+    assert dt[-1] < 0.5 * dt[0] and (dt[:-1] >= 0.5 * dt[0]).all()
+    ok = simulate(resolve("dam_break_2d", {"solver": "pcisph", "resolution": "0.3",
+                                           "t_end": 0.3, "dt": 0.01}), None)
+    assert ok.status == "complete"
