@@ -1,4 +1,4 @@
-"""The paper's tables from our runs, each beside the paper's numbers (results/paper/).
+"""The paper's tables from our runs, each beside the paper's numbers (lpsph/data/paper/).
 
 Aggregation reads the runs' NetCDF files only (xarray, then pandas). A corrupt or foreign
 ``.nc`` among the results is skipped with a warning naming the file.
@@ -24,7 +24,7 @@ import xarray as xr
 
 from . import LpsphError
 
-PAPER_DIR = Path(__file__).resolve().parent.parent / "results" / "paper"
+PAPER_DIR = Path(__file__).resolve().parent / "data" / "paper"  # shipped with the package
 TABLES = ("table1", "table2")
 METHODS = {"WCSPH": "wcsph", "PCISPH": "pcisph", "i-LPSPH": "ilpsph", "LPSPH": "lpsph"}
 TABLE2_CASES = {"dam_break_2d": "table2", "water_drop_3d": "table2_3d"}
