@@ -8,8 +8,7 @@ from pathlib import Path
 import click
 
 from lpsph import LpsphError
-
-SOLVERS = ("wcsph", "pcisph", "lpsph", "ilpsph")
+from lpsph.params import SOLVERS
 
 
 @click.command("bench")

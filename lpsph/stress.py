@@ -25,10 +25,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .params import SOLVERS as SOLVERS  # the solver names, for the stress tables
 from .params import resolve
 from .scenes import SCENES, Scene, SceneDef, box_walls, build_scene, lattice, wall_layers
-
-SOLVERS = ("wcsph", "pcisph", "lpsph", "ilpsph")
 
 
 @dataclass

@@ -47,7 +47,7 @@ def test_wcsph_bt07_time_step_and_paper_B():
     assert r.attrs["B"] == pytest.approx(1.81e5, rel=5e-3)  # the paper's 2D value
     h = r.attrs["h"]
     dt0 = float(r.dataset.dt[0])
-    assert dt0 == pytest.approx(0.4 * h / r.attrs["c_sound"], rel=1e-12)
+    assert dt0 == pytest.approx(0.4 * h / r.attrs["c_s"], rel=1e-12)
 
 
 def test_fixed_dt_honoured():

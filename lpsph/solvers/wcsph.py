@@ -41,7 +41,7 @@ class WCSPH(Solver):
         if not B > 0:
             raise LpsphError("wcsph needs gravity > 0 (B from the scene height) or an explicit B")
         self.B = B
-        self.c_sound = math.sqrt(self.gamma * B / fluid.rho0)
+        self.c_s = math.sqrt(self.gamma * B / fluid.rho0)  # = the base's c_s unless B is given
         # artificial viscosity alone: fused into the pressure pass (sph.wcsph_accel)
         self.fused_forces = self.alpha > 0.0 and self.mu == 0.0
 
@@ -65,14 +65,14 @@ class WCSPH(Solver):
             return dt_user, DT_MAX
         h = self.fluid.h
         dt_f = self.cfg.get("cfl_force") * math.sqrt(h / self.a_max)
-        dt_c = self.cfg.get("cfl") * h / (self.c_sound * (1.0 + 0.6 * self.alpha))
+        dt_c = self.cfg.get("cfl") * h / (self.c_s * (1.0 + 0.6 * self.alpha))
         dt, code = (dt_f, DT_FORCE) if dt_f < dt_c else (dt_c, DT_VELOCITY)
         if dt_user is not None and dt_user <= dt:
             return dt_user, DT_MAX
         return dt, code
 
     def attrs(self):
-        return {**super().attrs(), "B": self.B, "c_sound": self.c_sound}
+        return {**super().attrs(), "B": self.B}
 
     def step(self, state, dt, trace=False):
         f = self.fluid
