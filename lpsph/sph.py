@@ -162,7 +162,8 @@ def pressure_accel(x, rho, p, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi,
         a_i = - sum_f m (p_i/rho_i^2 + p_f/rho_f^2) grad W_if
               - sum_b Psi_b (bfac p_i/rho_i^2 + p_b/rho_w^2) grad W_ib
 
-    pw (n_wall,) [Pa] the wall pressures p_b, inv_rho_w2 = 1/rho_w^2 [m^6/kg^2]. The wall
+    pw (n_wall,) [Pa] the wall pressures p_b, inv_rho_w2 = 1/rho_w^2 [m^6/kg^2] (0 for the
+    models without wall pressures: the wall loop is then skipped where p_i = 0). The wall
     models (``lpsph.solvers.base.WALL_MODELS``):
     * adami (Adami, Hu & Adams 2012, eq. 27): bfac = 1, p_b extrapolated from the fluid
       (``wall_pressure_adami``), rho_w = rho0: the wall pushes back as fluid would;
@@ -191,11 +192,16 @@ def pressure_accel(x, rho, p, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi,
                 a0 += c * d0
                 a1 += c * d1
                 a2 += c * d2
-        w0, w1, w2 = _wall_pressure(xi0, xi1, xi2, bfac * pi, nb_start[i], nb_start[i] + nb_cnt[i],
-                                    nb_idx, xb, psi, pw, inv_rho_w2, inv_h, sig, s2)
-        out[i, 0] = a0 + w0
-        out[i, 1] = a1 + w1
-        out[i, 2] = a2 + w2
+        if pi != 0.0 or inv_rho_w2 != 0.0:  # (no wall pressures: the term needs p_i > 0)
+            w0, w1, w2 = _wall_pressure(xi0, xi1, xi2, bfac * pi, nb_start[i],
+                                        nb_start[i] + nb_cnt[i], nb_idx, xb, psi, pw, inv_rho_w2,
+                                        inv_h, sig, s2)
+            a0 += w0
+            a1 += w1
+            a2 += w2
+        out[i, 0] = a0
+        out[i, 1] = a1
+        out[i, 2] = a2
 
 
 @njit(inline="always")
@@ -311,11 +317,16 @@ def wcsph_accel(x, v, rho, p, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi,
                 a0 += coef * f * d0
                 a1 += coef * f * d1
                 a2 += coef * f * d2
-        w0, w1, w2 = _wall_pressure(xi0, xi1, xi2, bfac * pi, nb_start[i], nb_start[i] + nb_cnt[i],
-                                    nb_idx, xb, psi, pw, inv_rho_w2, inv_h, sig, s2)
-        out[i, 0] = a0 + w0
-        out[i, 1] = a1 + w1
-        out[i, 2] = a2 + w2
+        if pi != 0.0 or inv_rho_w2 != 0.0:  # (no wall pressures: the term needs p_i > 0)
+            w0, w1, w2 = _wall_pressure(xi0, xi1, xi2, bfac * pi, nb_start[i],
+                                        nb_start[i] + nb_cnt[i], nb_idx, xb, psi, pw, inv_rho_w2,
+                                        inv_h, sig, s2)
+            a0 += w0
+            a1 += w1
+            a2 += w2
+        out[i, 0] = a0
+        out[i, 1] = a1
+        out[i, 2] = a2
 
 
 @pjit

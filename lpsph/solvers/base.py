@@ -127,6 +127,7 @@ class Solver:
         wm = cfg.get("wall_pressure")
         self.wall_model = self.default_wall_model() if wm == "auto" else wm
         self.bfac, self.adami = WALL_MODELS[self.wall_model]
+        self.inv_rho_w2 = 1.0 / f.rho0**2 if self.adami else 0.0  # wall density rho_w = rho0
         self.a_max = float(max(np.abs(f.gravity).max(), 1e-12))  # |a|max of the last step
         self.passes: set[str] = set()
         self._best: list[np.ndarray] = []  # the step's best iterate (stall exit)
@@ -275,7 +276,7 @@ class Solver:
         self.wall_pressure(state, x, rho, p, gravity)
         sph.pressure_accel(x, rho, p, state.nf.idx, state.nf.cnt, state.xb,
                            state.nb.start, state.nb.idx, state.nb.cnt, state.psi, state.pw,
-                           1.0 / f.rho0**2, f.mass, f.inv_h, f.sig, self.bfac, out)
+                           self.inv_rho_w2, f.mass, f.inv_h, f.sig, self.bfac, out)
 
     def step(self, state: State, dt: float, trace: bool = False) -> StepInfo:
         raise NotImplementedError

@@ -85,7 +85,7 @@ class WCSPH(Solver):
             self.wall_pressure(state, state.x, state.rho, state.p)
             sph.wcsph_accel(state.x, state.v, state.rho, state.p, state.nf.idx, state.nf.cnt,
                             state.xb, state.nb.start, state.nb.idx, state.nb.cnt, state.psi,
-                            state.pw, 1.0 / f.rho0**2, f.mass, f.h, f.inv_h, f.sig, self.bfac,
+                            state.pw, self.inv_rho_w2, f.mass, f.h, f.inv_h, f.sig, self.bfac,
                             self.alpha, self.c_s, g[0], g[1], g[2], self.a_p)
         else:
             self.pressure_accel(state, state.x, state.rho, state.p, self.a_p)
