@@ -173,7 +173,8 @@ RUN_PARAMS: tuple[Param, ...] = (
       "the local sphere); auto: dirichlet when lmax > 0 with a local domain, else free",
       choices=("auto", "free", "dirichlet")),
     P("redistance", bool, True, "", "LPSPH: l_i = min(distance to surface, lmax); off: l_i = lmax"),
-    P("redistance_every", int, 20, "steps", "LPSPH: recompute the surface distance every N steps",
+    P("redistance_every", int, 1, "steps", "LPSPH: recompute the surface distance every N steps "
+      "(the paper: 20 at a fixed dt; a stale l_i lets non-iterative LPSPH through the walls)",
       positive=True),
     P("domain", str, "local", "", "LPSPH integration domain: local ball or global (whole fluid)",
       choices=("local", "global")),
