@@ -238,6 +238,8 @@ def wall_pressure_adami(xb, wf_start, wf_idx, wf_cnt, x, rho, p, g0, g1, g2, inv
     p_w = 0.
     """
     s2 = 4.0 / (inv_h * inv_h)
+    # the gather loop has the shape of density_summation's on purpose: each kernel keeps its
+    # pair loop inline (one block, no calls), which numba vectorises best
     for w in prange(xb.shape[0]):
         sw = 0.0
         sp = 0.0
