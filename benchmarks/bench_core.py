@@ -15,10 +15,10 @@ import time
 import numba
 import numpy as np
 
-from lpsph.params import resolve
-from lpsph.scenes import Scene, box_walls, build_scene, lattice
+from lpsph.core.state import State, make_fluid
+from lpsph.run.config import resolve
+from lpsph.run.scenes import Scene, box_walls, build_scene, lattice
 from lpsph.solvers import make_solver
-from lpsph.state import State, make_fluid
 
 
 def block_3d(side: int) -> Scene:

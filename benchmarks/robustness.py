@@ -41,8 +41,8 @@ RHO0, G = 1000.0, 9.81
 
 
 def _run(scene, params, threads=None):
-    from lpsph.params import resolve
-    from lpsph.simulate import simulate
+    from lpsph.run.config import resolve
+    from lpsph.run.simulate import simulate
 
     cfg = resolve(scene, {k: v for k, v in params.items()})
     return simulate(cfg, None, threads=threads)
@@ -173,7 +173,7 @@ def summary(files):
 
 
 def _front_rms(ds):
-    from lpsph.validate import front_metrics, load_experiment
+    from lpsph.studies.validate import front_metrics, load_experiment
 
     if "front_position" not in ds:
         return math.nan
@@ -183,7 +183,7 @@ def _front_rms(ds):
 
 
 def compare(before: Path, after: Path, labels=("before", "after")):
-    from lpsph.tables import collect
+    from lpsph.pipeline.tables import collect
 
     rows = []
     for exp in ("robustness_2d", "robustness_3d"):

@@ -1,4 +1,4 @@
-"""The stress-test table: every case of lpsph.stress for every solver, as markdown.
+"""The stress-test table: every case of lpsph.studies.stress for every solver, as markdown.
 
     .venv/bin/python benchmarks/stress_table.py [--fast] [--threads N]
 
@@ -9,7 +9,7 @@ minutes on 2 cores.
 import argparse
 import time
 
-from lpsph import stress
+from lpsph.studies import stress
 
 
 def main():

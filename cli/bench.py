@@ -1,4 +1,4 @@
-"""`lpsph bench`: per-step cost, phases and memory (lpsph/bench.py does the measuring)."""
+"""`lpsph bench`: per-step cost, phases and memory (lpsph/studies/bench.py does the measuring)."""
 
 from __future__ import annotations
 
@@ -6,9 +6,10 @@ import json
 from pathlib import Path
 
 import click
+from lpsph.cli.options import parse_sets
 
 from lpsph import LpsphError
-from lpsph.params import SOLVERS
+from lpsph.run.params import SOLVERS
 
 
 @click.command("bench")
@@ -46,10 +47,8 @@ def bench_cmd(obj, scene, solvers, threads, resolutions, lmaxes, eta, dt, sets, 
     """Measure the per-step cost of SOLVERs on SCENE: numba compile excluded (reported as
     compile_seconds), phases, iterations, density error, peak memory. Each configuration runs
     in a fresh process."""
-    from lpsph.bench import markdown, run_isolated, write_csv
-    from lpsph.params import resolve
-
-    from .main import parse_sets
+    from lpsph.run.config import resolve
+    from lpsph.studies.bench import markdown, run_isolated, write_csv
 
     over = parse_sets(sets)
     if eta is not None:

@@ -11,60 +11,13 @@ import sys
 from pathlib import Path
 
 import click
+from lpsph.cli.options import collect_overrides, parse_sets, run_param_options
 
 from lpsph import LpsphError, __version__
-from lpsph.params import RUN_PARAMS
 
 EXIT_BAD_INPUT = 2
 EXIT_DIVERGED = 3
 EXIT_INTERRUPTED = 130
-
-
-def _opt_name(p):
-    return "--" + p.name.replace("_", "-")
-
-
-def run_param_options(func, skip=()):
-    """Decorate a click command with one option per run parameter (unit and default in help)."""
-    for p in reversed(RUN_PARAMS):
-        if p.name in skip:
-            continue
-        if p.kind is bool:
-            flag = p.name.replace("_", "-")
-            opt = click.option(f"--{flag}/--no-{flag}", p.name, default=None, help=p.describe())
-        elif p.multi:
-            opt = click.option(_opt_name(p), p.name, type=str, multiple=True, metavar="TEXT",
-                               help=p.describe() + " (repeatable)")
-        elif p.choices:
-            opt = click.option(_opt_name(p), p.name, type=click.Choice(p.choices), default=None,
-                               help=p.describe())
-        else:
-            mv = {float: "FLOAT", int: "INT"}.get(p.kind, "TEXT")
-            opt = click.option(_opt_name(p), p.name, type=str, default=None, metavar=mv,
-                               help=p.describe())
-        func = opt(func)
-    return func
-
-
-def parse_sets(values) -> dict:
-    out = {}
-    for item in values:
-        if "=" not in item:
-            raise LpsphError(f"--set expects KEY=VALUE, got {item!r}")
-        k, v = item.split("=", 1)
-        out[k.strip()] = v.strip()
-    return out
-
-
-def collect_overrides(kwargs: dict, sets) -> dict:
-    ov = parse_sets(sets)
-    for p in RUN_PARAMS:
-        v = kwargs.pop(p.name, None)
-        if isinstance(v, tuple):  # a repeatable option: values joined with ";"
-            v = ";".join(v) if v else None
-        if v is not None:
-            ov[p.name] = v
-    return ov
 
 
 class Ctx:
@@ -91,7 +44,7 @@ def cli(ctx, quiet, verbose):
               help="build each scene to count its particles (default: yes)")
 def scenes_cmd(counts):
     """List the scenes with their default particle counts and geometry parameters."""
-    from lpsph.scenes import SCENES
+    from lpsph.run.scenes import SCENES
 
     for name, sd in SCENES.items():
         line = f"{name:22s} {sd.dim}D  {sd.description}"
@@ -135,8 +88,8 @@ def scenes_cmd(counts):
 def run_cmd(obj, scene, out, sets, threads, progress, convergence_at, overwrite, snapshot_every,
             checkpoint_every, resume, **kwargs):
     """Run one simulation of SCENE and write its time series to NetCDF."""
-    from lpsph.params import resolve
-    from lpsph.simulate import simulate
+    from lpsph.run.config import resolve
+    from lpsph.run.simulate import simulate
 
     overrides = collect_overrides(kwargs, sets)
     cfg = resolve(scene, overrides)
@@ -185,7 +138,7 @@ def run_cmd(obj, scene, out, sets, threads, progress, convergence_at, overwrite,
 @click.pass_obj
 def sweep_cmd(obj, spec, jobs, executor, scheduler, dry_run, quick, sets, results):
     """Expand the experiment SPEC (TOML) and run every run not already done."""
-    from lpsph.spec import load_runs
+    from lpsph.pipeline.spec import load_runs
 
     runs = load_runs(spec, quick=quick, sets=parse_sets(sets))
     if dry_run:
@@ -195,7 +148,7 @@ def sweep_cmd(obj, spec, jobs, executor, scheduler, dry_run, quick, sets, result
             vary = " ".join(f"{k}={'auto' if v is None else v}" for k, v in rs.varying.items())
             click.echo(f"{rs.run_id}  {rs.label:32s}  {vary}")
         return
-    from lpsph.runner import run_sweep
+    from lpsph.pipeline.runner import run_sweep
 
     summary = run_sweep(runs, results, jobs=jobs, executor=executor, scheduler=scheduler,
                         log=obj.log)
@@ -212,7 +165,7 @@ def sweep_cmd(obj, spec, jobs, executor, scheduler, dry_run, quick, sets, result
 @click.pass_obj
 def table_cmd(obj, name, results):
     """Aggregate the runs into NAME: writes results/tables/NAME.csv, .md and .tex."""
-    from lpsph.tables import write_table
+    from lpsph.pipeline.tables import write_table
 
     paths = write_table(name, results, log=obj.log)
     for p in paths:
@@ -229,11 +182,11 @@ def figure_cmd(obj, name, results):
     .pdf (fig8 and fig9 also an animation, NAME.mp4 with ffmpeg, else NAME.gif; pareto and
     scaling also results/tables/NAME.csv, .md). fig2, fig3, fig7-fig9 need the runs' particle
     snapshots (the spec's [output] snapshot_every)."""
-    from lpsph.figures import write_figure
+    from lpsph.pipeline.figures import write_figure
 
     if name in ("pareto", "scaling"):
-        from lpsph.figures import _plt
-        from lpsph.perf_figures import MAKERS, write_table_md
+        from lpsph.pipeline.figures import _plt
+        from lpsph.pipeline.perf_figures import MAKERS, write_table_md
 
         fig = MAKERS[name](results, log=obj.log)
         d = Path(results) / "figures"
@@ -256,12 +209,12 @@ def figure_cmd(obj, name, results):
 @click.pass_obj
 def report_cmd(obj, results):
     """Write results/REPORT.md: tables, figures, settings, machine, the paper's claims."""
-    from lpsph.report import write_report
+    from lpsph.pipeline.report import write_report
 
     obj.log(f"wrote {write_report(results, log=obj.log)}")
 
 
-from cli.validate import validate_cmd  # noqa: E402  (lpsph validate)
+from lpsph.cli.validate import validate_cmd  # noqa: E402  (lpsph validate)
 
 cli.add_command(validate_cmd)
 
@@ -278,7 +231,7 @@ def export_grp():
 def export_vtk_cmd(obj, snapshots, outdir):
     """Write one VTU per frame of SNAPSHOTS.nc and a <stem>.pvd time series into OUTDIR
     (open the .pvd in ParaView)."""
-    from lpsph.export import export_vtk
+    from lpsph.pipeline.export import export_vtk
 
     written = export_vtk(snapshots, outdir)
     obj.log(f"wrote {len(written) - 1} VTU files and {written[-1]}")
@@ -304,12 +257,12 @@ def export_vtk_cmd(obj, snapshots, outdir):
 def render_cmd(obj, snapshots, time_, out, vmin, vmax, width_px, height_px):
     """Draw snapshot files side by side at one time: 2D runs as particles, 3D runs as a
     mid-plane slice and a projection, coloured by the density error."""
-    from lpsph.render import render
+    from lpsph.pipeline.render import render
 
     obj.log(f"wrote {render(snapshots, time_, out, vmin, vmax, width_px, height_px)}")
 
 
-from cli.bench import bench_cmd  # noqa: E402  (registered after the group exists)
+from lpsph.cli.bench import bench_cmd  # noqa: E402  (registered after the group exists)
 
 cli.add_command(bench_cmd)
 

@@ -1,4 +1,14 @@
-"""lpsph: Local Poisson SPH (He et al. 2012) with WCSPH and PCISPH baselines."""
+"""lpsph: Local Poisson SPH (He et al. 2012) with WCSPH and PCISPH baselines.
+
+The folders follow the data flow:
+
+- ``lpsph.core``: kernels, neighbour search, SPH operators, free surface, particle state;
+- ``lpsph.solvers``: the pressure solvers on those blocks, and the linear stability analysis;
+- ``lpsph.run``: parameters, scenes, the time loop, probes, the recorder, snapshots, checkpoints;
+- ``lpsph.pipeline``: specs and sweeps, tables, figures and the report;
+- ``lpsph.studies``: benchmarks, validation and stress tests;
+- ``lpsph.cli``: the ``lpsph`` command (the top-level ``cli/`` folder of the source tree).
+"""
 
 __version__ = "0.1.0"
 

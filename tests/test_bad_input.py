@@ -4,8 +4,7 @@ traceback, and nothing overwritten (the README table "Bad input and what it gets
 import numpy as np
 import pytest
 import xarray as xr
-
-from cli.main import main
+from lpsph.cli.main import main
 
 
 def run_main(argv, capsys):
@@ -98,8 +97,8 @@ def test_bad_spec_through_the_cli(tmp_path, capsys):
 
 
 def test_corrupt_and_foreign_netcdf_skipped_in_aggregation(tmp_path, capsys):
-    from lpsph.params import resolve
-    from lpsph.simulate import simulate
+    from lpsph.run.config import resolve
+    from lpsph.run.simulate import simulate
 
     d = tmp_path / "res" / "runs" / "table1"
     d.mkdir(parents=True)
@@ -111,7 +110,7 @@ def test_corrupt_and_foreign_netcdf_skipped_in_aggregation(tmp_path, capsys):
     xr.Dataset({"foo": ("x", np.arange(3.0))}).to_netcdf(d / "foreign.nc")
     xr.Dataset({"density_error_mean": ("x", np.arange(3.0))},
                attrs={"spec": "{oops", "status": "complete"}).to_netcdf(d / "badspec.nc")
-    from lpsph.tables import collect
+    from lpsph.pipeline.tables import collect
 
     msgs = []
     runs = collect(tmp_path / "res", "table1", log=msgs.append)

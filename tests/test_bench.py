@@ -8,8 +8,8 @@ import time
 
 import pandas as pd
 
-from lpsph.bench import PHASES
-from lpsph.perf_figures import pareto_front
+from lpsph.pipeline.perf_figures import pareto_front
+from lpsph.studies.bench import PHASES
 
 NUMERIC = ("n_fluid", "n_boundary", "threads", "steps", "us_per_particle_step",
            "us_per_fluid_particle_step", "us_per_particle_iteration", "ms_per_step",
@@ -18,7 +18,7 @@ NUMERIC = ("n_fluid", "n_boundary", "threads", "steps", "us_per_particle_step",
 
 
 def _lpsph(*args, cwd=None):
-    return subprocess.run([sys.executable, "-c", "from cli.main import main; main()", *args],
+    return subprocess.run([sys.executable, "-c", "from lpsph.cli.main import main; main()", *args],
                           capture_output=True, text=True, cwd=cwd)
 
 

@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 import xarray as xr
 from click.testing import CliRunner
+from lpsph.cli.main import cli
 
-from cli.main import cli
 from lpsph import LpsphError
-from lpsph.checkpoint import checkpoint_path
-from lpsph.params import resolve
-from lpsph.simulate import simulate
+from lpsph.run.checkpoint import checkpoint_path
+from lpsph.run.config import resolve
+from lpsph.run.simulate import simulate
 
 # wall-clock fields: the only ones allowed to differ between a resumed and an uninterrupted run
 WALL_VARS = {"wall_time"}
@@ -116,26 +116,26 @@ dt = 1e-3
 
 
 def test_interrupted_sweep_reruns_only_missing_runs(tmp_path, monkeypatch):
-    import lpsph.simulate
-    from lpsph.runner import run_path, run_sweep
-    from lpsph.spec import load_runs
-    from lpsph.tables import collect
+    import lpsph.run.simulate
+    from lpsph.pipeline.runner import run_path, run_sweep
+    from lpsph.pipeline.spec import load_runs
+    from lpsph.pipeline.tables import collect
 
     spec = tmp_path / "tiny.toml"
     spec.write_text(TINY_SPEC)
     runs = load_runs(spec)
     res = tmp_path / "res"
-    real = lpsph.simulate.simulate
+    real = lpsph.run.simulate.simulate
 
     def second_interrupted(cfg, out, **kw):  # run 2 is interrupted (as by SIGTERM) after 1 step
         if cfg.get("solver") == "pcisph":
             kw["stop_after_steps"] = 1
         return real(cfg, out, **kw)
 
-    monkeypatch.setattr(lpsph.simulate, "simulate", second_interrupted)
+    monkeypatch.setattr(lpsph.run.simulate, "simulate", second_interrupted)
     s1 = run_sweep(runs, res)
     assert list(s1["status"]) == ["complete", "interrupted"]  # the sweep stopped there
-    monkeypatch.setattr(lpsph.simulate, "simulate", real)
+    monkeypatch.setattr(lpsph.run.simulate, "simulate", real)
     files = [run_path(res, r) for r in runs]
     assert not files[2].exists()
     # a kill -9 while run 3 was being written would leave only its temporary name behind
@@ -151,7 +151,7 @@ def test_interrupted_sweep_reruns_only_missing_runs(tmp_path, monkeypatch):
 
 def test_killed_write_leaves_only_a_temporary_name(tmp_path, monkeypatch):
     """A write that dies half way (kill -9) leaves <out>.tmp, never <out>."""
-    import lpsph.recorder
+    import lpsph.run.recorder
 
     def die(self, path, **kw):
         open(path, "wb").write(b"CDF\x01 half a file")
@@ -162,4 +162,4 @@ def test_killed_write_leaves_only_a_temporary_name(tmp_path, monkeypatch):
     with pytest.raises(SystemExit):
         simulate(cfg_for("pcisph"), out, checkpoint_every=0.003)
     assert not out.exists() and out.with_name("k.nc.tmp").exists()
-    assert lpsph.recorder.check_writable(out, False) is None  # the next run may write it
+    assert lpsph.run.recorder.check_writable(out, False) is None  # the next run may write it

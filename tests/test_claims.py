@@ -1,14 +1,14 @@
-"""The paper's claims in results/REPORT.md (``lpsph.report.claims``): each verdict follows the
+"""The paper's claims in results/REPORT.md (``lpsph.pipeline.report.claims``): each verdict follows the
 numbers, reproduced where they satisfy the claim's criterion and not reproduced where they do
-not, on tables of exactly the shape ``lpsph.tables.table1`` / ``table2`` return (taken from
+not, on tables of exactly the shape ``lpsph.pipeline.tables.table1`` / ``table2`` return (taken from
 those functions on an empty results folder, then filled with chosen numbers)."""
 
 import math
 
 import pytest
 
-from lpsph.report import LMAX_ORDER, claims
-from lpsph.tables import table1, table2
+from lpsph.pipeline.report import LMAX_ORDER, claims
+from lpsph.pipeline.tables import table1, table2
 
 ITER, MONO, WCSPH, SPEED_2D, SPEED_3D = range(5)  # the claims, in the order claims() returns them
 

@@ -7,8 +7,7 @@ import numpy as np
 import pytest
 import xarray as xr
 from click.testing import CliRunner
-
-from cli.main import cli
+from lpsph.cli.main import cli
 
 REQUIRED = ["dt", "iterations", "density_error_mean", "density_error_max", "kinetic_energy",
             "wall_time"]

@@ -10,13 +10,13 @@ from pathlib import Path
 import netCDF4
 import pytest
 from click.testing import CliRunner
+from lpsph.cli.main import cli, main
 
-from cli.main import cli, main
 from lpsph import LpsphError
-from lpsph.figures import fig2
-from lpsph.runner import run_path, run_sweep
-from lpsph.snapshots import snapshot_path
-from lpsph.spec import load_runs
+from lpsph.pipeline.figures import fig2
+from lpsph.pipeline.runner import run_path, run_sweep
+from lpsph.pipeline.spec import load_runs
+from lpsph.run.snapshots import snapshot_path
 
 ROOT = Path(__file__).resolve().parent.parent
 TINY = 'resolution = "0.3"\nt_end = 0.003\n'

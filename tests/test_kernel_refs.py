@@ -12,13 +12,13 @@ import math
 import numpy as np
 import pytest
 
-from lpsph import sph
-from lpsph.kernels import kernel_grad, kernel_w, sigma
-from lpsph.neighbors import build_grid, neighbor_lists, query
-from lpsph.scenes import build_scene
+from lpsph.core import sph
+from lpsph.core.kernels import kernel_grad, kernel_w, sigma
+from lpsph.core.neighbors import build_grid, neighbor_lists, query
+from lpsph.core.state import State, make_fluid, pad3
+from lpsph.core.surface import volume_sum
+from lpsph.run.scenes import build_scene
 from lpsph.solvers.lpsph import lp_pressure
-from lpsph.state import State, make_fluid, pad3
-from lpsph.surface import volume_sum
 
 RHO0 = 1000.0
 G = np.array([0.0, -9.81, 0.0])

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy import integrate
 
-from lpsph.kernels import kernel_grad, kernel_w, sigma
+from lpsph.core.kernels import kernel_grad, kernel_w, sigma
 
 
 @pytest.mark.parametrize("dim", [2, 3])

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from lpsph.neighbors import build_grid, neighbor_lists, query
+from lpsph.core.neighbors import build_grid, neighbor_lists, query
 
 
 def _pairs_lpsph(x, r):
@@ -69,7 +69,7 @@ def test_huge_domain_few_particles_bounded_grid():
 def test_aligned_grids_per_cell_and_compressed_queries_match_point_scan(dim, rng):
     # fluid-like query set and a wall-like target set, each sorted by its own grid; the
     # per-cell fixed-row and compressed-row searches must equal the per-point scan exactly
-    from lpsph.neighbors import query_sorted, query_sorted_csr
+    from lpsph.core.neighbors import query_sorted, query_sorted_csr
 
     r = 0.08
     xq = np.zeros((900, 3))

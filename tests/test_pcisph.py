@@ -4,14 +4,14 @@ import numpy as np
 import pytest
 import xarray as xr
 from click.testing import CliRunner
+from lpsph.cli.main import cli
 
-from cli.main import cli
-from lpsph.params import resolve
-from lpsph.scenes import Scene
-from lpsph.simulate import simulate
+from lpsph.core.state import State, make_fluid
+from lpsph.run.config import resolve
+from lpsph.run.scenes import Scene
+from lpsph.run.simulate import simulate
 from lpsph.solvers import make_solver
 from lpsph.solvers.pcisph import pcisph_delta
-from lpsph.state import State, make_fluid
 
 
 def _delta_numpy(dx, h, dim, dt, m, rho0):

@@ -7,11 +7,11 @@ import textwrap
 import pytest
 import xarray as xr
 from click.testing import CliRunner
+from lpsph.cli.main import cli
 
-from cli.main import cli
 from lpsph import LpsphError
-from lpsph.runner import run_path, run_sweep
-from lpsph.spec import load_runs
+from lpsph.pipeline.runner import run_path, run_sweep
+from lpsph.pipeline.spec import load_runs
 
 TINY = 'resolution = "0.3"\nt_end = 0.003\n'
 
@@ -171,12 +171,12 @@ def test_open_mfdataset_stacks_a_sweep(swept):
 
 
 def test_failed_run_is_recorded(tmp_path, monkeypatch):
-    import lpsph.simulate
+    import lpsph.run.simulate
 
     def boom(*a, **k):
         raise RuntimeError("boom")
 
-    monkeypatch.setattr(lpsph.simulate, "simulate", boom)
+    monkeypatch.setattr(lpsph.run.simulate, "simulate", boom)
     runs = load_runs(write(tmp_path, spec_text()))
     summary = run_sweep(runs, tmp_path / "res")
     assert list(summary["status"]) == ["failed"] and "boom" in summary["reason"][0]

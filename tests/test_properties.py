@@ -11,9 +11,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from lpsph import LpsphError
-from lpsph.neighbors import build_grid, query
-from lpsph.params import RUN_PARAMS
-from lpsph.spec import load_runs
+from lpsph.core.neighbors import build_grid, query
+from lpsph.pipeline.spec import load_runs
+from lpsph.run.params import RUN_PARAMS
 
 # -- spec parser ------------------------------------------------------------------------------
 

@@ -4,8 +4,8 @@ LPSPH lmax 0 inside the tank, PCISPH and i-LPSPH through the dam-break front."""
 import numpy as np
 import pytest
 
-from lpsph.params import resolve
-from lpsph.simulate import simulate
+from lpsph.run.config import resolve
+from lpsph.run.simulate import simulate
 
 pytestmark = pytest.mark.slow
 

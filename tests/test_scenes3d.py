@@ -6,9 +6,9 @@ import pytest
 from scipy.spatial import cKDTree
 
 from lpsph import LpsphError
-from lpsph.params import resolve
-from lpsph.scenes import SCENES, build_scene
-from lpsph.simulate import simulate
+from lpsph.run.config import resolve
+from lpsph.run.scenes import SCENES, build_scene
+from lpsph.run.simulate import simulate
 
 # scene, resolution, documented fluid count
 COUNTS = [

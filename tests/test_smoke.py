@@ -7,9 +7,10 @@ on a busy 2-core machine)."""
 import numpy as np
 import pytest
 
-from lpsph.params import SOLVERS, resolve
-from lpsph.scenes import SCENES, build_scene
-from lpsph.simulate import simulate
+from lpsph.run.config import resolve
+from lpsph.run.params import SOLVERS
+from lpsph.run.scenes import SCENES, build_scene
+from lpsph.run.simulate import simulate
 
 # scene -> resolution; fluid particles at that resolution in the comment
 RESOLUTION = {

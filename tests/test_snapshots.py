@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from lpsph.params import resolve
-from lpsph.simulate import simulate
+from lpsph.run.config import resolve
+from lpsph.run.simulate import simulate
 
 
 @pytest.fixture(scope="module")
@@ -65,7 +65,7 @@ def test_snapshot_3d_pcisph(tmp_path):
 def test_vtk_export(run2d, tmp_path):
     import meshio
 
-    from lpsph.export import export_vtk
+    from lpsph.pipeline.export import export_vtk
 
     path, res = run2d
     written = export_vtk(path, tmp_path / "vtk")
@@ -90,7 +90,7 @@ def test_vtk_export(run2d, tmp_path):
 def test_render_png_size(run2d, tmp_path):
     import matplotlib.image as mpimg
 
-    from lpsph.render import render
+    from lpsph.pipeline.render import render
 
     path, _ = run2d
     out = render([path, path], 0.004, tmp_path / "a.png", width_px=640, height_px=360)
@@ -105,7 +105,7 @@ def test_render_png_size(run2d, tmp_path):
 def test_render_3d(tmp_path):
     import matplotlib.image as mpimg
 
-    from lpsph.render import render
+    from lpsph.pipeline.render import render
 
     cfg = resolve("water_drop_3d", {"solver": "pcisph", "resolution": "0.3", "t_end": "0.002",
                                     "dt": "1e-3"})
@@ -134,8 +134,7 @@ def test_bad_input_one_line(run2d, tmp_path, kind):
 
 def test_cli_help_units():
     from click.testing import CliRunner
-
-    from cli.main import cli
+    from lpsph.cli.main import cli
 
     r = CliRunner().invoke(cli, ["render", "--help"])
     text = " ".join(r.output.split())

@@ -3,13 +3,13 @@
 import numpy as np
 import pytest
 
-from lpsph import sph
-from lpsph.kernels import kernel_grad, kernel_w, sigma
-from lpsph.neighbors import neighbor_lists
-from lpsph.params import resolve
-from lpsph.scenes import build_scene
+from lpsph.core import sph
+from lpsph.core.kernels import kernel_grad, kernel_w, sigma
+from lpsph.core.neighbors import neighbor_lists
+from lpsph.core.state import State, make_fluid
+from lpsph.run.config import resolve
+from lpsph.run.scenes import build_scene
 from lpsph.solvers import make_solver
-from lpsph.state import State, make_fluid
 
 
 def _jittered(dim, rng, n=8, dx=0.01):

@@ -1,4 +1,4 @@
-"""Linearised stability of one pressure correction (lpsph.stability): the Green's symbol against
+"""Linearised stability of one pressure correction (lpsph.solvers.stability): the Green's symbol against
 the real lp_pressure kernel on a lattice, the PCISPH eigenvalues against a direct sum with the
 solver's own delta and kernel gradient, the continuum limit, and the sign and unit properties
 that the derivation predicts."""
@@ -10,11 +10,12 @@ import pytest
 from scipy.special import j0
 
 from lpsph import LpsphError
-from lpsph.kernels import kernel_grad
-from lpsph.neighbors import build_grid
+from lpsph.core.kernels import kernel_grad
+from lpsph.core.neighbors import build_grid
+from lpsph.core.state import pad3
 from lpsph.solvers.lpsph import lp_pressure
 from lpsph.solvers.pcisph import pcisph_delta, prototype_gradients
-from lpsph.stability import (
+from lpsph.solvers.stability import (
     correction_eigenvalues,
     critical_radius,
     green_symbol,
@@ -23,7 +24,6 @@ from lpsph.stability import (
     pcisph_factor,
     stability_summary,
 )
-from lpsph.state import pad3
 
 RHO0, DT = 1000.0, 1e-3
 DX2 = 0.323 / 48  # 2D dam-break lattice [m]

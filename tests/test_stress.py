@@ -7,9 +7,9 @@ import time
 import numpy as np
 import pytest
 
-from lpsph import stress
-from lpsph.neighbors import build_grid, query
-from lpsph.state import State, make_fluid, pad3
+from lpsph.core.neighbors import build_grid, query
+from lpsph.core.state import State, make_fluid, pad3
+from lpsph.studies import stress
 
 SOLVERS = stress.SOLVERS
 RECORDED = {"completed", "converged", "capped", "diverged"}

@@ -5,14 +5,14 @@ import math
 import numpy as np
 import pytest
 import xarray as xr
+from lpsph.cli.main import main
 
-from cli.main import main
 from lpsph import LpsphError
-from lpsph.kernels import sigma
-from lpsph.params import resolve
-from lpsph.probes import column_height, connected_front, shepard_pressure
-from lpsph.spec import run_id
-from lpsph.validate import front_metrics, load_experiment, run_validation
+from lpsph.core.kernels import sigma
+from lpsph.pipeline.spec import run_id
+from lpsph.run.config import resolve
+from lpsph.run.probes import column_height, connected_front, shepard_pressure
+from lpsph.studies.validate import front_metrics, load_experiment, run_validation
 
 G, RHO0 = 9.81, 1000.0
 

@@ -5,11 +5,11 @@ import numpy as np
 import pytest
 
 from lpsph import LpsphError
-from lpsph.params import resolve
-from lpsph.scenes import build_scene
-from lpsph.simulate import simulate
+from lpsph.core.state import State, make_fluid
+from lpsph.run.config import resolve
+from lpsph.run.scenes import build_scene
+from lpsph.run.simulate import simulate
 from lpsph.solvers import make_solver
-from lpsph.state import State, make_fluid
 
 
 def _state(skin, scene="dam_break_2d", res="0.3"):
@@ -85,7 +85,7 @@ def test_skin_is_refused_for_the_far_field():
 
 def test_fused_wcsph_forces_equal_the_two_passes():
     """sph.wcsph_accel (one pass) = viscosity_accel + pressure_accel, walls included."""
-    from lpsph import sph
+    from lpsph.core import sph
 
     sc, fl, st = _state(0.4)
     rng = np.random.default_rng(5)

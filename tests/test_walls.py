@@ -4,14 +4,14 @@ against NumPy references and small runs."""
 import numpy as np
 import pytest
 
-from lpsph import sph
-from lpsph.kernels import kernel_grad, kernel_w
-from lpsph.params import resolve
-from lpsph.scenes import build_scene
-from lpsph.simulate import simulate
+from lpsph.core import sph
+from lpsph.core.kernels import kernel_grad, kernel_w
+from lpsph.core.state import State, make_fluid
+from lpsph.run.config import resolve
+from lpsph.run.scenes import build_scene
+from lpsph.run.simulate import simulate
 from lpsph.solvers import make_solver
 from lpsph.solvers.base import DT_END, DT_FORCE, DT_MAX, DT_VELOCITY, StopTest
-from lpsph.state import State, make_fluid
 
 G = np.array([0.0, -9.81, 0.0])
 

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from lpsph.params import resolve
-from lpsph.simulate import simulate
+from lpsph.run.config import resolve
+from lpsph.run.simulate import simulate
 
 
 @pytest.fixture(scope="module")

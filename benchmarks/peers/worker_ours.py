@@ -3,13 +3,13 @@
     .venv/bin/python benchmarks/peers/worker_ours.py JOB.json
 
 Run by run_peers.py with the project's own environment. JOB keys: scene, scene_params,
-solver, overrides (run parameters, see lpsph/params.py), dt [s] or "auto" (the solver's own
+solver, overrides (run parameters, see lpsph/run/params.py), dt [s] or "auto" (the solver's own
 choice at t = 0, then held fixed), warmup, steps, threads.
 Prints one line ``RESULT {json}``.
 
 Per-step wall time is measured around ``solver.step`` only (no output, no particle
 removal); the density error is ours: e_i = max(rho_i / rho0 - 1, 0) over the fluid
-particles after each step (lpsph.sph.density_error / error_norms), averaged over the timed
+particles after each step (lpsph.core.sph.density_error / error_norms), averaged over the timed
 steps (max norm and mean norm).
 """
 
@@ -23,10 +23,10 @@ import numpy as np
 def main(path: str) -> None:
     job = json.loads(open(path).read())
     from lpsph._jit import set_threads
-    from lpsph.params import resolve
-    from lpsph.scenes import build_scene
+    from lpsph.core.state import State, make_fluid
+    from lpsph.run.config import resolve
+    from lpsph.run.scenes import build_scene
     from lpsph.solvers import make_solver
-    from lpsph.state import State, make_fluid
 
     threads = set_threads(job["threads"])
     scene = build_scene(job["scene"], "1", **job["scene_params"])

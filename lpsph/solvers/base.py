@@ -3,7 +3,7 @@
 A solver differs from the others only in how it computes pressure. Everything else, the
 neighbour search, the density estimate, the boundary handling, the viscosity and gravity
 (non-pressure) accelerations, the pressure-force form and the symplectic Euler integrator,
-lives here or in ``lpsph.sph`` and is identical for all of them.
+lives here or in ``lpsph.core.sph`` and is identical for all of them.
 
 Every step row describes the state at the END of the step (time t + dt): the density error
 is that of the new positions, evaluated with the step's neighbour lists. The iterative
@@ -18,10 +18,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import sph
-from ..params import RunConfig
-from ..scenes import Scene
-from ..state import Fluid, PhaseTimer, State
+from lpsph.core import sph
+from lpsph.core.state import Fluid, PhaseTimer, State
+from lpsph.run.params import RunConfig
+from lpsph.run.scenes import Scene
 
 # wall models (sph.pressure_accel): name -> (bfac, wall pressure extrapolated)
 WALL_MODELS = {"adami": (1.0, True), "akinci": (1.0, False), "mirrored": (2.0, False)}

@@ -53,11 +53,12 @@ import math
 import numpy as np
 from numba import prange
 
-from .. import LpsphError, sph
-from .._jit import pjit
-from ..params import parse_lmax
-from ..surface import surface_distance
-from .base import Solver, StepInfo
+from lpsph import LpsphError
+from lpsph._jit import pjit
+from lpsph.core import sph
+from lpsph.core.surface import surface_distance
+from lpsph.run.params import parse_lmax
+from lpsph.solvers.base import Solver, StepInfo
 
 INV_4PI = 1.0 / (4.0 * math.pi)
 INV_2PI = 1.0 / (2.0 * math.pi)
@@ -180,7 +181,7 @@ class LPSPH(Solver):
         green = cfg.get("green")
         if green == "auto":
             # Dirichlet once the local domain reaches beyond the particle: the free form's
-            # jump Phi(l) at |x| = l makes the correction indefinite (lpsph.stability); free
+            # jump Phi(l) at |x| = l makes the correction indefinite (lpsph.solvers.stability); free
             # where the Dirichlet form has no finite radius (2D, lmax inf, no redistancing)
             bounded = math.isfinite(self.lmax) or self.redistance or fluid.dim == 3
             green = "dirichlet" if self.lmax > 0 and not self.global_domain and bounded else "free"

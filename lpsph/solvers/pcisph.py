@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 from numba import prange
 
-from .. import sph
-from .._jit import pjit
-from ..kernels import kernel_grad
-from .base import Solver, StepInfo
+from lpsph._jit import pjit
+from lpsph.core import sph
+from lpsph.core.kernels import kernel_grad
+from lpsph.solvers.base import Solver, StepInfo
 
 
 def prototype_gradients(dx: float, h: float, dim: int) -> np.ndarray:

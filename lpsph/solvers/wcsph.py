@@ -6,9 +6,10 @@ import math
 
 from numba import prange
 
-from .. import LpsphError, sph
-from .._jit import pjit
-from .base import DT_FORCE, DT_MAX, DT_VELOCITY, Solver, StepInfo
+from lpsph import LpsphError
+from lpsph._jit import pjit
+from lpsph.core import sph
+from lpsph.solvers.base import DT_FORCE, DT_MAX, DT_VELOCITY, Solver, StepInfo
 
 # [1] default Verlet skin by dimension, the fastest measured over whole dam-break runs
 # (docs/benchmarks.md): 2D 0.4 of {0, 0.25, 0.4, 0.6}, 3D 0.1 of {0, 0.1, 0.2, 0.3}

@@ -24,8 +24,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import LpsphError
-from .params import Param
+from lpsph import LpsphError
+from lpsph.run.params import Param
 
 
 @dataclass

@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from ._jit import njit
+from lpsph._jit import njit
 
 
 def sigma(h: float, dim: int) -> float:

@@ -22,9 +22,9 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from . import LpsphError
+from lpsph import LpsphError
 
-PAPER_DIR = Path(__file__).resolve().parent / "data" / "paper"  # shipped with the package
+PAPER_DIR = Path(__file__).resolve().parents[1] / "data" / "paper"  # shipped with the package
 TABLES = ("table1", "table2")
 METHODS = {"WCSPH": "wcsph", "PCISPH": "pcisph", "i-LPSPH": "ilpsph", "LPSPH": "lpsph"}
 TABLE2_CASES = {"dam_break_2d": "table2", "water_drop_3d": "table2_3d"}
@@ -150,7 +150,7 @@ def table1(results: Path | str = "results", log=None) -> tuple[pd.DataFrame, lis
         "Density error unit (assumption; the paper states none): kg/m^3 = rho0 * mean over "
         "fluid particles of max(rho - rho0, 0)/rho0; mean and std over the time steps.",
         "green: LPSPH rows with lmax > 0 appear twice, with the Dirichlet Green's function "
-        "(our default: the free form's correction is indefinite, lpsph.stability) and with "
+        "(our default: the free form's correction is indefinite, lpsph.solvers.stability) and with "
         "the paper's free-space one; the paper's numbers are the free form's.",
         "Wall time: ours [min] on this machine vs the paper's tsim [min] on a 2012 dual-core PC.",
         "Our runs: " + _variant(runs) + ". A diverged run's statistics cover the steps "

@@ -25,8 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import prange
 
-from . import LpsphError
-from ._jit import njit, pjit
+from lpsph import LpsphError
+from lpsph._jit import njit, pjit
 
 MAX_CAPACITY = 4096
 

@@ -19,9 +19,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import LpsphError
-from .figures import SOLVER_STYLE, _plt
-from .tables import collect, to_markdown
+from lpsph import LpsphError
+from lpsph.pipeline.figures import SOLVER_STYLE, _plt
+from lpsph.pipeline.tables import collect, to_markdown
 
 PARETO_EXPERIMENTS = ("pareto", "pareto_3d")
 ERROR_FLOOR = 1e-6  # errors below this are drawn at it (log axes; an exact lattice reads 0)

@@ -12,8 +12,8 @@ import math
 
 from numba import prange
 
-from ._jit import njit, pjit
-from .kernels import f_cubic, w_cubic
+from lpsph._jit import njit, pjit
+from lpsph.core.kernels import f_cubic, w_cubic
 
 
 @pjit

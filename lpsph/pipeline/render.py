@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import LpsphError
-from .snapshots import open_snapshots
+from lpsph import LpsphError
+from lpsph.run.snapshots import open_snapshots
 
 CMAP = "RdBu_r"
 

@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import LpsphError
+from lpsph import LpsphError
 
 FORMAT = 1
 SUFFIX = ".checkpoint.npz"

@@ -1,7 +1,7 @@
 r"""Linearised stability of one pressure correction of PCISPH and LPSPH on a resting lattice.
 
 Setting: an infinite, periodic lattice at rest (square in 2D, cubic in 3D), spacing dx [m],
-cubic spline of smoothing length h [m] and support 2h (lpsph.kernels), rest density rho0
+cubic spline of smoothing length h [m] and support 2h (lpsph.core.kernels), rest density rho0
 [kg/m^3], mass m = rho0 dx^d [kg], volume V = m / rho0 = dx^d [m^d]. A density perturbation
 delta_rho_j = e^{i k . x_j} [kg/m^3] is a lattice mode; one correction maps it linearly to
 (1 - lambda(k)) delta_rho_j. Derivation:
@@ -28,7 +28,7 @@ delta_rho_j = e^{i k . x_j} [kg/m^3] is a lattice mode; one correction maps it l
      eps = 2 r_p / 3 (3D) or r_p e^{-1/2} (2D), so the neighbour near-form of lp_pressure never
      applies. l = 0 leaves the self term only.
 
-2. Pressure acceleration [m/s^2] of the symmetric form (lpsph.sph.pressure_accel), linearised
+2. Pressure acceleration [m/s^2] of the symmetric form (lpsph.core.sph.pressure_accel), linearised
    at p = 0, rho = rho0: a_i = -(m / rho0^2) sum_j (p_i + p_j) grad W(x_i - x_j). With
    p_j = P e^{i k . x_j}, sum_r grad W(r) = 0 and grad W odd,
 
@@ -75,8 +75,8 @@ import math
 
 import numpy as np
 
-from . import LpsphError
-from .kernels import sigma
+from lpsph import LpsphError
+from lpsph.core.kernels import sigma
 
 SOLVERS = ("pcisph", "lpsph")
 GREENS = ("free", "dirichlet")
@@ -164,7 +164,7 @@ def _transform(idx: np.ndarray, weights: np.ndarray, nk: int, dim: int) -> np.nd
 
 
 def _grad_w(n: np.ndarray, dx: float, h: float, dim: int) -> np.ndarray:
-    """grad_x W [m^-(d+1)] of the cubic spline at x = n dx (lpsph.kernels.f_cubic, in numpy)."""
+    """grad_x W [m^-(d+1)] of the cubic spline at x = n dx (lpsph.core.kernels.f_cubic, in numpy)."""
     x = n * dx
     r = np.sqrt((x * x).sum(1))
     q = r / h
@@ -329,7 +329,7 @@ def table(dim: int, dx: float, h: float, multiples=(0, 1, 2, 3, 4, 8)) -> list[s
 def main() -> None:
     """Print the table and the critical radii for the 2D dam break (h = 1.2 dx) and the 3D water
     drop at resolution 0.5 (h = dx)."""
-    from .scenes import build_scene
+    from lpsph.run.scenes import build_scene
 
     for name, res in (("dam_break_2d", "1"), ("water_drop_3d", "0.5")):
         sc = build_scene(name, res)

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from . import LpsphError
+from lpsph import LpsphError
 
 # name -> (units, long_name); units of energy are per metre of depth in 2D
 SERIES_VARS = {

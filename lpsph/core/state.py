@@ -5,16 +5,28 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import prange
 
-from . import LpsphError
-from ._jit import pjit
-from .kernels import sigma
-from .neighbors import CSRNeighbors, Grid, GridWork, Neighbors, build_grid, query, query_sorted, query_sorted_csr
-from .scenes import Scene
-from .sph import boundary_psi, transpose_csr
+from lpsph import LpsphError
+from lpsph._jit import pjit
+from lpsph.core.kernels import sigma
+from lpsph.core.neighbors import (
+    CSRNeighbors,
+    Grid,
+    GridWork,
+    Neighbors,
+    build_grid,
+    query,
+    query_sorted,
+    query_sorted_csr,
+)
+
+if TYPE_CHECKING:  # the scene type only; the core does not depend on the run layer
+    from lpsph.run.scenes import Scene
+from lpsph.core.sph import boundary_psi, transpose_csr
 
 
 @pjit

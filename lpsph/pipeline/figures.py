@@ -31,9 +31,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import LpsphError
-from .snapshots import open_snapshots, snapshot_path
-from .tables import collect
+from lpsph import LpsphError
+from lpsph.pipeline.tables import collect
+from lpsph.run.snapshots import open_snapshots, snapshot_path
 
 SOLVER_STYLE = {
     "wcsph": {"color": "#333333", "marker": "s", "name": "WCSPH"},

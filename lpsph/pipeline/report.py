@@ -11,9 +11,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import LpsphError, __version__
-from .figures import ANIMATED, FIGURES, animation_path, write_figure
-from .tables import TABLES, build, collect, to_markdown, write_table
+from lpsph import LpsphError, __version__
+from lpsph.pipeline.figures import ANIMATED, FIGURES, animation_path, write_figure
+from lpsph.pipeline.tables import TABLES, build, collect, to_markdown, write_table
 
 EXPERIMENTS = ("table1", "table2", "table2_3d", "fig2", "fig3", "fig5", "fig6", "fig7", "fig8",
                "fig9")

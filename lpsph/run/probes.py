@@ -40,9 +40,9 @@ import math
 
 import numpy as np
 
-from ._jit import njit
-from .kernels import w_cubic
-from .params import parse_points
+from lpsph._jit import njit
+from lpsph.core.kernels import w_cubic
+from lpsph.run.params import parse_points
 
 DAM_BREAK_SCENES = ("dam_break_2d", "dam_break_3d")
 

@@ -17,8 +17,8 @@ from pathlib import Path
 import netCDF4
 import numpy as np
 
-from . import LpsphError
-from .recorder import _attr
+from lpsph import LpsphError
+from lpsph.run.recorder import _attr
 
 SUFFIX = ".snapshots.nc"
 
@@ -164,7 +164,7 @@ def open_snapshots(path: Path | str):
 
 def start(out, overwrite: bool, every: float, scene, state, solver_name: str) -> Recorder:
     """The Recorder for a run writing its time series to ``out``; takes the t = 0 frame."""
-    from .recorder import check_writable
+    from lpsph.run.recorder import check_writable
 
     if out is None:
         raise LpsphError("snapshots need an output path (--out)")

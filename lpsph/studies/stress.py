@@ -25,9 +25,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .params import SOLVERS as SOLVERS  # the solver names, for the stress tables
-from .params import resolve
-from .scenes import SCENES, Scene, SceneDef, box_walls, build_scene, lattice, wall_layers
+from lpsph.run.config import resolve
+from lpsph.run.params import SOLVERS as SOLVERS  # the solver names, for the stress tables
+from lpsph.run.scenes import SCENES, Scene, SceneDef, box_walls, build_scene, lattice, wall_layers
 
 
 @dataclass
@@ -130,7 +130,7 @@ def classify(res) -> tuple[str, str]:
 
 
 def run(case: str, solver: str, scene: str, overrides: dict, build=None, **kw) -> Outcome:
-    from .simulate import simulate
+    from lpsph.run.simulate import simulate
 
     ov = {"solver": solver, **overrides}
     if solver == "lpsph":

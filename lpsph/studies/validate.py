@@ -32,9 +32,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import LpsphError
+from lpsph import LpsphError
 
-DATA = Path(__file__).parent / "data" / "koshizuka_oka_1996_surge_front.csv"
+DATA = Path(__file__).resolve().parents[1] / "data" / "koshizuka_oka_1996_surge_front.csv"
 DAM_SOLVERS = (
     ("WCSPH", {"solver": "wcsph"}),
     ("PCISPH", {"solver": "pcisph", "dt": 1e-3}),
@@ -69,8 +69,8 @@ def _settings(quick: bool, resolution: str | None, study_resolutions=None) -> di
 
 
 def _run(scene, params, out: Path, threads, log):
-    from .params import resolve
-    from .simulate import simulate
+    from lpsph.run.config import resolve
+    from lpsph.run.simulate import simulate
 
     cfg = resolve(scene, params)
     if log:
@@ -83,7 +83,7 @@ def _run(scene, params, out: Path, threads, log):
 
 def hydrostatic(scene: str, resolution: str, t_end: float, outdir: Path, threads=None, log=None):
     """One settled-tank run; returns (rows per depth, summary dict)."""
-    from .scenes import SCENES
+    from lpsph.run.scenes import SCENES
 
     sc = SCENES[scene].make(resolution)
     D = sc.attrs["fluid_depth"]
@@ -140,7 +140,7 @@ def front_metrics(t, xf, a, exp, g=9.81):
 
 
 def surge_front(label, params, resolution, T_max, outdir, threads=None, log=None, g=9.81):
-    from .scenes import SCENES
+    from lpsph.run.scenes import SCENES
 
     sc = SCENES["dam_break_2d"].make(resolution)
     a = sc.attrs["column_width"]
@@ -185,7 +185,7 @@ def _plt():
 
 
 def _front_figure(curves, exp, path: Path, title: str) -> list[Path]:
-    from .figures import SOLVER_STYLE
+    from lpsph.pipeline.figures import SOLVER_STYLE
 
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6, 4.2))
@@ -287,7 +287,7 @@ def run_validation(results: Path | str = "results", quick: bool = False,
 def resolution_study(vdir: Path, s: dict, threads=None, log=None, quick=False) -> list[Path]:
     import pandas as pd
 
-    from .scenes import SCENES
+    from lpsph.run.scenes import SCENES
 
     rdir = vdir / "runs"
     exp = load_experiment()

@@ -23,8 +23,8 @@ import math
 import numpy as np
 from numba import prange
 
-from ._jit import njit, pjit
-from .kernels import w_cubic
+from lpsph._jit import njit, pjit
+from lpsph.core.kernels import w_cubic
 
 
 @pjit

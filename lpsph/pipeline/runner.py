@@ -24,9 +24,9 @@ from pathlib import Path
 
 import pandas as pd
 
-from . import LpsphError
-from .snapshots import snapshot_path
-from .spec import RunSpec
+from lpsph import LpsphError
+from lpsph.pipeline.spec import RunSpec
+from lpsph.run.snapshots import snapshot_path
 
 DONE_STATUSES = ("complete", "diverged")
 SUMMARY_COLUMNS = ["run_id", "label", "status", "steps", "wall_seconds", "reason", "cached"]
@@ -69,7 +69,7 @@ def run_one(rs: RunSpec, path: str, threads: int | None = None) -> dict:
     row = {"run_id": rs.run_id, "label": rs.label, "cached": False}
     t0 = time.perf_counter()
     try:
-        from .simulate import simulate
+        from lpsph.run.simulate import simulate
 
         res = simulate(rs.config, nc, threads=threads, progress=False,
                        convergence_at=rs.convergence_at, overwrite=True,
@@ -97,7 +97,7 @@ def _refresh_frames(rs: RunSpec, nc: Path) -> None:
         return
     import netCDF4
 
-    from .snapshots import snapshot_path
+    from lpsph.run.snapshots import snapshot_path
 
     want = rs.attrs()["frames"]
     for f in (nc, snapshot_path(nc)):

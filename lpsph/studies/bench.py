@@ -49,7 +49,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import LpsphError
+from lpsph import LpsphError
 
 PHASES = ("neighbors", "density", "nonpressure", "pressure", "redistance", "integrate",
           "monitor", "output", "other")
@@ -79,10 +79,10 @@ def _array_bytes(obj) -> int:
 
 
 def _setup(scene_name: str, over: dict):
-    from .params import resolve
-    from .scenes import SCENES
-    from .solvers import make_solver
-    from .state import State, make_fluid
+    from lpsph.core.state import State, make_fluid
+    from lpsph.run.config import resolve
+    from lpsph.run.scenes import SCENES
+    from lpsph.solvers import make_solver
 
     cfg = resolve(scene_name, over, where="bench")
     scene = SCENES[scene_name].make(cfg.get("resolution"), **cfg.scene_params)
@@ -104,16 +104,16 @@ def _step(solver, state, dt_user):
 def measure(scene: str, solver: str, threads: int = 1, resolution: str = "1", steps: int = 20,
             warmup: int = 2, overrides: dict | None = None) -> dict:
     """Measure one configuration in this process (see the module docstring)."""
-    from ._jit import set_threads
-    from .recorder import build_dataset, write_atomic
-    from .scenes import SCENES
+    from lpsph._jit import set_threads
+    from lpsph.run.recorder import build_dataset, write_atomic
+    from lpsph.run.scenes import SCENES
 
     over = {**(overrides or {}), "solver": solver, "resolution": str(resolution)}
     if scene not in SCENES:
         raise LpsphError(f"unknown scene {scene!r}")
     nthreads = set_threads(threads)
     # 1. warm-up on a tiny scene of the same dimension: compile / load every kernel
-    from .params import resolve
+    from lpsph.run.config import resolve
 
     probe_cfg = resolve(scene, over, where="bench")
     dim = SCENES[scene].dim
@@ -222,7 +222,7 @@ def run_isolated(scene: str, solver: str, threads: int, resolution: str, steps: 
     base = {"scene": scene, "solver": solver, "threads": threads, "resolution": resolution,
             "steps": 0, "status": "failed"}
     try:
-        p = subprocess.run([sys.executable, "-m", "lpsph.bench", job], capture_output=True,
+        p = subprocess.run([sys.executable, "-m", "lpsph.studies.bench", job], capture_output=True,
                            text=True, timeout=timeout, env=env)
     except subprocess.TimeoutExpired:
         return {**base, "reason": f"timed out after {timeout:g} s"}

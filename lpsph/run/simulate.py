@@ -18,15 +18,17 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from . import LpsphError, __version__, checkpoint, sph
-from ._jit import set_threads
-from .params import RunConfig
-from .probes import ObserverSeries, make_observers
-from .recorder import build_dataset, check_writable, write_atomic
-from .scenes import SCENES
-from .solvers import make_solver
-from .solvers.base import DT_END, DT_MAX
-from .state import State, make_fluid
+from lpsph import LpsphError, __version__
+from lpsph._jit import set_threads
+from lpsph.core import sph
+from lpsph.core.state import State, make_fluid
+from lpsph.run import checkpoint
+from lpsph.run.params import RunConfig
+from lpsph.run.probes import ObserverSeries, make_observers
+from lpsph.run.recorder import build_dataset, check_writable, write_atomic
+from lpsph.run.scenes import SCENES
+from lpsph.solvers import make_solver
+from lpsph.solvers.base import DT_END, DT_MAX
 
 
 class Interrupted(Exception):
@@ -104,7 +106,7 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
     """Run one simulation to cfg t_end and write its time series to ``out`` (NetCDF).
 
     checkpoint_every [s of simulated time]: save the full state to <out stem>.checkpoint.npz
-    (lpsph.checkpoint); resume: continue from that checkpoint (it replaces ``out``);
+    (lpsph.run.checkpoint); resume: continue from that checkpoint (it replaces ``out``);
     stop_after_steps: a test hook, interrupt the run after this many steps.
     """
     out = Path(out) if out is not None else None
@@ -121,7 +123,7 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
     solver.initialize(state)
     snaps = None
     if snapshot_every is not None:  # particle snapshots to <out stem>.snapshots.nc
-        from . import snapshots
+        from lpsph.run import snapshots
         snaps = snapshots.start(out, overwrite, snapshot_every, scene, state, cfg.get("solver"))
 
     t_end = cfg.get("t_end")

@@ -1,0 +1,55 @@
+"""Options shared by the `lpsph` commands: one click option per run parameter, --set KEY=VALUE."""
+
+from __future__ import annotations
+
+import click
+
+from lpsph import LpsphError
+from lpsph.run.params import RUN_PARAMS
+
+
+def _opt_name(p):
+    return "--" + p.name.replace("_", "-")
+
+
+def run_param_options(func, skip=()):
+    """Decorate a click command with one option per run parameter (unit and default in help)."""
+    for p in reversed(RUN_PARAMS):
+        if p.name in skip:
+            continue
+        if p.kind is bool:
+            flag = p.name.replace("_", "-")
+            opt = click.option(f"--{flag}/--no-{flag}", p.name, default=None, help=p.describe())
+        elif p.multi:
+            opt = click.option(_opt_name(p), p.name, type=str, multiple=True, metavar="TEXT",
+                               help=p.describe() + " (repeatable)")
+        elif p.choices:
+            opt = click.option(_opt_name(p), p.name, type=click.Choice(p.choices), default=None,
+                               help=p.describe())
+        else:
+            mv = {float: "FLOAT", int: "INT"}.get(p.kind, "TEXT")
+            opt = click.option(_opt_name(p), p.name, type=str, default=None, metavar=mv,
+                               help=p.describe())
+        func = opt(func)
+    return func
+
+
+def parse_sets(values) -> dict:
+    out = {}
+    for item in values:
+        if "=" not in item:
+            raise LpsphError(f"--set expects KEY=VALUE, got {item!r}")
+        k, v = item.split("=", 1)
+        out[k.strip()] = v.strip()
+    return out
+
+
+def collect_overrides(kwargs: dict, sets) -> dict:
+    ov = parse_sets(sets)
+    for p in RUN_PARAMS:
+        v = kwargs.pop(p.name, None)
+        if isinstance(v, tuple):  # a repeatable option: values joined with ";"
+            v = ";".join(v) if v else None
+        if v is not None:
+            ov[p.name] = v
+    return ov

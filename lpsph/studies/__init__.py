@@ -1,0 +1,1 @@
+"""Studies beside the reproduction: per-step benchmarks, physical validation, stress tests."""

@@ -1,0 +1,111 @@
+"""The package layout: no import circles, and each layer imports only the layers below it.
+
+Layers, bottom to top: lpsph (the error type) with the inputs every layer reads (the parameter
+table lpsph.run.params and the scene definitions lpsph.run.scenes), core, solvers, run,
+pipeline and studies, cli.
+Every import counts, also those inside functions; imports under ``if TYPE_CHECKING:`` do not
+(they never run).
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+LAYER = {"core": 1, "solvers": 2, "run": 3, "pipeline": 4, "studies": 4, "cli": 5}
+INPUTS = {"lpsph.run.params", "lpsph.run.scenes"}  # read by every layer, import only lpsph
+
+
+def _modules() -> dict[str, Path]:
+    mods = {}
+    for path in (ROOT / "lpsph").rglob("*.py"):
+        rel = path.relative_to(ROOT).with_suffix("")
+        parts = list(rel.parts)
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        mods[".".join(parts)] = path
+    for path in (ROOT / "cli").glob("*.py"):  # installed as lpsph.cli
+        name = "lpsph.cli" if path.stem == "__init__" else f"lpsph.cli.{path.stem}"
+        mods[name] = path
+    return mods
+
+
+def _is_type_checking(node: ast.If) -> bool:
+    return isinstance(node.test, ast.Name) and node.test.id == "TYPE_CHECKING"
+
+
+def _imports(path: Path, name: str, mods: dict) -> set[str]:
+    tree = ast.parse(path.read_text())
+    skip = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and _is_type_checking(node):
+            skip.update(id(n) for b in node.body for n in ast.walk(b))
+    package = name if path.stem == "__init__" else name.rsplit(".", 1)[0]
+    out = set()
+    for node in ast.walk(tree):
+        if id(node) in skip:
+            continue
+        if isinstance(node, ast.Import):
+            targets = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                anchor = package.split(".")
+                anchor = anchor[: len(anchor) - node.level + 1]
+                base = ".".join(anchor + ([base] if base else []))
+            targets = [f"{base}.{a.name}" if f"{base}.{a.name}" in mods else base for a in node.names]
+        else:
+            continue
+        out.update(t for t in targets if t in mods and t != name)
+    return out
+
+
+GRAPH = {name: _imports(path, name, mods) for mods in [_modules()] for name, path in mods.items()}
+
+
+def _cycle() -> list[str] | None:
+    state: dict[str, int] = {}
+    stack: list[str] = []
+
+    def visit(n):
+        state[n] = 1
+        stack.append(n)
+        for m in sorted(GRAPH[n]):
+            if state.get(m) == 1:
+                return stack[stack.index(m):] + [m]
+            if m not in state and (c := visit(m)):
+                return c
+        state[n] = 2
+        stack.pop()
+        return None
+
+    for n in sorted(GRAPH):
+        if n not in state and (c := visit(n)):
+            return c
+    return None
+
+
+def test_graph_sees_the_modules():
+    assert "lpsph.core.sph" in GRAPH and "lpsph.cli.main" in GRAPH
+    assert "lpsph.core.sph" in GRAPH["lpsph.solvers.base"]  # `from lpsph.core import sph`
+
+
+def test_no_import_circle():
+    cycle = _cycle()
+    assert cycle is None, " -> ".join(cycle)
+
+
+def _layer(mod: str) -> int:
+    if mod in INPUTS:
+        return 0
+    parts = mod.split(".")
+    return LAYER.get(parts[1], 0) if len(parts) > 1 else 0
+
+
+@pytest.mark.parametrize("mod", sorted(GRAPH))
+def test_imports_go_down_the_layers(mod):
+    up = sorted(m for m in GRAPH[mod] if _layer(m) > _layer(mod))
+    assert not up, f"{mod} imports higher layers: {', '.join(up)}"
