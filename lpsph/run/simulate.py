@@ -98,6 +98,132 @@ def _divergence(state: State, info, cfg: RunConfig, scene, cap_streak: int,
     return None
 
 
+@dataclass
+class Run:
+    """One simulation, set up: the resolved config, the scene, fluid constants, solver, state."""
+
+    cfg: RunConfig
+    scene: object
+    fluid: object
+    solver: object
+    state: State
+
+
+def setup(cfg: RunConfig) -> Run:
+    """Build the scene, the fluid constants, the solver and the initial particle state."""
+    scene = SCENES[cfg.scene].make(cfg.get("resolution"), **cfg.scene_params)
+    fluid = make_fluid(scene, cfg.get("rho0"), cfg.get("gravity"))
+    solver = make_solver(cfg, fluid, scene)
+    state = State(scene, fluid)
+    solver.initialize(state)
+    return Run(cfg, scene, fluid, solver, state)
+
+
+SERIES = ("time", "dt", "iterations", "density_error_mean", "density_error_max", "kinetic_energy",
+          "wall_time", "hit_max_iterations", "dt_limited", "stalled", "particles_lost",
+          "wall_penetrations")
+
+
+class StepLoop:
+    """The work of one time step, shared by ``simulate`` and ``lpsph bench``.
+
+    ``advance`` chooses dt (the solver's rule, cut so that the last step ends at t_end), takes
+    the solver's step, advances time, appends one value to each of ``series`` (SERIES), removes
+    particles that left the domain, counts wall penetrations, samples probes and snapshots, and
+    runs the divergence checks. It returns the divergence reason, or None.
+    """
+
+    def __init__(self, run: Run, t_end: float | None = None, probes=None, snaps=None):
+        self.run = run
+        cfg, scene = run.cfg, run.scene
+        self.t_end = cfg.get("t_end") if t_end is None else t_end
+        self.dt_user = cfg.get("dt")
+        self.series = {k: [] for k in SERIES}
+        self.convergence = []  # (step, t, trace) of the steps asked for by trace_times
+        self.trace_times: list[float] = []
+        self.cap_streak = 0
+        self.lost_total = 0
+        # fluid particles found past the first layer of wall particles (dx/2 beyond a wall
+        # face) below the walls' top: they have passed between wall particles
+        self.penetrations = 0
+        self.half_dx = 0.5 * scene.dx
+        self.wall_top = float(scene.x_boundary[:, 1].max()) if scene.n_boundary else -math.inf
+        self.keep_buf = np.empty(0, dtype=np.bool_)
+        self.dom_lo = np.zeros(3)
+        self.dom_hi = np.zeros(3)
+        self.dom_lo[: scene.dim] = scene.domain_lo
+        self.dom_hi[: scene.dim] = scene.domain_hi
+        self.probes = probes
+        if probes is not None:  # the same lists: checkpointed and restored in place
+            for name, values in probes.values.items():
+                self.series[f"_probe/{name}"] = values
+        self.snaps = snaps
+
+    @property
+    def done(self) -> bool:
+        state = self.run.state
+        return not (state.t < self.t_end * (1 - 1e-12) and state.n)
+
+    def advance(self) -> str | None:
+        run, series = self.run, self.series
+        state, solver, scene, cfg = run.state, run.solver, run.scene, run.cfg
+        dt, limited = solver.choose_dt(state, self.dt_user)
+        if state.t + dt > self.t_end * (1 + 1e-12):  # the last step ends at t_end
+            dt, limited = self.t_end - state.t, DT_END
+        times = self.trace_times
+        trace = bool(times) and state.t + 0.5 * dt >= times[0]
+        tw = time.perf_counter()
+        try:
+            info = solver.step(state, dt, trace=trace)
+        except LpsphError as e:
+            return f"step {state.step}, t = {state.t:.6g} s: {e}"
+        if trace:
+            if info.convergence is not None:  # explicit solvers (wcsph) have no iterations
+                self.convergence.append((state.step, state.t, info.convergence))
+            while times and state.t + 0.5 * dt >= times[0]:
+                times.pop(0)
+        state.t += dt
+        state.step += 1
+        series["time"].append(state.t)
+        series["dt"].append(dt)
+        series["iterations"].append(info.iterations)
+        series["density_error_mean"].append(info.density_error_mean)
+        series["density_error_max"].append(info.density_error_max)
+        series["kinetic_energy"].append(sph.kinetic_energy(state.v, run.fluid.mass))
+        series["wall_time"].append(time.perf_counter() - tw)
+        series["hit_max_iterations"].append(int(info.hit_cap))
+        series["dt_limited"].append(int(limited))
+        series["stalled"].append(int(info.stalled))
+        self.cap_streak = self.cap_streak + 1 if info.hit_cap else 0
+        # a non-finite position is a blow-up, not a particle leaving the tank
+        finite = not state.n or sph.all_finite(state.x)
+        if state.n and finite:
+            d = scene.dim
+            m = cfg.get("domain_margin")
+            if self.keep_buf.shape[0] != state.n:
+                self.keep_buf = np.empty(state.n, dtype=np.bool_)
+            beyond = state.persistent.get("beyond_wall")
+            if beyond is None or beyond.shape[0] != state.n:
+                beyond = state.persistent["beyond_wall"] = np.zeros(state.n)
+            self.penetrations += sph.wall_penetrations(
+                state.x, beyond, self.dom_lo - self.half_dx, self.dom_hi + self.half_dx, d,
+                self.wall_top)
+            if sph.inside_domain(state.x, self.dom_lo - m, self.dom_hi + m, d,
+                                 self.keep_buf) < state.n:
+                self.lost_total += state.remove(self.keep_buf)
+        series["particles_lost"].append(self.lost_total)
+        series["wall_penetrations"].append(self.penetrations)
+        if self.probes is not None:
+            self.probes.sample(state)
+        if self.snaps is not None:
+            self.snaps.maybe(state)
+        why = _divergence(state, info, cfg, scene, self.cap_streak, series["dt"][0],
+                          limited) if finite else "non-finite position"
+        if why is not None:
+            return f"step {state.step - 1}, t = {state.t:.6g} s: {why}"
+        return None
+
+
 def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | None = None,
              progress: bool | None = False, convergence_at=(), overwrite: bool = False,
              extra_attrs: dict | None = None, log=None,
@@ -115,47 +241,23 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
     if out is not None:
         check_writable(out, overwrite or resume)
     nthreads = set_threads(threads)
-    sdef = SCENES[cfg.scene]
-    scene = sdef.make(cfg.get("resolution"), **cfg.scene_params)
-    fluid = make_fluid(scene, cfg.get("rho0"), cfg.get("gravity"))
-    solver = make_solver(cfg, fluid, scene)
-    state = State(scene, fluid)
-    solver.initialize(state)
+    run = setup(cfg)
+    scene, fluid, solver, state = run.scene, run.fluid, run.solver, run.state
     snaps = None
     if snapshot_every is not None:  # particle snapshots to <out stem>.snapshots.nc
         from lpsph.run import snapshots
         snaps = snapshots.start(out, overwrite, snapshot_every, scene, state, cfg.get("solver"))
-
-    t_end = cfg.get("t_end")
-    dt_user = cfg.get("dt")
-    trace_times = sorted(float(t) for t in convergence_at)
-    series = {k: [] for k in ("time", "dt", "iterations", "density_error_mean",
-                              "density_error_max", "kinetic_energy", "wall_time",
-                              "hit_max_iterations", "dt_limited", "stalled")}
-    convergence = []
-    status, reason = "complete", ""
-    cap_streak = 0
-    lost_total = 0
-    # fluid particles found past the first layer of wall particles (dx/2 beyond a wall face)
-    # below the walls' top: they have passed between wall particles
-    penetrations = 0
-    half_dx = 0.5 * scene.dx
-    wall_top = float(scene.x_boundary[:, 1].max()) if scene.n_boundary else -math.inf
-    series["particles_lost"] = []
-    series["wall_penetrations"] = []
-    keep_buf = np.empty(0, dtype=np.bool_)
-    dom_lo = np.zeros(3)
-    dom_hi = np.zeros(3)
-    dom_lo[: scene.dim] = scene.domain_lo
-    dom_hi[: scene.dim] = scene.domain_hi
     probes = ObserverSeries(make_observers(cfg, scene, fluid))  # probes.py: pressure, height, front
-    for name, values in probes.values.items():  # the same lists: checkpointed and restored in place
-        series[f"_probe/{name}"] = values
+    loop = StepLoop(run, probes=probes, snaps=snaps)
+    loop.trace_times = sorted(float(t) for t in convergence_at)
+    series = loop.series
+    t_end, dt_user = loop.t_end, loop.dt_user
+    status, reason = "complete", ""
     wall_before = 0.0
     if resume:
-        cap_streak, lost_total, trace_times, wall_before = ck.restore(state, solver, series,
-                                                                      convergence)
-        penetrations = series["wall_penetrations"][-1] if series["wall_penetrations"] else 0
+        loop.cap_streak, loop.lost_total, loop.trace_times, wall_before = ck.restore(
+            state, solver, series, loop.convergence)
+        loop.penetrations = series["wall_penetrations"][-1] if series["wall_penetrations"] else 0
     bar = Progress(t_end, progress)
     t_wall0 = time.perf_counter()
 
@@ -168,62 +270,14 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
     except ValueError:  # not in the main thread
         old = None
     try:
-        while state.t < t_end * (1 - 1e-12) and state.n:
-            dt, limited = solver.choose_dt(state, dt_user)
-            if state.t + dt > t_end * (1 + 1e-12):  # the last step ends at t_end
-                dt, limited = t_end - state.t, DT_END
-            trace = bool(trace_times) and state.t + 0.5 * dt >= trace_times[0]
-            tw = time.perf_counter()
-            try:
-                info = solver.step(state, dt, trace=trace)
-            except LpsphError as e:
-                status, reason = "diverged", f"step {state.step}, t = {state.t:.6g} s: {e}"
-                break
-            if trace:
-                if info.convergence is not None:  # explicit solvers (wcsph) have no iterations
-                    convergence.append((state.step, state.t, info.convergence))
-                while trace_times and state.t + 0.5 * dt >= trace_times[0]:
-                    trace_times.pop(0)
-            state.t += dt
-            state.step += 1
-            series["time"].append(state.t)
-            series["dt"].append(dt)
-            series["iterations"].append(info.iterations)
-            series["density_error_mean"].append(info.density_error_mean)
-            series["density_error_max"].append(info.density_error_max)
-            series["kinetic_energy"].append(sph.kinetic_energy(state.v, fluid.mass))
-            series["wall_time"].append(time.perf_counter() - tw)
-            series["hit_max_iterations"].append(int(info.hit_cap))
-            series["dt_limited"].append(int(limited))
-            series["stalled"].append(int(info.stalled))
-            cap_streak = cap_streak + 1 if info.hit_cap else 0
-            # a non-finite position is a blow-up, not a particle leaving the tank
-            finite = not state.n or sph.all_finite(state.x)
-            if state.n and finite:
-                d = scene.dim
-                m = cfg.get("domain_margin")
-                if keep_buf.shape[0] != state.n:
-                    keep_buf = np.empty(state.n, dtype=np.bool_)
-                beyond = state.persistent.get("beyond_wall")
-                if beyond is None or beyond.shape[0] != state.n:
-                    beyond = state.persistent["beyond_wall"] = np.zeros(state.n)
-                penetrations += sph.wall_penetrations(state.x, beyond, dom_lo - half_dx,
-                                                      dom_hi + half_dx, d, wall_top)
-                if sph.inside_domain(state.x, dom_lo - m, dom_hi + m, d, keep_buf) < state.n:
-                    lost_total += state.remove(keep_buf)
-            series["particles_lost"].append(lost_total)
-            series["wall_penetrations"].append(penetrations)
-            probes.sample(state)
-            if snaps is not None:
-                snaps.maybe(state)
-            why = _divergence(state, info, cfg, scene, cap_streak, series["dt"][0],
-                              limited) if finite else "non-finite position"
+        while not loop.done:
+            why = loop.advance()
             if why is not None:
-                status = "diverged"
-                reason = f"step {state.step - 1}, t = {state.t:.6g} s: {why}"
+                status, reason = "diverged", why
                 break
             if ck is not None:
-                ck.maybe(state, solver, series, convergence, cap_streak, lost_total, trace_times,
+                ck.maybe(state, solver, series, loop.convergence, loop.cap_streak,
+                         loop.lost_total, loop.trace_times,
                          time.perf_counter() - t_wall0 + wall_before)
             if stop_after_steps is not None and state.step >= stop_after_steps:
                 raise Interrupted(f"stop_after_steps {stop_after_steps}")
@@ -267,15 +321,15 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
     attrs.update(solver.attrs())
     if extra_attrs:
         attrs.update(extra_attrs)
-    attrs["particles_lost"] = lost_total
-    attrs["wall_penetrations"] = penetrations
-    attrs["wall_top_m"] = wall_top
+    attrs["particles_lost"] = loop.lost_total
+    attrs["wall_penetrations"] = loop.penetrations
+    attrs["wall_top_m"] = loop.wall_top
     attrs.update(probes.attrs())
     series["_extra"] = probes.series(len(series["time"]))
     if snaps is not None:
         attrs["snapshot_file"] = snaps.path.name
         attrs["snapshot_every"] = snapshot_every
-    ds = build_dataset(series, attrs, scene.dim, convergence)
+    ds = build_dataset(series, attrs, scene.dim, loop.convergence)
     if out is not None:
         write_atomic(ds, out)
     if snaps is not None:

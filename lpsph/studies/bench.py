@@ -8,10 +8,12 @@ process, so its peak memory and its numba start-up are its own:
    kernel: its first step's wall time is ``compile_seconds`` (seconds; a cold numba cache
    compiles, a warm one loads the cached machine code);
 2. the resident set size after that is the baseline for ``bytes_per_particle``;
-3. the scene is built and ``warmup`` steps run untimed, then ``steps`` steps are timed with
-   the solvers' phase timer (phases: neighbors, density, nonpressure, pressure, redistance,
-   integrate, monitor) plus ``output`` (appending the time-series row and, at the end,
-   writing the run's NetCDF to a temporary file) and ``other`` (time-step choice, loop).
+3. the scene is built as ``lpsph run`` builds it (``lpsph.run.simulate.setup``) and steps
+   with the run's own step loop (``StepLoop.advance``: time-step choice, the solver's step,
+   the recorded series, lost-particle and divergence checks). ``warmup`` steps run untimed,
+   then ``steps`` steps are timed with the solvers' phase timer (phases: neighbors, density,
+   nonpressure, pressure, redistance, integrate, monitor) plus ``output`` (writing the run's
+   NetCDF to a temporary file at the end) and ``other`` (the rest of the step loop).
 
 Reported per configuration (JSON keys; units in the names or below):
 
@@ -38,6 +40,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import os
 import platform
 import resource
@@ -79,26 +82,12 @@ def _array_bytes(obj) -> int:
 
 
 def _setup(scene_name: str, over: dict):
-    from lpsph.core.state import State, make_fluid
+    """The run as ``simulate`` sets it up, and its step loop (no end time: bench counts steps)."""
     from lpsph.run.config import resolve
-    from lpsph.run.scenes import SCENES
-    from lpsph.solvers import make_solver
+    from lpsph.run.simulate import StepLoop, setup
 
-    cfg = resolve(scene_name, over, where="bench")
-    scene = SCENES[scene_name].make(cfg.get("resolution"), **cfg.scene_params)
-    fluid = make_fluid(scene, cfg.get("rho0"), cfg.get("gravity"))
-    solver = make_solver(cfg, fluid, scene)
-    state = State(scene, fluid)
-    solver.initialize(state)
-    return cfg, scene, solver, state
-
-
-def _step(solver, state, dt_user):
-    dt, _ = solver.choose_dt(state, dt_user)
-    info = solver.step(state, dt)
-    state.t += dt
-    state.step += 1
-    return dt, info
+    run = setup(resolve(scene_name, over, where="bench"))
+    return run, StepLoop(run, t_end=math.inf)
 
 
 def measure(scene: str, solver: str, threads: int = 1, resolution: str = "1", steps: int = 20,
@@ -115,7 +104,7 @@ def measure(scene: str, solver: str, threads: int = 1, resolution: str = "1", st
     # 1. warm-up on a tiny scene of the same dimension: compile / load every kernel
     from lpsph.run.config import resolve
 
-    probe_cfg = resolve(scene, over, where="bench")
+    resolve(scene, over, where="bench")  # bad options fail here, before the warm-up
     dim = SCENES[scene].dim
     tiny = "hydrostatic_3d" if dim == 3 else "hydrostatic_2d"
     tiny_over = {k: v for k, v in over.items()
@@ -123,69 +112,49 @@ def measure(scene: str, solver: str, threads: int = 1, resolution: str = "1", st
     tiny_over["resolution"] = "0.3" if dim == 3 else "0.25"
     t0 = time.perf_counter()
     try:
-        _, _, s0, st0 = _setup(tiny, tiny_over)
-        _step(s0, st0, probe_cfg.get("dt"))
+        _, warm = _setup(tiny, tiny_over)
+        warm.advance()  # a tiny warm-up that diverges still compiled its kernels
     except LpsphError:
-        pass  # a tiny warm-up that diverges still compiled its kernels
+        pass
     with tempfile.TemporaryDirectory() as tmp:  # load xarray / netCDF4 outside the timing
         write_atomic(build_dataset({"time": [0.0]}, {}, dim, []), Path(tmp) / "warm.nc")
     compile_seconds = time.perf_counter() - t0
     base_rss = _rss_bytes()
     # 2. the measured scene
     t0 = time.perf_counter()
-    cfg, sc, s, st = _setup(scene, over)
+    run, loop = _setup(scene, over)
     setup_seconds = time.perf_counter() - t0
-    dt_user = cfg.get("dt")
+    cfg, sc, s, st = run.cfg, run.scene, run.solver, run.state
     n_total = sc.n_fluid + sc.n_boundary
     row = {"scene": scene, "solver": solver, "lmax": cfg.get("lmax"), "resolution": str(resolution),
            "threads": nthreads, "n_fluid": sc.n_fluid, "n_boundary": sc.n_boundary, "steps": 0,
            "status": "complete", "reason": "", "compile_seconds": compile_seconds,
            "setup_seconds": setup_seconds}
-    series = {k: [] for k in ("time", "dt", "iterations", "density_error_mean",
-                              "density_error_max", "kinetic_energy", "wall_time",
-                              "hit_max_iterations", "dt_limited", "particles_lost")}
-    try:
-        for _ in range(warmup):
-            _step(s, st, dt_user)
-        s.timer.seconds.clear()
-        s.passes.clear()
-        rebuilds0 = st.rebuilds
-        rss_max = _rss_bytes()
-        out_s = 0.0
-        its = []
-        errs = []
-        dts = []
-        t_start = time.perf_counter()
-        for _ in range(steps):
-            tw = time.perf_counter()
-            dt, info = _step(s, st, dt_user)
-            t1 = time.perf_counter()
-            series["time"].append(st.t)
-            series["dt"].append(dt)
-            series["iterations"].append(info.iterations)
-            series["density_error_mean"].append(info.density_error_mean)
-            series["density_error_max"].append(info.density_error_max)
-            series["kinetic_energy"].append(0.0)
-            series["wall_time"].append(t1 - tw)
-            series["hit_max_iterations"].append(int(info.hit_cap))
-            series["dt_limited"].append(0)
-            series["particles_lost"].append(0)
-            its.append(info.iterations)
-            errs.append((info.density_error_mean, info.density_error_max))
-            dts.append(dt)
-            rss_max = max(rss_max, _rss_bytes())
-            out_s += time.perf_counter() - t1
-            if not np.isfinite(info.density_error_max):
-                raise LpsphError("non-finite density")
-        t1 = time.perf_counter()
-        with tempfile.TemporaryDirectory() as tmp:
-            ds = build_dataset(series, {"scene": scene, "solver": solver}, sc.dim, [])
-            write_atomic(ds, Path(tmp) / "bench.nc")
-        out_s += time.perf_counter() - t1
-        wall = time.perf_counter() - t_start
-    except LpsphError as e:
-        row.update(status="diverged", reason=str(e))
-        return row
+    for _ in range(warmup):
+        if (why := loop.advance()) is not None:
+            row.update(status="diverged", reason=why)
+            return row
+    s.timer.seconds.clear()
+    s.passes.clear()
+    rebuilds0 = st.rebuilds
+    first = len(loop.series["time"])
+    rss_max = _rss_bytes()
+    t_start = time.perf_counter()
+    for _ in range(steps):  # the same step as a run's, recording and checks included
+        if (why := loop.advance()) is not None:
+            row.update(status="diverged", reason=why)
+            return row
+        rss_max = max(rss_max, _rss_bytes())
+    t1 = time.perf_counter()
+    with tempfile.TemporaryDirectory() as tmp:
+        ds = build_dataset(loop.series, {"scene": scene, "solver": solver}, sc.dim, [])
+        write_atomic(ds, Path(tmp) / "bench.nc")
+    out_s = time.perf_counter() - t1
+    wall = time.perf_counter() - t_start
+    its = loop.series["iterations"][first:]
+    errs = list(zip(loop.series["density_error_mean"][first:],
+                    loop.series["density_error_max"][first:], strict=True))
+    dts = loop.series["dt"][first:]
     ph = {k: float(v) for k, v in s.timer.seconds.items()}
     ph["output"] = out_s
     ph["other"] = max(wall - sum(ph.values()), 0.0)
