@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv test test-slow lint validate quick paper table1 table2 tables figures report demo bench bench-peers bench-scaling pareto pareto-quick clean clean-results
+.PHONY: venv test test-slow lint validate quick paper table1 table2 tables figures report demo bench bench-docs bench-peers bench-scaling pareto pareto-quick clean clean-results
 
 $(STAMP): pyproject.toml
 	@command -v $(PY) >/dev/null 2>&1 || { echo "Error: $(PY) not found (set PY=...)"; exit 2; }
@@ -70,11 +70,17 @@ VALIDATE_FLAGS ?=
 validate: $(STAMP)
 	$(LPSPH) validate --results $(RESULTS) --study resolution $(VALIDATE_FLAGS)
 
-# performance: the standard benchmark set -> results/bench/standard.{csv,md,jsonl}
+# performance: the standard benchmark set -> results/bench/standard_{2d,3d}.{csv,md,jsonl}, and
+# records with the commit, machine and versions in $(RECORDS) (commit them), rendered into
+# docs/bench-records.md by bench-docs
 BENCH_STEPS ?= 200
+RECORDS ?= benchmarks/records
 bench: $(STAMP)
-	$(LPSPH) bench dam_break_2d --solver wcsph --solver pcisph --solver ilpsph --solver lpsph --threads 1 --threads 2 --steps $(BENCH_STEPS) --results $(RESULTS) --tag standard_2d
-	$(LPSPH) bench dam_break_3d --solver wcsph --solver pcisph --solver ilpsph --threads 1 --threads 2 --steps 10 --results $(RESULTS) --tag standard_3d
+	$(LPSPH) bench dam_break_2d --solver wcsph --solver pcisph --solver ilpsph --solver lpsph --threads 1 --threads 2 --steps $(BENCH_STEPS) --results $(RESULTS) --tag standard_2d --record $(RECORDS)
+	$(LPSPH) bench dam_break_3d --solver wcsph --solver pcisph --solver ilpsph --threads 1 --threads 2 --steps 10 --results $(RESULTS) --tag standard_3d --record $(RECORDS)
+
+bench-docs: $(STAMP)
+	$(LPSPH) bench-records $(sort $(wildcard $(RECORDS)/bench-*.jsonl)) --out docs/bench-records.md
 
 # cost and memory against particle count, dam_break_3d at about 33k..1M fluid particles
 SCALING_RES := --resolution 0.668 --resolution 0.874 --resolution 1.0066 --resolution 1.312 --resolution 1.654 --resolution 2.083

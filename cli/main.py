@@ -262,9 +262,10 @@ def render_cmd(obj, snapshots, time_, out, vmin, vmax, width_px, height_px):
     obj.log(f"wrote {render(snapshots, time_, out, vmin, vmax, width_px, height_px)}")
 
 
-from lpsph.cli.bench import bench_cmd  # noqa: E402  (registered after the group exists)
+from lpsph.cli.bench import bench_cmd, bench_records_cmd  # noqa: E402  (registered after the group exists)
 
 cli.add_command(bench_cmd)
+cli.add_command(bench_records_cmd)
 
 
 def main(argv=None):

@@ -100,3 +100,23 @@ def test_pareto_sweep_figure_and_table(tmp_path):
     assert len(df) == 17 and set(df.solver) == {"wcsph", "pcisph", "ilpsph", "lpsph"}
     assert (df.wall_per_sim_second > 0).all() and df.density_error_max.notna().all()
     assert "cheapest" in (tmp_path / "tables" / "pareto.md").read_text()
+
+
+def test_records_carry_the_machine_and_render_side_by_side(tmp_path):
+    from lpsph.studies.bench import render_records, write_record
+
+    row = {"scene": "dam_break_2d", "solver": "pcisph", "lmax": "0", "resolution": "1",
+           "threads": 1, "status": "complete", "ms_per_step": 4.0, "n_fluid": 10, "n_boundary": 2,
+           "steps": 5, "us_per_particle_step": 1.0, "us_per_fluid_particle_step": 1.2,
+           "iterations_mean": 3.0, "us_per_particle_iteration": 0.1, "density_error_mean": 0.01,
+           "density_error_max": 0.02, "phase_seconds": {"pressure": 0.01},
+           "bytes_per_particle": 100.0, "compile_seconds": 1.0}
+    a = write_record([row], tmp_path / "a", "t")
+    b = write_record([{**row, "ms_per_step": 6.0}], tmp_path / "b", "t")
+    env = json.loads(a.read_text().splitlines()[0])["environment"]
+    assert a.name == f"bench-t-{env['date'][:10]}-{env['commit']}.jsonl"
+    assert {"host", "cpu_count", "python", "numba", "numpy", "commit"} <= set(env)
+    text = render_records([a, b])
+    assert text.count(f"host {env['host']}") == 2
+    last = text.strip().splitlines()[-1]
+    assert last.startswith("| dam_break_2d | pcisph |  | 1 | 1 | 4.000 | 6.000 | 1.50 |")

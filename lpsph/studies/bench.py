@@ -210,6 +210,87 @@ def environment() -> dict:
             "date": time.strftime("%Y-%m-%dT%H:%M:%S")}
 
 
+def source_commit() -> str:
+    """The short git commit of the source tree this package runs from ("+dirty" with local
+    changes to tracked files), or "unknown" outside a git checkout."""
+    here = Path(__file__).resolve().parent
+    try:
+        rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=here, capture_output=True,
+                             text=True, timeout=10)
+        if rev.returncode != 0:
+            return "unknown"
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=here,
+                               capture_output=True, text=True, timeout=10).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return rev.stdout.strip() + ("+dirty" if dirty else "")
+
+
+def write_record(rows: list[dict], directory: Path, tag: str) -> Path:
+    """Write a benchmark record: DIRECTORY/bench-TAG-<date>-<commit>.jsonl, one measured
+    configuration per line with the commit, the date, the machine and the versions."""
+    env = {**environment(), "commit": source_commit(), "tag": tag}
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    path = directory / f"bench-{tag}-{env['date'][:10]}-{env['commit']}.jsonl"
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text("".join(json.dumps({**r, "environment": env}) + "\n" for r in rows))
+    tmp.replace(path)
+    return path
+
+
+def _record_env(path: Path, rows: list[dict]) -> dict:
+    env = next((r["environment"] for r in rows if "environment" in r), None)
+    if env is not None:
+        return env
+    parts = path.stem.split("-")  # records without the environment: from the file name
+    return {"commit": parts[-1], "date": "-".join(parts[-4:-1]), "host": "?", "cpu_count": "?",
+            "python": "?", "numba": "?", "numpy": "?"}
+
+
+def _key(r: dict) -> tuple:
+    lmax = r.get("lmax", "") if r.get("solver") in ("lpsph", "ilpsph") else ""
+    return (r.get("scene"), r.get("solver"), lmax, str(r.get("resolution")), r.get("threads"))
+
+
+def render_records(paths: list[Path]) -> str:
+    """Markdown for benchmark records: each record's table under its commit, date, machine and
+    versions, then (for two or more records) ms per step side by side with the ratio of each
+    record to the first."""
+    recs = []
+    for path in paths:
+        path = Path(path)
+        try:
+            rows = [json.loads(ln) for ln in path.read_text().splitlines() if ln.strip()]
+        except (OSError, json.JSONDecodeError) as e:
+            raise LpsphError(f"{path}: not a benchmark record ({e})") from None
+        recs.append((path, _record_env(path, rows), rows))
+    out = []
+    for path, env, rows in recs:
+        out.append(f"### {path.name}\n\ncommit {env['commit']}, {env['date']}, host {env['host']} "
+                   f"({env['cpu_count']} CPUs), Python {env['python']}, numba {env['numba']}, "
+                   f"NumPy {env['numpy']}\n\n{markdown(rows)}\n")
+    if len(recs) > 1:
+        keys = []
+        for _, _, rows in recs:
+            keys += [_key(r) for r in rows if _key(r) not in keys]
+        ms = [{_key(r): r.get("ms_per_step") for r in rows if r.get("status") == "complete"}
+              for _, _, rows in recs]
+        head = "| scene | solver | lmax | resolution | threads | " + " | ".join(
+            f"{env['commit']} ms/step" for _, env, _ in recs) + " | " + " | ".join(
+            f"{env['commit']} / {recs[0][1]['commit']}" for _, env, _ in recs[1:]) + " |"
+        lines = [f"### ms per step, record against record (the first is {recs[0][0].name})\n",
+                 head, "|" + "---|" * (5 + 2 * len(recs) - 1)]
+        for k in keys:
+            vals = [m.get(k) for m in ms]
+            cells = [f"{v:.3f}" if v is not None else "-" for v in vals]
+            ratios = [f"{v / vals[0]:.2f}" if v is not None and vals[0] else "-" for v in vals[1:]]
+            lines.append("| " + " | ".join(str(x) for x in k) + " | " + " | ".join(cells + ratios)
+                         + " |")
+        out.append("\n".join(lines) + "\n")
+    return "\n".join(out)
+
+
 def flat_row(r: dict) -> dict:
     out = {k: r.get(k, "") for k in FIELDS}
     for k in PHASES:
