@@ -16,6 +16,30 @@ from lpsph._jit import njit, pjit
 from lpsph.core.kernels import f_cubic, w_cubic
 
 
+@njit(inline="always")
+def _offset(xi0, xi1, xi2, y, j):
+    """x_i - y_j [m] and its squared length [m^2]: the first lines of every pair term."""
+    d0 = xi0 - y[j, 0]
+    d1 = xi1 - y[j, 1]
+    d2 = xi2 - y[j, 2]
+    return d0, d1, d2, d0 * d0 + d1 * d1 + d2 * d2
+
+
+@njit(inline="always")
+def _pressure_coef(m, pi, pj, rhoj):
+    """- m (p_i/rho_i^2 + p_j/rho_j^2): the symmetric pressure pair term's
+    factor of grad W_ij = f_cubic x_ij (pi = p_i/rho_i^2 given)."""
+    return -m * (pi + pj / (rhoj * rhoj))
+
+
+@njit(inline="always")
+def _artificial_viscosity_coef(m, ach, vx, rhoi, rhoj, r2, eps2):
+    """- m Pi_ij (Monaghan 1992), Pi_ij with ach = alpha c_s h and vx = v_ij . x_ij: the
+    artificial viscosity pair term's factor of grad W_ij (0 for separating pairs)."""
+    return m * ach * min(vx, 0.0) / (0.5 * (rhoi + rhoj) * (r2 + eps2))
+
+
+
 @pjit
 def density_summation(x, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, inv_h, sig, out):
     """Summation density (Akinci et al. 2012, eq. 4):
@@ -30,18 +54,12 @@ def density_summation(x, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, i
         s = 0.0
         for k in range(nf_cnt[i]):
             j = nf_idx[i, k]
-            d0 = xi0 - x[j, 0]
-            d1 = xi1 - x[j, 1]
-            d2 = xi2 - x[j, 2]
-            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            d0, d1, d2, r2 = _offset(xi0, xi1, xi2, x, j)
             if r2 < s2:
                 s += m * w_cubic(math.sqrt(r2), inv_h, sig)
         for k in range(nb_start[i], nb_start[i] + nb_cnt[i]):
             j = nb_idx[k]
-            d0 = xi0 - xb[j, 0]
-            d1 = xi1 - xb[j, 1]
-            d2 = xi2 - xb[j, 2]
-            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            d0, d1, d2, r2 = _offset(xi0, xi1, xi2, xb, j)
             if r2 < s2:
                 s += psi[j] * w_cubic(math.sqrt(r2), inv_h, sig)
         out[i] = s
@@ -74,10 +92,7 @@ def density_shepard(x, rho_sum, nf_idx, nf_cnt, m, inv_h, sig, out):
         den = 0.0
         for k in range(nf_cnt[i]):
             j = nf_idx[i, k]
-            d0 = xi0 - x[j, 0]
-            d1 = xi1 - x[j, 1]
-            d2 = xi2 - x[j, 2]
-            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            d0, d1, d2, r2 = _offset(xi0, xi1, xi2, x, j)
             if r2 < s2:
                 w = w_cubic(math.sqrt(r2), inv_h, sig)
                 num += m * w
@@ -132,16 +147,13 @@ def viscosity_accel(x, v, rho, nf_idx, nf_cnt, m, h, inv_h, sig, alpha, c_s, mu,
         a2 = g2
         for k in range(nf_cnt[i]):
             j = nf_idx[i, k]
-            d0 = xi0 - x[j, 0]
-            d1 = xi1 - x[j, 1]
-            d2 = xi2 - x[j, 2]
-            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            d0, d1, d2, r2 = _offset(xi0, xi1, xi2, x, j)
             if r2 > 0.0 and r2 < s2:  # not self, inside the support (no `continue`: 2.3x
                 # faster measured, the loop stays one block)
                 vx = (vi0 - v[j, 0]) * d0 + (vi1 - v[j, 1]) * d1 + (vi2 - v[j, 2]) * d2
                 coef = 0.0
                 if alpha > 0.0:  # - m Pi_ij, only for approaching pairs (vx < 0)
-                    coef = m * ach * min(vx, 0.0) / (0.5 * (rhoi + rho[j]) * (r2 + eps2))
+                    coef = _artificial_viscosity_coef(m, ach, vx, rhoi, rho[j], r2, eps2)
                 if mu > 0.0:
                     coef += cmu / rho[j] * vx / (r2 + eps2)
                 f = f_cubic(math.sqrt(r2), inv_h, sig)
@@ -182,13 +194,10 @@ def pressure_accel(x, rho, p, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi,
         a2 = 0.0
         for k in range(nf_cnt[i]):
             j = nf_idx[i, k]
-            d0 = xi0 - x[j, 0]
-            d1 = xi1 - x[j, 1]
-            d2 = xi2 - x[j, 2]
-            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            d0, d1, d2, r2 = _offset(xi0, xi1, xi2, x, j)
             if r2 > 0.0 and r2 < s2:
                 r = math.sqrt(r2)
-                c = -m * (pi + p[j] / (rho[j] * rho[j])) * f_cubic(r, inv_h, sig)
+                c = _pressure_coef(m, pi, p[j], rho[j]) * f_cubic(r, inv_h, sig)
                 a0 += c * d0
                 a1 += c * d1
                 a2 += c * d2
@@ -213,10 +222,7 @@ def _wall_pressure(xi0, xi1, xi2, bpi, s, e, nb_idx, xb, psi, pw, inv_rho_w2, in
     a2 = 0.0
     for k in range(s, e):
         j = nb_idx[k]
-        d0 = xi0 - xb[j, 0]
-        d1 = xi1 - xb[j, 1]
-        d2 = xi2 - xb[j, 2]
-        r2 = d0 * d0 + d1 * d1 + d2 * d2
+        d0, d1, d2, r2 = _offset(xi0, xi1, xi2, xb, j)
         if r2 > 0.0 and r2 < s2:
             c = -psi[j] * (bpi + pw[j] * inv_rho_w2) * f_cubic(math.sqrt(r2), inv_h, sig)
             a0 += c * d0
@@ -238,8 +244,6 @@ def wall_pressure_adami(xb, wf_start, wf_idx, wf_cnt, x, rho, p, g0, g1, g2, inv
     p_w = 0.
     """
     s2 = 4.0 / (inv_h * inv_h)
-    # the gather loop has the shape of density_summation's on purpose: each kernel keeps its
-    # pair loop inline (one block, no calls), which numba vectorises best
     for w in prange(xb.shape[0]):
         sw = 0.0
         sp = 0.0
@@ -248,10 +252,7 @@ def wall_pressure_adami(xb, wf_start, wf_idx, wf_cnt, x, rho, p, g0, g1, g2, inv
         xw2 = xb[w, 2]
         for k in range(wf_start[w], wf_start[w] + wf_cnt[w]):
             f = wf_idx[k]
-            d0 = xw0 - x[f, 0]
-            d1 = xw1 - x[f, 1]
-            d2 = xw2 - x[f, 2]
-            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            d0, d1, d2, r2 = _offset(xw0, xw1, xw2, x, f)
             if r2 < s2:
                 wk = w_cubic(math.sqrt(r2), inv_h, sig)
                 sw += wk
@@ -287,8 +288,9 @@ def wcsph_accel(x, v, rho, p, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi,
                 h, inv_h, sig, bfac, alpha, c_s, g0, g1, g2, out):
     """Gravity + Monaghan artificial viscosity + pressure in one pass over the pairs [m/s^2]
     (WCSPH with alpha > 0 and mu = 0): the sum of ``viscosity_accel`` and ``pressure_accel``
-    (same formulas, see there), one gather per pair instead of two (2D flowing dam break,
-    1 thread: 1.49 ms against 1.29 + 1.00 ms, measured)."""
+    (same formulas, see there), one gather per pair instead of two. The pair terms are the
+    same inline helpers (``_offset``, ``_artificial_viscosity_coef``, ``_pressure_coef``,
+    ``_wall_pressure``), which numba inlines before compiling: one loop body, no calls."""
     eps2 = 0.01 * h * h
     s2 = 4.0 / (inv_h * inv_h)
     ach = alpha * c_s * h
@@ -306,15 +308,12 @@ def wcsph_accel(x, v, rho, p, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi,
         a2 = g2
         for k in range(nf_cnt[i]):
             j = nf_idx[i, k]
-            d0 = xi0 - x[j, 0]
-            d1 = xi1 - x[j, 1]
-            d2 = xi2 - x[j, 2]
-            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            d0, d1, d2, r2 = _offset(xi0, xi1, xi2, x, j)
             if r2 > 0.0 and r2 < s2:
                 vx = (vi0 - v[j, 0]) * d0 + (vi1 - v[j, 1]) * d1 + (vi2 - v[j, 2]) * d2
                 rj = rho[j]
-                coef = (m * ach * min(vx, 0.0) / (0.5 * (rhoi + rj) * (r2 + eps2))
-                        - m * (pi + p[j] / (rj * rj)))
+                coef = (_artificial_viscosity_coef(m, ach, vx, rhoi, rj, r2, eps2)
+                        + _pressure_coef(m, pi, p[j], rj))
                 f = f_cubic(math.sqrt(r2), inv_h, sig)
                 a0 += coef * f * d0
                 a1 += coef * f * d1
