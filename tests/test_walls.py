@@ -309,3 +309,17 @@ def test_a_collapsing_time_step_is_a_divergence():
     ok = simulate(resolve("dam_break_2d", {"solver": "pcisph", "resolution": "0.3",
                                            "t_end": 0.3, "dt": 0.01}), None)
     assert ok.status == "complete"
+
+
+def test_kernel_wrappers_refuse_stale_buffers():
+    from lpsph.run.simulate import setup
+
+    run = setup(resolve("hydrostatic_2d", {"solver": "pcisph", "resolution": "0.25"}))
+    s, st = run.solver, run.state
+    st.update_neighbors()
+    out = np.zeros((st.n - 1, 3))  # one row short, as after a particle left
+    with pytest.raises(ValueError, match="expected"):
+        s.pressure_accel(st, st.x, st.rho, st.p, out)
+    with pytest.raises(ValueError, match="expected"):
+        s.density(st, st.x, np.zeros(st.n + 1))
+    s.pressure_accel(st, st.x, st.rho, st.p, np.zeros((st.n, 3)))  # the right shapes pass

@@ -214,8 +214,20 @@ class Solver:
                 "wall_pressure_bfac": self.bfac}
 
     # -- shared pieces of a step ----------------------------------------------------------
+    # These methods are the numba kernels' wrappers: they take the state and the solver, pass
+    # the 12-20 arrays and constants each kernel needs, and check the particle arrays' rows
+    # first (the kernels run without bounds checks, so a stale buffer would read past its end).
+    @staticmethod
+    def check_rows(state: State, **arrays: np.ndarray) -> None:
+        """Every array has one row per fluid particle ((n,) or (n, 3)); ValueError if not."""
+        n = state.n
+        for name, a in arrays.items():
+            if a.shape[0] != n or (a.ndim == 2 and a.shape[1] != 3) or a.ndim > 2:
+                raise ValueError(f"{name} has shape {a.shape}; expected ({n},) or ({n}, 3)")
+
     def density(self, state: State, x: np.ndarray, out: np.ndarray) -> None:
         f = self.fluid
+        self.check_rows(state, x=x, out=out)
         args = (state.nf.idx, state.nf.cnt, state.xb, state.nb.start, state.nb.idx, state.nb.cnt,
                 state.psi)
         if self.shepard:  # two passes: the summation gives the volumes m / rho_f
@@ -264,6 +276,7 @@ class Solver:
         if not self.adami or state.wf is None:
             return
         f = self.fluid
+        self.check_rows(state, x=x, rho=rho, p=p)
         g = f.gravity if gravity else (0.0, 0.0, 0.0)
         sph.wall_pressure_adami(state.xb, state.wf.start, state.wf.idx, state.wf.cnt, x, rho, p,
                                 g[0], g[1], g[2], f.inv_h, f.sig, state.pw)
@@ -273,6 +286,7 @@ class Solver:
         """Pressure acceleration at positions x with the neighbour lists of time t, walls
         included (the wall pressures are extrapolated from this p first)."""
         f = self.fluid
+        self.check_rows(state, x=x, rho=rho, p=p, out=out)
         self.wall_pressure(state, x, rho, p, gravity)
         sph.pressure_accel(x, rho, p, state.nf.idx, state.nf.cnt, state.xb,
                            state.nb.start, state.nb.idx, state.nb.cnt, state.psi, state.pw,
