@@ -75,6 +75,7 @@ def _series_stats(r):
                 stalled=int(ds["stalled"].values.sum()),
                 hit_cap=int(ds["hit_max_iterations"].values.sum()),
                 lost=int(r.attrs["particles_lost"]),
+                lost_through_wall=int(r.attrs["particles_lost_through_wall"]),
                 penetrations=int(r.attrs["wall_penetrations"]))
 
 
@@ -167,8 +168,9 @@ def summary(files):
             err_mean=float(ds["density_error_mean"].values.mean()),
             err_max=float(ds["density_error_max"].values.max()),
             dt_mean=float(ds["dt"].values.mean()), stalled=int(ds["stalled"].values.sum()),
-            lost=int(a["particles_lost"]), penetrations=int(a["wall_penetrations"]),
-            reason=a.get("status_reason", "")))
+            lost=int(a["particles_lost"]),
+            lost_through_wall=a.get("particles_lost_through_wall", "not counted"),
+            penetrations=int(a["wall_penetrations"]), reason=a.get("status_reason", "")))
     return rows
 
 
@@ -200,6 +202,7 @@ def compare(before: Path, after: Path, labels=("before", "after")):
                     err_max=float(ds["density_error_max"].values.max()),
                     dt_mean=float(ds["dt"].values.mean()),
                     wall_s=float(a["wall_seconds"]), lost=int(a.get("particles_lost", 0)),
+                    lost_through_wall=a.get("particles_lost_through_wall", "not counted"),
                     penetrations=a.get("wall_penetrations", "not counted"),
                     wall_model=a.get("wall_pressure", "akinci"), density=r.params.get("density"),
                     front_rms=_front_rms(ds) if exp.endswith("2d") else math.nan,

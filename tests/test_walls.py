@@ -216,6 +216,7 @@ def test_wall_penetrations_count_crossings_below_the_wall_top_once():
     beyond = np.zeros(4)
     ref = [int(x[i, 0] > hi[0] or x[i, 1] < lo[1]) * int(x[i, 1] < 1.2) for i in range(4)]
     assert sph.wall_penetrations(x, beyond, lo, hi, 2, 1.2) == sum(ref) == 2
+    assert beyond.tolist() == [0.0, 2.0, 1.0, 2.0]  # inside, through, over the top, through
     assert sph.wall_penetrations(x, beyond, lo, hi, 2, 1.2) == 0  # already beyond: once
     x[2, 1] = 1.1  # flew over the wall (above the top), now falls outside: not a crossing
     assert sph.wall_penetrations(x, beyond, lo, hi, 2, 1.2) == 0
@@ -323,3 +324,20 @@ def test_kernel_wrappers_refuse_stale_buffers():
     with pytest.raises(ValueError, match="expected"):
         s.density(st, st.x, np.zeros(st.n + 1))
     s.pressure_accel(st, st.x, st.rho, st.p, np.zeros((st.n, 3)))  # the right shapes pass
+
+
+def test_lost_particles_are_told_apart_through_a_wall_or_over_it():
+    from lpsph.run.simulate import StepLoop, setup
+
+    run = setup(resolve("hydrostatic_2d", {"solver": "pcisph", "resolution": "0.25",
+                                           "max_lost_fraction": 0.5}))
+    loop = StepLoop(run)
+    st, sc = run.state, run.scene
+    top = float(sc.x_boundary[:, 1].max())
+    far = sc.domain_hi[0] + 10 * sc.dx  # beyond the domain margin
+    st.x[0, :2] = (far, 0.5 * top)  # out through the side wall, below its top
+    st.x[1, :2] = (far, top + 5 * sc.dx)  # out over the wall
+    assert loop.advance() is None
+    assert loop.series["particles_lost"][-1] == 2
+    assert loop.series["particles_lost_through_wall"][-1] == 1
+    assert loop.series["wall_penetrations"][-1] == 1

@@ -425,18 +425,22 @@ def inside_domain(x, lo, hi, dim, keep):
 def wall_penetrations(x, beyond, lo, hi, dim, wall_top):
     """Count the fluid particles that are newly beyond a wall face or the floor while below
     the walls' top: beyond the faces means x_a < lo[a] or x_a > hi[a] on a lateral axis
-    (x; 3D also z), or y < lo[1]. ``beyond`` (n,) [0/1] holds each particle's state of the
-    last call and is updated; a particle that flies over a wall is beyond it only above
-    wall_top [m] and is not counted. Serial, O(n)."""
+    (x; 3D also z), or y < lo[1]. ``beyond`` (n,) holds each particle's state and is updated:
+    0 inside; 2 got beyond while below wall_top [m] (through a wall: counted); 1 got beyond
+    above wall_top (over a wall: not counted). A particle back inside below the top returns
+    to 0. Serial, O(n)."""
     k = 0
     for i in range(x.shape[0]):
         out = x[i, 0] < lo[0] or x[i, 0] > hi[0] or x[i, 1] < lo[1]
         if dim == 3:
             out = out or x[i, 2] < lo[2] or x[i, 2] > hi[2]
-        if out and beyond[i] == 0.0 and x[i, 1] < wall_top:
-            k += 1
         if out:
-            beyond[i] = 1.0
+            if beyond[i] == 0.0:
+                if x[i, 1] < wall_top:
+                    k += 1
+                    beyond[i] = 2.0
+                else:
+                    beyond[i] = 1.0
         elif x[i, 1] < wall_top:  # back inside, below the top
             beyond[i] = 0.0
     return k

@@ -31,6 +31,8 @@ SERIES_VARS = {
     "stalled": ("1", "1 if the pressure iteration stopped because the density error had stopped "
                 "falling (stall_iterations)"),
     "particles_lost": ("1", "fluid particles removed so far for leaving the domain"),
+    "particles_lost_through_wall": ("1", "of particles_lost, those that got past the first wall "
+                                         "layer below the walls' top (not over a wall)"),
     "wall_penetrations": ("1", "fluid particles found past the first wall layer (dx/2 beyond a "
                           "wall face or the floor) below the walls' top so far, each time one "
                           "gets there (flying over a wall is not counted)"),
@@ -78,7 +80,7 @@ def build_dataset(series: dict, attrs: dict, dim: int, convergence=None) -> xr.D
     for name, (units, long_name) in SERIES_VARS.items():
         vals = np.asarray(series.get(name, np.zeros(time.size)))
         if name in ("iterations", "hit_max_iterations", "dt_limited", "stalled", "particles_lost",
-                    "wall_penetrations"):
+                    "particles_lost_through_wall", "wall_penetrations"):
             vals = vals.astype(np.int32)
         else:
             vals = vals.astype(np.float64)

@@ -141,7 +141,7 @@ def setup(cfg: RunConfig) -> Run:
 
 SERIES = ("time", "dt", "iterations", "density_error_mean", "density_error_max", "kinetic_energy",
           "wall_time", "hit_max_iterations", "dt_limited", "stalled", "particles_lost",
-          "wall_penetrations")
+          "particles_lost_through_wall", "wall_penetrations")
 
 
 class StepLoop:
@@ -163,6 +163,7 @@ class StepLoop:
         self.trace_times: list[float] = []
         self.cap_streak = 0
         self.lost_total = 0
+        self.lost_through_wall = 0  # of lost_total: those that got out below the walls' top
         # fluid particles found past the first layer of wall particles (dx/2 beyond a wall
         # face) below the walls' top: they have passed between wall particles
         self.penetrations = 0
@@ -230,8 +231,10 @@ class StepLoop:
                 self.wall_top)
             if sph.inside_domain(state.x, self.dom_lo - m, self.dom_hi + m, d,
                                  self.keep_buf) < state.n:
+                self.lost_through_wall += int(np.count_nonzero(beyond[~self.keep_buf] == 2.0))
                 self.lost_total += state.remove(self.keep_buf)
         series["particles_lost"].append(self.lost_total)
+        series["particles_lost_through_wall"].append(self.lost_through_wall)
         series["wall_penetrations"].append(self.penetrations)
         if self.probes is not None:
             self.probes.sample(state)
@@ -278,6 +281,8 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
         loop.cap_streak, loop.lost_total, loop.trace_times, wall_before = ck.restore(
             state, solver, series, loop.convergence)
         loop.penetrations = series["wall_penetrations"][-1] if series["wall_penetrations"] else 0
+        through = series["particles_lost_through_wall"]
+        loop.lost_through_wall = through[-1] if through else 0
     bar = Progress(t_end, progress)
     t_wall0 = time.perf_counter()
 
@@ -342,6 +347,7 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
     if extra_attrs:
         attrs.update(extra_attrs)
     attrs["particles_lost"] = loop.lost_total
+    attrs["particles_lost_through_wall"] = loop.lost_through_wall
     attrs["wall_penetrations"] = loop.penetrations
     attrs["wall_top_m"] = loop.wall_top
     attrs.update(probes.attrs())
