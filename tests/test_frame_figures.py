@@ -10,6 +10,7 @@ from pathlib import Path
 import netCDF4
 import pytest
 from click.testing import CliRunner
+from conftest import assert_one_line_spec_error
 from lpsph.cli.main import cli, main
 
 from lpsph import LpsphError
@@ -57,12 +58,7 @@ def test_bad_output_tables(tmp_path, body, words):
     else:
         text = spec_text(body)
     p = write(tmp_path, text)
-    with pytest.raises(LpsphError) as e:
-        load_runs(p)
-    msg = str(e.value)
-    assert "\n" not in msg and str(p) in msg
-    for w in words:
-        assert w in msg, msg
+    assert_one_line_spec_error(p, words)
 
 
 def test_set_snapshot_every_is_validated(tmp_path):

@@ -7,6 +7,7 @@ import textwrap
 import pytest
 import xarray as xr
 from click.testing import CliRunner
+from conftest import assert_one_line_spec_error
 from lpsph.cli.main import cli
 
 from lpsph import LpsphError
@@ -39,12 +40,7 @@ def spec_text(body="", fixed=TINY, name="tiny"):
 ])
 def test_bad_specs_give_one_line_errors(tmp_path, body, fixed, words):
     p = write(tmp_path, spec_text(body, fixed))
-    with pytest.raises(LpsphError) as e:
-        load_runs(p)
-    msg = str(e.value)
-    assert "\n" not in msg and str(p) in msg
-    for w in words:
-        assert w in msg, msg
+    assert_one_line_spec_error(p, words)
 
 
 def test_bad_toml_and_schema(tmp_path):

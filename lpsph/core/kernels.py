@@ -50,6 +50,9 @@ def f_cubic(r, inv_h, sig):
     return 0.0
 
 
+# the NumPy-facing forms of w_cubic and f_cubic (tests, probes, analysis); two loops of the
+# same shape rather than one taking the scalar kernel as an argument, which numba would
+# compile as a first-class function call per element
 @njit
 def _w_array(r, h, sig):
     out = np.empty_like(r)

@@ -391,6 +391,8 @@ def query_sorted(xq_sorted: np.ndarray, gq: Grid, xt_sorted: np.ndarray, gt: Gri
     ``query`` when the two grids' cells differ (one was enlarged for a huge domain)."""
     if gq.cell != gt.cell:
         return query(xq_sorted, xt_sorted, gt, radius, capacity, out)
+    # the checks, the empty case and the regrow loop below are query's, by design: the two
+    # searches differ only in the kernel they call
     if radius > gt.cell:
         raise LpsphError(f"search radius {radius} exceeds grid cell {gt.cell}")
     n = xq_sorted.shape[0]

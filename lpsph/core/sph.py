@@ -318,6 +318,8 @@ def wcsph_accel(x, v, rho, p, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi,
                 a0 += coef * f * d0
                 a1 += coef * f * d1
                 a2 += coef * f * d2
+        # from here on the same lines as pressure_accel's, on purpose: this kernel is that one
+        # and viscosity_accel in one loop
         if pi != 0.0 or inv_rho_w2 != 0.0:  # (no wall pressures: the term needs p_i > 0)
             w0, w1, w2 = _wall_pressure(xi0, xi1, xi2, bfac * pi, nb_start[i],
                                         nb_start[i] + nb_cnt[i], nb_idx, xb, psi, pw, inv_rho_w2,

@@ -21,30 +21,16 @@ import heapq
 import math
 
 import numpy as np
-from numba import prange
 
-from lpsph._jit import njit, pjit
-from lpsph.core.kernels import w_cubic
+from lpsph._jit import njit
+from lpsph.core.sph import density_summation
 
 
-@pjit
 def volume_sum(x, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, rho0, inv_h, sig, out):
-    """s_i = sum_f (m / rho0) W_if + sum_b (Psi_b / rho0) W_ib [1]."""
-    for i in prange(x.shape[0]):
-        s = 0.0
-        for k in range(nf_cnt[i]):
-            j = nf_idx[i, k]
-            d0 = x[i, 0] - x[j, 0]
-            d1 = x[i, 1] - x[j, 1]
-            d2 = x[i, 2] - x[j, 2]
-            s += m / rho0 * w_cubic(math.sqrt(d0 * d0 + d1 * d1 + d2 * d2), inv_h, sig)
-        for k in range(nb_start[i], nb_start[i] + nb_cnt[i]):
-            j = nb_idx[k]
-            d0 = x[i, 0] - xb[j, 0]
-            d1 = x[i, 1] - xb[j, 1]
-            d2 = x[i, 2] - xb[j, 2]
-            s += psi[j] / rho0 * w_cubic(math.sqrt(d0 * d0 + d1 * d1 + d2 * d2), inv_h, sig)
-        out[i] = s
+    """s_i = sum_f (m / rho0) W_if + sum_b (Psi_b / rho0) W_ib [1]: the summation density
+    (``sph.density_summation``, the same pairs) over rho0."""
+    density_summation(x, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, inv_h, sig, out)
+    out /= rho0
 
 
 @njit

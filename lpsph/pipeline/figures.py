@@ -94,11 +94,8 @@ def fig4(results, log=None):
         e = float(r.attrs["rho0"]) * r.ds["density_error_mean"].values
         lab = _label(r) + (" (diverged)" if r.attrs["status"] == "diverged" else "")
         ax.plot(t, e, label=lab, **_style(r.params["solver"], k, t.size))
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("mean density error [kg/m$^3$]")
-    ax.set_title("Fig. 4: density error over time, " + _subtitle(runs), fontsize=9)
-    ax.legend(fontsize=7)
-    ax.grid(alpha=0.3)
+    finish_axes(ax, "time [s]", "mean density error [kg/m$^3$]",
+                "Fig. 4: density error over time, " + _subtitle(runs), legend=7)
     return fig
 
 
@@ -114,11 +111,8 @@ def fig5(results, log=None):
         name = SOLVER_STYLE.get(s, {}).get("name", s)
         ax.plot(t, it, label=f"{name} (mean {np.mean(it):.2f})" if it.size else name,
                 **_style(s, k, t.size))
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("pressure iterations per step")
-    ax.set_title("Fig. 5: iterations per step, " + _subtitle(runs), fontsize=9)
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
+    finish_axes(ax, "time [s]", "pressure iterations per step",
+                "Fig. 5: iterations per step, " + _subtitle(runs))
     return fig
 
 
@@ -522,6 +516,29 @@ def animation_path(name: str, results: Path | str = "results") -> Path | None:
     return None
 
 
+def save_figure(fig, stem: Path, tight: bool = True) -> list[Path]:
+    """Write fig to STEM.png and STEM.pdf (150 dpi) and close it; return the two paths."""
+    paths = [stem.with_suffix(".png"), stem.with_suffix(".pdf")]
+    if tight:
+        fig.tight_layout()
+    for p in paths:
+        fig.savefig(p, dpi=150)
+    _plt().close(fig)
+    return paths
+
+
+def finish_axes(ax, xlabel: str, ylabel: str, title: str | None = None, legend: int | None = 8):
+    """Labels, an optional small title, the legend (font size; None: no legend) and a light
+    grid: the closing lines of every time-series panel."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    if title is not None:
+        ax.set_title(title, fontsize=9)
+    if legend is not None:
+        ax.legend(fontsize=legend)
+    ax.grid(alpha=0.3)
+
+
 def write_figure(name: str, results: Path | str = "results", log=None) -> list[Path]:
     """Write results/figures/NAME.png and .pdf (and the animation for fig8/fig9); return
     the paths."""
@@ -532,12 +549,7 @@ def write_figure(name: str, results: Path | str = "results", log=None) -> list[P
     fig = makers[name](results, log)
     d = Path(results) / "figures"
     d.mkdir(parents=True, exist_ok=True)
-    paths = [d / f"{name}.png", d / f"{name}.pdf"]
-    if name not in FRAME_FIGURES:
-        fig.tight_layout()
-    for p in paths:
-        fig.savefig(p, dpi=150)
-    _plt().close(fig)
+    paths = save_figure(fig, d / name, tight=name not in FRAME_FIGURES)
     if name in ANIMATED:
         paths.append(write_animation(name, results, log))
     return paths

@@ -15,7 +15,8 @@ import xarray as xr
 
 from lpsph import LpsphError
 
-# name -> (units, long_name); units of energy are per metre of depth in 2D
+# name -> (units, long_name); units of energy are per metre of depth in 2D. A table of data:
+# its entries look alike by design
 SERIES_VARS = {
     "dt": ("s", "time step"),
     "iterations": ("1", "pressure iterations in the step"),

@@ -337,6 +337,8 @@ def _bnd():
                  choices=("filled", "akinci"))
 
 
+# the scene registry: one parameter table per scene (name, unit, default, help). The tables
+# are data and repeat the same shape (tank sizes, dx, h/dx, boundary) by design.
 SCENES: dict[str, SceneDef] = {}
 
 

@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from lpsph import LpsphError
+from lpsph.pipeline.figures import _plt, finish_axes, save_figure
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "koshizuka_oka_1996_surge_front.csv"
 DAM_SOLVERS = (
@@ -175,15 +176,6 @@ def _md(df, floatfmt=".4g") -> str:
     return "\n".join(lines) + "\n"
 
 
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
 def _front_figure(curves, exp, path: Path, title: str) -> list[Path]:
     from lpsph.pipeline.figures import SOLVER_STYLE
 
@@ -193,17 +185,8 @@ def _front_figure(curves, exp, path: Path, title: str) -> list[Path]:
     for k, (label, solver, T, Z) in enumerate(curves):
         st = SOLVER_STYLE.get(solver, {"color": "grey"})
         ax.plot(T, Z, color=st["color"], linestyle=["-", "--", "-.", ":"][k % 4], label=label)
-    ax.set_xlabel("T = t sqrt(2 g / a)")
-    ax.set_ylabel("Z = x_front / a")
-    ax.set_title(title, fontsize=9)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    out = [path.with_suffix(".png"), path.with_suffix(".pdf")]
-    for p in out:
-        fig.savefig(p, dpi=150)
-    plt.close(fig)
-    return out
+    finish_axes(ax, "T = t sqrt(2 g / a)", "Z = x_front / a", title)
+    return save_figure(fig, path)
 
 
 def _study_figure(df, path: Path) -> list[Path]:
@@ -221,12 +204,7 @@ def _study_figure(df, path: Path) -> list[Path]:
     for ax in axs:
         ax.grid(alpha=0.3, which="both")
     fig.suptitle("Resolution study, WCSPH", fontsize=10)
-    fig.tight_layout()
-    out = [path.with_suffix(".png"), path.with_suffix(".pdf")]
-    for p in out:
-        fig.savefig(p, dpi=150)
-    plt.close(fig)
-    return out
+    return save_figure(fig, path)
 
 
 def run_validation(results: Path | str = "results", quick: bool = False,
