@@ -149,6 +149,26 @@ class Solver:
         return StopTest(c.get("error_norm"), self.eta, c.get("max_error_factor"), min_it, max_it,
                         c.get("stall_iterations"))
 
+    def predict(self, state: State, dt: float, min_it: int, max_it: int, trace: bool):
+        """The start of an iterative step: v* = v + dt a_np, x* = x + dt v* (symplectic Euler
+        without pressure), rho* = rho(x*), and the stop test begun at rho*'s error. Returns
+        (stop test, convergence trace: [(mean, max)] when trace, else None)."""
+        sph.euler_update(state.x, state.v, self.a_np, dt, self.x_star, self.v_star)
+        self.density(state, self.x_star, self.rho_star)
+        mean, mx = self.errors(self.rho_star)
+        stop = self.stop_test(min_it, max_it)
+        stop.begin(mean, mx)
+        return stop, ([(mean, mx)] if trace else None)
+
+    def accept(self, state: State, a_p: np.ndarray) -> None:
+        """The end of an iterative step: the predicted x*, v*, rho* become the state (buffers
+        swapped), and a_max = max |a_np + a_p| [m/s^2] is kept for the next time-step limit."""
+        self.a_max = max(sph.max_norm_sum(self.a_np, a_p), 1e-12)
+        state.x, self.x_star = self.x_star, state.x
+        state.v, self.v_star = self.v_star, state.v
+        state.rho, self.rho_star = self.rho_star, state.rho
+        state.density_current = True  # rho of the new x, with these lists
+
     def keep_best(self, *arrays: np.ndarray) -> None:
         """Copy the arrays of the step's best iterate so far (``StopTest.is_best``)."""
         if len(self._best) != len(arrays) or any(b.shape != a.shape

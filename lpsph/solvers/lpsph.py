@@ -55,7 +55,6 @@ from numba import prange
 
 from lpsph import LpsphError
 from lpsph._jit import pjit
-from lpsph.core import sph
 from lpsph.core.surface import surface_distance
 from lpsph.run.params import parse_lmax
 from lpsph.solvers.base import Solver, StepInfo
@@ -256,12 +255,7 @@ class LPSPH(Solver):
         self._update_radius(state)
         t = self.timer
         t.start("pressure")
-        sph.euler_update(state.x, state.v, self.a_np, dt, self.x_star, self.v_star)
-        self.density(state, self.x_star, self.rho_star)
-        mean, mx = self.errors(self.rho_star)
-        conv = [(mean, mx)] if trace else None
-        stop = self.stop_test(self.min_it, self.max_it)
-        stop.begin(mean, mx)
+        stop, conv = self.predict(state, dt, self.min_it, self.max_it, trace)
         state.p[:] = 0.0
         self.a_p[:] = 0.0
         if self.iterative:  # the corrections' total acceleration, for the time-step limit
@@ -295,12 +289,7 @@ class LPSPH(Solver):
             mean, mx = self.errors(self.rho_star)
             if trace:
                 conv.append((mean, mx))
-        self.a_max = max(sph.max_norm_sum(self.a_np, self.a_sum if self.iterative else self.a_p),
-                         1e-12)
-        state.x, self.x_star = self.x_star, state.x
-        state.v, self.v_star = self.v_star, state.v
-        state.rho, self.rho_star = self.rho_star, state.rho
-        state.density_current = True  # rho of the new x, with these lists
+        self.accept(state, self.a_sum if self.iterative else self.a_p)
         self._steps += 1
         t.stop()
         hit = self.iterative and not stop.met(mean, mx) and not stop.stalled

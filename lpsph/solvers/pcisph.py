@@ -95,12 +95,7 @@ class PCISPH(Solver):
         p = state.p
         p[:] = 0.0
         self.a_p[:] = 0.0
-        sph.euler_update(state.x, state.v, self.a_np, dt, self.x_star, self.v_star)
-        self.density(state, self.x_star, self.rho_star)
-        mean, mx = self.errors(self.rho_star)
-        conv = [(mean, mx)] if trace else None
-        stop = self.stop_test(self.min_it, self.max_it)
-        stop.begin(mean, mx)
+        stop, conv = self.predict(state, dt, self.min_it, self.max_it, trace)
         self.keep_best(p, self.x_star, self.v_star, self.rho_star)
         it = 0
         while True:
@@ -119,11 +114,7 @@ class PCISPH(Solver):
             mean, mx = self.errors(self.rho_star)
             if trace:
                 conv.append((mean, mx))
-        self.a_max = max(sph.max_norm_sum(self.a_np, self.a_p), 1e-12)
-        state.x, self.x_star = self.x_star, state.x
-        state.v, self.v_star = self.v_star, state.v
-        state.rho, self.rho_star = self.rho_star, state.rho
-        state.density_current = True  # rho of the new x, with these lists
+        self.accept(state, self.a_p)
         t.stop()
         return StepInfo(dt=dt, iterations=it, density_error_mean=mean, density_error_max=mx,
                         hit_cap=not stop.met(mean, mx) and not stop.stalled,
