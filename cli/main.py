@@ -15,6 +15,24 @@ from lpsph.cli.options import collect_overrides, parse_sets, run_param_options
 
 from lpsph import LpsphError, __version__
 
+
+class ThreadsType(click.ParamType):
+    """A thread count >= 1, or auto."""
+
+    name = "INT|auto"
+
+    def convert(self, value, param, ctx):
+        if value is None or value == "auto" or isinstance(value, int):
+            return value
+        try:
+            n = int(value)
+        except ValueError:
+            n = 0
+        if n < 1:
+            self.fail(f"{value!r} is not a thread count >= 1 or auto", param, ctx)
+        return n
+
+
 EXIT_BAD_INPUT = 2
 EXIT_DIVERGED = 3
 EXIT_INTERRUPTED = 130
@@ -66,8 +84,9 @@ def scenes_cmd(counts):
               help="NetCDF time-series output (default: runs/<scene>_<solver>.nc)")
 @click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
               help="any scene or run parameter, e.g. --set column_width=0.5 (repeatable)")
-@click.option("--threads", type=click.IntRange(min=1), default=None,
-              help="numba threads (default: all cores)")
+@click.option("--threads", type=ThreadsType(), default="auto", show_default=True,
+              help="[1] numba threads, or auto: chosen step by step from measured step times, up "
+                   "to all cores (two threads can be much slower than one on a busy machine)")
 @click.option("--progress/--no-progress", default=None,
               help="progress bar with ETA on stderr (default: on when stderr is a terminal)")
 @click.option("--convergence-at", default="", metavar="T1,T2,...",

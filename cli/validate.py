@@ -23,7 +23,7 @@ from lpsph import LpsphError
 @click.option("--part", "parts", multiple=True, type=click.Choice(["hydrostatic", "surge"]),
               help="run only these parts (repeatable) (default: both)")
 @click.option("--threads", type=click.IntRange(min=1), default=None,
-              help="numba threads (default: all cores)")
+              help="[1] numba threads (default: auto, chosen step by step from measured step times)")
 @click.pass_obj
 def validate_cmd(obj, results, quick, resolution, study, study_resolutions, parts, threads):
     """Hydrostatic pressure (2D, 3D) against rho0 g z and the 2D dam-break surge front of every

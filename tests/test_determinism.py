@@ -1,5 +1,6 @@
-"""Determinism: the same spec gives identical NetCDF data on repeated runs and with 1 and 2
-threads, for every solver (gather-style loops; wall-clock fields excluded)."""
+"""Determinism: the same spec gives identical NetCDF data on repeated runs, with 1 and 2
+threads and with the thread count chosen step by step (auto), for every solver (gather-style
+loops; wall-clock fields and the thread counts excluded)."""
 
 import subprocess
 import sys
@@ -10,13 +11,13 @@ import pytest
 import xarray as xr
 
 SOLVERS = ["wcsph", "pcisph", "lpsph", "ilpsph"]
-WALL_VARS = {"wall_time"}
-WALL_ATTRS = {"wall_seconds", "phase_seconds", "threads"}
+WALL_VARS = {"wall_time", "threads"}
+WALL_ATTRS = {"wall_seconds", "phase_seconds", "threads", "threads_mode"}
 
 
 def cli_run(out, solver, threads):
     extra = ["--lmax", "h", "--redistance-every", "3"] if solver in ("lpsph", "ilpsph") else []
-    r = subprocess.run([sys.executable, "-m", "cli.main", "-q", "run", "dam_break_2d",
+    r = subprocess.run([sys.executable, "-m", "lpsph.cli.main", "-q", "run", "dam_break_2d",
                         "--solver", solver, "--resolution", "0.5", "--t-end", "0.01",
                         "--convergence-at", "0.005", "--threads", str(threads), "--out", str(out),
                         *extra], capture_output=True, text=True, timeout=300)
@@ -45,3 +46,6 @@ def test_repeated_and_one_vs_two_threads_identical(tmp_path, solver):
     assert a1.sizes["step"] >= 5
     assert_identical(a1, a2)
     assert_identical(a2, b2)
+    auto = cli_run(tmp_path / "auto.nc", solver, "auto")
+    assert auto.attrs["threads_mode"] == "auto" and set(auto["threads"].values) == {1, 2}
+    assert_identical(a1, auto)

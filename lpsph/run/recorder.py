@@ -26,6 +26,7 @@ SERIES_VARS = {
                           "particles at the end of the step"),
     "kinetic_energy": ("J", "kinetic energy of the fluid at the end of the step"),
     "wall_time": ("s", "wall-clock time of the step"),
+    "threads": ("1", "numba threads of the step (threads_mode auto: chosen from measured step times)"),
     "hit_max_iterations": ("1", "1 if the step stopped at max_iterations without meeting eta"),
     "dt_limited": ("1", "the limit that set dt: 0 dt_max (the dt option), 1 velocity (C h / |v|max; "
                    "wcsph: the sound speed), 2 force (cfl_force sqrt(h / |a|max)), 3 t_end"),
@@ -81,7 +82,7 @@ def build_dataset(series: dict, attrs: dict, dim: int, convergence=None) -> xr.D
     for name, (units, long_name) in SERIES_VARS.items():
         vals = np.asarray(series.get(name, np.zeros(time.size)))
         if name in ("iterations", "hit_max_iterations", "dt_limited", "stalled", "particles_lost",
-                    "particles_lost_through_wall", "wall_penetrations"):
+                    "particles_lost_through_wall", "wall_penetrations", "threads"):
             vals = vals.astype(np.int32)
         else:
             vals = vals.astype(np.float64)

@@ -27,6 +27,7 @@ from lpsph.run.params import RunConfig
 from lpsph.run.probes import ObserverSeries, make_observers
 from lpsph.run.recorder import build_dataset, check_writable, write_atomic
 from lpsph.run.scenes import SCENES
+from lpsph.run.threads import ThreadTuner
 from lpsph.solvers import make_solver
 from lpsph.solvers.base import DT_END, DT_MAX
 
@@ -141,7 +142,7 @@ def setup(cfg: RunConfig) -> Run:
 
 SERIES = ("time", "dt", "iterations", "density_error_mean", "density_error_max", "kinetic_energy",
           "wall_time", "hit_max_iterations", "dt_limited", "stalled", "particles_lost",
-          "particles_lost_through_wall", "wall_penetrations")
+          "particles_lost_through_wall", "wall_penetrations", "threads")
 
 
 class StepLoop:
@@ -153,8 +154,10 @@ class StepLoop:
     runs the divergence checks. It returns the divergence reason, or None.
     """
 
-    def __init__(self, run: Run, t_end: float | None = None, probes=None, snaps=None):
+    def __init__(self, run: Run, t_end: float | None = None, probes=None, snaps=None,
+                 tuner: ThreadTuner | None = None):
         self.run = run
+        self.tuner = tuner  # chooses the thread count of each step (--threads auto)
         cfg, scene = run.cfg, run.scene
         self.t_end = cfg.get("t_end") if t_end is None else t_end
         self.dt_user = cfg.get("dt")
@@ -193,11 +196,15 @@ class StepLoop:
             dt, limited = self.t_end - state.t, DT_END
         times = self.trace_times
         trace = bool(times) and state.t + 0.5 * dt >= times[0]
+        nthreads = self.tuner.next() if self.tuner is not None else numba.get_num_threads()
         tw = time.perf_counter()
         try:
             info = solver.step(state, dt, trace=trace)
         except LpsphError as e:
             return f"step {state.step}, t = {state.t:.6g} s: {e}"
+        step_seconds = time.perf_counter() - tw
+        if self.tuner is not None:
+            self.tuner.record(step_seconds, info.iterations)
         if trace:
             if info.convergence is not None:  # explicit solvers (wcsph) have no iterations
                 self.convergence.append((state.step, state.t, info.convergence))
@@ -211,7 +218,8 @@ class StepLoop:
         series["density_error_mean"].append(info.density_error_mean)
         series["density_error_max"].append(info.density_error_max)
         series["kinetic_energy"].append(sph.kinetic_energy(state.v, run.fluid.mass))
-        series["wall_time"].append(time.perf_counter() - tw)
+        series["wall_time"].append(step_seconds)
+        series["threads"].append(nthreads)
         series["hit_max_iterations"].append(int(info.hit_cap))
         series["dt_limited"].append(int(limited))
         series["stalled"].append(int(info.stalled))
@@ -247,7 +255,7 @@ class StepLoop:
         return None
 
 
-def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | None = None,
+def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | str | None = None,
              progress: bool | None = False, convergence_at=(), overwrite: bool = False,
              extra_attrs: dict | None = None, log=None,
              snapshot_every: float | None = None, checkpoint_every: float | None = None,
@@ -257,13 +265,20 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
     checkpoint_every [s of simulated time]: save the full state to <out stem>.checkpoint.npz
     (lpsph.run.checkpoint); resume: continue from that checkpoint (it replaces ``out``);
     stop_after_steps: a test hook, interrupt the run after this many steps.
+    threads: an integer fixes numba's thread count; "auto" or None measures and chooses it
+    step by step, up to numba's NUMBA_NUM_THREADS (lpsph.run.threads).
     """
     out = Path(out) if out is not None else None
     ck = checkpoint.open_checkpoint(out, cfg, checkpoint_every, convergence_at, resume, overwrite,
                                     snapshot_every)
     if out is not None:
         check_writable(out, overwrite or resume)
-    nthreads = set_threads(threads)
+    tuner = None
+    if threads is None or threads == "auto":
+        nthreads = set_threads(numba.config.NUMBA_NUM_THREADS)
+        tuner = ThreadTuner(nthreads) if nthreads > 1 else None
+    else:
+        nthreads = set_threads(int(threads))
     run = setup(cfg)
     scene, fluid, solver, state = run.scene, run.fluid, run.solver, run.state
     snaps = None
@@ -271,7 +286,7 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
         from lpsph.run import snapshots
         snaps = snapshots.start(out, overwrite, snapshot_every, scene, state, cfg.get("solver"))
     probes = ObserverSeries(make_observers(cfg, scene, fluid))  # probes.py: pressure, height, front
-    loop = StepLoop(run, probes=probes, snaps=snaps)
+    loop = StepLoop(run, probes=probes, snaps=snaps, tuner=tuner)
     loop.trace_times = sorted(float(t) for t in convergence_at)
     series = loop.series
     t_end, dt_user = loop.t_end, loop.dt_user
@@ -328,7 +343,8 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
         "status": status, "status_reason": reason,
         "spec": json.dumps(cfg.to_dict(), sort_keys=True),
         "lpsph_version": __version__, "numba_version": numba.__version__,
-        "threads": nthreads, "steps": state.step, "t_final": state.t,
+        "threads": nthreads, "threads_mode": "fixed" if tuner is None else "auto",
+        "steps": state.step, "t_final": state.t,
         "wall_seconds": wall,
         "boundary_model": (f"{scene.boundary_model}: "
                            + ("one layer, Akinci 2012 volumes V_b = 1/sum W"
