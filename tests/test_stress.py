@@ -2,6 +2,7 @@
 capped iterations or diverged with a reason), never hangs, never writes NaN silently; where
 the outcome of a case is deterministic, the test asserts that outcome."""
 
+import re
 import time
 
 import numpy as np
@@ -113,7 +114,7 @@ def test_neighbour_lists_regrow(solver):
     o = stress.case_collapsed(solver, 300)
     check_recorded(o)
     assert o.outcome == "diverged"
-    assert "left the domain, above max_lost_fraction" in o.reason, o.reason
+    assert re.search(r"left (the domain|through the walls), above max_lost_fraction", o.reason), o.reason
     assert "neighbour count" not in o.reason
 
 

@@ -341,3 +341,20 @@ def test_lost_particles_are_told_apart_through_a_wall_or_over_it():
     assert loop.series["particles_lost"][-1] == 2
     assert loop.series["particles_lost_through_wall"][-1] == 1
     assert loop.series["wall_penetrations"][-1] == 1
+
+
+def test_only_losses_through_a_wall_count_as_divergence():
+    from lpsph.run.simulate import StepLoop, setup
+
+    def loop_with(y_of):
+        run = setup(resolve("hydrostatic_2d", {"solver": "pcisph", "resolution": "0.25"}))
+        st, sc = run.state, run.scene
+        top = float(sc.x_boundary[:, 1].max())
+        far = sc.domain_hi[0] + 10 * sc.dx
+        for i in range(3):  # 3 of 74 particles: above max_lost_fraction 0.01
+            st.x[i, :2] = (far, y_of(top, sc.dx))
+        return StepLoop(run).advance()
+
+    assert loop_with(lambda top, dx: top + 5 * dx) is None  # splashed over the wall: recorded
+    why = loop_with(lambda top, dx: 0.5 * top)  # through the wall
+    assert why is not None and "3 fluid particles" in why and "through the walls" in why

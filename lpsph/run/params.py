@@ -192,7 +192,9 @@ RUN_PARAMS: tuple[Param, ...] = (
     P("domain_margin", float, 0.1, "m", "fluid particles farther than this outside the scene "
       "domain are removed (counted in particles_lost)", nonneg=True),
     P("max_lost_fraction", float, 0.01, "1", "divergence: stop when more than this fraction of "
-      "the fluid particles has left the domain", nonneg=True),
+      "the fluid particles has left the domain through a wall or the floor (a splash over an "
+      "open tank's walls is recorded, not a divergence; without walls every loss counts)",
+      nonneg=True),
     P("probe_pressure", str, "", "m", "pressure probes: points X,Y (3D: X,Y,Z), several separated "
       "by ';' or the option repeated; records probe_pressure_<k> [Pa], the Shepard-normalised "
       "SPH pressure at the point", multi=True, normalize=normalize_points),

@@ -98,7 +98,7 @@ class Progress:
 
 
 def _divergence(state: State, info, cfg: RunConfig, scene, cap_streak: int,
-                dt_first: float, limited: int) -> str | None:
+                dt_first: float, limited: int, lost_through_wall: int) -> str | None:
     if not (math.isfinite(info.density_error_max) and math.isfinite(info.density_error_mean)):
         return "non-finite density"
     if state.n and not sph.all_finite(state.v):
@@ -106,10 +106,12 @@ def _divergence(state: State, info, cfg: RunConfig, scene, cap_streak: int,
     if info.density_error_max > cfg.get("max_density_error"):
         return (f"density error {info.density_error_max:.3g} above max_density_error "
                 f"{cfg.get('max_density_error'):g}")
-    lost_frac = 1.0 - state.n / max(scene.n_fluid, 1)
+    lost = lost_through_wall if scene.n_boundary else scene.n_fluid - state.n
+    lost_frac = lost / max(scene.n_fluid, 1)
     if lost_frac > cfg.get("max_lost_fraction"):
-        return (f"{scene.n_fluid - state.n} fluid particles ({100 * lost_frac:.2g} %) left the "
-                f"domain, above max_lost_fraction {cfg.get('max_lost_fraction'):g}")
+        where = "through the walls" if scene.n_boundary else "the domain"
+        return (f"{lost} fluid particles ({100 * lost_frac:.2g} %) left {where}, above "
+                f"max_lost_fraction {cfg.get('max_lost_fraction'):g}")
     if cap_streak >= cfg.get("cap_streak"):
         return f"max_iterations hit in {cap_streak} consecutive steps"
     frac = cfg.get("min_dt_fraction")
@@ -248,8 +250,8 @@ class StepLoop:
             self.probes.sample(state)
         if self.snaps is not None:
             self.snaps.maybe(state)
-        why = _divergence(state, info, cfg, scene, self.cap_streak, series["dt"][0],
-                          limited) if finite else "non-finite position"
+        why = _divergence(state, info, cfg, scene, self.cap_streak, series["dt"][0], limited,
+                          self.lost_through_wall) if finite else "non-finite position"
         if why is not None:
             return f"step {state.step - 1}, t = {state.t:.6g} s: {why}"
         return None
