@@ -58,3 +58,13 @@ def test_incompressible_solvers_pass_the_dam_break_front(solver):
     e = r.dataset["density_error_max"].values
     assert np.median(e) <= 0.0101
     assert r.attrs["wall_penetrations"] == 0
+
+
+@pytest.mark.parametrize("solver,extra", [("lpsph", {}), ("wcsph", {"alpha": 0.02})])
+def test_3d_drop_stays_inside_the_walls(solver, extra):
+    """The 14k water drop (h = dx) through the impact: with a single wall layer 25 (LPSPH
+    lmax 0) and 20 (WCSPH) particles left through the walls by t = 1.5 s."""
+    r = _run("water_drop_3d", solver=solver, resolution="0.5", t_end=1.5, **extra)
+    assert r.status == "complete", r.reason
+    assert r.attrs["particles_lost_through_wall"] == 0
+    assert r.attrs["wall_penetrations"] == 0

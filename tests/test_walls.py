@@ -358,3 +358,11 @@ def test_only_losses_through_a_wall_count_as_divergence():
     assert loop_with(lambda top, dx: top + 5 * dx) is None  # splashed over the wall: recorded
     why = loop_with(lambda top, dx: 0.5 * top)  # through the wall
     assert why is not None and "3 fluid particles" in why and "through the walls" in why
+
+
+@pytest.mark.parametrize("h_over_dx,layers", [(1.0, 2), (1.2, 2), (1.5, 2), (2.0, 3)])
+def test_filled_walls_have_a_layer_behind_the_first(h_over_dx, layers):
+    from lpsph.run.scenes import wall_layers
+
+    assert wall_layers(h_over_dx, "filled") == layers
+    assert wall_layers(h_over_dx, "akinci") == 1
