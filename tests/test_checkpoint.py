@@ -24,6 +24,8 @@ CASES = {
     "pcisph": {"min_iterations": 2, "probe_pressure": "0.05,0.02"},  # probe series resume too
     "lpsph": {"lmax": "2h", "redistance_every": 3},
     "ilpsph": {"lmax": "h", "redistance_every": 4},
+    "iisph": {"cfl_force": 0.05},  # warm start from the checkpointed pressure, force-limited dt
+    "dfsph": {"eta_divergence": 0.05},  # the divergence solve's warm start is persistent
 }
 
 
@@ -64,6 +66,10 @@ def test_resumed_run_equals_uninterrupted(tmp_path, solver):
         assert meta["solver"]["_steps"] == meta["step"]
     if solver == "pcisph":
         assert meta["solver"]["delta"] > 0
+    if solver == "dfsph":
+        with np.load(ck) as z:
+            assert z["persistent/dfsph_pv_dt"].max() > 0
+            assert z["series/iterations_divergence"].min() >= 1
     b2 = simulate(cfg, b_out, threads=1, convergence_at=conv, resume=True)
     assert b2.status == "complete" and b2.steps == a.steps
     assert not ck.exists()  # a finished run needs no checkpoint

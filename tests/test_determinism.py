@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-SOLVERS = ["wcsph", "pcisph", "lpsph", "ilpsph"]
+SOLVERS = ["wcsph", "pcisph", "lpsph", "ilpsph", "iisph", "dfsph"]
 WALL_VARS = {"wall_time"}
 WALL_ATTRS = {"wall_seconds", "phase_seconds", "threads"}
 

@@ -17,7 +17,7 @@ RECORDED = {"completed", "converged", "capped", "diverged"}
 
 def ended(solver: str) -> str:
     """The outcome of a run that reaches t_end normally: iterative solvers also met eta."""
-    return "converged" if solver in ("pcisph", "ilpsph") else "completed"
+    return "converged" if solver in ("pcisph", "ilpsph", "iisph", "dfsph") else "completed"
 
 
 def check_recorded(o: stress.Outcome):
@@ -73,7 +73,7 @@ def test_cell_face_neighbours_match_brute_force():
         assert set(nb.idx[i, :nb.cnt[i]]) == ref[i]
 
 
-@pytest.mark.parametrize("solver", ["wcsph", "pcisph", "lpsph", "ilpsph"])
+@pytest.mark.parametrize("solver", SOLVERS)
 def test_particles_on_cell_faces(solver):
     o = stress.case_faces(solver)
     check_recorded(o)

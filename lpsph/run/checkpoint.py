@@ -146,6 +146,9 @@ class Checkpointer:
         for k in series:
             if f"series/{k}" in a:
                 series[k][:] = a[f"series/{k}"].tolist()
+        for k in series:  # a series this checkpoint predates (iterations_divergence): zeros
+            if f"series/{k}" not in a and not k.startswith("_") and len(series[k]) == 0:
+                series[k][:] = [0] * len(series["time"])
         lens = a["conv/len"]
         data = a["conv/data"]
         start = 0

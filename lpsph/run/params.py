@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 from lpsph import LpsphError
 
-SOLVERS = ("wcsph", "pcisph", "lpsph", "ilpsph")
+SOLVERS = ("wcsph", "pcisph", "lpsph", "ilpsph", "iisph", "dfsph")
 
 
 @dataclass(frozen=True)
@@ -123,10 +123,10 @@ RUN_PARAMS: tuple[Param, ...] = (
     P("t_end", float, 1.0, "s", "simulated time", positive=True),
     P("dt", float, None, "s",
       "largest time step (with fixed_dt: the time step); auto: none for wcsph (BT07 adaptive), "
-      "1e-3 for pcisph/ilpsph, 5e-4 for lpsph", positive=True, optional=True),
+      "1e-3 for pcisph/ilpsph/iisph/dfsph, 5e-4 for lpsph", positive=True, optional=True),
     P("fixed_dt", bool, False, "", "keep dt fixed at the dt option instead of adapting it"),
-    P("cfl_velocity", float, None, "1", "velocity time-step limit of pcisph/lpsph/ilpsph: "
-      "dt <= cfl_velocity h / |v|max; auto: 0.3 for pcisph and ilpsph, 0.1 for lpsph",
+    P("cfl_velocity", float, None, "1", "velocity time-step limit of the solvers other than "
+      "wcsph: dt <= cfl_velocity h / |v|max; auto: 0.1 for lpsph, 0.3 for the others",
       positive=True, optional=True),
     P("eta", float, 0.01, "1",
       "allowed density error (fraction); sets the Tait B of wcsph and the iteration stop",
@@ -166,7 +166,11 @@ RUN_PARAMS: tuple[Param, ...] = (
       "when the error has not fallen for this many iterations; 0: off", nonneg=True),
     P("min_iterations", int, 1, "1", "minimum pressure iterations per step (SP09 use 3)",
       positive=True),
-    P("max_iterations", int, 100, "1", "maximum pressure iterations per step", positive=True),
+    P("max_iterations", int, 100, "1", "maximum pressure iterations per step (dfsph: per solve)",
+      positive=True),
+    P("eta_divergence", float, 0.1, "1/s", "dfsph: allowed mean divergence error "
+      "mean_i max(Drho_i/Dt, 0) / rho0 of the divergence-free solve (SPlisHSPlasH's maxErrorV "
+      "[%] at a step dt is eta_divergence = maxErrorV / 100 / dt)", positive=True),
     P("relaxation", float, 1.0, "1", "PCISPH pressure-update relaxation factor", positive=True),
     P("lmax", str, "0", "m or h", "LPSPH local-domain radius cap: 0, h, 2h, 3h, inf or metres"),
     P("green", str, "auto", "", "LPSPH Green's function: free (the paper's) or dirichlet (p = 0 on "

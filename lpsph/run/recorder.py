@@ -30,6 +30,8 @@ SERIES_VARS = {
                    "wcsph: the sound speed), 2 force (cfl_force sqrt(h / |a|max)), 3 t_end"),
     "stalled": ("1", "1 if the pressure iteration stopped because the density error had stopped "
                 "falling (stall_iterations)"),
+    "iterations_divergence": ("1", "iterations of the divergence-free solve in the step (dfsph; "
+                              "0 for the other solvers)"),
     "particles_lost": ("1", "fluid particles removed so far for leaving the domain"),
     "wall_penetrations": ("1", "fluid particles found past the first wall layer (dx/2 beyond a "
                           "wall face or the floor) below the walls' top so far, each time one "
@@ -77,8 +79,8 @@ def build_dataset(series: dict, attrs: dict, dim: int, convergence=None) -> xr.D
     data = {}
     for name, (units, long_name) in SERIES_VARS.items():
         vals = np.asarray(series.get(name, np.zeros(time.size)))
-        if name in ("iterations", "hit_max_iterations", "dt_limited", "stalled", "particles_lost",
-                    "wall_penetrations"):
+        if name in ("iterations", "iterations_divergence", "hit_max_iterations", "dt_limited",
+                    "stalled", "particles_lost", "wall_penetrations"):
             vals = vals.astype(np.int32)
         else:
             vals = vals.astype(np.float64)

@@ -131,7 +131,8 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
     trace_times = sorted(float(t) for t in convergence_at)
     series = {k: [] for k in ("time", "dt", "iterations", "density_error_mean",
                               "density_error_max", "kinetic_energy", "wall_time",
-                              "hit_max_iterations", "dt_limited", "stalled")}
+                              "hit_max_iterations", "dt_limited", "stalled",
+                              "iterations_divergence")}
     convergence = []
     status, reason = "complete", ""
     cap_streak = 0
@@ -196,6 +197,7 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | No
             series["hit_max_iterations"].append(int(info.hit_cap))
             series["dt_limited"].append(int(limited))
             series["stalled"].append(int(info.stalled))
+            series["iterations_divergence"].append(info.iterations_divergence)
             cap_streak = cap_streak + 1 if info.hit_cap else 0
             # a non-finite position is a blow-up, not a particle leaving the tank
             finite = not state.n or sph.all_finite(state.x)

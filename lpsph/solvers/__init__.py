@@ -9,12 +9,14 @@ from lpsph.solvers.base import Solver, StepInfo
 def _registry() -> dict:
     from functools import partial
 
+    from lpsph.solvers.dfsph import DFSPH
+    from lpsph.solvers.iisph import IISPH
     from lpsph.solvers.lpsph import LPSPH
     from lpsph.solvers.pcisph import PCISPH
     from lpsph.solvers.wcsph import WCSPH
 
     return {"wcsph": WCSPH, "pcisph": PCISPH, "lpsph": partial(LPSPH, iterative=False),
-            "ilpsph": partial(LPSPH, iterative=True)}
+            "ilpsph": partial(LPSPH, iterative=True), "iisph": IISPH, "dfsph": DFSPH}
 
 
 def make_solver(cfg, fluid, scene) -> Solver:

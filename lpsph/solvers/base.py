@@ -44,6 +44,7 @@ class StepInfo:
     hit_cap: bool = False
     convergence: list | None = None  # [(mean, max)] after each iteration (0: prediction)
     stalled: bool = False  # the iteration stopped because the error had stopped falling
+    iterations_divergence: int = 0  # DFSPH: iterations of the divergence-free solve
 
 
 class StopTest:
@@ -233,7 +234,11 @@ class Solver:
 
     def prepare(self, state: State) -> None:
         """Neighbour lists at x(t), density rho(t), non-pressure accelerations a_np(t)."""
-        f = self.fluid
+        self.prepare_density(state)
+        self.nonpressure(state)
+
+    def prepare_density(self, state: State) -> None:
+        """Neighbour lists at x(t) and density rho(t) (the first half of ``prepare``)."""
         t = self.timer
         t.start("neighbors")
         state.update_neighbors()
@@ -245,6 +250,12 @@ class Solver:
             # for bit: same positions, same lists, same order)
             self.density(state, state.x, self.rho_star)
             state.rho, self.rho_star = self.rho_star, state.rho
+        t.stop()
+
+    def nonpressure(self, state: State) -> None:
+        """Non-pressure accelerations a_np(t) from x, v, rho (the second half of ``prepare``)."""
+        f = self.fluid
+        t = self.timer
         t.start("nonpressure")
         if self.fused_forces:  # the solver adds gravity and viscosity in its force pass
             self.passes.add("viscosity")

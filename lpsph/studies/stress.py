@@ -9,8 +9,8 @@ Outcomes:
 
 CFL limits used for the "dt k x above the CFL limit" cases (dam break, H the column height):
 wcsph, acoustic: dt_cfl = 0.4 h / c_s, c_s = sqrt(2 g H / eta) (its own adaptive dt);
-pcisph/lpsph/ilpsph, advective: dt_cfl = 0.4 h / v_ref, v_ref = sqrt(2 g H), the free-fall
-speed from the column height, the largest speed of the flow.
+the others (pcisph, lpsph, ilpsph, iisph, dfsph), advective: dt_cfl = 0.4 h / v_ref,
+v_ref = sqrt(2 g H), the free-fall speed from the column height, the largest speed of the flow.
 
 The geometry-only cases (0 and 1 fluid particles, particles on cell faces, a huge domain,
 neighbour-list overflow) use scenes built here and registered for the run only.

@@ -1,0 +1,102 @@
+"""Divergence-free SPH (Bender & Koschier 2015, SCA; 2017, IEEE TVCG 23(3), 1193-1206)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from lpsph.core import sph
+from lpsph.solvers.base import StopTest
+from lpsph.solvers.iisph import IISPH, jacobi_coefficient, jacobi_update
+
+# the persistent array of the divergence solve's pressure times dt [Pa s] (dt-independent:
+# the next step's warm start divides by its own dt)
+PV_KEY = "dfsph_pv_dt"
+
+
+class DFSPH(IISPH):
+    """DFSPH: a divergence-free solve of the velocity, then the constant-density solve.
+
+    One step (neighbour lists and rho of x(t); alpha_i = rho_i / c_i once per step, shared by
+    both solves, iisph.diagonal_sums):
+      1. divergence-free solve of v(t) at x(t) (Bender & Koschier 2017, Algorithm 2):
+            p_v^0 = 0.5 p_v(t - dt)                               (warm start)
+            v' = v + dt a_p(p_v),  e_i = max(D rho_i / Dt (v'), 0) / rho0   [1/s]
+            repeat: p_v,i <- max(p_v,i + omega D rho_i/Dt(v') rho_i alpha_i / dt, 0)
+            until mean_i e_i <= eta_divergence (after at least one iteration), or
+            max_iterations, or the stall test;  v(t) <- v'
+         The walls' extrapolated pressures come from p_v without the hydrostatic term (the
+         solve corrects velocities; gravity acts once, in the density solve).
+      2. a_np from the corrected v (viscosity, gravity);
+      3. constant-density solve (Algorithm 3) as IISPH: p^0 = 0.5 p(t - dt),
+            p_i <- max(p_i + omega (rho*_i - rho0) rho_i alpha_i / dt^2, 0),
+         until the density stop test (eta, error_norm); x(t + dt) = x + dt v*.
+    The paper's stiffness kappa_i is p_i / rho_i (its force -sum m (kappa_i/rho_i +
+    kappa_j/rho_j) grad W_ij is sph.pressure_accel with p = kappa rho). omega = 0.5 as in
+    SPlisHSPlasH's Jacobi form of both solves (the paper's update is omega = 1). The paper
+    runs the divergence solve at the end of a step, after the neighbour search of x(t + dt);
+    here it opens the next step on the same lists, positions and alpha: the same arithmetic,
+    so the state recorded at the end of a step has the velocity before that correction.
+    """
+
+    def __init__(self, cfg, fluid, scene):
+        super().__init__(cfg, fluid, scene, name="dfsph")
+        self.eta_div = cfg.get("eta_divergence")
+
+    def attrs(self):
+        return {**super().attrs(), "eta_divergence": self.eta_div,
+                "divergence_error_norm": "mean"}
+
+    def initialize(self, state):
+        super().initialize(state)
+        n = state.n
+        self.coef_v = np.zeros(n)
+        self.rho0_arr = np.full(n, self.fluid.rho0)
+        self.p_v = np.zeros(n)
+        if state.persistent.get(PV_KEY, np.zeros(0)).shape[0] != n:
+            state.persistent[PV_KEY] = np.zeros(n)
+
+    def _predict_divergence(self, state, dt, pv):
+        """a_p(p_v) at x(t) (no hydrostatic wall term), v' = v + dt a_p, rho0 + D rho/Dt(v')."""
+        self.pressure_accel(state, state.x, state.rho, pv, self.a_p, gravity=False)
+        sph.euler_update(state.x, state.v, self.a_p, dt, self.x_star, self.v_star)
+        self.rate(state, self.v_star, self.rho0_arr, 1.0, self.rho_star)
+
+    def divergence_solve(self, state, dt) -> int:
+        """Step 1 of the class docstring: makes state.v divergence-free; returns iterations."""
+        f = self.fluid
+        pv = self.p_v
+        np.multiply(state.persistent[PV_KEY], self.warm_start / dt, out=pv)
+        jacobi_coefficient(self.c, state.rho, dt, self.coef_v)
+        self._predict_divergence(state, dt, pv)
+        mean, mx = self.errors(self.rho_star)  # of max(D rho/Dt, 0) / rho0 [1/s]
+        c = self.cfg
+        stop = StopTest("mean", self.eta_div, c.get("max_error_factor"), 1, self.max_it,
+                        c.get("stall_iterations"))
+        stop.begin(mean, mx)
+        self.keep_best(pv, self.v_star)
+        it = 0
+        while True:
+            it += 1
+            jacobi_update(pv, self.rho_star, f.rho0, self.coef_v, self.omega, pv)
+            self._predict_divergence(state, dt, pv)
+            mean, mx = self.errors(self.rho_star)
+            if stop.done(it, mean, mx):
+                break
+            if stop.is_best:
+                self.keep_best(pv, self.v_star)
+        if stop.stalled and not stop.is_best:
+            self.restore_best(pv, self.v_star)
+        state.v, self.v_star = self.v_star, state.v
+        np.multiply(pv, dt, out=state.persistent[PV_KEY])
+        return it
+
+    def step(self, state, dt, trace=False):
+        self.prepare_density(state)
+        t = self.timer
+        t.start("divergence")
+        self.diagonal(state)
+        it_v = self.divergence_solve(state, dt)
+        self.nonpressure(state)
+        info = self.density_solve(state, dt, trace)
+        info.iterations_divergence = it_v
+        return info

@@ -1,0 +1,187 @@
+"""IISPH (Ihmsen et al. 2014) and DFSPH (Bender & Koschier 2017): the diagonal a_ii and the
+factor alpha_i against brute-force NumPy references, the velocity divergence, the exact
+diagonal of the pressure operator, a resting tank, iteration counts on a fixed state, bad
+input. (Checkpoint/resume, determinism and the smoke runs cover both through their solver
+lists.)"""
+
+import numpy as np
+import pytest
+
+from lpsph import LpsphError
+from lpsph.core.state import State, make_fluid
+from lpsph.run.config import resolve
+from lpsph.run.scenes import SCENES
+from lpsph.run.simulate import simulate
+from lpsph.solvers import make_solver
+from lpsph.solvers.iisph import density_rate, dfsph_alpha, iisph_aii
+
+DT = 1e-3
+
+
+def _setup(solver="iisph", scene="hydrostatic_2d", resolution="0.5", squeeze=0.98, **params):
+    """A small tank with walls, fluid compressed towards the floor (so that particles touch
+    the walls at less than the rest spacing), lists and density of that state."""
+    cfg = resolve(scene, {"solver": solver, "resolution": resolution, **params})
+    sc = SCENES[scene].make(resolution)
+    fl = make_fluid(sc, 1000.0, 9.81)
+    st = State(sc, fl)
+    lo = sc.x_fluid.min(0)
+    st.x[:, : sc.dim] = lo + (st.x[:, : sc.dim] - lo) * squeeze
+    s = make_solver(cfg, fl, sc)
+    s.initialize(st)
+    s.prepare_density(st)
+    s.diagonal(st)
+    return s, st, fl
+
+
+def _pairs(xa, xb, h, sig):
+    """All pairs (brute force, no neighbour lists): grad_a W(x_a - x_b) (na, nb, 3) of the
+    cubic spline (Monaghan 1992), zero outside 2h and on the diagonal r = 0."""
+    d = xa[:, None, :] - xb[None, :, :]
+    r = np.sqrt((d * d).sum(-1))
+    q = r / h
+    dwdr = np.where(q < 1, sig / h * (-3 * q + 2.25 * q * q),
+                    np.where(q < 2, -0.75 * sig / h * (2 - q) ** 2, 0.0))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        g = np.where((r > 0)[..., None], (dwdr / np.where(r > 0, r, 1.0))[..., None] * d, 0.0)
+    return g
+
+
+def _reference(st, fl, bfac, dt):
+    """Ihmsen et al. 2014 a_ii and Bender & Koschier 2017 alpha_i, term by term in NumPy."""
+    m = fl.mass
+    rho = st.rho
+    gf = _pairs(st.x, st.x, fl.h, fl.sig)  # grad W_ij
+    gb = _pairs(st.x, st.xb, fl.h, fl.sig)  # grad W_ib
+    psi = st.psi
+    # d_ii = -dt^2 sum_j m / rho_i^2 grad W_ij - dt^2 bfac sum_b Psi_b / rho_i^2 grad W_ib
+    d_ii = -dt**2 * (m * gf.sum(1) + bfac * (psi[None, :, None] * gb).sum(1)) / rho[:, None]**2
+    # d_ji = -dt^2 m / rho_i^2 grad W_ji = dt^2 m / rho_i^2 grad W_ij
+    d_ji = dt**2 * m * gf / rho[:, None, None]**2
+    a_ii = (m * ((d_ii[:, None, :] - d_ji) * gf).sum(-1)).sum(1) \
+        + (psi[None, :] * (d_ii[:, None, :] * gb).sum(-1)).sum(1)
+    grad = m * gf.sum(1) + (psi[None, :, None] * gb).sum(1)
+    alpha = rho / ((grad * grad).sum(-1) + (m * m * (gf * gf).sum(-1)).sum(1))
+    return a_ii, alpha
+
+
+@pytest.mark.parametrize("wall", ["adami", "mirrored"])
+def test_aii_and_alpha_match_numpy(wall):
+    s, st, fl = _setup(wall_pressure=wall)
+    a_ref, alpha_ref = _reference(st, fl, s.bfac, DT)
+    near_wall = st.nb.cnt > 0
+    assert near_wall.sum() > 20 and (~near_wall).sum() > 20  # both kinds of particle
+    np.testing.assert_allclose(iisph_aii(s.c, st.rho, DT), a_ref, rtol=1e-10)
+    assert (a_ref < 0).all()
+    if s.bfac == 1.0:  # DFSPH's alpha is written for walls counted once
+        np.testing.assert_allclose(dfsph_alpha(s.c, st.rho), alpha_ref, rtol=1e-10)
+        np.testing.assert_allclose(-1.0 / iisph_aii(s.c, st.rho, DT),
+                                   st.rho * alpha_ref / DT**2, rtol=1e-10)
+
+
+def test_aii_is_the_diagonal_of_the_pressure_operator():
+    """Without wall pressures (akinci), a unit pressure on particle i changes its predicted
+    density by exactly a_ii: A e_i = dt^2 D(a_p(e_i)), read off at i."""
+    s, st, fl = _setup(wall_pressure="akinci")
+    aii = iisph_aii(s.c, st.rho, DT)
+    rng = np.random.default_rng(1)
+    picks = np.concatenate([np.flatnonzero(st.nb.cnt > 0)[:3], rng.choice(st.n, 3, replace=False)])
+    out = np.zeros(st.n)
+    for i in picks:
+        p = np.zeros(st.n)
+        p[i] = 1.0
+        s.pressure_accel(st, st.x, st.rho, p, s.a_p)
+        s.rate(st, s.a_p, np.zeros(st.n), DT * DT, out)
+        assert out[i] == pytest.approx(aii[i], rel=1e-9)
+
+
+def test_density_rate_matches_numpy():
+    s, st, fl = _setup()
+    u = np.random.default_rng(0).normal(size=(st.n, 3))
+    u[:, 2] = 0.0
+    out = np.zeros(st.n)
+    density_rate(st.x, u, st.nf.idx, st.nf.cnt, st.xb, st.nb.start, st.nb.idx, st.nb.cnt, st.psi,
+                 fl.mass, fl.inv_h, fl.sig, st.rho, 2.0, out)
+    gf = _pairs(st.x, st.x, fl.h, fl.sig)
+    gb = _pairs(st.x, st.xb, fl.h, fl.sig)
+    ref = (fl.mass * ((u[:, None, :] - u[None, :, :]) * gf).sum(-1)).sum(1) \
+        + (st.psi[None, :] * (u[:, None, :] * gb).sum(-1)).sum(1)
+    np.testing.assert_allclose(out, st.rho + 2.0 * ref, rtol=1e-9, atol=1e-9 * np.abs(ref).max())
+
+
+@pytest.mark.parametrize("solver", ["iisph", "dfsph"])
+def test_resting_tank_keeps_rest_density(solver):
+    """A 2D tank at rest for 0.3 s: every step ends within eta of rho0 (max norm; the recorded
+    error is the summation density of the new positions), and the fluid stays at rest."""
+    eta = 0.01
+    r = simulate(resolve("hydrostatic_2d", {"solver": solver, "resolution": "0.5",
+                                            "t_end": 0.3, "eta": eta}), None)
+    assert r.status == "complete", r.reason
+    ds = r.dataset
+    assert ds["density_error_max"].values.max() <= 1.05 * eta
+    assert ds["density_error_mean"].values.max() <= 0.3 * eta
+    # the column's potential energy rho0 g H^2 W / 2 is 118 J/m: it stays at rest (PCISPH
+    # gives 0.13 J/m here)
+    assert ds["kinetic_energy"].values.max() < 0.5
+    assert r.attrs["particles_lost"] == 0 and r.attrs["wall_penetrations"] == 0
+    if solver == "dfsph":
+        assert (ds["iterations_divergence"].values >= 1).all()
+    else:
+        assert (ds["iterations_divergence"].values == 0).all()
+
+
+def _moving_state():
+    """A 2D dam break at half size at t = 0.3 s (PCISPH), the fixed state of the next tests."""
+    r = simulate(resolve("dam_break_2d", {"solver": "pcisph", "resolution": "0.5",
+                                          "t_end": 0.3}), None)
+    assert r.status == "complete"
+    return r.state
+
+
+@pytest.fixture(scope="module")
+def moving_state():
+    return _moving_state()
+
+
+def _one_step(state0, solver, **params):
+    cfg = resolve("dam_break_2d", {"solver": solver, "resolution": "0.5", "stall_iterations": 0,
+                                   **params})
+    st = State(state0.scene, state0.fluid)
+    st.x, st.v, st.p = state0.x.copy(), state0.v.copy(), state0.p.copy()
+    st.ids = state0.ids.copy()
+    s = make_solver(cfg, st.fluid, st.scene)
+    s.initialize(st)
+    return s.step(st, 1e-3, trace=True)
+
+
+@pytest.mark.parametrize("solver", ["iisph", "dfsph"])
+def test_iterations_on_a_fixed_state(moving_state, solver):
+    """From the same flowing state (mean error 0.24 % after the prediction): more iterations
+    at a tighter mean tolerance, within a sane range (measured: 1, about 30 and 71 for both
+    solvers), and the traced (predicted) error meets eta at the last iteration."""
+    counts = {}
+    for eta in (0.003, 0.0015, 0.001):
+        info = _one_step(moving_state, solver, eta=eta, error_norm="mean")
+        assert not info.hit_cap and not info.stalled
+        conv = np.array(info.convergence)
+        assert len(conv) == info.iterations + 1
+        assert conv[-1, 0] <= eta
+        counts[eta] = info.iterations
+        if eta == 0.001:
+            assert conv[-1, 0] < 0.5 * conv[0, 0]  # the solve reduced the mean error
+            # the recorded error (summation density at the new positions) is near eta too
+            assert info.density_error_mean < 1.5 * eta
+    assert 1 <= counts[0.003] < counts[0.0015] < counts[0.001] <= 90, counts
+
+
+def test_dfsph_divergence_iterations_follow_eta_divergence(moving_state):
+    loose = _one_step(moving_state, "dfsph", eta_divergence=10.0).iterations_divergence
+    tight = _one_step(moving_state, "dfsph", eta_divergence=0.1).iterations_divergence
+    assert 1 <= loose < tight <= 100, (loose, tight)
+
+
+def test_bad_eta_divergence_in_a_spec_is_refused():
+    """(The CLI cases are in test_bad_input.)"""
+    with pytest.raises(LpsphError, match="eta_divergence must be positive") as e:
+        resolve("dam_break_2d", {"solver": "dfsph", "eta_divergence": -0.1})
+    assert "\n" not in str(e.value)
