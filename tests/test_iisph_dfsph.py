@@ -71,6 +71,9 @@ def test_aii_and_alpha_match_numpy(wall):
     a_ref, alpha_ref = _reference(st, fl, s.bfac, DT)
     near_wall = st.nb.cnt > 0
     assert near_wall.sum() > 20 and (~near_wall).sum() > 20  # both kinds of particle
+    inside = lambda g: ((g * g).sum(-1) > 0).sum(1)  # noqa: E731  (pairs with grad W != 0)
+    np.testing.assert_array_equal(s.count, inside(_pairs(st.x, st.x, fl.h, fl.sig))
+                                  + inside(_pairs(st.x, st.xb, fl.h, fl.sig)))
     np.testing.assert_allclose(iisph_aii(s.c, st.rho, DT), a_ref, rtol=1e-10)
     assert (a_ref < 0).all()
     if s.bfac == 1.0:  # DFSPH's alpha is written for walls counted once

@@ -168,9 +168,10 @@ RUN_PARAMS: tuple[Param, ...] = (
       positive=True),
     P("max_iterations", int, 100, "1", "maximum pressure iterations per step (dfsph: per solve)",
       positive=True),
-    P("eta_divergence", float, 0.1, "1/s", "dfsph: allowed mean divergence error "
-      "mean_i max(Drho_i/Dt, 0) / rho0 of the divergence-free solve (SPlisHSPlasH's maxErrorV "
-      "[%] at a step dt is eta_divergence = maxErrorV / 100 / dt)", positive=True),
+    P("eta_divergence", float, 1.0, "1/s", "dfsph: allowed mean divergence error "
+      "mean_i max(Drho_i/Dt, 0) / rho0 of the divergence-free solve; SPlisHSPlasH's maxErrorV "
+      "[%] at a step dt is maxErrorV / 100 / dt (the default: its 0.1 % at dt = 1e-3 s)",
+      positive=True),
     P("relaxation", float, 1.0, "1", "PCISPH pressure-update relaxation factor", positive=True),
     P("lmax", str, "0", "m or h", "LPSPH local-domain radius cap: 0, h, 2h, 3h, inf or metres"),
     P("green", str, "auto", "", "LPSPH Green's function: free (the paper's) or dirichlet (p = 0 on "

@@ -6,11 +6,16 @@ import numpy as np
 
 from lpsph.core import sph
 from lpsph.solvers.base import StopTest
-from lpsph.solvers.iisph import IISPH, jacobi_coefficient, jacobi_update
+from lpsph.solvers.iisph import IISPH, clear_unsolved, jacobi_coefficient, jacobi_update
+from lpsph.solvers.pcisph import prototype_gradients
 
 # the persistent array of the divergence solve's pressure times dt [Pa s] (dt-independent:
 # the next step's warm start divides by its own dt)
 PV_KEY = "dfsph_pv_dt"
+# particle deficiency: a particle with fewer neighbours than this fraction of a full lattice
+# neighbourhood (within 2h) takes no part in the divergence solve (SPlisHSPlasH's rule: 7
+# neighbours in 2D, 20 in 3D, about 60 % of a full neighbourhood at its support of 2 dx)
+DEFICIENT_FRACTION = 0.6
 
 
 class DFSPH(IISPH):
@@ -25,7 +30,10 @@ class DFSPH(IISPH):
             until mean_i e_i <= eta_divergence (after at least one iteration), or
             max_iterations, or the stall test;  v(t) <- v'
          The walls' extrapolated pressures come from p_v without the hydrostatic term (the
-         solve corrects velocities; gravity acts once, in the density solve).
+         solve corrects velocities; gravity acts once, in the density solve). A particle
+         with fewer than DEFICIENT_FRACTION of a full neighbourhood (a splash droplet, a
+         pair meeting at the kernel's edge, where the linearisation fails: grad W -> 0 makes
+         alpha_i huge) gets p_v = 0 and error 0, as in SPlisHSPlasH.
       2. a_np from the corrected v (viscosity, gravity);
       3. constant-density solve (Algorithm 3) as IISPH: p^0 = 0.5 p(t - dt),
             p_i <- max(p_i + omega (rho*_i - rho0) rho_i alpha_i / dt^2, 0),
@@ -41,10 +49,12 @@ class DFSPH(IISPH):
     def __init__(self, cfg, fluid, scene):
         super().__init__(cfg, fluid, scene, name="dfsph")
         self.eta_div = cfg.get("eta_divergence")
+        self.n_min = int(np.ceil(DEFICIENT_FRACTION
+                                 * len(prototype_gradients(fluid.dx, fluid.h, fluid.dim))))
 
     def attrs(self):
         return {**super().attrs(), "eta_divergence": self.eta_div,
-                "divergence_error_norm": "mean"}
+                "divergence_error_norm": "mean", "divergence_min_neighbors": self.n_min}
 
     def initialize(self, state):
         super().initialize(state)
@@ -60,13 +70,15 @@ class DFSPH(IISPH):
         self.pressure_accel(state, state.x, state.rho, pv, self.a_p, gravity=False)
         sph.euler_update(state.x, state.v, self.a_p, dt, self.x_star, self.v_star)
         self.rate(state, self.v_star, self.rho0_arr, 1.0, self.rho_star)
+        clear_unsolved(self.coef_v, self.fluid.rho0, self.rho_star)
 
     def divergence_solve(self, state, dt) -> int:
         """Step 1 of the class docstring: makes state.v divergence-free; returns iterations."""
         f = self.fluid
         pv = self.p_v
         np.multiply(state.persistent[PV_KEY], self.warm_start / dt, out=pv)
-        jacobi_coefficient(self.c, state.rho, dt, self.coef_v)
+        jacobi_coefficient(self.c, state.rho, dt, self.count, self.n_min, self.coef_v)
+        clear_unsolved(self.coef_v, 0.0, pv)
         self._predict_divergence(state, dt, pv)
         mean, mx = self.errors(self.rho_star)  # of max(D rho/Dt, 0) / rho0 [1/s]
         c = self.cfg

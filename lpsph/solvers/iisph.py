@@ -37,8 +37,10 @@ WARM_START = 0.5
 
 
 @pjit
-def diagonal_sums(x, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, inv_h, sig, bfac, out):
-    """c_i [kg^2 m^-(2d+2)] of the pressure system's diagonal (module docstring):
+def diagonal_sums(x, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, inv_h, sig, bfac, out,
+                  count):
+    """c_i [kg^2 m^-(2d+2)] of the pressure system's diagonal (module docstring), and in
+    ``count`` the number of neighbours (fluid and wall, r < 2h, not i itself):
 
         c_i = (G_f + bfac G_b) . (G_f + G_b) + sum_f m^2 |grad W_if|^2,
         G_f = sum_f m grad W_if,  G_b = sum_b Psi_b grad W_ib.
@@ -62,6 +64,7 @@ def diagonal_sums(x, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, inv_h
         f1 = 0.0
         f2 = 0.0
         sq = 0.0
+        nn = 0
         for k in range(nf_cnt[i]):
             j = nf_idx[i, k]
             d0 = xi0 - x[j, 0]
@@ -74,6 +77,7 @@ def diagonal_sums(x, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, inv_h
                 f1 += c * d1
                 f2 += c * d2
                 sq += c * c * r2
+                nn += 1
         b0 = 0.0
         b1 = 0.0
         b2 = 0.0
@@ -88,17 +92,29 @@ def diagonal_sums(x, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, inv_h
                 b0 += c * d0
                 b1 += c * d1
                 b2 += c * d2
+                nn += 1
+        count[i] = nn
         out[i] = ((f0 + bfac * b0) * (f0 + b0) + (f1 + bfac * b1) * (f1 + b1)
                   + (f2 + bfac * b2) * (f2 + b2) + sq)
 
 
 @pjit
-def jacobi_coefficient(c, rho, s, out):
+def jacobi_coefficient(c, rho, s, count, n_min, out):
     """out_i = rho_i^2 / (s c_i) [Pa per (kg/m^3) for s = dt^2, Pa s per (kg/m^3) for s = dt]:
     -1/a_ii of IISPH (s = dt^2), rho_i alpha_i / dt^k of DFSPH; 0 where c_i = 0 (a particle
-    without neighbours gets no pressure)."""
+    without neighbours gets no pressure) or where count_i < n_min (``clear_unsolved``)."""
     for i in prange(c.shape[0]):
-        out[i] = rho[i] * rho[i] / (s * c[i]) if c[i] > 0.0 else 0.0
+        ok = c[i] > 0.0 and count[i] >= n_min
+        out[i] = rho[i] * rho[i] / (s * c[i]) if ok else 0.0
+
+
+@pjit
+def clear_unsolved(coef, value, out):
+    """out_i = value where coef_i = 0: the particles the solve leaves out (their pressure 0,
+    their error that of rest)."""
+    for i in prange(coef.shape[0]):
+        if coef[i] == 0.0:
+            out[i] = value
 
 
 @pjit
@@ -201,13 +217,14 @@ class IISPH(Solver):
         n = state.n
         self.c = np.zeros(n)  # diagonal sums c_i
         self.coef = np.zeros(n)  # -1/a_ii [Pa per kg/m^3]
+        self.count = np.zeros(n, dtype=np.int64)  # neighbours within 2h, walls included
 
     def diagonal(self, state) -> None:
         """c_i at x(t) (``diagonal_sums``)."""
         f = self.fluid
         diagonal_sums(state.x, state.nf.idx, state.nf.cnt, state.xb, state.nb.start,
                       state.nb.idx, state.nb.cnt, state.psi, f.mass, f.inv_h, f.sig, self.bfac,
-                      self.c)
+                      self.c, self.count)
 
     def rate(self, state, u, base, s, out) -> None:
         """out = base + s D(u) at x(t) (``density_rate``)."""
@@ -234,7 +251,7 @@ class IISPH(Solver):
         t.start("pressure")
         p = state.p
         p *= self.warm_start
-        jacobi_coefficient(self.c, state.rho, dt * dt, self.coef)
+        jacobi_coefficient(self.c, state.rho, dt * dt, self.count, 0, self.coef)
         self._predict(state, dt, p)
         mean, mx = self.errors(self.rho_star)
         conv = [(mean, mx)] if trace else None
