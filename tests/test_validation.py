@@ -148,7 +148,7 @@ def test_validation_outputs_produced(quick_validation):
                  "surge_front.png", "surge_front.pdf", "surge_front_series.csv"):
         assert (vdir / name).is_file() and (vdir / name).stat().st_size > 0
     df = pd.read_csv(vdir / "surge_front.csv")
-    assert list(df.method) == ["WCSPH", "PCISPH", "LPSPH lmax=0", "i-LPSPH"]
+    assert list(df.method) == ["WCSPH", "PCISPH", "LPSPH lmax=0", "i-LPSPH", "IISPH", "DFSPH"]
     assert (df.status == "complete").all()
     assert np.isfinite(df.rms_dZ).all() and (df.points >= 4).all()
     hy = pd.read_csv(vdir / "hydrostatic.csv")

@@ -40,6 +40,8 @@ SOLVER_STYLE = {
     "pcisph": {"color": "#1f77b4", "marker": "o", "name": "PCISPH"},
     "lpsph": {"color": "#d62728", "marker": "^", "name": "LPSPH"},
     "ilpsph": {"color": "#2ca02c", "marker": "D", "name": "i-LPSPH"},
+    "iisph": {"color": "#9467bd", "marker": "v", "name": "IISPH"},
+    "dfsph": {"color": "#ff7f0e", "marker": "P", "name": "DFSPH"},
 }
 LINESTYLES = ["-", "--", "-.", ":", (0, (5, 1)), (0, (3, 1, 1, 1, 1, 1)), (0, (1, 3))]
 FIGURES = ("fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9")

@@ -7,7 +7,8 @@ table1: per method / lmax / redistancing: mean and std over time of the density 
 kg/m^3, taken as rho0 * (mean over fluid particles of the compression error
 max(rho - rho0, 0)/rho0) -- the paper does not state its unit; this is our assumption.
 table2: per case / method: particles, B, dt, dt ratio, wall time, average iterations and
-the speed-up over WCSPH, all ratios of our own run times.
+the speed-up over WCSPH, all ratios of our own run times; IISPH and DFSPH rows, where their
+runs exist, are marked "beyond the paper" (column ``source``).
 """
 
 from __future__ import annotations
@@ -26,7 +27,8 @@ from lpsph import LpsphError
 
 PAPER_DIR = Path(__file__).resolve().parents[1] / "data" / "paper"  # shipped with the package
 TABLES = ("table1", "table2")
-METHODS = {"WCSPH": "wcsph", "PCISPH": "pcisph", "i-LPSPH": "ilpsph", "LPSPH": "lpsph"}
+METHODS = {"WCSPH": "wcsph", "PCISPH": "pcisph", "i-LPSPH": "ilpsph", "LPSPH": "lpsph",
+           "IISPH": "iisph", "DFSPH": "dfsph"}
 TABLE2_CASES = {"dam_break_2d": "table2", "water_drop_3d": "table2_3d"}
 
 
@@ -159,6 +161,47 @@ def table1(results: Path | str = "results", log=None) -> tuple[pd.DataFrame, lis
     return pd.DataFrame(rows), notes
 
 
+# solvers beyond the paper: rows in Table 2 (marked so) where their runs exist
+BEYOND_PAPER = {"IISPH": "iisph", "DFSPH": "dfsph"}
+SOURCE_PAPER, SOURCE_BEYOND = "paper", "beyond the paper"
+
+
+def _table2_row(case: str, method: str, p, r: Run | None, dt_w: float, wall_w: float) -> dict:
+    """One Table 2 row: the paper's numbers (p, None for a solver beyond the paper) beside
+    run r's (None: not run)."""
+    pv = (lambda k: _f(p[k])) if p is not None else (lambda k: math.nan)
+    row = {"case": case, "method": method,
+           "source": SOURCE_PAPER if p is not None else SOURCE_BEYOND,
+           "paper_particles": pv("particles")}
+    if r is None:
+        row.update(particles=math.nan, paper_B_Pa=pv("B_Pa"), B_Pa=math.nan,
+                   paper_dt_s=pv("dt_s"), dt_s=math.nan,
+                   paper_dt_ratio=pv("dt_ratio"), dt_ratio=math.nan,
+                   paper_tsim_min=pv("tsim_min"), wall_min=math.nan,
+                   paper_avg_iterations=pv("avg_iterations"),
+                   avg_iterations=math.nan, avg_iterations_divergence=math.nan,
+                   paper_speedup=pv("speedup"), speedup=math.nan, status="not run", run_id="")
+        return row
+    dt = float(np.mean(r.ds["dt"].values)) if r.ds["dt"].size else math.nan
+    wall = float(r.attrs["wall_seconds"])
+    wc = method == "WCSPH"
+    its = r.ds["iterations"].values
+    itv = r.ds["iterations_divergence"].values if "iterations_divergence" in r.ds else None
+    row.update(
+        particles=int(r.attrs["n_fluid"]), paper_B_Pa=pv("B_Pa"),
+        B_Pa=_f(r.attrs.get("B")) if wc else math.nan,
+        paper_dt_s=pv("dt_s"), dt_s=dt, paper_dt_ratio=pv("dt_ratio"),
+        dt_ratio=math.nan if wc else dt / dt_w,
+        paper_tsim_min=pv("tsim_min"), wall_min=wall / 60.0,
+        paper_avg_iterations=pv("avg_iterations"),
+        avg_iterations=math.nan if wc or not its.size else float(np.mean(its)),
+        avg_iterations_divergence=(float(np.mean(itv)) if method == "DFSPH" and itv is not None
+                                   and itv.size else math.nan),
+        paper_speedup=pv("speedup"), speedup=math.nan if wc else wall_w / wall,
+        status=r.attrs["status"], run_id=r.attrs.get("run_id", r.path.stem))
+    return row
+
+
 def table2(results: Path | str = "results", log=None) -> tuple[pd.DataFrame, list[str]]:
     rows, variants = [], []
     paper = read_paper("table2")
@@ -166,43 +209,26 @@ def table2(results: Path | str = "results", log=None) -> tuple[pd.DataFrame, lis
         runs = collect(results, experiment, log)
         if runs:
             variants.append(f"{case}: " + _variant(runs))
-        picked = {m: _pick(runs, lambda r, s=METHODS[m]: r.params["solver"] == s)
-                  for m in ("WCSPH", "PCISPH", "i-LPSPH")}
+        methods = {"WCSPH": "wcsph", "PCISPH": "pcisph", "i-LPSPH": "ilpsph", **BEYOND_PAPER}
+        picked = {m: _pick(runs, lambda r, s=s: r.params["solver"] == s)
+                  for m, s in methods.items()}
         w = picked["WCSPH"]
         dt_w = float(np.mean(w.ds["dt"].values)) if w is not None and w.ds["dt"].size else math.nan
         wall_w = float(w.attrs["wall_seconds"]) if w is not None else math.nan
         for _, p in paper[paper["case"] == case].iterrows():
-            r = picked[p["method"]]
-            row = {"case": case, "method": p["method"], "paper_particles": _f(p["particles"])}
-            if r is None:
-                row.update(particles=math.nan, paper_B_Pa=_f(p["B_Pa"]), B_Pa=math.nan,
-                           paper_dt_s=_f(p["dt_s"]), dt_s=math.nan,
-                           paper_dt_ratio=_f(p["dt_ratio"]), dt_ratio=math.nan,
-                           paper_tsim_min=_f(p["tsim_min"]), wall_min=math.nan,
-                           paper_avg_iterations=_f(p["avg_iterations"]),
-                           avg_iterations=math.nan, paper_speedup=_f(p["speedup"]),
-                           speedup=math.nan, status="not run", run_id="")
-                rows.append(row)
-                continue
-            dt = float(np.mean(r.ds["dt"].values)) if r.ds["dt"].size else math.nan
-            wall = float(r.attrs["wall_seconds"])
-            wc = p["method"] == "WCSPH"
-            row.update(
-                particles=int(r.attrs["n_fluid"]), paper_B_Pa=_f(p["B_Pa"]),
-                B_Pa=_f(r.attrs.get("B")) if wc else math.nan,
-                paper_dt_s=_f(p["dt_s"]), dt_s=dt, paper_dt_ratio=_f(p["dt_ratio"]),
-                dt_ratio=math.nan if wc else dt / dt_w,
-                paper_tsim_min=_f(p["tsim_min"]), wall_min=wall / 60.0,
-                paper_avg_iterations=_f(p["avg_iterations"]),
-                avg_iterations=(math.nan if wc or not r.ds["iterations"].size
-                                else float(np.mean(r.ds["iterations"].values))),
-                paper_speedup=_f(p["speedup"]), speedup=math.nan if wc else wall_w / wall,
-                status=r.attrs["status"], run_id=r.attrs.get("run_id", r.path.stem))
-            rows.append(row)
+            rows.append(_table2_row(case, p["method"], p, picked[p["method"]], dt_w, wall_w))
+        for m in BEYOND_PAPER:  # only where the spec ran them
+            if picked[m] is not None:
+                rows.append(_table2_row(case, m, None, picked[m], dt_w, wall_w))
     notes = [
         "He et al. 2012 Table 2 (paper_*) beside our runs; eta = 1 %.",
         "dt_s: mean time step (WCSPH adapts it); dt_ratio = dt / dt_WCSPH; speedup = our WCSPH "
         "wall time / our wall time for the same case (ratios of our own run times).",
+        "source: rows marked 'beyond the paper' (IISPH, Ihmsen et al. 2014; DFSPH, Bender & "
+        "Koschier 2017) are not in He et al.'s Table 2 and have no paper numbers; they run on "
+        "the same kernel, neighbour search, walls, viscosity, force form and error definition. "
+        "avg_iterations_divergence: DFSPH's divergence-free solve (avg_iterations is its "
+        "constant-density solve).",
         "Our runs: " + ("; ".join(variants) if variants else "none") + ".",
     ]
     return pd.DataFrame(rows), notes

@@ -40,6 +40,8 @@ DAM_SOLVERS = (
     ("PCISPH", {"solver": "pcisph", "dt": 1e-3}),
     ("LPSPH lmax=0", {"solver": "lpsph", "lmax": "0", "dt": 5e-4}),
     ("i-LPSPH", {"solver": "ilpsph", "lmax": "0", "dt": 1e-3}),
+    ("IISPH", {"solver": "iisph", "dt": 1e-3}),
+    ("DFSPH", {"solver": "dfsph", "dt": 1e-3}),
 )
 HYDRO = {"solver": "wcsph", "alpha": 0.3}
 T_MAX = 3.2  # [1] dimensionless end time of the dam-break runs (experiment up to 3.10)
