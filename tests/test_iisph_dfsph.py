@@ -188,3 +188,24 @@ def test_bad_eta_divergence_in_a_spec_is_refused():
     with pytest.raises(LpsphError, match="eta_divergence must be positive") as e:
         resolve("dam_break_2d", {"solver": "dfsph", "eta_divergence": -0.1})
     assert "\n" not in str(e.value)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("solver", ["iisph", "dfsph"])
+def test_water_drop_14k_through_the_impact(solver):
+    """The 3D water drop at 14k particles (resolution 0.5) at the defaults, 0.5 s: the drop
+    reaches the pool at about 0.24 s; the run completes with the density error near eta and
+    nothing through the walls."""
+    r = simulate(resolve("water_drop_3d", {"solver": solver, "resolution": "0.5",
+                                           "t_end": 0.5}), None)
+    assert r.status == "complete", r.reason
+    assert 13000 < r.attrs["n_fluid"] < 15000
+    ds = r.dataset
+    assert np.median(ds["density_error_max"].values) <= 0.0101
+    assert ds["density_error_mean"].values.max() < 0.01
+    assert not ds["hit_max_iterations"].values.any()
+    assert r.attrs["wall_penetrations"] == 0
+    ke = ds["kinetic_energy"].values
+    t = ds["time"].values
+    assert ke[t < 0.24].max() > 10 * ke[0]  # it fell, then hit the pool: the energy drops
+    assert ke[-1] < ke.max()

@@ -9,9 +9,10 @@ process, so its peak memory and its numba start-up are its own:
    compiles, a warm one loads the cached machine code);
 2. the resident set size after that is the baseline for ``bytes_per_particle``;
 3. the scene is built and ``warmup`` steps run untimed, then ``steps`` steps are timed with
-   the solvers' phase timer (phases: neighbors, density, nonpressure, pressure, redistance,
-   integrate, monitor) plus ``output`` (appending the time-series row and, at the end,
-   writing the run's NetCDF to a temporary file) and ``other`` (time-step choice, loop).
+   the solvers' phase timer (phases: neighbors, density, nonpressure, divergence (DFSPH's
+   divergence-free solve), pressure, redistance, integrate, monitor) plus ``output``
+   (appending the time-series row and, at the end, writing the run's NetCDF to a temporary
+   file) and ``other`` (time-step choice, loop).
 
 Reported per configuration (JSON keys; units in the names or below):
 
@@ -19,7 +20,9 @@ Reported per configuration (JSON keys; units in the names or below):
   (the peers' convention); ``us_per_fluid_particle_step``: per fluid particle [us];
 * ``us_per_particle_iteration``: the ``pressure`` phase per pressure iteration per fluid
   particle [us] (explicit solvers count their single pressure pass as one iteration);
-* ``iterations_mean``: pressure iterations per step (0 for WCSPH and LPSPH's explicit form);
+* ``iterations_mean``: pressure iterations per step (0 for WCSPH and LPSPH's explicit form;
+  DFSPH: its constant-density solve); ``iterations_divergence_mean``: DFSPH's divergence-free
+  solve per step (0 for the others);
 * ``phase_seconds``: seconds per phase over the timed steps (they sum to ``wall_seconds``);
 * ``peak_rss_mb``: the process's peak resident set [MiB]; ``bytes_per_particle``: (the
   larger of the process peak and the resident set sampled after every timed step, minus the
@@ -51,11 +54,12 @@ import numpy as np
 
 from lpsph import LpsphError
 
-PHASES = ("neighbors", "density", "nonpressure", "pressure", "redistance", "integrate",
-          "monitor", "output", "other")
+PHASES = ("neighbors", "density", "nonpressure", "divergence", "pressure", "redistance",
+          "integrate", "monitor", "output", "other")
 FIELDS = ("scene", "solver", "lmax", "resolution", "threads", "n_fluid", "n_boundary", "steps",
           "dt", "us_per_particle_step", "us_per_fluid_particle_step", "us_per_particle_iteration",
-          "ms_per_step", "iterations_mean", "density_error_mean", "density_error_max",
+          "ms_per_step", "iterations_mean", "iterations_divergence_mean", "density_error_mean",
+          "density_error_max",
           "compile_seconds", "setup_seconds", "wall_seconds", "peak_rss_mb", "bytes_per_particle",
           "state_bytes_per_particle", "passes", "neighbor_skin", "neighbor_rebuilds", "status",
           "reason")
@@ -153,6 +157,7 @@ def measure(scene: str, solver: str, threads: int = 1, resolution: str = "1", st
         rss_max = _rss_bytes()
         out_s = 0.0
         its = []
+        its_div = []
         errs = []
         dts = []
         t_start = time.perf_counter()
@@ -171,6 +176,7 @@ def measure(scene: str, solver: str, threads: int = 1, resolution: str = "1", st
             series["dt_limited"].append(0)
             series["particles_lost"].append(0)
             its.append(info.iterations)
+            its_div.append(info.iterations_divergence)
             errs.append((info.density_error_mean, info.density_error_max))
             dts.append(dt)
             rss_max = max(rss_max, _rss_bytes())
@@ -200,6 +206,7 @@ def measure(scene: str, solver: str, threads: int = 1, resolution: str = "1", st
         "us_per_fluid_particle_step": per_step / sc.n_fluid * 1e6,
         "us_per_particle_iteration": ph["pressure"] / n_it / sc.n_fluid * 1e6,
         "ms_per_step": per_step * 1e3, "iterations_mean": it_mean,
+        "iterations_divergence_mean": float(np.mean(its_div)),
         "density_error_mean": float(np.mean([e[0] for e in errs])),
         "density_error_max": float(np.mean([e[1] for e in errs])),
         "wall_seconds": wall, "phase_seconds": ph,
