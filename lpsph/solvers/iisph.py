@@ -14,7 +14,7 @@ for both methods: with
     c_i = (G_f + bfac G_b) . (G_f + G_b) + sum_f m^2 |grad W_if|^2   [kg^2 m^-(2d+2)]
 
 (sums over neighbours f != i, bfac the wall model's factor on p_i), IISPH's diagonal is
-a_ii = -dt^2 c_i / rho_i^2 [m^3 s^2/kg ... = (kg/m^3)/Pa] and DFSPH's factor is
+a_ii = -dt^2 c_i / rho_i^2 [(kg/m^3)/Pa = s^2/m^2 in 3D] and DFSPH's factor is
 alpha_i = rho_i / c_i, so -1/a_ii = rho_i alpha_i / dt^2 (docs/physics.md).
 """
 
