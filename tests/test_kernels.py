@@ -56,3 +56,22 @@ def test_gradient_matches_finite_difference(dim, rng):
         g = kernel_grad(x[None, :], h, dim)[0]
         if r > 1e-3 * h:
             np.testing.assert_allclose(g, fd, rtol=1e-4, atol=1e-6 * sigma(h, dim) / h)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_f_cubic_r2_equals_f_cubic(dim):
+    """The select form F(r^2) used by vectorised loops is f_cubic, finite at r = 0 and 0 from
+    2h on (a Verlet list holds pairs beyond the support)."""
+    from numba import njit
+
+    from lpsph.core.kernels import f_cubic, f_cubic_r2
+
+    h = 0.013
+    sig = sigma(h, dim)
+    both = njit(lambda r: (f_cubic(r, 1.0 / h, sig), f_cubic_r2(r * r, 1.0 / h, sig)))
+    for r in np.concatenate([np.linspace(1e-6 * h, 2.6 * h, 523), [h, 2 * h, 3 * h]]):
+        a, b = both(r)
+        assert b == pytest.approx(a, rel=1e-12, abs=1e-12 * abs(both(h)[0])), r
+    scale = abs(both(h)[0])
+    assert np.isfinite(both(0.0)[1]) and abs(both(2 * h)[1]) <= 1e-12 * scale  # (rounding of q)
+    assert both(2.5 * h)[1] == 0.0 and both(3 * h)[1] == 0.0

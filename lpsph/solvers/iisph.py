@@ -27,7 +27,7 @@ from numba import prange
 
 from lpsph._jit import pjit
 from lpsph.core import sph
-from lpsph.core.kernels import f_cubic
+from lpsph.core.kernels import f_cubic, f_cubic_r2
 from lpsph.solvers.base import Solver, StepInfo
 
 # relaxation of the Jacobi update (Ihmsen et al. 2014, Section 3.2: omega = 0.5)
@@ -125,8 +125,9 @@ def density_rate(x, u, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, inv
         D_i(u) = sum_f m (u_i - u_f) . grad W_if + sum_b Psi_b u_i . grad W_ib
 
     u a velocity [m/s]: D_i is D rho_i / Dt [kg/(m^3 s)]; with base = rho_i, s = dt it is the
-    predicted density rho*_i = rho_i + dt D rho_i / Dt (IISPH eq. 4, DFSPH Section 3.3)."""
-    s2 = 4.0 / (inv_h * inv_h)
+    predicted density rho*_i = rho_i + dt D rho_i / Dt (IISPH eq. 4, DFSPH Section 3.3).
+    The loops have no branch (f_cubic_r2 is 0 from 2h on, the self pair adds F(0) * 0): the
+    pass runs once or twice per iteration, and so it vectorises."""
     for i in prange(x.shape[0]):
         xi0 = x[i, 0]
         xi1 = x[i, 1]
@@ -140,19 +141,16 @@ def density_rate(x, u, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, inv
             d0 = xi0 - x[j, 0]
             d1 = xi1 - x[j, 1]
             d2 = xi2 - x[j, 2]
-            r2 = d0 * d0 + d1 * d1 + d2 * d2
-            if r2 > 0.0 and r2 < s2:
-                acc += m * f_cubic(math.sqrt(r2), inv_h, sig) * (
-                    (ui0 - u[j, 0]) * d0 + (ui1 - u[j, 1]) * d1 + (ui2 - u[j, 2]) * d2)
+            acc += f_cubic_r2(d0 * d0 + d1 * d1 + d2 * d2, inv_h, sig) * (
+                (ui0 - u[j, 0]) * d0 + (ui1 - u[j, 1]) * d1 + (ui2 - u[j, 2]) * d2)
+        acc *= m
         for k in range(nb_start[i], nb_start[i] + nb_cnt[i]):
             j = nb_idx[k]
             d0 = xi0 - xb[j, 0]
             d1 = xi1 - xb[j, 1]
             d2 = xi2 - xb[j, 2]
-            r2 = d0 * d0 + d1 * d1 + d2 * d2
-            if r2 > 0.0 and r2 < s2:
-                acc += psi[j] * f_cubic(math.sqrt(r2), inv_h, sig) * (ui0 * d0 + ui1 * d1
-                                                                      + ui2 * d2)
+            acc += psi[j] * f_cubic_r2(d0 * d0 + d1 * d1 + d2 * d2, inv_h, sig) * (
+                ui0 * d0 + ui1 * d1 + ui2 * d2)
         out[i] = base[i] + s * acc
 
 
