@@ -20,14 +20,12 @@ alpha_i = rho_i / c_i, so -1/a_ii = rho_i alpha_i / dt^2 (docs/physics.md).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import prange
 
 from lpsph._jit import pjit
 from lpsph.core import sph
-from lpsph.core.kernels import f_cubic, f_cubic_r2
+from lpsph.core.kernels import f_cubic_r2
 from lpsph.solvers.base import Solver, StepInfo
 
 # relaxation of the Jacobi update (Ihmsen et al. 2014, Section 3.2: omega = 0.5)
@@ -71,13 +69,12 @@ def diagonal_sums(x, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, inv_h
             d1 = xi1 - x[j, 1]
             d2 = xi2 - x[j, 2]
             r2 = d0 * d0 + d1 * d1 + d2 * d2
-            if r2 > 0.0 and r2 < s2:
-                c = m * f_cubic(math.sqrt(r2), inv_h, sig)
-                f0 += c * d0
-                f1 += c * d1
-                f2 += c * d2
-                sq += c * c * r2
-                nn += 1
+            c = m * f_cubic_r2(r2, inv_h, sig)  # (self: d = 0 adds nothing)
+            f0 += c * d0
+            f1 += c * d1
+            f2 += c * d2
+            sq += c * c * r2
+            nn += (r2 > 0.0) * (r2 < s2)
         b0 = 0.0
         b1 = 0.0
         b2 = 0.0
@@ -87,12 +84,11 @@ def diagonal_sums(x, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, inv_h
             d1 = xi1 - xb[j, 1]
             d2 = xi2 - xb[j, 2]
             r2 = d0 * d0 + d1 * d1 + d2 * d2
-            if r2 > 0.0 and r2 < s2:
-                c = psi[j] * f_cubic(math.sqrt(r2), inv_h, sig)
-                b0 += c * d0
-                b1 += c * d1
-                b2 += c * d2
-                nn += 1
+            c = psi[j] * f_cubic_r2(r2, inv_h, sig)
+            b0 += c * d0
+            b1 += c * d1
+            b2 += c * d2
+            nn += (r2 > 0.0) * (r2 < s2)
         count[i] = nn
         out[i] = ((f0 + bfac * b0) * (f0 + b0) + (f1 + bfac * b1) * (f1 + b1)
                   + (f2 + bfac * b2) * (f2 + b2) + sq)
