@@ -144,7 +144,7 @@ def setup(cfg: RunConfig) -> Run:
 
 SERIES = ("time", "dt", "iterations", "density_error_mean", "density_error_max", "kinetic_energy",
           "wall_time", "hit_max_iterations", "dt_limited", "stalled", "particles_lost",
-          "particles_lost_through_wall", "wall_penetrations", "threads")
+          "particles_lost_through_wall", "wall_penetrations", "threads", "iterations_divergence")
 
 
 class StepLoop:
@@ -225,6 +225,7 @@ class StepLoop:
         series["hit_max_iterations"].append(int(info.hit_cap))
         series["dt_limited"].append(int(limited))
         series["stalled"].append(int(info.stalled))
+        series["iterations_divergence"].append(info.iterations_divergence)
         self.cap_streak = self.cap_streak + 1 if info.hit_cap else 0
         # a non-finite position is a blow-up, not a particle leaving the tank
         finite = not state.n or sph.all_finite(state.x)

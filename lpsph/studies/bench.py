@@ -12,8 +12,9 @@ process, so its peak memory and its numba start-up are its own:
    with the run's own step loop (``StepLoop.advance``: time-step choice, the solver's step,
    the recorded series, lost-particle and divergence checks). ``warmup`` steps run untimed,
    then ``steps`` steps are timed with the solvers' phase timer (phases: neighbors, density,
-   nonpressure, pressure, redistance, integrate, monitor) plus ``output`` (writing the run's
-   NetCDF to a temporary file at the end) and ``other`` (the rest of the step loop).
+   nonpressure, divergence (DFSPH's divergence-free solve), pressure, redistance, integrate,
+   monitor) plus ``output`` (writing the run's NetCDF to a temporary file at the end) and
+   ``other`` (the rest of the step loop).
 
 Reported per configuration (JSON keys; units in the names or below):
 
@@ -21,7 +22,9 @@ Reported per configuration (JSON keys; units in the names or below):
   (the peers' convention); ``us_per_fluid_particle_step``: per fluid particle [us];
 * ``us_per_particle_iteration``: the ``pressure`` phase per pressure iteration per fluid
   particle [us] (explicit solvers count their single pressure pass as one iteration);
-* ``iterations_mean``: pressure iterations per step (0 for WCSPH and LPSPH's explicit form);
+* ``iterations_mean``: pressure iterations per step (0 for WCSPH and LPSPH's explicit form;
+  DFSPH: its constant-density solve); ``iterations_divergence_mean``: DFSPH's divergence-free
+  solve per step (0 for the others);
 * ``phase_seconds``: seconds per phase over the timed steps (they sum to ``wall_seconds``);
 * ``peak_rss_mb``: the process's peak resident set [MiB]; ``bytes_per_particle``: (the
   larger of the process peak and the resident set sampled after every timed step, minus the
@@ -54,11 +57,12 @@ import numpy as np
 
 from lpsph import LpsphError
 
-PHASES = ("neighbors", "density", "nonpressure", "pressure", "redistance", "integrate",
-          "monitor", "output", "other")
+PHASES = ("neighbors", "density", "nonpressure", "divergence", "pressure", "redistance",
+          "integrate", "monitor", "output", "other")
 FIELDS = ("scene", "solver", "lmax", "resolution", "threads", "n_fluid", "n_boundary", "steps",
           "dt", "us_per_particle_step", "us_per_fluid_particle_step", "us_per_particle_iteration",
-          "ms_per_step", "iterations_mean", "density_error_mean", "density_error_max",
+          "ms_per_step", "iterations_mean", "iterations_divergence_mean", "density_error_mean",
+          "density_error_max",
           "compile_seconds", "setup_seconds", "wall_seconds", "peak_rss_mb", "bytes_per_particle",
           "state_bytes_per_particle", "passes", "neighbor_skin", "neighbor_rebuilds", "status",
           "reason")
@@ -155,6 +159,7 @@ def measure(scene: str, solver: str, threads: int = 1, resolution: str = "1", st
     errs = list(zip(loop.series["density_error_mean"][first:],
                     loop.series["density_error_max"][first:], strict=True))
     dts = loop.series["dt"][first:]
+    its_div = loop.series["iterations_divergence"][first:]
     ph = {k: float(v) for k, v in s.timer.seconds.items()}
     ph["output"] = out_s
     ph["other"] = max(wall - sum(ph.values()), 0.0)
@@ -169,6 +174,7 @@ def measure(scene: str, solver: str, threads: int = 1, resolution: str = "1", st
         "us_per_fluid_particle_step": per_step / sc.n_fluid * 1e6,
         "us_per_particle_iteration": ph["pressure"] / n_it / sc.n_fluid * 1e6,
         "ms_per_step": per_step * 1e3, "iterations_mean": it_mean,
+        "iterations_divergence_mean": float(np.mean(its_div)),
         "density_error_mean": float(np.mean([e[0] for e in errs])),
         "density_error_max": float(np.mean([e[1] for e in errs])),
         "wall_seconds": wall, "phase_seconds": ph,
