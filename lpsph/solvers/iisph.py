@@ -270,14 +270,10 @@ class IISPH(Solver):
             if trace:
                 conv.append((mean, mx))
         met = stop.met(mean, mx)
-        self.a_max = max(sph.max_norm_sum(self.a_np, self.a_p), 1e-12)
         t.start("monitor")  # the density of the new positions, the step's recorded error
         self.density(state, self.x_star, self.rho_star)
         mean, mx = self.errors(self.rho_star)
-        state.x, self.x_star = self.x_star, state.x
-        state.v, self.v_star = self.v_star, state.v
-        state.rho, self.rho_star = self.rho_star, state.rho
-        state.density_current = True  # rho of the new x, with these lists
+        self.accept(state, self.a_p)
         t.stop()
         return StepInfo(dt=dt, iterations=it, density_error_mean=mean, density_error_max=mx,
                         hit_cap=not met and not stop.stalled, stalled=stop.stalled,
