@@ -203,6 +203,8 @@ def row(case, threads, ours_name, peer_name, o: dict, p: dict, dt) -> dict:
         "peer_err_mean": p.get("err_mean") if ok_p else None,
         "ours_iters": o.get("iterations_mean") if ok_o else None,
         "peer_iters": p.get("iterations_mean") if ok_p else None,
+        "ours_iters_divergence": o.get("iterations_divergence_mean") if ok_o else None,
+        "peer_iters_divergence": p.get("iterations_divergence_mean") if ok_p else None,
         "ours_particles": (f"{o['n_fluid']}+{o['n_boundary']}" if ok_o else o.get("status")),
         "peer_particles": (f"{p['n_fluid']}+{p['n_boundary']}" if ok_p else None),
         "dt": dt, "peer_status": p.get("status"), "peer_version": p.get("version"),
@@ -222,7 +224,10 @@ def markdown(rows: list[dict], meta: dict) -> str:
             f"{peer_ms} | {fmt(r['ratio'], '.2f')} | {fmt(r['ours_us_p'])} | "
             f"{fmt(r['peer_us_p'])} | {pct(r['ours_err_max'])} / {pct(r['ours_err_mean'])} | "
             f"{pct(r['peer_err_max'])} / {pct(r['peer_err_mean'])} | "
-            f"{fmt(r['ours_iters'], '.2f')} / {fmt(r['peer_iters'], '.2f')} | "
+            f"{fmt(r['ours_iters'], '.2f')} / {fmt(r['peer_iters'], '.2f')}"
+            + (f" (divergence {fmt(r['ours_iters_divergence'], '.2f')} / "
+               f"{fmt(r['peer_iters_divergence'], '.2f')})" if r["ours"].startswith("dfsph") else "")
+            + " | "
             f"{r['ours_particles']} / {r['peer_particles'] or '-'} | {fmt(r['dt'])} |")
     versions = sorted({f"{r['peer'].split()[0]} {r['peer_version']}" for r in rows
                        if r.get("peer_version")})
@@ -233,6 +238,8 @@ def markdown(rows: list[dict], meta: dict) -> str:
         f"warm-up steps (2D: {meta['steps_2d']}); eta = {meta['eta']}; {meta['when']}.",
         "ratio < 1: ours is faster per step. Density error e_i = max(rho_i/rho0 - 1, 0), "
         "max and mean over the fluid, averaged over the timed steps, each code's own density.",
+        "DFSPH rows: our eta_divergence 1 /s against their maxErrorV = 100 eta_divergence dt % "
+        "(both bound the mean density change from the velocity divergence; theirs per step).",
         "Ours '(mean)': stop test on the mean error <= eta, as SPlisHSPlasH's maxError "
         f"= {100 * meta['eta']:g} % (a mean, in percent); '(max)': our default, max error <= eta.",
     ]
@@ -268,9 +275,15 @@ PAIRS_3D = [
     ("WCSPH", 0, [("wcsph", None)], None),
     ("PCISPH", 1, [("pcisph (mean)", ("pcisph", "mean", 3)),
                    ("pcisph (max)", ("pcisph", "max", 3))], 3),
-    ("IISPH", 3, [("ilpsph lmax 0 (mean)", ("ilpsph", "mean", 2))], 2),
-    ("DFSPH", 4, [("ilpsph lmax 0 (mean)", ("ilpsph", "mean", 2))], 2),
+    ("IISPH", 3, [("iisph (mean)", ("iisph", "mean", 2)),
+                  ("ilpsph lmax 0 (mean)", ("ilpsph", "mean", 2))], 2),
+    ("DFSPH", 4, [("dfsph (mean)", ("dfsph", "mean", 2)),
+                  ("ilpsph lmax 0 (mean)", ("ilpsph", "mean", 2))], 2),
 ]
+# DFSPH's divergence tolerance: their maxErrorV [%] bounds the mean density change per time
+# step, ours eta_divergence [1/s] per second, so maxErrorV = 100 eta_divergence dt (their
+# default 0.1 % at dt = 1 ms is our default 1 /s)
+ETA_DIVERGENCE = 1.0
 
 
 def run_3d(a, th: int, n3d: int, status: dict) -> list[dict]:
@@ -305,7 +318,9 @@ def run_3d(a, th: int, n3d: int, status: dict) -> list[dict]:
             p = run_worker(PEER_PY, "worker_splash.py",
                            dict(geo, method=method, name=peer_name, dt=dt,
                                 stiffness=ow.get("B"), min_iterations=min_it,
-                                max_iterations=100), th, a.timeout)
+                                max_iterations=100,
+                                max_error_v_percent=100.0 * ETA_DIVERGENCE * dt),
+                           th, a.timeout)
         if peer_name == "WCSPH":  # also ours rebuilding its lists every step, as theirs do:
             # 20 steps from rest keep the Verlet lists almost for free (docs/benchmarks.md)
             o0 = our("wcsph, skin 0", "wcsph", "auto", neighbor_skin=0.0)
@@ -316,8 +331,9 @@ def run_3d(a, th: int, n3d: int, status: dict) -> list[dict]:
                 o = ow
             else:
                 solver, norm, k = spec
+                extra = {"eta_divergence": ETA_DIVERGENCE} if solver == "dfsph" else {}
                 o = our(label, solver, a.dt_3d, error_norm=norm, min_iterations=k,
-                        max_iterations=100)
+                        max_iterations=100, **extra)
             rows.append(row("dam_break_3d", th, label, f"SPlisHSPlasH {peer_name}", o, p, dt))
     return rows
 

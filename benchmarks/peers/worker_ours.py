@@ -46,7 +46,7 @@ def main(path: str) -> None:
         st.step += 1
     warm = time.perf_counter() - t0
     s.timer.seconds.clear()
-    wall, emax, emean, its = [], [], [], []
+    wall, emax, emean, its, its_div = [], [], [], [], []
     for _ in range(job["steps"]):
         t1 = time.perf_counter()
         info = s.step(st, dt)
@@ -56,6 +56,7 @@ def main(path: str) -> None:
         emax.append(info.density_error_max)
         emean.append(info.density_error_mean)
         its.append(info.iterations)
+        its_div.append(info.iterations_divergence)
     n = scene.n_fluid + scene.n_boundary
     ms = 1e3 * float(np.mean(wall))
     out = {
@@ -65,6 +66,7 @@ def main(path: str) -> None:
         "us_per_particle_step": 1e3 * ms / n,
         "us_per_fluid_particle_step": 1e3 * ms / scene.n_fluid,
         "iterations_mean": float(np.mean(its)),
+        "iterations_divergence_mean": float(np.mean(its_div)),
         "err_max": float(np.mean(emax)), "err_mean": float(np.mean(emean)),
         "err_max_final": float(emax[-1]), "finite": bool(np.isfinite(st.x).all()),
         "B": float(getattr(s, "B", float("nan"))), "c_s": float(s.c_s),

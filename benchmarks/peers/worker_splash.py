@@ -122,6 +122,8 @@ def main(path: str) -> None:
         tstep.setValueUInt(cls.MAX_ITERATIONS, int(job["max_iterations"]))
         if job.get("min_iterations") is not None:
             tstep.setValueUInt(cls.MIN_ITERATIONS, int(job["min_iterations"]))
+        if getattr(cls, "MAX_ERROR_V", None) is not None and job.get("max_error_v_percent"):
+            tstep.setValueFloat(cls.MAX_ERROR_V, float(job["max_error_v_percent"]))
     fluid = sim.getFluidModel(0)
     tm = sph.TimeManager.getCurrent()
     n = fluid.numActiveParticles()
@@ -137,7 +139,8 @@ def main(path: str) -> None:
     # runSimulation(); the per-step callback (called after every step) takes the time
     # stamps. A step's time is from the end of the previous callback to the start of this
     # one, so the read-out below is not counted.
-    rec = {"k": 0, "last": None, "wall": [], "emax": [], "emean": [], "its": [], "dt": []}
+    rec = {"k": 0, "last": None, "wall": [], "emax": [], "emean": [], "its": [], "its_v": [],
+           "dt": []}
 
     def on_step():
         now = time.perf_counter()
@@ -151,6 +154,8 @@ def main(path: str) -> None:
                 rec["its"].append(float(sim.getTimeStep().getNumIterations()))
             except Exception:  # noqa: BLE001 - not every solver exposes it
                 rec["its"].append(float("nan"))
+            get_v = getattr(sim.getTimeStep(), "getNumIterationsV", None)  # DFSPH, if bound
+            rec["its_v"].append(float(get_v()) if get_v is not None else float("nan"))
             rec["dt"].append(float(tm.getTimeStepSize()))
         rec["last"] = time.perf_counter()
 
@@ -169,7 +174,7 @@ def main(path: str) -> None:
     for key in ("KERNEL_METHOD", "GRAD_KERNEL_METHOD", "BOUNDARY_HANDLING_METHOD", "CFL_METHOD"):
         read_back[key.lower()] = sim.getValueInt(getattr(sph.Simulation, key))
     for key, kind in (("MIN_ITERATIONS", int), ("MAX_ITERATIONS", int), ("MAX_ERROR", float),
-                      ("STIFFNESS", float), ("EXPONENT", float)):
+                      ("MAX_ERROR_V", float), ("STIFFNESS", float), ("EXPONENT", float)):
         pid = getattr(type(tstep), key, None)
         if pid is not None:  # the getter must match the parameter's type (no checks there)
             read_back[key.lower()] = (tstep.getValueUInt(pid) if kind is int
@@ -191,6 +196,8 @@ def main(path: str) -> None:
         "us_per_particle_step": 1e3 * ms / max(n + nb, 1),
         "us_per_fluid_particle_step": 1e3 * ms / max(n, 1),
         "iterations_mean": float(np.nanmean(its)) if np.isfinite(its).any() else None,
+        "iterations_divergence_mean": (float(np.nanmean(rec["its_v"]))
+                                       if np.isfinite(rec["its_v"]).any() else None),
         "err_max": float(np.mean(emax)), "err_mean": float(np.mean(emean)),
         "err_max_final": emax[-1], "finite": bool(np.isfinite(x).all()),
         "expected_fluid": c**3, "version": ver, "read_back": read_back,
