@@ -360,7 +360,7 @@ def test_only_losses_through_a_wall_count_as_divergence():
     assert why is not None and "3 fluid particles" in why and "through the walls" in why
 
 
-@pytest.mark.parametrize("h_over_dx,layers", [(1.0, 2), (1.2, 2), (1.5, 2), (2.0, 3)])
+@pytest.mark.parametrize("h_over_dx,layers", [(1.0, 2), (1.2, 3), (1.5, 3), (2.0, 4)])
 def test_filled_walls_have_a_layer_behind_the_first(h_over_dx, layers):
     from lpsph.run.scenes import wall_layers
 

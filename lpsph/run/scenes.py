@@ -6,7 +6,7 @@ Conventions (recorded in every run's attributes):
   of n particles fills exactly n dx.
 * Solid walls are boundary particles on the same lattice continued outside the wall face
   (the first layer half a spacing outside, so the fluid-wall particle distance is dx).
-  ``boundary = "filled"`` (default) uses enough layers to fill the kernel support (two at least) with
+  ``boundary = "filled"`` (default) uses the layers that fill the kernel support and one more with
   V_b = dx^d; ``boundary = "akinci"`` one layer with Akinci et al. (2012) volumes
   V_b = 1 / sum_k W_bk. Measured here (2D dam break, h = dx): a resting fluid row next to a
   one-layer Akinci wall is 7.5 % too dense (corner 12.8 %; 15.7 % at h = 1.2 dx), which makes
@@ -92,22 +92,21 @@ def lattice(lo, counts, dx) -> np.ndarray:
     return np.stack([m.ravel() for m in mesh], axis=1)
 
 
-MIN_FILLED_LAYERS = 2  # a particle past the first layer still meets a wall behind it
-
-
 def wall_layers(h_over_dx: float, model: str) -> int:
-    """Boundary layers: ``filled`` uses enough layers to fill the kernel support seen from
-    the first fluid row (layer k sits k dx from it; W vanishes at 2h), and at least two;
+    """Boundary layers: ``filled`` uses the layers that fill the kernel support seen from the
+    first fluid row (layer k sits k dx from it; W vanishes at 2h) and one more behind them;
     ``akinci`` one.
 
-    Two at least, because at h = dx one layer fills the support of the resting fluid but is a
-    single sheet of particles dx apart: a fluid particle pushed between them is past the wall,
-    and the wall's pressure force then pushes it out. Measured on the 3D water drop at 14k
-    particles (h = dx), 1.5 s: with one layer 25 particles (LPSPH lmax 0) and 20 (WCSPH,
-    alpha 0.02) left through the walls, with two none (docs/robustness.md)."""
+    The spare layer does nothing to a fluid that stays inside (it is beyond the support of
+    every fluid particle in front of the first layer), but a particle pushed past the first
+    layer still has a wall behind it: with none, the wall's pressure force pushes it out.
+    Measured: 3D water drop at 14k particles (h = dx: one layer fills the support), 1.5 s,
+    particles out through the walls with one layer -> two: LPSPH lmax 0 25 -> 0, WCSPH
+    alpha 0.02 20 -> 0; 2D dam break (h = 1.2 dx), LPSPH lmax 2h, 1.2 s, particles past the
+    first layer with two layers -> three: 7 -> 1 (docs/robustness.md)."""
     if model == "akinci":
         return 1
-    return max(MIN_FILLED_LAYERS, int(math.ceil(2.0 * h_over_dx - 1e-9)) - 1)
+    return int(math.ceil(2.0 * h_over_dx - 1e-9))
 
 
 def box_walls(lo, counts, dx, wall_height_cells, layers=1, lid=False) -> np.ndarray:
