@@ -240,7 +240,7 @@ def _table(rows) -> str:
     return "\n".join(out + ([""] + notes if notes else []))
 
 
-def _record(study, rows, wall, args):
+def _record(study, rows, wall, args, name=None):
     import numba
 
     try:
@@ -249,7 +249,8 @@ def _record(study, rows, wall, args):
     except OSError:
         commit = "unknown"
     day = datetime.date.today().isoformat()
-    path = HERE / "records" / f"robustness-{study}-{day}-{commit}.jsonl"
+    stem = f"{study}-{name}" if name else study
+    path = HERE / "records" / f"robustness-{stem}-{day}-{commit}.jsonl"
     path.parent.mkdir(exist_ok=True)
     meta = dict(study=study, date=day, commit=commit, machine=platform.machine(),
                 processor=platform.processor(), python=platform.python_version(),
@@ -268,6 +269,8 @@ def main():
     ap.add_argument("records", nargs="*", type=Path,
                     help="render: record files (.jsonl); summary: run files (.nc)")
     ap.add_argument("--quick", action="store_true", help="reduced sizes and times")
+    ap.add_argument("--name", default=None,
+                    help="summary: a name for the record, robustness-summary-NAME-<date>-<commit>")
     ap.add_argument("--threads", type=int, default=None, help="numba threads (default: all)")
     ap.add_argument("--before", type=Path, help="compare: results directory of the old code")
     ap.add_argument("--after", type=Path, default=Path("results"),
@@ -302,7 +305,7 @@ def main():
     if not a.quick:
         args = {k: [str(x) for x in v] if isinstance(v, list) else
                 (str(v) if isinstance(v, Path) else v) for k, v in vars(a).items()}
-        print(f"\nrecord: {_record(a.study, rows, wall, args)}")
+        print(f"\nrecord: {_record(a.study, rows, wall, args, a.name)}")
     print(f"{len(rows)} rows in {wall:.0f} s wall")
 
 
