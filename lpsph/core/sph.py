@@ -13,7 +13,7 @@ import math
 from numba import prange
 
 from lpsph._jit import njit, pjit
-from lpsph.core.kernels import f_cubic, w_cubic
+from lpsph.core.kernels import f_cubic_r2, w_cubic
 
 
 @njit(inline="always")
@@ -131,7 +131,6 @@ def viscosity_accel(x, v, rho, nf_idx, nf_cnt, m, h, inv_h, sig, alpha, c_s, mu,
     """
     eps2 = 0.01 * h * h
     lapc = 2.0 * (dim + 2)
-    s2 = 4.0 / (inv_h * inv_h)  # support^2: lists kept by a Verlet skin hold farther pairs
     ach = alpha * c_s * h
     for i in prange(x.shape[0]):
         xi0 = x[i, 0]
@@ -148,18 +147,16 @@ def viscosity_accel(x, v, rho, nf_idx, nf_cnt, m, h, inv_h, sig, alpha, c_s, mu,
         for k in range(nf_cnt[i]):
             j = nf_idx[i, k]
             d0, d1, d2, r2 = _offset(xi0, xi1, xi2, x, j)
-            if r2 > 0.0 and r2 < s2:  # not self, inside the support (no `continue`: 2.3x
-                # faster measured, the loop stays one block)
-                vx = (vi0 - v[j, 0]) * d0 + (vi1 - v[j, 1]) * d1 + (vi2 - v[j, 2]) * d2
-                coef = 0.0
-                if alpha > 0.0:  # - m Pi_ij, only for approaching pairs (vx < 0)
-                    coef = _artificial_viscosity_coef(m, ach, vx, rhoi, rho[j], r2, eps2)
-                if mu > 0.0:
-                    coef += cmu / rho[j] * vx / (r2 + eps2)
-                f = f_cubic(math.sqrt(r2), inv_h, sig)
-                a0 += coef * f * d0
-                a1 += coef * f * d1
-                a2 += coef * f * d2
+            # no branch on the pair: F = 0 from 2h on, and the self pair has d = 0, vx = 0
+            vx = (vi0 - v[j, 0]) * d0 + (vi1 - v[j, 1]) * d1 + (vi2 - v[j, 2]) * d2
+            # - m Pi_ij (0 for separating pairs, and for alpha = 0) plus the Laplacian term
+            # (0 for mu = 0): no branch, so the loop vectorises
+            coef = (_artificial_viscosity_coef(m, ach, vx, rhoi, rho[j], r2, eps2)
+                    + cmu / rho[j] * vx / (r2 + eps2))
+            f = f_cubic_r2(r2, inv_h, sig)
+            a0 += coef * f * d0
+            a1 += coef * f * d1
+            a2 += coef * f * d2
         out[i, 0] = a0
         out[i, 1] = a1
         out[i, 2] = a2
@@ -182,8 +179,10 @@ def pressure_accel(x, rho, p, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi,
     * akinci (Akinci et al. 2012): bfac = 1, p_b = 0: the term derivable from the SPH
       Lagrangian (-d/dx_i of the internal energy through rho_i), energy-conserving;
     * mirrored: bfac = 2, p_b = 0 (p_b = p_i, rho_b = rho_i in the symmetric form).
+
+    The pair loops have no branch (``f_cubic_r2`` is 0 from 2h on, so the farther pairs of
+    lists kept by a Verlet skin add nothing, and the self pair has x_ij = 0): they vectorise.
     """
-    s2 = 4.0 / (inv_h * inv_h)  # support^2: lists kept by a Verlet skin hold farther pairs
     for i in prange(x.shape[0]):
         xi0 = x[i, 0]
         xi1 = x[i, 1]
@@ -192,19 +191,17 @@ def pressure_accel(x, rho, p, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi,
         a0 = 0.0
         a1 = 0.0
         a2 = 0.0
-        for k in range(nf_cnt[i]):
+        for k in range(nf_cnt[i]):  # no branch: F = 0 from 2h on, the self pair has d = 0
             j = nf_idx[i, k]
             d0, d1, d2, r2 = _offset(xi0, xi1, xi2, x, j)
-            if r2 > 0.0 and r2 < s2:
-                r = math.sqrt(r2)
-                c = _pressure_coef(m, pi, p[j], rho[j]) * f_cubic(r, inv_h, sig)
-                a0 += c * d0
-                a1 += c * d1
-                a2 += c * d2
+            c = _pressure_coef(m, pi, p[j], rho[j]) * f_cubic_r2(r2, inv_h, sig)
+            a0 += c * d0
+            a1 += c * d1
+            a2 += c * d2
         if pi != 0.0 or inv_rho_w2 != 0.0:  # (no wall pressures: the term needs p_i > 0)
             w0, w1, w2 = _wall_pressure(xi0, xi1, xi2, bfac * pi, nb_start[i],
                                         nb_start[i] + nb_cnt[i], nb_idx, xb, psi, pw, inv_rho_w2,
-                                        inv_h, sig, s2)
+                                        inv_h, sig)
             a0 += w0
             a1 += w1
             a2 += w2
@@ -214,7 +211,7 @@ def pressure_accel(x, rho, p, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi,
 
 
 @njit(inline="always")
-def _wall_pressure(xi0, xi1, xi2, bpi, s, e, nb_idx, xb, psi, pw, inv_rho_w2, inv_h, sig, s2):
+def _wall_pressure(xi0, xi1, xi2, bpi, s, e, nb_idx, xb, psi, pw, inv_rho_w2, inv_h, sig):
     """Wall term - sum_b Psi_b (bpi + p_b/rho_w^2) grad W_ib over nb_idx[s:e] [m/s^2], bpi =
     bfac p_i/rho_i^2 (see ``pressure_accel``)."""
     a0 = 0.0
@@ -223,11 +220,10 @@ def _wall_pressure(xi0, xi1, xi2, bpi, s, e, nb_idx, xb, psi, pw, inv_rho_w2, in
     for k in range(s, e):
         j = nb_idx[k]
         d0, d1, d2, r2 = _offset(xi0, xi1, xi2, xb, j)
-        if r2 > 0.0 and r2 < s2:
-            c = -psi[j] * (bpi + pw[j] * inv_rho_w2) * f_cubic(math.sqrt(r2), inv_h, sig)
-            a0 += c * d0
-            a1 += c * d1
-            a2 += c * d2
+        c = -psi[j] * (bpi + pw[j] * inv_rho_w2) * f_cubic_r2(r2, inv_h, sig)
+        a0 += c * d0
+        a1 += c * d1
+        a2 += c * d2
     return a0, a1, a2
 
 
@@ -292,7 +288,6 @@ def wcsph_accel(x, v, rho, p, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi,
     same inline helpers (``_offset``, ``_artificial_viscosity_coef``, ``_pressure_coef``,
     ``_wall_pressure``), which numba inlines before compiling: one loop body, no calls."""
     eps2 = 0.01 * h * h
-    s2 = 4.0 / (inv_h * inv_h)
     ach = alpha * c_s * h
     for i in prange(x.shape[0]):
         xi0 = x[i, 0]
@@ -309,21 +304,20 @@ def wcsph_accel(x, v, rho, p, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi,
         for k in range(nf_cnt[i]):
             j = nf_idx[i, k]
             d0, d1, d2, r2 = _offset(xi0, xi1, xi2, x, j)
-            if r2 > 0.0 and r2 < s2:
-                vx = (vi0 - v[j, 0]) * d0 + (vi1 - v[j, 1]) * d1 + (vi2 - v[j, 2]) * d2
-                rj = rho[j]
-                coef = (_artificial_viscosity_coef(m, ach, vx, rhoi, rj, r2, eps2)
-                        + _pressure_coef(m, pi, p[j], rj))
-                f = f_cubic(math.sqrt(r2), inv_h, sig)
-                a0 += coef * f * d0
-                a1 += coef * f * d1
-                a2 += coef * f * d2
+            vx = (vi0 - v[j, 0]) * d0 + (vi1 - v[j, 1]) * d1 + (vi2 - v[j, 2]) * d2  # no branch
+            rj = rho[j]
+            coef = (_artificial_viscosity_coef(m, ach, vx, rhoi, rj, r2, eps2)
+                    + _pressure_coef(m, pi, p[j], rj))
+            f = f_cubic_r2(r2, inv_h, sig)
+            a0 += coef * f * d0
+            a1 += coef * f * d1
+            a2 += coef * f * d2
         # from here on the same lines as pressure_accel's, on purpose: this kernel is that one
         # and viscosity_accel in one loop
         if pi != 0.0 or inv_rho_w2 != 0.0:  # (no wall pressures: the term needs p_i > 0)
             w0, w1, w2 = _wall_pressure(xi0, xi1, xi2, bfac * pi, nb_start[i],
                                         nb_start[i] + nb_cnt[i], nb_idx, xb, psi, pw, inv_rho_w2,
-                                        inv_h, sig, s2)
+                                        inv_h, sig)
             a0 += w0
             a1 += w1
             a2 += w2
