@@ -75,3 +75,20 @@ def test_f_cubic_r2_equals_f_cubic(dim):
     scale = abs(both(h)[0])
     assert np.isfinite(both(0.0)[1]) and abs(both(2 * h)[1]) <= 1e-12 * scale  # (rounding of q)
     assert both(2.5 * h)[1] == 0.0 and both(3 * h)[1] == 0.0
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_w_cubic_r2_equals_w_cubic(dim):
+    """The select form W(r^2) of the vectorised density loops is w_cubic: W(0) = sigma, 0 from
+    2h on (a Verlet list holds pairs beyond the support)."""
+    from numba import njit
+
+    from lpsph.core.kernels import w_cubic, w_cubic_r2
+
+    h = 0.013
+    sig = sigma(h, dim)
+    both = njit(lambda r: (w_cubic(r, 1.0 / h, sig), w_cubic_r2(r * r, 1.0 / h, sig)))
+    for r in np.concatenate([[0.0], np.linspace(1e-6 * h, 2.6 * h, 523), [h, 2 * h, 3 * h]]):
+        a, b = both(r)
+        assert b == pytest.approx(a, rel=1e-12, abs=1e-14 * sig), r
+    assert both(0.0)[1] == sig and both(2.5 * h)[1] == 0.0

@@ -51,6 +51,15 @@ def f_cubic(r, inv_h, sig):
 
 
 @njit(inline="always")
+def w_cubic_r2(r2, inv_h, sig):
+    """W(r) of ``w_cubic`` from r^2 [m^2], as one select without early returns (the form of
+    ``f_cubic_r2``), so that a density loop calling it vectorises: W(0) = sigma, 0 from 2h on."""
+    q = math.sqrt(r2) * inv_h
+    t = max(2.0 - q, 0.0)
+    return sig * (1.0 - 1.5 * q * q + 0.75 * q * q * q) if q < 1.0 else 0.25 * sig * t * t * t
+
+
+@njit(inline="always")
 def f_cubic_r2(r2, inv_h, sig):
     """F(r) of ``f_cubic`` from r^2 [m^2], written as one select without early returns, so
     that a pair loop calling it vectorises (density_rate of IISPH/DFSPH: 2.2x faster than

@@ -13,7 +13,7 @@ import math
 from numba import prange
 
 from lpsph._jit import njit, pjit
-from lpsph.core.kernels import f_cubic_r2, w_cubic
+from lpsph.core.kernels import f_cubic_r2, w_cubic, w_cubic_r2
 
 
 @njit(inline="always")
@@ -46,22 +46,20 @@ def density_summation(x, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, i
 
         rho_i = sum_f m W_if + sum_b Psi_b W_ib   [kg/m^3]
     """
-    s2 = 4.0 / (inv_h * inv_h)  # support^2: lists kept by a Verlet skin hold farther pairs
     for i in prange(x.shape[0]):
         xi0 = x[i, 0]
         xi1 = x[i, 1]
         xi2 = x[i, 2]
         s = 0.0
-        for k in range(nf_cnt[i]):
+        for k in range(nf_cnt[i]):  # no branch: W = 0 from 2h on (pairs of a Verlet skin)
             j = nf_idx[i, k]
             d0, d1, d2, r2 = _offset(xi0, xi1, xi2, x, j)
-            if r2 < s2:
-                s += m * w_cubic(math.sqrt(r2), inv_h, sig)
+            s += w_cubic_r2(r2, inv_h, sig)
+        s *= m
         for k in range(nb_start[i], nb_start[i] + nb_cnt[i]):
             j = nb_idx[k]
             d0, d1, d2, r2 = _offset(xi0, xi1, xi2, xb, j)
-            if r2 < s2:
-                s += psi[j] * w_cubic(math.sqrt(r2), inv_h, sig)
+            s += psi[j] * w_cubic_r2(r2, inv_h, sig)
         out[i] = s
 
 
