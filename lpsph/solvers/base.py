@@ -170,6 +170,30 @@ class Solver:
         state.rho, self.rho_star = self.rho_star, state.rho
         state.density_current = True  # rho of the new x, with these lists
 
+    def iterate(self, stop: StopTest, correct, conv: list | None, best: tuple) -> tuple:
+        """The pressure iteration shared by the iterative solvers: ``correct()`` does one
+        correction and leaves the new prediction in rho_star; the errors of rho_star go to the
+        stop test (and to ``conv`` when tracing). The arrays in ``best`` are kept at the best
+        iterate; a stalled iteration ends there (``StopTest``). Returns (iterations, mean, max)
+        of the final prediction."""
+        it = 0
+        while True:
+            it += 1
+            correct()
+            mean, mx = self.errors(self.rho_star)
+            if conv is not None:
+                conv.append((mean, mx))
+            if stop.done(it, mean, mx):
+                break
+            if stop.is_best:
+                self.keep_best(*best)
+        if stop.stalled and not stop.is_best:  # back to the step's best iterate
+            self.restore_best(*best)
+            mean, mx = self.errors(self.rho_star)
+            if conv is not None:
+                conv.append((mean, mx))
+        return it, mean, mx
+
     def keep_best(self, *arrays: np.ndarray) -> None:
         """Copy the arrays of the step's best iterate so far (``StopTest.is_best``)."""
         if len(self._best) != len(arrays) or any(b.shape != a.shape

@@ -85,19 +85,14 @@ class DFSPH(IISPH):
         stop = StopTest("mean", self.eta_div, c.get("max_error_factor"), 1, self.max_it,
                         c.get("stall_iterations"))
         stop.begin(mean, mx)
-        self.keep_best(pv, self.v_star)
-        it = 0
-        while True:
-            it += 1
+        best = (pv, self.v_star)
+        self.keep_best(*best)
+
+        def correct():
             jacobi_update(pv, self.rho_star, f.rho0, self.coef_v, self.omega, pv)
             self._predict_divergence(state, dt, pv)
-            mean, mx = self.errors(self.rho_star)
-            if stop.done(it, mean, mx):
-                break
-            if stop.is_best:
-                self.keep_best(pv, self.v_star)
-        if stop.stalled and not stop.is_best:
-            self.restore_best(pv, self.v_star)
+
+        it, _, _ = self.iterate(stop, correct, None, best)
         state.v, self.v_star = self.v_star, state.v
         np.multiply(pv, dt, out=state.persistent[PV_KEY])
         return it

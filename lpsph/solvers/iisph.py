@@ -251,24 +251,14 @@ class IISPH(Solver):
         conv = [(mean, mx)] if trace else None
         stop = self.stop_test(self.min_it, self.max_it)
         stop.begin(mean, mx)
-        self.keep_best(p, self.x_star, self.v_star, self.rho_star)
-        it = 0
-        while True:
-            it += 1
+        best = (p, self.x_star, self.v_star, self.rho_star)
+        self.keep_best(*best)
+
+        def correct():
             jacobi_update(p, self.rho_star, f.rho0, self.coef, self.omega, p)
             self._predict(state, dt, p)
-            mean, mx = self.errors(self.rho_star)
-            if trace:
-                conv.append((mean, mx))
-            if stop.done(it, mean, mx):
-                break
-            if stop.is_best:
-                self.keep_best(p, self.x_star, self.v_star, self.rho_star)
-        if stop.stalled and not stop.is_best:  # back to the step's best iterate
-            self.restore_best(p, self.x_star, self.v_star, self.rho_star)
-            mean, mx = self.errors(self.rho_star)
-            if trace:
-                conv.append((mean, mx))
+
+        it, mean, mx = self.iterate(stop, correct, conv, best)
         met = stop.met(mean, mx)
         t.start("monitor")  # the density of the new positions, the step's recorded error
         self.density(state, self.x_star, self.rho_star)

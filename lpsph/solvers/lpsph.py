@@ -264,31 +264,24 @@ class LPSPH(Solver):
             self.a_sum[:] = 0.0
             best = (state.p, self.x_star, self.v_star, self.rho_star, self.a_sum)
             self.keep_best(*best)
-        it = 0
-        while True:
-            it += 1
+        else:
+            best = ()  # one correction: nothing to go back to
+        first = [True]
+
+        def correct():
             self.pressure(state, self.rho_star, self.p_inc)
             # walls: the increment's extrapolation, the hydrostatic head once (first correction)
             self.pressure_accel(state, self.x_star, self.rho_star, self.p_inc, self.a_p,
-                                gravity=it == 1)
+                                gravity=first[0])
+            first[0] = False
             _increment(self.x_star, self.v_star, self.a_p, dt, state.p, self.p_inc)
             if self.iterative:
                 self.a_sum += self.a_p
             else:
                 t.start("monitor")
             self.density(state, self.x_star, self.rho_star)
-            mean, mx = self.errors(self.rho_star)
-            if trace:
-                conv.append((mean, mx))
-            if stop.done(it, mean, mx):
-                break
-            if self.iterative and stop.is_best:
-                self.keep_best(*best)
-        if self.iterative and stop.stalled and not stop.is_best:  # back to the best iterate
-            self.restore_best(*best)
-            mean, mx = self.errors(self.rho_star)
-            if trace:
-                conv.append((mean, mx))
+
+        it, mean, mx = self.iterate(stop, correct, conv, best)
         self.accept(state, self.a_sum if self.iterative else self.a_p)
         self._steps += 1
         t.stop()

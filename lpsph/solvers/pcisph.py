@@ -96,24 +96,14 @@ class PCISPH(Solver):
         p[:] = 0.0
         self.a_p[:] = 0.0
         stop, conv = self.predict(state, dt, self.min_it, self.max_it, trace)
-        self.keep_best(p, self.x_star, self.v_star, self.rho_star)
-        it = 0
-        while True:
-            it += 1
+        best = (p, self.x_star, self.v_star, self.rho_star)
+        self.keep_best(*best)
+
+        def correct():
             pcisph_update_pressure(p, self.rho_star, f.rho0, delta, p)
             self._correct(state, dt, p)
-            mean, mx = self.errors(self.rho_star)
-            if trace:
-                conv.append((mean, mx))
-            if stop.done(it, mean, mx):
-                break
-            if stop.is_best:
-                self.keep_best(p, self.x_star, self.v_star, self.rho_star)
-        if stop.stalled and not stop.is_best:  # back to the step's best iterate
-            self.restore_best(p, self.x_star, self.v_star, self.rho_star)
-            mean, mx = self.errors(self.rho_star)
-            if trace:
-                conv.append((mean, mx))
+
+        it, mean, mx = self.iterate(stop, correct, conv, best)
         self.accept(state, self.a_p)
         t.stop()
         return StepInfo(dt=dt, iterations=it, density_error_mean=mean, density_error_max=mx,
