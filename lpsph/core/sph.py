@@ -17,7 +17,7 @@ from lpsph.core.kernels import f_cubic_r2, w_cubic, w_cubic_r2
 
 
 @njit(inline="always")
-def _offset(xi0, xi1, xi2, y, j):
+def pair_offset(xi0, xi1, xi2, y, j):
     """x_i - y_j [m] and its squared length [m^2]: the first lines of every pair term."""
     d0 = xi0 - y[j, 0]
     d1 = xi1 - y[j, 1]
@@ -53,12 +53,12 @@ def density_summation(x, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, i
         s = 0.0
         for k in range(nf_cnt[i]):  # no branch: W = 0 from 2h on (pairs of a Verlet skin)
             j = nf_idx[i, k]
-            d0, d1, d2, r2 = _offset(xi0, xi1, xi2, x, j)
+            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j)
             s += w_cubic_r2(r2, inv_h, sig)
         s *= m
         for k in range(nb_start[i], nb_start[i] + nb_cnt[i]):
             j = nb_idx[k]
-            d0, d1, d2, r2 = _offset(xi0, xi1, xi2, xb, j)
+            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, xb, j)
             s += psi[j] * w_cubic_r2(r2, inv_h, sig)
         out[i] = s
 
@@ -90,7 +90,7 @@ def density_shepard(x, rho_sum, nf_idx, nf_cnt, m, inv_h, sig, out):
         den = 0.0
         for k in range(nf_cnt[i]):
             j = nf_idx[i, k]
-            d0, d1, d2, r2 = _offset(xi0, xi1, xi2, x, j)
+            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j)
             if r2 < s2:
                 w = w_cubic(math.sqrt(r2), inv_h, sig)
                 num += m * w
@@ -144,7 +144,7 @@ def viscosity_accel(x, v, rho, nf_idx, nf_cnt, m, h, inv_h, sig, alpha, c_s, mu,
         a2 = g2
         for k in range(nf_cnt[i]):
             j = nf_idx[i, k]
-            d0, d1, d2, r2 = _offset(xi0, xi1, xi2, x, j)
+            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j)
             # no branch on the pair: F = 0 from 2h on, and the self pair has d = 0, vx = 0
             vx = (vi0 - v[j, 0]) * d0 + (vi1 - v[j, 1]) * d1 + (vi2 - v[j, 2]) * d2
             # - m Pi_ij (0 for separating pairs, and for alpha = 0) plus the Laplacian term
@@ -191,7 +191,7 @@ def pressure_accel(x, rho, p, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi,
         a2 = 0.0
         for k in range(nf_cnt[i]):  # no branch: F = 0 from 2h on, the self pair has d = 0
             j = nf_idx[i, k]
-            d0, d1, d2, r2 = _offset(xi0, xi1, xi2, x, j)
+            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j)
             c = _pressure_coef(m, pi, p[j], rho[j]) * f_cubic_r2(r2, inv_h, sig)
             a0 += c * d0
             a1 += c * d1
@@ -217,7 +217,7 @@ def _wall_pressure(xi0, xi1, xi2, bpi, s, e, nb_idx, xb, psi, pw, inv_rho_w2, in
     a2 = 0.0
     for k in range(s, e):
         j = nb_idx[k]
-        d0, d1, d2, r2 = _offset(xi0, xi1, xi2, xb, j)
+        d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, xb, j)
         c = -psi[j] * (bpi + pw[j] * inv_rho_w2) * f_cubic_r2(r2, inv_h, sig)
         a0 += c * d0
         a1 += c * d1
@@ -246,7 +246,7 @@ def wall_pressure_adami(xb, wf_start, wf_idx, wf_cnt, x, rho, p, g0, g1, g2, inv
         xw2 = xb[w, 2]
         for k in range(wf_start[w], wf_start[w] + wf_cnt[w]):
             f = wf_idx[k]
-            d0, d1, d2, r2 = _offset(xw0, xw1, xw2, x, f)
+            d0, d1, d2, r2 = pair_offset(xw0, xw1, xw2, x, f)
             if r2 < s2:
                 wk = w_cubic(math.sqrt(r2), inv_h, sig)
                 sw += wk
@@ -283,7 +283,7 @@ def wcsph_accel(x, v, rho, p, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi,
     """Gravity + Monaghan artificial viscosity + pressure in one pass over the pairs [m/s^2]
     (WCSPH with alpha > 0 and mu = 0): the sum of ``viscosity_accel`` and ``pressure_accel``
     (same formulas, see there), one gather per pair instead of two. The pair terms are the
-    same inline helpers (``_offset``, ``_artificial_viscosity_coef``, ``_pressure_coef``,
+    same inline helpers (``pair_offset``, ``_artificial_viscosity_coef``, ``_pressure_coef``,
     ``_wall_pressure``), which numba inlines before compiling: one loop body, no calls."""
     eps2 = 0.01 * h * h
     ach = alpha * c_s * h
@@ -301,7 +301,7 @@ def wcsph_accel(x, v, rho, p, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi,
         a2 = g2
         for k in range(nf_cnt[i]):
             j = nf_idx[i, k]
-            d0, d1, d2, r2 = _offset(xi0, xi1, xi2, x, j)
+            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j)
             vx = (vi0 - v[j, 0]) * d0 + (vi1 - v[j, 1]) * d1 + (vi2 - v[j, 2]) * d2  # no branch
             rj = rho[j]
             coef = (_artificial_viscosity_coef(m, ach, vx, rhoi, rj, r2, eps2)

@@ -26,6 +26,7 @@ from numba import prange
 from lpsph._jit import pjit
 from lpsph.core import sph
 from lpsph.core.kernels import f_cubic_r2
+from lpsph.core.sph import pair_offset
 from lpsph.solvers.base import Solver, StepInfo
 
 # relaxation of the Jacobi update (Ihmsen et al. 2014, Section 3.2: omega = 0.5)
@@ -65,10 +66,7 @@ def diagonal_sums(x, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, inv_h
         nn = 0
         for k in range(nf_cnt[i]):
             j = nf_idx[i, k]
-            d0 = xi0 - x[j, 0]
-            d1 = xi1 - x[j, 1]
-            d2 = xi2 - x[j, 2]
-            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j)
             c = m * f_cubic_r2(r2, inv_h, sig)  # (self: d = 0 adds nothing)
             f0 += c * d0
             f1 += c * d1
@@ -80,10 +78,7 @@ def diagonal_sums(x, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, inv_h
         b2 = 0.0
         for k in range(nb_start[i], nb_start[i] + nb_cnt[i]):
             j = nb_idx[k]
-            d0 = xi0 - xb[j, 0]
-            d1 = xi1 - xb[j, 1]
-            d2 = xi2 - xb[j, 2]
-            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, xb, j)
             c = psi[j] * f_cubic_r2(r2, inv_h, sig)
             b0 += c * d0
             b1 += c * d1
@@ -134,18 +129,14 @@ def density_rate(x, u, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, inv
         acc = 0.0
         for k in range(nf_cnt[i]):
             j = nf_idx[i, k]
-            d0 = xi0 - x[j, 0]
-            d1 = xi1 - x[j, 1]
-            d2 = xi2 - x[j, 2]
-            acc += f_cubic_r2(d0 * d0 + d1 * d1 + d2 * d2, inv_h, sig) * (
+            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j)
+            acc += f_cubic_r2(r2, inv_h, sig) * (
                 (ui0 - u[j, 0]) * d0 + (ui1 - u[j, 1]) * d1 + (ui2 - u[j, 2]) * d2)
         acc *= m
         for k in range(nb_start[i], nb_start[i] + nb_cnt[i]):
             j = nb_idx[k]
-            d0 = xi0 - xb[j, 0]
-            d1 = xi1 - xb[j, 1]
-            d2 = xi2 - xb[j, 2]
-            acc += psi[j] * f_cubic_r2(d0 * d0 + d1 * d1 + d2 * d2, inv_h, sig) * (
+            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, xb, j)
+            acc += psi[j] * f_cubic_r2(r2, inv_h, sig) * (
                 ui0 * d0 + ui1 * d1 + ui2 * d2)
         out[i] = base[i] + s * acc
 
