@@ -242,36 +242,42 @@ def _ball_radius(dim, V):
     return (3.0 * V / (4.0 * math.pi)) ** (1.0 / 3.0) if dim == 3 else np.sqrt(V / math.pi)
 
 
-def _self_integral(dim, r, l, dirichlet):
-    """int over a ball of radius r centred on the pole of Phi (free) or Phi - Phi(l)."""
+def _self_integral(dim, r, l, dirichlet, printed=False):
+    """int over a ball of radius r centred on the pole of Phi (free) or Phi - Phi(l);
+    printed: the paper's printed 2D near term (2 ln r - 1) r^2 / 2 instead."""
+    if printed:
+        return 0.5 * r * r * (2.0 * np.log(r) - 1.0)
     if dim == 3:
         return 0.5 * r * r - (r**3 / (3.0 * l) if dirichlet else 0.0)
     return 0.25 * r * r * (1.0 - 2.0 * np.log(r / l if dirichlet else r))
 
 
-def _lp_numpy(x, rho, lrad, m, dim, dirichlet, clamp):
+def _lp_numpy(x, rho, lrad, m, dim, dirichlet, clamp, printed=False, fixed=None):
     """p_i of the lpsph module docstring by brute force, plus the per-particle sum of the
-    magnitudes of its terms (the scale of rounding)."""
+    magnitudes of its terms (the scale of rounding). printed: the paper's printed 2D terms;
+    fixed: a fixed particle radius [m] instead of the ball of volume m / rho."""
     n = x.shape[0]
     c = 1.0 / (RHO0 * DT * DT)
     f = (rho - RHO0) * rho * c  # source f_j [Pa/m^2]
-    rad = _ball_radius(dim, m / rho)
+    rad = _ball_radius(dim, m / rho) if fixed is None else np.full(n, fixed)
     eps = (2.0 / 3.0) * rad if dim == 3 else rad * math.exp(-0.5)
     p = np.empty(n)
     scale = np.empty(n)
     for i in range(n):
         li = lrad[i]
-        terms = [f[i] * _self_integral(dim, rad[i], max(li, rad[i]), dirichlet)]
+        terms = [f[i] * _self_integral(dim, rad[i], max(li, rad[i]), dirichlet, printed)]
         if li > eps[i]:  # otherwise the local ball holds the particle's own ball only
             for j in range(n):
                 r = float(np.linalg.norm(x[i] - x[j]))
                 if j == i or r > li:
                     continue
                 if r <= eps[j]:  # x_i inside j's own ball: the near form
-                    terms.append(f[j] * _self_integral(dim, rad[j], li, dirichlet))
+                    terms.append(f[j] * _self_integral(dim, rad[j], li, dirichlet, printed))
                 else:  # far: Phi at the centre times V_j
                     sj = m * (rho[j] - RHO0) * c
-                    if dim == 3:
+                    if printed:  # the printed 2D far term, m (rho - rho0) rho ln r / (rho0 dt^2)
+                        phi = rho[j] * math.log(r)
+                    elif dim == 3:
                         phi = 1.0 / (4.0 * math.pi * r) - (1.0 / (4.0 * math.pi * li) if dirichlet else 0.0)
                     else:
                         phi = -math.log(r / li if dirichlet else r) / (2.0 * math.pi)
@@ -325,7 +331,7 @@ def test_lp_pressure_matches_brute_force(dim, green, lcase, clamp, rng):
     ref, scale, rad, eps = _lp_numpy(xs, rs, ls, m, dim, dirichlet, clamp)
     out = np.full(n, np.nan)
     lp_pressure(xs, rs, rad, ls, g.cell_start, g.lo_cell, g.inv_cell, g.dims, m, RHO0, DT, dim,
-                dirichlet, clamp, out)
+                dirichlet, clamp, False, out)
     err = np.abs(out - ref)
     assert (err <= 1e-10 * scale).all(), (err / scale).max()
     close = np.linalg.norm(xs[:, None] - xs[None], axis=-1) <= eps[None, :]
@@ -342,3 +348,56 @@ def test_lp_pressure_matches_brute_force(dim, green, lcase, clamp, rng):
         else:
             own = f * rad**2 / 2.0 if dim == 3 else f * rad**2 / 4.0 * (1.0 - 2.0 * np.log(rad))
         np.testing.assert_allclose(out, np.maximum(own, 0.0) if clamp else own, rtol=1e-12)
+
+
+@pytest.mark.parametrize("reading", ["printed", "h", "support"])
+@pytest.mark.parametrize("lcase", ["0", "2h", "mixed"])
+def test_lp_pressure_readings_match_brute_force(reading, lcase, rng):
+    """The paper's printed 2D terms (free form) and the fixed particle radii h and 2h (2D
+    derived free form, 3D Dirichlet) against the brute-force sum."""
+    dim = 3 if reading == "support" else 2
+    dx, h, x, rho = _lp_case(dim, rng)
+    n = x.shape[0]
+    m = RHO0 * dx**dim
+    lrad = rng.uniform(0.0, 3.0 * h, n) if lcase == "mixed" else np.full(n, LCASES[lcase] * h)
+    g = build_grid(x, 2.0 * h)
+    xs = np.ascontiguousarray(x[g.order])
+    rs, ls = rho[g.order], lrad[g.order]
+    printed = reading == "printed"
+    dirichlet = dim == 3
+    fixed = {"h": h, "support": 2.0 * h}.get(reading)
+    ref, scale, rad, eps = _lp_numpy(xs, rs, ls, m, dim, dirichlet, False, printed, fixed)
+    out = np.full(n, np.nan)
+    lp_pressure(xs, rs, rad, ls, g.cell_start, g.lo_cell, g.inv_cell, g.dims, m, RHO0, DT, dim,
+                dirichlet, False, printed, out)
+    assert (np.abs(out - ref) <= 1e-10 * scale).all()
+    if printed:  # negative where compressed (r, |x_ij| < 1 m): the sign the derivation flips
+        assert (out[rs > RHO0 * 1.01] < 0).all()
+    else:
+        assert (out[rs > RHO0 * 1.01] > 0).all()
+
+
+def test_abs_error_norms_match_numpy(rng):
+    """Two-sided error norms: (mean, max) of |rho - rho0| / rho0, under-density counted."""
+    rho = RHO0 * (1.0 + rng.uniform(-0.05, 0.03, 500))
+    mean, mx = sph.abs_error_norms(rho, RHO0)
+    e = np.abs(rho - RHO0) / RHO0
+    assert mean == pytest.approx(e.mean(), rel=1e-12) and mx == e.max()
+    assert mx > 0.03  # the largest error is an under-density, which compression-only drops
+    assert sph.abs_error_norms(np.zeros(0), RHO0) == (0.0, 0.0)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_radii_match_numpy(dim, rng):
+    """_radii: the ball or disc of volume m / rho (mode 0), m / rho0 (mode 1), a fixed length
+    (mode 2)."""
+    from lpsph.solvers.lpsph import _radii
+
+    m = RHO0 * 0.01**dim
+    rho = RHO0 * (1.0 + rng.uniform(-0.02, 0.02, 50))
+    out = np.empty(50)
+    for mode, V in ((0, m / rho), (1, np.full(50, m / RHO0))):
+        _radii(rho, m, dim, mode, RHO0, 0.0, out)
+        np.testing.assert_allclose(out, _ball_radius(dim, V), rtol=1e-12)
+    _radii(rho, m, dim, 2, RHO0, 0.024, out)
+    assert (out == 0.024).all()

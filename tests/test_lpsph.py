@@ -22,7 +22,7 @@ def _pressure(x, rho, rad, lrad, dim, dirichlet, dt=1e-3, m=None, rho0=1000.0, c
     xs = np.ascontiguousarray(x3[g.order])
     out = np.empty(len(x))
     lp_pressure(xs, rho[g.order], rad[g.order], lrad[g.order], g.cell_start, g.lo_cell,
-                g.inv_cell, g.dims, m, rho0, dt, dim, dirichlet, False, out)
+                g.inv_cell, g.dims, m, rho0, dt, dim, dirichlet, False, False, out)
     res = np.empty_like(out)
     res[g.order] = out
     return res

@@ -36,7 +36,7 @@ def _lattice_points(dim, dx, reach):
     return np.stack([a.ravel() for a in mesh], axis=1)
 
 
-def _centre_pressure(x, dx, rho, rad, l, dim, dirichlet, h):
+def _centre_pressure(x, dx, rho, rad, l, dim, dirichlet, h, printed=False):
     """p [Pa] of the particle at the origin from lp_pressure on the lattice x of spacing dx."""
     m = RHO0 * dx**dim
     x3 = pad3(x)
@@ -44,7 +44,7 @@ def _centre_pressure(x, dx, rho, rad, l, dim, dirichlet, h):
     xs = np.ascontiguousarray(x3[g.order])
     out = np.empty(len(x))
     lp_pressure(xs, rho[g.order], rad[g.order], np.full(len(x), l), g.cell_start, g.lo_cell,
-                g.inv_cell, g.dims, m, RHO0, DT, dim, dirichlet, False, out)
+                g.inv_cell, g.dims, m, RHO0, DT, dim, dirichlet, False, printed, out)
     return out[int(np.argmin(np.linalg.norm(xs, axis=1)))]
 
 

@@ -349,6 +349,23 @@ def error_norms(err):
     return s / n, mx
 
 
+@njit
+def abs_error_norms(rho, rho0):
+    """(mean, max) over particles of the two-sided error |rho_i - rho0| / rho0 [1] (under-
+    and over-density alike; rho [kg/m^3]), serial so the sum order is fixed."""
+    n = rho.shape[0]
+    if n == 0:
+        return 0.0, 0.0
+    s = 0.0
+    mx = 0.0
+    for i in range(n):
+        e = abs(rho[i] - rho0) / rho0
+        s += e
+        if e > mx:
+            mx = e
+    return s / n, mx
+
+
 @pjit
 def euler_update(x, v, a, dt, x_out, v_out):
     """Symplectic Euler: v_out = v + dt a; x_out = x + dt v_out."""

@@ -110,17 +110,20 @@ class Spec:
     frames: tuple[float, ...] = ()
 
 
-_ID_IF_SET = ("probe_pressure", "probe_height")
+# parameters added after the first run ids were issued, with the value they are left out at
+_ID_IF_SET = {"probe_pressure": "", "probe_height": "", "lp_form_2d": "derived"}
 
 
 def run_id(cfg: RunConfig, convergence_at=(), quick: bool = False,
            snapshot_every: float | None = None) -> str:
     """12 hex digits of sha256 over the canonical JSON of the resolved run
-    (``snapshot_every`` and the probes enter only when set, so runs without them keep their ids)."""
+    (``snapshot_every``, the probes and lp_form_2d enter only when set away from their
+    defaults, so runs without them keep their ids)."""
     d = cfg.to_dict()
     # parameters added after the first run ids were issued enter only when set, so the ids
     # (and the cached results) of runs that do not use them stay the same
-    d["params"] = {k: v for k, v in d["params"].items() if not (k in _ID_IF_SET and v == "")}
+    d["params"] = {k: v for k, v in d["params"].items()
+                   if not (k in _ID_IF_SET and v == _ID_IF_SET[k])}
     if convergence_at:
         d["convergence_at"] = [float(t) for t in convergence_at]
     if quick:

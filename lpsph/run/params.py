@@ -12,6 +12,8 @@ from dataclasses import dataclass, field
 from lpsph import LpsphError
 
 SOLVERS = ("wcsph", "pcisph", "lpsph", "ilpsph", "iisph", "dfsph")
+# LPSPH particle radius readings (lpsph.solvers.lpsph, lpsph.solvers.stability)
+PARTICLE_RADII = ("ball", "rest", "half_dx", "h", "support")
 
 
 @dataclass(frozen=True)
@@ -184,8 +186,14 @@ RUN_PARAMS: tuple[Param, ...] = (
     P("domain", str, "local", "", "LPSPH integration domain: local ball or global (whole fluid)",
       choices=("local", "global")),
     P("clamp_negative", bool, True, "", "clamp negative pressures at 0 (LPSPH; PCISPH always)"),
-    P("particle_radius", str, "ball", "", "LPSPH particle radius r_j: ball of volume m/rho*_j, or "
-      "rest (volume m/rho0)", choices=("ball", "rest")),
+    P("particle_radius", str, "ball", "", "LPSPH particle radius r_j: ball (the ball or disc of "
+      "volume m/rho*_j, as the paper's eps = 2r/3 assumes), rest (volume m/rho0), half_dx "
+      "(dx/2), h (the smoothing length) or support (the kernel support 2h)",
+      choices=PARTICLE_RADII),
+    P("lp_form_2d", str, "derived", "", "LPSPH 2D near and far terms: derived (from the paper's "
+      "eq. 9-10, docs/physics.md) or printed (the paper's printed 2D formulas taken literally: "
+      "negative pressure under compression; free Green's function only)",
+      choices=("derived", "printed")),
     P("surface_threshold", float, 0.9, "1", "free-surface flag: kernel-weighted volume sum below "
       "this", positive=True),
     P("max_density_error", float, 0.5, "1", "divergence: stop when the max density error exceeds "

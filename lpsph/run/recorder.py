@@ -24,6 +24,10 @@ SERIES_VARS = {
                            "particles at the end of the step"),
     "density_error_max": ("1", "max compression error max(rho - rho0, 0) / rho0 over fluid "
                           "particles at the end of the step"),
+    "density_error_abs_mean": ("1", "mean two-sided error |rho - rho0| / rho0 over fluid "
+                               "particles at the end of the step (under- and over-density)"),
+    "density_error_abs_max": ("1", "max two-sided error |rho - rho0| / rho0 over fluid "
+                              "particles at the end of the step"),
     "kinetic_energy": ("J", "kinetic energy of the fluid at the end of the step"),
     "wall_time": ("s", "wall-clock time of the step"),
     "threads": ("1", "numba threads of the step (threads_mode auto: chosen from measured step times)"),

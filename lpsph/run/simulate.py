@@ -142,8 +142,9 @@ def setup(cfg: RunConfig) -> Run:
     return Run(cfg, scene, fluid, solver, state)
 
 
-SERIES = ("time", "dt", "iterations", "density_error_mean", "density_error_max", "kinetic_energy",
-          "wall_time", "hit_max_iterations", "dt_limited", "stalled", "particles_lost",
+SERIES = ("time", "dt", "iterations", "density_error_mean", "density_error_max",
+          "density_error_abs_mean", "density_error_abs_max", "kinetic_energy", "wall_time",
+          "hit_max_iterations", "dt_limited", "stalled", "particles_lost",
           "particles_lost_through_wall", "wall_penetrations", "threads", "iterations_divergence")
 
 
@@ -219,6 +220,10 @@ class StepLoop:
         series["iterations"].append(info.iterations)
         series["density_error_mean"].append(info.density_error_mean)
         series["density_error_max"].append(info.density_error_max)
+        # state.rho: the density of the step's final positions (every solver), fluid only
+        abs_mean, abs_max = sph.abs_error_norms(state.rho, run.fluid.rho0)
+        series["density_error_abs_mean"].append(abs_mean)
+        series["density_error_abs_max"].append(abs_max)
         series["kinetic_energy"].append(sph.kinetic_energy(state.v, run.fluid.mass))
         series["wall_time"].append(step_seconds)
         series["threads"].append(nthreads)

@@ -23,9 +23,19 @@ Near term (j = i, or |x_ij| <= eps_j, the particle's own ball centred on x_i) an
            = f_j (r_j^2 / 4) (1 - 2 ln r_j)
     far_j  = f_j V_j (-ln|x_ij| / (2 pi)) = - m (rho*_j - rho0) ln|x_ij| / (2 pi rho0 dt^2)
     r_j = sqrt(V_j / pi), eps_j = r_j e^(-1/2) (near = far for a reference particle)
-The paper prints near = (2 log r_j - 1) f_j r_j^2 / 2 and far = sum m_j (rho*_j - rho0)
-log|x_ij| / (rho0 dt^2): a factor -2 (near) and -2 pi (far) away from the derivation, so a
-compressed fluid would get negative pressure. We use the derived form.
+The paper prints (section 4.1, "listed below without derivation")
+    near_j = (2 log r_j - 1) f_j r_j^2 / 2,
+    far_j  = m_j (rho*_j - rho0) rho*_j log|x_ij| / (rho0 dt^2):
+near is -2 times the derived one; far is -2 pi rho*_j times it, with a factor rho*_j
+[kg/m^3] that the 3D far term (eq. 16) does not have. For r_j, |x_ij| < 1 m both are
+negative under compression: a compressed fluid gets negative pressure (clamped to 0 by
+default). The derived form is the default; ``lp_form_2d = printed`` takes the printed terms
+literally (free Green's function only), to show what they do.
+
+Particle radius readings (``particle_radius``): ball (r_j of the ball or disc of volume
+m / rho*_j, the radius the paper's eps = 2 r_0 / 3 is derived with; default), rest (volume
+m / rho0), and the fixed lengths half_dx (dx / 2), h and support (2h). eps_j follows r_j, so
+with r_j of h or 2h, neighbours within eps_j take the near form.
 
 Dirichlet option (``green = dirichlet``): Phi_D(x) = Phi(x) - Phi(l_i), the Green's function
 of the ball at its centre with p = 0 on the sphere |x - x_i| = l_i:
@@ -67,23 +77,40 @@ EPS_3D = 2.0 / 3.0
 EPS_2D = math.exp(-0.5)
 
 
+# particle_radius readings -> _radii mode: the volume of the ball, or a fixed length
+RADIUS_MODES = {"ball": 0, "rest": 1, "half_dx": 2, "h": 2, "support": 2}
+
+
+def fixed_radius(reading: str, dx: float, h: float) -> float:
+    """The fixed particle radius r [m] of a particle_radius reading (half_dx: dx / 2, h: h,
+    support: the kernel support 2h); 0 for the volume readings (ball, rest)."""
+    return {"half_dx": 0.5 * dx, "h": h, "support": 2.0 * h}.get(reading, 0.0)
+
+
 @pjit
-def _radii(rho, m, dim, use_rest, rho0, out):
+def _radii(rho, m, dim, mode, rho0, fixed, out):
+    """Particle radii r_i [m]: mode 0 the ball (3D) or disc (2D) of volume V = m / rho_i,
+    r = (3 V / (4 pi))^(1/3) or sqrt(V / pi); mode 1 the same with V = m / rho0; mode 2 the
+    fixed length ``fixed`` [m] (rho [kg/m^3], m [kg])."""
     for i in prange(rho.shape[0]):
-        V = m / (rho0 if use_rest else rho[i])
-        if dim == 3:
-            out[i] = (3.0 * V / (4.0 * math.pi)) ** (1.0 / 3.0)
+        if mode == 2:
+            out[i] = fixed
         else:
-            out[i] = math.sqrt(V / math.pi)
+            V = m / (rho0 if mode == 1 else rho[i])
+            if dim == 3:
+                out[i] = (3.0 * V / (4.0 * math.pi)) ** (1.0 / 3.0)
+            else:
+                out[i] = math.sqrt(V / math.pi)
 
 
 @pjit
 def lp_pressure(x, rho, rad, lrad, cell_start, lo_cell, inv_cell, dims, m, rho0, dt, dim,
-                dirichlet, clamp, out):
+                dirichlet, clamp, printed, out):
     """Local Poisson pressure p_i [Pa] (module docstring), gathering over the fluid grid.
 
     x (n, 3) [m] positions sorted by the grid; rho (n,) predicted densities [kg/m^3];
-    rad (n,) particle radii r_j [m]; lrad (n,) local-domain radii l_i [m] (inf allowed).
+    rad (n,) particle radii r_j [m]; lrad (n,) local-domain radii l_i [m] (inf allowed);
+    printed (2D, free form only): the paper's printed 2D terms (module docstring).
     """
     nx, ny, nz = dims[0], dims[1], dims[2]
     c = 1.0 / (rho0 * dt * dt)
@@ -100,6 +127,8 @@ def lp_pressure(x, rho, rad, lrad, cell_start, lo_cell, inv_cell, dims, m, rho0,
         else:
             if dim == 3:
                 p = fi * 0.5 * ri * ri
+            elif printed:
+                p = fi * 0.5 * ri * ri * (2.0 * math.log(ri) - 1.0)
             else:
                 p = fi * 0.25 * ri * ri * (1.0 - 2.0 * math.log(ri))
         eps_i = EPS_3D * ri if dim == 3 else EPS_2D * ri
@@ -136,6 +165,8 @@ def lp_pressure(x, rho, rad, lrad, cell_start, lo_cell, inv_cell, dims, m, rho0,
                                 else:
                                     if dirichlet:
                                         g = 0.25 * rj * rj * (1.0 - 2.0 * math.log(rj * inv_l))
+                                    elif printed:
+                                        g = 0.5 * rj * rj * (2.0 * math.log(rj) - 1.0)
                                     else:
                                         g = 0.25 * rj * rj * (1.0 - 2.0 * math.log(rj))
                                 p += fj * g
@@ -148,6 +179,8 @@ def lp_pressure(x, rho, rad, lrad, cell_start, lo_cell, inv_cell, dims, m, rho0,
                                 else:
                                     if dirichlet:
                                         g = -INV_2PI * math.log(r * inv_l)
+                                    elif printed:  # as printed, with its factor rho*_j
+                                        g = rho[j] * math.log(r)
                                     else:
                                         g = -INV_2PI * math.log(r)
                                 p += sj * g
@@ -178,6 +211,11 @@ class LPSPH(Solver):
         self.global_domain = cfg.get("domain") == "global"
         self.redistance = bool(cfg.get("redistance")) and self.lmax > 0 and not self.global_domain
         green = cfg.get("green")
+        if cfg.get("lp_form_2d") == "printed" and fluid.dim == 2:
+            if green == "dirichlet":
+                raise LpsphError("lp_form_2d = printed is the paper's free-space form; use green = "
+                                 "free or auto")
+            green = "free"
         if green == "auto":
             # Dirichlet once the local domain reaches beyond the particle: the free form's
             # jump Phi(l) at |x| = l makes the correction indefinite (lpsph.solvers.stability); free
@@ -188,7 +226,10 @@ class LPSPH(Solver):
         self.dirichlet = green == "dirichlet"
         self.every = cfg.get("redistance_every")
         self.clamp = bool(cfg.get("clamp_negative"))
-        self.use_rest = cfg.get("particle_radius") == "rest"
+        self.radius_reading = cfg.get("particle_radius")
+        self.radius_mode = RADIUS_MODES[self.radius_reading]
+        self.radius_fixed = fixed_radius(self.radius_reading, scene.dx, fluid.h)
+        self.printed = cfg.get("lp_form_2d") == "printed" and fluid.dim == 2
         self.threshold = cfg.get("surface_threshold")
         self.min_it = cfg.get("min_iterations") if iterative else 1
         self.max_it = cfg.get("max_iterations") if iterative else 1
@@ -215,7 +256,8 @@ class LPSPH(Solver):
                 "domain": "global" if self.global_domain else "local",
                 "redistance": int(self.redistance), "redistance_every": self.every,
                 "clamp_negative": int(self.clamp),
-                "particle_radius": "rest" if self.use_rest else "ball", "green": self.green}
+                "particle_radius": self.radius_reading, "green": self.green,
+                "lp_form_2d": "printed" if self.printed else "derived"}
 
     def initialize(self, state):
         super().initialize(state)
@@ -240,13 +282,14 @@ class LPSPH(Solver):
 
     def pressure(self, state, rho, out):
         f = self.fluid
-        _radii(rho, f.mass, f.dim, self.use_rest, f.rho0, self.rad)
+        _radii(rho, f.mass, f.dim, self.radius_mode, f.rho0, self.radius_fixed, self.rad)
         lrad = state.persistent["lrad"]
         g = state.grid
         if self.lmax > 0 or self.global_domain:
             self.passes.add("far_field")
         lp_pressure(state.x, rho, self.rad, lrad, g.cell_start, g.lo_cell, g.inv_cell,
-                    g.dims, f.mass, f.rho0, self._dt, f.dim, self.dirichlet, self.clamp, out)
+                    g.dims, f.mass, f.rho0, self._dt, f.dim, self.dirichlet, self.clamp,
+                    self.printed, out)
 
     def step(self, state, dt, trace=False):
         """One step; state.p ends as the sum of the step's corrections (the pressure applied)."""

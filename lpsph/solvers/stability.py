@@ -24,9 +24,15 @@ delta_rho_j = e^{i k . x_j} [kg/m^3] is a lattice mode; one correction maps it l
      free:      Phi_l = Phi,          near = r_p^2 / 2 (3D),  (r_p^2 / 4)(1 - 2 ln r_p) (2D);
      dirichlet: Phi_l = Phi - Phi(l), near = r_p^2 / 2 - r_p^3 / (3 l_e) (3D),
                 (r_p^2 / 4)(1 - 2 ln(r_p / l_e)) (2D),  l_e = max(l, r_p),
-     exactly as lp_pressure at rest. On the lattice every neighbour lies at |r| >= dx, beyond
-     eps = 2 r_p / 3 (3D) or r_p e^{-1/2} (2D), so the neighbour near-form of lp_pressure never
-     applies. l = 0 leaves the self term only.
+     exactly as lp_pressure at rest. With the volume radius every lattice neighbour lies at
+     |r| >= dx, beyond eps = 2 r_p / 3 (3D) or r_p e^{-1/2} (2D); with a larger fixed radius
+     (particle_radius h or support) the neighbours at 0 < |r| <= min(eps, l) take the near
+     form, G(r) = near(l) / dt^2 with l in place of l_e, as lp_pressure does. l = 0 leaves the
+     self term only.
+     Readings (lpsph.solvers.lpsph): r_p of particle_radius ball or rest (the volume radius
+     above, equal at rest), half_dx (dx / 2), h, support (2h); lp_form_2d printed (2D, free):
+     near = (r_p^2 / 2)(2 ln r_p - 1) and G(r) = V rho0 ln|r| / dt^2 (the printed far term,
+     with its factor rho*_j linearised at rho0), both negative for lengths below 1 m.
 
 2. Pressure acceleration [m/s^2] of the symmetric form (lpsph.core.sph.pressure_accel), linearised
    at p = 0, rho = rho0: a_i = -(m / rho0^2) sum_j (p_i + p_j) grad W(x_i - x_j). With
@@ -80,6 +86,8 @@ from lpsph.core.kernels import sigma
 
 SOLVERS = ("pcisph", "lpsph")
 GREENS = ("free", "dirichlet")
+RADII = ("ball", "rest", "half_dx", "h", "support")  # as the run parameter particle_radius
+FORMS = ("derived", "printed")  # as the run parameter lp_form_2d
 MAX_LATTICE_POINTS = 20_000_000  # lattice vectors within l (3D: l up to about 168 dx)
 _SHELL_TOL = 1e-12  # |r| <= l (1 + tol): a lattice shell at exactly l counts as inside
 
@@ -110,7 +118,17 @@ def particle_radius(dim: int, volume: float) -> float:
     return math.sqrt(volume / math.pi)
 
 
-def _check(dim, dx, h, solver=None, green=None, l=0.0):
+def reading_radius(reading: str, dim: int, dx: float, h: float) -> float:
+    """Particle radius r_p [m] at rest of a particle_radius reading: ball and rest the volume
+    radius of V = dx^d (particle_radius), half_dx dx / 2, h the smoothing length, support 2h."""
+    if reading not in RADII:
+        raise LpsphError(f"particle radius must be one of {', '.join(RADII)}, got {reading!r}")
+    if reading in ("ball", "rest"):
+        return particle_radius(dim, dx**dim)
+    return {"half_dx": 0.5 * dx, "h": h, "support": 2.0 * h}[reading]
+
+
+def _check(dim, dx, h, solver=None, green=None, l=0.0, radius="ball", form="derived"):
     if dim not in (2, 3):
         raise LpsphError(f"dim must be 2 or 3, got {dim}")
     if not (dx > 0 and h > 0 and math.isfinite(dx) and math.isfinite(h)):
@@ -119,6 +137,12 @@ def _check(dim, dx, h, solver=None, green=None, l=0.0):
         raise LpsphError(f"solver must be one of {', '.join(SOLVERS)}, got {solver!r}")
     if green is not None and green not in GREENS:
         raise LpsphError(f"green must be one of {', '.join(GREENS)}, got {green!r}")
+    if radius not in RADII:
+        raise LpsphError(f"particle radius must be one of {', '.join(RADII)}, got {radius!r}")
+    if form not in FORMS:
+        raise LpsphError(f"2D form must be one of {', '.join(FORMS)}, got {form!r}")
+    if form == "printed" and dim == 2 and green == "dirichlet":
+        raise LpsphError("the printed 2D form is the free-space one; use green free")
     if math.isinf(l):
         raise LpsphError("the lattice sum needs a finite local radius l (lmax = inf is not truncated)")
     if not l >= 0:
@@ -212,8 +236,11 @@ def _phi(dim: int, r):
     return 1.0 / (4.0 * math.pi * r) if dim == 3 else -np.log(r) / (2.0 * math.pi)
 
 
-def _lp_near(dim: int, rp: float, l: float, dirichlet: bool) -> float:
-    """Self term [m^2] of lp_pressure: the integral of Phi_l over the particle's own ball."""
+def _lp_near(dim: int, rp: float, l: float, dirichlet: bool, printed: bool = False) -> float:
+    """Self term [m^2] of lp_pressure: the integral of Phi_l over the particle's own ball
+    (printed: the paper's printed 2D term (r_p^2 / 2)(2 ln r_p - 1))."""
+    if printed and dim == 2:
+        return 0.5 * rp * rp * (2.0 * math.log(rp) - 1.0)
     if not dirichlet:
         return 0.5 * rp * rp if dim == 3 else 0.25 * rp * rp * (1.0 - 2.0 * math.log(rp))
     le = max(l, rp)
@@ -223,44 +250,56 @@ def _lp_near(dim: int, rp: float, l: float, dirichlet: bool) -> float:
 
 
 def green_symbol(solver: str, dim: int, dx: float, h: float, *, l: float = 0.0, green: str = "free",
-                 dt: float = 1e-3, rho0: float = 1000.0, nk: int | None = None) -> np.ndarray:
+                 dt: float = 1e-3, rho0: float = 1000.0, nk: int | None = None,
+                 radius: str = "ball", form: str = "derived") -> np.ndarray:
     """G^(k) [Pa m^3/kg = Pa per kg/m^3] on k_grid(dim, dx, nk): p = G^(k) delta_rho for the mode
     k. G^(0) (row 0) is the stiffness dp/drho of a uniform excess. Arguments as
-    correction_eigenvalues; h matters for PCISPH only.
+    correction_eigenvalues; h matters for PCISPH and the fixed radii h and support.
 
-    LPSPH: G^ = (near + V sum_{0 < |r| <= l} Phi_l(|r|) cos(k . r)) / dt^2.
+    LPSPH: G^ = (near + sum_{0 < |r| <= l} G_r cos(k . r)) / dt^2, G_r = V Phi_l(|r|) beyond
+    eps and near(l) within it (module docstring).
     """
-    _check(dim, dx, h, solver, green, l)
+    _check(dim, dx, h, solver, green, l, radius, form)
     nk = nk or default_nk(dim, l, dx)
     size = nk ** (dim - 1) * (nk // 2 + 1)
     if solver == "pcisph":
         return np.full(size, pcisph_factor(dim, dx, h, dt, rho0))
     V = dx**dim
     dirichlet = green == "dirichlet"
-    g = np.full(size, _lp_near(dim, particle_radius(dim, V), l, dirichlet))
-    if l >= dx:
+    printed = form == "printed" and dim == 2
+    rp = reading_radius(radius, dim, dx, h)
+    g = np.full(size, _lp_near(dim, rp, l, dirichlet, printed))
+    eps = (2.0 / 3.0 if dim == 3 else math.exp(-0.5)) * rp
+    if l >= dx and l > eps:  # lp_pressure scans neighbours only when l_i > eps_i
         n = _lattice(dim, l / dx)
         r = np.sqrt((n * n).sum(1)) * dx
-        w = _phi(dim, r) - (_phi(dim, l) if dirichlet else 0.0)
-        g += V * _transform(_fold_index(n, nk), w, nk, dim).real  # an even sum: real
+        if printed:
+            w = V * rho0 * np.log(r)
+        else:
+            w = V * (_phi(dim, r) - (_phi(dim, l) if dirichlet else 0.0))
+        w = np.where(r <= eps, _lp_near(dim, rp, l, dirichlet, printed), w)
+        g += _transform(_fold_index(n, nk), w, nk, dim).real  # an even sum: real
     return g / (dt * dt)
 
 
 def correction_eigenvalues(solver: str, dim: int, dx: float, h: float, *, l: float = 0.0,
                            green: str = "free", dt: float = 1e-3, rho0: float = 1000.0,
-                           nk: int | None = None) -> np.ndarray:
+                           nk: int | None = None, radius: str = "ball",
+                           form: str = "derived") -> np.ndarray:
     """lambda(k) = dt^2 V^2 |S(k)|^2 G^(k) of one correction (module docstring) on the k grid of
     the first Brillouin zone without k = 0: values in the order of k_grid(dim, dx, nk)[1:].
 
     solver: "pcisph" or "lpsph"; dim 2 or 3; dx, h [m] lattice spacing and smoothing length;
     l [m] local-domain radius l_i of LPSPH (finite; 0 = self term only); green "free" or
-    "dirichlet" (LPSPH); dt [s], rho0 [kg/m^3] (lambda depends on neither); nk grid points per
-    axis (default_nk).
+    "dirichlet" (LPSPH); dt [s], rho0 [kg/m^3] (lambda depends on neither, except rho0 in the
+    printed 2D form); nk grid points per axis (default_nk); radius the particle_radius reading
+    and form the lp_form_2d reading (LPSPH).
     """
-    _check(dim, dx, h, solver, green, l)
+    _check(dim, dx, h, solver, green, l, radius, form)
     nk = nk or default_nk(dim, l, dx)
     s = gradient_symbol(dim, dx, h, nk)
-    g = green_symbol(solver, dim, dx, h, l=l, green=green, dt=dt, rho0=rho0, nk=nk)
+    g = green_symbol(solver, dim, dx, h, l=l, green=green, dt=dt, rho0=rho0, nk=nk,
+                     radius=radius, form=form)
     return (dt * dt * dx ** (2 * dim) * (s * s).sum(1) * g)[1:]
 
 
@@ -272,7 +311,8 @@ def _summarise(lam: np.ndarray) -> dict:
 
 
 def stability_summary(solver: str, dim: int, dx: float, h: float, *, l: float = 0.0, green: str = "free",
-                      dt: float = 1e-3, rho0: float = 1000.0, nk: int | None = None) -> dict:
+                      dt: float = 1e-3, rho0: float = 1000.0, nk: int | None = None,
+                      radius: str = "ball", form: str = "derived") -> dict:
     """Summary of correction_eigenvalues (same arguments):
 
     lambda_min, lambda_max; growth = max_k |1 - lambda| (1 for a stable correction: the k -> 0
@@ -280,9 +320,10 @@ def stability_summary(solver: str, dim: int, dx: float, h: float, *, l: float = 
     as 0); kappa = G^(0) [Pa m^3/kg], the stiffness dp/drho of a uniform excess; delta [Pa m^3/kg],
     the PCISPH factor at the same dt; kappa_over_delta (independent of dt).
     """
-    lam = correction_eigenvalues(solver, dim, dx, h, l=l, green=green, dt=dt, rho0=rho0, nk=nk)
+    kw = dict(l=l, green=green, dt=dt, rho0=rho0, radius=radius, form=form)
+    lam = correction_eigenvalues(solver, dim, dx, h, nk=nk, **kw)
     # row 0 (k = 0) is the plain sum over r whatever the grid: a 2^dim grid is enough
-    kappa = float(green_symbol(solver, dim, dx, h, l=l, green=green, dt=dt, rho0=rho0, nk=2)[0])
+    kappa = float(green_symbol(solver, dim, dx, h, nk=2, **kw)[0])
     delta = pcisph_factor(dim, dx, h, dt, rho0)
     return {**_summarise(lam), "kappa": kappa, "delta": delta, "kappa_over_delta": kappa / delta}
 
@@ -308,6 +349,51 @@ def critical_radius(dim: int, dx: float, h: float, green: str = "dirichlet", *, 
     return math.inf
 
 
+def critical_particle_radius(dim: int, dx: float, h: float, green: str = "free",
+                             form: str = "derived", nk: int | None = None) -> float:
+    """Particle radius r [m] at which the self-term-only correction (lmax = 0) reaches
+    lambda_max = 2, its linear stability limit: the correction is stable for r_p below it.
+
+    At l = 0, lambda(k) = V^2 |S(k)|^2 near(r_p), so the limit is near(r) = 2 / (V^2 max|S|^2),
+    solved by bisection over 0 < r < 1 m (near grows with r there: 3D r^2 / 2 free, r^2 / 6
+    Dirichlet; 2D d/dr[(r^2 / 4)(1 - 2 ln r)] = -r ln r > 0, Dirichlet r^2 / 4). Returns 0.0
+    when near < 0 for every such r (the printed 2D form: indefinite at every radius) and inf
+    when even r = 1 m stays below the limit.
+    """
+    _check(dim, dx, h, "lpsph", green, 0.0, "ball", form)
+    nk = nk or default_nk(dim)
+    s = gradient_symbol(dim, dx, h, nk)
+    target = 2.0 / (dx ** (2 * dim) * float((s * s).sum(1).max()))
+    dirichlet = green == "dirichlet"
+    printed = form == "printed" and dim == 2
+    if printed:
+        return 0.0
+
+    def near(r):
+        return _lp_near(dim, r, 0.0, dirichlet, printed)
+
+    lo, hi = 1e-12, 1.0
+    if near(hi) < target:
+        return math.inf
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if near(mid) < target else (lo, mid)
+        if hi - lo <= 1e-12 * hi:
+            break
+    return 0.5 * (lo + hi)
+
+
+def reading_summary(dim: int, dx: float, h: float, *, radius: str = "ball", form: str = "derived",
+                    green: str = "free", l: float = 0.0, nk: int | None = None) -> dict:
+    """stability_summary of one LPSPH reading (lmax = l, default 0: the i-LPSPH rows) with
+    its particle radius r_p [m] and, at l = 0, the critical radius r_crit [m] of
+    critical_particle_radius (with r_over_dx and r_crit_over_dx)."""
+    out = stability_summary("lpsph", dim, dx, h, l=l, green=green, nk=nk, radius=radius, form=form)
+    rp = reading_radius(radius, dim, dx, h)
+    rc = critical_particle_radius(dim, dx, h, green, form, nk) if l == 0 else math.nan
+    return {**out, "r": rp, "r_over_dx": rp / dx, "r_crit": rc, "r_crit_over_dx": rc / dx}
+
+
 def table(dim: int, dx: float, h: float, multiples=(0, 1, 2, 3, 4, 8)) -> list[str]:
     """Rows of the stability table for one lattice: PCISPH, then LPSPH with l = multiples of h
     for each Green's function."""
@@ -326,13 +412,49 @@ def table(dim: int, dx: float, h: float, multiples=(0, 1, 2, 3, 4, 8)) -> list[s
     return rows
 
 
-def main() -> None:
-    """Print the table and the critical radii for the 2D dam break (h = 1.2 dx) and the 3D water
-    drop at resolution 0.5 (h = dx)."""
+def readings_table(dim: int, dx: float, h: float) -> list[str]:
+    """Rows of kappa/delta and the lmax = 0 stability of every particle radius and 2D form."""
+    head = (f"{'radius':8s} {'form':8s} {'green':9s} {'r/dx':>6s} {'kappa/delta':>11s} "
+            f"{'lambda_max':>10s} {'stable':>6s} {'r_crit/dx':>9s}")
+    rows = [head, "-" * len(head)]
+    forms = FORMS if dim == 2 else ("derived",)
+    for form in forms:
+        for green in (("free",) if form == "printed" else GREENS):
+            for radius in ("ball", "half_dx", "h", "support") if form == "derived" else ("ball",):
+                s = reading_summary(dim, dx, h, radius=radius, form=form, green=green)
+                rows.append(f"{radius:8s} {form:8s} {green:9s} {s['r_over_dx']:6.3f} "
+                            f"{s['kappa_over_delta']:11.4g} {s['lambda_max']:10.4g} "
+                            f"{('yes' if s['stable'] else 'no'):>6s} {s['r_crit_over_dx']:9.4g}")
+    return rows
+
+
+def main(argv=None) -> None:
+    """Print the stability table, the critical local radii and the particle-radius readings
+    for the 2D dam break (h = 1.2 dx) and the 3D water drop at resolution 0.5 (h = dx), or
+    for the scene and h/dx given."""
+    import argparse
+
     from lpsph.run.scenes import build_scene
 
-    for name, res in (("dam_break_2d", "1"), ("water_drop_3d", "0.5")):
-        sc = build_scene(name, res)
+    ap = argparse.ArgumentParser(
+        prog="python -m lpsph.solvers.stability",
+        description="Linearised stability of one PCISPH / LPSPH pressure correction on a resting "
+                    "lattice: eigenvalues, kappa/delta (LPSPH's stiffness over PCISPH's delta), "
+                    "critical local radius and critical particle radius per reading.")
+    ap.add_argument("--scene", action="append", default=None,
+                    help="scene (repeatable; default: dam_break_2d and water_drop_3d)")
+    ap.add_argument("--resolution", default=None,
+                    help="[1] resolution factor of the scene (default: 1 in 2D, 0.5 in 3D)")
+    ap.add_argument("--h-over-dx", type=float, default=None,
+                    help="[1] smoothing length over particle spacing (default: the scene's)")
+    args = ap.parse_args(argv)
+    scenes = args.scene or ["dam_break_2d", "water_drop_3d"]
+    for name in scenes:
+        res = args.resolution or ("1" if name.endswith("_2d") else "0.5")
+        try:
+            sc = build_scene(name, res, **({"h_over_dx": args.h_over_dx} if args.h_over_dx else {}))
+        except (LpsphError, TypeError, KeyError) as e:
+            ap.exit(2, f"Error: {e}\n")
         dim, dx, h = sc.dim, sc.dx, sc.h
         print(f"{name} (resolution {res}): dim {dim}, dx = {dx:.6g} m, h = {h:.6g} m = {h / dx:.3g} dx; "
               f"k grid {default_nk(dim)}^{dim} (finer for l > {default_nk(dim) // 2} dx)")
@@ -341,6 +463,8 @@ def main() -> None:
             lc = critical_radius(dim, dx, h, green)
             txt = "none up to 64 h (inf)" if math.isinf(lc) else f"{lc:.6g} m = {lc / h:.3g} h"
             print(f"critical radius (first unstable l of h, 2h, ..., 64h), lpsph {green}: {txt}")
+        print("particle radius readings at lmax = 0 (r_crit: the radius where lambda_max = 2)")
+        print("\n".join(readings_table(dim, dx, h)))
         print()
 
 
