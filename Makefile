@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv test test-slow lint validate quick paper table1 table2 tables figures report demo bench bench-docs bench-peers bench-scaling pareto pareto-quick clean clean-results
+.PHONY: venv test test-slow lint validate quick readings readings-quick paper table1 table2 tables figures report demo bench bench-docs bench-peers bench-scaling pareto pareto-quick clean clean-results
 
 $(STAMP): pyproject.toml
 	@command -v $(PY) >/dev/null 2>&1 || { echo "Error: $(PY) not found (set PY=...)"; exit 2; }
@@ -39,7 +39,19 @@ quick: $(STAMP)
 	$(LPSPH) table table1 --results $(RESULTS)
 	$(LPSPH) table table2 --results $(RESULTS)
 	for f in $(FIGS); do $(LPSPH) figure $$f --results $(RESULTS) || exit 1; done
+	$(MAKE) readings-quick
 	$(LPSPH) report --results $(RESULTS)
+
+# which reading of the paper's open choices reproduces which claim (experiments/readings.toml)
+readings-quick: $(STAMP)
+	$(LPSPH) sweep experiments/readings.toml --quick --jobs $(JOBS) --results $(RESULTS)
+	$(LPSPH) table readings --results $(RESULTS)
+	$(LPSPH) figure readings --results $(RESULTS)
+
+readings: $(STAMP)
+	$(LPSPH) sweep experiments/readings.toml --jobs $(JOBS) --results $(RESULTS)
+	$(LPSPH) table readings --results $(RESULTS)
+	$(LPSPH) figure readings --results $(RESULTS)
 
 # the full specs (hours to days; rerun to resume)
 paper: $(STAMP)

@@ -178,15 +178,24 @@ def sweep_cmd(obj, spec, jobs, executor, scheduler, dry_run, quick, sets, result
 
 
 @cli.command("table")
-@click.argument("name", type=click.Choice(["table1", "table2"]))
+@click.argument("name", type=click.Choice(["table1", "table2", "readings"]))
 @click.option("--results", type=click.Path(file_okay=False), default="results",
               help="results directory (default: results)")
+@click.option("--error", type=click.Choice(["compression", "abs"]), default="compression",
+              help="table1's density error: compression max(rho - rho0, 0)/rho0, or abs "
+                   "|rho - rho0|/rho0 (both signs; writes table1_abs) (default: compression)")
 @click.pass_obj
-def table_cmd(obj, name, results):
-    """Aggregate the runs into NAME: writes results/tables/NAME.csv, .md and .tex."""
-    from lpsph.pipeline.tables import write_table
+def table_cmd(obj, name, results, error):
+    """Aggregate the runs into NAME: writes results/tables/NAME.csv, .md and .tex. readings:
+    one row per reading of the paper's open choices (experiments/readings.toml)."""
+    from lpsph.pipeline.tables import write_frame, write_table
 
-    paths = write_table(name, results, log=obj.log)
+    if name == "readings":
+        from lpsph.pipeline.readings import readings_table
+
+        paths = write_frame(name, *readings_table(results, log=obj.log), results)
+    else:
+        paths = write_table(name, results, log=obj.log, error=error)
     for p in paths:
         obj.log(f"wrote {p}")
 

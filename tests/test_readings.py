@@ -149,3 +149,92 @@ def test_abs_error_recorded():
     assert (ds["density_error_abs_mean"] >= ds["density_error_mean"] - 1e-15).all()
     assert (ds["density_error_abs_max"] >= ds["density_error_max"] - 1e-15).all()
     assert (ds["density_error_abs_mean"] > ds["density_error_mean"]).any()
+
+
+SPEC = "experiments/readings.toml"
+
+
+def test_readings_spec_expands(tmp_path):
+    """One-axis variants over the Table 1 / Table 2 rows: shared runs once, the printed form
+    without Dirichlet rows, the quick and full variants alike; a variant laid over [fixed]
+    but under an entry's own keys."""
+    from pathlib import Path
+
+    from lpsph.pipeline.spec import load_runs
+
+    root = Path(__file__).resolve().parents[1]
+    for quick in (False, True):
+        runs = load_runs(root / SPEC, quick=quick)
+        by = {}
+        for r in runs:
+            by.setdefault(r.config.params["solver"], []).append(r)
+        # WCSPH enters only density and h/dx: default, shepard, h/dx 1.0 and 1.5
+        assert len(by["wcsph"]) == 4
+        assert len({r.run_id for r in runs}) == len(runs) < 14 * 12
+        printed = [r for r in runs if r.config.params["lp_form_2d"] == "printed"]
+        assert printed and all(r.config.params["green"] != "dirichlet" for r in printed)
+        # the green variant changes the lmax 0 rows only (the others name their own)
+        lp = [r for r in by["lpsph"] if r.config.params["lmax"] != "0"]
+        assert {r.config.params["green"] for r in lp} == {"free", "dirichlet"}
+        assert all(r.config.params["min_iterations"] == 1 for r in by["ilpsph"])
+        assert {r.config.params["min_iterations"] for r in by["pcisph"]} == {1, 3}
+    assert {r.config.params["resolution"] for r in runs} == {"0.5"}
+    spec = tmp_path / "v.toml"
+    spec.write_text('schema_version = 1\nname = "v"\nscene = "dam_break_2d"\n'
+                    '[fixed]\nt_end = 0.1\neta = 0.02\n[[runs]]\nsolver = "wcsph"\n'
+                    '[[runs]]\nsolver = "pcisph"\neta = 0.05\n'
+                    '[[variant]]\n[[variant]]\neta = 0.03\n')
+    vals = sorted((r.config.params["solver"], r.config.params["eta"]) for r in load_runs(spec))
+    assert vals == [("pcisph", 0.05), ("wcsph", 0.02), ("wcsph", 0.03)]
+
+
+def test_readings_quick_subset_runs_to_table_figure_report(tmp_path):
+    """A few readings of the quick spec, a few steps each, through the sweep, the readings
+    table (one row per reading, the claims' verdicts, computed stiffness), the figure and the
+    report section."""
+    from pathlib import Path
+
+    from click.testing import CliRunner
+    from lpsph.cli.main import cli
+
+    from lpsph.pipeline.readings import readings_table
+    from lpsph.pipeline.runner import run_sweep
+    from lpsph.pipeline.spec import load_runs
+
+    root = Path(__file__).resolve().parents[1]
+    runs = load_runs(root / SPEC, quick=True, sets={"t_end": 0.003})
+    keep = [r for r in runs if r.config.params["solver"] != "lpsph"
+            and r.config.params["particle_radius"] in ("ball", "h")
+            and r.config.params["density"] == "summation"
+            and r.config.params["lp_form_2d"] == "derived"
+            and r.config.params["green"] in ("auto", "free")
+            and r.config.params["error_norm"] == "max"
+            and r.config.scene_params["h_over_dx"] == 1.2]
+    assert len(keep) == 5  # WCSPH, PCISPH (min 1 and 3), i-LPSPH (ball, h)
+    res = tmp_path / "res"
+    run_sweep(keep, res, jobs=1)
+    df, notes = readings_table(res)
+    rows = df.set_index("reading")
+    assert list(rows.index) == ["default", "default | error=abs", "particle_radius=h",
+                                "min_iterations=3"]
+    assert (rows.runs == 3).all()  # WCSPH shared by every reading
+    assert rows.loc["min_iterations=3", "pcisph_iterations"] == 3.0
+    assert rows.loc["particle_radius=h", "kappa_over_delta"] > \
+        3 * rows.loc["default", "kappa_over_delta"]
+    assert rows.loc["default", "linear_stable"] == "yes"
+    assert rows.loc["default", "claim_trend_free"] == "-"  # no Table 1 LPSPH rows here
+    assert rows.loc["default", "claim_iterations"] in ("yes", "no")
+    r = CliRunner().invoke(cli, ["table", "readings", "--results", str(res)])
+    assert r.exit_code == 0, r.output
+    assert (res / "tables" / "readings.md").read_text().count("\n| ") >= 4
+    assert CliRunner().invoke(cli, ["figure", "readings", "--results", str(res)]).exit_code == 0
+    assert (res / "figures" / "readings.png").stat().st_size > 1000
+    r = CliRunner().invoke(cli, ["report", "--results", str(res)])
+    assert r.exit_code == 0, r.output
+    text = (res / "REPORT.md").read_text()
+    assert "## How the verdicts depend on the reading" in text
+    assert "no reading becomes a default" in text and "figures/readings.png" in text
+    r = CliRunner().invoke(cli, ["table", "readings", "--results", str(tmp_path / "none")])
+    assert isinstance(r.exception, LpsphError) and "readings.toml" in str(r.exception)
+    r = CliRunner().invoke(cli, ["table", "table1", "--error", "abs", "--results", str(res)])
+    assert r.exit_code == 0 and (res / "tables" / "table1_abs.md").is_file()

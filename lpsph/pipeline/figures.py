@@ -18,6 +18,10 @@ fig3: WCSPH vs LPSPH (columns) zoomed near the left wall and floor at the first 
   near the right wall, where the run-up falls back into the flow, at the second (fig3).
 fig7: 3D water drop side view (projection along z, nearest particles on top), rows WCSPH,
   PCISPH, i-LPSPH, a column per frame (fig7).
+readings: i-LPSPH's mean iterations per step against its particle radius r/dx, one point per
+  reading of the particle radius and h/dx (experiment readings), PCISPH's mean as a
+  horizontal line and the linear stability limit r_crit/dx of the correction as a vertical
+  one, per h/dx.
 fig8, fig9: frame strips of the drop splash and the double dam break, side view
   (projection along z) and top view (projection along y), plus an animation of every
   snapshot: MP4 when matplotlib finds ffmpeg, else GIF (PillowWriter) (fig8, fig9).
@@ -115,6 +119,50 @@ def fig5(results, log=None):
                 **_style(s, k, t.size))
     finish_axes(ax, "time [s]", "pressure iterations per step",
                 "Fig. 5: iterations per step, " + _subtitle(runs))
+    return fig
+
+
+def readings_figure(results, log=None):
+    """i-LPSPH iterations per step against r/dx (readings of particle_radius and h_over_dx)."""
+    from lpsph.pipeline.readings import iteration_points
+
+    pts, pcisph = iteration_points(results, log)
+    if not pts:
+        raise LpsphError("readings: no i-LPSPH runs of experiment readings found; run "
+                         "`lpsph sweep experiments/readings.toml` first")
+    runs = collect(results, "readings", log)
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    hdxs = sorted({p["h_over_dx"] for p in pts} | set(pcisph))
+    colours = ["#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#17becf"]
+    for k, hdx in enumerate(hdxs):
+        c = colours[k % len(colours)]
+        mine = sorted((p for p in pts if p["h_over_dx"] == hdx), key=lambda p: p["r_over_dx"])
+        for p in mine:
+            done = p["status"] == "complete"
+            ax.plot(p["r_over_dx"], p["iterations"], marker="D", linestyle="none", color=c,
+                    markerfacecolor=c if done else "none", markersize=7)
+            if not done:
+                ax.annotate(f"{p['status']} at {p['t_final']:.2g} s",
+                            (p["r_over_dx"], p["iterations"]), fontsize=6,
+                            xytext=(4, 4), textcoords="offset points")
+        if mine:
+            ax.plot([p["r_over_dx"] for p in mine], [p["iterations"] for p in mine], color=c,
+                    linewidth=0.8, label=f"i-LPSPH, h = {hdx:g} dx")
+            rc = mine[0]["r_crit_over_dx"]
+            if math.isfinite(rc) and rc > 0:
+                ax.axvline(rc, color=c, linestyle=":", linewidth=1.0,
+                           label=f"linear stability limit r/dx = {rc:.3g} (h = {hdx:g} dx)")
+        if hdx in pcisph:
+            ax.axhline(pcisph[hdx], color=SOLVER_STYLE["pcisph"]["color"],
+                       linestyle=LINESTYLES[k % len(LINESTYLES)], linewidth=1.2,
+                       label=f"PCISPH, h = {hdx:g} dx (mean {pcisph[hdx]:.2f})")
+    ax.set_xlabel("LPSPH particle radius r / dx")
+    ax.set_ylabel("mean pressure iterations per step")
+    ax.set_title("i-LPSPH iterations against the particle radius (open: did not complete), "
+                 + _subtitle(runs), fontsize=8)
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
     return fig
 
 
@@ -545,9 +593,10 @@ def write_figure(name: str, results: Path | str = "results", log=None) -> list[P
     """Write results/figures/NAME.png and .pdf (and the animation for fig8/fig9); return
     the paths."""
     makers = {"fig2": fig2, "fig3": fig3, "fig4": fig4, "fig5": fig5, "fig6": fig6,
-              "fig7": fig7, "fig8": fig8, "fig9": fig9}
+              "fig7": fig7, "fig8": fig8, "fig9": fig9, "readings": readings_figure}
     if name not in makers:
-        raise LpsphError(f"unknown figure {name!r}; choose from {', '.join(FIGURES)}")
+        raise LpsphError(f"unknown figure {name!r}; choose from "
+                         f"{', '.join(FIGURES + ('readings',))}")
     fig = makers[name](results, log)
     d = Path(results) / "figures"
     d.mkdir(parents=True, exist_ok=True)

@@ -6,18 +6,19 @@ from __future__ import annotations
 import math
 import os
 import platform
+import re
 import sys
 from pathlib import Path
 
 import numpy as np
 
 from lpsph import LpsphError, __version__
+from lpsph.pipeline.claims import LMAX_ORDER, claims  # noqa: F401 (re-exported)
 from lpsph.pipeline.figures import ANIMATED, FIGURES, animation_path, write_figure
 from lpsph.pipeline.tables import TABLES, build, collect, to_markdown, write_table
 
 EXPERIMENTS = ("table1", "table2", "table2_3d", "fig2", "fig3", "fig5", "fig6", "fig7", "fig8",
                "fig9")
-LMAX_ORDER = [("0", "no"), ("h", "yes"), ("2h", "yes"), ("3h", "yes"), ("inf", "yes")]
 
 
 def _versions() -> str:
@@ -29,94 +30,6 @@ def _versions() -> str:
     return (f"lpsph {__version__}, Python {sys.version.split()[0]}, numpy {np.__version__}, "
             f"numba {numba.__version__}, xarray {xarray.__version__}, pandas {pandas.__version__}, "
             f"matplotlib {matplotlib.__version__}")
-
-
-def _num(v) -> bool:
-    return isinstance(v, int | float) and math.isfinite(v)
-
-
-def _trend(t1, green: str) -> tuple[str, str, str]:
-    """Claim 2 on the Table 1 rows of one Green's function (lmax 0 has one row)."""
-    c = ("Table 1: the mean density error of LPSPH falls as lmax grows (8.96 at 0 to 4.58 at "
-         "inf, with redistancing)")
-    if green != "free":
-        c += f"; with the {green} Green's function (our default, not the paper's)"
-    if t1 is None:
-        return (c, "not measured", "table1 missing")
-    vals, ok_all = [], True
-    for lmax, red in LMAX_ORDER:
-        row = t1[(t1.method == "LPSPH") & (t1.lmax == lmax) & (t1.redistance == red)
-                 & (((t1.green == green) | (t1.lmax == "0")) if "green" in t1 else True)]
-        v = float(row.mean_kgm3.iloc[0]) if len(row) else math.nan
-        st = row.status.iloc[0] if len(row) else "not run"
-        ok_all &= st == "complete"
-        vals.append((lmax, v, st))
-    if not all(_num(v) for _, v, _ in vals):
-        return (c, "not measured", "LPSPH rows of table1 missing")
-    mono = all(b <= a * 1.05 for (_, a, _), (_, b, _) in zip(vals, vals[1:], strict=False)) and \
-        vals[-1][1] < vals[0][1]
-    text = ", ".join(f"{lm}: {v:.3g}" + ("" if st == "complete" else f" ({st})")
-                     for lm, v, st in vals) + " kg/m^3"
-    verdict = "reproduced" if mono and ok_all else "not reproduced"
-    if mono and not ok_all:
-        text += "; some runs did not complete, so the trend is not a result"
-    return (c, verdict, text + " (criterion: each within 5 % of or below the previous, last "
-            "below first, all runs complete)")
-
-
-def claims(t1, t2) -> list[tuple[str, str, str]]:
-    """(claim, verdict, our numbers) for each claim of the paper we check."""
-    out = []
-    # 1. iterations: i-LPSPH about half of PCISPH (2D)
-    c = "i-LPSPH needs about half the iterations of PCISPH (2D dam break: 1.70 vs 3.35)"
-    if t2 is not None:
-        d = t2[(t2.case == "dam_break_2d")].set_index("method")
-        ip, pc = d.loc["i-LPSPH", "avg_iterations"], d.loc["PCISPH", "avg_iterations"]
-        done = all(d.loc[m, "status"] == "complete" for m in ("PCISPH", "i-LPSPH"))
-        if _num(ip) and _num(pc) and pc > 0 and done:
-            ratio = ip / pc
-            ok = 0.36 <= ratio <= 0.66
-            out.append((c, "reproduced" if ok else "not reproduced",
-                        f"{ip:.2f} vs {pc:.2f} (ratio {ratio:.2f}; criterion 0.36-0.66 around "
-                        f"the paper's 0.51)"))
-        else:
-            out.append((c, "not measured", "no complete PCISPH/i-LPSPH runs in table2"))
-    else:
-        out.append((c, "not measured", "table2 missing"))
-    # 2. Table 1: mean density error falls as lmax grows (the paper's free form)
-    out.append(_trend(t1, "free"))
-    # 3. WCSPH error above LPSPH
-    c = "Table 1: WCSPH has a larger mean density error than every LPSPH variant (23.28 kg/m^3)"
-    if t1 is not None and _num(t1.mean_kgm3.iloc[0]) and t1.status.iloc[0] == "complete":
-        w = float(t1.mean_kgm3.iloc[0])
-        lp = [float(v) for v, st in zip(t1.mean_kgm3.iloc[1:], t1.status.iloc[1:], strict=True)
-              if _num(v) and st == "complete"]
-        ok = bool(lp) and all(w > v for v in lp)
-        out.append((c, "reproduced" if ok else "not reproduced",
-                    f"WCSPH {w:.3g}, LPSPH {min(lp):.3g}-{max(lp):.3g} kg/m^3" if lp
-                    else f"WCSPH {w:.3g}"))
-    else:
-        out.append((c, "not measured", "table1 missing"))
-    # 4/5. Table 2 speed-ups
-    for case, paper in (("dam_break_2d", "PCISPH 10.39, i-LPSPH 16.38"),
-                        ("water_drop_3d", "PCISPH 16.78, i-LPSPH 22.76")):
-        c = f"Table 2 ({case}): speed-up over WCSPH {paper}; i-LPSPH faster than PCISPH"
-        if t2 is None:
-            out.append((c, "not measured", "table2 missing"))
-            continue
-        d = t2[t2.case == case].set_index("method")
-        sp, si = d.loc["PCISPH", "speedup"], d.loc["i-LPSPH", "speedup"]
-        done = all(d.loc[m, "status"] == "complete" for m in ("WCSPH", "PCISPH", "i-LPSPH"))
-        if _num(sp) and _num(si) and done:
-            ok = sp > 1 and si > sp
-            out.append((c, "reproduced" if ok else "not reproduced",
-                        f"PCISPH {sp:.2f}, i-LPSPH {si:.2f} (criterion: both > 1 and i-LPSPH > "
-                        f"PCISPH; magnitudes depend on machine and run length)"))
-        else:
-            out.append((c, "not measured", f"no complete WCSPH/PCISPH/i-LPSPH runs for {case}"))
-    # 6. the Table 1 trend with our default Green's function (a reading, listed last)
-    out.append(_trend(t1, "dirichlet"))
-    return out
 
 
 def _settings(results, log) -> list[str]:
@@ -165,6 +78,144 @@ def _performance(results: Path) -> list[str]:
     bench = sorted((results / "bench").glob("*.md")) if (results / "bench").is_dir() else []
     for b in bench:
         out += [f"## Benchmark `{b.stem}`", "", b.read_text().strip(), ""]
+    return out
+
+
+# Why each reading is or is not defensible from the paper's text: argument, not measurement
+# (the numbers beside it come from the runs).
+DEFENSIBLE = {
+    "default": "The derivation's reading: r_j the radius of the ball of volume m/rho*_j (the "
+               "paper's eps = 2 r_0 / 3 follows from exactly this ball), the 2D terms integrated "
+               "from its eq. 9-10, the summation density, the max error norm, no minimum "
+               "iteration count (section 5.2: none for either solver), h = 1.2 dx in 2D.",
+    "particle_radius=rest": "The same ball at the rest volume m/rho0: equal to the default to "
+                            "first order, so it cannot change a verdict much; defensible.",
+    "particle_radius=half_dx": "Half the spacing, the disc inscribed in a lattice cell: a common "
+                               "picture of a particle, but its area is pi/4 of the particle's, "
+                               "so the integral of eq. 17 misses part of the source; weakly "
+                               "defensible.",
+    "particle_radius=h": "The smoothing length as 'the radius of particle j': usual loose "
+                         "SPH language, but it integrates each particle's source over a "
+                         "ball several times its volume, which eq. 16-17 do not do (the far "
+                         "term uses V*_j). Not supported by the derivation; possibly what was "
+                         "coded.",
+    "particle_radius=support": "The kernel support 2h: overcounts the source by the ratio of "
+                               "the support's area or volume to the particle's; the linearised "
+                               "correction is unstable at lmax = 0. Not defensible.",
+    "lp_form_2d=printed": "The 2D formulas exactly as printed (near: (2 log r - 1) r^2 / 2; far "
+                          "with an extra factor rho*_j): negative pressure under compression, "
+                          "so the paper's 2D results cannot come from them. Literal, not "
+                          "defensible as physics.",
+    "green=dirichlet": "Not the paper's (it uses the free-space Phi), but the exact Green's "
+                       "function of the local ball with p = 0 on its sphere; a correction of "
+                       "the method, not a reading of the text.",
+    "density=shepard": "The paper states that it uses the RL96 normalisation (section 3): the "
+                       "most defensible departure from our default, which keeps the summation "
+                       "for robustness (docs/robustness.md).",
+    "error_norm=mean": "The paper's eta is 'the maximally allowed density fluctuation' without "
+                       "saying mean or max over particles: defensible.",
+    "min_iterations=3": "PCISPH with at least 3 iterations (SP09, SPlisHSPlasH). Section 5.2 "
+                        "says the paper does not apply this minimum to either solver, although "
+                        "its PCISPH averages (3.35, 2.53) sit near it: contradicted by the text.",
+    "h_over_dx=1": "The paper does not state h/dx; 1.0 to 1.5 are all common: defensible.",
+    "h_over_dx=1.5": "The paper does not state h/dx; 1.0 to 1.5 are all common: defensible.",
+    "error=abs": "Table 1's error read as |rho - rho0| (both signs): the paper's Fig. 3 shows "
+                 "under- and over-estimates and it gives no definition; defensible.",
+}
+
+
+def _defence(label: str) -> str:
+    parts = [p.strip() for p in label.split("|")]
+    keys = [k for p in parts for k in (p.split() if p != "default" else ["default"])]
+    if len(keys) > 1:
+        keys = [k for k in keys if k != "default"]
+    texts = [DEFENSIBLE[k] for k in keys if k in DEFENSIBLE]
+    if len(keys) > 1 and all(k in DEFENSIBLE for k in keys):
+        return "A combination: " + " ".join(texts)
+    return " ".join(texts) or "A combination of the readings above."
+
+
+def _compact(k: int, row) -> str:
+    """The numbers behind claim k of one readings-table row, short."""
+    if k == 0:
+        return (f"{row.ilpsph_iterations:.2f} vs {row.pcisph_iterations:.2f} "
+                f"(ratio {row.iteration_ratio:.2f})")
+    if k in (1, 5):
+        t = row.trend_free_kgm3 if k == 1 else row.trend_dirichlet_kgm3
+        return f"lmax 0 / h / 2h / 3h / inf: {t} kg/m^3"
+    if k == 2:
+        lp = ("no complete LPSPH run" if math.isnan(row.lpsph_mean_min_kgm3) else
+              f"LPSPH {row.lpsph_mean_min_kgm3:.3g}-{row.lpsph_mean_max_kgm3:.3g} kg/m^3")
+        return f"WCSPH {row.wcsph_mean_kgm3:.3g}, {lp}"
+    if k == 3:
+        return f"PCISPH {row.speedup_pcisph_2d:.3g}, i-LPSPH {row.speedup_ilpsph_2d:.3g}"
+    return "no 3D readings runs"
+
+
+def _readings(results: Path, log=None) -> list[str]:
+    """The section 'How the verdicts depend on the reading', from the readings runs."""
+    from lpsph.pipeline.readings import CLAIM_KEYS, SHORT, readings_table, study
+    from lpsph.pipeline.tables import write_frame
+
+    st = study(results, log)
+    out = ["## How the verdicts depend on the reading", ""]
+    if not st:
+        return out + ["Not measured: no runs of `experiments/readings.toml` (run `lpsph sweep "
+                      "experiments/readings.toml --quick`).", ""]
+    df, notes = readings_table(results, log)
+    write_frame("readings", df, notes, results)
+    quick = any(r.quick for rd in st for r in rd.runs)
+    out += ["Each reading moves one open choice of the paper (or a named combination) away "
+            "from our defaults and reruns the Table 1 and Table 2 (2D) rows "
+            "(`experiments/readings.toml`, `lpsph table readings`). The defaults stay those of "
+            "the derivation: no reading becomes a default because it reproduces a claim."
+            + (" These are the quick runs (coarse and short): the verdicts are indicative "
+               "only." if quick else ""), "",
+            "| reading | runs complete | " + " | ".join(CLAIM_KEYS) + " | i-LPSPH / PCISPH "
+            "iterations | kappa/delta | stable (lmax 0) | r/dx (r_crit/dx) |",
+            "|---|---|" + "---|" * (len(CLAIM_KEYS) + 4)]
+    rows = [row for _, row in df.iterrows()]
+    for rd, row in zip(st, rows, strict=True):
+        v = " | ".join(SHORT[x] for _, x, _ in rd.claims)
+        out.append(f"| {rd.label} | {row.complete} of {row.runs} | {v} | "
+                   f"{row.ilpsph_iterations:.2f} / "
+                   f"{row.pcisph_iterations:.2f} | {row.kappa_over_delta:.3g} | "
+                   f"{row.linear_stable} | {row.r_over_dx:.3g} ({row.r_crit_over_dx:.3g}) |")
+    out += ["", "yes: reproduced, no: not reproduced, -: not measured; full numbers in "
+            "`tables/readings.md`. kappa/delta, stability and r_crit/dx are computed "
+            "(`lpsph.solvers.stability`) for the reading's i-LPSPH correction at lmax 0.", ""]
+    for k in range(len(CLAIM_KEYS)):
+        claim = st[0].claims[k][0]
+        crit = next((m.group(0) for rd in st
+                     if (m := re.search(r"criterion[^)]*", rd.claims[k][2]))), "")
+        out += [f"**{claim}**" + (f" ({crit})" if crit else ""), ""]
+        yes = [(rd, row) for rd, row in zip(st, rows, strict=True)
+               if rd.claims[k][1] == "reproduced"]
+        no = [(rd, row) for rd, row in zip(st, rows, strict=True)
+              if rd.claims[k][1] == "not reproduced"]
+        for rd, row in yes:
+            part = "" if row.complete == row.runs else \
+                f" ({row.complete} of the reading's {row.runs} runs complete)"
+            out.append(f"- reproduced under `{rd.label}`: {_compact(k, row)}{part}")
+        if not yes:
+            out.append("- reproduced under no reading" + ("" if no else
+                                                          " (not measured under any)"))
+        if no:
+            out.append("- not reproduced under: " + "; ".join(
+                f"`{rd.label}` {_compact(k, row)}" for rd, row in no))
+        out.append("")
+    out += ["### Is each reading defensible from the paper's text?", ""]
+    out += [f"- `{rd.label}`: {_defence(rd.label)}" for rd in st]
+    out.append("")
+    try:
+        write_figure("readings", results, log)
+        out += ["![readings](figures/readings.png)", "",
+                "i-LPSPH's mean iterations per step against its particle radius r/dx (each "
+                "particle radius and h/dx reading), PCISPH's mean as horizontal lines and the "
+                "linear stability limit of the lmax = 0 correction as dotted vertical lines.",
+                ""]
+    except LpsphError as e:
+        out += [f"Figure not produced: {e}", ""]
     return out
 
 
@@ -233,6 +284,7 @@ def write_report(results: Path | str = "results", log=None) -> Path:
     for c, v, n in claims(tabs.get("table1"), tabs.get("table2")):
         md.append(f"| {c} | **{v}** | {n} |")
     md.append("")
+    md += _readings(results, log)
     out = results / "REPORT.md"
     results.mkdir(parents=True, exist_ok=True)
     out.write_text("\n".join(md) + "\n")

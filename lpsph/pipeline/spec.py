@@ -23,6 +23,9 @@ A spec names one scene and the runs of one table or figure::
     solver = "lpsph"
     lmax = "h"
     label = "LPSPH h"                # optional display label
+    [[variant]]                      # optional: every run again with these values laid over
+    particle_radius = "h"            # [fixed] and [sweep] (a [[runs]] entry's own keys win);
+                                     # no variants: each run once; an empty [[variant]]: as is
     [output]                         # optional: what the runs write besides the time series
     snapshot_every = 0.1             # [s] particle snapshots (<run id>.snapshots.nc)
     frames = [0.0, 0.5, 1.0]         # [s] the frames a figure shows (display only)
@@ -59,10 +62,10 @@ from lpsph.run.params import RUN_PARAM_INDEX, RunConfig, check_lmax_text
 
 SCHEMA_VERSION = 1
 TOP_KEYS = ("schema_version", "name", "description", "scene", "convergence_at", "fixed",
-            "sweep", "exclude", "rule", "runs", "output", "quick")
+            "sweep", "exclude", "rule", "runs", "variant", "output", "quick")
 OUTPUT_KEYS = ("snapshot_every", "frames")
 RULE_KEYS = ("when", "set", "drop")
-QUICK_EXTRA = ("scene", "convergence_at", "runs", "output")
+QUICK_EXTRA = ("scene", "convergence_at", "runs", "variant", "output")
 _NAME_RE = re.compile(r"^[A-Za-z0-9_.-]+$")
 _SCALAR = (str, int, float, bool)
 
@@ -108,6 +111,7 @@ class Spec:
     quick: bool
     snapshot_every: float | None = None
     frames: tuple[float, ...] = ()
+    variants: list = field(default_factory=lambda: [{}])  # [[variant]] value tables
 
 
 # parameters added after the first run ids were issued, with the value they are left out at
@@ -256,6 +260,7 @@ def load(path: Path | str, quick: bool = False, sets: dict | None = None) -> Spe
     exclude = c.tables(raw.get("exclude", []), "exclude")
     rules = c.tables(raw.get("rule", []), "rule")
     runs = c.tables(raw.get("runs", []), "runs")
+    variants = c.tables(raw.get("variant", [{}]), "variant")
     q = c.table(raw.get("quick", {}), "quick")
     scene = raw["scene"]
     conv = c.times(raw.get("convergence_at", []), "convergence_at")
@@ -267,8 +272,8 @@ def load(path: Path | str, quick: bool = False, sets: dict | None = None) -> Spe
             c.fail(f"quick.scene must be a string, got {v!r}")
         if k == "convergence_at":
             c.times(v, "quick.convergence_at")
-        if k == "runs":
-            c.tables(v, "quick.runs")
+        if k in ("runs", "variant"):
+            c.tables(v, f"quick.{k}")
         if k == "output":
             c.output(v, "quick.output")
     if quick:
@@ -279,6 +284,8 @@ def load(path: Path | str, quick: bool = False, sets: dict | None = None) -> Spe
                 conv = c.times(v, "quick.convergence_at")
             elif k == "runs":
                 runs = v
+            elif k == "variant":
+                variants = v
             elif k == "output":
                 output.update(c.output(v, "quick.output"))
             elif isinstance(v, list):
@@ -337,9 +344,12 @@ def load(path: Path | str, quick: bool = False, sets: dict | None = None) -> Spe
         if label is not None and not isinstance(label, str):
             c.fail(f"runs[{i}].label must be a string, got {label!r}")
         runs_n.append((_check_params(c, names, r, f"runs[{i}]"), label))
+    if not variants:
+        c.fail("variant must hold at least one table (an empty [[variant]]: the runs as they are)")
+    variants_n = [_check_params(c, names, v, f"variant[{i}]") for i, v in enumerate(variants)]
     spec = Spec(path, raw["name"], raw.get("description", ""), scene, fixed_n, sweep_n, excl_n,
                 rules_n, runs_n, conv, quick, output.get("snapshot_every"),
-                tuple(output.get("frames", ())))
+                tuple(output.get("frames", ())), variants_n)
     expand(spec)  # resolve every run now, so a bad combination fails on load
     return spec
 
@@ -355,26 +365,36 @@ def _matches(values: dict, cond: dict) -> bool:
     return True
 
 
+def _vlabel(label: str | None, var: dict) -> str | None:
+    """An entry's label with its variant's values, e.g. 'PCISPH [density=shepard]'."""
+    if label is None or not var:
+        return label
+    return f"{label} [{' '.join(f'{k}={_fmt(v)}' for k, v in var.items())}]"
+
+
 def _fmt(v) -> str:
     return "auto" if v is None else str(v)
 
 
 def expand(spec: Spec) -> list[RunSpec]:
-    """The runs of a spec: [fixed] x product([sweep]) (or each [[runs]] entry), minus
+    """The runs of a spec: [fixed] x product([sweep]) (or each [[runs]] entry), for each
+    [[variant]] (its values over [fixed] and [sweep], under the entry's own keys), minus
     exclusions, with the rules applied; duplicates (same run id) are expanded once."""
     c = _Checker(spec.path)
     names = _param_names(spec.scene)
     defaults = {k: p.default for k, p in names.items()}
     combos = []
-    if spec.runs:
-        base_axes = [dict(zip(spec.sweep, vals, strict=True))
-                     for vals in itertools.product(*spec.sweep.values())] if spec.sweep else [{}]
-        for entry, label in spec.runs:
-            for ax in base_axes:
-                combos.append(({**spec.fixed, **ax, **entry}, label))
-    else:
-        for vals in itertools.product(*spec.sweep.values()):
-            combos.append(({**spec.fixed, **dict(zip(spec.sweep, vals, strict=True))}, None))
+    for var in spec.variants:
+        if spec.runs:
+            base_axes = [dict(zip(spec.sweep, vals, strict=True))
+                         for vals in itertools.product(*spec.sweep.values())] if spec.sweep else [{}]
+            for entry, label in spec.runs:
+                for ax in base_axes:
+                    combos.append(({**spec.fixed, **ax, **var, **entry}, _vlabel(label, var)))
+        else:
+            for vals in itertools.product(*spec.sweep.values()):
+                combos.append(({**spec.fixed, **dict(zip(spec.sweep, vals, strict=True)), **var},
+                               None))
     out, seen = [], set()
     for values, label in combos:
         full = {**defaults, **values}

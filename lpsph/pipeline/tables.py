@@ -110,8 +110,16 @@ def _green(r: Run) -> str:
     return str(r.attrs.get("green", r.params.get("green", "free")))
 
 
-def table1(results: Path | str = "results", log=None) -> tuple[pd.DataFrame, list[str]]:
-    runs = collect(results, "table1", log)
+ERRORS = {"compression": "density_error_mean", "abs": "density_error_abs_mean"}
+
+
+def table1(results: Path | str = "results", log=None, *, error: str = "compression",
+           runs: list[Run] | None = None) -> tuple[pd.DataFrame, list[str]]:
+    """Table 1; error: compression (max(rho - rho0, 0), the default) or abs (|rho - rho0|,
+    both signs) for the mean and std; runs: these runs instead of results/runs/table1."""
+    if error not in ERRORS:
+        raise LpsphError(f"error must be one of {', '.join(ERRORS)}, got {error!r}")
+    runs = collect(results, "table1", log) if runs is None else runs
     rows = []
     for _, p in read_paper("table1").iterrows():
         solver = METHODS[p["method"]]
@@ -138,7 +146,9 @@ def table1(results: Path | str = "results", log=None) -> tuple[pd.DataFrame, lis
                            paper_tsim_min=_f(p["tsim_min"]), wall_min=math.nan,
                            status="not run", t_final_s=math.nan, run_id="")
             else:
-                e = float(r.attrs["rho0"]) * r.ds["density_error_mean"].values
+                var = ERRORS[error]
+                e = (float(r.attrs["rho0"]) * r.ds[var].values if var in r.ds
+                     else np.zeros(0))  # files from before the two-sided error: none
                 row.update(mean_kgm3=float(np.mean(e)) if e.size else math.nan,
                            paper_std_kgm3=_f(p["std"]),
                            std_kgm3=float(np.std(e)) if e.size else math.nan,
@@ -150,7 +160,9 @@ def table1(results: Path | str = "results", log=None) -> tuple[pd.DataFrame, lis
     notes = [
         "He et al. 2012 Table 1 (paper_*) beside our runs; 2D dam break.",
         "Density error unit (assumption; the paper states none): kg/m^3 = rho0 * mean over "
-        "fluid particles of max(rho - rho0, 0)/rho0; mean and std over the time steps.",
+        "fluid particles of " + ("max(rho - rho0, 0)/rho0 (compression only)" if error ==
+                                 "compression" else "|rho - rho0|/rho0 (both signs)")
+        + "; mean and std over the time steps.",
         "green: LPSPH rows with lmax > 0 appear twice, with the Dirichlet Green's function "
         "(our default: the free form's correction is indefinite, lpsph.solvers.stability) and with "
         "the paper's free-space one; the paper's numbers are the free form's.",
@@ -202,11 +214,15 @@ def _table2_row(case: str, method: str, p, r: Run | None, dt_w: float, wall_w: f
     return row
 
 
-def table2(results: Path | str = "results", log=None) -> tuple[pd.DataFrame, list[str]]:
+def table2(results: Path | str = "results", log=None, *,
+           runs_by_case: dict | None = None) -> tuple[pd.DataFrame, list[str]]:
+    """Table 2; runs_by_case: {case: runs} instead of results/runs/<experiment> (a case
+    missing there has no runs)."""
     rows, variants = [], []
     paper = read_paper("table2")
     for case, experiment in TABLE2_CASES.items():
-        runs = collect(results, experiment, log)
+        runs = (collect(results, experiment, log) if runs_by_case is None
+                else runs_by_case.get(case, []))
         if runs:
             variants.append(f"{case}: " + _variant(runs))
         methods = {"WCSPH": "wcsph", "PCISPH": "pcisph", "i-LPSPH": "ilpsph", **BEYOND_PAPER}
@@ -266,17 +282,27 @@ def to_latex(df: pd.DataFrame, notes: list[str]) -> str:
     return "\n".join(out) + "\n"
 
 
-def build(name: str, results: Path | str = "results", log=None):
+def build(name: str, results: Path | str = "results", log=None, error: str = "compression"):
     if name == "table1":
-        return table1(results, log)
+        return table1(results, log, error=error)
     if name == "table2":
         return table2(results, log)
     raise LpsphError(f"unknown table {name!r}; choose from {', '.join(TABLES)}")
 
 
-def write_table(name: str, results: Path | str = "results", log=None) -> list[Path]:
-    """Write results/tables/NAME.csv, .md and .tex; return the paths."""
-    df, notes = build(name, results, log)
+def write_table(name: str, results: Path | str = "results", log=None,
+                error: str = "compression") -> list[Path]:
+    """Write results/tables/NAME.csv, .md and .tex (table1 with error abs: table1_abs.*);
+    return the paths."""
+    df, notes = build(name, results, log, error)
+    if name == "table1" and error == "abs":
+        name = "table1_abs"
+    return write_frame(name, df, notes, results)
+
+
+def write_frame(name: str, df: pd.DataFrame, notes: list[str],
+                results: Path | str = "results") -> list[Path]:
+    """Write df with its notes as results/tables/NAME.csv, .md and .tex; return the paths."""
     d = Path(results) / "tables"
     d.mkdir(parents=True, exist_ok=True)
     csv = d / f"{name}.csv"

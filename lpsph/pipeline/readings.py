@@ -1,0 +1,276 @@
+"""The readings study: which reading of the paper's open choices reproduces which claim.
+
+The runs are those of ``experiments/readings.toml`` (results/runs/readings/): the Table 1
+and Table 2 (2D) rows, each under one reading, a set of open choices moved away from the
+defaults. A run belongs to a reading when its values of the reading axes that enter its
+solver are the reading's (the others stay at their defaults), so a run shared by several
+readings (WCSPH under an LPSPH-only choice) is counted in each. Per reading, Table 1 and
+Table 2 are built from its runs exactly as ``lpsph table`` builds them, and the claims are
+judged by ``lpsph.pipeline.claims.claims``: one logic for the report and the readings.
+
+The density-error definition needs no runs (both are recorded): the readings in ABS_READINGS
+are listed a second time with Table 1 read as |rho - rho0| (error = abs).
+
+The linear stiffness kappa/delta (LPSPH's dp/drho over PCISPH's delta), the largest
+eigenvalue of one correction and the critical particle radius of each reading come from
+``lpsph.solvers.stability`` for the i-LPSPH row (lmax 0), on the lattice of the runs' dx and h.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from lpsph import LpsphError
+from lpsph.pipeline.claims import claims
+from lpsph.pipeline.tables import Run, _green, collect, table1, table2
+from lpsph.run.params import RUN_PARAM_INDEX
+from lpsph.run.scenes import SCENES, build_scene
+from lpsph.solvers.stability import reading_summary
+
+EXPERIMENT = "readings"
+LP = ("lpsph", "ilpsph")
+ALL = ("wcsph", "pcisph", "lpsph", "ilpsph")
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One open choice: the parameter, the solvers it enters, and (green) the rows it enters."""
+
+    name: str
+    param: str
+    solvers: tuple
+    lmax0_only: bool = False  # green: the lmax > 0 rows name their Green's function themselves
+
+    def enters(self, r: Run) -> bool:
+        if r.params["solver"] not in self.solvers:
+            return False
+        return not self.lmax0_only or str(r.params.get("lmax", "0")) == "0"
+
+    def value(self, r: Run):
+        if self.param == "green":
+            return _green(r)
+        return r.params.get(self.param, self.default(r))
+
+    def default(self, r: Run):
+        if self.param == "green":
+            return "free"  # what auto resolves to at lmax 0
+        if self.param in RUN_PARAM_INDEX:
+            return RUN_PARAM_INDEX[self.param].default
+        return SCENES[r.params["scene"]].params[self.param].default
+
+
+AXES = (
+    Axis("particle_radius", "particle_radius", LP),
+    Axis("lp_form_2d", "lp_form_2d", LP),
+    Axis("green", "green", LP, lmax0_only=True),
+    Axis("density", "density", ALL),
+    Axis("error_norm", "error_norm", ("pcisph", "ilpsph")),
+    Axis("min_iterations", "min_iterations", ("pcisph",)),
+    Axis("ilpsph_min_iterations", "min_iterations", ("ilpsph",)),
+    Axis("h_over_dx", "h_over_dx", ALL),
+)
+AXIS_ORDER = {a.name: i for i, a in enumerate(AXES)}
+# the readings read a second time with the two-sided density error
+ABS_READINGS = ({}, {"density": "shepard"})
+CLAIM_KEYS = ("iterations", "trend_free", "wcsph_above", "speedup_2d", "speedup_3d",
+              "trend_dirichlet")
+
+
+def signature(r: Run) -> dict:
+    """The reading of a run: its values of the axes that enter it, where not the default."""
+    out = {}
+    for a in AXES:
+        if a.enters(r):
+            v = a.value(r)
+            if v != a.default(r):
+                out[a.name] = v
+    return out
+
+
+def belongs(r: Run, reading: dict) -> bool:
+    return signature(r) == {k: v for k, v in reading.items()
+                            if next(a for a in AXES if a.name == k).enters(r)}
+
+
+def label(reading: dict, error: str = "compression") -> str:
+    text = " ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}"
+                    for k, v in reading.items()) or "default"
+    return text + (" | error=abs" if error == "abs" else "")
+
+
+def _key(reading: dict):
+    return (len(reading), [AXIS_ORDER[k] for k in reading], [str(v) for v in reading.values()])
+
+
+@dataclass
+class Reading:
+    reading: dict
+    error: str
+    runs: list
+    t1: pd.DataFrame
+    t2: pd.DataFrame
+    claims: list  # (claim, verdict, numbers) as claims() returns them
+    stability: dict = field(default_factory=dict)
+
+    @property
+    def label(self) -> str:
+        return label(self.reading, self.error)
+
+
+def _stability(runs: list[Run], reading: dict) -> dict:
+    """reading_summary of the reading's i-LPSPH row (lmax 0) on the runs' lattice."""
+    lp = [r for r in runs if r.params["solver"] == "ilpsph"] or \
+        [r for r in runs if r.params["solver"] in LP]
+    if not lp:
+        return {}
+    p = lp[0].params
+    scene = p["scene"]
+    sdef = SCENES[scene]
+    kw = {k: p[k] for k in sdef.params if k in p}
+    sc = build_scene(scene, p["resolution"], **kw)
+    green = reading.get("green", "free")
+    s = reading_summary(sc.dim, sc.dx, sc.h, radius=p.get("particle_radius", "ball"),
+                        form=p.get("lp_form_2d", "derived"), green=green)
+    return {**s, "dx": sc.dx, "h": sc.h, "h_over_dx": sc.h / sc.dx, "dim": sc.dim}
+
+
+def study(results: Path | str = "results", log=None) -> list[Reading]:
+    """Every reading found among the readings runs, with its tables, claims and stability."""
+    runs = collect(results, EXPERIMENT, log)
+    if not runs:
+        return []
+    scenes = {r.params["scene"] for r in runs}
+    case = {"dam_break_2d": "dam_break_2d", "water_drop_3d": "water_drop_3d"}
+    sigs = []
+    for r in runs:
+        s = signature(r)
+        if s not in sigs:
+            sigs.append(s)
+    if {} not in sigs:
+        sigs.append({})
+    out = []
+    for reading in sorted(sigs, key=_key):
+        mine = [r for r in runs if belongs(r, reading)]
+        by_case = {case[s]: [r for r in mine if r.params["scene"] == s] for s in scenes
+                   if s in case}
+        t2, _ = table2(results, log, runs_by_case=by_case)
+        stab = _stability(mine, reading)
+        errors = ["compression"] + (["abs"] if reading in ABS_READINGS else [])
+        for error in errors:
+            t1, _ = table1(results, log, error=error, runs=mine)
+            out.append(Reading(reading, error, mine, t1, t2, claims(t1, t2), stab))
+    return out
+
+
+def _f(v) -> float:
+    try:
+        v = float(v)
+    except (TypeError, ValueError):
+        return math.nan
+    return v
+
+
+def _numbers(rd: Reading) -> dict:
+    """The numbers behind the verdicts, from the reading's Table 1 and Table 2."""
+    t1, t2 = rd.t1, rd.t2
+    d = t2[t2.case == "dam_break_2d"].set_index("method")
+    ip, pc = _f(d.loc["i-LPSPH", "avg_iterations"]), _f(d.loc["PCISPH", "avg_iterations"])
+
+    def trend(green):
+        vals = []
+        for lmax, red in (("0", "no"), ("h", "yes"), ("2h", "yes"), ("3h", "yes"),
+                          ("inf", "yes")):
+            row = t1[(t1.method == "LPSPH") & (t1.lmax == lmax) & (t1.redistance == red)
+                     & ((t1.green == green) | (t1.lmax == "0"))]
+            v = _f(row.mean_kgm3.iloc[0]) if len(row) else math.nan
+            st = row.status.iloc[0] if len(row) else "not run"
+            vals.append("-" if math.isnan(v) else f"{v:.3g}" + ("" if st == "complete" else "*"))
+        return " / ".join(vals)
+
+    lp = t1[(t1.method == "LPSPH") & (t1.status == "complete")].mean_kgm3
+    return {"ilpsph_iterations": ip, "pcisph_iterations": pc,
+            "iteration_ratio": ip / pc if pc > 0 else math.nan,
+            "wcsph_mean_kgm3": _f(t1.mean_kgm3.iloc[0]),
+            "lpsph_mean_min_kgm3": float(lp.min()) if len(lp) else math.nan,
+            "lpsph_mean_max_kgm3": float(lp.max()) if len(lp) else math.nan,
+            "trend_free_kgm3": trend("free"), "trend_dirichlet_kgm3": trend("dirichlet"),
+            "speedup_pcisph_2d": _f(d.loc["PCISPH", "speedup"]),
+            "speedup_ilpsph_2d": _f(d.loc["i-LPSPH", "speedup"])}
+
+
+SHORT = {"reproduced": "yes", "not reproduced": "no", "not measured": "-"}
+
+
+def readings_table(results: Path | str = "results", log=None) -> tuple[pd.DataFrame, list[str]]:
+    """One row per reading: each claim's verdict, the numbers behind it, and kappa/delta,
+    lambda_max, stability and r_crit/dx of the reading's i-LPSPH correction (lmax 0)."""
+    rows = []
+    st = study(results, log)
+    if not st:
+        raise LpsphError(f"no runs in {Path(results) / 'runs' / EXPERIMENT}; run "
+                         "`lpsph sweep experiments/readings.toml` (add --quick) first")
+    for rd in st:
+        row = {"reading": rd.label,
+               "runs": len(rd.runs),
+               "complete": sum(r.attrs["status"] == "complete" for r in rd.runs)}
+        row.update({f"claim_{k}": SHORT[v] for k, (_, v, _) in zip(CLAIM_KEYS, rd.claims,
+                                                                    strict=True)})
+        row.update(_numbers(rd))
+        s = rd.stability
+        row.update(r_over_dx=s.get("r_over_dx", math.nan),
+                   kappa_over_delta=s.get("kappa_over_delta", math.nan),
+                   lambda_max=s.get("lambda_max", math.nan),
+                   linear_stable=("yes" if s.get("stable") else "no") if s else "-",
+                   r_crit_over_dx=s.get("r_crit_over_dx", math.nan))
+        rows.append(row)
+    runs = st[0].runs
+    p = runs[0].params if runs else {}
+    notes = [
+        "Readings of the paper's open choices (experiments/readings.toml): the Table 1 and "
+        "Table 2 (2D) rows under each reading; the others at the defaults of the derivation "
+        "(docs/physics.md). The defaults are not chosen by these verdicts.",
+        "claim_*: the verdicts of the report's claims (yes reproduced, no not reproduced, - not "
+        "measured): iterations (i-LPSPH about half of PCISPH, ratio 0.36-0.66), trend_free and "
+        "trend_dirichlet (Table 1 LPSPH mean error falls with lmax: 0 / h / 2h / 3h / inf, "
+        "kg/m^3, * a run that did not complete), wcsph_above (WCSPH mean error above every "
+        "LPSPH row), speedup_2d / speedup_3d (PCISPH and i-LPSPH faster than WCSPH, i-LPSPH "
+        "faster than PCISPH; wall-time ratios of runs that shared the machine).",
+        "error=abs: Table 1 read as |rho - rho0|/rho0 (both signs) instead of the compression "
+        "max(rho - rho0, 0)/rho0.",
+        "r_over_dx, kappa_over_delta, lambda_max, linear_stable, r_crit_over_dx: the i-LPSPH "
+        "correction (lmax 0) of the reading on a resting lattice of the runs' dx and h "
+        "(lpsph.solvers.stability): particle radius over dx, stiffness dp/drho over PCISPH's "
+        "delta, largest eigenvalue (stable when 0 <= lambda < 2), and the particle radius at "
+        "which lambda_max reaches 2 (0: no radius is stable).",
+        f"Runs: {'quick variant' if any(r.quick for r in runs) else 'full spec'}: "
+        f"t_end = {p.get('t_end')} s, resolution = {p.get('resolution')}.",
+    ]
+    return pd.DataFrame(rows), notes
+
+
+def iteration_points(results: Path | str = "results", log=None) -> tuple[list[dict], dict]:
+    """For the figure: per reading of the particle radius and h/dx alone, the i-LPSPH run's
+    mean iterations per step at its r/dx; and PCISPH's mean iterations per h/dx."""
+    pts, pcisph = [], {}
+    for rd in study(results, log):
+        if rd.error != "compression" or not set(rd.reading) <= {"particle_radius", "h_over_dx"}:
+            continue
+        s = rd.stability
+        for r in rd.runs:
+            it = r.ds["iterations"].values
+            if not it.size:
+                continue
+            hdx = round(s.get("h_over_dx", math.nan), 6)
+            if r.params["solver"] == "pcisph":
+                pcisph[hdx] = float(np.mean(it))
+            elif r.params["solver"] == "ilpsph":
+                pts.append({"reading": rd.label, "r_over_dx": s["r_over_dx"],
+                            "h_over_dx": hdx, "iterations": float(np.mean(it)),
+                            "status": r.attrs["status"], "r_crit_over_dx": s["r_crit_over_dx"],
+                            "t_final": float(r.attrs["t_final"])})
+    return pts, pcisph
