@@ -43,13 +43,16 @@ quick: $(STAMP)
 	$(LPSPH) report --results $(RESULTS)
 
 # which reading of the paper's open choices reproduces which claim (experiments/readings.toml)
+# (2D dam break and the reduced 3D water drop; quick: about 5 minutes on 2 cores)
 readings-quick: $(STAMP)
 	$(LPSPH) sweep experiments/readings.toml --quick --jobs $(JOBS) --results $(RESULTS)
+	$(LPSPH) sweep experiments/readings_3d.toml --quick --jobs $(JOBS) --results $(RESULTS)
 	$(LPSPH) table readings --results $(RESULTS)
 	$(LPSPH) figure readings --results $(RESULTS)
 
 readings: $(STAMP)
 	$(LPSPH) sweep experiments/readings.toml --jobs $(JOBS) --results $(RESULTS)
+	$(LPSPH) sweep experiments/readings_3d.toml --jobs $(JOBS) --results $(RESULTS)
 	$(LPSPH) table readings --results $(RESULTS)
 	$(LPSPH) figure readings --results $(RESULTS)
 

@@ -1,4 +1,4 @@
-"""The paper's claims in results/REPORT.md (``lpsph.pipeline.report.claims``): each verdict follows the
+"""The paper's claims in results/REPORT.md (``lpsph.pipeline.claims.claims``): each verdict follows the
 numbers, reproduced where they satisfy the claim's criterion and not reproduced where they do
 not, on tables of exactly the shape ``lpsph.pipeline.tables.table1`` / ``table2`` return (taken from
 those functions on an empty results folder, then filled with chosen numbers)."""
@@ -10,7 +10,7 @@ import pytest
 from lpsph.pipeline.report import LMAX_ORDER, claims
 from lpsph.pipeline.tables import table1, table2
 
-ITER, MONO, WCSPH, SPEED_2D, SPEED_3D = range(5)  # the claims, in the order claims() returns them
+ITER, MONO, WCSPH, SPEED_2D, SPEED_3D, MONO_D, ITER_3D = range(7)  # the order claims() returns
 
 
 @pytest.fixture
@@ -52,13 +52,13 @@ def test_tables_have_the_expected_shape(tables):
 
 
 def test_paper_numbers_reproduce_every_claim(tables):
-    """The paper's own numbers meet every criterion: all six verdicts read reproduced (the
+    """The paper's own numbers meet every criterion: all seven verdicts read reproduced (the
     Dirichlet rows carry the same numbers in the fixture)."""
-    assert _verdicts(*tables) == ["reproduced"] * 6
+    assert _verdicts(*tables) == ["reproduced"] * 7
 
 
 def test_missing_tables_are_not_measured():
-    assert _verdicts(None, None) == ["not measured"] * 6
+    assert _verdicts(None, None) == ["not measured"] * 7
 
 
 @pytest.mark.parametrize("ratio,verdict", [(0.36, "reproduced"), (0.66, "reproduced"),
@@ -155,3 +155,13 @@ def test_speedup_needs_complete_runs(tables):
     t1, t2 = tables
     _set(t2, "dam_break_2d", "i-LPSPH", "status", "diverged")
     assert claims(t1, t2)[SPEED_2D][1] != "reproduced"
+
+
+@pytest.mark.parametrize("ratio,verdict", [(0.58, "reproduced"), (0.40, "not reproduced"),
+                                           (0.76, "not reproduced")])
+def test_iterations_3d_criterion(tables, ratio, verdict):
+    """The 3D iteration claim (Table 2 water drop, Fig. 5): the ratio within 0.41-0.75."""
+    t1, t2 = tables
+    _set(t2, "water_drop_3d", "PCISPH", "avg_iterations", 2.5)
+    _set(t2, "water_drop_3d", "i-LPSPH", "avg_iterations", 2.5 * ratio)
+    assert _verdicts(t1, t2)[ITER_3D] == verdict

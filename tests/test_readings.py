@@ -179,6 +179,10 @@ def test_readings_spec_expands(tmp_path):
         assert all(r.config.params["min_iterations"] == 1 for r in by["ilpsph"])
         assert {r.config.params["min_iterations"] for r in by["pcisph"]} == {1, 3}
     assert {r.config.params["resolution"] for r in runs} == {"0.5"}
+    for quick in (False, True):  # the 3D rows: WCSPH enters density and h/dx only
+        runs3 = load_runs(root / "experiments/readings_3d.toml", quick=quick)
+        assert sum(r.config.params["solver"] == "wcsph" for r in runs3) == 4
+        assert len({r.run_id for r in runs3}) == len(runs3)
     spec = tmp_path / "v.toml"
     spec.write_text('schema_version = 1\nname = "v"\nscene = "dam_break_2d"\n'
                     '[fixed]\nt_end = 0.1\neta = 0.02\n[[runs]]\nsolver = "wcsph"\n'
@@ -215,7 +219,7 @@ def test_readings_quick_subset_runs_to_table_figure_report(tmp_path):
     run_sweep(keep, res, jobs=1)
     df, notes = readings_table(res)
     rows = df.set_index("reading")
-    assert list(rows.index) == ["default", "default | error=abs", "particle_radius=h",
+    assert list(rows.index) == ["default", "default, error=abs", "particle_radius=h",
                                 "min_iterations=3"]
     assert (rows.runs == 3).all()  # WCSPH shared by every reading
     assert rows.loc["min_iterations=3", "pcisph_iterations"] == 3.0

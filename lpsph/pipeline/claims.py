@@ -42,25 +42,32 @@ def _trend(t1, green: str) -> tuple[str, str, str]:
             "below first, all runs complete)")
 
 
+def _iterations(t2, case: str, paper: str, bounds: tuple[float, float],
+                ratio_paper: float) -> tuple[str, str, str]:
+    """i-LPSPH about half the iterations of PCISPH in one Table 2 case: the ratio of the
+    mean iterations per step within bounds (the paper's ratio -30 % / +30 %)."""
+    c = f"i-LPSPH needs about half the iterations of PCISPH ({paper})"
+    if t2 is None:
+        return (c, "not measured", "table2 missing")
+    d = t2[(t2.case == case)].set_index("method")
+    ip, pc = d.loc["i-LPSPH", "avg_iterations"], d.loc["PCISPH", "avg_iterations"]
+    done = all(d.loc[m, "status"] == "complete" for m in ("PCISPH", "i-LPSPH"))
+    if _num(ip) and _num(pc) and pc > 0 and done:
+        ratio = ip / pc
+        ok = bounds[0] <= ratio <= bounds[1]
+        return (c, "reproduced" if ok else "not reproduced",
+                f"{ip:.2f} vs {pc:.2f} (ratio {ratio:.2f}; criterion {bounds[0]:.2f}-"
+                f"{bounds[1]:.2f} around the paper's {ratio_paper:.2f})")
+    where = "table2" if case == "dam_break_2d" else f"table2 ({case})"
+    return (c, "not measured", f"no complete PCISPH/i-LPSPH runs in {where}")
+
+
 def claims(t1, t2) -> list[tuple[str, str, str]]:
     """(claim, verdict, our numbers) for each claim of the paper we check."""
     out = []
     # 1. iterations: i-LPSPH about half of PCISPH (2D)
-    c = "i-LPSPH needs about half the iterations of PCISPH (2D dam break: 1.70 vs 3.35)"
-    if t2 is not None:
-        d = t2[(t2.case == "dam_break_2d")].set_index("method")
-        ip, pc = d.loc["i-LPSPH", "avg_iterations"], d.loc["PCISPH", "avg_iterations"]
-        done = all(d.loc[m, "status"] == "complete" for m in ("PCISPH", "i-LPSPH"))
-        if _num(ip) and _num(pc) and pc > 0 and done:
-            ratio = ip / pc
-            ok = 0.36 <= ratio <= 0.66
-            out.append((c, "reproduced" if ok else "not reproduced",
-                        f"{ip:.2f} vs {pc:.2f} (ratio {ratio:.2f}; criterion 0.36-0.66 around "
-                        f"the paper's 0.51)"))
-        else:
-            out.append((c, "not measured", "no complete PCISPH/i-LPSPH runs in table2"))
-    else:
-        out.append((c, "not measured", "table2 missing"))
+    out.append(_iterations(t2, "dam_break_2d", "2D dam break: 1.70 vs 3.35", (0.36, 0.66),
+                           0.51))
     # 2. Table 1: mean density error falls as lmax grows (the paper's free form)
     out.append(_trend(t1, "free"))
     # 3. WCSPH error above LPSPH
@@ -94,4 +101,7 @@ def claims(t1, t2) -> list[tuple[str, str, str]]:
             out.append((c, "not measured", f"no complete WCSPH/PCISPH/i-LPSPH runs for {case}"))
     # 6. the Table 1 trend with our default Green's function (a reading, listed last)
     out.append(_trend(t1, "dirichlet"))
+    # 7. iterations in 3D (Table 2's water drop, the paper's Fig. 5): 1.47 vs 2.53
+    out.append(_iterations(t2, "water_drop_3d", "3D water drop, Table 2 and Fig. 5: 1.47 vs "
+                           "2.53", (0.41, 0.75), 0.58))
     return out

@@ -123,46 +123,53 @@ def fig5(results, log=None):
 
 
 def readings_figure(results, log=None):
-    """i-LPSPH iterations per step against r/dx (readings of particle_radius and h_over_dx)."""
-    from lpsph.pipeline.readings import iteration_points
+    """i-LPSPH iterations per step against r/dx (readings of particle_radius and h_over_dx),
+    one panel per scene."""
+    from lpsph.pipeline.readings import EXPERIMENTS, iteration_points
 
     pts, pcisph = iteration_points(results, log)
     if not pts:
         raise LpsphError("readings: no i-LPSPH runs of experiment readings found; run "
                          "`lpsph sweep experiments/readings.toml` first")
-    runs = collect(results, "readings", log)
+    runs = [r for e in EXPERIMENTS for r in collect(results, e, log)]
+    scenes = sorted({p["scene"] for p in pts})
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(7, 4.2))
-    hdxs = sorted({p["h_over_dx"] for p in pts} | set(pcisph))
+    fig, axes = plt.subplots(1, len(scenes), figsize=(7 * len(scenes), 4.4), squeeze=False)
     colours = ["#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#17becf"]
-    for k, hdx in enumerate(hdxs):
-        c = colours[k % len(colours)]
-        mine = sorted((p for p in pts if p["h_over_dx"] == hdx), key=lambda p: p["r_over_dx"])
-        for p in mine:
-            done = p["status"] == "complete"
-            ax.plot(p["r_over_dx"], p["iterations"], marker="D", linestyle="none", color=c,
-                    markerfacecolor=c if done else "none", markersize=7)
-            if not done:
-                ax.annotate(f"{p['status']} at {p['t_final']:.2g} s",
-                            (p["r_over_dx"], p["iterations"]), fontsize=6,
-                            xytext=(4, 4), textcoords="offset points")
-        if mine:
-            ax.plot([p["r_over_dx"] for p in mine], [p["iterations"] for p in mine], color=c,
-                    linewidth=0.8, label=f"i-LPSPH, h = {hdx:g} dx")
-            rc = mine[0]["r_crit_over_dx"]
-            if math.isfinite(rc) and rc > 0:
-                ax.axvline(rc, color=c, linestyle=":", linewidth=1.0,
-                           label=f"linear stability limit r/dx = {rc:.3g} (h = {hdx:g} dx)")
-        if hdx in pcisph:
-            ax.axhline(pcisph[hdx], color=SOLVER_STYLE["pcisph"]["color"],
-                       linestyle=LINESTYLES[k % len(LINESTYLES)], linewidth=1.2,
-                       label=f"PCISPH, h = {hdx:g} dx (mean {pcisph[hdx]:.2f})")
-    ax.set_xlabel("LPSPH particle radius r / dx")
-    ax.set_ylabel("mean pressure iterations per step")
-    ax.set_title("i-LPSPH iterations against the particle radius (open: did not complete), "
-                 + _subtitle(runs), fontsize=8)
-    ax.legend(fontsize=7)
-    ax.grid(alpha=0.3)
+    for ax, scene in zip(axes[0], scenes, strict=True):
+        mine_all = [p for p in pts if p["scene"] == scene]
+        lines = {h: v for (sc, h), v in pcisph.items() if sc == scene}
+        hdxs = sorted({p["h_over_dx"] for p in mine_all} | set(lines))
+        for k, hdx in enumerate(hdxs):
+            c = colours[k % len(colours)]
+            mine = sorted((p for p in mine_all if p["h_over_dx"] == hdx),
+                          key=lambda p: p["r_over_dx"])
+            for p in mine:
+                done = p["status"] == "complete"
+                ax.plot(p["r_over_dx"], p["iterations"], marker="D", linestyle="none", color=c,
+                        markerfacecolor=c if done else "none", markersize=7)
+                if not done:
+                    ax.annotate(f"{p['status']} at {p['t_final']:.2g} s",
+                                (p["r_over_dx"], p["iterations"]), fontsize=6,
+                                xytext=(4, 4), textcoords="offset points")
+            if mine:
+                ax.plot([p["r_over_dx"] for p in mine], [p["iterations"] for p in mine],
+                        color=c, linewidth=0.8, label=f"i-LPSPH, h = {hdx:g} dx")
+                rc = mine[0]["r_crit_over_dx"]
+                if math.isfinite(rc) and rc > 0:
+                    ax.axvline(rc, color=c, linestyle=":", linewidth=1.0,
+                               label=f"linear stability limit r/dx = {rc:.3g} (h = {hdx:g} dx)")
+            if hdx in lines:
+                ax.axhline(lines[hdx], color=SOLVER_STYLE["pcisph"]["color"],
+                           linestyle=LINESTYLES[k % len(LINESTYLES)], linewidth=1.2,
+                           label=f"PCISPH, h = {hdx:g} dx (mean {lines[hdx]:.2f})")
+        ax.set_xlabel("LPSPH particle radius r / dx")
+        ax.set_ylabel("mean pressure iterations per step")
+        ax.set_title("i-LPSPH iterations against the particle radius (open: did not "
+                     "complete),\n" + _subtitle([r for r in runs if r.params["scene"] == scene]),
+                     fontsize=8)
+        ax.legend(fontsize=7)
+        ax.grid(alpha=0.3)
     return fig
 
 

@@ -1,10 +1,12 @@
 """The readings study: which reading of the paper's open choices reproduces which claim.
 
-The runs are those of ``experiments/readings.toml`` (results/runs/readings/): the Table 1
-and Table 2 (2D) rows, each under one reading, a set of open choices moved away from the
-defaults. A run belongs to a reading when its values of the reading axes that enter its
-solver are the reading's (the others stay at their defaults), so a run shared by several
-readings (WCSPH under an LPSPH-only choice) is counted in each. Per reading, Table 1 and
+The runs are those of ``experiments/readings.toml`` (results/runs/readings/: the Table 1 and
+Table 2 2D rows) and ``experiments/readings_3d.toml`` (results/runs/readings_3d/: the Table 2
+3D rows), each under one reading, a set of open choices moved away from the defaults. A run
+belongs to a reading when each reading axis that enters its solver has the reading's value
+(or, where the reading does not name it, the default of the run's scene), so a run shared by
+several readings (WCSPH under an LPSPH-only choice, the 3D runs at h = dx under h_over_dx = 1)
+is counted in each. Per reading, Table 1 and
 Table 2 are built from its runs exactly as ``lpsph table`` builds them, and the claims are
 judged by ``lpsph.pipeline.claims.claims``: one logic for the report and the readings.
 
@@ -32,7 +34,7 @@ from lpsph.run.params import RUN_PARAM_INDEX
 from lpsph.run.scenes import SCENES, build_scene
 from lpsph.solvers.stability import reading_summary
 
-EXPERIMENT = "readings"
+EXPERIMENTS = ("readings", "readings_3d")
 LP = ("lpsph", "ilpsph")
 ALL = ("wcsph", "pcisph", "lpsph", "ilpsph")
 
@@ -78,7 +80,7 @@ AXIS_ORDER = {a.name: i for i, a in enumerate(AXES)}
 # the readings read a second time with the two-sided density error
 ABS_READINGS = ({}, {"density": "shepard"})
 CLAIM_KEYS = ("iterations", "trend_free", "wcsph_above", "speedup_2d", "speedup_3d",
-              "trend_dirichlet")
+              "trend_dirichlet", "iterations_3d")
 
 
 def signature(r: Run) -> dict:
@@ -93,14 +95,13 @@ def signature(r: Run) -> dict:
 
 
 def belongs(r: Run, reading: dict) -> bool:
-    return signature(r) == {k: v for k, v in reading.items()
-                            if next(a for a in AXES if a.name == k).enters(r)}
+    return all(a.value(r) == reading.get(a.name, a.default(r)) for a in AXES if a.enters(r))
 
 
 def label(reading: dict, error: str = "compression") -> str:
     text = " ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}"
                     for k, v in reading.items()) or "default"
-    return text + (" | error=abs" if error == "abs" else "")
+    return text + (", error=abs" if error == "abs" else "")
 
 
 def _key(reading: dict):
@@ -115,15 +116,17 @@ class Reading:
     t1: pd.DataFrame
     t2: pd.DataFrame
     claims: list  # (claim, verdict, numbers) as claims() returns them
-    stability: dict = field(default_factory=dict)
+    stability: dict = field(default_factory=dict)  # {dim: reading_summary of lmax 0}
 
     @property
     def label(self) -> str:
         return label(self.reading, self.error)
 
 
-def _stability(runs: list[Run], reading: dict) -> dict:
-    """reading_summary of the reading's i-LPSPH row (lmax 0) on the runs' lattice."""
+def _stability(runs: list[Run], reading: dict, dim: int) -> dict:
+    """reading_summary of the reading's i-LPSPH row (lmax 0) on the lattice of its runs in
+    dim dimensions (empty without such runs)."""
+    runs = [r for r in runs if SCENES[r.params["scene"]].dim == dim]
     lp = [r for r in runs if r.params["solver"] == "ilpsph"] or \
         [r for r in runs if r.params["solver"] in LP]
     if not lp:
@@ -141,7 +144,7 @@ def _stability(runs: list[Run], reading: dict) -> dict:
 
 def study(results: Path | str = "results", log=None) -> list[Reading]:
     """Every reading found among the readings runs, with its tables, claims and stability."""
-    runs = collect(results, EXPERIMENT, log)
+    runs = [r for e in EXPERIMENTS for r in collect(results, e, log)]
     if not runs:
         return []
     scenes = {r.params["scene"] for r in runs}
@@ -159,7 +162,7 @@ def study(results: Path | str = "results", log=None) -> list[Reading]:
         by_case = {case[s]: [r for r in mine if r.params["scene"] == s] for s in scenes
                    if s in case}
         t2, _ = table2(results, log, runs_by_case=by_case)
-        stab = _stability(mine, reading)
+        stab = {dim: _stability(mine, reading, dim) for dim in (2, 3)}
         errors = ["compression"] + (["abs"] if reading in ABS_READINGS else [])
         for error in errors:
             t1, _ = table1(results, log, error=error, runs=mine)
@@ -193,6 +196,8 @@ def _numbers(rd: Reading) -> dict:
         return " / ".join(vals)
 
     lp = t1[(t1.method == "LPSPH") & (t1.status == "complete")].mean_kgm3
+    d3 = t2[t2.case == "water_drop_3d"].set_index("method")
+    ip3, pc3 = _f(d3.loc["i-LPSPH", "avg_iterations"]), _f(d3.loc["PCISPH", "avg_iterations"])
     return {"ilpsph_iterations": ip, "pcisph_iterations": pc,
             "iteration_ratio": ip / pc if pc > 0 else math.nan,
             "wcsph_mean_kgm3": _f(t1.mean_kgm3.iloc[0]),
@@ -200,7 +205,11 @@ def _numbers(rd: Reading) -> dict:
             "lpsph_mean_max_kgm3": float(lp.max()) if len(lp) else math.nan,
             "trend_free_kgm3": trend("free"), "trend_dirichlet_kgm3": trend("dirichlet"),
             "speedup_pcisph_2d": _f(d.loc["PCISPH", "speedup"]),
-            "speedup_ilpsph_2d": _f(d.loc["i-LPSPH", "speedup"])}
+            "speedup_ilpsph_2d": _f(d.loc["i-LPSPH", "speedup"]),
+            "ilpsph_iterations_3d": ip3, "pcisph_iterations_3d": pc3,
+            "iteration_ratio_3d": ip3 / pc3 if pc3 > 0 else math.nan,
+            "speedup_pcisph_3d": _f(d3.loc["PCISPH", "speedup"]),
+            "speedup_ilpsph_3d": _f(d3.loc["i-LPSPH", "speedup"])}
 
 
 SHORT = {"reproduced": "yes", "not reproduced": "no", "not measured": "-"}
@@ -212,8 +221,9 @@ def readings_table(results: Path | str = "results", log=None) -> tuple[pd.DataFr
     rows = []
     st = study(results, log)
     if not st:
-        raise LpsphError(f"no runs in {Path(results) / 'runs' / EXPERIMENT}; run "
-                         "`lpsph sweep experiments/readings.toml` (add --quick) first")
+        raise LpsphError(f"no runs in {Path(results) / 'runs' / EXPERIMENTS[0]} or "
+                         f"{EXPERIMENTS[1]}; run `lpsph sweep experiments/readings.toml` "
+                         "(add --quick) first")
     for rd in st:
         row = {"reading": rd.label,
                "runs": len(rd.runs),
@@ -221,21 +231,27 @@ def readings_table(results: Path | str = "results", log=None) -> tuple[pd.DataFr
         row.update({f"claim_{k}": SHORT[v] for k, (_, v, _) in zip(CLAIM_KEYS, rd.claims,
                                                                     strict=True)})
         row.update(_numbers(rd))
-        s = rd.stability
-        row.update(r_over_dx=s.get("r_over_dx", math.nan),
-                   kappa_over_delta=s.get("kappa_over_delta", math.nan),
-                   lambda_max=s.get("lambda_max", math.nan),
-                   linear_stable=("yes" if s.get("stable") else "no") if s else "-",
-                   r_crit_over_dx=s.get("r_crit_over_dx", math.nan))
+        for dim, tail in ((2, ""), (3, "_3d")):
+            s = rd.stability.get(dim, {})
+            if dim == 3 and not any(x.stability.get(3) for x in st):
+                continue
+            row.update({f"r_over_dx{tail}": s.get("r_over_dx", math.nan),
+                        f"kappa_over_delta{tail}": s.get("kappa_over_delta", math.nan),
+                        f"lambda_max{tail}": s.get("lambda_max", math.nan),
+                        f"linear_stable{tail}": ("yes" if s.get("stable") else "no") if s else "-",
+                        f"r_crit_over_dx{tail}": s.get("r_crit_over_dx", math.nan)})
         rows.append(row)
-    runs = st[0].runs
-    p = runs[0].params if runs else {}
+    seen = {}
+    for rd in st:
+        for r in rd.runs:
+            seen.setdefault(r.params["scene"], r)
     notes = [
         "Readings of the paper's open choices (experiments/readings.toml): the Table 1 and "
         "Table 2 (2D) rows under each reading; the others at the defaults of the derivation "
         "(docs/physics.md). The defaults are not chosen by these verdicts.",
         "claim_*: the verdicts of the report's claims (yes reproduced, no not reproduced, - not "
-        "measured): iterations (i-LPSPH about half of PCISPH, ratio 0.36-0.66), trend_free and "
+        "measured): iterations and iterations_3d (i-LPSPH about half of PCISPH, ratio "
+        "0.36-0.66 in 2D, 0.41-0.75 in 3D), trend_free and "
         "trend_dirichlet (Table 1 LPSPH mean error falls with lmax: 0 / h / 2h / 3h / inf, "
         "kg/m^3, * a run that did not complete), wcsph_above (WCSPH mean error above every "
         "LPSPH row), speedup_2d / speedup_3d (PCISPH and i-LPSPH faster than WCSPH, i-LPSPH "
@@ -243,33 +259,41 @@ def readings_table(results: Path | str = "results", log=None) -> tuple[pd.DataFr
         "error=abs: Table 1 read as |rho - rho0|/rho0 (both signs) instead of the compression "
         "max(rho - rho0, 0)/rho0.",
         "r_over_dx, kappa_over_delta, lambda_max, linear_stable, r_crit_over_dx: the i-LPSPH "
-        "correction (lmax 0) of the reading on a resting lattice of the runs' dx and h "
+        "correction (lmax 0) of the reading on a resting lattice of the 2D runs' dx and h "
         "(lpsph.solvers.stability): particle radius over dx, stiffness dp/drho over PCISPH's "
         "delta, largest eigenvalue (stable when 0 <= lambda < 2), and the particle radius at "
         "which lambda_max reaches 2 (0: no radius is stable).",
-        f"Runs: {'quick variant' if any(r.quick for r in runs) else 'full spec'}: "
-        f"t_end = {p.get('t_end')} s, resolution = {p.get('resolution')}.",
+        "Readings runs: " + "; ".join(
+            f"{sc}: {'quick variant' if r.quick else 'full spec'}, t_end = "
+            f"{r.params.get('t_end')} s, resolution = {r.params.get('resolution')}"
+            for sc, r in seen.items()) + ". Columns *_3d: the water drop's lattice (h = dx "
+        "by default).",
     ]
     return pd.DataFrame(rows), notes
 
 
 def iteration_points(results: Path | str = "results", log=None) -> tuple[list[dict], dict]:
     """For the figure: per reading of the particle radius and h/dx alone, the i-LPSPH run's
-    mean iterations per step at its r/dx; and PCISPH's mean iterations per h/dx."""
+    mean iterations per step at its r/dx; and PCISPH's mean iterations, per scene and h/dx."""
     pts, pcisph = [], {}
     for rd in study(results, log):
         if rd.error != "compression" or not set(rd.reading) <= {"particle_radius", "h_over_dx"}:
             continue
-        s = rd.stability
         for r in rd.runs:
+            scene = r.params["scene"]
+            s = rd.stability.get(SCENES[scene].dim, {})
+            if not s:
+                continue
             it = r.ds["iterations"].values
             if not it.size:
                 continue
             hdx = round(s.get("h_over_dx", math.nan), 6)
             if r.params["solver"] == "pcisph":
-                pcisph[hdx] = float(np.mean(it))
-            elif r.params["solver"] == "ilpsph":
-                pts.append({"reading": rd.label, "r_over_dx": s["r_over_dx"],
+                pcisph[(scene, hdx)] = float(np.mean(it))
+            elif r.params["solver"] == "ilpsph" and not any(
+                    p["run"] == r.path for p in pts):
+                pts.append({"reading": rd.label, "r_over_dx": s["r_over_dx"], "scene": scene,
+                            "run": r.path,
                             "h_over_dx": hdx, "iterations": float(np.mean(it)),
                             "status": r.attrs["status"], "r_crit_over_dx": s["r_crit_over_dx"],
                             "t_final": float(r.attrs["t_final"])})

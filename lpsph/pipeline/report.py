@@ -87,7 +87,8 @@ DEFENSIBLE = {
     "default": "The derivation's reading: r_j the radius of the ball of volume m/rho*_j (the "
                "paper's eps = 2 r_0 / 3 follows from exactly this ball), the 2D terms integrated "
                "from its eq. 9-10, the summation density, the max error norm, no minimum "
-               "iteration count (section 5.2: none for either solver), h = 1.2 dx in 2D.",
+               "iteration count (section 5.2: none for either solver), h = 1.2 dx in 2D and "
+               "h = dx in 3D.",
     "particle_radius=rest": "The same ball at the rest volume m/rho0: equal to the default to "
                             "first order, so it cannot change a verdict much; defensible.",
     "particle_radius=half_dx": "Half the spacing, the disc inscribed in a lattice cell: a common "
@@ -118,6 +119,7 @@ DEFENSIBLE = {
                         "says the paper does not apply this minimum to either solver, although "
                         "its PCISPH averages (3.35, 2.53) sit near it: contradicted by the text.",
     "h_over_dx=1": "The paper does not state h/dx; 1.0 to 1.5 are all common: defensible.",
+    "h_over_dx=1.2": "The paper does not state h/dx; 1.0 to 1.5 are all common: defensible.",
     "h_over_dx=1.5": "The paper does not state h/dx; 1.0 to 1.5 are all common: defensible.",
     "error=abs": "Table 1's error read as |rho - rho0| (both signs): the paper's Fig. 3 shows "
                  "under- and over-estimates and it gives no definition; defensible.",
@@ -125,7 +127,7 @@ DEFENSIBLE = {
 
 
 def _defence(label: str) -> str:
-    parts = [p.strip() for p in label.split("|")]
+    parts = [p.strip() for p in label.split(",")]
     keys = [k for p in parts for k in (p.split() if p != "default" else ["default"])]
     if len(keys) > 1:
         keys = [k for k in keys if k != "default"]
@@ -149,7 +151,10 @@ def _compact(k: int, row) -> str:
         return f"WCSPH {row.wcsph_mean_kgm3:.3g}, {lp}"
     if k == 3:
         return f"PCISPH {row.speedup_pcisph_2d:.3g}, i-LPSPH {row.speedup_ilpsph_2d:.3g}"
-    return "no 3D readings runs"
+    if k == 4:
+        return f"PCISPH {row.speedup_pcisph_3d:.3g}, i-LPSPH {row.speedup_ilpsph_3d:.3g}"
+    return (f"{row.ilpsph_iterations_3d:.2f} vs {row.pcisph_iterations_3d:.2f} "
+            f"(ratio {row.iteration_ratio_3d:.2f})")
 
 
 def _readings(results: Path, log=None) -> list[str]:
@@ -167,20 +172,26 @@ def _readings(results: Path, log=None) -> list[str]:
     quick = any(r.quick for rd in st for r in rd.runs)
     out += ["Each reading moves one open choice of the paper (or a named combination) away "
             "from our defaults and reruns the Table 1 and Table 2 (2D) rows "
-            "(`experiments/readings.toml`, `lpsph table readings`). The defaults stay those of "
+            "(`experiments/readings.toml`) and the Table 2 3D rows at a reduced size "
+            "(`experiments/readings_3d.toml`); `lpsph table readings`. The defaults stay those of "
             "the derivation: no reading becomes a default because it reproduces a claim."
             + (" These are the quick runs (coarse and short): the verdicts are indicative "
                "only." if quick else ""), "",
             "| reading | runs complete | " + " | ".join(CLAIM_KEYS) + " | i-LPSPH / PCISPH "
-            "iterations | kappa/delta | stable (lmax 0) | r/dx (r_crit/dx) |",
-            "|---|---|" + "---|" * (len(CLAIM_KEYS) + 4)]
+            "iterations 2D | 3D | kappa/delta 2D | 3D | stable (lmax 0) 2D | 3D | "
+            "r/dx (r_crit/dx) 2D | 3D |",
+            "|---|---|" + "---|" * (len(CLAIM_KEYS) + 8)]
     rows = [row for _, row in df.iterrows()]
     for rd, row in zip(st, rows, strict=True):
         v = " | ".join(SHORT[x] for _, x, _ in rd.claims)
+        g = row.get
         out.append(f"| {rd.label} | {row.complete} of {row.runs} | {v} | "
-                   f"{row.ilpsph_iterations:.2f} / "
-                   f"{row.pcisph_iterations:.2f} | {row.kappa_over_delta:.3g} | "
-                   f"{row.linear_stable} | {row.r_over_dx:.3g} ({row.r_crit_over_dx:.3g}) |")
+                   f"{row.ilpsph_iterations:.2f} / {row.pcisph_iterations:.2f} | "
+                   f"{row.ilpsph_iterations_3d:.2f} / {row.pcisph_iterations_3d:.2f} | "
+                   f"{row.kappa_over_delta:.3g} | {g('kappa_over_delta_3d', math.nan):.3g} | "
+                   f"{row.linear_stable} | {g('linear_stable_3d', '-')} | "
+                   f"{row.r_over_dx:.3g} ({row.r_crit_over_dx:.3g}) | "
+                   f"{g('r_over_dx_3d', math.nan):.3g} ({g('r_crit_over_dx_3d', math.nan):.3g}) |")
     out += ["", "yes: reproduced, no: not reproduced, -: not measured; full numbers in "
             "`tables/readings.md`. kappa/delta, stability and r_crit/dx are computed "
             "(`lpsph.solvers.stability`) for the reading's i-LPSPH correction at lmax 0.", ""]
