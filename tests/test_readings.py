@@ -190,6 +190,14 @@ def test_readings_spec_expands(tmp_path):
                     '[[variant]]\n[[variant]]\neta = 0.03\n')
     vals = sorted((r.config.params["solver"], r.config.params["eta"]) for r in load_runs(spec))
     assert vals == [("pcisph", 0.05), ("wcsph", 0.02), ("wcsph", 0.03)]
+    for bad, words in (('[[variant]]\nparticle_radius = "huge"\n', "particle_radius must be"),
+                       ('[[variant]]\nradius = 1\n', "unknown parameter 'radius'"),
+                       ('variant = 3\n', "variant must be an array of tables")):
+        spec.write_text(bad + 'schema_version = 1\nname = "v"\nscene = "dam_break_2d"\n'
+                        if bad.startswith("variant") else
+                        'schema_version = 1\nname = "v"\nscene = "dam_break_2d"\n' + bad)
+        with pytest.raises(LpsphError, match=words):
+            load_runs(spec)
 
 
 def test_readings_quick_subset_runs_to_table_figure_report(tmp_path):
