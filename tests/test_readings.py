@@ -236,6 +236,16 @@ def test_readings_quick_subset_runs_to_table_figure_report(tmp_path):
     assert rows.loc["default", "linear_stable"] == "yes"
     assert rows.loc["default", "claim_trend_free"] == "-"  # no Table 1 LPSPH rows here
     assert rows.loc["default", "claim_iterations"] in ("yes", "no")
+    # a 3D run (the water drop's WCSPH at its default h = dx) joins the readings it belongs
+    # to (default and h/dx = 1 here) but never Table 1, which is the 2D dam break
+    wd = [r for r in load_runs(root / "experiments/readings_3d.toml", quick=True,
+                               sets={"t_end": 0.002}) if r.config.params["solver"] == "wcsph"
+          and r.config.params["density"] == "summation"
+          and r.config.scene_params["h_over_dx"] == 1.0]
+    run_sweep(wd, res, jobs=1)
+    rows3 = readings_table(res)[0].set_index("reading")
+    assert rows3.loc["default", "runs"] == 4
+    assert rows3.loc["default", "wcsph_mean_kgm3"] == rows.loc["default", "wcsph_mean_kgm3"]
     r = CliRunner().invoke(cli, ["table", "readings", "--results", str(res)])
     assert r.exit_code == 0, r.output
     assert (res / "tables" / "readings.md").read_text().count("\n| ") >= 4

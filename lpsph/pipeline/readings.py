@@ -35,6 +35,7 @@ from lpsph.run.scenes import SCENES, build_scene
 from lpsph.solvers.stability import reading_summary
 
 EXPERIMENTS = ("readings", "readings_3d")
+TABLE1_SCENE = "dam_break_2d"  # Table 1 is the 2D dam break
 LP = ("lpsph", "ilpsph")
 ALL = ("wcsph", "pcisph", "lpsph", "ilpsph")
 
@@ -165,7 +166,8 @@ def study(results: Path | str = "results", log=None) -> list[Reading]:
         stab = {dim: _stability(mine, reading, dim) for dim in (2, 3)}
         errors = ["compression"] + (["abs"] if reading in ABS_READINGS else [])
         for error in errors:
-            t1, _ = table1(results, log, error=error, runs=mine)
+            t1, _ = table1(results, log, error=error,
+                           runs=[r for r in mine if r.params["scene"] == TABLE1_SCENE])
             out.append(Reading(reading, error, mine, t1, t2, claims(t1, t2), stab))
     return out
 
