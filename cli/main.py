@@ -183,7 +183,8 @@ def sweep_cmd(obj, spec, jobs, executor, scheduler, dry_run, quick, sets, result
               help="results directory (default: results)")
 @click.option("--error", type=click.Choice(["compression", "abs"]), default="compression",
               help="table1's density error: compression max(rho - rho0, 0)/rho0, or abs "
-                   "|rho - rho0|/rho0 (both signs; writes table1_abs) (default: compression)")
+                   "|rho - rho0|/rho0 (both signs; writes table1_abs); readings lists both "
+                   "(default: compression)")
 @click.pass_obj
 def table_cmd(obj, name, results, error):
     """Aggregate the runs into NAME: writes results/tables/NAME.csv, .md and .tex. readings:

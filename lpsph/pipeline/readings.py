@@ -29,7 +29,7 @@ import pandas as pd
 
 from lpsph import LpsphError
 from lpsph.pipeline.claims import claims
-from lpsph.pipeline.tables import Run, _green, collect, table1, table2
+from lpsph.pipeline.tables import TABLE2_CASES, Run, _green, collect, table1, table2
 from lpsph.run.params import RUN_PARAM_INDEX
 from lpsph.run.scenes import SCENES, build_scene
 from lpsph.solvers.stability import reading_summary
@@ -149,7 +149,6 @@ def study(results: Path | str = "results", log=None) -> list[Reading]:
     if not runs:
         return []
     scenes = {r.params["scene"] for r in runs}
-    case = {"dam_break_2d": "dam_break_2d", "water_drop_3d": "water_drop_3d"}
     sigs = []
     for r in runs:
         s = signature(r)
@@ -160,8 +159,8 @@ def study(results: Path | str = "results", log=None) -> list[Reading]:
     out = []
     for reading in sorted(sigs, key=_key):
         mine = [r for r in runs if belongs(r, reading)]
-        by_case = {case[s]: [r for r in mine if r.params["scene"] == s] for s in scenes
-                   if s in case}
+        by_case = {s: [r for r in mine if r.params["scene"] == s] for s in scenes
+                   if s in TABLE2_CASES}
         t2, _ = table2(results, log, runs_by_case=by_case)
         stab = {dim: _stability(mine, reading, dim) for dim in (2, 3)}
         errors = ["compression"] + (["abs"] if reading in ABS_READINGS else [])
