@@ -126,6 +126,16 @@ DEFENSIBLE = {
 }
 
 
+# the readings the paper's text supports (DEFENSIBLE: defensible, not weakly or not at all)
+SUPPORTED = {"default", "particle_radius=rest", "density=shepard", "error_norm=mean",
+             "h_over_dx=1", "h_over_dx=1.2", "h_over_dx=1.5", "error=abs"}
+
+
+def _supported(label: str) -> bool:
+    keys = [k for p in label.split(",") for k in p.split()]
+    return all(k in SUPPORTED for k in keys)
+
+
 def _defence(label: str) -> str:
     parts = [p.strip() for p in label.split(",")]
     keys = [k for p in parts for k in (p.split() if p != "default" else ["default"])]
@@ -211,11 +221,17 @@ def _readings(results: Path, log=None) -> list[str]:
         if not yes:
             out.append("- reproduced under no reading" + ("" if no else
                                                           " (not measured under any)"))
+        else:
+            sup = [rd.label for rd, _ in yes if _supported(rd.label)]
+            out.append("- of these, readings the paper's text supports: "
+                       + (", ".join(f"`{x}`" for x in sup) if sup else "none"))
         if no:
             out.append("- not reproduced under: " + "; ".join(
                 f"`{rd.label}` {_compact(k, row)}" for rd, row in no))
         out.append("")
-    out += ["### Is each reading defensible from the paper's text?", ""]
+    out += ["### Is each reading defensible from the paper's text?", "",
+            "Supported by the text (counted above): " + ", ".join(f"`{k}`" for k in
+                                                                 sorted(SUPPORTED)) + ".", ""]
     out += [f"- `{rd.label}`: {_defence(rd.label)}" for rd in st]
     out.append("")
     try:
