@@ -234,6 +234,9 @@ def test_readings_quick_subset_runs_to_table_figure_report(tmp_path):
     assert rows.loc["particle_radius=h", "kappa_over_delta"] > \
         3 * rows.loc["default", "kappa_over_delta"]
     assert rows.loc["default", "linear_stable"] == "yes"
+    # the two-sided error counts the under-density too: a larger WCSPH mean in Table 1
+    assert rows.loc["default, error=abs", "wcsph_mean_kgm3"] > rows.loc["default",
+                                                                         "wcsph_mean_kgm3"] > 0
     assert rows.loc["default", "claim_trend_free"] == "-"  # no Table 1 LPSPH rows here
     assert rows.loc["default", "claim_iterations"] in ("yes", "no")
     # a 3D run (the water drop's WCSPH at its default h = dx) joins the readings it belongs
