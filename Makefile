@@ -33,7 +33,8 @@ PAPER_SPECS := table1 table2 table2_3d fig5 fig6 fig2 fig3 fig7 fig8 fig9
 FIGS := fig2 fig3 fig4 fig5 fig6 fig7 fig8 fig9
 LPSPH := $(BIN)/lpsph
 
-# the quick reproduction: short, coarse variants ([quick] blocks), about 10 minutes on 2 cores
+# the quick reproduction: short, coarse variants ([quick] blocks), about 10 minutes on 2 cores, plus
+# about 7 for the readings study (readings-quick)
 quick: $(STAMP)
 	for s in $(QUICK_SPECS); do $(LPSPH) sweep experiments/$$s.toml --quick --jobs $(JOBS) --results $(RESULTS) || exit 1; done
 	$(LPSPH) table table1 --results $(RESULTS)
@@ -43,7 +44,7 @@ quick: $(STAMP)
 	$(LPSPH) report --results $(RESULTS)
 
 # which reading of the paper's open choices reproduces which claim (experiments/readings.toml)
-# (2D dam break and the reduced 3D water drop; quick: about 5 minutes on 2 cores)
+# (2D dam break and the reduced 3D water drop; quick: about 7 minutes on 2 cores)
 readings-quick: $(STAMP)
 	$(LPSPH) sweep experiments/readings.toml --quick --jobs $(JOBS) --results $(RESULTS)
 	$(LPSPH) sweep experiments/readings_3d.toml --quick --jobs $(JOBS) --results $(RESULTS)
