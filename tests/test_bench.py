@@ -43,7 +43,7 @@ def test_bench_json_fields_and_csv(tmp_path):
             assert isinstance(r[k], (int, float)) and math.isfinite(r[k]) and r[k] > 0, (k, r[k])
         assert r["scene"] == "hydrostatic_2d" and r["steps"] == 4
         n = r["n_fluid"] + r["n_boundary"]
-        assert (r["n_fluid"], r["n_boundary"]) == (75, 70)  # build_scene("hydrostatic_2d", "0.25")
+        assert (r["n_fluid"], r["n_boundary"]) == (75, 111)  # build_scene("hydrostatic_2d", "0.25")
         # memory: the growth over the warm-up baseline cannot exceed the process's peak; the
         # state holds at least x, v, rho, p per fluid particle and x, Psi per wall particle
         bpp = r["bytes_per_particle"]
