@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv test test-slow lint validate quick paper table1 table2 tables figures report demo bench bench-docs bench-peers bench-scaling pareto pareto-quick clean clean-results
+.PHONY: venv test test-slow lint validate quick readings readings-quick paper table1 table2 tables figures report demo bench bench-docs bench-peers bench-scaling pareto pareto-quick clean clean-results
 
 $(STAMP): pyproject.toml
 	@command -v $(PY) >/dev/null 2>&1 || { echo "Error: $(PY) not found (set PY=...)"; exit 2; }
@@ -33,13 +33,29 @@ PAPER_SPECS := table1 table2 table2_3d fig5 fig6 fig2 fig3 fig7 fig8 fig9
 FIGS := fig2 fig3 fig4 fig5 fig6 fig7 fig8 fig9
 LPSPH := $(BIN)/lpsph
 
-# the quick reproduction: short, coarse variants ([quick] blocks), about 10 minutes on 2 cores
+# the quick reproduction: short, coarse variants ([quick] blocks), about 10 minutes on 2 cores, plus
+# about 7 for the readings study (readings-quick)
 quick: $(STAMP)
 	for s in $(QUICK_SPECS); do $(LPSPH) sweep experiments/$$s.toml --quick --jobs $(JOBS) --results $(RESULTS) || exit 1; done
 	$(LPSPH) table table1 --results $(RESULTS)
 	$(LPSPH) table table2 --results $(RESULTS)
 	for f in $(FIGS); do $(LPSPH) figure $$f --results $(RESULTS) || exit 1; done
+	$(MAKE) readings-quick
 	$(LPSPH) report --results $(RESULTS)
+
+# which reading of the paper's open choices reproduces which claim (experiments/readings.toml)
+# (2D dam break and the reduced 3D water drop; quick: about 7 minutes on 2 cores)
+readings-quick: $(STAMP)
+	$(LPSPH) sweep experiments/readings.toml --quick --jobs $(JOBS) --results $(RESULTS)
+	$(LPSPH) sweep experiments/readings_3d.toml --quick --jobs $(JOBS) --results $(RESULTS)
+	$(LPSPH) table readings --results $(RESULTS)
+	$(LPSPH) figure readings --results $(RESULTS)
+
+readings: $(STAMP)
+	$(LPSPH) sweep experiments/readings.toml --jobs $(JOBS) --results $(RESULTS)
+	$(LPSPH) sweep experiments/readings_3d.toml --jobs $(JOBS) --results $(RESULTS)
+	$(LPSPH) table readings --results $(RESULTS)
+	$(LPSPH) figure readings --results $(RESULTS)
 
 # the full specs (hours to days; rerun to resume)
 paper: $(STAMP)
