@@ -262,6 +262,7 @@ class LPSPH(Solver):
     def initialize(self, state):
         super().initialize(state)
         self.rad = np.zeros(state.n)
+        self.rad_current = False  # the radii of a fixed-radius reading are computed once
         self.p_inc = np.zeros(state.n)  # the pressure of one correction [Pa]
         lr = np.inf if self.global_domain else self.lmax
         if state.persistent.get("lrad", np.zeros(0)).shape[0] != state.n:
@@ -282,7 +283,9 @@ class LPSPH(Solver):
 
     def pressure(self, state, rho, out):
         f = self.fluid
-        _radii(rho, f.mass, f.dim, self.radius_mode, f.rho0, self.radius_fixed, self.rad)
+        if self.radius_mode == 0 or not self.rad_current:  # 0: the radii follow rho*
+            _radii(rho, f.mass, f.dim, self.radius_mode, f.rho0, self.radius_fixed, self.rad)
+            self.rad_current = True
         lrad = state.persistent["lrad"]
         g = state.grid
         if self.lmax > 0 or self.global_domain:
