@@ -252,10 +252,11 @@ def _self_integral(dim, r, l, dirichlet, printed=False):
     return 0.25 * r * r * (1.0 - 2.0 * np.log(r / l if dirichlet else r))
 
 
-def _lp_numpy(x, rho, lrad, m, dim, dirichlet, clamp, printed=False, fixed=None):
+def _lp_numpy(x, rho, lrad, m, dim, dirichlet, clamp, printed=False, fixed=None, planes=()):
     """p_i of the lpsph module docstring by brute force, plus the per-particle sum of the
     magnitudes of its terms (the scale of rounding). printed: the paper's printed 2D terms;
-    fixed: a fixed particle radius [m] instead of the ball of volume m / rho."""
+    fixed: a fixed particle radius [m] instead of the ball of volume m / rho; planes: wall
+    planes (axis, coordinate) whose mirror images of every source enter too."""
     n = x.shape[0]
     c = 1.0 / (RHO0 * DT * DT)
     f = (rho - RHO0) * rho * c  # source f_j [Pa/m^2]
@@ -267,9 +268,16 @@ def _lp_numpy(x, rho, lrad, m, dim, dirichlet, clamp, printed=False, fixed=None)
         li = lrad[i]
         terms = [f[i] * _self_integral(dim, rad[i], max(li, rad[i]), dirichlet, printed)]
         if li > eps[i]:  # otherwise the local ball holds the particle's own ball only
-            for j in range(n):
-                r = float(np.linalg.norm(x[i] - x[j]))
-                if j == i or r > li:
+            sources = [(j, x[j], j == i) for j in range(n)]
+            for a, w in planes:  # the images x_j' of the sources across each wall plane
+                if abs(x[i, int(a)] - w) < li:
+                    for j in range(n):
+                        xj = x[j].copy()
+                        xj[int(a)] = 2.0 * w - xj[int(a)]
+                        sources.append((j, xj, False))
+            for j, xj, own in sources:
+                r = float(np.linalg.norm(x[i] - xj))
+                if own or r > li:
                     continue
                 if r <= eps[j]:  # x_i inside j's own ball: the near form
                     terms.append(f[j] * _self_integral(dim, rad[j], li, dirichlet, printed))
@@ -401,3 +409,27 @@ def test_radii_match_numpy(dim, rng):
         np.testing.assert_allclose(out, _ball_radius(dim, V), rtol=1e-12)
     _radii(rho, m, dim, 2, RHO0, 0.024, out)
     assert (out == 0.024).all()
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_lp_pressure_wall_images_match_brute_force(dim, rng):
+    """With wall planes (lp_walls = mirror) lp_pressure adds, for every wall plane within
+    l_i of x_i, the mirror images of all sources within l_i: the O(n^2) sum over the sources
+    and their images agrees. Planes just below and left of the lattice, at 2h and at a
+    random radius in [0, 3h]."""
+    dx, h, x, rho = _lp_case(dim, rng)
+    n = x.shape[0]
+    m = RHO0 * dx**dim
+    planes = [(0.0, float(x[:, 0].min()) - 0.5 * dx), (1.0, float(x[:, 1].min()) - 0.5 * dx)]
+    for lrad in (np.full(n, 2.0 * h), rng.uniform(0.0, 3.0 * h, n)):
+        g = build_grid(x, 2.0 * h)
+        xs = np.ascontiguousarray(x[g.order])
+        rs, ls = rho[g.order], lrad[g.order]
+        ref, scale, rad, _ = _lp_numpy(xs, rs, ls, m, dim, True, False, planes=planes)
+        plain, _, _, _ = _lp_numpy(xs, rs, ls, m, dim, True, False)
+        out = np.full(n, np.nan)
+        lp_pressure(xs, rs, rad, ls, g.cell_start, g.lo_cell, g.inv_cell, g.dims, m, RHO0, DT,
+                    dim, True, False, False, out, np.array(planes))
+        err = np.abs(out - ref)
+        assert (err <= 1e-10 * scale).all(), (err / scale).max()
+        assert np.abs(ref - plain).max() > 1e-3 * np.abs(plain).max()  # the images count

@@ -165,3 +165,33 @@ def test_every_option_combination_runs(solver, lmax, green, redist, domain):
     r = simulate(resolve("dam_break_2d", params), None)
     assert r.steps == 3
     assert np.isfinite(r.dataset.density_error_max.values).all()
+
+
+@pytest.mark.parametrize("lmax,floor_without", [("h", 0.95), ("3h", 0.70)])
+def test_wall_images_keep_the_pressure_up_at_the_floor(lmax, floor_without):
+    """A uniformly compressed resting tank, one LPSPH correction (Dirichlet, l_i = lmax):
+    without the walls' images the first row above the floor gets less pressure than the
+    bulk (0.91 of it at lmax h, 0.66 at 3h); with them (lp_walls = mirror) the same."""
+    from lpsph.run.simulate import setup
+    from lpsph.solvers.lpsph import NO_PLANES, _radii, wall_planes
+
+    run = setup(resolve("hydrostatic_2d", {"solver": "lpsph", "lmax": lmax, "redistance": False,
+                                           "width": 1.2, "depth": 0.6}))
+    st, f = run.state, run.fluid
+    st.update_neighbors()
+    rho = np.full(st.n, 1.001 * f.rho0)
+    rad = np.zeros(st.n)
+    _radii(rho, f.mass, f.dim, 0, f.rho0, 0.0, rad)
+    g = st.grid
+    y = st.x[:, 1] - st.x[:, 1].min()
+    mid = np.abs(st.x[:, 0] - 0.5 * (st.x[:, 0].min() + st.x[:, 0].max())) < 0.1
+    floor = mid & (y < 0.25 * f.dx)
+    bulk = mid & (np.abs(y - 0.5 * y.max()) < 0.6 * f.dx)
+    ratios = []
+    for planes in (NO_PLANES, wall_planes(run.scene)):
+        p = np.zeros(st.n)
+        lp_pressure(st.x, rho, rad, np.full(st.n, run.solver.lmax), g.cell_start, g.lo_cell,
+                    g.inv_cell, g.dims, f.mass, f.rho0, 1e-3, f.dim, True, False, False, p, planes)
+        ratios.append(p[floor].mean() / p[bulk].mean())
+    assert ratios[0] < floor_without
+    assert ratios[1] == pytest.approx(1.0, abs=1e-3)

@@ -115,13 +115,14 @@ class Spec:
 
 
 # parameters added after the first run ids were issued, with the value they are left out at
-_ID_IF_SET = {"probe_pressure": "", "probe_height": "", "lp_form_2d": "derived"}
+_ID_IF_SET = {"probe_pressure": "", "probe_height": "", "lp_form_2d": "derived",
+              "lp_walls": "mirror"}
 
 
 def run_id(cfg: RunConfig, convergence_at=(), quick: bool = False,
            snapshot_every: float | None = None) -> str:
     """12 hex digits of sha256 over the canonical JSON of the resolved run
-    (``snapshot_every``, the probes and lp_form_2d enter only when set away from their
+    (``snapshot_every``, the probes, lp_form_2d and lp_walls enter only when set away from their
     defaults, so runs without them keep their ids)."""
     d = cfg.to_dict()
     # parameters added after the first run ids were issued enter only when set, so the ids

@@ -64,7 +64,7 @@ import numpy as np
 from numba import prange
 
 from lpsph import LpsphError
-from lpsph._jit import pjit
+from lpsph._jit import njit, pjit
 from lpsph.core.surface import surface_distance
 from lpsph.run.params import parse_lmax
 from lpsph.solvers.base import Solver, StepInfo
@@ -103,15 +103,69 @@ def _radii(rho, m, dim, mode, rho0, fixed, out):
                 out[i] = math.sqrt(V / math.pi)
 
 
-@pjit
-def lp_pressure(x, rho, rad, lrad, cell_start, lo_cell, inv_cell, dims, m, rho0, dt, dim,
-                dirichlet, clamp, printed, out):
-    """Local Poisson pressure p_i [Pa] (module docstring), gathering over the fluid grid.
+@njit(inline="always")
+def _ball_sum(q0, q1, q2, skip, x, rho, rad, li, cell_start, lo_cell, inv_cell, nx, ny, nz, m,
+              rho0, c, dim, dirichlet, printed):
+    """sum_j f_j G(q - x_j) over the fluid particles j != skip within l_i of the point q [Pa]
+    (module docstring: the near term for |q - x_j| <= eps_j, the far term beyond)."""
+    p = 0.0
+    cx = int(np.floor(q0 * inv_cell)) - lo_cell[0]
+    cy = int(np.floor(q1 * inv_cell)) - lo_cell[1]
+    cz = int(np.floor(q2 * inv_cell)) - lo_cell[2]
+    if li * inv_cell < 1e9:
+        reach = int(math.ceil(li * inv_cell))
+    else:
+        reach = 1 << 30
+    xlo = min(max(cx - reach, 0), nx - 1)
+    xhi = max(min(cx + reach, nx - 1), 0)
+    l2 = li * li
+    inv_l = 1.0 / li
+    for z in range(max(cz - reach, 0), min(cz + reach, nz - 1) + 1):
+        for y in range(max(cy - reach, 0), min(cy + reach, ny - 1) + 1):
+            base = (z * ny + y) * nx
+            for j in range(cell_start[base + xlo], cell_start[base + xhi + 1]):
+                d0 = q0 - x[j, 0]
+                d1 = q1 - x[j, 1]
+                d2 = q2 - x[j, 2]
+                r2 = d0 * d0 + d1 * d1 + d2 * d2
+                if j != skip and r2 <= l2:  # one block, no `continue` (faster, measured)
+                    r = math.sqrt(r2)
+                    rj = rad[j]
+                    eps_j = EPS_3D * rj if dim == 3 else EPS_2D * rj
+                    if r <= eps_j:
+                        fj = (rho[j] - rho0) * rho[j] * c
+                        if dim == 3:
+                            g = 0.5 * rj * rj
+                            if dirichlet:
+                                g -= rj * rj * rj * inv_l / 3.0
+                        else:
+                            if dirichlet:
+                                g = 0.25 * rj * rj * (1.0 - 2.0 * math.log(rj * inv_l))
+                            elif printed:
+                                g = 0.5 * rj * rj * (2.0 * math.log(rj) - 1.0)
+                            else:
+                                g = 0.25 * rj * rj * (1.0 - 2.0 * math.log(rj))
+                        p += fj * g
+                    else:
+                        sj = m * (rho[j] - rho0) * c
+                        if dim == 3:
+                            g = INV_4PI / r
+                            if dirichlet:
+                                g -= INV_4PI * inv_l
+                        else:
+                            if dirichlet:
+                                g = -INV_2PI * math.log(r * inv_l)
+                            elif printed:  # as printed, with its factor rho*_j
+                                g = rho[j] * math.log(r)
+                            else:
+                                g = -INV_2PI * math.log(r)
+                        p += sj * g
+    return p
 
-    x (n, 3) [m] positions sorted by the grid; rho (n,) predicted densities [kg/m^3];
-    rad (n,) particle radii r_j [m]; lrad (n,) local-domain radii l_i [m] (inf allowed);
-    printed (2D, free form only): the paper's printed 2D terms (module docstring).
-    """
+
+@pjit
+def _lp_pressure(x, rho, rad, lrad, cell_start, lo_cell, inv_cell, dims, m, rho0, dt, dim,
+                 dirichlet, clamp, printed, planes, out):
     nx, ny, nz = dims[0], dims[1], dims[2]
     c = 1.0 / (rho0 * dt * dt)
     for i in prange(x.shape[0]):
@@ -133,60 +187,64 @@ def lp_pressure(x, rho, rad, lrad, cell_start, lo_cell, inv_cell, dims, m, rho0,
                 p = fi * 0.25 * ri * ri * (1.0 - 2.0 * math.log(ri))
         eps_i = EPS_3D * ri if dim == 3 else EPS_2D * ri
         if li > eps_i:
-            cx = int(np.floor(x[i, 0] * inv_cell)) - lo_cell[0]
-            cy = int(np.floor(x[i, 1] * inv_cell)) - lo_cell[1]
-            cz = int(np.floor(x[i, 2] * inv_cell)) - lo_cell[2]
-            if li * inv_cell < 1e9:
-                reach = int(math.ceil(li * inv_cell))
-            else:
-                reach = 1 << 30
-            xlo = max(cx - reach, 0)
-            xhi = min(cx + reach, nx - 1)
-            l2 = li * li
-            inv_l = 1.0 / li
-            for z in range(max(cz - reach, 0), min(cz + reach, nz - 1) + 1):
-                for y in range(max(cy - reach, 0), min(cy + reach, ny - 1) + 1):
-                    base = (z * ny + y) * nx
-                    for j in range(cell_start[base + xlo], cell_start[base + xhi + 1]):
-                        d0 = x[i, 0] - x[j, 0]
-                        d1 = x[i, 1] - x[j, 1]
-                        d2 = x[i, 2] - x[j, 2]
-                        r2 = d0 * d0 + d1 * d1 + d2 * d2
-                        if j != i and r2 <= l2:  # one block, no `continue` (faster, measured)
-                            r = math.sqrt(r2)
-                            rj = rad[j]
-                            eps_j = EPS_3D * rj if dim == 3 else EPS_2D * rj
-                            if r <= eps_j:
-                                fj = (rho[j] - rho0) * rho[j] * c
-                                if dim == 3:
-                                    g = 0.5 * rj * rj
-                                    if dirichlet:
-                                        g -= rj * rj * rj * inv_l / 3.0
-                                else:
-                                    if dirichlet:
-                                        g = 0.25 * rj * rj * (1.0 - 2.0 * math.log(rj * inv_l))
-                                    elif printed:
-                                        g = 0.5 * rj * rj * (2.0 * math.log(rj) - 1.0)
-                                    else:
-                                        g = 0.25 * rj * rj * (1.0 - 2.0 * math.log(rj))
-                                p += fj * g
-                            else:
-                                sj = m * (rho[j] - rho0) * c
-                                if dim == 3:
-                                    g = INV_4PI / r
-                                    if dirichlet:
-                                        g -= INV_4PI * inv_l
-                                else:
-                                    if dirichlet:
-                                        g = -INV_2PI * math.log(r * inv_l)
-                                    elif printed:  # as printed, with its factor rho*_j
-                                        g = rho[j] * math.log(r)
-                                    else:
-                                        g = -INV_2PI * math.log(r)
-                                p += sj * g
+            xi0 = x[i, 0]
+            xi1 = x[i, 1]
+            xi2 = x[i, 2]
+            p += _ball_sum(xi0, xi1, xi2, i, x, rho, rad, li, cell_start, lo_cell, inv_cell,
+                           nx, ny, nz, m, rho0, c, dim, dirichlet, printed)
+            # the walls' images: the sources mirrored across each wall plane within l_i of
+            # x_i, summed as the sources around the mirrored point (|x_i - x_j'| = |x_i' - x_j|)
+            for k in range(planes.shape[0]):
+                a = int(planes[k, 0])
+                w = planes[k, 1]
+                if abs(x[i, a] - w) < li:
+                    q0 = 2.0 * w - xi0 if a == 0 else xi0
+                    q1 = 2.0 * w - xi1 if a == 1 else xi1
+                    q2 = 2.0 * w - xi2 if a == 2 else xi2
+                    p += _ball_sum(q0, q1, q2, -1, x, rho, rad, li, cell_start, lo_cell,
+                                   inv_cell, nx, ny, nz, m, rho0, c, dim, dirichlet, printed)
         if clamp and p < 0.0:
             p = 0.0
         out[i] = p
+
+
+NO_PLANES = np.zeros((0, 2))
+
+
+def wall_planes(scene) -> np.ndarray:
+    """The wall planes of a scene (k, 2): (axis, coordinate [m]) of each face of the fluid
+    domain with wall particles just behind it (within dx), e.g. the floor and the side walls
+    of an open tank, not its open top."""
+    xb = scene.x_boundary
+    out = []
+    for a in range(scene.dim):
+        for face, sign in ((scene.domain_lo[a], -1.0), (scene.domain_hi[a], 1.0)):
+            d = sign * (xb[:, a] - face) if xb.shape[0] else np.zeros(0)
+            if np.any((d > 0.0) & (d < scene.dx)):
+                out.append((float(a), float(face)))
+    return np.array(out, dtype=np.float64).reshape(-1, 2)
+
+
+def lp_pressure(x, rho, rad, lrad, cell_start, lo_cell, inv_cell, dims, m, rho0, dt, dim,
+                dirichlet, clamp, printed, out, planes=NO_PLANES):
+    """Local Poisson pressure p_i [Pa] (module docstring), gathering over the fluid grid.
+
+    x (n, 3) [m] positions sorted by the grid; rho (n,) predicted densities [kg/m^3];
+    rad (n,) particle radii r_j [m]; lrad (n,) local-domain radii l_i [m] (inf allowed);
+    printed (2D, free form only): the paper's printed 2D terms (module docstring).
+
+    planes (k, 2): the wall planes (axis 0/1/2, coordinate [m]) whose images enter the
+    integral (``lp_walls = mirror``): a wall is a zero-flux (Neumann) boundary of the
+    pressure Poisson problem, and for a plane the method of images gives it by adding, for
+    every source f_j, its mirror image across the plane. Without them (``lp_walls = none``,
+    the paper's integral) the part of the ball Omega_i behind a wall holds no sources, and a
+    particle near the wall gets a lower pressure than one farther in: on a uniformly
+    compressed lattice, the first row above the floor reaches 0.91 of the bulk value at
+    lmax = h and 0.56 at 8h (tests/test_lpsph.py), a pressure gradient that pushes the fluid
+    into the wall. One image per plane (no corner images).
+    """
+    _lp_pressure(x, rho, rad, lrad, cell_start, lo_cell, inv_cell, dims, m, rho0, dt, dim,
+                 dirichlet, clamp, printed, np.ascontiguousarray(planes, dtype=np.float64), out)
 
 
 @pjit
@@ -230,6 +288,8 @@ class LPSPH(Solver):
         self.radius_mode = RADIUS_MODES[self.radius_reading]
         self.radius_fixed = fixed_radius(self.radius_reading, scene.dx, fluid.h)
         self.printed = cfg.get("lp_form_2d") == "printed" and fluid.dim == 2
+        self.lp_walls = cfg.get("lp_walls")
+        self.planes = wall_planes(scene) if self.lp_walls == "mirror" else NO_PLANES
         self.threshold = cfg.get("surface_threshold")
         self.min_it = cfg.get("min_iterations") if iterative else 1
         self.max_it = cfg.get("max_iterations") if iterative else 1
@@ -257,7 +317,8 @@ class LPSPH(Solver):
                 "redistance": int(self.redistance), "redistance_every": self.every,
                 "clamp_negative": int(self.clamp),
                 "particle_radius": self.radius_reading, "green": self.green,
-                "lp_form_2d": "printed" if self.printed else "derived"}
+                "lp_form_2d": "printed" if self.printed else "derived", "lp_walls": self.lp_walls,
+                "lp_wall_planes": len(self.planes)}
 
     def initialize(self, state):
         super().initialize(state)
@@ -292,7 +353,7 @@ class LPSPH(Solver):
             self.passes.add("far_field")
         lp_pressure(state.x, rho, self.rad, lrad, g.cell_start, g.lo_cell, g.inv_cell,
                     g.dims, f.mass, f.rho0, self._dt, f.dim, self.dirichlet, self.clamp,
-                    self.printed, out)
+                    self.printed, out, self.planes)
 
     def step(self, state, dt, trace=False):
         """One step; state.p ends as the sum of the step's corrections (the pressure applied)."""
