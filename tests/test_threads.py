@@ -30,9 +30,9 @@ def test_follows_the_faster_count_and_backs_off_while_it_holds():
         return (1.0 if n == 1 else 10.0) if k < 400 else (1.0 if n == 1 else 0.6)
 
     used = drive(t, cost, 2000)
-    assert used[:6] == [1, 2, 1, 2, 1, 2]  # the first probe, interleaved
-    busy = used[6:400]
-    assert busy.count(2) <= 3 * 3  # only probe steps ran with 2 threads while it was slow
+    assert used[:8] == [1, 2, 1, 2, 1, 2, 1, 2]  # the first probe, interleaved
+    busy = used[8:400]
+    assert busy.count(2) <= 3 * 4  # only probe steps ran with 2 threads while it was slow
     assert t.choice == 2 and used[-1] == 2  # quiet again: back to 2
     assert t.probes >= 4 and t.period <= ThreadTuner.LONGEST_PERIOD
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)

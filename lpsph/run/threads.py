@@ -5,15 +5,15 @@ iteration), and each region waits for its slowest thread. When another process k
 the cores busy, the thread on that core is preempted and every region waits for it: two
 threads can then be many times slower than one. No fixed setting serves both a quiet and a
 busy machine, so the run measures: every so often it runs a few steps with each candidate
-thread count, interleaved, and keeps the one with the least wall time per step and pressure
-iteration. While the choice holds, the probes come at doubling intervals. The results do not
-depend on the thread count (the parallel loops are gather-style: docs/benchmarks.md), so
-switching between steps changes nothing but the wall time.
+thread count, interleaved, and keeps the one with the least wall time per pressure iteration
+(the total over its probe steps, so that the rare, very slow steps of a preempted thread
+count in full: a median would hide them). While the choice holds, the probes come at
+doubling intervals. The results do not depend on the thread count (the parallel loops are
+gather-style: docs/benchmarks.md), so switching between steps changes nothing but the wall
+time.
 """
 
 from __future__ import annotations
-
-import statistics
 
 import numba
 
@@ -35,7 +35,7 @@ class ThreadTuner:
     ``record(seconds, iterations)`` after it.
     """
 
-    PROBE_STEPS = 3  # steps per candidate in one probe, interleaved
+    PROBE_STEPS = 4  # steps per candidate in one probe, interleaved
     FIRST_PERIOD = 50  # [steps] between the end of one probe and the next, at first
     LONGEST_PERIOD = 3200  # [steps] at most; the period doubles while the choice holds
 
@@ -68,10 +68,15 @@ class ThreadTuner:
             if self.left <= 0 and len(self.candidates) > 1:
                 self._start_probe()
             return
-        self.samples[self.current].append(seconds / (1 + max(int(iterations), 0)))
+        self.samples[self.current].append((seconds, 1 + max(int(iterations), 0)))
         if self.queue:
             return
-        best = min(self.samples, key=lambda c: statistics.median(self.samples[c]))
+
+        def cost(c):  # wall time per (iteration + 1) over the candidate's probe steps
+            s = self.samples[c]
+            return sum(x for x, _ in s) / sum(k for _, k in s)
+
+        best = min(self.samples, key=cost)
         held = best == self.choice
         self.period = min(2 * self.period, self.LONGEST_PERIOD) if held else self.FIRST_PERIOD
         self.choice = best
