@@ -116,7 +116,7 @@ class Spec:
 
 # parameters added after the first run ids were issued, with the value they are left out at
 _ID_IF_SET = {"probe_pressure": "", "probe_height": "", "lp_form_2d": "derived",
-              "lp_walls": "mirror"}
+              "lp_walls": "none"}
 
 
 def run_id(cfg: RunConfig, convergence_at=(), quick: bool = False,

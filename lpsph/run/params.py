@@ -194,10 +194,11 @@ RUN_PARAMS: tuple[Param, ...] = (
       "eq. 9-10, docs/physics.md) or printed (the paper's printed 2D formulas taken literally: "
       "negative pressure under compression; free Green's function only)",
       choices=("derived", "printed")),
-    P("lp_walls", str, "mirror", "", "LPSPH walls in the local Poisson integral: mirror (the "
-      "sources' images across each wall plane: the zero-flux wall of the pressure Poisson "
-      "problem) or none (the paper's integral: no sources behind a wall, so the pressure "
-      "falls towards the walls)", choices=("mirror", "none")),
+    P("lp_walls", str, "none", "", "LPSPH walls in the local Poisson integral: none (the paper's "
+      "integral: no sources behind a wall, so the pressure falls towards the walls) or mirror "
+      "(the sources' images across each wall plane: the zero-flux wall of the pressure "
+      "Poisson problem; measured less stable in the 2D dam break, docs/robustness.md)",
+      choices=("none", "mirror")),
     P("surface_threshold", float, 0.9, "1", "free-surface flag: kernel-weighted volume sum below "
       "this", positive=True),
     P("max_density_error", float, 0.5, "1", "divergence: stop when the max density error exceeds "

@@ -237,11 +237,14 @@ def lp_pressure(x, rho, rad, lrad, cell_start, lo_cell, inv_cell, dims, m, rho0,
     integral (``lp_walls = mirror``): a wall is a zero-flux (Neumann) boundary of the
     pressure Poisson problem, and for a plane the method of images gives it by adding, for
     every source f_j, its mirror image across the plane. Without them (``lp_walls = none``,
-    the paper's integral) the part of the ball Omega_i behind a wall holds no sources, and a
-    particle near the wall gets a lower pressure than one farther in: on a uniformly
-    compressed lattice, the first row above the floor reaches 0.91 of the bulk value at
-    lmax = h and 0.56 at 8h (tests/test_lpsph.py), a pressure gradient that pushes the fluid
-    into the wall. One image per plane (no corner images).
+    the paper's integral and the default) the part of the ball Omega_i behind a wall holds no
+    sources, and a particle near the wall gets a lower pressure than one farther in: on a
+    uniformly compressed lattice, the first row above the floor reaches 0.91 of the bulk
+    value at lmax = h and 0.56 at 8h (tests/test_lpsph.py), a pressure gradient that pushes
+    the fluid into the wall. One image per plane (no corner images). The images fix that
+    static deficit, but the non-iterative step with them is less stable at the walls: the
+    Table 1 rows lmax 2h and 3h then lose particles through the walls at t = 0.62 and 0.48 s
+    (docs/robustness.md), so they are an option, not the default.
     """
     _lp_pressure(x, rho, rad, lrad, cell_start, lo_cell, inv_cell, dims, m, rho0, dt, dim,
                  dirichlet, clamp, printed, np.ascontiguousarray(planes, dtype=np.float64), out)
