@@ -161,7 +161,7 @@ def summary(files):
         a = ds.attrs
         it = ds["iterations"].values
         rows.append(dict(
-            file=Path(f).name, scene=a["scene"], n_fluid=int(a["n_fluid"]),
+            file=Path(f).name, label=a.get("label", ""), scene=a["scene"], n_fluid=int(a["n_fluid"]),
             n_boundary=int(a["n_boundary"]), solver=a["solver"],
             alpha=json.loads(a["spec"])["params"].get("alpha"), wall_pressure=a.get("wall_pressure"),
             threads=int(a["threads"]), status=a["status"], t_final=float(a["t_final"]),
