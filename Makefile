@@ -120,7 +120,7 @@ pareto-quick: $(STAMP)
 # PEERS_ARGS="--quick" for a smoke test, e.g. "--threads 1 --steps 10"
 PEERS_ARGS ?=
 bench-peers: $(STAMP)
-	$(BIN)/python benchmarks/peers/run_peers.py $(PEERS_ARGS)
+	$(BIN)/python benchmarks/peers/run_peers.py --record $(RECORDS) $(PEERS_ARGS)
 
 clean-results:
 	rm -rf runs results/runs results/tables results/figures results/bench results/validation results/REPORT.md

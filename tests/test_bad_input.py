@@ -127,3 +127,15 @@ def test_corrupt_and_foreign_netcdf_skipped_in_aggregation(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "Traceback" not in err and "skipping" in err and "foreign.nc" in err
     assert (tmp_path / "res" / "tables" / "table1.md").exists()
+
+
+def test_a_choice_named_none_or_auto_is_that_choice():
+    """'none' and 'auto' mean 'no value' for most parameters, but where they are one of the
+    parameter's choices (lp_walls none, wall_collision none, wall_pressure auto) they are
+    that choice: `--lp-walls none` used to fail with 'needs a value'."""
+    from lpsph.run.params import RUN_PARAM_INDEX as P
+
+    assert P["lp_walls"].parse("none") == "none"
+    assert P["wall_collision"].parse("none") == "none"
+    assert P["wall_pressure"].parse("auto") == "auto"
+    assert P["B"].parse("auto") is None  # optional, no such choice: no value

@@ -9,7 +9,7 @@ from lpsph.core.kernels import kernel_grad, kernel_w
 from lpsph.core.state import State, make_fluid
 from lpsph.run.config import resolve
 from lpsph.run.scenes import build_scene
-from lpsph.run.simulate import simulate
+from lpsph.run.simulate import StepLoop, setup, simulate
 from lpsph.solvers import make_solver
 from lpsph.solvers.base import DT_END, DT_FORCE, DT_MAX, DT_VELOCITY, StopTest
 
@@ -210,22 +210,95 @@ def test_resting_tank_pressure_is_hydrostatic(solver):
     assert 0.8 < fr < 1.2, fr
 
 
+def _penetrations(x, beyond, lo, hi, dim, top, v=None, clamp=0):
+    """sph.wall_penetrations with the faces lo, hi and the first wall layer 0.01 m beyond."""
+    v = np.zeros_like(x) if v is None else v
+    return sph.wall_penetrations(x, v, beyond, lo + 0.01, hi - 0.01, 0.01, dim, top, clamp)
+
+
 def test_wall_penetrations_count_crossings_below_the_wall_top_once():
     lo, hi = np.array([0.0, 0.0, 0.0]), np.array([1.0, 2.0, 1.0])
     x = np.array([[0.5, 0.5, 0.0], [1.01, 0.5, 0.0], [1.01, 1.5, 0.0], [0.5, -0.01, 0.0]])
     beyond = np.zeros(4)
     ref = [int(x[i, 0] > hi[0] or x[i, 1] < lo[1]) * int(x[i, 1] < 1.2) for i in range(4)]
-    assert sph.wall_penetrations(x, beyond, lo, hi, 2, 1.2) == sum(ref) == 2
+    assert _penetrations(x, beyond, lo, hi, 2, 1.2) == sum(ref) == 2
     assert beyond.tolist() == [0.0, 2.0, 1.0, 2.0]  # inside, through, over the top, through
-    assert sph.wall_penetrations(x, beyond, lo, hi, 2, 1.2) == 0  # already beyond: once
+    assert _penetrations(x, beyond, lo, hi, 2, 1.2) == 0  # already beyond: once
     x[2, 1] = 1.1  # flew over the wall (above the top), now falls outside: not a crossing
-    assert sph.wall_penetrations(x, beyond, lo, hi, 2, 1.2) == 0
+    assert _penetrations(x, beyond, lo, hi, 2, 1.2) == 0
     x[1, 0] = 0.9  # back inside, then through the wall again
-    sph.wall_penetrations(x, beyond, lo, hi, 2, 1.2)
+    _penetrations(x, beyond, lo, hi, 2, 1.2)
     x[1, 0] = 1.02
-    assert sph.wall_penetrations(x, beyond, lo, hi, 2, 1.2) == 1
+    assert _penetrations(x, beyond, lo, hi, 2, 1.2) == 1
     x3 = np.array([[0.5, 0.5, 1.05], [0.5, 0.5, 0.5]])
-    assert sph.wall_penetrations(x3, np.zeros(2), lo, hi, 3, 1.2) == 1
+    assert _penetrations(x3, np.zeros(2), lo, hi, 3, 1.2) == 1
+
+
+def _clamp_reference(x, v, beyond, face_lo, face_hi, d, dim, top):
+    """NumPy form of the clamp: newly past the first layer below the top -> on the face,
+    no velocity into the wall."""
+    x, v = x.copy(), v.copy()
+    lat = [0, 2] if dim == 3 else [0]
+    out = (x[:, 1] < face_lo[1] - d)
+    for a in lat:
+        out |= (x[:, a] < face_lo[a] - d) | (x[:, a] > face_hi[a] + d)
+    hit = out & (beyond == 0) & (x[:, 1] < top)
+    for a in lat:
+        lo_hit = hit & (x[:, a] < face_lo[a] - d)
+        hi_hit = hit & (x[:, a] > face_hi[a] + d)
+        x[lo_hit, a], v[lo_hit, a] = face_lo[a], np.maximum(v[lo_hit, a], 0)
+        x[hi_hit, a], v[hi_hit, a] = face_hi[a], np.minimum(v[hi_hit, a], 0)
+    fl = hit & (x[:, 1] < face_lo[1] - d)
+    x[fl, 1], v[fl, 1] = face_lo[1], np.maximum(v[fl, 1], 0)
+    return x, v, int(hit.sum())
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_wall_clamp_puts_particles_back_on_the_face_against_numpy(dim):
+    rng = np.random.default_rng(3)
+    n = 400
+    face_lo, face_hi, d, top = np.array([0.0, 0.0, 0.0]), np.array([1.0, 9.0, 1.0]), 0.01, 1.2
+    x = rng.uniform(-0.05, 1.05, (n, 3))
+    x[:, 1] = rng.uniform(-0.05, 1.5, n)
+    if dim == 2:
+        x[:, 2] = 0.0
+    v = rng.normal(0.0, 2.0, (n, 3))
+    beyond = np.where(rng.uniform(size=n) < 0.1, 1.0, 0.0)  # some went over the top earlier
+    xr, vr, kr = _clamp_reference(x, v, beyond, face_lo, face_hi, d, dim, top)
+    assert kr > 20
+    k = sph.wall_penetrations(x, v, beyond, face_lo, face_hi, d, dim, top, 1)
+    assert k == kr
+    np.testing.assert_array_equal(x, xr)
+    np.testing.assert_array_equal(v, vr)
+    assert not np.any(beyond == 2.0)  # clamped particles stay inside
+    # nothing is left past the first layer below the top, except those that went over it
+    inside = (beyond == 0) & (x[:, 1] < top)
+    assert np.all(x[inside, 0] >= face_lo[0] - d) and np.all(x[inside, 0] <= face_hi[0] + d)
+    assert np.all(x[inside, 1] >= face_lo[1] - d)
+
+
+def test_a_fast_droplet_does_not_pass_through_a_clamped_wall():
+    """A lone particle thrown at the left wall at 8 m/s (a splash droplet, as in the fig3 run
+    of LPSPH at lmax inf, where one crossed the left wall at t = 0.74 s) passes through the
+    wall without the clamp and stays in the tank with it. (PCISPH's walls stop it at 20 m/s:
+    its iteration builds the pressure that the one LPSPH correction does not.)"""
+    out = {}
+    for mode in ("none", "clamp"):
+        cfg = resolve("dam_break_2d", {"solver": "lpsph", "lmax": "inf", "dt": 5e-4,
+                                       "resolution": "0.5", "t_end": 0.03,
+                                       "wall_collision": mode})
+        run = setup(cfg)
+        st = run.state
+        i = int(np.argmin(st.x[:, 0] - st.x[:, 1]))  # the column's top left particle
+        st.x[i, 1] += 0.3  # lift it above the column: alone
+        st.v[i, 0] = -8.0
+        loop = StepLoop(run)
+        while not loop.done and loop.advance() is None:
+            pass
+        out[mode] = (loop.penetrations, loop.lost_total, float(st.x[:, 0].min()))
+    assert out["none"][0] >= 1 and out["none"][1] == 1  # through the wall, then lost
+    assert out["clamp"][0] >= 1 and out["clamp"][1] == 0
+    assert out["clamp"][2] >= -0.5 * run.scene.dx
 
 
 @pytest.mark.parametrize("solver,extra", [("pcisph", {"relaxation": 2.5, "stall_iterations": 2})])
@@ -326,11 +399,15 @@ def test_kernel_wrappers_refuse_stale_buffers():
     s.pressure_accel(st, st.x, st.rho, st.p, np.zeros((st.n, 3)))  # the right shapes pass
 
 
-def test_lost_particles_are_told_apart_through_a_wall_or_over_it():
+@pytest.mark.parametrize("mode", ["none", "clamp"])
+def test_lost_particles_are_told_apart_through_a_wall_or_over_it(mode):
+    """Without the clamp a particle out through a wall is lost through a wall; with it the
+    particle is put back on the face (counted as a penetration) and only the one over the
+    wall is lost."""
     from lpsph.run.simulate import StepLoop, setup
 
     run = setup(resolve("hydrostatic_2d", {"solver": "pcisph", "resolution": "0.25",
-                                           "max_lost_fraction": 0.5}))
+                                           "max_lost_fraction": 0.5, "wall_collision": mode}))
     loop = StepLoop(run)
     st, sc = run.state, run.scene
     top = float(sc.x_boundary[:, 1].max())
@@ -338,16 +415,19 @@ def test_lost_particles_are_told_apart_through_a_wall_or_over_it():
     st.x[0, :2] = (far, 0.5 * top)  # out through the side wall, below its top
     st.x[1, :2] = (far, top + 5 * sc.dx)  # out over the wall
     assert loop.advance() is None
-    assert loop.series["particles_lost"][-1] == 2
-    assert loop.series["particles_lost_through_wall"][-1] == 1
+    assert loop.series["particles_lost"][-1] == (2 if mode == "none" else 1)
+    assert loop.series["particles_lost_through_wall"][-1] == (1 if mode == "none" else 0)
     assert loop.series["wall_penetrations"][-1] == 1
+    if mode == "clamp":
+        assert st.x[:, 0].max() <= sc.domain_hi[0]
 
 
 def test_only_losses_through_a_wall_count_as_divergence():
     from lpsph.run.simulate import StepLoop, setup
 
     def loop_with(y_of):
-        run = setup(resolve("hydrostatic_2d", {"solver": "pcisph", "resolution": "0.25"}))
+        run = setup(resolve("hydrostatic_2d", {"solver": "pcisph", "resolution": "0.25",
+                                               "wall_collision": "none"}))
         st, sc = run.state, run.scene
         top = float(sc.x_boundary[:, 1].max())
         far = sc.domain_hi[0] + 10 * sc.dx

@@ -70,6 +70,13 @@ def peer_env() -> dict:
     return env
 
 
+def git_commit() -> str:
+    """The checkout's short commit, or 'unknown'."""
+    r = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
+                       text=True)
+    return r.stdout.strip() if r.returncode == 0 else "unknown"
+
+
 def log(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
@@ -184,7 +191,8 @@ def pct(v) -> str:
 
 COLUMNS = ["case", "threads", "ours", "peer", "ours_ms", "peer_ms", "ratio", "ours_us_p",
            "peer_us_p", "ours_err_max", "ours_err_mean", "peer_err_max", "peer_err_mean",
-           "ours_iters", "peer_iters", "ours_particles", "peer_particles", "dt", "peer_status", "peer_version"]
+           "ours_iters", "peer_iters", "ours_iters_divergence", "peer_iters_divergence",
+           "ours_particles", "peer_particles", "dt", "peer_status", "peer_version"]
 
 
 def row(case, threads, ours_name, peer_name, o: dict, p: dict, dt) -> dict:
@@ -365,6 +373,9 @@ def main(argv=None) -> int:
                          "(default benchmarks/peers/.venv or $LPSPH_PEER_VENV)")
     ap.add_argument("--out", default=str(ROOT / "results" / "bench"),
                     help="output folder for peers.csv and peers.md (default results/bench)")
+    ap.add_argument("--record", default="",
+                    help="also write the rows as JSON lines to DIR/peers-DATE-COMMIT.jsonl "
+                    "(make bench-peers: benchmarks/records; default: none)")
     ap.add_argument("--timeout", type=float, default=900.0,
                     help="per-case process time limit [s] (default 900)")
     a = ap.parse_args(argv)
@@ -419,6 +430,15 @@ def main(argv=None) -> int:
     (out / f"{stem}.md").write_text(md)
     print(md)
     log(f"wrote {out / (stem + '.csv')} and {out / (stem + '.md')}")
+    if a.record and not a.quick:
+        rec = Path(a.record)
+        rec.mkdir(parents=True, exist_ok=True)
+        path = rec / f"peers-{time.strftime('%Y-%m-%d')}-{git_commit()}.jsonl"
+        with open(path, "w") as fh:
+            fh.write(json.dumps({"meta": meta, "threads": threads, "cases": sorted(cases)}) + "\n")
+            for r in rows:
+                fh.write(json.dumps(r) + "\n")
+        log(f"wrote {path}")
     return 0
 
 

@@ -433,23 +433,42 @@ def inside_domain(x, lo, hi, dim, keep):
 
 
 @njit
-def wall_penetrations(x, beyond, lo, hi, dim, wall_top):
-    """Count the fluid particles that are newly beyond a wall face or the floor while below
-    the walls' top: beyond the faces means x_a < lo[a] or x_a > hi[a] on a lateral axis
-    (x; 3D also z), or y < lo[1]. ``beyond`` (n,) holds each particle's state and is updated:
-    0 inside; 2 got beyond while below wall_top [m] (through a wall: counted); 1 got beyond
-    above wall_top (over a wall: not counted). A particle back inside below the top returns
-    to 0. Serial, O(n)."""
+def wall_penetrations(x, v, beyond, face_lo, face_hi, d, dim, wall_top, clamp):
+    """Count the fluid particles that are newly past the first layer of wall particles
+    (d [m] beyond a wall face, d = dx/2) while below the walls' top wall_top [m]: x_a <
+    face_lo[a] - d or x_a > face_hi[a] + d on a lateral axis (x; 3D also z), or y <
+    face_lo[1] - d (the floor). ``beyond`` (n,) holds each particle's state and is updated:
+    0 inside; 2 got beyond while below wall_top (through a wall: counted); 1 got beyond above
+    wall_top (over a wall: not counted). A particle back inside below the top returns to 0.
+
+    clamp = 1 (the solid wall's no-penetration condition, as in the collision handling of
+    Mueller et al. 2003, SCA, sec. 6): a particle newly past the first layer below the top is
+    counted, put back on the face it crossed (x_a = face) and loses its velocity component
+    into that wall (v_a -> max(v_a, 0) at a low face, min(v_a, 0) at a high one); it stays
+    inside (beyond 0). A particle that went over the top (beyond 1) is left alone. Serial,
+    O(n). Returns the count."""
     k = 0
     for i in range(x.shape[0]):
-        out = x[i, 0] < lo[0] or x[i, 0] > hi[0] or x[i, 1] < lo[1]
+        out = x[i, 0] < face_lo[0] - d or x[i, 0] > face_hi[0] + d or x[i, 1] < face_lo[1] - d
         if dim == 3:
-            out = out or x[i, 2] < lo[2] or x[i, 2] > hi[2]
+            out = out or x[i, 2] < face_lo[2] - d or x[i, 2] > face_hi[2] + d
         if out:
             if beyond[i] == 0.0:
                 if x[i, 1] < wall_top:
                     k += 1
-                    beyond[i] = 2.0
+                    if clamp:
+                        for a in range(dim):
+                            if a == 1 and x[i, 1] < face_lo[1] - d:
+                                x[i, 1] = face_lo[1]
+                                v[i, 1] = max(v[i, 1], 0.0)
+                            elif a != 1 and x[i, a] < face_lo[a] - d:
+                                x[i, a] = face_lo[a]
+                                v[i, a] = max(v[i, a], 0.0)
+                            elif a != 1 and x[i, a] > face_hi[a] + d:
+                                x[i, a] = face_hi[a]
+                                v[i, a] = min(v[i, a], 0.0)
+                    else:
+                        beyond[i] = 2.0
                 else:
                     beyond[i] = 1.0
         elif x[i, 1] < wall_top:  # back inside, below the top

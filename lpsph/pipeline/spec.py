@@ -116,14 +116,15 @@ class Spec:
 
 # parameters added after the first run ids were issued, with the value they are left out at
 _ID_IF_SET = {"probe_pressure": "", "probe_height": "", "lp_form_2d": "derived",
-              "lp_walls": "none"}
+              "lp_walls": "none", "wall_collision": "clamp"}
 
 
 def run_id(cfg: RunConfig, convergence_at=(), quick: bool = False,
            snapshot_every: float | None = None) -> str:
     """12 hex digits of sha256 over the canonical JSON of the resolved run
-    (``snapshot_every``, the probes, lp_form_2d and lp_walls enter only when set away from their
-    defaults, so runs without them keep their ids)."""
+    (``snapshot_every``, the probes, lp_form_2d, lp_walls and wall_collision enter only when set
+    away from their defaults, so runs without them keep their ids; a run with no particle past
+    the first wall layer is the same with either wall_collision)."""
     d = cfg.to_dict()
     # parameters added after the first run ids were issued enter only when set, so the ids
     # (and the cached results) of runs that do not use them stay the same

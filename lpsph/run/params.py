@@ -42,7 +42,9 @@ class Param:
     def parse(self, value, where: str = "") -> object:
         """Convert a string (or TOML value) to this parameter's type, or raise LpsphError."""
         loc = f"{where}: " if where else ""
-        if value is None or (isinstance(value, str) and value.lower() in ("auto", "none")):
+        named = self.choices and isinstance(value, str) and value.lower() in self.choices
+        if value is None or (not named and isinstance(value, str)
+                             and value.lower() in ("auto", "none")):
             if self.default == "":  # an empty list (e.g. no probes)
                 return ""
             if self.optional:
@@ -147,6 +149,11 @@ RUN_PARAMS: tuple[Param, ...] = (
       "Adami et al. 2012), akinci (the fluid particle's own pressure, counted once), mirrored "
       "(counted twice); auto: adami, except akinci for wcsph with alpha = 0",
       choices=("auto", "adami", "akinci", "mirrored")),
+    P("wall_collision", str, "clamp", "", "solid walls' no-penetration condition: clamp (a fluid "
+      "particle found past the first layer of wall particles, below the walls' top, is put back "
+      "on the wall face and loses its velocity into the wall; counted in wall_penetrations) or "
+      "none (it may pass through; counted, and lost through a wall once it leaves the domain)",
+      choices=("clamp", "none")),
     P("B", float, None, "Pa", "Tait stiffness of wcsph; auto: rho0 c_s^2 / gamma with "
       "c_s = sqrt(2 g H / eta), H the scene height", positive=True, optional=True),
     P("gamma", float, 7.0, "1", "Tait exponent", positive=True),

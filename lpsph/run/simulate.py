@@ -171,8 +171,11 @@ class StepLoop:
         self.lost_total = 0
         self.lost_through_wall = 0  # of lost_total: those that got out below the walls' top
         # fluid particles found past the first layer of wall particles (dx/2 beyond a wall
-        # face) below the walls' top: they have passed between wall particles
+        # face) below the walls' top: they have passed between wall particles (with
+        # wall_collision = clamp each of them was put back on the face)
         self.penetrations = 0
+        # wall_collision = clamp: those are put back on the wall face (sph.wall_penetrations)
+        self.clamp = int(cfg.get("wall_collision") == "clamp" and scene.n_boundary > 0)
         self.half_dx = 0.5 * scene.dx
         self.wall_top = float(scene.x_boundary[:, 1].max()) if scene.n_boundary else -math.inf
         self.keep_buf = np.empty(0, dtype=np.bool_)
@@ -243,8 +246,8 @@ class StepLoop:
             if beyond is None or beyond.shape[0] != state.n:
                 beyond = state.persistent["beyond_wall"] = np.zeros(state.n)
             self.penetrations += sph.wall_penetrations(
-                state.x, beyond, self.dom_lo - self.half_dx, self.dom_hi + self.half_dx, d,
-                self.wall_top)
+                state.x, state.v, beyond, self.dom_lo, self.dom_hi, self.half_dx, d,
+                self.wall_top, self.clamp)
             if sph.inside_domain(state.x, self.dom_lo - m, self.dom_hi + m, d,
                                  self.keep_buf) < state.n:
                 self.lost_through_wall += int(np.count_nonzero(beyond[~self.keep_buf] == 2.0))
@@ -373,6 +376,7 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | st
     attrs["particles_lost"] = loop.lost_total
     attrs["particles_lost_through_wall"] = loop.lost_through_wall
     attrs["wall_penetrations"] = loop.penetrations
+    attrs["wall_collision"] = "clamp" if loop.clamp else cfg.get("wall_collision")
     attrs["wall_top_m"] = loop.wall_top
     attrs.update(probes.attrs())
     series["_extra"] = probes.series(len(series["time"]))
