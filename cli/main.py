@@ -154,9 +154,20 @@ def run_cmd(obj, scene, out, sets, threads, progress, convergence_at, overwrite,
                    "spec's [output]) (repeatable)")
 @click.option("--results", type=click.Path(file_okay=False), default="results",
               help="results directory (default: results)")
+@click.option("--checkpoint-every", type=click.FloatRange(min=0.0), default=0.1,
+              metavar="SECONDS", show_default=False,
+              help="[s of simulated time] each run saves <run>.checkpoint.npz that often, and "
+                   "a run interrupted (Ctrl-C, SIGTERM, a crash) resumes from it the next "
+                   "time; 0: off (default: 0.1)")
+@click.option("--progress/--no-progress", default=None,
+              help="each run's progress bar with its time left (--jobs 1) (default: on a "
+                   "terminal)")
 @click.pass_obj
-def sweep_cmd(obj, spec, jobs, executor, scheduler, dry_run, quick, sets, results):
-    """Expand the experiment SPEC (TOML) and run every run not already done."""
+def sweep_cmd(obj, spec, jobs, executor, scheduler, dry_run, quick, sets, results,
+              checkpoint_every, progress):
+    """Expand the experiment SPEC (TOML) and run every run not already done (an interrupted
+    run resumes from its checkpoint). After each run: the time elapsed and an estimate of the
+    time left."""
     from lpsph.pipeline.spec import load_runs
 
     runs = load_runs(spec, quick=quick, sets=parse_sets(sets))
@@ -170,7 +181,8 @@ def sweep_cmd(obj, spec, jobs, executor, scheduler, dry_run, quick, sets, result
     from lpsph.pipeline.runner import run_sweep
 
     summary = run_sweep(runs, results, jobs=jobs, executor=executor, scheduler=scheduler,
-                        log=obj.log)
+                        log=obj.log, checkpoint_every=checkpoint_every or None,
+                        progress=progress)
     with __import__("pandas").option_context("display.width", 160, "display.max_colwidth", 60):
         click.echo(summary.to_string(index=False))
     if (summary["status"] == "failed").any():

@@ -169,3 +169,64 @@ def test_killed_write_leaves_only_a_temporary_name(tmp_path, monkeypatch):
         simulate(cfg_for("pcisph"), out, checkpoint_every=0.003)
     assert not out.exists() and out.with_name("k.nc.tmp").exists()
     assert lpsph.run.recorder.check_writable(out, False) is None  # the next run may write it
+
+
+def test_resumed_run_continues_its_snapshot_file(tmp_path):
+    """A run with snapshots, interrupted and resumed, has the same frames as one that ran
+    through (the frames after the checkpoint and the interrupted run's last state are
+    written over)."""
+    cfg = cfg_for("pcisph")
+    a = simulate(cfg, tmp_path / "a.nc", threads=1, snapshot_every=0.002)
+    stop = int(0.8 * a.steps)
+    b_out = tmp_path / "b.nc"
+    b1 = simulate(cfg, b_out, threads=1, snapshot_every=0.002, checkpoint_every=0.003,
+                  stop_after_steps=stop)
+    assert b1.status == "interrupted"
+    with xr.open_dataset(tmp_path / "b.snapshots.nc") as s:
+        t_interrupted = float(s["time"][-1])  # the interrupted run's last state is a frame
+    with np.load(checkpoint_path(b_out)) as z:
+        assert json.loads(str(z["meta"]))["t"] < t_interrupted
+    b2 = simulate(cfg, b_out, threads=1, snapshot_every=0.002, resume=True)
+    assert b2.status == "complete"
+    with xr.open_dataset(tmp_path / "a.snapshots.nc") as sa, \
+            xr.open_dataset(tmp_path / "b.snapshots.nc") as sb:
+        assert sa.sizes == sb.sizes
+        for v in ("time", "n_active", "position", "velocity", "pressure"):
+            np.testing.assert_array_equal(sa[v].values, sb[v].values, err_msg=v)
+        assert sb.attrs["status"] == "complete"
+
+
+def test_interrupted_sweep_run_resumes_from_its_checkpoint(tmp_path, monkeypatch):
+    """With checkpoint_every, the sweep's second attempt at an interrupted run resumes it
+    (fewer steps computed) and the result equals a run that went through."""
+    import lpsph.run.simulate
+    from lpsph.pipeline.runner import run_path, run_sweep
+    from lpsph.pipeline.spec import load_runs
+
+    spec = tmp_path / "tiny.toml"
+    spec.write_text(TINY_SPEC.replace("t_end = 0.003", "t_end = 0.012"))
+    runs = load_runs(spec)
+    real = lpsph.run.simulate.simulate
+
+    def interrupted(cfg, out, **kw):
+        if cfg.get("solver") == "pcisph":
+            kw["stop_after_steps"] = 9
+        return real(cfg, out, **kw)
+
+    monkeypatch.setattr(lpsph.run.simulate, "simulate", interrupted)
+    lines = []
+    s1 = run_sweep(runs, tmp_path / "res", checkpoint_every=0.004, log=lines.append,
+                   threads=1)
+    assert list(s1["status"]) == ["complete", "interrupted"]
+    assert "left for 2 runs" in lines[1]  # the time-left estimate
+    monkeypatch.setattr(lpsph.run.simulate, "simulate", real)
+    s2 = run_sweep(runs, tmp_path / "res", checkpoint_every=0.004, log=lines.append,
+                   threads=1)
+    assert list(s2["status"]) == ["complete"] * 3
+    assert "resumed" in lines[-2] and "left" not in lines[-1]
+    pc = run_path(tmp_path / "res", runs[1])
+    assert not checkpoint_path(pc).exists()
+    ref = simulate(runs[1].config, tmp_path / "ref.nc", threads=1,
+                   convergence_at=runs[1].convergence_at, extra_attrs=runs[1].attrs())
+    with xr.open_dataset(pc) as d1, xr.open_dataset(ref.path) as d2:
+        assert_same_run(d1, d2)

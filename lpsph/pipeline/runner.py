@@ -63,20 +63,36 @@ def _worker_init() -> None:
     numba.set_num_threads(1)
 
 
-def run_one(rs: RunSpec, path: str, threads: int | None = None) -> dict:
-    """Run one spec into ``path``; never raises (a failure is recorded and returned)."""
+def run_one(rs: RunSpec, path: str, threads: int | None = None,
+            checkpoint_every: float | None = None, progress: bool | None = False) -> dict:
+    """Run one spec into ``path``; never raises (a failure is recorded and returned).
+
+    checkpoint_every [s of simulated time]: save a checkpoint that often, and resume from
+    the checkpoint of an interrupted run of the same spec when there is one (a checkpoint
+    that does not fit, e.g. from another lpsph version, is set aside: the run starts over)."""
     nc = Path(path)
     row = {"run_id": rs.run_id, "label": rs.label, "cached": False}
     t0 = time.perf_counter()
     try:
+        from lpsph.run.checkpoint import checkpoint_path
         from lpsph.run.simulate import simulate
 
-        res = simulate(rs.config, nc, threads=threads, progress=False,
-                       convergence_at=rs.convergence_at, overwrite=True,
-                       extra_attrs=rs.attrs(), snapshot_every=rs.snapshot_every)
+        kw = dict(threads=threads, progress=progress, convergence_at=rs.convergence_at,
+                  overwrite=True, extra_attrs=rs.attrs(), snapshot_every=rs.snapshot_every,
+                  checkpoint_every=checkpoint_every or None)
+        ck = checkpoint_path(nc)
+        resumed = False
+        if checkpoint_every and ck.exists():
+            try:
+                res = simulate(rs.config, nc, resume=True, **kw)
+                resumed = True
+            except LpsphError:
+                ck.replace(ck.with_name(ck.name + ".unused"))
+        if not resumed:
+            res = simulate(rs.config, nc, **kw)
         failed_path(nc).unlink(missing_ok=True)
         row.update(status=res.status, steps=res.steps, wall_seconds=res.wall_seconds,
-                   reason=res.reason)
+                   reason=res.reason, resumed=resumed)
     except Exception as e:  # recorded, and the sweep goes on
         msg = f"{type(e).__name__}: {e}".replace("\n", " ")
         row.update(status="failed", steps=0, wall_seconds=time.perf_counter() - t0, reason=msg)
@@ -88,6 +104,12 @@ def run_one(rs: RunSpec, path: str, threads: int | None = None) -> dict:
         except OSError:
             pass
     return row
+
+
+def _clock(seconds: float) -> str:
+    """3725 -> '1:02:05'"""
+    s = int(round(max(seconds, 0.0)))
+    return f"{s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}"
 
 
 def _refresh_frames(rs: RunSpec, nc: Path) -> None:
@@ -127,8 +149,14 @@ def _dask_client(scheduler):
 
 def run_sweep(runs: list[RunSpec], results: Path | str = "results", *, jobs: int = 1,
               executor: str = "local", scheduler=None, threads: int | None = None,
-              log=None) -> pd.DataFrame:
-    """Run every spec not already done; return the summary (one row per run, in order)."""
+              log=None, checkpoint_every: float | None = None,
+              progress: bool | None = False) -> pd.DataFrame:
+    """Run every spec not already done; return the summary (one row per run, in order).
+
+    checkpoint_every [s of simulated time]: each run saves a checkpoint that often and an
+    interrupted run resumes from it (run_one). After each run the log line gives the sweep's
+    elapsed time and an estimate of the time left: elapsed x (runs to go / runs ended in
+    this sweep). progress: each run's own progress bar (jobs 1 only)."""
     if executor not in ("local", "dask"):
         raise LpsphError(f"executor must be local or dask, got {executor!r}")
     if jobs < 1:
@@ -148,12 +176,22 @@ def run_sweep(runs: list[RunSpec], results: Path | str = "results", *, jobs: int
     if log:
         log(f"{len(runs)} runs: {len(runs) - len(todo)} done already, {len(todo)} to run")
 
+    t_start = time.perf_counter()
+    ended = [0]
+
     def done(row):
         rows[row["run_id"]] = row
+        ended[0] += 1
         if log:
+            elapsed = time.perf_counter() - t_start
+            to_go = len(todo) - ended[0]
+            eta = (f"; {_clock(elapsed)} elapsed, about {_clock(elapsed * to_go / ended[0])} "
+                   f"left for {to_go} run{'s' if to_go != 1 else ''}" if to_go else
+                   f"; {_clock(elapsed)} elapsed")
             log(f"[{len(rows)}/{len(runs)}] {row['run_id']} {row['label']}: {row['status']} "
-                f"({row['steps']} steps, {row['wall_seconds']:.1f} s)"
-                + (f" {row['reason']}" if row["reason"] else ""))
+                f"({row['steps']} steps, {row['wall_seconds']:.1f} s"
+                + (", resumed" if row.get("resumed") else "") + ")"
+                + (f" {row['reason']}" if row["reason"] else "") + eta)
 
     if todo and executor == "dask":
         client, own = _dask_client(scheduler)
@@ -161,7 +199,8 @@ def run_sweep(runs: list[RunSpec], results: Path | str = "results", *, jobs: int
             from dask.distributed import as_completed as dask_completed
 
             futs = client.map(run_one, [rs for rs, _ in todo], [str(p.resolve()) for _, p in todo],
-                              [threads or 1] * len(todo), pure=False)
+                              [threads or 1] * len(todo), [checkpoint_every] * len(todo),
+                              pure=False)
             for fut in dask_completed(futs):
                 done(fut.result())
         finally:
@@ -169,7 +208,7 @@ def run_sweep(runs: list[RunSpec], results: Path | str = "results", *, jobs: int
                 client.close()
     elif todo and jobs == 1:
         for rs, nc in todo:
-            done(run_one(rs, str(nc), threads))
+            done(run_one(rs, str(nc), threads, checkpoint_every, progress))
             if rows[rs.run_id]["status"] == "interrupted":  # Ctrl-C/SIGTERM stops the sweep
                 if log:
                     log("sweep interrupted; run it again to finish the missing runs")
@@ -178,7 +217,7 @@ def run_sweep(runs: list[RunSpec], results: Path | str = "results", *, jobs: int
         ctx = mp.get_context("spawn")
         with ProcessPoolExecutor(max_workers=min(jobs, len(todo)), mp_context=ctx,
                                  initializer=_worker_init) as pool:
-            futs = [pool.submit(run_one, rs, str(nc), 1) for rs, nc in todo]
+            futs = [pool.submit(run_one, rs, str(nc), 1, checkpoint_every) for rs, nc in todo]
             for fut in as_completed(futs):
                 done(fut.result())
     return pd.DataFrame([rows[rs.run_id] for rs in runs if rs.run_id in rows],

@@ -214,11 +214,10 @@ class Checkpointer:
 
 def open_checkpoint(out, cfg, every, convergence_at, resume, overwrite,
                     snapshot_every=None) -> Checkpointer | None:
-    """The run's Checkpointer, or None when it neither saves nor resumes."""
+    """The run's Checkpointer, or None when it neither saves nor resumes. (A resumed run with
+    snapshots continues its snapshot file: lpsph.run.snapshots.reopen.)"""
     if every is None and not resume:
         return None
     if out is None:
         raise LpsphError("checkpoints need an output file (--out)")
-    if resume and snapshot_every is not None:
-        raise LpsphError("--resume cannot continue a snapshot file; drop --snapshot-every")
     return Checkpointer(Path(out), cfg, every, convergence_at, resume, overwrite)

@@ -293,8 +293,8 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | st
     run = setup(cfg)
     scene, fluid, solver, state = run.scene, run.fluid, run.solver, run.state
     snaps = None
-    if snapshot_every is not None:  # particle snapshots to <out stem>.snapshots.nc
-        from lpsph.run import snapshots
+    from lpsph.run import snapshots
+    if snapshot_every is not None and not resume:  # particle snapshots to <out stem>.snapshots.nc
         snaps = snapshots.start(out, overwrite, snapshot_every, scene, state, cfg.get("solver"))
     probes = ObserverSeries(make_observers(cfg, scene, fluid))  # probes.py: pressure, height, front
     loop = StepLoop(run, probes=probes, snaps=snaps, tuner=tuner)
@@ -309,6 +309,9 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | st
         loop.penetrations = series["wall_penetrations"][-1] if series["wall_penetrations"] else 0
         through = series["particles_lost_through_wall"]
         loop.lost_through_wall = through[-1] if through else 0
+        if snapshot_every is not None:  # the frames up to the checkpoint are kept
+            snaps = loop.snaps = snapshots.reopen(out, snapshot_every, scene, state,
+                                                  cfg.get("solver"), state.t)
     bar = Progress(t_end, progress)
     t_wall0 = time.perf_counter()
 

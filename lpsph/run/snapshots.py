@@ -96,6 +96,40 @@ class Recorder:
         nc.setncattr("domain_lo", np.asarray(scene.domain_lo, dtype=np.float64))
         nc.setncattr("domain_hi", np.asarray(scene.domain_hi, dtype=np.float64))
 
+    @classmethod
+    def reopen(cls, path: Path | str, every: float, scene, state, with_radius: bool,
+               t: float) -> Recorder:
+        """Continue the snapshot file of an interrupted run resumed from its checkpoint at
+        simulated time t [s]: the frames up to t are kept, the later ones (taken after the
+        checkpoint, and the interrupted run's last state) are written over as the run goes
+        on. The file is renamed back to its .tmp name until ``close()``."""
+        self = cls.__new__(cls)
+        self.path = Path(path)
+        self.every = float(every)
+        self.dim = scene.dim
+        self.rho0 = state.fluid.rho0
+        self.with_radius = with_radius
+        self.tmp = self.path.with_name(self.path.name + ".tmp")
+        if not self.tmp.exists():
+            if not self.path.exists():
+                raise LpsphError(f"no snapshot file {self.path} to continue")
+            os.replace(self.path, self.tmp)
+        try:
+            self.nc = netCDF4.Dataset(self.tmp, "a")
+            times = np.ma.filled(self.nc["time"][:], np.inf)
+        except Exception as e:  # noqa: BLE001 - an unreadable file is reported in one line
+            raise LpsphError(f"snapshot file {self.tmp} is unreadable ({type(e).__name__})") from None
+        if float(self.nc.getncattr("snapshot_every")) != self.every:
+            self.nc.close()
+            raise LpsphError(f"snapshot file {self.path} was written every "
+                             f"{self.nc.getncattr('snapshot_every')} s, not {self.every} s")
+        keep = int(np.count_nonzero(times <= t * (1 + 1e-12) + 1e-15))
+        self.frames = keep
+        self.last_t = float(times[keep - 1]) if keep else -math.inf
+        self.next_k = (int(math.floor(self.last_t / self.every * (1 + 1e-9) + 1e-9)) + 1
+                       if keep else 0)
+        return self
+
     def maybe(self, state) -> None:
         """Snapshot if state.t reached the next multiple of ``every`` (t = 0 included)."""
         target = self.next_k * self.every
@@ -162,6 +196,16 @@ def open_snapshots(path: Path | str):
     return ds
 
 
+def _with_radius(solver_name: str, state) -> bool:
+    return solver_name in ("lpsph", "ilpsph") or "lrad" in state.persistent
+
+
+def reopen(out, every: float, scene, state, solver_name: str, t: float) -> Recorder:
+    """The Recorder of a run resumed at simulated time t [s] (Recorder.reopen)."""
+    return Recorder.reopen(snapshot_path(out), every, scene, state,
+                           _with_radius(solver_name, state), t)
+
+
 def start(out, overwrite: bool, every: float, scene, state, solver_name: str) -> Recorder:
     """The Recorder for a run writing its time series to ``out``; takes the t = 0 frame."""
     from lpsph.run.recorder import check_writable
@@ -170,7 +214,6 @@ def start(out, overwrite: bool, every: float, scene, state, solver_name: str) ->
         raise LpsphError("snapshots need an output path (--out)")
     path = snapshot_path(out)
     check_writable(path, overwrite)
-    rec = Recorder(path, every, scene, state,
-                   with_radius=solver_name in ("lpsph", "ilpsph") or "lrad" in state.persistent)
+    rec = Recorder(path, every, scene, state, with_radius=_with_radius(solver_name, state))
     rec.maybe(state)
     return rec
