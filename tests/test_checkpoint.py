@@ -230,3 +230,19 @@ def test_interrupted_sweep_run_resumes_from_its_checkpoint(tmp_path, monkeypatch
                    convergence_at=runs[1].convergence_at, extra_attrs=runs[1].attrs())
     with xr.open_dataset(pc) as d1, xr.open_dataset(ref.path) as d2:
         assert_same_run(d1, d2)
+
+
+def test_a_segment_stops_at_its_time_and_resumes_to_the_same_run(tmp_path):
+    """stop_at_time interrupts the run at that simulated time with a checkpoint there; the
+    resumed run equals one that went through (benchmarks/paper_cost.py segments)."""
+    cfg = cfg_for("ilpsph")
+    simulate(cfg, tmp_path / "a.nc", threads=1)
+    b_out = tmp_path / "b.nc"
+    b1 = simulate(cfg, b_out, threads=1, checkpoint_every=0.1, stop_at_time=0.005)
+    assert b1.status == "interrupted" and 0.005 <= b1.t < 0.0065
+    with np.load(checkpoint_path(b_out)) as z:
+        assert json.loads(str(z["meta"]))["t"] == b1.t  # saved where it stopped
+    b2 = simulate(cfg, b_out, threads=1, resume=True)
+    assert b2.status == "complete"
+    with xr.open_dataset(tmp_path / "a.nc") as da, xr.open_dataset(b_out) as db:
+        assert_same_run(da, db)

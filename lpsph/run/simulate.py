@@ -270,12 +270,16 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | st
              progress: bool | None = False, convergence_at=(), overwrite: bool = False,
              extra_attrs: dict | None = None, log=None,
              snapshot_every: float | None = None, checkpoint_every: float | None = None,
-             resume: bool = False, stop_after_steps: int | None = None) -> RunResult:
+             resume: bool = False, stop_after_steps: int | None = None,
+             stop_at_time: float | None = None) -> RunResult:
     """Run one simulation to cfg t_end and write its time series to ``out`` (NetCDF).
 
     checkpoint_every [s of simulated time]: save the full state to <out stem>.checkpoint.npz
     (lpsph.run.checkpoint); resume: continue from that checkpoint (it replaces ``out``);
     stop_after_steps: a test hook, interrupt the run after this many steps.
+    stop_at_time [s]: interrupt the run at the first step that ends at or past this simulated
+    time, saving a checkpoint there when checkpoint_every is set (a measured segment of a long
+    run, benchmarks/paper_cost.py; a later sweep or --resume continues it).
     threads: an integer fixes numba's thread count; "auto" or None measures and chooses it
     step by step, up to numba's NUMBA_NUM_THREADS (lpsph.run.threads).
     """
@@ -335,6 +339,13 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | st
                          time.perf_counter() - t_wall0 + wall_before)
             if stop_after_steps is not None and state.step >= stop_after_steps:
                 raise Interrupted(f"stop_after_steps {stop_after_steps}")
+            if stop_at_time is not None and state.t >= stop_at_time * (1 - 1e-12) \
+                    and not loop.done:
+                if ck is not None:
+                    ck.save(state, solver, series, loop.convergence, loop.cap_streak,
+                            loop.lost_total, loop.trace_times,
+                            time.perf_counter() - t_wall0 + wall_before)
+                raise Interrupted(f"stop_at_time {stop_at_time:g} s")
             bar.update(state.t, state.step)
     except (KeyboardInterrupt, Interrupted) as e:
         status = "interrupted"

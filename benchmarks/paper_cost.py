@@ -1,0 +1,201 @@
+"""What `make paper` costs: every full-size run of the paper's specs, measured or extrapolated.
+
+    .venv/bin/python benchmarks/paper_cost.py segments SPEC --until T [--results results]
+    .venv/bin/python benchmarks/paper_cost.py summary [--results results] [--name NAME]
+    .venv/bin/python benchmarks/paper_cost.py render RECORD.jsonl [--out docs/paper-cost.md]
+
+segments runs every run of experiments/SPEC.toml that has not finished, one after another,
+as the sweep would (same run ids and files, a checkpoint every 0.1 s of simulated time), but
+stops each at simulated time T [s] (status interrupted, checkpoint kept): a measured segment
+of each long run. `make paper` (or `lpsph sweep`) later resumes each from its checkpoint.
+
+summary reads the runs of each spec that `make paper` sweeps (results/runs/<spec>/*.nc, full
+size only: quick runs are skipped) and writes one row per run of the spec: status, fluid
+particles, simulated time reached against t_end, steps, threads, wall seconds. A run that
+ended complete or diverged is measured. A run that was stopped part way (status interrupted;
+its checkpoint lets the sweep resume it) is extrapolated to its t_end at its own measured
+cost per simulated second, and labelled so; the row says how much simulated time the
+measurement covered, which must reach past the scene's impact to be representative. A run of
+the spec with no file is listed as not run. The rows, with the machine, versions and commit,
+go to benchmarks/records/paper-cost-<name>-<date>-<commit>.jsonl; render turns records into
+the markdown of docs/paper-cost.md (per spec: runs, measured and extrapolated hours).
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import platform
+import subprocess
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+# the specs `make paper` sweeps (Makefile PAPER_SPECS), in its order
+PAPER_SPECS = ["table1", "table2", "table2_3d", "fig5", "fig6", "fig2", "fig3", "fig7", "fig8",
+               "fig9"]
+
+
+def _commit() -> str:
+    r = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
+                       text=True)
+    return r.stdout.strip() if r.returncode == 0 else "unknown"
+
+
+def _row(spec: str, rs, nc: Path) -> dict:
+    import xarray as xr
+
+    row = {"spec": spec, "run_id": rs.run_id, "label": rs.label,
+           "t_end": float(rs.config.get("t_end"))}
+    if not nc.exists():
+        return {**row, "status": "not run", "basis": "not run"}
+    with xr.open_dataset(nc, decode_timedelta=False) as ds:
+        a = ds.attrs
+        row.update(status=str(a.get("status")), n_fluid=int(a.get("n_fluid", 0)),
+                   t_final=float(a.get("t_final", 0.0)), steps=int(a.get("steps", 0)),
+                   threads=int(a.get("threads", 1)), threads_mode=str(a.get("threads_mode", "")),
+                   wall_seconds=float(a.get("wall_seconds", 0.0)),
+                   lpsph_commit=str(a.get("lpsph_commit", "")))
+        if "iterations" in ds and ds.sizes.get("step", 0):
+            row["iterations_mean"] = float(ds["iterations"].mean())
+    if row["status"] == "interrupted" and row["t_final"] > 0:
+        row["basis"] = f"extrapolated from t = 0..{row['t_final']:.3g} s"
+        row["cost_seconds"] = row["wall_seconds"] * row["t_end"] / row["t_final"]
+    else:
+        row["basis"] = "measured"
+        row["cost_seconds"] = row["wall_seconds"]
+    return row
+
+
+def segments(spec: str, until: float, results: Path, threads) -> None:
+    from lpsph.pipeline.runner import DONE_STATUSES, read_status, run_path
+    from lpsph.pipeline.spec import load_runs
+    from lpsph.run.checkpoint import checkpoint_path
+    from lpsph.run.simulate import simulate
+
+    for rs in load_runs(ROOT / "experiments" / f"{spec}.toml"):
+        nc = run_path(results, rs)
+        st = read_status(nc) or {}
+        t_end = float(rs.config.get("t_end"))
+        stop = until if until < t_end * (1 - 1e-12) else None
+        if st.get("status") in DONE_STATUSES:
+            print(f"{spec} {rs.run_id} {rs.label}: {st['status']} already", flush=True)
+            continue
+        ck = checkpoint_path(nc)
+        if st.get("status") == "interrupted" and stop is not None and ck.exists():
+            with __import__("xarray").open_dataset(nc) as ds:
+                if float(ds.attrs.get("t_final", 0.0)) >= stop * (1 - 1e-9):
+                    print(f"{spec} {rs.run_id} {rs.label}: segment to {stop:g} s already",
+                          flush=True)
+                    continue
+        res = simulate(rs.config, nc, threads=threads, progress=False,
+                       convergence_at=rs.convergence_at, overwrite=True, extra_attrs=rs.attrs(),
+                       snapshot_every=rs.snapshot_every, checkpoint_every=0.1,
+                       resume=ck.exists(), stop_at_time=stop)
+        print(f"{spec} {rs.run_id} {rs.label}: {res.status} at t = {res.t:.4g} s, "
+              f"{res.steps} steps, {res.wall_seconds:.0f} s", flush=True)
+
+
+def summary(results: Path, name: str) -> Path:
+    from lpsph.pipeline.runner import run_path
+    from lpsph.pipeline.spec import load_runs
+
+    rows = []
+    for spec in PAPER_SPECS:
+        for rs in load_runs(ROOT / "experiments" / f"{spec}.toml"):
+            rows.append(_row(spec, rs, run_path(results, rs)))
+    import numba
+
+    meta = {"study": "paper-cost", "name": name, "commit": _commit(),
+            "date": datetime.date.today().isoformat(), "machine": platform.machine(),
+            "cpus": __import__("os").cpu_count(), "python": platform.python_version(),
+            "numba": numba.__version__, "results": str(results)}
+    out = HERE / "records" / f"paper-cost-{name}-{meta['date']}-{meta['commit']}.jsonl"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with open(out, "w") as fh:
+        fh.write(json.dumps({"meta": meta}) + "\n")
+        for r in rows:
+            fh.write(json.dumps(r) + "\n")
+    print(render([out]))
+    print(f"wrote {out}", file=sys.stderr)
+    return out
+
+
+def _h(seconds: float) -> str:
+    return f"{seconds / 3600:.2f}"
+
+
+def render(records: list[Path]) -> str:
+    lines = []
+    for rec in records:
+        rows = [json.loads(ln) for ln in open(rec) if ln.strip()]
+        meta = rows[0]["meta"]
+        rows = rows[1:]
+        lines += [f"`{Path(rec).relative_to(ROOT) if Path(rec).is_absolute() else rec}`: "
+                  f"commit {meta['commit']}, {meta['date']}, {meta['machine']}, {meta['cpus']} "
+                  f"CPUs, Python {meta['python']}, numba {meta['numba']}.", "",
+                  "| spec | run | status | fluid particles | t reached / t_end [s] | steps | "
+                  "iterations/step | threads | wall [s] | cost to t_end [s] | basis |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|"]
+        for r in rows:
+            if r["status"] == "not run":
+                lines.append(f"| {r['spec']} | {r['label']} | not run | | / {r['t_end']:g} | | | "
+                             "| | | not run |")
+                continue
+            it = r.get("iterations_mean")
+            lines.append(
+                f"| {r['spec']} | {r['label']} | {r['status']} | {r['n_fluid']:,} | "
+                f"{r['t_final']:.3g} / {r['t_end']:g} | {r['steps']:,} | "
+                f"{'' if it is None else f'{it:.2f}'} | {r['threads']} | "
+                f"{r['wall_seconds']:.0f} | {r['cost_seconds']:.0f} | {r['basis']} |")
+        lines += ["", "| spec | runs | measured [h] | extrapolated [h] | not run | total known [h] |",
+                  "|---|---|---|---|---|---|"]
+        tot_m = tot_e = 0.0
+        for spec in dict.fromkeys(r["spec"] for r in rows):
+            rr = [r for r in rows if r["spec"] == spec]
+            m = sum(r["cost_seconds"] for r in rr if r.get("basis") == "measured")
+            e = sum(r["cost_seconds"] for r in rr if str(r.get("basis", "")).startswith("extra"))
+            nr = sum(r["status"] == "not run" for r in rr)
+            tot_m, tot_e = tot_m + m, tot_e + e
+            lines.append(f"| {spec} | {len(rr)} | {_h(m)} | {_h(e)} | {nr} | {_h(m + e)} |")
+        nr_all = sum(r["status"] == "not run" for r in rows)
+        lines += [f"| all | {len(rows)} | {_h(tot_m)} | {_h(tot_e)} | {nr_all} | "
+                  f"{_h(tot_m + tot_e)} |", ""]
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    g = sub.add_parser("segments", help="run a spec's runs up to a simulated time each")
+    g.add_argument("spec")
+    g.add_argument("--until", type=float, required=True, help="[s] simulated time of each segment")
+    g.add_argument("--results", default=str(ROOT / "results"), help="results directory "
+                   "(default: results)")
+    g.add_argument("--threads", default=None, help="numba threads (default: auto)")
+    s = sub.add_parser("summary", help="one row per run of make paper's specs -> a record")
+    s.add_argument("--results", default=str(ROOT / "results"), help="results directory "
+                   "(default: results)")
+    s.add_argument("--name", default="full-size", help="record name (default: full-size)")
+    r = sub.add_parser("render", help="records -> markdown")
+    r.add_argument("records", nargs="+")
+    r.add_argument("--out", default="", help="write the markdown here (default: print)")
+    a = ap.parse_args(argv)
+    if a.cmd == "segments":
+        segments(a.spec, a.until, Path(a.results), a.threads)
+        return 0
+    if a.cmd == "summary":
+        summary(Path(a.results), a.name)
+        return 0
+    md = render([Path(p).resolve() for p in a.records])
+    if a.out:
+        Path(a.out).write_text(md)
+    else:
+        print(md)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
