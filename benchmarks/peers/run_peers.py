@@ -373,12 +373,22 @@ def main(argv=None) -> int:
                          "(default benchmarks/peers/.venv or $LPSPH_PEER_VENV)")
     ap.add_argument("--out", default=str(ROOT / "results" / "bench"),
                     help="output folder for peers.csv and peers.md (default results/bench)")
+    ap.add_argument("--render", default="", metavar="RECORD",
+                    help="print the markdown table of a record written by --record, run nothing")
     ap.add_argument("--record", default="",
                     help="also write the rows as JSON lines to DIR/peers-DATE-COMMIT.jsonl "
                     "(make bench-peers: benchmarks/records; default: none)")
     ap.add_argument("--timeout", type=float, default=900.0,
                     help="per-case process time limit [s] (default 900)")
     a = ap.parse_args(argv)
+    if a.render:
+        try:
+            recs = [json.loads(ln) for ln in open(a.render) if ln.strip()]
+            print(markdown(recs[1:], recs[0]["meta"]))
+        except (OSError, ValueError, KeyError, IndexError) as e:
+            print(f"Error: {a.render} is not a peers record ({type(e).__name__})")
+            return 2
+        return 0
 
     try:
         threads = [int(t) for t in a.threads.split(",") if t.strip()]
