@@ -123,6 +123,30 @@ def summary(results: Path, name: str) -> Path:
     return out
 
 
+HEADER = """# What `make paper` costs
+
+`make paper` sweeps every full-size spec (`table1`, `table2`, `table2_3d`, `fig5`, `fig6`,
+`fig2`, `fig3`, `fig7`, `fig8`, `fig9`), then writes the tables, figures and report. Every
+run checkpoints every 0.1 s of simulated time, so an interrupted `make paper` resumes where it
+stopped, and each finished run prints the time elapsed and an estimate of the time left.
+
+The table below is the cost of each run on this project's 2-core machine, one numba thread
+per run, two runs at a time (each beside another run: the times are those of a shared
+machine). A run that reached its `t_end` (complete) or stopped as diverged is measured. The
+long 3D runs were run in segments (`python benchmarks/paper_cost.py segments SPEC --until T`:
+each run stops at simulated time T with a checkpoint, and `make paper` resumes it); a run
+still at its segment is extrapolated to its `t_end` at its own cost per simulated second, and
+labelled "extrapolated". Every segment reaches past the scene's impact (the water drop meets
+the pool at about 0.24 s, the splash drop at 0.23 s), so the extrapolation carries the
+costlier part of the run at its measured rate, not the cheap fall.
+
+This page is generated: `python benchmarks/paper_cost.py summary --name full-size` reads the
+results directory and writes the record named below, and `python benchmarks/paper_cost.py
+render RECORD --out docs/paper-cost.md` writes this page from it.
+
+"""
+
+
 def _h(seconds: float) -> str:
     return f"{seconds / 3600:.2f}"
 
@@ -191,7 +215,7 @@ def main(argv=None) -> int:
         return 0
     md = render([Path(p).resolve() for p in a.records])
     if a.out:
-        Path(a.out).write_text(md)
+        Path(a.out).write_text(HEADER + md)
     else:
         print(md)
     return 0

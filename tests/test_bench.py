@@ -5,8 +5,10 @@ import math
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pandas as pd
+import pytest
 
 from lpsph.pipeline.perf_figures import pareto_front
 from lpsph.studies.bench import PHASES
@@ -123,3 +125,32 @@ def test_records_carry_the_machine_and_render_side_by_side(tmp_path):
     assert text.count(f"host {env['host']}") == 2
     last = text.strip().splitlines()[-1]
     assert last.startswith("| dam_break_2d | pcisph |  | 1 | 1 | 4.000 | 6.000 | 1.50 |")
+
+
+def test_paper_cost_extrapolates_an_interrupted_run_and_measures_a_finished_one(tmp_path):
+    """benchmarks/paper_cost.py: a run stopped at a segment is extrapolated to its t_end at
+    its own cost per simulated second; a complete one is measured; a missing one is not run."""
+    import importlib.util
+
+    from lpsph.pipeline.runner import run_path
+    from lpsph.pipeline.spec import load_runs
+    from lpsph.run.simulate import simulate
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "paper_cost.py"
+    spec = importlib.util.spec_from_file_location("paper_cost", path)
+    pc = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(pc)
+    toml = tmp_path / "tiny.toml"
+    toml.write_text('schema_version = 1\nname = "tiny"\nscene = "dam_break_2d"\n'
+                    '[sweep]\nsolver = ["pcisph", "wcsph", "ilpsph"]\n'
+                    '[fixed]\nresolution = "0.3"\nt_end = 0.01\n')
+    runs = load_runs(toml)
+    res = tmp_path / "res"
+    a = simulate(runs[0].config, run_path(res, runs[0]), threads=1, stop_at_time=0.004,
+                 extra_attrs=runs[0].attrs())
+    b = simulate(runs[1].config, run_path(res, runs[1]), threads=1, extra_attrs=runs[1].attrs())
+    ra, rb, rc = (pc._row("tiny", r, run_path(res, r)) for r in runs)
+    assert ra["status"] == "interrupted" and ra["basis"].startswith("extrapolated")
+    assert ra["cost_seconds"] == pytest.approx(a.wall_seconds * 0.01 / a.t)
+    assert rb["basis"] == "measured" and rb["cost_seconds"] == pytest.approx(b.wall_seconds)
+    assert rc["status"] == "not run"
