@@ -25,7 +25,7 @@ lint: $(STAMP)
 	$(BIN)/python -m ruff check .
 
 # the experiment pipeline (experiments/*.toml -> results/); sweeps are resumable: finished
-# runs (complete or diverged) are skipped
+# runs (complete or diverged) are skipped, interrupted ones resume from their checkpoints
 JOBS ?= 2
 RESULTS ?= results
 QUICK_SPECS := table1 table2 fig5 fig6 fig2 fig3 fig7 fig8 fig9
@@ -57,7 +57,8 @@ readings: $(STAMP)
 	$(LPSPH) table readings --results $(RESULTS)
 	$(LPSPH) figure readings --results $(RESULTS)
 
-# the full specs (hours to days; rerun to resume)
+# the full specs (hours on 2 cores, docs/paper-cost.md); rerun to resume: finished runs are
+# skipped, an interrupted one continues from its checkpoint
 paper: $(STAMP)
 	for s in $(PAPER_SPECS); do $(LPSPH) sweep experiments/$$s.toml --jobs $(JOBS) --results $(RESULTS) || exit 1; done
 	$(MAKE) tables figures report
