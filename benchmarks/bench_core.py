@@ -16,8 +16,8 @@ import numba
 import numpy as np
 
 from lpsph.core.state import State, make_fluid
-from lpsph.run.config import resolve
-from lpsph.run.scenes import Scene, box_walls, build_scene, lattice
+from lpsph.inputs.config import resolve
+from lpsph.inputs.scenes import Scene, box_walls, build_scene, lattice
 from lpsph.solvers import make_solver
 
 

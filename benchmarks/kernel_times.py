@@ -14,7 +14,7 @@ import time
 import numpy as np
 
 from lpsph.core import sph
-from lpsph.run.config import resolve
+from lpsph.inputs.config import resolve
 from lpsph.run.simulate import StepLoop, setup
 
 

@@ -41,7 +41,7 @@ RHO0, G = 1000.0, 9.81
 
 
 def _run(scene, params, threads=None):
-    from lpsph.run.config import resolve
+    from lpsph.inputs.config import resolve
     from lpsph.run.simulate import simulate
 
     cfg = resolve(scene, {k: v for k, v in params.items()})

@@ -9,7 +9,7 @@ import click
 from lpsph.cli.options import parse_sets
 
 from lpsph import LpsphError
-from lpsph.run.params import SOLVERS
+from lpsph.inputs.params import SOLVERS
 
 
 @click.command("bench")
@@ -50,7 +50,7 @@ def bench_cmd(obj, scene, solvers, threads, resolutions, lmaxes, eta, dt, sets, 
     """Measure the per-step cost of SOLVERs on SCENE: numba compile excluded (reported as
     compile_seconds), phases, iterations, density error, peak memory. Each configuration runs
     in a fresh process."""
-    from lpsph.run.config import resolve
+    from lpsph.inputs.config import resolve
     from lpsph.studies.bench import markdown, run_isolated, write_csv, write_record
 
     over = parse_sets(sets)

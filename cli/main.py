@@ -62,7 +62,7 @@ def cli(ctx, quiet, verbose):
               help="build each scene to count its particles (default: yes)")
 def scenes_cmd(counts):
     """List the scenes with their default particle counts and geometry parameters."""
-    from lpsph.run.scenes import SCENES
+    from lpsph.inputs.scenes import SCENES
 
     for name, sd in SCENES.items():
         line = f"{name:22s} {sd.dim}D  {sd.description}"
@@ -107,7 +107,7 @@ def scenes_cmd(counts):
 def run_cmd(obj, scene, out, sets, threads, progress, convergence_at, overwrite, snapshot_every,
             checkpoint_every, resume, **kwargs):
     """Run one simulation of SCENE and write its time series to NetCDF."""
-    from lpsph.run.config import resolve
+    from lpsph.inputs.config import resolve
     from lpsph.run.simulate import simulate
 
     overrides = collect_overrides(kwargs, sets)

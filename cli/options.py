@@ -5,7 +5,7 @@ from __future__ import annotations
 import click
 
 from lpsph import LpsphError
-from lpsph.run.params import RUN_PARAMS
+from lpsph.inputs.params import RUN_PARAMS
 
 
 def _opt_name(p):

@@ -28,7 +28,7 @@ from lpsph import LpsphError
 def validate_cmd(obj, results, quick, resolution, study, study_resolutions, parts, threads):
     """Hydrostatic pressure (2D, 3D) against rho0 g z and the 2D dam-break surge front of every
     solver against Koshizuka & Oka (1996): tables and figures in <results>/validation/."""
-    from lpsph.run.scenes import SCENES
+    from lpsph.inputs.scenes import SCENES
     from lpsph.studies.validate import run_validation
 
     if resolution is not None:

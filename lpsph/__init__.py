@@ -2,9 +2,10 @@
 
 The folders follow the data flow:
 
+- ``lpsph.inputs``: the parameter table, the scenes and the resolved run configuration;
 - ``lpsph.core``: kernels, neighbour search, SPH operators, free surface, particle state;
 - ``lpsph.solvers``: the pressure solvers on those blocks, and the linear stability analysis;
-- ``lpsph.run``: parameters, scenes, the time loop, probes, the recorder, snapshots, checkpoints;
+- ``lpsph.run``: the time loop, probes, the recorder, snapshots, checkpoints;
 - ``lpsph.pipeline``: specs and sweeps, tables, figures and the report;
 - ``lpsph.studies``: benchmarks, validation and stress tests;
 - ``lpsph.cli``: the ``lpsph`` command (the top-level ``cli/`` folder of the source tree).

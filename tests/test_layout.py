@@ -1,8 +1,8 @@
 """The package layout: no import circles, and each layer imports only the layers below it.
 
-Layers, bottom to top: lpsph (the error type) with the inputs every layer reads (the parameter
-table lpsph.run.params and the scene definitions lpsph.run.scenes), core, solvers, run,
-pipeline and studies, cli.
+Layers, bottom to top: lpsph (the error type) and lpsph.inputs (the parameter table, the
+scenes and the run configuration that every layer reads), core, solvers, run (the time loop
+and its outputs), pipeline and studies, cli. There are no exceptions.
 Every import counts, also those inside functions; imports under ``if TYPE_CHECKING:`` do not
 (they never run).
 """
@@ -15,8 +15,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-LAYER = {"core": 1, "solvers": 2, "run": 3, "pipeline": 4, "studies": 4, "cli": 5}
-INPUTS = {"lpsph.run.params", "lpsph.run.scenes"}  # read by every layer, import only lpsph
+LAYER = {"inputs": 0, "core": 1, "solvers": 2, "run": 3, "pipeline": 4, "studies": 4, "cli": 5}
 
 
 def _modules() -> dict[str, Path]:
@@ -99,8 +98,6 @@ def test_no_import_circle():
 
 
 def _layer(mod: str) -> int:
-    if mod in INPUTS:
-        return 0
     parts = mod.split(".")
     return LAYER.get(parts[1], 0) if len(parts) > 1 else 0
 

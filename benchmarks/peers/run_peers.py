@@ -18,7 +18,7 @@ the particles, then averaged over the timed steps; each code's own density estim
 
 Cases
 * 2D dam break (scene dam_break_2d, 48 x 96 = 4,608 fluid + 1,160 wall particles): our
-  WCSPH and PySPH's WCSPHScheme on the same particle positions (taken from lpsph.run.scenes),
+  WCSPH and PySPH's WCSPHScheme on the same particle positions (taken from lpsph.inputs.scenes),
   mass rho0 dx^2, h = 1.2 dx, cubic spline, Tait gamma = 7 with c0 = our c_s (so the same
   B), the same fixed dt (our BT07 CFL step at t = 0), alpha as --alpha.
 * 3D dam break (scene dam_break_3d, 48^3 = 110,592 fluid, h = dx): SPlisHSPlasH WCSPH,
@@ -149,7 +149,7 @@ def run_worker(python: Path | str, script: str, job: dict, threads: int, timeout
 
 def geometry_3d(particles_across: int) -> dict:
     """Fluid lattice and tank of our dam_break_3d, for the SPlisHSPlasH scene file."""
-    from lpsph.run.scenes import build_scene
+    from lpsph.inputs.scenes import build_scene
 
     sc = build_scene("dam_break_3d", "1", particles_across=particles_across)
     d = sc.dx
@@ -171,7 +171,7 @@ def particles_2d(particles_across: int, path: Path) -> None:
     """Our dam_break_2d particles (fluid, walls), spacing and h, for PySPH."""
     import numpy as np
 
-    from lpsph.run.scenes import build_scene
+    from lpsph.inputs.scenes import build_scene
 
     sc = build_scene("dam_break_2d", "1", particles_across=particles_across)
     np.savez(path, x_fluid=sc.x_fluid, x_boundary=sc.x_boundary, dx=sc.dx, h=sc.h)

@@ -3,7 +3,7 @@
     .venv/bin/python benchmarks/peers/worker_ours.py JOB.json
 
 Run by run_peers.py with the project's own environment. JOB keys: scene, scene_params,
-solver, overrides (run parameters, see lpsph/run/params.py), dt [s] or "auto" (the solver's own
+solver, overrides (run parameters, see lpsph/inputs/params.py), dt [s] or "auto" (the solver's own
 choice at t = 0, then held fixed), warmup, steps, threads.
 Prints one line ``RESULT {json}``.
 
@@ -24,8 +24,8 @@ def main(path: str) -> None:
     job = json.loads(open(path).read())
     from lpsph._jit import set_threads
     from lpsph.core.state import State, make_fluid
-    from lpsph.run.config import resolve
-    from lpsph.run.scenes import build_scene
+    from lpsph.inputs.config import resolve
+    from lpsph.inputs.scenes import build_scene
     from lpsph.solvers import make_solver
 
     threads = set_threads(job["threads"])

@@ -3,7 +3,7 @@
     benchmarks/peers/.venv/bin/python benchmarks/peers/worker_pysph.py JOB.json
 
 Run by run_peers.py in the peer environment. The particles are ours (an .npz written from
-lpsph.run.scenes: fluid and wall positions, dx, h); mass rho0 dx^2, rho = rho0 at rest.
+lpsph.inputs.scenes: fluid and wall positions, dx, h); mass rho0 dx^2, rho = rho0 at rest.
 PySPH's WCSPHScheme with its defaults (continuity density for fluid and walls, PEC
 integrator: one force evaluation per step, XSPH) except: c0 = our c_s (so the Tait B
 rho0 c0^2 / gamma is ours), gamma 7, alpha as given (ours: 0), beta 0, gy = -g, cubic

@@ -50,7 +50,7 @@ f 2 7 6
 
 
 def geometry(job):
-    """The fluid lattice and tank from our scene (run_peers.py takes them from lpsph.run.scenes):
+    """The fluid lattice and tank from our scene (run_peers.py takes them from lpsph.inputs.scenes):
     c^3 particles of spacing d with the first centre at lo + d/2; tank [tank_lo, tank_hi]."""
     g = job["geometry"]
     return (int(g["c"]), float(g["d"]), np.array(g["lo"]), np.array(g["tank_lo"]),

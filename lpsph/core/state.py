@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import prange
@@ -23,10 +22,8 @@ from lpsph.core.neighbors import (
     query_sorted,
     query_sorted_csr,
 )
-
-if TYPE_CHECKING:  # the scene type only; the core does not depend on the run layer
-    from lpsph.run.scenes import Scene
 from lpsph.core.sph import boundary_psi, transpose_csr
+from lpsph.inputs.scenes import Scene
 
 
 @pjit

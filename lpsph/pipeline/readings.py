@@ -28,10 +28,10 @@ import numpy as np
 import pandas as pd
 
 from lpsph import LpsphError
+from lpsph.inputs.params import RUN_PARAM_INDEX
+from lpsph.inputs.scenes import SCENES, build_scene
 from lpsph.pipeline.claims import claims
 from lpsph.pipeline.tables import TABLE2_CASES, Run, _green, collect, table1, table2
-from lpsph.run.params import RUN_PARAM_INDEX
-from lpsph.run.scenes import SCENES, build_scene
 from lpsph.solvers.stability import reading_summary
 
 EXPERIMENTS = ("readings", "readings_3d")

@@ -34,7 +34,7 @@ A spec names one scene and the runs of one table or figure::
     resolution = "0.5"               # convergence_at, runs and [quick.output] keys
                                      # replace theirs too)
 
-Every value is checked with the parameter table (``lpsph.run.params``) when the spec is
+Every value is checked with the parameter table (``lpsph.inputs.params``) when the spec is
 loaded; any error is one line naming the file, the key and the allowed values.
 
 The run id is a 12-hex-digit sha256 of the canonical JSON of the resolved config (plus the
@@ -57,8 +57,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from lpsph import LpsphError
-from lpsph.run.config import resolve
-from lpsph.run.params import RUN_PARAM_INDEX, RunConfig, check_lmax_text
+from lpsph.inputs.config import resolve
+from lpsph.inputs.params import RUN_PARAM_INDEX, RunConfig, check_lmax_text
 
 SCHEMA_VERSION = 1
 TOP_KEYS = ("schema_version", "name", "description", "scene", "convergence_at", "fixed",
@@ -191,7 +191,7 @@ class _Checker:
 
 
 def _param_names(scene: str) -> dict:
-    from lpsph.run.scenes import SCENES
+    from lpsph.inputs.scenes import SCENES
 
     names = dict(RUN_PARAM_INDEX)
     if scene in SCENES:
@@ -306,7 +306,7 @@ def load(path: Path | str, quick: bool = False, sets: dict | None = None) -> Spe
     if "frames" in output and "snapshot_every" not in output:
         c.fail("output.frames needs output.snapshot_every (the frames are particle snapshots)")
 
-    from lpsph.run.scenes import SCENES
+    from lpsph.inputs.scenes import SCENES
 
     if scene not in SCENES:
         c.fail(f"unknown scene {scene!r}; allowed: {', '.join(SCENES)}")

@@ -1,3 +1,3 @@
-"""One simulation: the parameter table, the scenes, the time loop (``simulate``), probes, the
-NetCDF recorder, particle snapshots and checkpoints.
+"""One simulation: the time loop (``simulate``), probes, the NetCDF recorder, particle
+snapshots, checkpoints and the thread tuner.
 """

@@ -42,7 +42,7 @@ import numpy as np
 
 from lpsph._jit import njit
 from lpsph.core.kernels import w_cubic
-from lpsph.run.params import parse_points
+from lpsph.inputs.params import parse_points
 
 DAM_BREAK_SCENES = ("dam_break_2d", "dam_break_3d")
 

@@ -22,11 +22,11 @@ from lpsph import LpsphError, __version__
 from lpsph._jit import set_threads
 from lpsph.core import sph
 from lpsph.core.state import State, make_fluid
+from lpsph.inputs.params import RunConfig
+from lpsph.inputs.scenes import SCENES
 from lpsph.run import checkpoint
-from lpsph.run.params import RunConfig
 from lpsph.run.probes import ObserverSeries, make_observers
 from lpsph.run.recorder import build_dataset, check_writable, write_atomic
-from lpsph.run.scenes import SCENES
 from lpsph.run.threads import ThreadTuner
 from lpsph.solvers import make_solver
 from lpsph.solvers.base import DT_END, DT_MAX

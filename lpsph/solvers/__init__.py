@@ -1,6 +1,6 @@
 """Pressure solvers behind one interface (``Solver.step(state, dt) -> StepInfo``).
 
-The solver names are ``lpsph.run.params.SOLVERS``; ``make_solver`` maps each to its class.
+The solver names are ``lpsph.inputs.params.SOLVERS``; ``make_solver`` maps each to its class.
 """
 
 from lpsph.solvers.base import Solver, StepInfo

@@ -20,8 +20,8 @@ import numpy as np
 
 from lpsph.core import sph
 from lpsph.core.state import Fluid, PhaseTimer, State
-from lpsph.run.params import RunConfig
-from lpsph.run.scenes import Scene
+from lpsph.inputs.params import RunConfig
+from lpsph.inputs.scenes import Scene
 
 # wall models (sph.pressure_accel): name -> (bfac, wall pressure extrapolated)
 WALL_MODELS = {"adami": (1.0, True), "akinci": (1.0, False), "mirrored": (2.0, False)}

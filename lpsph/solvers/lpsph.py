@@ -66,7 +66,7 @@ from numba import prange
 from lpsph import LpsphError
 from lpsph._jit import njit, pjit
 from lpsph.core.surface import surface_distance
-from lpsph.run.params import parse_lmax
+from lpsph.inputs.params import parse_lmax
 from lpsph.solvers.base import Solver, StepInfo
 
 INV_4PI = 1.0 / (4.0 * math.pi)
@@ -240,7 +240,7 @@ def lp_pressure(x, rho, rad, lrad, cell_start, lo_cell, inv_cell, dims, m, rho0,
     the paper's integral and the default) the part of the ball Omega_i behind a wall holds no
     sources, and a particle near the wall gets a lower pressure than one farther in: on a
     uniformly compressed lattice, the first row above the floor reaches 0.91 of the bulk
-    value at lmax = h and 0.56 at 8h (tests/test_lpsph.py), a pressure gradient that pushes
+    value at lmax = h and 0.56 at 8h (tests/solvers/test_lpsph.py), a pressure gradient that pushes
     the fluid into the wall. One image per plane (no corner images). The images fix that
     static deficit, but the non-iterative step with them is less stable at the walls: the
     Table 1 rows lmax 2h and 3h then lose particles through the walls at t = 0.62 and 0.48 s

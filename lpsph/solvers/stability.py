@@ -434,7 +434,7 @@ def main(argv=None) -> None:
     for the scene and h/dx given."""
     import argparse
 
-    from lpsph.run.scenes import build_scene
+    from lpsph.inputs.scenes import build_scene
 
     ap = argparse.ArgumentParser(
         prog="python -m lpsph.solvers.stability",

@@ -87,7 +87,7 @@ def _array_bytes(obj) -> int:
 
 def _setup(scene_name: str, over: dict):
     """The run as ``simulate`` sets it up, and its step loop (no end time: bench counts steps)."""
-    from lpsph.run.config import resolve
+    from lpsph.inputs.config import resolve
     from lpsph.run.simulate import StepLoop, setup
 
     run = setup(resolve(scene_name, over, where="bench"))
@@ -98,15 +98,15 @@ def measure(scene: str, solver: str, threads: int = 1, resolution: str = "1", st
             warmup: int = 2, overrides: dict | None = None) -> dict:
     """Measure one configuration in this process (see the module docstring)."""
     from lpsph._jit import set_threads
+    from lpsph.inputs.scenes import SCENES
     from lpsph.run.recorder import build_dataset, write_atomic
-    from lpsph.run.scenes import SCENES
 
     over = {**(overrides or {}), "solver": solver, "resolution": str(resolution)}
     if scene not in SCENES:
         raise LpsphError(f"unknown scene {scene!r}")
     nthreads = set_threads(threads)
     # 1. warm-up on a tiny scene of the same dimension: compile / load every kernel
-    from lpsph.run.config import resolve
+    from lpsph.inputs.config import resolve
 
     resolve(scene, over, where="bench")  # bad options fail here, before the warm-up
     dim = SCENES[scene].dim

@@ -25,9 +25,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lpsph.run.config import resolve
-from lpsph.run.params import SOLVERS as SOLVERS  # the solver names, for the stress tables
-from lpsph.run.scenes import SCENES, Scene, SceneDef, box_walls, build_scene, lattice, wall_layers
+from lpsph.inputs.config import resolve
+from lpsph.inputs.params import SOLVERS as SOLVERS  # the solver names, for the stress tables
+from lpsph.inputs.scenes import SCENES, Scene, SceneDef, box_walls, build_scene, lattice, wall_layers
 
 
 @dataclass

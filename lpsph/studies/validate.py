@@ -72,7 +72,7 @@ def _settings(quick: bool, resolution: str | None, study_resolutions=None) -> di
 
 
 def _run(scene, params, out: Path, threads, log):
-    from lpsph.run.config import resolve
+    from lpsph.inputs.config import resolve
     from lpsph.run.simulate import simulate
 
     cfg = resolve(scene, params)
@@ -86,7 +86,7 @@ def _run(scene, params, out: Path, threads, log):
 
 def hydrostatic(scene: str, resolution: str, t_end: float, outdir: Path, threads=None, log=None):
     """One settled-tank run; returns (rows per depth, summary dict)."""
-    from lpsph.run.scenes import SCENES
+    from lpsph.inputs.scenes import SCENES
 
     sc = SCENES[scene].make(resolution)
     D = sc.attrs["fluid_depth"]
@@ -143,7 +143,7 @@ def front_metrics(t, xf, a, exp, g=9.81):
 
 
 def surge_front(label, params, resolution, T_max, outdir, threads=None, log=None, g=9.81):
-    from lpsph.run.scenes import SCENES
+    from lpsph.inputs.scenes import SCENES
 
     sc = SCENES["dam_break_2d"].make(resolution)
     a = sc.attrs["column_width"]
@@ -267,7 +267,7 @@ def run_validation(results: Path | str = "results", quick: bool = False,
 def resolution_study(vdir: Path, s: dict, threads=None, log=None, quick=False) -> list[Path]:
     import pandas as pd
 
-    from lpsph.run.scenes import SCENES
+    from lpsph.inputs.scenes import SCENES
 
     rdir = vdir / "runs"
     exp = load_experiment()

@@ -12,8 +12,8 @@ from hypothesis import strategies as st
 
 from lpsph import LpsphError
 from lpsph.core.neighbors import build_grid, query
+from lpsph.inputs.params import RUN_PARAMS
 from lpsph.pipeline.spec import load_runs
-from lpsph.run.params import RUN_PARAMS
 
 # -- spec parser ------------------------------------------------------------------------------
 

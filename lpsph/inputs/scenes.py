@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lpsph import LpsphError
-from lpsph.run.params import Param
+from lpsph.inputs.params import Param
 
 
 @dataclass

@@ -7,9 +7,9 @@ on a busy 2-core machine)."""
 import numpy as np
 import pytest
 
-from lpsph.run.config import resolve
-from lpsph.run.params import SOLVERS
-from lpsph.run.scenes import SCENES, build_scene
+from lpsph.inputs.config import resolve
+from lpsph.inputs.params import SOLVERS
+from lpsph.inputs.scenes import SCENES, build_scene
 from lpsph.run.simulate import simulate
 
 # scene -> resolution; fluid particles at that resolution in the comment

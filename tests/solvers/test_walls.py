@@ -7,8 +7,8 @@ import pytest
 from lpsph.core import sph
 from lpsph.core.kernels import kernel_grad, kernel_w
 from lpsph.core.state import State, make_fluid
-from lpsph.run.config import resolve
-from lpsph.run.scenes import build_scene
+from lpsph.inputs.config import resolve
+from lpsph.inputs.scenes import build_scene
 from lpsph.run.simulate import StepLoop, setup, simulate
 from lpsph.solvers import make_solver
 from lpsph.solvers.base import DT_END, DT_FORCE, DT_MAX, DT_VELOCITY, StopTest
@@ -442,7 +442,7 @@ def test_only_losses_through_a_wall_count_as_divergence():
 
 @pytest.mark.parametrize("h_over_dx,layers", [(1.0, 2), (1.2, 3), (1.5, 3), (2.0, 4)])
 def test_filled_walls_have_a_layer_behind_the_first(h_over_dx, layers):
-    from lpsph.run.scenes import wall_layers
+    from lpsph.inputs.scenes import wall_layers
 
     assert wall_layers(h_over_dx, "filled") == layers
     assert wall_layers(h_over_dx, "akinci") == 1

@@ -9,8 +9,8 @@ from lpsph.cli.main import main
 
 from lpsph import LpsphError
 from lpsph.core.kernels import sigma
+from lpsph.inputs.config import resolve
 from lpsph.pipeline.spec import run_id
-from lpsph.run.config import resolve
 from lpsph.run.probes import column_height, connected_front, shepard_pressure
 from lpsph.studies.validate import front_metrics, load_experiment, run_validation
 

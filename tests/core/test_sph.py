@@ -7,8 +7,8 @@ from lpsph.core import sph
 from lpsph.core.kernels import kernel_grad, kernel_w, sigma
 from lpsph.core.neighbors import neighbor_lists
 from lpsph.core.state import State, make_fluid
-from lpsph.run.config import resolve
-from lpsph.run.scenes import build_scene
+from lpsph.inputs.config import resolve
+from lpsph.inputs.scenes import build_scene
 from lpsph.solvers import make_solver
 
 

@@ -6,8 +6,8 @@ import pytest
 from scipy.spatial import cKDTree
 
 from lpsph import LpsphError
-from lpsph.run.config import resolve
-from lpsph.run.scenes import SCENES, build_scene
+from lpsph.inputs.config import resolve
+from lpsph.inputs.scenes import SCENES, build_scene
 from lpsph.run.simulate import simulate
 
 # scene, resolution, documented fluid count

@@ -1,14 +1,14 @@
 """Resolve a run: a scene name and overrides become a complete, validated RunConfig.
 
-This sits above both the parameter table (lpsph.run.params) and the scenes
-(lpsph.run.scenes), which know nothing of each other's use here.
+This sits above both the parameter table (lpsph.inputs.params) and the scenes
+(lpsph.inputs.scenes), which know nothing of each other's use here.
 """
 
 from __future__ import annotations
 
 from lpsph import LpsphError
-from lpsph.run.params import RUN_PARAM_INDEX, RUN_PARAMS, RunConfig, check_lmax_text, parse_points
-from lpsph.run.scenes import SCENES
+from lpsph.inputs.params import RUN_PARAM_INDEX, RUN_PARAMS, RunConfig, check_lmax_text, parse_points
+from lpsph.inputs.scenes import SCENES
 
 
 def resolve(scene: str, overrides: dict, where: str = "") -> RunConfig:

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from lpsph.run.config import resolve
+from lpsph.inputs.config import resolve
 from lpsph.run.simulate import simulate
 
 

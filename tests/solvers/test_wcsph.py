@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from lpsph.run.config import resolve
+from lpsph.inputs.config import resolve
 from lpsph.run.simulate import simulate
 
 

@@ -7,8 +7,8 @@ from click.testing import CliRunner
 from lpsph.cli.main import cli
 
 from lpsph.core.state import State, make_fluid
-from lpsph.run.config import resolve
-from lpsph.run.scenes import Scene
+from lpsph.inputs.config import resolve
+from lpsph.inputs.scenes import Scene
 from lpsph.run.simulate import simulate
 from lpsph.solvers import make_solver
 from lpsph.solvers.pcisph import pcisph_delta

@@ -6,8 +6,8 @@ import pytest
 
 from lpsph import LpsphError
 from lpsph.core.state import State, make_fluid
-from lpsph.run.config import resolve
-from lpsph.run.scenes import build_scene
+from lpsph.inputs.config import resolve
+from lpsph.inputs.scenes import build_scene
 from lpsph.run.simulate import simulate
 from lpsph.solvers import make_solver
 

@@ -17,7 +17,7 @@ from lpsph.core.kernels import kernel_grad, kernel_w, sigma
 from lpsph.core.neighbors import build_grid, neighbor_lists, query
 from lpsph.core.state import State, make_fluid, pad3
 from lpsph.core.surface import volume_sum
-from lpsph.run.scenes import build_scene
+from lpsph.inputs.scenes import build_scene
 from lpsph.solvers.lpsph import lp_pressure
 
 RHO0 = 1000.0

@@ -136,7 +136,7 @@ def test_paper_cost_extrapolates_an_interrupted_run_and_measures_a_finished_one(
     from lpsph.pipeline.spec import load_runs
     from lpsph.run.simulate import simulate
 
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "paper_cost.py"
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / "paper_cost.py"
     spec = importlib.util.spec_from_file_location("paper_cost", path)
     pc = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(pc)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from lpsph import LpsphError
-from lpsph.run.config import resolve
+from lpsph.inputs.config import resolve
 from lpsph.run.simulate import simulate
 from lpsph.solvers.lpsph import fixed_radius
 from lpsph.solvers.stability import (
@@ -20,7 +20,7 @@ from lpsph.solvers.stability import (
     reading_summary,
     stability_summary,
 )
-from tests.test_stability import DX2, H2, RHO0, _centre_pressure, _lattice_points
+from tests.solvers.test_stability import DX2, H2, RHO0, _centre_pressure, _lattice_points
 
 
 @pytest.mark.parametrize("radius,form,green", [("h", "derived", "free"),
@@ -98,7 +98,7 @@ def _solver_pressure(excess=0.01, **over):
     """The LPSPH pressure [Pa] of a uniform density excess on the dam-break column, through
     the solver built from the run parameters (its radius, form and Green's function)."""
     from lpsph.core.state import State, make_fluid
-    from lpsph.run.scenes import SCENES
+    from lpsph.inputs.scenes import SCENES
     from lpsph.solvers import make_solver
 
     cfg = resolve("dam_break_2d", {"resolution": "0.25", "solver": "lpsph", **over})
@@ -162,7 +162,7 @@ def test_readings_spec_expands(tmp_path):
 
     from lpsph.pipeline.spec import load_runs
 
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]
     for quick in (False, True):
         runs = load_runs(root / SPEC, quick=quick)
         by = {}
@@ -213,7 +213,7 @@ def test_readings_quick_subset_runs_to_table_figure_report(tmp_path):
     from lpsph.pipeline.runner import run_sweep
     from lpsph.pipeline.spec import load_runs
 
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]
     runs = load_runs(root / SPEC, quick=True, sets={"t_end": 0.003})
     keep = [r for r in runs if r.config.params["solver"] != "lpsph"
             and r.config.params["particle_radius"] in ("ball", "h")

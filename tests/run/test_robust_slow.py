@@ -4,7 +4,7 @@ LPSPH lmax 0 inside the tank, PCISPH and i-LPSPH through the dam-break front."""
 import numpy as np
 import pytest
 
-from lpsph.run.config import resolve
+from lpsph.inputs.config import resolve
 from lpsph.run.simulate import simulate
 
 pytestmark = pytest.mark.slow

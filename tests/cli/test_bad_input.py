@@ -100,7 +100,7 @@ def test_bad_spec_through_the_cli(tmp_path, capsys):
 
 
 def test_corrupt_and_foreign_netcdf_skipped_in_aggregation(tmp_path, capsys):
-    from lpsph.run.config import resolve
+    from lpsph.inputs.config import resolve
     from lpsph.run.simulate import simulate
 
     d = tmp_path / "res" / "runs" / "table1"
@@ -133,7 +133,7 @@ def test_a_choice_named_none_or_auto_is_that_choice():
     """'none' and 'auto' mean 'no value' for most parameters, but where they are one of the
     parameter's choices (lp_walls none, wall_collision none, wall_pressure auto) they are
     that choice: `--lp-walls none` used to fail with 'needs a value'."""
-    from lpsph.run.params import RUN_PARAM_INDEX as P
+    from lpsph.inputs.params import RUN_PARAM_INDEX as P
 
     assert P["lp_walls"].parse("none") == "none"
     assert P["wall_collision"].parse("none") == "none"

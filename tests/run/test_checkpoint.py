@@ -11,8 +11,8 @@ from click.testing import CliRunner
 from lpsph.cli.main import cli
 
 from lpsph import LpsphError
+from lpsph.inputs.config import resolve
 from lpsph.run.checkpoint import checkpoint_path
-from lpsph.run.config import resolve
 from lpsph.run.simulate import simulate
 
 # wall-clock fields: the only ones allowed to differ between a resumed and an uninterrupted run

@@ -10,7 +10,7 @@ from scipy import integrate
 
 from lpsph.core.neighbors import build_grid
 from lpsph.core.state import pad3
-from lpsph.run.config import resolve
+from lpsph.inputs.config import resolve
 from lpsph.run.simulate import simulate
 from lpsph.solvers.lpsph import lp_pressure
 
@@ -109,7 +109,7 @@ def test_dirichlet_2d_is_unit_invariant_free_is_not():
 def test_surface_distance_square_block():
     from lpsph.core.state import State, make_fluid
     from lpsph.core.surface import surface_distance
-    from lpsph.run.scenes import build_scene
+    from lpsph.inputs.scenes import build_scene
 
     sc = build_scene("hydrostatic_2d", width=0.2, depth=0.2)
     fl = make_fluid(sc, 1000.0, 9.81)
@@ -123,7 +123,7 @@ def test_surface_distance_square_block():
 def test_surface_distance_free_cube_3d():
     from lpsph.core.state import State, make_fluid
     from lpsph.core.surface import surface_distance
-    from lpsph.run.scenes import Scene
+    from lpsph.inputs.scenes import Scene
 
     n, dx = 14, 0.01
     k = (np.arange(n) + 0.5) * dx

@@ -9,8 +9,8 @@ import pytest
 
 from lpsph import LpsphError
 from lpsph.core.state import State, make_fluid
-from lpsph.run.config import resolve
-from lpsph.run.scenes import SCENES
+from lpsph.inputs.config import resolve
+from lpsph.inputs.scenes import SCENES
 from lpsph.run.simulate import simulate
 from lpsph.solvers import make_solver
 from lpsph.solvers.iisph import density_rate, dfsph_alpha, iisph_aii

@@ -19,7 +19,7 @@ from lpsph.pipeline.runner import run_path, run_sweep
 from lpsph.pipeline.spec import load_runs
 from lpsph.run.snapshots import snapshot_path
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 TINY = 'resolution = "0.3"\nt_end = 0.003\n'
 # tiny resolution and time for every frame figure's quick spec (--set)
 TINY_SETS = {
