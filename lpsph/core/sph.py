@@ -433,47 +433,72 @@ def inside_domain(x, lo, hi, dim, keep):
 
 
 @njit
-def wall_penetrations(x, v, beyond, face_lo, face_hi, d, dim, wall_top, clamp):
-    """Count the fluid particles that are newly past the first layer of wall particles
-    (d [m] beyond a wall face, d = dx/2) while below the walls' top wall_top [m]: x_a <
-    face_lo[a] - d or x_a > face_hi[a] + d on a lateral axis (x; 3D also z), or y <
-    face_lo[1] - d (the floor). ``beyond`` (n,) holds each particle's state and is updated:
-    0 inside; 2 got beyond while below wall_top (through a wall: counted); 1 got beyond above
-    wall_top (over a wall: not counted). A particle back inside below the top returns to 0.
+def wall_penetrations(x, v, beyond, face_lo, face_hi, d, d_clamp, dim, wall_top, clamp):
+    """Wall penetrations and the no-penetration clamp of the time loop (docs/physics.md,
+    walls). Distances [m] are measured beyond the wall faces face_lo, face_hi [m]: on a
+    lateral axis a (x; 3D also z) face_lo[a] - x_a or x_a - face_hi[a], on the floor
+    face_lo[1] - y; only below the walls' top wall_top [m].
 
-    clamp = 1 (the solid wall's no-penetration condition, as in the collision handling of
-    Mueller et al. 2003, SCA, sec. 6): a particle newly past the first layer below the top is
-    counted, put back on the face it crossed (x_a = face) and loses its velocity component
-    into that wall (v_a -> max(v_a, 0) at a low face, min(v_a, 0) at a high one); it stays
-    inside (beyond 0). A particle that went over the top (beyond 1) is left alone. Serial,
-    O(n). Returns the count."""
+    Penetration (counted): a particle newly more than d beyond a face (d = dx/2: past the
+    first layer of wall particles) while below wall_top. ``beyond`` (n,) holds each
+    particle's state and is updated: 0 inside; 2 got beyond while below wall_top (in or
+    through a wall: counted once per excursion); 1 got beyond above wall_top (over a wall:
+    not counted). A particle back within d below the top returns to 0.
+
+    Clamp (clamp = 1; the solid wall's kinematic condition, applied as the collision handling
+    of Mueller et al. 2003, SCA, sec. 6): a particle in a wall (beyond 2), below wall_top and
+    more than d_clamp beyond a face (d_clamp >= d: past the outer wall layer, where no wall
+    particle is left behind it to push it back) is put back on that face (x_a = face) and
+    loses its velocity component into that wall (v_a -> max(v_a, 0) at a low face, min(v_a,
+    0) at a high one; the tangential velocity is kept, free slip). Only the axes past d_clamp
+    are clamped; the particle is inside again (beyond 0) unless it is still more than d
+    beyond another face.
+
+    Returns (penetrations, clamps, e): the number of new penetrations, the number of clamped
+    particles, and e = sum over the clamped particles of 1/2 v_a^2 for every velocity
+    component the clamp removed [m^2/s^2] (the kinetic energy removed per unit particle mass;
+    times the mass m it is in J, J/m in 2D). Serial, O(n)."""
     k = 0
+    c = 0
+    e = 0.0
     for i in range(x.shape[0]):
         out = x[i, 0] < face_lo[0] - d or x[i, 0] > face_hi[0] + d or x[i, 1] < face_lo[1] - d
         if dim == 3:
             out = out or x[i, 2] < face_lo[2] - d or x[i, 2] > face_hi[2] + d
-        if out:
-            if beyond[i] == 0.0:
-                if x[i, 1] < wall_top:
-                    k += 1
-                    if clamp:
-                        for a in range(dim):
-                            if a == 1 and x[i, 1] < face_lo[1] - d:
-                                x[i, 1] = face_lo[1]
-                                v[i, 1] = max(v[i, 1], 0.0)
-                            elif a != 1 and x[i, a] < face_lo[a] - d:
-                                x[i, a] = face_lo[a]
-                                v[i, a] = max(v[i, a], 0.0)
-                            elif a != 1 and x[i, a] > face_hi[a] + d:
-                                x[i, a] = face_hi[a]
-                                v[i, a] = min(v[i, a], 0.0)
-                    else:
-                        beyond[i] = 2.0
-                else:
-                    beyond[i] = 1.0
-        elif x[i, 1] < wall_top:  # back inside, below the top
-            beyond[i] = 0.0
-    return k
+        if not out:
+            if x[i, 1] < wall_top:  # back inside, below the top
+                beyond[i] = 0.0
+            continue
+        if beyond[i] == 0.0:
+            if x[i, 1] < wall_top:
+                k += 1
+                beyond[i] = 2.0
+            else:
+                beyond[i] = 1.0
+        if not (clamp and beyond[i] == 2.0 and x[i, 1] < wall_top):
+            continue
+        hit = False
+        for a in range(dim):
+            if x[i, a] < face_lo[a] - d_clamp:
+                hit = True
+                x[i, a] = face_lo[a]
+                if v[i, a] < 0.0:
+                    e += 0.5 * v[i, a] * v[i, a]
+                    v[i, a] = 0.0
+            elif a != 1 and x[i, a] > face_hi[a] + d_clamp:
+                hit = True
+                x[i, a] = face_hi[a]
+                if v[i, a] > 0.0:
+                    e += 0.5 * v[i, a] * v[i, a]
+                    v[i, a] = 0.0
+        if hit:
+            c += 1
+            still = x[i, 0] < face_lo[0] - d or x[i, 0] > face_hi[0] + d or x[i, 1] < face_lo[1] - d
+            if dim == 3:
+                still = still or x[i, 2] < face_lo[2] - d or x[i, 2] > face_hi[2] + d
+            if not still:
+                beyond[i] = 0.0
+    return k, c, e
 
 
 @pjit

@@ -211,9 +211,11 @@ def test_resting_tank_pressure_is_hydrostatic(solver):
 
 
 def _penetrations(x, beyond, lo, hi, dim, top, v=None, clamp=0):
-    """sph.wall_penetrations with the faces lo, hi and the first wall layer 0.01 m beyond."""
+    """sph.wall_penetrations with the faces lo, hi, the first wall layer 0.01 m beyond and the
+    clamp depth 0.03 m; the number of new penetrations."""
     v = np.zeros_like(x) if v is None else v
-    return sph.wall_penetrations(x, v, beyond, lo + 0.01, hi - 0.01, 0.01, dim, top, clamp)
+    return sph.wall_penetrations(x, v, beyond, lo + 0.01, hi - 0.01, 0.01, 0.03, dim, top,
+                                 clamp)[0]
 
 
 def test_wall_penetrations_count_crossings_below_the_wall_top_once():
@@ -234,54 +236,86 @@ def test_wall_penetrations_count_crossings_below_the_wall_top_once():
     assert _penetrations(x3, np.zeros(2), lo, hi, 3, 1.2) == 1
 
 
-def _clamp_reference(x, v, beyond, face_lo, face_hi, d, dim, top):
-    """NumPy form of the clamp: newly past the first layer below the top -> on the face,
-    no velocity into the wall."""
-    x, v = x.copy(), v.copy()
+def _walls_reference(x, v, beyond, face_lo, face_hi, d, d_clamp, dim, top):
+    """NumPy form of sph.wall_penetrations with the clamp: the beyond states, then every
+    particle in a wall (beyond 2) below the top and past d_clamp on an axis goes back on that
+    face without its velocity into the wall. Returns (x, v, beyond, penetrations, clamps,
+    removed 1/2 v^2 summed)."""
+    x, v, beyond = x.copy(), v.copy(), beyond.copy()
     lat = [0, 2] if dim == 3 else [0]
-    out = (x[:, 1] < face_lo[1] - d)
-    for a in lat:
-        out |= (x[:, a] < face_lo[a] - d) | (x[:, a] > face_hi[a] + d)
-    hit = out & (beyond == 0) & (x[:, 1] < top)
-    for a in lat:
-        lo_hit = hit & (x[:, a] < face_lo[a] - d)
-        hi_hit = hit & (x[:, a] > face_hi[a] + d)
+
+    def past(depth):
+        out = x[:, 1] < face_lo[1] - depth
+        for a in lat:
+            out |= (x[:, a] < face_lo[a] - depth) | (x[:, a] > face_hi[a] + depth)
+        return out
+
+    below = x[:, 1] < top
+    out = past(d)
+    beyond[~out & below] = 0.0
+    new = out & (beyond == 0)
+    pen = int((new & below).sum())
+    beyond[new & below] = 2.0
+    beyond[new & ~below] = 1.0
+    cand = out & (beyond == 2) & below
+    hit = cand & past(d_clamp)
+    e = 0.0
+    for a in lat + [1]:
+        lo_hit = cand & (x[:, a] < face_lo[a] - d_clamp)
+        e += 0.5 * np.sum(np.minimum(v[lo_hit, a], 0.0) ** 2)
         x[lo_hit, a], v[lo_hit, a] = face_lo[a], np.maximum(v[lo_hit, a], 0)
+        if a == 1:
+            continue
+        hi_hit = cand & (x[:, a] > face_hi[a] + d_clamp)
+        e += 0.5 * np.sum(np.maximum(v[hi_hit, a], 0.0) ** 2)
         x[hi_hit, a], v[hi_hit, a] = face_hi[a], np.minimum(v[hi_hit, a], 0)
-    fl = hit & (x[:, 1] < face_lo[1] - d)
-    x[fl, 1], v[fl, 1] = face_lo[1], np.maximum(v[fl, 1], 0)
-    return x, v, int(hit.sum())
+    beyond[hit & ~past(d)] = 0.0
+    return x, v, beyond, pen, int(hit.sum()), e
 
 
 @pytest.mark.parametrize("dim", [2, 3])
-def test_wall_clamp_puts_particles_back_on_the_face_against_numpy(dim):
+def test_wall_clamp_acts_past_the_clamp_depth_against_numpy(dim):
     rng = np.random.default_rng(3)
-    n = 400
-    face_lo, face_hi, d, top = np.array([0.0, 0.0, 0.0]), np.array([1.0, 9.0, 1.0]), 0.01, 1.2
-    x = rng.uniform(-0.05, 1.05, (n, 3))
-    x[:, 1] = rng.uniform(-0.05, 1.5, n)
+    n = 2000
+    face_lo, face_hi, d, d_clamp = np.array([0.0, 0.0, 0.0]), np.array([1.0, 9.0, 1.0]), 0.01, 0.03
+    top = 1.2
+    x = rng.uniform(-0.06, 1.06, (n, 3))
+    x[:, 1] = rng.uniform(-0.06, 1.5, n)
     if dim == 2:
         x[:, 2] = 0.0
     v = rng.normal(0.0, 2.0, (n, 3))
-    beyond = np.where(rng.uniform(size=n) < 0.1, 1.0, 0.0)  # some went over the top earlier
-    xr, vr, kr = _clamp_reference(x, v, beyond, face_lo, face_hi, d, dim, top)
-    assert kr > 20
-    k = sph.wall_penetrations(x, v, beyond, face_lo, face_hi, d, dim, top, 1)
-    assert k == kr
-    np.testing.assert_array_equal(x, xr)
+    beyond = rng.choice([0.0, 1.0, 2.0], n, p=[0.7, 0.1, 0.2])  # some already in or over a wall
+    xr_, vr, br, kr, cr, er = _walls_reference(x, v, beyond, face_lo, face_hi, d, d_clamp, dim, top)
+    assert kr > 50 and cr > 50
+    x_in = x.copy()
+    k, c, e = sph.wall_penetrations(x, v, beyond, face_lo, face_hi, d, d_clamp, dim, top, 1)
+    assert (k, c) == (kr, cr)
+    assert e == pytest.approx(er, rel=1e-12)
+    np.testing.assert_array_equal(x, xr_)
     np.testing.assert_array_equal(v, vr)
-    assert not np.any(beyond == 2.0)  # clamped particles stay inside
-    # nothing is left past the first layer below the top, except those that went over it
-    inside = (beyond == 0) & (x[:, 1] < top)
-    assert np.all(x[inside, 0] >= face_lo[0] - d) and np.all(x[inside, 0] <= face_hi[0] + d)
-    assert np.all(x[inside, 1] >= face_lo[1] - d)
+    np.testing.assert_array_equal(beyond, br)
+    # nothing in a wall below the top is left past the clamp depth
+    inside = (beyond != 1.0) & (x[:, 1] < top)
+    assert np.all(x[inside, 0] >= face_lo[0] - d_clamp) and np.all(x[inside, 0] <= face_hi[0] + d_clamp)
+    assert np.all(x[inside, 1] >= face_lo[1] - d_clamp)
+    # between the first layer and the clamp depth particles are counted, not moved
+    between = (x_in[:, 0] < face_lo[0] - d) & (x_in[:, 0] > face_lo[0] - d_clamp) \
+        & (x_in[:, 1] > face_lo[1]) & (x_in[:, 1] < top)
+    assert between.sum() > 5
+    np.testing.assert_array_equal(x[between, 0], x_in[between, 0])
+    # without the clamp: the same counts of penetrations, nothing moved, nothing clamped
+    x2, v2, b2 = x_in.copy(), rng.normal(0.0, 2.0, (n, 3)), np.zeros(n)
+    k2, c2, e2 = sph.wall_penetrations(x2, v2, b2, face_lo, face_hi, d, d_clamp, dim, top, 0)
+    assert c2 == 0 and e2 == 0.0 and np.array_equal(x2, x_in)
+    assert k2 == _walls_reference(x_in, v2, np.zeros(n), face_lo, face_hi, d, d_clamp, dim, top)[3]
 
 
 def test_a_fast_droplet_does_not_pass_through_a_clamped_wall():
     """A lone particle thrown at the left wall at 8 m/s (a splash droplet, as in the fig3 run
     of LPSPH at lmax inf, where one crossed the left wall at t = 0.74 s) passes through the
-    wall without the clamp and stays in the tank with it. (PCISPH's walls stop it at 20 m/s:
-    its iteration builds the pressure that the one LPSPH correction does not.)"""
+    wall without the clamp and stays in the tank with it: one clamp event, with the kinetic
+    energy of its velocity into the wall removed. (PCISPH's walls stop it at 20 m/s: its
+    iteration builds the pressure that the one LPSPH correction does not.)"""
     out = {}
     for mode in ("none", "clamp"):
         cfg = resolve("dam_break_2d", {"solver": "lpsph", "lmax": "inf", "dt": 5e-4,
@@ -295,10 +329,17 @@ def test_a_fast_droplet_does_not_pass_through_a_clamped_wall():
         loop = StepLoop(run)
         while not loop.done and loop.advance() is None:
             pass
-        out[mode] = (loop.penetrations, loop.lost_total, float(st.x[:, 0].min()))
+        out[mode] = (loop.penetrations, loop.lost_total, float(st.x[:, 0].min()), loop.clamps,
+                     loop.clamp_energy)
     assert out["none"][0] >= 1 and out["none"][1] == 1  # through the wall, then lost
-    assert out["clamp"][0] >= 1 and out["clamp"][1] == 0
-    assert out["clamp"][2] >= -0.5 * run.scene.dx
+    assert out["none"][3] == 0 and out["none"][4] == 0.0
+    assert out["clamp"][0] >= 1 and out["clamp"][1] == 0 and out["clamp"][3] >= 1
+    assert out["clamp"][2] >= -loop.clamp_depth
+    m = run.fluid.mass  # it hits the wall at about 8 m/s: about m 8^2 / 2 removed
+    assert 0.5 * m * 6.0**2 < out["clamp"][4] < 0.5 * m * 9.0**2
+    ds = loop.series
+    assert ds["wall_clamps"][-1] == out["clamp"][3]
+    assert ds["clamp_energy_removed"][-1] == out["clamp"][4]
 
 
 @pytest.mark.parametrize("solver,extra", [("pcisph", {"relaxation": 2.5, "stall_iterations": 2})])
@@ -407,7 +448,8 @@ def test_lost_particles_are_told_apart_through_a_wall_or_over_it(mode):
     from lpsph.run.simulate import StepLoop, setup
 
     run = setup(resolve("hydrostatic_2d", {"solver": "pcisph", "resolution": "0.25",
-                                           "max_lost_fraction": 0.5, "wall_collision": mode}))
+                                           "max_lost_fraction": 0.5, "max_clamp_fraction": 0.5,
+                                           "wall_collision": mode}))
     loop = StepLoop(run)
     st, sc = run.state, run.scene
     top = float(sc.x_boundary[:, 1].max())
@@ -418,6 +460,7 @@ def test_lost_particles_are_told_apart_through_a_wall_or_over_it(mode):
     assert loop.series["particles_lost"][-1] == (2 if mode == "none" else 1)
     assert loop.series["particles_lost_through_wall"][-1] == (1 if mode == "none" else 0)
     assert loop.series["wall_penetrations"][-1] == 1
+    assert loop.series["wall_clamps"][-1] == (1 if mode == "clamp" else 0)
     if mode == "clamp":
         assert st.x[:, 0].max() <= sc.domain_hi[0]
 

@@ -106,8 +106,8 @@ def test_huge_domain_few_particles(solver):
 def test_neighbour_lists_regrow(solver):
     """300 neighbours per particle (initial rows hold 24): the lists regrow to hold all of
     them; the collapsed cluster then explodes and the run stops on that (the density error,
-    or particles leaving the domain), not on the list capacity. (The walls' clamp keeps the
-    exploding particles in the tank, so it is the density error at the defaults.)"""
+    particles leaving the domain, or, with the walls' clamp at the defaults, the clamp events
+    of the particles it throws through the walls), not on the list capacity."""
     sc = stress.scene_collapsed(1.0, 300)
     st = State(sc, make_fluid(sc, 1000.0, 9.81))
     st.update_neighbors()
@@ -116,7 +116,8 @@ def test_neighbour_lists_regrow(solver):
     check_recorded(o)
     assert o.outcome == "diverged"
     assert re.search(r"left (the domain|through the walls), above max_lost_fraction|density "
-                     r"error [0-9.e+]+ above max_density_error", o.reason), o.reason
+                     r"error [0-9.e+]+ above max_density_error|wall clamp events .* above "
+                     r"max_clamp_fraction", o.reason), o.reason
     assert "neighbour count" not in o.reason
 
 
