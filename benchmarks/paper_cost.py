@@ -73,7 +73,7 @@ def segments(spec: str, until: float, results: Path, threads) -> None:
     from lpsph.pipeline.runner import DONE_STATUSES, read_status, run_path
     from lpsph.pipeline.spec import load_runs
     from lpsph.run.checkpoint import checkpoint_path
-    from lpsph.run.simulate import simulate
+    from lpsph.run.simulate import Outputs, Stop, simulate
 
     for rs in load_runs(ROOT / "experiments" / f"{spec}.toml"):
         nc = run_path(results, rs)
@@ -90,10 +90,10 @@ def segments(spec: str, until: float, results: Path, threads) -> None:
                     print(f"{spec} {rs.run_id} {rs.label}: segment to {stop:g} s already",
                           flush=True)
                     continue
-        res = simulate(rs.config, nc, threads=threads, progress=False,
-                       convergence_at=rs.convergence_at, overwrite=True, extra_attrs=rs.attrs(),
-                       snapshot_every=rs.snapshot_every, checkpoint_every=0.1,
-                       resume=ck.exists(), stop_at_time=stop)
+        outs = Outputs(nc, overwrite=True, attrs=rs.attrs(), snapshot_every=rs.snapshot_every,
+                       checkpoint_every=0.1, resume=ck.exists())
+        res = simulate(rs.config, outs, threads=threads, progress=False,
+                       convergence_at=rs.convergence_at, stop=Stop(time=stop))
         print(f"{spec} {rs.run_id} {rs.label}: {res.status} at t = {res.t:.4g} s, "
               f"{res.steps} steps, {res.wall_seconds:.0f} s", flush=True)
 

@@ -1,8 +1,9 @@
 """`lpsph` command line. Thin: parse, call the library, print.
 
 Exit codes: 0 complete; 2 bad input (one-line message); 3 run diverged (the NetCDF is
-written with status "diverged"); 130 interrupted (NetCDF written with status
-"interrupted"); 1 any other failure.
+written with status "diverged"); 4 an output could not be written (one line naming the file
+and the cause, e.g. no space left on device; no temporary file left, the last checkpoint
+kept); 130 interrupted (NetCDF written with status "interrupted"); 1 any other failure.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from pathlib import Path
 import click
 from lpsph.cli.options import collect_overrides, parse_sets, run_param_options
 
-from lpsph import LpsphError, __version__
+from lpsph import LpsphError, WriteError, __version__
 
 
 class ThreadsType(click.ParamType):
@@ -35,6 +36,7 @@ class ThreadsType(click.ParamType):
 
 EXIT_BAD_INPUT = 2
 EXIT_DIVERGED = 3
+EXIT_WRITE_FAILED = 4
 EXIT_INTERRUPTED = 130
 
 
@@ -108,7 +110,7 @@ def run_cmd(obj, scene, out, sets, threads, progress, convergence_at, overwrite,
             checkpoint_every, resume, **kwargs):
     """Run one simulation of SCENE and write its time series to NetCDF."""
     from lpsph.inputs.config import resolve
-    from lpsph.run.simulate import simulate
+    from lpsph.run.simulate import Outputs, simulate
 
     overrides = collect_overrides(kwargs, sets)
     cfg = resolve(scene, overrides)
@@ -124,9 +126,10 @@ def run_cmd(obj, scene, out, sets, threads, progress, convergence_at, overwrite,
     if snapshot_every is not None and not (0 < snapshot_every < float("inf")):
         raise LpsphError(f"--snapshot-every must be a positive number of seconds, got "
                          f"{snapshot_every}")
-    res = simulate(cfg, out, threads=threads, progress=progress, convergence_at=times,
-                   overwrite=overwrite, log=obj.log, snapshot_every=snapshot_every,
+    outs = Outputs(out, overwrite=overwrite, snapshot_every=snapshot_every,
                    checkpoint_every=checkpoint_every, resume=resume)
+    res = simulate(cfg, outs, threads=threads, progress=progress, convergence_at=times,
+                   log=obj.log)
     obj.log(f"wrote {out}")
     if res.status == "diverged":
         click.echo(f"Error: run diverged: {res.reason}", err=True)
@@ -322,6 +325,9 @@ def main(argv=None):
     except click.ClickException as e:
         click.echo(f"Error: {e.format_message()}", err=True)
         sys.exit(EXIT_BAD_INPUT if isinstance(e, click.UsageError) else e.exit_code)
+    except WriteError as e:
+        click.echo(f"Error: {e}", err=True)
+        sys.exit(EXIT_WRITE_FAILED)
     except LpsphError as e:
         click.echo(f"Error: {e}", err=True)
         sys.exit(EXIT_BAD_INPUT)

@@ -16,3 +16,8 @@ __version__ = "0.1.0"
 
 class LpsphError(ValueError):
     """A user-facing error: bad input, bad parameter, unwritable output (one-line message)."""
+
+
+class WriteError(LpsphError):
+    """An output could not be written (no space left, a failing disk): one line naming the
+    file and the cause. The run's temporary files are removed and its last checkpoint kept."""

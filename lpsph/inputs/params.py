@@ -150,10 +150,10 @@ RUN_PARAMS: tuple[Param, ...] = (
       "(counted twice); auto: adami, except akinci for wcsph with alpha = 0",
       choices=("auto", "adami", "akinci", "mirrored")),
     P("wall_collision", str, "clamp", "", "solid walls' no-penetration condition: clamp (a fluid "
-      "particle found past the first layer of wall particles, below the walls' top, is put back "
-      "on the wall face and loses its velocity into the wall; counted in wall_penetrations) or "
-      "none (it may pass through; counted, and lost through a wall once it leaves the domain)",
-      choices=("clamp", "none")),
+      "particle found past the outer layer of wall particles, below the walls' top, would "
+      "leave through the wall: it is put back on the wall face and loses its velocity into the "
+      "wall, counted in wall_clamps) or none (it may pass through, and is lost through a wall "
+      "once it leaves the domain)", choices=("clamp", "none")),
     P("B", float, None, "Pa", "Tait stiffness of wcsph; auto: rho0 c_s^2 / gamma with "
       "c_s = sqrt(2 g H / eta), H the scene height", positive=True, optional=True),
     P("gamma", float, 7.0, "1", "Tait exponent", positive=True),
@@ -213,13 +213,20 @@ RUN_PARAMS: tuple[Param, ...] = (
     P("min_dt_fraction", float, 1e-3, "1", "divergence: stop when an adaptive time step falls below "
       "this fraction of the run's first step (a collapsing time step)", positive=True),
     P("cap_streak", int, 200, "steps", "divergence: stop after this many consecutive steps at "
-      "max_iterations", positive=True),
+      "max_iterations (stalled steps leave the count as it is; a converged step resets it)",
+      positive=True),
+    P("stall_streak", int, 200, "steps", "divergence: stop after this many consecutive stalled "
+      "steps (the pressure iteration stopped because its error had stopped falling; steps at "
+      "max_iterations leave the count as it is, a converged step resets it)", positive=True),
     P("domain_margin", float, 0.1, "m", "fluid particles farther than this outside the scene "
       "domain are removed (counted in particles_lost)", nonneg=True),
     P("max_lost_fraction", float, 0.01, "1", "divergence: stop when more than this fraction of "
       "the fluid particles has left the domain through a wall or the floor (a splash over an "
       "open tank's walls is recorded, not a divergence; without walls every loss counts)",
       nonneg=True),
+    P("max_clamp_fraction", float, 0.01, "1", "divergence: stop when the wall clamp events so "
+      "far (particles that would have left through a wall) exceed this fraction of the fluid "
+      "particles (wall_collision clamp; the same bound as max_lost_fraction)", nonneg=True),
     P("probe_pressure", str, "", "m", "pressure probes: points X,Y (3D: X,Y,Z), several separated "
       "by ';' or the option repeated; records probe_pressure_<k> [Pa], the Shepard-normalised "
       "SPH pressure at the point", multi=True, normalize=normalize_points),

@@ -6,11 +6,13 @@ if it had never stopped:
 
 * the particle arrays in their current (cell-sorted) order: x, v, ids, rho, p and every
   array of ``State.persistent`` (e.g. the LPSPH local radius l_i from the last redistancing);
-* t, step, the consecutive iteration-cap count, the lost-particle count;
+* t, step, and the time loop's counters (``StepLoop.COUNTERS``: the consecutive capped and
+  stalled steps, the lost particles, the wall penetrations, clamp events and the energy the
+  clamp removed) with the trace times still due;
 * the solver's scalar attributes (the LPSPH redistancing counter, the PCISPH delta and the
   dt it was computed for, the WCSPH |a|max that sets the next adaptive dt, ...), its set of
   passes and its phase timer;
-* the time series recorded so far, the convergence traces and the trace times still due;
+* the time series recorded so far and the convergence traces;
 * the resolved config (``RunConfig.to_dict()``), which ``resume`` compares with the new one.
 
 Nothing else carries over between steps: every step rebuilds the neighbour lists and the
@@ -18,8 +20,11 @@ density from these arrays, and the solver work arrays are overwritten before the
 A resumed run therefore repeats the uninterrupted run's arithmetic in the same order and its
 NetCDF data equal the uninterrupted run's bit for bit (wall-clock fields aside).
 
-The file is written under ``<name>.tmp`` and renamed into place (never half-written). It is
-deleted when the run ends complete or diverged and kept when it is interrupted.
+``save(loop)`` writes and ``restore(loop)`` reads the time loop object (lpsph.run.simulate
+.StepLoop) with its run. The file is written under ``<name>.tmp`` and renamed into place
+(never half-written); a write that fails (no space left) removes the temporary file, keeps
+the last good checkpoint and raises ``WriteError``. The checkpoint is deleted when the run
+ends complete or diverged with all its outputs written, and kept otherwise.
 """
 
 from __future__ import annotations
@@ -34,8 +39,9 @@ from pathlib import Path
 import numpy as np
 
 from lpsph import LpsphError
+from lpsph.run.recorder import tmp_path, write_error
 
-FORMAT = 1
+FORMAT = 2  # 2: the loop's counters in meta["loop"]
 SUFFIX = ".checkpoint.npz"
 _STATE_ARRAYS = ("x", "v", "ids", "rho", "p")
 
@@ -89,6 +95,7 @@ class Checkpointer:
         self.every = every
         self.next_t = every
         self.meta = None
+        self.saved_t = None  # [s] simulated time of the checkpoint on disk (None: none yet)
         if resume:
             self.meta, self.arrays = self._load()
             if self.meta["spec"] != self.spec:
@@ -98,6 +105,7 @@ class Checkpointer:
             if self.meta["convergence_at"] != self.trace_at:
                 raise LpsphError(f"checkpoint {self.path} was written with --convergence-at "
                                  f"{self.meta['convergence_at']}; resume with the same times")
+            self.saved_t = self.meta["t"]
             if every is None:
                 self.every = self.meta["every"]
                 self.next_t = self.meta["next_t"]
@@ -123,11 +131,12 @@ class Checkpointer:
         return meta, arrays
 
     # -- resume ---------------------------------------------------------------------------
-    def restore(self, state, solver, series: dict, convergence: list):
-        """Put the checkpointed state into state, solver, series and convergence (in place).
-
-        Returns (cap_streak, lost_total, trace_times, wall_seconds_so_far)."""
+    def restore(self, loop) -> None:
+        """Put the checkpointed run into the time loop ``loop`` (a StepLoop of the same
+        config) in place: its state, solver, series, convergence traces, counters, the trace
+        times still due and the wall time so far."""
         m, a = self.meta, self.arrays
+        state, solver = loop.run.state, loop.run.solver
         for k in _STATE_ARRAYS:
             setattr(state, k, np.ascontiguousarray(a[f"state/{k}"]))
         state.persistent = {k[len("persistent/"):]: np.ascontiguousarray(v)
@@ -143,39 +152,41 @@ class Checkpointer:
             setattr(solver, k, v)
         solver.passes = set(m["passes"])
         solver.timer.seconds = dict(m["phase_seconds"])
-        for k in series:
+        series = loop.series
+        for k in series:  # in place: the probes hold the same lists
             if f"series/{k}" in a:
                 series[k][:] = a[f"series/{k}"].tolist()
-        for k in series:  # a series this checkpoint predates (iterations_divergence): zeros
-            if f"series/{k}" not in a and not k.startswith("_") and len(series[k]) == 0:
-                series[k][:] = [0] * len(series["time"])
         lens = a["conv/len"]
         data = a["conv/data"]
         start = 0
         for s, t, n in zip(a["conv/step"].tolist(), a["conv/time"].tolist(), lens.tolist(), strict=True):
-            convergence.append((s, t, [tuple(r) for r in data[start:start + n].tolist()]))
+            loop.convergence.append((s, t, [tuple(r) for r in data[start:start + n].tolist()]))
             start += n
-        return m["cap_streak"], m["lost_total"], list(m["trace_times"]), m["wall_seconds"]
+        loop.load_counters(m["loop"])
+        loop.trace_times[:] = [float(t) for t in m["trace_times"]]
+        loop.wall_before = m["wall_seconds"]
 
     # -- save -----------------------------------------------------------------------------
-    def maybe(self, state, solver, series, convergence, cap_streak, lost_total, trace_times,
-              wall_seconds) -> bool:
-        """Save if state.t reached the next checkpoint time. Returns True if it saved."""
-        if self.every is None or state.t < self.next_t * (1 - 1e-12):
+    def maybe(self, loop) -> bool:
+        """Save if the run reached the next checkpoint time. Returns True if it saved."""
+        t = loop.run.state.t
+        if self.every is None or t < self.next_t * (1 - 1e-12):
             return False
-        while self.next_t <= state.t * (1 + 1e-12):
+        while self.next_t <= t * (1 + 1e-12):
             self.next_t += self.every
-        self.save(state, solver, series, convergence, cap_streak, lost_total, trace_times,
-                  wall_seconds)
+        self.save(loop)
         return True
 
-    def save(self, state, solver, series, convergence, cap_streak, lost_total, trace_times,
-             wall_seconds) -> None:
+    def save(self, loop) -> None:
+        """Write the time loop ``loop`` and its run (module docstring); WriteError if the
+        file cannot be written (the previous checkpoint stays as it was)."""
+        state, solver, series, convergence = (loop.run.state, loop.run.solver, loop.series,
+                                              loop.convergence)
         meta = {
             "format": FORMAT, "spec": self.spec, "convergence_at": self.trace_at,
-            "t": float(state.t), "step": int(state.step), "cap_streak": int(cap_streak),
-            "lost_total": int(lost_total), "trace_times": [float(t) for t in trace_times],
-            "every": self.every, "next_t": self.next_t, "wall_seconds": float(wall_seconds),
+            "t": float(state.t), "step": int(state.step), "loop": loop.counters(),
+            "trace_times": [float(t) for t in loop.trace_times],
+            "every": self.every, "next_t": self.next_t, "wall_seconds": float(loop.elapsed()),
             "saved_at": time.strftime("%Y-%m-%dT%H:%M:%S"),
             "solver": {k: _py(v) for k, v in _solver_scalars(solver).items()},
             "passes": sorted(solver.passes), "phase_seconds": dict(solver.timer.seconds),
@@ -199,21 +210,26 @@ class Checkpointer:
         arrays["conv/data"] = np.array(rows, dtype=np.float64).reshape(len(rows), 2)
         buf = io.BytesIO()
         np.savez(buf, **arrays)
-        tmp = self.path.with_name(self.path.name + ".tmp")
-        with open(tmp, "wb") as f:
-            f.write(buf.getvalue())
-            f.flush()
-            os.fsync(f.fileno())
+        tmp = tmp_path(self.path)
+        try:
+            with open(tmp, "wb") as f:
+                f.write(buf.getvalue())
+                f.flush()
+                os.fsync(f.fileno())
+        except OSError as e:
+            tmp.unlink(missing_ok=True)
+            raise write_error(self.path, e) from None
         os.replace(tmp, self.path)
+        self.saved_t = float(state.t)
 
     def finish(self, status: str) -> None:
-        """A finished run (complete or diverged) needs no checkpoint any more."""
+        """A finished run (complete or diverged, every output written) needs no checkpoint
+        any more."""
         if status in ("complete", "diverged"):
             self.path.unlink(missing_ok=True)
 
 
-def open_checkpoint(out, cfg, every, convergence_at, resume, overwrite,
-                    snapshot_every=None) -> Checkpointer | None:
+def open_checkpoint(out, cfg, every, convergence_at, resume, overwrite) -> Checkpointer | None:
     """The run's Checkpointer, or None when it neither saves nor resumes. (A resumed run with
     snapshots continues its snapshot file: lpsph.run.snapshots.reopen.)"""
     if every is None and not resume:

@@ -1,19 +1,22 @@
 """NetCDF output: one time-series file per run (schema: docs/output.md).
 
 Every variable carries ``units`` and ``long_name``. A file is written under a temporary
-name and renamed when complete, so a killed run never leaves a file that looks complete.
+name and renamed when complete, so a killed run never leaves a file that looks complete; a
+write that fails (no space left) removes its temporary file and raises ``WriteError``.
 """
 
 from __future__ import annotations
 
+import errno
 import json
 import os
+import shutil
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
-from lpsph import LpsphError
+from lpsph import LpsphError, WriteError
 
 # name -> (units, long_name); units of energy are per metre of depth in 2D. A table of data:
 # its entries look alike by design
@@ -44,7 +47,51 @@ SERIES_VARS = {
     "wall_penetrations": ("1", "fluid particles found past the first wall layer (dx/2 beyond a "
                           "wall face or the floor) below the walls' top so far, each time one "
                           "gets there (flying over a wall is not counted)"),
+    "wall_clamps": ("1", "wall clamp events so far: fluid particles found past the outer wall "
+                    "layer below the walls' top (they would have left through the wall) and put "
+                    "back on the wall face (wall_collision clamp)"),
+    "clamp_energy_removed": ("J", "kinetic energy the wall clamp has removed so far (the "
+                             "velocity components into the wall of the clamped particles)"),
 }
+# series of whole numbers (stored as int32)
+INT_SERIES = ("iterations", "iterations_divergence", "hit_max_iterations", "dt_limited",
+              "stalled", "particles_lost", "particles_lost_through_wall", "wall_penetrations",
+              "wall_clamps", "threads")
+# energies: J per metre of depth in 2D
+ENERGY_SERIES = ("kinetic_energy", "clamp_energy_removed")
+FULL_DISK = 1 << 20  # [bytes] less free space than this after a failed NetCDF write: disk full
+
+
+def free_bytes(path: Path | str) -> int | None:
+    """Free space [bytes] on the filesystem of ``path`` (a folder or a file in one), or None
+    when it cannot be told."""
+    try:
+        return shutil.disk_usage(Path(path) if Path(path).is_dir() else Path(path).parent).free
+    except OSError:
+        return None
+
+
+def write_error(path: Path | str, exc: BaseException) -> WriteError:
+    """The one-line error of a failed write of ``path``: the file and the cause.
+
+    An OSError carries its cause (errno 28: no space left on device). The netCDF library
+    reports any HDF5 failure as "NetCDF: HDF error"; with less than FULL_DISK bytes free on
+    the file's filesystem the cause is taken to be the full disk, and the free space is named
+    either way."""
+    path = Path(path)
+    if isinstance(exc, OSError) and exc.errno is not None:
+        cause = ("no space left on device" if exc.errno == errno.ENOSPC
+                 else (exc.strerror or str(exc)).lower())
+    else:
+        free = free_bytes(path.parent)
+        text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        if free is not None and free < FULL_DISK:
+            cause = f"no space left on device ({text}; {free // 1024} KiB free)"
+        elif free is not None:
+            cause = f"{text} ({free / 2**20:.0f} MiB free on its filesystem)"
+        else:
+            cause = text
+    return WriteError(f"cannot write {path}: {cause}")
 
 
 def _attr(v):
@@ -87,13 +134,8 @@ def build_dataset(series: dict, attrs: dict, dim: int, convergence=None) -> xr.D
     data = {}
     for name, (units, long_name) in SERIES_VARS.items():
         vals = np.asarray(series.get(name, np.zeros(time.size)))
-        if name in ("iterations", "iterations_divergence", "hit_max_iterations", "dt_limited",
-                    "stalled", "particles_lost", "particles_lost_through_wall",
-                    "wall_penetrations", "threads"):
-            vals = vals.astype(np.int32)
-        else:
-            vals = vals.astype(np.float64)
-        if name == "kinetic_energy" and dim == 2:
+        vals = vals.astype(np.int32 if name in INT_SERIES else np.float64)
+        if name in ENERGY_SERIES and dim == 2:
             units = "J m-1"
         meta = {"units": units, "long_name": long_name}
         if name == "dt_limited":  # CF flags: the limit that set dt
@@ -131,10 +173,28 @@ def build_dataset(series: dict, attrs: dict, dim: int, convergence=None) -> xr.D
     return ds
 
 
-def write_atomic(ds: xr.Dataset, path: Path) -> None:
+def tmp_path(path: Path | str) -> Path:
+    """runs/r.nc -> runs/r.nc.tmp: where a file is written until it is complete."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
+    return path.with_name(path.name + ".tmp")
+
+
+def write_tmp(ds: xr.Dataset, path: Path | str) -> Path:
+    """Write ``ds`` to ``tmp_path(path)`` and return that name (``os.replace`` it onto
+    ``path`` when everything else of the run is written too). A failed write leaves no
+    temporary file and raises WriteError."""
+    path = Path(path)
+    tmp = tmp_path(path)
     enc = {v: {"zlib": True, "complevel": 1} for v in ds.data_vars}
-    ds.to_netcdf(tmp, engine="netcdf4", encoding=enc)
-    os.replace(tmp, path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        ds.to_netcdf(tmp, engine="netcdf4", encoding=enc)
+    except (OSError, RuntimeError) as e:  # RuntimeError: the netCDF library's HDF error
+        tmp.unlink(missing_ok=True)
+        raise write_error(path, e) from None
+    return tmp
+
+
+def write_atomic(ds: xr.Dataset, path: Path | str) -> None:
+    """Write ``ds`` to ``path`` through its temporary name (write_tmp), never half-written."""
+    os.replace(write_tmp(ds, path), path)

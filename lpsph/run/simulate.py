@@ -2,7 +2,8 @@
 
 A run ends in one of three states, recorded in the NetCDF attribute ``status``:
 complete, diverged (with ``status_reason`` naming the step, time and check) or
-interrupted (SIGINT/SIGTERM). The loop never branches on the solver's name.
+interrupted (SIGINT/SIGTERM). The loop never branches on the solver's name. A write that
+fails (no space left) ends the run with ``WriteError`` instead (lpsph.run.outputs).
 """
 
 from __future__ import annotations
@@ -23,10 +24,10 @@ from lpsph._jit import set_threads
 from lpsph.core import sph
 from lpsph.core.state import State, make_fluid
 from lpsph.inputs.params import RunConfig
-from lpsph.inputs.scenes import SCENES
-from lpsph.run import checkpoint
+from lpsph.inputs.scenes import SCENES, wall_layers
+from lpsph.run.outputs import RunFiles
 from lpsph.run.probes import ObserverSeries, make_observers
-from lpsph.run.recorder import build_dataset, check_writable, write_atomic
+from lpsph.run.recorder import build_dataset
 from lpsph.run.threads import ThreadTuner
 from lpsph.solvers import make_solver
 from lpsph.solvers.base import DT_END, DT_MAX
@@ -97,30 +98,6 @@ class Progress:
         sys.stderr.flush()
 
 
-def _divergence(state: State, info, cfg: RunConfig, scene, cap_streak: int,
-                dt_first: float, limited: int, lost_through_wall: int) -> str | None:
-    if not (math.isfinite(info.density_error_max) and math.isfinite(info.density_error_mean)):
-        return "non-finite density"
-    if state.n and not sph.all_finite(state.v):
-        return "non-finite velocity"
-    if info.density_error_max > cfg.get("max_density_error"):
-        return (f"density error {info.density_error_max:.3g} above max_density_error "
-                f"{cfg.get('max_density_error'):g}")
-    lost = lost_through_wall if scene.n_boundary else scene.n_fluid - state.n
-    lost_frac = lost / max(scene.n_fluid, 1)
-    if lost_frac > cfg.get("max_lost_fraction"):
-        where = "through the walls" if scene.n_boundary else "the domain"
-        return (f"{lost} fluid particles ({100 * lost_frac:.2g} %) left {where}, above "
-                f"max_lost_fraction {cfg.get('max_lost_fraction'):g}")
-    if cap_streak >= cfg.get("cap_streak"):
-        return f"max_iterations hit in {cap_streak} consecutive steps"
-    frac = cfg.get("min_dt_fraction")
-    if limited not in (DT_MAX, DT_END) and info.dt < frac * dt_first:
-        return (f"time step {info.dt:.3g} s below min_dt_fraction {frac:g} of the first step "
-                f"({dt_first:.3g} s): the step is collapsing")
-    return None
-
-
 @dataclass
 class Run:
     """One simulation, set up: the resolved config, the scene, fluid constants, solver, state."""
@@ -145,20 +122,38 @@ def setup(cfg: RunConfig) -> Run:
 SERIES = ("time", "dt", "iterations", "density_error_mean", "density_error_max",
           "density_error_abs_mean", "density_error_abs_max", "kinetic_energy", "wall_time",
           "hit_max_iterations", "dt_limited", "stalled", "particles_lost",
-          "particles_lost_through_wall", "wall_penetrations", "threads", "iterations_divergence")
+          "particles_lost_through_wall", "wall_penetrations", "wall_clamps",
+          "clamp_energy_removed", "threads", "iterations_divergence")
+
+
+def clamp_depth(scene) -> float:
+    """Depth [m] beyond a wall face at which the no-penetration clamp acts: the centre of the
+    outer wall layer, (L - 1/2) dx with L = ``wall_layers`` (docs/physics.md, walls: a
+    particle past it has no wall particle behind it and leaves through the wall; one that
+    gets only as far as the inner layers is pushed back by them)."""
+    return (wall_layers(scene.h / scene.dx, scene.boundary_model) - 0.5) * scene.dx
 
 
 class StepLoop:
-    """The work of one time step, shared by ``simulate`` and ``lpsph bench``.
+    """The time loop of one run, shared by ``simulate`` and ``lpsph bench``.
 
-    ``advance`` chooses dt (the solver's rule, cut so that the last step ends at t_end), takes
-    the solver's step, advances time, appends one value to each of ``series`` (SERIES), removes
-    particles that left the domain, counts wall penetrations, samples probes and snapshots, and
-    runs the divergence checks. It returns the divergence reason, or None.
+    ``advance`` takes one step: it chooses dt (the solver's rule, cut so that the last step
+    ends at t_end), takes the solver's step, advances time, appends one value to each of
+    ``series`` (SERIES), counts wall penetrations and applies the wall clamp, removes
+    particles that left the domain, samples probes and snapshots, and runs the divergence
+    checks; it returns the divergence reason or None. ``run_to_end`` steps until the run is
+    complete, diverged or interrupted.
+
+    The loop owns what it counts across steps (COUNTERS: the streaks of capped and stalled
+    steps, lost particles, penetrations, clamp events and the energy the clamp removed), and a
+    checkpoint saves and restores the loop object (lpsph.run.checkpoint).
     """
 
+    COUNTERS = ("cap_streak", "stall_streak", "lost_total", "lost_through_wall",
+                "penetrations", "clamps", "clamp_energy")
+
     def __init__(self, run: Run, t_end: float | None = None, probes=None, snaps=None,
-                 tuner: ThreadTuner | None = None):
+                 tuner: ThreadTuner | None = None, trace_times=()):
         self.run = run
         self.tuner = tuner  # chooses the thread count of each step (--threads auto)
         cfg, scene = run.cfg, run.scene
@@ -166,17 +161,22 @@ class StepLoop:
         self.dt_user = cfg.get("dt")
         self.series = {k: [] for k in SERIES}
         self.convergence = []  # (step, t, trace) of the steps asked for by trace_times
-        self.trace_times: list[float] = []
-        self.cap_streak = 0
+        self.trace_times: list[float] = sorted(float(t) for t in trace_times)
+        self.cap_streak = 0  # consecutive steps at max_iterations (a converged step resets it)
+        self.stall_streak = 0  # consecutive stalled steps (a converged step resets it)
         self.lost_total = 0
         self.lost_through_wall = 0  # of lost_total: those that got out below the walls' top
         # fluid particles found past the first layer of wall particles (dx/2 beyond a wall
-        # face) below the walls' top: they have passed between wall particles (with
-        # wall_collision = clamp each of them was put back on the face)
+        # face) below the walls' top: a quality measure of the wall model
         self.penetrations = 0
-        # wall_collision = clamp: those are put back on the wall face (sph.wall_penetrations)
+        # wall_collision = clamp: particles past the outer wall layer (they would leave
+        # through the wall) go back on the face (sph.wall_penetrations), counted with the
+        # kinetic energy they lose [J; J/m in 2D]
         self.clamp = int(cfg.get("wall_collision") == "clamp" and scene.n_boundary > 0)
+        self.clamps = 0
+        self.clamp_energy = 0.0
         self.half_dx = 0.5 * scene.dx
+        self.clamp_depth = clamp_depth(scene) if scene.n_boundary else 0.0
         self.wall_top = float(scene.x_boundary[:, 1].max()) if scene.n_boundary else -math.inf
         self.keep_buf = np.empty(0, dtype=np.bool_)
         self.dom_lo = np.zeros(3)
@@ -188,11 +188,67 @@ class StepLoop:
             for name, values in probes.values.items():
                 self.series[f"_probe/{name}"] = values
         self.snaps = snaps
+        self.wall_before = 0.0  # [s] wall time of the run before this loop (a resumed run)
+        self._t0 = time.perf_counter()
+
+    def counters(self) -> dict:
+        """The counters (COUNTERS) as plain numbers, for a checkpoint."""
+        return {k: getattr(self, k) for k in self.COUNTERS}
+
+    def load_counters(self, values: dict) -> None:
+        for k in self.COUNTERS:
+            setattr(self, k, type(getattr(self, k))(values[k]))
+
+    def elapsed(self) -> float:
+        """Wall time of the run so far [s], a resumed run's earlier part included."""
+        return self.wall_before + time.perf_counter() - self._t0
 
     @property
     def done(self) -> bool:
         state = self.run.state
         return not (state.t < self.t_end * (1 - 1e-12) and state.n)
+
+    def run_to_end(self, after_step=None, stop: Stop | None = None,
+                   bar: Progress | None = None) -> tuple[str, str]:
+        """Step until t_end, a divergence, SIGINT/SIGTERM or ``stop``; returns (status,
+        reason). ``after_step(loop)`` runs after every step that did not diverge (the run's
+        checkpoints); ``stop.time`` calls ``after_step(loop, now=True)`` before it stops."""
+        state, stop = self.run.state, stop or Stop()
+        status, reason = "complete", ""
+        self._t0 = time.perf_counter()
+
+        def on_term(signum, frame):
+            raise Interrupted(f"signal {signum}")
+
+        try:
+            old = signal.signal(signal.SIGTERM, on_term)
+        except ValueError:  # not in the main thread
+            old = None
+        try:
+            while not self.done:
+                why = self.advance()
+                if why is not None:
+                    status, reason = "diverged", why
+                    break
+                if after_step is not None:
+                    after_step(self)
+                if stop.steps is not None and state.step >= stop.steps:
+                    raise Interrupted(f"stop_after_steps {stop.steps}")
+                if stop.time is not None and state.t >= stop.time * (1 - 1e-12) and not self.done:
+                    if after_step is not None:
+                        after_step(self, now=True)
+                    raise Interrupted(f"stop_at_time {stop.time:g} s")
+                if bar is not None:
+                    bar.update(state.t, state.step)
+        except (KeyboardInterrupt, Interrupted) as e:
+            status = "interrupted"
+            reason = f"step {state.step}, t = {state.t:.6g} s: {type(e).__name__} {e}".strip()
+        finally:
+            if old is not None:
+                signal.signal(signal.SIGTERM, old)
+        if bar is not None:
+            bar.update(state.t, state.step, final=True)
+        return status, reason
 
     def advance(self) -> str | None:
         run, series = self.run, self.series
@@ -227,150 +283,191 @@ class StepLoop:
         abs_mean, abs_max = sph.abs_error_norms(state.rho, run.fluid.rho0)
         series["density_error_abs_mean"].append(abs_mean)
         series["density_error_abs_max"].append(abs_max)
-        series["kinetic_energy"].append(sph.kinetic_energy(state.v, run.fluid.mass))
         series["wall_time"].append(step_seconds)
         series["threads"].append(nthreads)
         series["hit_max_iterations"].append(int(info.hit_cap))
         series["dt_limited"].append(int(limited))
         series["stalled"].append(int(info.stalled))
         series["iterations_divergence"].append(info.iterations_divergence)
-        self.cap_streak = self.cap_streak + 1 if info.hit_cap else 0
+        if info.hit_cap:  # a step that ended without meeting eta: at the cap, or stalled
+            self.cap_streak += 1
+        elif info.stalled:
+            self.stall_streak += 1
+        else:
+            self.cap_streak = self.stall_streak = 0
         # a non-finite position is a blow-up, not a particle leaving the tank
         finite = not state.n or sph.all_finite(state.x)
         if state.n and finite:
-            d = scene.dim
-            m = cfg.get("domain_margin")
-            if self.keep_buf.shape[0] != state.n:
-                self.keep_buf = np.empty(state.n, dtype=np.bool_)
-            beyond = state.persistent.get("beyond_wall")
-            if beyond is None or beyond.shape[0] != state.n:
-                beyond = state.persistent["beyond_wall"] = np.zeros(state.n)
-            self.penetrations += sph.wall_penetrations(
-                state.x, state.v, beyond, self.dom_lo, self.dom_hi, self.half_dx, d,
-                self.wall_top, self.clamp)
-            if sph.inside_domain(state.x, self.dom_lo - m, self.dom_hi + m, d,
-                                 self.keep_buf) < state.n:
-                self.lost_through_wall += int(np.count_nonzero(beyond[~self.keep_buf] == 2.0))
-                self.lost_total += state.remove(self.keep_buf)
+            self._walls(state, scene, cfg)
+        series["kinetic_energy"].append(sph.kinetic_energy(state.v, run.fluid.mass))
+        if state.n and finite:
+            self._remove_lost(state, scene, cfg)
         series["particles_lost"].append(self.lost_total)
         series["particles_lost_through_wall"].append(self.lost_through_wall)
         series["wall_penetrations"].append(self.penetrations)
+        series["wall_clamps"].append(self.clamps)
+        series["clamp_energy_removed"].append(self.clamp_energy)
         if self.probes is not None:
             self.probes.sample(state)
         if self.snaps is not None:
             self.snaps.maybe(state)
-        why = _divergence(state, info, cfg, scene, self.cap_streak, series["dt"][0], limited,
-                          self.lost_through_wall) if finite else "non-finite position"
+        why = self.divergence(info, limited) if finite else "non-finite position"
         if why is not None:
             return f"step {state.step - 1}, t = {state.t:.6g} s: {why}"
         return None
 
+    def _walls(self, state, scene, cfg) -> None:
+        """Count the wall penetrations and apply the clamp (sph.wall_penetrations)."""
+        beyond = state.persistent.get("beyond_wall")
+        if beyond is None or beyond.shape[0] != state.n:
+            beyond = state.persistent["beyond_wall"] = np.zeros(state.n)
+        k, c, e = sph.wall_penetrations(state.x, state.v, beyond, self.dom_lo, self.dom_hi,
+                                        self.half_dx, self.clamp_depth, scene.dim,
+                                        self.wall_top, self.clamp)
+        self.penetrations += k
+        if c:
+            self.clamps += c
+            self.clamp_energy += self.run.fluid.mass * e
+            # the clamp moved particles: the density the solver left is not theirs any more
+            # (with Verlet lists kept the next step would reuse it)
+            state.density_current = False
 
-def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | str | None = None,
-             progress: bool | None = False, convergence_at=(), overwrite: bool = False,
-             extra_attrs: dict | None = None, log=None,
-             snapshot_every: float | None = None, checkpoint_every: float | None = None,
-             resume: bool = False, stop_after_steps: int | None = None,
-             stop_at_time: float | None = None) -> RunResult:
-    """Run one simulation to cfg t_end and write its time series to ``out`` (NetCDF).
+    def _remove_lost(self, state, scene, cfg) -> None:
+        """Remove the fluid particles farther than domain_margin outside the domain."""
+        m = cfg.get("domain_margin")
+        if self.keep_buf.shape[0] != state.n:
+            self.keep_buf = np.empty(state.n, dtype=np.bool_)
+        if sph.inside_domain(state.x, self.dom_lo - m, self.dom_hi + m, scene.dim,
+                             self.keep_buf) < state.n:
+            beyond = state.persistent["beyond_wall"]
+            self.lost_through_wall += int(np.count_nonzero(beyond[~self.keep_buf] == 2.0))
+            self.lost_total += state.remove(self.keep_buf)
 
-    checkpoint_every [s of simulated time]: save the full state to <out stem>.checkpoint.npz
-    (lpsph.run.checkpoint); resume: continue from that checkpoint (it replaces ``out``);
-    stop_after_steps: a test hook, interrupt the run after this many steps.
-    stop_at_time [s]: interrupt the run at the first step that ends at or past this simulated
-    time, saving a checkpoint there when checkpoint_every is set (a measured segment of a long
-    run, benchmarks/paper_cost.py; a later sweep or --resume continues it).
-    threads: an integer fixes numba's thread count; "auto" or None measures and chooses it
-    step by step, up to numba's NUMBA_NUM_THREADS (lpsph.run.threads).
-    """
-    out = Path(out) if out is not None else None
-    ck = checkpoint.open_checkpoint(out, cfg, checkpoint_every, convergence_at, resume, overwrite,
-                                    snapshot_every)
-    if out is not None:
-        check_writable(out, overwrite or resume)
-    tuner = None
+    def divergence(self, info, limited: int) -> str | None:
+        """Why the run has diverged after this step (docs/physics.md), or None."""
+        state, cfg, scene = self.run.state, self.run.cfg, self.run.scene
+        if not (math.isfinite(info.density_error_max) and math.isfinite(info.density_error_mean)):
+            return "non-finite density"
+        if state.n and not sph.all_finite(state.v):
+            return "non-finite velocity"
+        if info.density_error_max > cfg.get("max_density_error"):
+            return (f"density error {info.density_error_max:.3g} above max_density_error "
+                    f"{cfg.get('max_density_error'):g}")
+        n_fluid = max(scene.n_fluid, 1)
+        lost = self.lost_through_wall if scene.n_boundary else scene.n_fluid - state.n
+        if lost / n_fluid > cfg.get("max_lost_fraction"):
+            where = "through the walls" if scene.n_boundary else "the domain"
+            return (f"{lost} fluid particles ({100 * lost / n_fluid:.2g} %) left {where}, "
+                    f"above max_lost_fraction {cfg.get('max_lost_fraction'):g}")
+        if self.clamps / n_fluid > cfg.get("max_clamp_fraction"):
+            return (f"{self.clamps} wall clamp event{'s' if self.clamps != 1 else ''} "
+                    f"({100 * self.clamps / n_fluid:.2g} % of the fluid particles; particles "
+                    f"that would have left through the walls), above max_clamp_fraction "
+                    f"{cfg.get('max_clamp_fraction'):g}")
+        if self.cap_streak >= cfg.get("cap_streak"):
+            return f"max_iterations hit in {self.cap_streak} consecutive steps"
+        if self.stall_streak >= cfg.get("stall_streak"):
+            return f"the pressure iteration stalled in {self.stall_streak} consecutive steps"
+        frac = cfg.get("min_dt_fraction")
+        dt_first = self.series["dt"][0]
+        if limited not in (DT_MAX, DT_END) and info.dt < frac * dt_first:
+            return (f"time step {info.dt:.3g} s below min_dt_fraction {frac:g} of the first step "
+                    f"({dt_first:.3g} s): the step is collapsing")
+        return None
+
+
+@dataclass(frozen=True)
+class Outputs:
+    """What a run writes (docs/output.md): its time series at ``path`` (None: nothing is
+    written), with particle snapshots every ``snapshot_every`` [s of simulated time] and a
+    checkpoint every ``checkpoint_every`` [s]; ``resume`` continues from that checkpoint
+    (it replaces ``path``); ``attrs``: further NetCDF attributes (a sweep's run id, label)."""
+
+    path: Path | str | None = None
+    overwrite: bool = False
+    snapshot_every: float | None = None
+    checkpoint_every: float | None = None
+    resume: bool = False
+    attrs: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        if self.path is not None:
+            object.__setattr__(self, "path", Path(self.path))
+
+
+@dataclass(frozen=True)
+class Stop:
+    """Interrupt a run early (status interrupted): after ``steps`` steps (a test hook), or at
+    the first step that ends at or past ``time`` [s of simulated time], saving a checkpoint
+    there when the run checkpoints (a measured segment of a long run, benchmarks/paper_cost.py;
+    a later sweep or --resume continues it)."""
+
+    steps: int | None = None
+    time: float | None = None
+
+
+def choose_threads(threads: int | str | None) -> tuple[int, ThreadTuner | None]:
+    """An integer fixes numba's thread count; "auto" or None measures and chooses it step by
+    step, up to NUMBA_NUM_THREADS (lpsph.run.threads). Returns (threads, tuner or None)."""
     if threads is None or threads == "auto":
         nthreads = set_threads(numba.config.NUMBA_NUM_THREADS)
-        tuner = ThreadTuner(nthreads) if nthreads > 1 else None
-    else:
-        nthreads = set_threads(int(threads))
+        return nthreads, (ThreadTuner(nthreads) if nthreads > 1 else None)
+    return set_threads(int(threads)), None
+
+
+def simulate(cfg: RunConfig, out: Outputs | Path | str | None = None, *,
+             threads: int | str | None = None, progress: bool | None = False,
+             convergence_at=(), log=None, stop: Stop | None = None) -> RunResult:
+    """Run one simulation to cfg t_end and write its outputs (``out``: an Outputs, or the
+    path of the time series alone).
+
+    The run ends complete, diverged or interrupted (``stop``, SIGINT, SIGTERM); its files are
+    written only once all of them can be (lpsph.run.outputs). convergence_at [s]: record the
+    error after every iteration of the steps at these times. threads: see choose_threads.
+    progress: a progress bar on stderr (None: when it is a terminal). A write that fails
+    raises WriteError, with no temporary file left and the last checkpoint kept.
+    """
+    outs = out if isinstance(out, Outputs) else Outputs(out)
+    files = RunFiles(outs, cfg, convergence_at)  # refuses unwritable outputs before any work
+    nthreads, tuner = choose_threads(threads)
     run = setup(cfg)
-    scene, fluid, solver, state = run.scene, run.fluid, run.solver, run.state
-    snaps = None
-    from lpsph.run import snapshots
-    if snapshot_every is not None and not resume:  # particle snapshots to <out stem>.snapshots.nc
-        snaps = snapshots.start(out, overwrite, snapshot_every, scene, state, cfg.get("solver"))
-    probes = ObserverSeries(make_observers(cfg, scene, fluid))  # probes.py: pressure, height, front
-    loop = StepLoop(run, probes=probes, snaps=snaps, tuner=tuner)
-    loop.trace_times = sorted(float(t) for t in convergence_at)
-    series = loop.series
-    t_end, dt_user = loop.t_end, loop.dt_user
-    status, reason = "complete", ""
-    wall_before = 0.0
-    if resume:
-        loop.cap_streak, loop.lost_total, loop.trace_times, wall_before = ck.restore(
-            state, solver, series, loop.convergence)
-        loop.penetrations = series["wall_penetrations"][-1] if series["wall_penetrations"] else 0
-        through = series["particles_lost_through_wall"]
-        loop.lost_through_wall = through[-1] if through else 0
-        if snapshot_every is not None:  # the frames up to the checkpoint are kept
-            snaps = loop.snaps = snapshots.reopen(out, snapshot_every, scene, state,
-                                                  cfg.get("solver"), state.t)
-    bar = Progress(t_end, progress)
-    t_wall0 = time.perf_counter()
+    probes = ObserverSeries(make_observers(cfg, run.scene, run.fluid))  # probes.py
+    loop = StepLoop(run, probes=probes, tuner=tuner, trace_times=convergence_at)
+    with files.writing(loop):  # a failed write: temporary files removed, checkpoint kept
+        files.start(loop)  # resume: the checkpointed loop; snapshots: the first frame
+        status, reason = loop.run_to_end(files.after_step, stop, Progress(loop.t_end, progress))
+        attrs = {**run_attrs(loop, status, reason, nthreads, tuner), **outs.attrs,
+                 **files.attrs()}
+        attrs.update(probes.attrs())
+        loop.series["_extra"] = probes.series(len(loop.series["time"]))
+        ds = build_dataset(loop.series, attrs, run.scene.dim, loop.convergence)
+        files.finish(loop, ds, attrs, status)
+    if log is not None:
+        log(f"{status}: {run.state.step} steps, t = {run.state.t:.4g} s, "
+            f"{attrs['wall_seconds']:.1f} s wall" + (f" ({reason})" if reason else ""))
+    return RunResult(status, reason, run.state.step, run.state.t, attrs["wall_seconds"],
+                     outs.path, ds, attrs, run.state, run.solver)
 
-    def on_term(signum, frame):
-        raise Interrupted(f"signal {signum}")
 
-    old = None
-    try:
-        old = signal.signal(signal.SIGTERM, on_term)
-    except ValueError:  # not in the main thread
-        old = None
-    try:
-        while not loop.done:
-            why = loop.advance()
-            if why is not None:
-                status, reason = "diverged", why
-                break
-            if ck is not None:
-                ck.maybe(state, solver, series, loop.convergence, loop.cap_streak,
-                         loop.lost_total, loop.trace_times,
-                         time.perf_counter() - t_wall0 + wall_before)
-            if stop_after_steps is not None and state.step >= stop_after_steps:
-                raise Interrupted(f"stop_after_steps {stop_after_steps}")
-            if stop_at_time is not None and state.t >= stop_at_time * (1 - 1e-12) \
-                    and not loop.done:
-                if ck is not None:
-                    ck.save(state, solver, series, loop.convergence, loop.cap_streak,
-                            loop.lost_total, loop.trace_times,
-                            time.perf_counter() - t_wall0 + wall_before)
-                raise Interrupted(f"stop_at_time {stop_at_time:g} s")
-            bar.update(state.t, state.step)
-    except (KeyboardInterrupt, Interrupted) as e:
-        status = "interrupted"
-        reason = f"step {state.step}, t = {state.t:.6g} s: {type(e).__name__} {e}".strip()
-    finally:
-        if old is not None:
-            signal.signal(signal.SIGTERM, old)
-    bar.update(state.t, state.step, final=True)
-    wall = time.perf_counter() - t_wall0 + wall_before
-
+def run_attrs(loop: StepLoop, status: str, reason: str, nthreads: int, tuner) -> dict:
+    """The NetCDF attributes of a run (docs/output.md) after its loop has ended."""
+    run, series = loop.run, loop.series
+    cfg, scene, fluid, solver, state = run.cfg, run.scene, run.fluid, run.solver, run.state
     attrs = {
         "title": f"lpsph {cfg.get('solver')} run of {cfg.scene}",
         "scene": cfg.scene, "solver": cfg.get("solver"), "lmax": cfg.get("lmax"),
         "eta": cfg.get("eta"), "dim": scene.dim, "n_fluid": scene.n_fluid,
         "n_boundary": scene.n_boundary, "dx": scene.dx, "h": scene.h,
         "h_over_dx": scene.h / scene.dx, "rho0": fluid.rho0, "mass": fluid.mass,
-        "scene_height": scene.height, "t_end": t_end,
-        "dt_requested": dt_user, "resolution": cfg.get("resolution"),
+        "scene_height": scene.height, "t_end": loop.t_end,
+        "dt_requested": loop.dt_user, "resolution": cfg.get("resolution"),
         "error_norm": cfg.get("error_norm"), "green": cfg.get("green"),
         "status": status, "status_reason": reason,
         "spec": json.dumps(cfg.to_dict(), sort_keys=True),
         "lpsph_version": __version__, "numba_version": numba.__version__,
         "threads": nthreads, "threads_mode": "fixed" if tuner is None else "auto",
         "steps": state.step, "t_final": state.t,
-        "wall_seconds": wall,
+        "wall_seconds": loop.elapsed(),
         "boundary_model": (f"{scene.boundary_model}: "
                            + ("one layer, Akinci 2012 volumes V_b = 1/sum W"
                               if scene.boundary_model == "akinci"
@@ -385,26 +482,16 @@ def simulate(cfg: RunConfig, out: Path | str | None = None, *, threads: int | st
     attrs.update({f"scene_{k}": v for k, v in scene.attrs.items()})
     attrs.update(scene.attrs)
     attrs.update(solver.attrs())
-    if extra_attrs:
-        attrs.update(extra_attrs)
-    attrs["particles_lost"] = loop.lost_total
-    attrs["particles_lost_through_wall"] = loop.lost_through_wall
-    attrs["wall_penetrations"] = loop.penetrations
-    attrs["wall_collision"] = "clamp" if loop.clamp else cfg.get("wall_collision")
-    attrs["wall_top_m"] = loop.wall_top
-    attrs.update(probes.attrs())
-    series["_extra"] = probes.series(len(series["time"]))
-    if snaps is not None:
-        attrs["snapshot_file"] = snaps.path.name
-        attrs["snapshot_every"] = snapshot_every
-    ds = build_dataset(series, attrs, scene.dim, loop.convergence)
-    if out is not None:
-        write_atomic(ds, out)
-    if snaps is not None:
-        snaps.close(state, attrs)
-    if ck is not None:
-        ck.finish(status)
-    if log is not None:
-        log(f"{status}: {state.step} steps, t = {state.t:.4g} s, {wall:.1f} s wall"
-            + (f" ({reason})" if reason else ""))
-    return RunResult(status, reason, state.step, state.t, wall, out, ds, attrs, state, solver)
+    attrs.update({
+        "particles_lost": loop.lost_total,
+        "particles_lost_through_wall": loop.lost_through_wall,
+        "wall_penetrations": loop.penetrations,
+        "wall_clamps": loop.clamps,
+        "clamp_energy_removed": loop.clamp_energy,
+        "wall_collision": cfg.get("wall_collision"),
+        "wall_clamp_depth_m": loop.clamp_depth,
+        "wall_top_m": loop.wall_top,
+        "steps_stalled": int(sum(series["stalled"])),
+        "steps_at_max_iterations": int(sum(series["hit_max_iterations"])),
+    })
+    return attrs

@@ -73,12 +73,12 @@ def _settings(quick: bool, resolution: str | None, study_resolutions=None) -> di
 
 def _run(scene, params, out: Path, threads, log):
     from lpsph.inputs.config import resolve
-    from lpsph.run.simulate import simulate
+    from lpsph.run.simulate import Outputs, simulate
 
     cfg = resolve(scene, params)
     if log:
         log(f"validate: {scene} {params}")
-    return simulate(cfg, out, threads=threads, overwrite=True, log=log)
+    return simulate(cfg, Outputs(out, overwrite=True), threads=threads, log=log)
 
 
 # -- hydrostatics -------------------------------------------------------------------------

@@ -101,13 +101,13 @@ def test_bad_spec_through_the_cli(tmp_path, capsys):
 
 def test_corrupt_and_foreign_netcdf_skipped_in_aggregation(tmp_path, capsys):
     from lpsph.inputs.config import resolve
-    from lpsph.run.simulate import simulate
+    from lpsph.run.simulate import Outputs, simulate
 
     d = tmp_path / "res" / "runs" / "table1"
     d.mkdir(parents=True)
     good = d / "good.nc"
     simulate(resolve("dam_break_2d", {"solver": "pcisph", "resolution": "0.3", "t_end": 0.002}),
-             good, extra_attrs={"experiment": "table1", "quick": 0})
+             Outputs(good, attrs={"experiment": "table1", "quick": 0}))
     (d / "junk.nc").write_bytes(b"not a netcdf file")
     (d / "truncated.nc").write_bytes(good.read_bytes()[:200])
     xr.Dataset({"foo": ("x", np.arange(3.0))}).to_netcdf(d / "foreign.nc")

@@ -13,7 +13,7 @@ from lpsph.cli.main import cli
 from lpsph import LpsphError
 from lpsph.inputs.config import resolve
 from lpsph.run.checkpoint import checkpoint_path
-from lpsph.run.simulate import simulate
+from lpsph.run.simulate import Outputs, Stop, simulate
 
 # wall-clock fields: the only ones allowed to differ between a resumed and an uninterrupted run
 WALL_VARS = {"wall_time"}
@@ -54,8 +54,8 @@ def test_resumed_run_equals_uninterrupted(tmp_path, solver):
     assert a.status == "complete" and a.steps >= 6
     stop = int(0.8 * a.steps)
     b_out = tmp_path / "b.nc"
-    b1 = simulate(cfg, b_out, threads=1, convergence_at=conv, checkpoint_every=0.01 / 3,
-                  stop_after_steps=stop)
+    b1 = simulate(cfg, Outputs(b_out, checkpoint_every=0.01 / 3), threads=1, convergence_at=conv,
+                  stop=Stop(steps=stop))
     assert b1.status == "interrupted" and b1.steps == stop
     ck = checkpoint_path(b_out)
     assert ck.exists()
@@ -70,7 +70,7 @@ def test_resumed_run_equals_uninterrupted(tmp_path, solver):
         with np.load(ck) as z:
             assert z["persistent/dfsph_pv_dt"].max() > 0
             assert z["series/iterations_divergence"].min() >= 1
-    b2 = simulate(cfg, b_out, threads=1, convergence_at=conv, resume=True)
+    b2 = simulate(cfg, Outputs(b_out, resume=True), threads=1, convergence_at=conv)
     assert b2.status == "complete" and b2.steps == a.steps
     assert not ck.exists()  # a finished run needs no checkpoint
     with xr.open_dataset(tmp_path / "a.nc") as da, xr.open_dataset(b_out) as db:
@@ -80,9 +80,9 @@ def test_resumed_run_equals_uninterrupted(tmp_path, solver):
 
 def test_resume_refuses_a_different_spec(tmp_path):
     out = tmp_path / "r.nc"
-    simulate(cfg_for("pcisph"), out, checkpoint_every=0.003, stop_after_steps=5)
+    simulate(cfg_for("pcisph"), Outputs(out, checkpoint_every=0.003), stop=Stop(steps=5))
     with pytest.raises(LpsphError, match="different spec") as e:
-        simulate(cfg_for("pcisph", eta=0.02), out, resume=True)
+        simulate(cfg_for("pcisph", eta=0.02), Outputs(out, resume=True))
     assert "\n" not in str(e.value) and "eta" in str(e.value)
     # through the CLI: one line, exit 2, the output and the checkpoint untouched
     before = (out.read_bytes(), checkpoint_path(out).read_bytes())
@@ -99,7 +99,7 @@ def test_cli_resume(tmp_path):
             "--lmax", "h", "--redistance-every", "4", "--out", str(out)]
     r = CliRunner().invoke(cli, args + ["--resume"])
     assert r.exit_code != 0 and "no checkpoint" in str(r.exception)
-    simulate(cfg_for("ilpsph"), out, checkpoint_every=0.004, stop_after_steps=7)
+    simulate(cfg_for("ilpsph"), Outputs(out, checkpoint_every=0.004), stop=Stop(steps=7))
     r = CliRunner().invoke(cli, args + ["--checkpoint-every", "0.004"])
     assert r.exit_code != 0 and "exists" in str(r.exception)  # neither file overwritten
     r = CliRunner().invoke(cli, args + ["--resume"])
@@ -135,7 +135,7 @@ def test_interrupted_sweep_reruns_only_missing_runs(tmp_path, monkeypatch):
 
     def second_interrupted(cfg, out, **kw):  # run 2 is interrupted (as by SIGTERM) after 1 step
         if cfg.get("solver") == "pcisph":
-            kw["stop_after_steps"] = 1
+            kw["stop"] = Stop(steps=1)
         return real(cfg, out, **kw)
 
     monkeypatch.setattr(lpsph.run.simulate, "simulate", second_interrupted)
@@ -166,7 +166,7 @@ def test_killed_write_leaves_only_a_temporary_name(tmp_path, monkeypatch):
     monkeypatch.setattr(xr.Dataset, "to_netcdf", die)
     out = tmp_path / "k.nc"
     with pytest.raises(SystemExit):
-        simulate(cfg_for("pcisph"), out, checkpoint_every=0.003)
+        simulate(cfg_for("pcisph"), Outputs(out, checkpoint_every=0.003))
     assert not out.exists() and out.with_name("k.nc.tmp").exists()
     assert lpsph.run.recorder.check_writable(out, False) is None  # the next run may write it
 
@@ -176,17 +176,17 @@ def test_resumed_run_continues_its_snapshot_file(tmp_path):
     through (the frames after the checkpoint and the interrupted run's last state are
     written over)."""
     cfg = cfg_for("pcisph")
-    a = simulate(cfg, tmp_path / "a.nc", threads=1, snapshot_every=0.002)
+    a = simulate(cfg, Outputs(tmp_path / "a.nc", snapshot_every=0.002), threads=1)
     stop = int(0.8 * a.steps)
     b_out = tmp_path / "b.nc"
-    b1 = simulate(cfg, b_out, threads=1, snapshot_every=0.002, checkpoint_every=0.003,
-                  stop_after_steps=stop)
+    b1 = simulate(cfg, Outputs(b_out, snapshot_every=0.002, checkpoint_every=0.003), threads=1,
+                  stop=Stop(steps=stop))
     assert b1.status == "interrupted"
     with xr.open_dataset(tmp_path / "b.snapshots.nc") as s:
         t_interrupted = float(s["time"][-1])  # the interrupted run's last state is a frame
     with np.load(checkpoint_path(b_out)) as z:
         assert json.loads(str(z["meta"]))["t"] < t_interrupted
-    b2 = simulate(cfg, b_out, threads=1, snapshot_every=0.002, resume=True)
+    b2 = simulate(cfg, Outputs(b_out, snapshot_every=0.002, resume=True), threads=1)
     assert b2.status == "complete"
     with xr.open_dataset(tmp_path / "a.snapshots.nc") as sa, \
             xr.open_dataset(tmp_path / "b.snapshots.nc") as sb:
@@ -210,7 +210,7 @@ def test_interrupted_sweep_run_resumes_from_its_checkpoint(tmp_path, monkeypatch
 
     def interrupted(cfg, out, **kw):
         if cfg.get("solver") == "pcisph":
-            kw["stop_after_steps"] = 9
+            kw["stop"] = Stop(steps=9)
         return real(cfg, out, **kw)
 
     monkeypatch.setattr(lpsph.run.simulate, "simulate", interrupted)
@@ -226,8 +226,8 @@ def test_interrupted_sweep_run_resumes_from_its_checkpoint(tmp_path, monkeypatch
     assert "resumed" in lines[-2] and "left" not in lines[-1]
     pc = run_path(tmp_path / "res", runs[1])
     assert not checkpoint_path(pc).exists()
-    ref = simulate(runs[1].config, tmp_path / "ref.nc", threads=1,
-                   convergence_at=runs[1].convergence_at, extra_attrs=runs[1].attrs())
+    ref = simulate(runs[1].config, Outputs(tmp_path / "ref.nc", attrs=runs[1].attrs()), threads=1,
+                   convergence_at=runs[1].convergence_at)
     with xr.open_dataset(pc) as d1, xr.open_dataset(ref.path) as d2:
         assert_same_run(d1, d2)
 
@@ -238,11 +238,11 @@ def test_a_segment_stops_at_its_time_and_resumes_to_the_same_run(tmp_path):
     cfg = cfg_for("ilpsph")
     simulate(cfg, tmp_path / "a.nc", threads=1)
     b_out = tmp_path / "b.nc"
-    b1 = simulate(cfg, b_out, threads=1, checkpoint_every=0.1, stop_at_time=0.005)
+    b1 = simulate(cfg, Outputs(b_out, checkpoint_every=0.1), threads=1, stop=Stop(time=0.005))
     assert b1.status == "interrupted" and 0.005 <= b1.t < 0.0065
     with np.load(checkpoint_path(b_out)) as z:
         assert json.loads(str(z["meta"]))["t"] == b1.t  # saved where it stopped
-    b2 = simulate(cfg, b_out, threads=1, resume=True)
+    b2 = simulate(cfg, Outputs(b_out, resume=True), threads=1)
     assert b2.status == "complete"
     with xr.open_dataset(tmp_path / "a.nc") as da, xr.open_dataset(b_out) as db:
         assert_same_run(da, db)

@@ -6,7 +6,7 @@ import pytest
 import xarray as xr
 
 from lpsph.inputs.config import resolve
-from lpsph.run.simulate import simulate
+from lpsph.run.simulate import Outputs, simulate
 
 
 @pytest.fixture(scope="module")
@@ -14,7 +14,7 @@ def run2d(tmp_path_factory):
     d = tmp_path_factory.mktemp("snap")
     cfg = resolve("dam_break_2d", {"solver": "ilpsph", "resolution": "0.3", "t_end": "0.01",
                                    "dt": "1e-3"})
-    res = simulate(cfg, d / "db.nc", snapshot_every=0.004)
+    res = simulate(cfg, Outputs(d / "db.nc", snapshot_every=0.004))
     return d / "db.snapshots.nc", res
 
 
@@ -55,7 +55,7 @@ def test_snapshot_round_trip(run2d):
 def test_snapshot_3d_pcisph(tmp_path):
     cfg = resolve("hydrostatic_3d", {"solver": "pcisph", "resolution": "0.3", "t_end": "0.002",
                                      "dt": "1e-3"})
-    simulate(cfg, tmp_path / "h.nc", snapshot_every=0.001)
+    simulate(cfg, Outputs(tmp_path / "h.nc", snapshot_every=0.001))
     with xr.open_dataset(tmp_path / "h.snapshots.nc") as ds:
         assert ds.sizes["dim"] == 3 and ds.sizes["frame"] == 3
         assert "local_radius" not in ds
@@ -109,7 +109,7 @@ def test_render_3d(tmp_path):
 
     cfg = resolve("water_drop_3d", {"solver": "pcisph", "resolution": "0.3", "t_end": "0.002",
                                     "dt": "1e-3"})
-    simulate(cfg, tmp_path / "w.nc", snapshot_every=0.001)
+    simulate(cfg, Outputs(tmp_path / "w.nc", snapshot_every=0.001))
     out = render([tmp_path / "w.snapshots.nc"], 0.002, tmp_path / "w.png", width_px=400,
                  height_px=500)
     assert mpimg.imread(out).shape[:2] == (500, 400)

@@ -134,7 +134,7 @@ def test_paper_cost_extrapolates_an_interrupted_run_and_measures_a_finished_one(
 
     from lpsph.pipeline.runner import run_path
     from lpsph.pipeline.spec import load_runs
-    from lpsph.run.simulate import simulate
+    from lpsph.run.simulate import Outputs, Stop, simulate
 
     path = Path(__file__).resolve().parents[2] / "benchmarks" / "paper_cost.py"
     spec = importlib.util.spec_from_file_location("paper_cost", path)
@@ -146,9 +146,10 @@ def test_paper_cost_extrapolates_an_interrupted_run_and_measures_a_finished_one(
                     '[fixed]\nresolution = "0.3"\nt_end = 0.01\n')
     runs = load_runs(toml)
     res = tmp_path / "res"
-    a = simulate(runs[0].config, run_path(res, runs[0]), threads=1, stop_at_time=0.004,
-                 extra_attrs=runs[0].attrs())
-    b = simulate(runs[1].config, run_path(res, runs[1]), threads=1, extra_attrs=runs[1].attrs())
+    a = simulate(runs[0].config, Outputs(run_path(res, runs[0]), attrs=runs[0].attrs()),
+                 threads=1, stop=Stop(time=0.004))
+    b = simulate(runs[1].config, Outputs(run_path(res, runs[1]), attrs=runs[1].attrs()),
+                 threads=1)
     ra, rb, rc = (pc._row("tiny", r, run_path(res, r)) for r in runs)
     assert ra["status"] == "interrupted" and ra["basis"].startswith("extrapolated")
     assert ra["cost_seconds"] == pytest.approx(a.wall_seconds * 0.01 / a.t)

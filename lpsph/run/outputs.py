@@ -1,0 +1,120 @@
+"""The files of one run: its time series, particle snapshots and checkpoint (docs/output.md).
+
+A run is marked complete only when every output it was asked for is written. At the end the
+time series goes to its temporary name, then the snapshot file gets its final frame and
+attributes; only when both are written are they renamed into place (the snapshots first,
+the time series last: its status is what a sweep reads) and the checkpoint deleted.
+
+A write that fails (``WriteError``, e.g. no space left on the device) at any point, during
+the run (a snapshot frame, a checkpoint) or at its end, stops the run and leaves no
+temporary file: the file being written is removed; the last good checkpoint is kept, and
+with it the snapshot file (renamed into place with status interrupted; a frame is written
+only with room for it, lpsph.run.snapshots, so its frames up to the checkpoint are intact),
+so that ``--resume`` continues once there is space. Without a checkpoint, or when the
+snapshot file was broken by the failed write all the same, the snapshot file is removed
+(nothing could continue it). The error is one line naming the file, the cause and what was
+kept.
+"""
+
+from __future__ import annotations
+
+import os
+from contextlib import contextmanager
+
+from lpsph import LpsphError, WriteError
+from lpsph.run import checkpoint, snapshots
+from lpsph.run.recorder import check_writable, write_tmp
+
+
+class RunFiles:
+    """The outputs of one run (an ``Outputs``: path, snapshots, checkpoints, resume)."""
+
+    def __init__(self, outs, cfg, convergence_at):
+        self.outs = outs
+        self.path = outs.path
+        self.solver_name = cfg.get("solver")
+        if outs.snapshot_every is not None:
+            if self.path is None:
+                raise LpsphError("snapshots need an output path (--out)")
+            every = outs.snapshot_every
+            if not (every > 0 and every < float("inf")):
+                raise LpsphError(f"snapshot interval must be a positive number of seconds, "
+                                 f"got {every}")
+        self.ck = checkpoint.open_checkpoint(self.path, cfg, outs.checkpoint_every,
+                                             convergence_at, outs.resume, outs.overwrite)
+        if self.path is not None:
+            check_writable(self.path, outs.overwrite or outs.resume)
+        self.snaps = None
+
+    def start(self, loop) -> None:
+        """A resumed run takes the checkpointed loop and continues its snapshot file; a new
+        one with snapshots takes the t = 0 frame."""
+        o, run = self.outs, loop.run
+        if o.resume:
+            self.ck.restore(loop)
+        if o.snapshot_every is not None:
+            if o.resume:  # the frames up to the checkpoint are kept
+                self.snaps = snapshots.reopen(self.path, o.snapshot_every, run.scene, run.state,
+                                              self.solver_name, run.state.t)
+            else:
+                self.snaps = snapshots.start(self.path, o.overwrite, o.snapshot_every,
+                                             run.scene, run.state, self.solver_name)
+        loop.snaps = self.snaps
+
+    def after_step(self, loop, now: bool = False) -> None:
+        """The periodic checkpoint (``now``: save one at this step)."""
+        if self.ck is None:
+            return
+        if now:
+            self.ck.save(loop)
+        else:
+            self.ck.maybe(loop)
+
+    def attrs(self) -> dict:
+        if self.snaps is None:
+            return {}
+        return {"snapshot_file": self.snaps.path.name,
+                "snapshot_every": self.outs.snapshot_every}
+
+    def finish(self, loop, ds, attrs: dict, status: str) -> None:
+        """Write every output, then put them in place (module docstring)."""
+        series_tmp = write_tmp(ds, self.path) if self.path is not None else None
+        try:
+            if self.snaps is not None:
+                self.snaps.finish(loop.run.state, attrs)
+        except WriteError:
+            series_tmp.unlink(missing_ok=True)
+            raise
+        if self.snaps is not None:
+            self.snaps.commit()
+        if series_tmp is not None:
+            os.replace(series_tmp, self.path)
+        if self.ck is not None:
+            self.ck.finish(status)
+
+    @contextmanager
+    def writing(self, loop):
+        """Turn a WriteError into the run's one-line error, after the clean-up."""
+        try:
+            yield
+        except WriteError as e:
+            kept = self.ck is not None and self.ck.saved_t is not None
+            snaps_kept = True
+            if self.snaps is not None:
+                state = loop.run.state
+                snaps_kept = self.snaps.abandon(kept, {
+                    "status": "interrupted",
+                    "status_reason": f"step {state.step}, t = {state.t:.6g} s: {e}"})
+            if kept and snaps_kept:
+                what = (f"the checkpoint {self.ck.path} (t = {self.ck.saved_t:.6g} s) is kept"
+                        + (f" with {self.snaps.path.name}" if self.snaps is not None else "")
+                        + ": --resume continues the run once there is space")
+            elif kept:
+                what = (f"the checkpoint {self.ck.path} (t = {self.ck.saved_t:.6g} s) is kept, "
+                        f"but {self.snaps.path.name} was lost with the failed write: run again "
+                        "with --overwrite for the snapshots (--resume without --snapshot-every "
+                        "continues the time series alone)")
+            else:
+                what = ("nothing of the run is kept (no checkpoint yet: --checkpoint-every "
+                        "saves one)")
+            raise WriteError(f"{e}; {what}") from None
