@@ -1,7 +1,9 @@
 """Sweep execution: run a list of RunSpecs, each into results/runs/<experiment>/<run_id>.nc.
 
-A run whose file exists with status complete or diverged is skipped (a diverged run is a
-result, not a gap to fill); interrupted or failed runs are run again. A run that raises is
+A run whose file exists with status complete or diverged, and whose stored config (the
+``spec`` attribute) is the run's resolved config, is skipped (a diverged run is a result, not
+a gap to fill); interrupted or failed runs, and a file whose config differs (made by another
+lpsph, before a parameter or a default changed), are run again. A run that raises is
 recorded in ``<run_id>.failed.json`` (status failed, the message) and the sweep goes on.
 A run whose spec asks for particle snapshots ([output] snapshot_every) writes
 ``<run_id>.snapshots.nc`` beside it; a finished run whose snapshot file is missing is run
@@ -24,7 +26,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from lpsph import LpsphError
+from lpsph import LpsphError, WriteError
 from lpsph.pipeline.spec import RunSpec
 from lpsph.run.snapshots import snapshot_path
 
@@ -53,7 +55,16 @@ def read_status(nc: Path) -> dict | None:
         return None
     return {"status": str(a.get("status", "")), "steps": int(a.get("steps", 0)),
             "wall_seconds": float(a.get("wall_seconds", float("nan"))),
-            "reason": str(a.get("status_reason", ""))}
+            "reason": str(a.get("status_reason", "")), "spec": str(a.get("spec", ""))}
+
+
+def same_config(stored: str, rs: RunSpec) -> bool:
+    """True when a run file's stored config (its ``spec`` attribute, JSON) is the resolved
+    config of ``rs``: every parameter, defaults included."""
+    try:
+        return json.loads(stored) == json.loads(json.dumps(rs.config.to_dict(), default=str))
+    except ValueError:
+        return False
 
 
 def _worker_init() -> None:
@@ -75,21 +86,23 @@ def run_one(rs: RunSpec, path: str, threads: int | None = None,
     t0 = time.perf_counter()
     try:
         from lpsph.run.checkpoint import checkpoint_path
-        from lpsph.run.simulate import simulate
+        from lpsph.run.simulate import Outputs, simulate
 
-        kw = dict(threads=threads, progress=progress, convergence_at=rs.convergence_at,
-                  overwrite=True, extra_attrs=rs.attrs(), snapshot_every=rs.snapshot_every,
-                  checkpoint_every=checkpoint_every or None)
+        kw = dict(threads=threads, progress=progress, convergence_at=rs.convergence_at)
+        outs = dict(path=nc, overwrite=True, attrs=rs.attrs(), snapshot_every=rs.snapshot_every,
+                    checkpoint_every=checkpoint_every or None)
         ck = checkpoint_path(nc)
         resumed = False
         if checkpoint_every and ck.exists():
             try:
-                res = simulate(rs.config, nc, resume=True, **kw)
+                res = simulate(rs.config, Outputs(**outs, resume=True), **kw)
                 resumed = True
+            except WriteError:  # the checkpoint stays for the next attempt
+                raise
             except LpsphError:
                 ck.replace(ck.with_name(ck.name + ".unused"))
         if not resumed:
-            res = simulate(rs.config, nc, **kw)
+            res = simulate(rs.config, Outputs(**outs), **kw)
         failed_path(nc).unlink(missing_ok=True)
         row.update(status=res.status, steps=res.steps, wall_seconds=res.wall_seconds,
                    reason=res.reason, resumed=resumed)
@@ -168,8 +181,14 @@ def run_sweep(runs: list[RunSpec], results: Path | str = "results", *, jobs: int
         st = read_status(nc)
         if rs.snapshot_every is not None and not snapshot_path(nc).exists():
             st = None  # the figure needs the snapshots: run it again
+        if st is not None and st["status"] in DONE_STATUSES and not same_config(st["spec"], rs):
+            if log:
+                log(f"{rs.run_id} {rs.label}: the file's stored config differs from the "
+                    "resolved one: run again")
+            st = None
         if st is not None and st["status"] in DONE_STATUSES:
             _refresh_frames(rs, nc)
+            st = {k: v for k, v in st.items() if k != "spec"}
             rows[rs.run_id] = {"run_id": rs.run_id, "label": rs.label, **st, "cached": True}
         else:
             todo.append((rs, nc))

@@ -37,11 +37,11 @@ A spec names one scene and the runs of one table or figure::
 Every value is checked with the parameter table (``lpsph.inputs.params``) when the spec is
 loaded; any error is one line naming the file, the key and the allowed values.
 
-The run id is a 12-hex-digit sha256 of the canonical JSON of the resolved config (plus the
-convergence times, the quick flag and ``snapshot_every`` when set): the same spec gives the
-same ids, any change of a value gives a new id. ``snapshot_every`` is left out of the hash
-when it is not set, so specs without an [output] table keep their ids; setting it gives new
-ids (the run must write snapshots). ``frames`` only chooses which snapshots a figure shows:
+The run id is a 12-hex-digit sha256 of the canonical JSON of the resolved config, every
+parameter at its value (plus the convergence times, the quick flag and ``snapshot_every``
+when set): the same spec gives the same ids, any change of a value, of a default or of the
+parameter set gives new ids. Setting ``snapshot_every`` gives new ids (the run must write
+snapshots). ``frames`` only chooses which snapshots a figure shows:
 it is stored in the run files' ``frames`` attribute, not hashed, and a sweep refreshes the
 attribute of cached runs when it changes.
 """
@@ -114,22 +114,14 @@ class Spec:
     variants: list = field(default_factory=lambda: [{}])  # [[variant]] value tables
 
 
-# parameters added after the first run ids were issued, with the value they are left out at
-_ID_IF_SET = {"probe_pressure": "", "probe_height": "", "lp_form_2d": "derived",
-              "lp_walls": "none", "wall_collision": "clamp"}
-
-
 def run_id(cfg: RunConfig, convergence_at=(), quick: bool = False,
            snapshot_every: float | None = None) -> str:
-    """12 hex digits of sha256 over the canonical JSON of the resolved run
-    (``snapshot_every``, the probes, lp_form_2d, lp_walls and wall_collision enter only when set
-    away from their defaults, so runs without them keep their ids; a run with no particle past
-    the first wall layer is the same with either wall_collision)."""
+    """12 hex digits of sha256 over the canonical JSON of the resolved run: every parameter of
+    the resolved config, each at its value (defaults included), plus the convergence times,
+    the quick flag and ``snapshot_every`` when set. A run made before a parameter existed or
+    before a default changed therefore has another id (and a sweep also compares a cached
+    run's stored config with the resolved one: lpsph.pipeline.runner)."""
     d = cfg.to_dict()
-    # parameters added after the first run ids were issued enter only when set, so the ids
-    # (and the cached results) of runs that do not use them stay the same
-    d["params"] = {k: v for k, v in d["params"].items()
-                   if not (k in _ID_IF_SET and v == _ID_IF_SET[k])}
     if convergence_at:
         d["convergence_at"] = [float(t) for t in convergence_at]
     if quick:

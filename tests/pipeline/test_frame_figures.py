@@ -70,13 +70,9 @@ def test_set_snapshot_every_is_validated(tmp_path):
 
 def test_run_ids_without_output_unchanged_and_with_it_new(tmp_path):
     plain = load_runs(write(tmp_path, spec_text(), "a.toml"))[0]
-    # the id of a spec without [output] is the hash of the resolved config alone (as before)
-    d = plain.config.to_dict()  # the probe options enter the id only when set (test_validation),
-    # lp_form_2d, lp_walls and wall_collision only away from their defaults (derived, none,
-    # clamp)
-    d["params"] = {k: v for k, v in d["params"].items()
-                   if not k.startswith("probe_")
-                   and k not in ("lp_form_2d", "lp_walls", "wall_collision")}
+    # the id of a spec without [output] is the hash of the resolved config alone: every
+    # parameter, defaults included
+    d = plain.config.to_dict()
     text = json.dumps(d, sort_keys=True, separators=(",", ":"), default=str)
     assert plain.run_id == hashlib.sha256(text.encode()).hexdigest()[:12]
     assert plain.snapshot_every is None and "frames" not in plain.attrs()

@@ -104,6 +104,54 @@ def test_run_id_stable_and_sensitive(tmp_path):
     assert [r.run_id for r in load_runs(p, sets={"eta": "0.02"})] == b
 
 
+def test_run_id_counts_every_parameter_of_the_resolved_config():
+    """A config without any one parameter (a run made before it existed) or with any one at
+    another value (a run made before its default changed) has another id: none is left out
+    at its default (as wall_collision was, so that results from before the clamp existed
+    were reused as clamp runs)."""
+    from lpsph.inputs.config import resolve
+    from lpsph.inputs.params import RUN_PARAMS, RunConfig
+    from lpsph.pipeline.spec import run_id
+
+    cfg = resolve("dam_break_2d", {})
+    ids = {run_id(cfg)}
+    for p in RUN_PARAMS:
+        without = RunConfig(cfg.scene, {k: v for k, v in cfg.params.items() if k != p.name},
+                            cfg.scene_params)
+        other = RunConfig(cfg.scene, {**cfg.params, p.name: f"not {cfg.params[p.name]!r}"},
+                          cfg.scene_params)
+        ids |= {run_id(without), run_id(other)}
+    assert len(ids) == 1 + 2 * len(RUN_PARAMS)
+    assert run_id(resolve("dam_break_2d", {"wall_collision": "clamp"})) == run_id(cfg)
+
+
+def test_sweep_reruns_a_cached_run_whose_stored_config_differs(tmp_path):
+    """A finished run file under the run's id is reused only when the config stored in it
+    (its spec attribute) is the run's resolved config, every parameter counted; a file from
+    before wall_collision existed is run again."""
+    import json
+
+    import netCDF4
+
+    p = write(tmp_path, spec_text(fixed=TINY + 'solver = "pcisph"\n'))
+    runs = load_runs(p)
+    res = tmp_path / "res"
+    assert list(run_sweep(runs, res)["status"]) == ["complete"]
+    nc = run_path(res, runs[0])
+    assert run_sweep(runs, res)["cached"].all()
+    with netCDF4.Dataset(nc, "a") as ds:
+        spec = json.loads(ds.getncattr("spec"))
+        del spec["params"]["wall_collision"]
+        ds.setncattr("spec", json.dumps(spec, sort_keys=True))
+    lines = []
+    again = run_sweep(runs, res, log=lines.append)
+    assert not again["cached"].any() and list(again["status"]) == ["complete"]
+    assert any("stored config differs" in s for s in lines)
+    with xr.open_dataset(nc) as ds:
+        assert json.loads(ds.attrs["spec"]) == runs[0].config.to_dict()
+    assert run_sweep(runs, res)["cached"].all()
+
+
 @pytest.fixture(scope="module")
 def swept(tmp_path_factory):
     """A tiny sweep run once through the CLI (2 runs)."""

@@ -111,12 +111,13 @@ def test_probe_options_checked():
     assert cfg.get("probe_pressure") == "0.3,0.1;0.3,0.05"
 
 
-def test_run_id_unchanged_without_probes():
-    """Run ids (the sweep cache keys) of runs that use no probe stay what they were."""
+def test_run_id_counts_the_probes_also_when_unset():
+    """The probe options enter the run id (the sweep cache key) at their default too: a run
+    made before they existed has another id."""
     cfg = resolve("dam_break_2d", {"solver": "wcsph"})
     old = type(cfg)(cfg.scene, {k: v for k, v in cfg.params.items()
                                 if k not in ("probe_pressure", "probe_height")}, cfg.scene_params)
-    assert run_id(cfg) == run_id(old)
+    assert run_id(cfg) != run_id(old)
     assert run_id(resolve("dam_break_2d", {"probe_height": "0.5"})) != run_id(cfg)
 
 
