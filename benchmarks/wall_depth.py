@@ -6,18 +6,21 @@
 
 Every run goes without the no-penetration clamp (wall_collision = none) and with
 max_lost_fraction = 1, so nothing stops a particle that gets into a wall and no loss ends
-the run. After every step the depth of each fluid particle beyond the wall faces is
+the run. An *excursion* is what the time loop counts as a wall penetration
+(sph.wall_penetrations): it begins when a particle gets past the first wall layer (more than
+dx/2 beyond a wall face or the floor) below the walls' top, and ends when the particle is
+back (returned) or is removed for leaving the domain while in the wall (lost through the
+wall: ``particles_lost_through_wall``); one still in the wall when the run ends is open. A
+particle that flew over a wall and falls outside it is not in an excursion. While it lasts,
+the excursion's depth is
 
     depth_i = max(face_lo_y - y_i, face_lo_x - x_i, x_i - face_hi_x [, the same in z])  [m]
 
-(the floor and the side walls; only below the walls' top). An *excursion* begins when a
-particle gets past the first wall layer (depth > dx/2, the `wall_penetrations` count) and
-ends when it is back (depth <= dx/2: returned) or when it is removed for leaving the domain
-(lost through the wall); one still in the wall when the run ends is open. For each candidate
-clamp depth T (the centre of each wall layer, (k - 1/2) dx, and the back of the wall, L dx,
-L the number of layers) the study counts the excursions that got past T and how each ended.
-A clamp at T means "this particle would otherwise have left through the wall" exactly when
-no excursion past T returned.
+taken after every step while the particle is below the walls' top (where the clamp acts).
+For each candidate clamp depth T (the centre of each wall layer, (k - 1/2) dx, and the back
+of the wall, L dx, L the number of layers) the study counts the excursions that got past T
+and how each ended. A clamp at T means "this particle would otherwise have left through the
+wall" exactly when no excursion past T returned.
 
 table1: the LPSPH rows of experiments/table1.toml (the full 4 s runs; --quick: the spec's
 quick variant). droplet: a lone particle thrown at the left wall and at the floor at 1 to
@@ -70,26 +73,24 @@ class DepthTracker:
         return d
 
     def update(self, state) -> None:
+        """After a step: follow the time loop's wall states (``beyond_wall``: 2 in a wall)."""
         n = self.open.shape[0]
         present = np.zeros(n, dtype=bool)
         present[state.ids] = True
         for i in np.flatnonzero(self.open & ~present):  # removed while in a wall
             self.ended.append((float(self.deepest[i]), "lost"))
-            self.open[i] = False
-        d = np.full(n, -math.inf)
-        d[state.ids] = self.depth(state.x)
-        below = np.zeros(n, dtype=bool)
-        below[state.ids] = state.x[:, 1] < self.top
-        half = 0.5 * self.dx
-        start = ~self.open & present & below & (d > half)
-        self.deepest[start] = d[start]
-        self.open |= start
-        cont = self.open & present
-        self.deepest[cont] = np.maximum(self.deepest[cont], d[cont])
-        back = self.open & present & (d <= half)
-        for i in np.flatnonzero(back):
+        self.open &= present
+        inwall = np.zeros(n, dtype=bool)
+        inwall[state.ids] = state.persistent["beyond_wall"] == 2.0
+        for i in np.flatnonzero(self.open & ~inwall):  # back in the fluid
             self.ended.append((float(self.deepest[i]), "returned"))
-        self.open &= ~back
+        d = np.full(n, -math.inf)
+        below = state.x[:, 1] < self.top
+        d[state.ids] = np.where(below, self.depth(state.x), -math.inf)
+        start = inwall & ~self.open
+        self.deepest[start] = d[start]
+        self.deepest[inwall] = np.maximum(self.deepest[inwall], d[inwall])
+        self.open = inwall
 
     def counts(self, thresholds: dict) -> dict:
         """{name: {past, returned, lost, open}} for each clamp depth (name -> metres)."""
@@ -145,12 +146,17 @@ def run_case(case: dict) -> dict:
         if why is not None:
             break
     th = thresholds(sc)
+    excursions = len(tracker.ended) + int(tracker.open.sum())
+    lost = sum(1 for _, how in tracker.ended if how == "lost")
+    if (excursions, lost) != (loop.penetrations, loop.lost_through_wall):
+        raise RuntimeError(f"{case['label']}: {excursions} excursions, {lost} lost, but the loop "
+                           f"counted {loop.penetrations} and {loop.lost_through_wall}")
     return dict(label=case["label"], scene=case["scene"], solver=params.get("solver"),
                 status="diverged" if why else "complete", reason=why or "", steps=st.step,
                 t_final=st.t, wall_s=round(time.perf_counter() - t0, 1),
                 penetrations=loop.penetrations, lost_through_wall=loop.lost_through_wall,
                 depths_m={k: round(v, 6) for k, v in th.items()},
-                excursions=len(tracker.ended) + int(tracker.open.sum()),
+                excursions=excursions,
                 counts=tracker.counts(th))
 
 
