@@ -151,7 +151,9 @@ def dt_limits(quick=False, threads=None):
 
 
 def summary(files):
-    """One row per run file: scene, size, status and the statistics of ``_series_stats``."""
+    """One row per run file: scene, size, status, iterations, errors, dt, stalled and capped
+    steps, lost particles, wall penetrations, wall clamp events and the kinetic energy the
+    clamp removed [J; J/m in 2D]."""
     import xarray as xr
 
     rows = []
@@ -170,9 +172,13 @@ def summary(files):
             err_mean=float(ds["density_error_mean"].values.mean()),
             err_max=float(ds["density_error_max"].values.max()),
             dt_mean=float(ds["dt"].values.mean()), stalled=int(ds["stalled"].values.sum()),
+            steps_at_cap=int(ds["hit_max_iterations"].values.sum()),
             lost=int(a["particles_lost"]),
             lost_through_wall=a.get("particles_lost_through_wall", "not counted"),
-            penetrations=int(a["wall_penetrations"]), reason=a.get("status_reason", "")))
+            penetrations=int(a["wall_penetrations"]),
+            clamps=a.get("wall_clamps", "not counted"),
+            clamp_energy=a.get("clamp_energy_removed", "not counted"),
+            reason=a.get("status_reason", "")))
     return rows
 
 
