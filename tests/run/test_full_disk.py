@@ -195,3 +195,34 @@ def test_a_snapshot_file_broken_by_the_write_is_removed_and_said_so(tmp_path, mo
                  Outputs(out, snapshot_every=0.004, checkpoint_every=0.005), threads=1)
     assert "\n" not in str(e.value)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["r.checkpoint.npz"]
+
+
+def test_a_sweep_never_takes_a_run_cut_by_a_full_disk_for_finished(tmp_path, monkeypatch):
+    """In a sweep the run whose snapshot frame found no room is recorded as failed with the
+    one-line reason, keeps its checkpoint, and the next sweep resumes it to complete."""
+    from lpsph.pipeline.runner import run_path, run_sweep
+    from lpsph.pipeline.spec import load_runs
+
+    spec = tmp_path / "tiny.toml"
+    spec.write_text('schema_version = 1\nname = "tiny"\nscene = "dam_break_2d"\n'
+                    '[fixed]\nsolver = "pcisph"\nresolution = "0.3"\nt_end = 0.012\n'
+                    '[output]\nsnapshot_every = 0.004\n')
+    runs = load_runs(spec)
+    real = lpsph.run.recorder.free_bytes
+    frames = []
+
+    def free(path):
+        frames.append(path)
+        return 0 if len(frames) == 3 else real(path)
+
+    monkeypatch.setattr(lpsph.run.recorder, "free_bytes", free)
+    s1 = run_sweep(runs, tmp_path / "res", checkpoint_every=0.005, threads=1)
+    nc = run_path(tmp_path / "res", runs[0])
+    assert list(s1["status"]) == ["failed"] and "no space left on device" in s1["reason"][0]
+    assert not nc.exists() and checkpoint_path(nc).exists() and _leftovers(nc.parent) == []
+    monkeypatch.setattr(lpsph.run.recorder, "free_bytes", real)
+    lines = []
+    s2 = run_sweep(runs, tmp_path / "res", checkpoint_every=0.005, threads=1, log=lines.append)
+    assert list(s2["status"]) == ["complete"] and any("resumed" in s for s in lines)
+    with xr.open_dataset(nc.with_name(nc.stem + ".snapshots.nc")) as s:
+        np.testing.assert_allclose(s["time"].values, [0.0, 0.004, 0.008, 0.012], rtol=1e-12)
