@@ -7,6 +7,7 @@ tests, and a before/after table of the robustness sweeps.
     .venv/bin/python benchmarks/robustness.py compare --before DIR [--after DIR] [--labels A B]
     .venv/bin/python benchmarks/robustness.py summary RUN.nc ...
     .venv/bin/python benchmarks/robustness.py render RECORD.jsonl ...
+    .venv/bin/python benchmarks/robustness.py page [--check] [--out FILE]
 
 walls: each wall model (adami, akinci, mirrored) on a resting tank without damping (kinetic
 energy over 2 s, WCSPH), the floor row's pressure against rho0 g z and the corner pressure
@@ -20,7 +21,11 @@ iterations per step, mean and max error, mean dt, wall time, particles lost, wal
 penetrations and the Koshizuka & Oka surge-front RMS (2D).
 
 Each study prints a markdown table and appends its rows, with the machine, versions and
-commit, to benchmarks/records/robustness-<study>-<date>-<commit>.jsonl.
+commit, to benchmarks/records/robustness-<study>-<date>-<commit>.jsonl. render prints every
+column of a record. page rewrites the tables of docs/robustness.md from the records: each
+table between the markers ``<!-- table NAME -->`` and ``<!-- end table -->`` is replaced by
+the rows and columns that PAGE_TABLES names for NAME (--check: exit 1, writing nothing, when a
+table differs from its record).
 """
 
 from __future__ import annotations
@@ -30,13 +35,19 @@ import datetime
 import json
 import math
 import platform
+import re
 import subprocess
+import sys
 import time
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+RECORDS = HERE / "records"
+PAGE = ROOT / "docs" / "robustness.md"
 RHO0, G = 1000.0, 9.81
 
 
@@ -240,6 +251,169 @@ def _table(rows) -> str:
     return "\n".join(out + ([""] + notes if notes else []))
 
 
+class PageTable(NamedTuple):
+    """One table of docs/robustness.md: the rows of ``record`` (a file in benchmarks/records/)
+    whose columns hold one of the listed values for every key of ``where``, showing
+    ``columns`` in that order; ``notes``: the reasons of the runs that did not complete, under
+    the table (without the step and time the reason starts with). Columns a record's rows do
+    not carry: ``spec``, the spec folder of a summary record's run file
+    (results/runs/SPEC/ID.nc; empty for a single run), and ``run``, the row's label or,
+    without one, its file name."""
+
+    record: str
+    columns: tuple[str, ...]
+    where: tuple[tuple[str, tuple], ...] = ()
+    notes: bool = False
+
+
+_INCOMPRESSIBLE_FLOWS = ("dam_break_2d_pcisph", "dam_break_2d_ilpsph", "water_drop_3d_pcisph",
+                         "water_drop_3d_ilpsph")
+_FLOW = ("status", "t_final", "it_per_step", "err_max", "stalled", "penetrations")
+
+PAGE_TABLES = {
+    "walls-rest-wcsph": PageTable(
+        "robustness-walls-2026-12-15-d6f7aa1.jsonl",
+        ("wall", "alpha", "status", "t_final", "ke_max", "ke_last_quarter", "floor_ratio",
+         "corner_ratio"), (("case", ("rest_wcsph",)),)),
+    "walls-rest-incompressible": PageTable(
+        "robustness-walls-2026-12-15-d6f7aa1.jsonl",
+        ("case", "wall", "status", "it_per_step", "floor_ratio", "corner_ratio"),
+        (("case", ("rest_pcisph", "rest_ilpsph")),)),
+    "walls-flows": PageTable(
+        "robustness-walls-2026-12-15-d6f7aa1.jsonl", ("case", "wall") + _FLOW,
+        (("case", _INCOMPRESSIBLE_FLOWS),)),
+    "stop": PageTable(
+        "robustness-stop-2026-12-15-2b7b802.jsonl",
+        ("case", "error_norm", "stall", "it_per_step", "err_max", "stalled", "hit_cap",
+         "penetrations")),
+    "dt": PageTable(
+        "robustness-dt-2026-12-15-068d037.jsonl",
+        ("solver", "cfl_velocity", "status", "wall_s", "it_per_step", "err_max", "dt_mean",
+         "stalled", "penetrations")),
+    "density": PageTable(
+        "robustness-compare-2026-12-15-9516988.jsonl",
+        ("solver", "density", "wall_model", "status", "t_final", "it_per_step", "err_max_mean",
+         "err_max", "lost", "penetrations", "front_rms"),
+        (("experiment", ("robustness_2d",)),), notes=True),
+    "wall-layers": PageTable(
+        "robustness-summary-wall-layers-2026-12-18-9932ab5.jsonl",
+        ("file", "n_boundary", "status", "lost", "lost_through_wall", "penetrations")),
+    "lp-walls": PageTable(
+        "robustness-summary-lp-walls-2026-12-18-62e35fc.jsonl",
+        ("file", "status", "t_final", "lost", "lost_through_wall", "penetrations"), notes=True),
+    "table1-clamp": PageTable(
+        "robustness-summary-full-size-clamp-2026-12-18-77ac0fd.jsonl",
+        ("run", "status", "t_final", "err_max", "lost", "lost_through_wall", "penetrations"),
+        (("spec", ("table1",)),), notes=True),
+    "done-when": PageTable(
+        "robustness-summary-full-size-clamp-2026-12-18-77ac0fd.jsonl",
+        ("spec", "run", "status", "t_final", "it_per_step", "err_max", "stalled", "lost",
+         "lost_through_wall", "penetrations"),
+        (("spec", ("fig2", "fig5", "table2", "table2_3d", "")),), notes=True),
+}
+
+_BEGIN = re.compile(r"^<!-- table (\S+) -->$")
+_END = "<!-- end table -->"
+
+
+def _record_rows(path: Path) -> list[dict]:
+    """A record's rows, each with ``spec`` and ``run`` (see PageTable) added."""
+    lines = [json.loads(x) for x in path.read_text().splitlines() if x.strip()]
+    meta, rows = lines[0]["meta"], lines[1:]
+    files = meta.get("args", {}).get("records") or []
+    if meta.get("study") != "summary" or len(files) != len(rows):
+        files = [""] * len(rows)
+    out = []
+    for r, f in zip(rows, files, strict=True):
+        p = Path(f)
+        spec = p.parent.name if f and p.parent.parent.name == "runs" else ""
+        out.append({**r, "spec": spec, "run": r.get("label") or r.get("file", "")})
+    return out
+
+
+def _cell(v) -> str:
+    if v is None:
+        return "n/a"
+    if isinstance(v, float):
+        return "nan" if math.isnan(v) else f"{v:.3g}"
+    return str(v)
+
+
+def render_table(t: PageTable, records: Path = RECORDS) -> str:
+    """The markdown of one page table, under the name of its record."""
+    path = records / t.record
+    if not path.is_file():
+        raise SystemExit(f"error: record {path} not found")
+    rows = [r for r in _record_rows(path) if all(r.get(k) in vals for k, vals in t.where)]
+    if not rows:
+        raise SystemExit(f"error: no row of {t.record} matches {dict(t.where)}")
+    missing = [c for c in t.columns if c not in rows[0]]
+    if missing:
+        raise SystemExit(f"error: {t.record} has no column {', '.join(missing)}")
+    out = [f"Record: `{t.record}`", "", "| " + " | ".join(t.columns) + " |",
+           "|" + "---|" * len(t.columns)]
+    out += ["| " + " | ".join(_cell(r[c]) for c in t.columns) + " |" for r in rows]
+    if t.notes:  # the reason without its "step N, t = T s: " (t_final is a column)
+        why = [f"- {r['run'] or r.get('solver', '')}"
+               f"{' ' + str(r['version']) if 'version' in r else ''}: "
+               f"{re.sub(r'^step [0-9]+, t = [^:]*: ', '', r['reason'])}"
+               for r in rows if r.get("reason")]
+        out += [""] + why if why else []
+    return "\n".join(out)
+
+
+def render_page(text: str, tables: dict | None = None, records: Path = RECORDS) -> str:
+    """``text`` with every table between its markers rendered again from its record. Every
+    table of ``tables`` (default PAGE_TABLES) must appear exactly once."""
+    tables = PAGE_TABLES if tables is None else tables
+    lines = text.split("\n")
+    out, seen, i = [], [], 0
+    while i < len(lines):
+        m = _BEGIN.match(lines[i])
+        out.append(lines[i])
+        i += 1
+        if not m:
+            continue
+        name = m.group(1)
+        if name not in tables:
+            raise SystemExit(f"error: the page names table '{name}', which PAGE_TABLES does not "
+                             f"define; defined: {', '.join(tables)}")
+        if name in seen:
+            raise SystemExit(f"error: table '{name}' appears twice on the page")
+        seen.append(name)
+        while i < len(lines) and lines[i] != _END:
+            if _BEGIN.match(lines[i]):
+                break
+            i += 1
+        if i == len(lines) or lines[i] != _END:
+            raise SystemExit(f"error: table '{name}' has no '{_END}' line")
+        out += [render_table(tables[name], records), _END]
+        i += 1
+    absent = [n for n in tables if n not in seen]
+    if absent:
+        raise SystemExit(f"error: the page lacks the tables {', '.join(absent)}")
+    return "\n".join(out)
+
+
+def page(path: Path = PAGE, check: bool = False, out: Path | None = None) -> int:
+    """Render the page's tables from the records; with ``check`` only compare (1: stale)."""
+    if not path.is_file():
+        raise SystemExit(f"error: page {path} not found")
+    text = path.read_text()
+    new = render_page(text)
+    if check:
+        if new != text:
+            print(f"{path}: its tables differ from the records; run "
+                  "python benchmarks/robustness.py page")
+            return 1
+        print(f"{path}: every table equals its record")
+        return 0
+    target = out or path
+    target.write_text(new)
+    print(f"wrote {target} ({len(new.encode())} bytes, {len(PAGE_TABLES)} tables)")
+    return 0
+
+
 def _record(study, rows, wall, args, name=None):
     import numba
 
@@ -263,9 +437,10 @@ def _record(study, rows, wall, args, name=None):
     return path
 
 
-def main():
+def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("study", choices=("walls", "stop", "dt", "compare", "summary", "render"))
+    ap.add_argument("study", choices=("walls", "stop", "dt", "compare", "summary", "render",
+                                      "page"))
     ap.add_argument("records", nargs="*", type=Path,
                     help="render: record files (.jsonl); summary: run files (.nc)")
     ap.add_argument("--quick", action="store_true", help="reduced sizes and times")
@@ -277,7 +452,15 @@ def main():
                     help="compare: results directory of the new code (default: results)")
     ap.add_argument("--labels", nargs=2, default=("before", "after"),
                     help="compare: the names of the two directories' rows (default: before after)")
-    a = ap.parse_args()
+    ap.add_argument("--check", action="store_true",
+                    help="page: exit 1 when a table of the page differs from its record; write nothing")
+    ap.add_argument("--page", type=Path, default=PAGE,
+                    help="page: the page whose tables are rendered (default: docs/robustness.md)")
+    ap.add_argument("--out", type=Path, default=None,
+                    help="page: write the rendered page here instead of over --page")
+    a = ap.parse_args(argv)
+    if a.study == "page":
+        return page(a.page, a.check, a.out)
     t0 = time.perf_counter()
     if a.study == "render":  # a record's rows as the markdown the study printed
         for rec in a.records:
@@ -287,7 +470,7 @@ def main():
                   f"{meta['date']}, {meta['machine']}, Python {meta['python']}, numba "
                   f"{meta['numba']}, {meta['wall_seconds']} s\n")
             print(_markdown(lines[1:]) + "\n")
-        return
+        return 0
     if a.study == "walls":
         rows = walls(a.quick, a.threads)
     elif a.study == "stop":
@@ -307,7 +490,8 @@ def main():
                 (str(v) if isinstance(v, Path) else v) for k, v in vars(a).items()}
         print(f"\nrecord: {_record(a.study, rows, wall, args, a.name)}")
     print(f"{len(rows)} rows in {wall:.0f} s wall")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -1,0 +1,110 @@
+"""The docs pages: docs/robustness.md's tables are what `benchmarks/robustness.py page` renders
+from the committed records, the renderer shows the rows and columns it is told, and every page
+stays short enough to read (README.md has its own limit)."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PAGE = ROOT / "docs" / "robustness.md"
+
+
+def _robustness():
+    spec = importlib.util.spec_from_file_location("robustness_bench",
+                                                  ROOT / "benchmarks" / "robustness.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+rb = _robustness()
+
+
+def test_robustness_page_tables_equal_their_records():
+    text = PAGE.read_text()
+    assert rb.render_page(text) == text, "run: python benchmarks/robustness.py page"
+    for name, t in rb.PAGE_TABLES.items():
+        assert f"<!-- table {name} -->\nRecord: `{t.record}`" in text
+        assert (rb.RECORDS / t.record).is_file()
+
+
+def _record(tmp_path: Path) -> Path:
+    rec = tmp_path / "robustness-summary-x-2026-01-01-abc1234.jsonl"
+    meta = {"meta": {"study": "summary", "args": {"records": [
+        "results/runs/table1/a.nc", "results/runs/fig6/b.nc", "/tmp/elsewhere/c.nc"]}}}
+    rows = [
+        {"file": "a.nc", "label": "LPSPH lmax=h", "status": "diverged", "t_final": 0.0123456,
+         "lost": 3, "reason": "step 5, t = 0.0123 s: density error 1.2 above max_density_error 0.5"},
+        {"file": "b.nc", "label": "", "status": "complete", "t_final": 0.002, "lost": 0,
+         "reason": ""},
+        {"file": "c.nc", "label": "", "status": "complete", "t_final": 4.0, "lost": float("nan"),
+         "reason": ""},
+    ]
+    rec.write_text("\n".join(json.dumps(x) for x in [meta, *rows]) + "\n")
+    return rec
+
+
+def test_render_page_picks_rows_columns_and_reasons(tmp_path):
+    rec = _record(tmp_path)
+    tables = {"t1": rb.PageTable(rec.name, ("spec", "run", "status", "t_final", "lost"),
+                                 (("spec", ("table1", "")),), notes=True)}
+    page = "intro\n<!-- table t1 -->\nan old table\n<!-- end table -->\nend\n"
+    out = rb.render_page(page, tables, tmp_path)
+    assert out == (
+        "intro\n<!-- table t1 -->\n"
+        f"Record: `{rec.name}`\n\n"
+        "| spec | run | status | t_final | lost |\n"
+        "|---|---|---|---|---|\n"
+        "| table1 | LPSPH lmax=h | diverged | 0.0123 | 3 |\n"
+        "|  | c.nc | complete | 4 | nan |\n\n"
+        "- LPSPH lmax=h: density error 1.2 above max_density_error 0.5\n"
+        "<!-- end table -->\nend\n")
+    assert rb.render_page(out, tables, tmp_path) == out  # a rendered page is its own fixed point
+
+
+@pytest.mark.parametrize("page, message", [
+    ("<!-- table t9 -->\n<!-- end table -->\n", "does not define"),
+    ("no tables\n", "lacks the tables t1"),
+    ("<!-- table t1 -->\nrows\n", "has no '<!-- end table -->'"),
+    ("<!-- table t1 -->\n<!-- end table -->\n<!-- table t1 -->\n<!-- end table -->\n", "twice"),
+])
+def test_render_page_refuses_a_page_that_does_not_match_the_tables(tmp_path, page, message):
+    tables = {"t1": rb.PageTable(_record(tmp_path).name, ("status",))}
+    with pytest.raises(SystemExit, match=message):
+        rb.render_page(page, tables, tmp_path)
+
+
+def test_render_table_refuses_a_missing_record_or_column(tmp_path):
+    rec = _record(tmp_path)
+    with pytest.raises(SystemExit, match="not found"):
+        rb.render_table(rb.PageTable("robustness-none.jsonl", ("status",)), tmp_path)
+    with pytest.raises(SystemExit, match="no column iterations"):
+        rb.render_table(rb.PageTable(rec.name, ("status", "iterations")), tmp_path)
+    with pytest.raises(SystemExit, match="no row"):
+        rb.render_table(rb.PageTable(rec.name, ("status",), (("spec", ("fig9",)),)), tmp_path)
+
+
+def test_page_check_finds_a_stale_table_and_page_rewrites_it(tmp_path, capsys):
+    text = PAGE.read_text()
+    row = next(ln for ln in text.splitlines() if ln.startswith("| dam_break_2d_pcisph | akinci"))
+    stale = tmp_path / "robustness.md"
+    stale.write_text(text.replace(row, row.replace("| complete |", "| diverged |", 1)))
+    assert stale.read_text() != text
+    assert rb.main(["page", "--check", "--page", str(stale)]) == 1
+    assert stale.read_text() != text  # --check writes nothing
+    assert rb.main(["page", "--page", str(stale)]) == 0
+    assert stale.read_text() == text
+    assert rb.main(["page", "--check", "--page", str(stale)]) == 0
+    capsys.readouterr()
+
+
+def test_docs_pages_stay_short():
+    """Every page under 30 KB; the robustness page, a summary of its records, about 20 KB."""
+    sizes = {p.name: len(p.read_bytes()) for p in (ROOT / "docs").glob("*.md")}
+    assert sizes and all(n < 30_000 for n in sizes.values()), sizes
+    assert sizes["robustness.md"] <= 21_000, sizes["robustness.md"]
