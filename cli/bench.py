@@ -9,20 +9,21 @@ import click
 from lpsph.cli.options import parse_sets
 
 from lpsph import LpsphError
-from lpsph.inputs.params import SOLVERS
+from lpsph.inputs import registry
 
 
 @click.command("bench")
 @click.argument("scene")
-@click.option("--solver", "solvers", multiple=True, type=click.Choice(SOLVERS),
+@click.option("--solver", "solvers", multiple=True, type=click.Choice(registry.names()),
               help="solver to measure (repeatable; default: wcsph)")
 @click.option("--threads", "threads", multiple=True, type=click.IntRange(min=1),
               help="[1] numba threads (repeatable; default: 1)")
 @click.option("--resolution", "resolutions", multiple=True,
               help="[1] linear resolution factor or named resolution (repeatable; default: 1)")
 @click.option("--lmax", "lmaxes", multiple=True,
-              help="[m or 0/h/2h/3h/inf] LPSPH local-domain radius (repeatable; lpsph/ilpsph "
-                   "only; default: the run default 0)")
+              help="[m or 0/h/2h/3h/inf] local-domain radius (repeatable; the solvers that "
+                   "take an lmax only: " + ", ".join(registry.names(takes_lmax=True))
+                   + "; default: the run default 0)")
 @click.option("--eta", default=None, metavar="FLOAT",
               help="[1] density-error tolerance (default: the run default 0.01)")
 @click.option("--dt", default=None, metavar="FLOAT",
@@ -63,12 +64,15 @@ def bench_cmd(obj, scene, solvers, threads, resolutions, lmaxes, eta, dt, sets, 
     resolutions = resolutions or ("1",)
     jobs = []
     for s in solvers:
-        for lm in (lmaxes or (None,)) if s in ("lpsph", "ilpsph") else (None,):
+        takes = registry.record(s).takes_lmax
+        for lm in (lmaxes or (None,)) if takes else (None,):
             o = dict(over)
             if lm is not None:
                 o["lmax"] = lm
             for r in resolutions:
-                resolve(scene, {**o, "solver": s, "resolution": r}, where="bench")  # bad input: now
+                # bad input: now; a --set option of another of the solvers is left out here
+                resolve(scene, {**o, "solver": s, "resolution": r}, where="bench",
+                        foreign="drop")
                 for t in threads:
                     jobs.append((s, t, r, o))
     rows = []

@@ -5,31 +5,38 @@ from __future__ import annotations
 import click
 
 from lpsph import LpsphError
-from lpsph.inputs.params import RUN_PARAMS
+from lpsph.inputs.registry import owners, run_params
 
 
 def _opt_name(p):
     return "--" + p.name.replace("_", "-")
 
 
+def _help(p) -> str:
+    """The parameter's help line: unit, text, default, and the solvers of a solver option."""
+    who = owners(p.name)
+    return p.describe() + (f" [{', '.join(who)}]" if who else "")
+
+
 def run_param_options(func, skip=()):
-    """Decorate a click command with one option per run parameter (unit and default in help)."""
-    for p in reversed(RUN_PARAMS):
+    """Decorate a click command with one option per run parameter (unit and default in help;
+    a solver's own option names its solvers)."""
+    for p in reversed(run_params()):
         if p.name in skip:
             continue
         if p.kind is bool:
             flag = p.name.replace("_", "-")
-            opt = click.option(f"--{flag}/--no-{flag}", p.name, default=None, help=p.describe())
+            opt = click.option(f"--{flag}/--no-{flag}", p.name, default=None, help=_help(p))
         elif p.multi:
             opt = click.option(_opt_name(p), p.name, type=str, multiple=True, metavar="TEXT",
-                               help=p.describe() + " (repeatable)")
+                               help=_help(p) + " (repeatable)")
         elif p.choices:
             opt = click.option(_opt_name(p), p.name, type=click.Choice(p.choices), default=None,
-                               help=p.describe())
+                               help=_help(p))
         else:
             mv = {float: "FLOAT", int: "INT"}.get(p.kind, "TEXT")
             opt = click.option(_opt_name(p), p.name, type=str, default=None, metavar=mv,
-                               help=p.describe())
+                               help=_help(p))
         func = opt(func)
     return func
 
@@ -46,7 +53,7 @@ def parse_sets(values) -> dict:
 
 def collect_overrides(kwargs: dict, sets) -> dict:
     ov = parse_sets(sets)
-    for p in RUN_PARAMS:
+    for p in run_params():
         v = kwargs.pop(p.name, None)
         if isinstance(v, tuple):  # a repeatable option: values joined with ";"
             v = ";".join(v) if v else None

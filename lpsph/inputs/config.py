@@ -1,40 +1,79 @@
 """Resolve a run: a scene name and overrides become a complete, validated RunConfig.
 
-This sits above both the parameter table (lpsph.inputs.params) and the scenes
-(lpsph.inputs.scenes), which know nothing of each other's use here.
+This sits above the parameter table (lpsph.inputs.params), the solver registry
+(lpsph.inputs.registry) and the scenes (lpsph.inputs.scenes), which know nothing of each
+other's use here. A run's parameters are the common ones and its solver's own options.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 from lpsph import LpsphError
-from lpsph.inputs.params import RUN_PARAM_INDEX, RUN_PARAMS, RunConfig, check_lmax_text, parse_points
+from lpsph.inputs.params import parse_points
+from lpsph.inputs.registry import owners, param_index, params_of
+from lpsph.inputs.registry import record as solver_record
 from lpsph.inputs.scenes import SCENES
 
 
-def resolve(scene: str, overrides: dict, where: str = "") -> RunConfig:
+@dataclass
+class RunConfig:
+    """A fully resolved run: scene, scene parameters and run parameters."""
+
+    scene: str
+    params: dict = field(default_factory=dict)  # the run's parameters: common and its solver's
+    scene_params: dict = field(default_factory=dict)
+
+    def get(self, name: str):
+        """The run's value of a parameter; a parameter the run does not have (another
+        solver's option) gives that option's default."""
+        if name in self.params:
+            return self.params[name]
+        return param_index()[name].default
+
+    def to_dict(self) -> dict:
+        return {"scene": self.scene, "params": dict(self.params),
+                "scene_params": dict(self.scene_params)}
+
+
+def resolve(scene: str, overrides: dict, where: str = "", foreign: str = "error") -> RunConfig:
     """Validate overrides (run or scene parameter names) and return a RunConfig.
 
-    Every run parameter is filled with its default so the resolved config is complete.
+    Every parameter of the run (the common ones and its solver's options) is filled with its
+    default, so the resolved config is complete. foreign: what to do with another solver's
+    option ("error": a one-line LpsphError naming the solvers that have it; "drop": leave it
+    out, for the values an experiment spec shares between runs of several solvers).
     """
     if scene not in SCENES:
         raise LpsphError(f"unknown scene {scene!r}; choose from {', '.join(SCENES)}")
+    loc = f"{where}: " if where else ""
     sdef = SCENES[scene]
-    params = {p.name: p.default for p in RUN_PARAMS}
+    index = param_index()
+    solver = index["solver"].parse(overrides.get("solver", index["solver"].default), where)
+    solver_record(solver)
+    own = params_of(solver)
+    params = {p.name: p.default for p in own}
+    allowed = {p.name: p for p in own}
     sparams = {k: v.default for k, v in sdef.params.items()}
     for key, value in overrides.items():
-        if key in RUN_PARAM_INDEX:
-            params[key] = RUN_PARAM_INDEX[key].parse(value, where)
+        if key in allowed:
+            params[key] = allowed[key].parse(value, where)
         elif key in sdef.params:
             sparams[key] = sdef.params[key].parse(value, where)
+        elif key in index:
+            if foreign == "drop":
+                index[key].parse(value, where)  # still a valid value of that option
+                continue
+            raise LpsphError(f"{loc}{key} is an option of {', '.join(owners(key))}, "
+                             f"not of solver {solver}")
         else:
-            allowed = sorted(list(RUN_PARAM_INDEX) + list(sdef.params))
+            names = sorted(list(allowed) + list(sdef.params))
             raise LpsphError(
-                f"{where + ': ' if where else ''}unknown parameter {key!r} for scene {scene}; "
-                f"allowed: {', '.join(allowed)}")
-    params["lmax"] = check_lmax_text(params["lmax"])
+                f"{loc}unknown parameter {key!r} for solver {solver} in scene {scene}; "
+                f"allowed: {', '.join(names)}")
     sdef.check_resolution(params["resolution"])
     parse_points(params["probe_pressure"], sdef.dim, "probe_pressure")
     parse_points(params["probe_height"], sdef.dim - 1, "probe_height")
-    if params["min_iterations"] > params["max_iterations"]:
+    if "min_iterations" in params and params["min_iterations"] > params["max_iterations"]:
         raise LpsphError("min_iterations must not exceed max_iterations")
     return RunConfig(scene, params, sparams)

@@ -1,19 +1,17 @@
 """Run parameters: one table with type, default, unit and help for every option.
 
-The CLI builds its options from this table, ``--set KEY=VALUE`` and the experiment specs
-validate against it, so a parameter has one name, one unit and one default everywhere.
+``COMMON_PARAMS`` are the parameters of every run; each solver adds its own options in its
+registry record (``lpsph.inputs.registry``, which joins both into the whole table). The CLI
+builds its options from that table, ``--set KEY=VALUE`` and the experiment specs validate
+against it, so a parameter has one name, one unit and one default everywhere.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from lpsph import LpsphError
-
-SOLVERS = ("wcsph", "pcisph", "lpsph", "ilpsph", "iisph", "dfsph")
-# LPSPH particle radius readings (lpsph.solvers.lpsph, lpsph.solvers.stability)
-PARTICLE_RADII = ("ball", "rest", "half_dx", "h", "support")
 
 
 @dataclass(frozen=True)
@@ -122,12 +120,11 @@ def normalize_points(text: str, name: str) -> str:
 
 
 P = Param
-RUN_PARAMS: tuple[Param, ...] = (
-    P("solver", str, "wcsph", "", "pressure solver", choices=SOLVERS),
+COMMON_PARAMS: tuple[Param, ...] = (
+    P("solver", str, "wcsph", "", "pressure solver (`lpsph solvers` lists them with their options)"),
     P("t_end", float, 1.0, "s", "simulated time", positive=True),
     P("dt", float, None, "s",
-      "largest time step (with fixed_dt: the time step); auto: none for wcsph (BT07 adaptive), "
-      "1e-3 for pcisph/ilpsph/iisph/dfsph, 5e-4 for lpsph", positive=True, optional=True),
+      "largest time step (with fixed_dt: the time step)", positive=True, optional=True),
     P("fixed_dt", bool, False, "", "keep dt fixed at the dt option instead of adapting it"),
     P("cfl_velocity", float, None, "1", "velocity time-step limit of the solvers other than "
       "wcsph: dt <= cfl_velocity h / |v|max; auto: 0.1 for lpsph, 0.3 for the others",
@@ -157,8 +154,6 @@ RUN_PARAMS: tuple[Param, ...] = (
     P("B", float, None, "Pa", "Tait stiffness of wcsph; auto: rho0 c_s^2 / gamma with "
       "c_s = sqrt(2 g H / eta), H the scene height", positive=True, optional=True),
     P("gamma", float, 7.0, "1", "Tait exponent", positive=True),
-    P("cfl", float, 0.4, "1", "wcsph sound-speed time-step factor: dt <= cfl h / (c_s (1 + 0.6 alpha))",
-      positive=True),
     P("cfl_force", float, 0.25, "1", "force time-step factor: dt <= cfl_force sqrt(h / |a|max), "
       "|a|max of the last step", positive=True),
     P("neighbor_skin", float, None, "1", "Verlet skin, a fraction of the kernel support 2h: "
@@ -166,48 +161,6 @@ RUN_PARAMS: tuple[Param, ...] = (
       "skin h; auto: wcsph 0.4 in 2D and 0.1 in 3D (small steps), the others 0 (rebuild every "
       "step)",
       nonneg=True, optional=True),
-    P("error_norm", str, "max", "", "density-error norm that stops the iteration (compression "
-      "only): max, mean, or mean_max (mean <= eta and max <= max_error_factor eta)",
-      choices=("max", "mean", "mean_max")),
-    P("max_error_factor", float, 10.0, "1", "error_norm mean_max: the max error bound in units of "
-      "eta", positive=True),
-    P("stall_iterations", int, 10, "1", "stop the pressure iteration (marking the step stalled) "
-      "when the error has not fallen for this many iterations; 0: off", nonneg=True),
-    P("min_iterations", int, 1, "1", "minimum pressure iterations per step (SP09 use 3)",
-      positive=True),
-    P("max_iterations", int, 100, "1", "maximum pressure iterations per step (dfsph: per solve)",
-      positive=True),
-    P("eta_divergence", float, 1.0, "1/s", "dfsph: allowed mean divergence error "
-      "mean_i max(Drho_i/Dt, 0) / rho0 of the divergence-free solve; SPlisHSPlasH's maxErrorV "
-      "[%] at a step dt is maxErrorV / 100 / dt (the default: its 0.1 % at dt = 1e-3 s)",
-      positive=True),
-    P("relaxation", float, 1.0, "1", "PCISPH pressure-update relaxation factor", positive=True),
-    P("lmax", str, "0", "m or h", "LPSPH local-domain radius cap: 0, h, 2h, 3h, inf or metres"),
-    P("green", str, "auto", "", "LPSPH Green's function: free (the paper's) or dirichlet (p = 0 on "
-      "the local sphere); auto: dirichlet when lmax > 0 with a local domain, else free",
-      choices=("auto", "free", "dirichlet")),
-    P("redistance", bool, True, "", "LPSPH: l_i = min(distance to surface, lmax); off: l_i = lmax"),
-    P("redistance_every", int, 1, "steps", "LPSPH: recompute the surface distance every N steps "
-      "(the paper: 20 at a fixed dt; a stale l_i lets non-iterative LPSPH through the walls)",
-      positive=True),
-    P("domain", str, "local", "", "LPSPH integration domain: local ball or global (whole fluid)",
-      choices=("local", "global")),
-    P("clamp_negative", bool, True, "", "clamp negative pressures at 0 (LPSPH; PCISPH always)"),
-    P("particle_radius", str, "ball", "", "LPSPH particle radius r_j: ball (the ball or disc of "
-      "volume m/rho*_j, as the paper's eps = 2r/3 assumes), rest (volume m/rho0), half_dx "
-      "(dx/2), h (the smoothing length) or support (the kernel support 2h)",
-      choices=PARTICLE_RADII),
-    P("lp_form_2d", str, "derived", "", "LPSPH 2D near and far terms: derived (from the paper's "
-      "eq. 9-10, docs/physics.md) or printed (the paper's printed 2D formulas taken literally: "
-      "negative pressure under compression; free Green's function only)",
-      choices=("derived", "printed")),
-    P("lp_walls", str, "none", "", "LPSPH walls in the local Poisson integral: none (the paper's "
-      "integral: no sources behind a wall, so the pressure falls towards the walls) or mirror "
-      "(the sources' images across each wall plane: the zero-flux wall of the pressure "
-      "Poisson problem; measured less stable in the 2D dam break, docs/robustness.md)",
-      choices=("none", "mirror")),
-    P("surface_threshold", float, 0.9, "1", "free-surface flag: kernel-weighted volume sum below "
-      "this", positive=True),
     P("max_density_error", float, 0.5, "1", "divergence: stop when the max density error exceeds "
       "this", positive=True),
     P("min_dt_fraction", float, 1e-3, "1", "divergence: stop when an adaptive time step falls below "
@@ -227,7 +180,22 @@ RUN_PARAMS: tuple[Param, ...] = (
       "several separated by ';' or the option repeated; records probe_height_<k> [m]",
       multi=True, normalize=normalize_points),
 )
-RUN_PARAM_INDEX = {p.name: p for p in RUN_PARAMS}
+
+# the stop test of the iterative solvers (lpsph.solvers.base.StopTest): part of each iterative
+# solver's own options (its registry record)
+ITERATION_PARAMS: tuple[Param, ...] = (
+    P("error_norm", str, "max", "", "density-error norm that stops the iteration (compression "
+      "only): max, mean, or mean_max (mean <= eta and max <= max_error_factor eta)",
+      choices=("max", "mean", "mean_max")),
+    P("max_error_factor", float, 10.0, "1", "error_norm mean_max: the max error bound in units of "
+      "eta", positive=True),
+    P("stall_iterations", int, 10, "1", "stop the pressure iteration (marking the step stalled) "
+      "when the error has not fallen for this many iterations; 0: off", nonneg=True),
+    P("min_iterations", int, 1, "1", "minimum pressure iterations per step (SP09 use 3)",
+      positive=True),
+    P("max_iterations", int, 100, "1", "maximum pressure iterations per step (dfsph: per solve)",
+      positive=True),
+)
 
 
 def parse_lmax(text: str, h: float) -> float:
@@ -254,21 +222,3 @@ def parse_lmax(text: str, h: float) -> float:
 def check_lmax_text(text: str) -> str:
     parse_lmax(text, 1.0)
     return str(text).strip().lower()
-
-
-@dataclass
-class RunConfig:
-    """A fully resolved run: scene, scene parameters and run parameters."""
-
-    scene: str
-    params: dict = field(default_factory=dict)  # run parameters (RUN_PARAMS names)
-    scene_params: dict = field(default_factory=dict)
-
-    def get(self, name: str):
-        if name in self.params:
-            return self.params[name]
-        return RUN_PARAM_INDEX[name].default
-
-    def to_dict(self) -> dict:
-        return {"scene": self.scene, "params": dict(self.params),
-                "scene_params": dict(self.scene_params)}

@@ -1,6 +1,6 @@
 """The paper's figures from our runs (NetCDF only), as PNG and PDF in results/figures/.
 
-Each solver has one colour and one marker in every figure (SOLVER_STYLE).
+Each solver has one colour and one marker in every figure (its registry record's style).
 fig4: density error [kg/m^3] over time, WCSPH and LPSPH for each lmax (experiment table1).
 fig5: pressure iterations per step over time, PCISPH vs i-LPSPH (experiment fig5).
 fig6: density error against iteration inside the first traced step, eta drawn (fig6).
@@ -36,17 +36,11 @@ from pathlib import Path
 import numpy as np
 
 from lpsph import LpsphError
+from lpsph.inputs.registry import label as solver_label
+from lpsph.inputs.registry import style as solver_style
 from lpsph.pipeline.tables import collect
 from lpsph.run.snapshots import open_snapshots, snapshot_path
 
-SOLVER_STYLE = {
-    "wcsph": {"color": "#333333", "marker": "s", "name": "WCSPH"},
-    "pcisph": {"color": "#1f77b4", "marker": "o", "name": "PCISPH"},
-    "lpsph": {"color": "#d62728", "marker": "^", "name": "LPSPH"},
-    "ilpsph": {"color": "#2ca02c", "marker": "D", "name": "i-LPSPH"},
-    "iisph": {"color": "#9467bd", "marker": "v", "name": "IISPH"},
-    "dfsph": {"color": "#ff7f0e", "marker": "P", "name": "DFSPH"},
-}
 LINESTYLES = ["-", "--", "-.", ":", (0, (5, 1)), (0, (3, 1, 1, 1, 1, 1)), (0, (1, 3))]
 FIGURES = ("fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9")
 FRAME_FIGURES = ("fig2", "fig3", "fig7", "fig8", "fig9")  # need particle snapshots
@@ -68,7 +62,7 @@ def _plt():
 
 
 def _style(solver: str, k: int = 0, n: int = 1) -> dict:
-    s = SOLVER_STYLE.get(solver, {"color": "grey", "marker": "x"})
+    s = solver_style(solver)
     return {"color": s["color"], "marker": s["marker"], "linestyle": LINESTYLES[k % len(LINESTYLES)],
             "markevery": max(n // 12, 1), "markersize": 4, "linewidth": 1.2}
 
@@ -114,7 +108,7 @@ def fig5(results, log=None):
         t = r.ds["time"].values
         it = r.ds["iterations"].values
         s = r.params["solver"]
-        name = SOLVER_STYLE.get(s, {}).get("name", s)
+        name = solver_label(s)
         ax.plot(t, it, label=f"{name} (mean {np.mean(it):.2f})" if it.size else name,
                 **_style(s, k, t.size))
     finish_axes(ax, "time [s]", "pressure iterations per step",
@@ -160,7 +154,7 @@ def readings_figure(results, log=None):
                     ax.axvline(rc, color=c, linestyle=":", linewidth=1.0,
                                label=f"linear stability limit r/dx = {rc:.3g} (h = {hdx:g} dx)")
             if hdx in lines:
-                ax.axhline(lines[hdx], color=SOLVER_STYLE["pcisph"]["color"],
+                ax.axhline(lines[hdx], color=solver_style("pcisph")["color"],
                            linestyle=LINESTYLES[k % len(LINESTYLES)], linewidth=1.2,
                            label=f"PCISPH, h = {hdx:g} dx (mean {lines[hdx]:.2f})")
         ax.set_xlabel("LPSPH particle radius r / dx")
@@ -187,7 +181,7 @@ def fig6(results, log=None):
             tr = tr[np.isfinite(tr)]
             k = resolutions.index(str(r.params["resolution"]))
             s = r.params["solver"]
-            name = SOLVER_STYLE.get(s, {}).get("name", s)
+            name = solver_label(s)
             ax.plot(np.arange(tr.size), np.maximum(tr, 1e-8),
                     label=f"{name}, resolution {r.params['resolution']} ({r.attrs['n_fluid']} "
                           f"particles)", **{**_style(s, k, 12), "markevery": 1})
@@ -308,7 +302,7 @@ _VIEWS = {"xy": (0, 1, 2, "side view (projection along z)"),
 
 def _draw(ax, s: _Snaps, k, note: str, norm, view: str = "xy", window=None, sized=None):
     """Draw frame k of run s into ax (k None: a blank panel with the note)."""
-    st = SOLVER_STYLE.get(s.solver, {"color": "grey", "marker": "x"})
+    st = solver_style(s.solver)
     for sp in ax.spines.values():
         sp.set_edgecolor(st["color"])
         sp.set_linewidth(1.5)
@@ -354,13 +348,13 @@ def _draw(ax, s: _Snaps, k, note: str, norm, view: str = "xy", window=None, size
 
 def _mark(ax, s: _Snaps):
     """The solver's marker in the panel's lower left corner."""
-    st = SOLVER_STYLE.get(s.solver, {"color": "grey", "marker": "x"})
+    st = solver_style(s.solver)
     ax.plot([0.05], [0.08], marker=st["marker"], color=st["color"], transform=ax.transAxes,
             markersize=6, clip_on=False)
 
 
 def _row_label(ax, s: _Snaps, extra: str = ""):
-    st = SOLVER_STYLE.get(s.solver, {"color": "grey", "marker": "x"})
+    st = solver_style(s.solver)
     ax.set_ylabel(s.label + (f"\n{extra}" if extra else ""), color=st["color"], fontsize=8)
 
 
@@ -406,7 +400,7 @@ def _frame_grid(snaps, times, title, views=("xy",), window_of=None, col_titles=N
                 _mark(ax, s)
                 if transpose:  # a column per run, a row per time
                     ax.set_title(s.label + (f", t = {s.times[k]:.3g} s" if k is not None else ""),
-                                 fontsize=8, color=SOLVER_STYLE.get(s.solver, {}).get("color"))
+                                 fontsize=8, color=solver_style(s.solver)["color"])
                     if r == 0 and col_titles:
                         ax.set_ylabel(col_titles[min(c, len(col_titles) - 1)], fontsize=8)
                 elif c == 0:

@@ -20,7 +20,9 @@ import numpy as np
 import pandas as pd
 
 from lpsph import LpsphError
-from lpsph.pipeline.figures import SOLVER_STYLE, _plt
+from lpsph.inputs.registry import label as solver_label
+from lpsph.inputs.registry import style as solver_style
+from lpsph.pipeline.figures import _plt
 from lpsph.pipeline.tables import collect, to_markdown
 
 PARETO_EXPERIMENTS = ("pareto", "pareto_3d")
@@ -83,7 +85,7 @@ def pareto_table(results="results", log=None) -> tuple[pd.DataFrame, list[str]]:
                     continue
                 ranked = sorted(best.items(), key=lambda kv: kv[1]["wall_per_sim_second"])
                 w0 = ranked[0][1]["wall_per_sim_second"]
-                parts = [f"{SOLVER_STYLE.get(s, {}).get('name', s)} "
+                parts = [f"{solver_label(s)} "
                          f"{r['wall_per_sim_second']:.3g} s/s "
                          f"(x{r['wall_per_sim_second'] / w0:.2f}; "
                          f"dt {r['dt'] if pd.notna(r['dt']) else 'adaptive'}, "
@@ -104,7 +106,7 @@ def pareto(results="results", log=None):
         d = df[df.scene == scene]
         for ax, norm in zip(row, ("density_error_max", "density_error_mean"), strict=True):
             for s, g in d.groupby("solver"):
-                st = SOLVER_STYLE.get(s, {"color": "grey", "marker": "x", "name": s})
+                st = {**solver_style(s), "name": solver_label(s)}
                 ok = g[g.status == "complete"]
                 ax.scatter(ok[norm].clip(lower=ERROR_FLOOR), ok.wall_per_sim_second, color=st["color"],
                            marker=st["marker"],
@@ -168,7 +170,7 @@ def scaling(results="results", log=None):
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
     for (s, th), g in df.groupby(["solver", "threads"]):
         g = g.sort_values("n_total")
-        st = SOLVER_STYLE.get(s, {"color": "grey", "marker": "x", "name": s})
+        st = {**solver_style(s), "name": solver_label(s)}
         lab = f"{st['name']}, {th} thread(s)"
         ls = "-" if th == 1 else "--"
         a1.plot(g.n_total, g.us_per_particle_step, color=st["color"], marker=st["marker"], ls=ls, label=lab)

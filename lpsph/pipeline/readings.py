@@ -28,7 +28,7 @@ import numpy as np
 import pandas as pd
 
 from lpsph import LpsphError
-from lpsph.inputs.params import RUN_PARAM_INDEX
+from lpsph.inputs.registry import names, param_index
 from lpsph.inputs.scenes import SCENES, build_scene
 from lpsph.pipeline.claims import claims
 from lpsph.pipeline.tables import TABLE2_CASES, Run, _green, collect, table1, table2
@@ -36,8 +36,9 @@ from lpsph.solvers.stability import reading_summary
 
 EXPERIMENTS = ("readings", "readings_3d")
 TABLE1_SCENE = "dam_break_2d"  # Table 1 is the 2D dam break
-LP = ("lpsph", "ilpsph")
-ALL = ("wcsph", "pcisph", "lpsph", "ilpsph")
+# the paper's methods (the readings are of the paper's claims), those with an lmax
+ALL = names(paper=True)
+LP = names(paper=True, takes_lmax=True)
 
 
 @dataclass(frozen=True)
@@ -62,8 +63,8 @@ class Axis:
     def default(self, r: Run):
         if self.param == "green":
             return "free"  # what auto resolves to at lmax 0
-        if self.param in RUN_PARAM_INDEX:
-            return RUN_PARAM_INDEX[self.param].default
+        if self.param in param_index():
+            return param_index()[self.param].default
         return SCENES[r.params["scene"]].params[self.param].default
 
 

@@ -34,8 +34,11 @@ A spec names one scene and the runs of one table or figure::
     resolution = "0.5"               # convergence_at, runs and [quick.output] keys
                                      # replace theirs too)
 
-Every value is checked with the parameter table (``lpsph.inputs.params``) when the spec is
-loaded; any error is one line naming the file, the key and the allowed values.
+Every value is checked with the parameter table (the common parameters and every solver's
+own options, ``lpsph.inputs.registry``) when the spec is loaded; any error is one line naming
+the file, the key and the allowed values. A solver's own option (lmax, relaxation, ...) applies
+to the runs of the solvers that have it and is left out of the others' runs, so one [fixed]
+table or sweep axis can serve runs of several solvers.
 
 The run id is a 12-hex-digit sha256 of the canonical JSON of the resolved config (plus the
 convergence times, the quick flag and ``snapshot_every`` when set): the same spec gives the
@@ -57,8 +60,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from lpsph import LpsphError
-from lpsph.inputs.config import resolve
-from lpsph.inputs.params import RUN_PARAM_INDEX, RunConfig, check_lmax_text
+from lpsph.inputs.config import RunConfig, resolve
+from lpsph.inputs.registry import param_index
 
 SCHEMA_VERSION = 1
 TOP_KEYS = ("schema_version", "name", "description", "scene", "convergence_at", "fixed",
@@ -193,7 +196,7 @@ class _Checker:
 def _param_names(scene: str) -> dict:
     from lpsph.inputs.scenes import SCENES
 
-    names = dict(RUN_PARAM_INDEX)
+    names = dict(param_index())
     if scene in SCENES:
         names.update(SCENES[scene].params)
     return names
@@ -205,13 +208,7 @@ def _norm(c: _Checker, names: dict, key: str, value, where: str):
         c.fail(f"unknown parameter {key!r} in {where}; allowed: {', '.join(sorted(names))}")
     if not isinstance(value, _SCALAR):
         c.fail(f"{where}.{key} must be a string, number or boolean, got {type(value).__name__}")
-    out = names[key].parse(value, f"{c.path} [{where}]")
-    if key == "lmax":
-        try:
-            out = check_lmax_text(out)
-        except LpsphError as e:
-            c.fail(f"[{where}] {e}")
-    return out
+    return names[key].parse(value, f"{c.path} [{where}]")
 
 
 def _check_params(c: _Checker, names: dict, d: dict, where: str, lists: bool = False) -> dict:
@@ -408,7 +405,7 @@ def expand(spec: Spec) -> list[RunSpec]:
                 values.update(st)
                 full = {**defaults, **values}
         try:
-            cfg = resolve(spec.scene, values, where=str(spec.path))
+            cfg = resolve(spec.scene, values, where=str(spec.path), foreign="drop")
         except LpsphError as e:
             msg = str(e)
             if not msg.startswith(str(spec.path)):
@@ -422,10 +419,11 @@ def expand(spec: Spec) -> list[RunSpec]:
     if not out:
         c.fail("the spec expands to no runs (check [sweep], [[runs]] and [[exclude]])")
     flat = [{**cfg.params, **cfg.scene_params} for cfg, _, _ in out]
-    vary = [k for k in flat[0] if len({json.dumps(f[k], default=str) for f in flat}) > 1]
+    keys = list(dict.fromkeys(k for f in flat for k in f))  # a solver's options: its runs only
+    vary = [k for k in keys if len({json.dumps(f.get(k), default=str) for f in flat}) > 1]
     runs = []
     for i, ((cfg, rid, label), f) in enumerate(zip(out, flat, strict=True)):
-        varying = {k: f[k] for k in vary}
+        varying = {k: f[k] for k in vary if k in f}
         lab = label or (" ".join(f"{k}={_fmt(v)}" for k, v in varying.items()) or spec.name)
         runs.append(RunSpec(spec.name, cfg, rid, lab, spec.convergence_at, spec.quick, varying,
                             spec.snapshot_every, spec.frames, i))

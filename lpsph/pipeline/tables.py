@@ -24,11 +24,10 @@ import pandas as pd
 import xarray as xr
 
 from lpsph import LpsphError
+from lpsph.inputs import registry
 
 PAPER_DIR = Path(__file__).resolve().parents[1] / "data" / "paper"  # shipped with the package
 TABLES = ("table1", "table2")
-METHODS = {"WCSPH": "wcsph", "PCISPH": "pcisph", "i-LPSPH": "ilpsph", "LPSPH": "lpsph",
-           "IISPH": "iisph", "DFSPH": "dfsph"}
 TABLE2_CASES = {"dam_break_2d": "table2", "water_drop_3d": "table2_3d"}
 
 
@@ -122,7 +121,7 @@ def table1(results: Path | str = "results", log=None, *, error: str = "compressi
     runs = collect(results, "table1", log) if runs is None else runs
     rows = []
     for _, p in read_paper("table1").iterrows():
-        solver = METHODS[p["method"]]
+        solver = registry.by_label()[p["method"]]
         lmax, redist = p["lmax"], p["redistance"]
         # every LPSPH row with lmax > 0 twice: the default Dirichlet form and the paper's free
         greens = ("dirichlet", "free") if solver == "lpsph" and lmax != "0" else ("",)
@@ -173,8 +172,6 @@ def table1(results: Path | str = "results", log=None, *, error: str = "compressi
     return pd.DataFrame(rows), notes
 
 
-# solvers beyond the paper: rows in Table 2 (marked so) where their runs exist
-BEYOND_PAPER = {"IISPH": "iisph", "DFSPH": "dfsph"}
 SOURCE_PAPER, SOURCE_BEYOND = "paper", "beyond the paper"
 
 
@@ -207,8 +204,8 @@ def _table2_row(case: str, method: str, p, r: Run | None, dt_w: float, wall_w: f
         paper_tsim_min=pv("tsim_min"), wall_min=wall / 60.0,
         paper_avg_iterations=pv("avg_iterations"),
         avg_iterations=math.nan if wc or not its.size else float(np.mean(its)),
-        avg_iterations_divergence=(float(np.mean(itv)) if method == "DFSPH" and itv is not None
-                                   and itv.size else math.nan),
+        avg_iterations_divergence=(float(np.mean(itv)) if itv is not None and np.any(itv)
+                                   else math.nan),
         paper_speedup=pv("speedup"), speedup=math.nan if wc else wall_w / wall,
         status=r.attrs["status"], run_id=r.attrs.get("run_id", r.path.stem))
     return row
@@ -220,12 +217,15 @@ def table2(results: Path | str = "results", log=None, *,
     missing there has no runs)."""
     rows, variants = [], []
     paper = read_paper("table2")
+    # the solvers beyond the paper: rows (marked so) where their runs exist
+    beyond = {r.label: n for n, r in registry.solvers().items() if not r.paper}
     for case, experiment in TABLE2_CASES.items():
         runs = (collect(results, experiment, log) if runs_by_case is None
                 else runs_by_case.get(case, []))
         if runs:
             variants.append(f"{case}: " + _variant(runs))
-        methods = {"WCSPH": "wcsph", "PCISPH": "pcisph", "i-LPSPH": "ilpsph", **BEYOND_PAPER}
+        methods = {**{m: registry.by_label()[m] for m in paper["method"].unique()},
+                   **beyond}
         picked = {m: _pick(runs, lambda r, s=s: r.params["solver"] == s)
                   for m, s in methods.items()}
         w = picked["WCSPH"]
@@ -233,18 +233,19 @@ def table2(results: Path | str = "results", log=None, *,
         wall_w = float(w.attrs["wall_seconds"]) if w is not None else math.nan
         for _, p in paper[paper["case"] == case].iterrows():
             rows.append(_table2_row(case, p["method"], p, picked[p["method"]], dt_w, wall_w))
-        for m in BEYOND_PAPER:  # only where the spec ran them
+        for m in beyond:  # only where the spec ran them
             if picked[m] is not None:
                 rows.append(_table2_row(case, m, None, picked[m], dt_w, wall_w))
     notes = [
         "He et al. 2012 Table 2 (paper_*) beside our runs; eta = 1 %.",
         "dt_s: mean time step (WCSPH adapts it); dt_ratio = dt / dt_WCSPH; speedup = our WCSPH "
         "wall time / our wall time for the same case (ratios of our own run times).",
-        "source: rows marked 'beyond the paper' (IISPH, Ihmsen et al. 2014; DFSPH, Bender & "
-        "Koschier 2017) are not in He et al.'s Table 2 and have no paper numbers; they run on "
-        "the same kernel, neighbour search, walls, viscosity, force form and error definition. "
-        "avg_iterations_divergence: DFSPH's divergence-free solve (avg_iterations is its "
-        "constant-density solve).",
+        "source: rows marked 'beyond the paper' ("
+        + "; ".join(f"{m}, {registry.record(n).reference}" for m, n in beyond.items())
+        + ") are not in He et al.'s Table 2 and have no paper numbers; they run on the same "
+        "kernel, neighbour search, walls, viscosity, force form and error definition. "
+        "avg_iterations_divergence: the iterations of a divergence-free solve, where a solver "
+        "has one (avg_iterations is then its constant-density solve).",
         "Our runs: " + ("; ".join(variants) if variants else "none") + ".",
     ]
     return pd.DataFrame(rows), notes

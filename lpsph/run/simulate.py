@@ -22,7 +22,7 @@ from lpsph import LpsphError, __version__
 from lpsph._jit import set_threads
 from lpsph.core import sph
 from lpsph.core.state import State, make_fluid
-from lpsph.inputs.params import RunConfig
+from lpsph.inputs.config import RunConfig
 from lpsph.inputs.scenes import SCENES
 from lpsph.run import checkpoint
 from lpsph.run.probes import ObserverSeries, make_observers

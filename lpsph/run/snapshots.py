@@ -197,7 +197,11 @@ def open_snapshots(path: Path | str):
 
 
 def _with_radius(solver_name: str, state) -> bool:
-    return solver_name in ("lpsph", "ilpsph") or "lrad" in state.persistent
+    """The snapshots carry the local-domain radius: the solver takes an lmax (or has one)."""
+    from lpsph.inputs.registry import solvers
+
+    rec = solvers().get(solver_name)
+    return (rec is not None and rec.takes_lmax) or "lrad" in state.persistent
 
 
 def reopen(out, every: float, scene, state, solver_name: str, t: float) -> Recorder:

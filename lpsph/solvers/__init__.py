@@ -1,31 +1,16 @@
 """Pressure solvers behind one interface (``Solver.step(state, dt) -> StepInfo``).
 
-The solver names are ``lpsph.inputs.params.SOLVERS``; ``make_solver`` maps each to its class.
+Which solvers exist is the registry's to say (``lpsph.inputs.registry``): ``make_solver``
+builds the class of the run's solver record.
 """
 
+from lpsph.inputs.registry import record
 from lpsph.solvers.base import Solver, StepInfo
 
 
-def _registry() -> dict:
-    from functools import partial
-
-    from lpsph.solvers.dfsph import DFSPH
-    from lpsph.solvers.iisph import IISPH
-    from lpsph.solvers.lpsph import LPSPH
-    from lpsph.solvers.pcisph import PCISPH
-    from lpsph.solvers.wcsph import WCSPH
-
-    return {"wcsph": WCSPH, "pcisph": PCISPH, "lpsph": partial(LPSPH, iterative=False),
-            "ilpsph": partial(LPSPH, iterative=True), "iisph": IISPH, "dfsph": DFSPH}
-
-
 def make_solver(cfg, fluid, scene) -> Solver:
-    name = cfg.get("solver")
-    registry = _registry()
-    if name not in registry:
-        from lpsph import LpsphError
-        raise LpsphError(f"unknown solver {name!r}")
-    return registry[name](cfg, fluid, scene)
+    """The solver of the run (cfg's ``solver``), from its registry record."""
+    return record(cfg.get("solver")).make(cfg, fluid, scene)
 
 
 __all__ = ["Solver", "StepInfo", "make_solver"]

@@ -20,7 +20,8 @@ import numpy as np
 
 from lpsph.core import sph
 from lpsph.core.state import Fluid, PhaseTimer, State
-from lpsph.inputs.params import RunConfig
+from lpsph.inputs import registry
+from lpsph.inputs.config import RunConfig
 from lpsph.inputs.scenes import Scene
 
 # wall models (sph.pressure_accel): name -> (bfac, wall pressure extrapolated)
@@ -228,8 +229,10 @@ class Solver:
         self.v_star = np.zeros((n, 3))
 
     def default_dt(self) -> float | None:
-        """Largest time step [s] used when the user gives none (None: the solver's own rule)."""
-        return 1e-3
+        """Largest time step [s] used when the user gives none (None: the solver's own rule):
+        the ``default_dt`` of the run's solver record (lpsph.inputs.registry)."""
+        rec = registry.solvers().get(self.cfg.get("solver"))
+        return rec.default_dt if rec is not None else 1e-3
 
     def choose_dt(self, state: State, dt_user: float | None) -> tuple[float, int]:
         """Time step [s] for the next step and the limit that set it (DT_* codes):

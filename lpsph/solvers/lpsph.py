@@ -306,9 +306,6 @@ class LPSPH(Solver):
         self._steps = 0
         self.a_sum = np.zeros((0, 3))
 
-    def default_dt(self):
-        return 1e-3 if self.iterative else 5e-4
-
     def default_cfl_velocity(self):
         # non-iterative LPSPH at lmax 0 acts as an equation of state with c_eff dt / h of
         # about 0.82 (2D), whatever dt: the velocity limit is tighter (docs/robustness.md)

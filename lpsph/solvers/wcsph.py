@@ -46,9 +46,6 @@ class WCSPH(Solver):
         # artificial viscosity alone: fused into the pressure pass (sph.wcsph_accel)
         self.fused_forces = self.alpha > 0.0 and self.mu == 0.0
 
-    def default_dt(self):
-        return None
-
     def default_wall_model(self):
         # the extrapolated wall pressure injects energy into an undamped resting tank
         # (docs/robustness.md): with alpha = 0 keep the conservative Akinci term

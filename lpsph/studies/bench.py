@@ -56,6 +56,7 @@ from pathlib import Path
 import numpy as np
 
 from lpsph import LpsphError
+from lpsph.inputs import registry
 
 PHASES = ("neighbors", "density", "nonpressure", "divergence", "pressure", "redistance",
           "integrate", "monitor", "output", "other")
@@ -255,7 +256,8 @@ def _record_env(path: Path, rows: list[dict]) -> dict:
 
 
 def _key(r: dict) -> tuple:
-    lmax = r.get("lmax", "") if r.get("solver") in ("lpsph", "ilpsph") else ""
+    rec = registry.solvers().get(r.get("solver"))
+    lmax = r.get("lmax", "") if rec is not None and rec.takes_lmax else ""
     return (r.get("scene"), r.get("solver"), lmax, str(r.get("resolution")), r.get("threads"))
 
 
@@ -329,7 +331,8 @@ def markdown(rows: list[dict]) -> str:
         ph = r["phase_seconds"]
         n = r["n_fluid"] + r["n_boundary"]
         per = {k: ph.get(k, 0.0) / r["steps"] / n * 1e6 for k in ("neighbors", "density", "pressure")}
-        name = r["solver"] + (f" {r['lmax']}" if r["solver"] in ("lpsph", "ilpsph") else "")
+        rec = registry.solvers().get(r["solver"])
+        name = r["solver"] + (f" {r['lmax']}" if rec is not None and rec.takes_lmax else "")
         lines.append(
             f"| {r['scene']} | {name} "
             f"| {r['threads']} | {r['n_fluid']} | {r['n_boundary']} | {r['ms_per_step']:.2f} | "

@@ -26,8 +26,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from lpsph.inputs.config import resolve
-from lpsph.inputs.params import SOLVERS as SOLVERS  # the solver names, for the stress tables
+from lpsph.inputs.registry import names
 from lpsph.inputs.scenes import SCENES, Scene, SceneDef, box_walls, build_scene, lattice, wall_layers
+
+SOLVERS = names()  # every registered solver, for the stress tables
 
 
 @dataclass

@@ -33,17 +33,19 @@ from pathlib import Path
 import numpy as np
 
 from lpsph import LpsphError
+from lpsph.inputs import registry
 from lpsph.pipeline.figures import _plt, finish_axes, save_figure
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "koshizuka_oka_1996_surge_front.csv"
-DAM_SOLVERS = (
-    ("WCSPH", {"solver": "wcsph"}),
-    ("PCISPH", {"solver": "pcisph", "dt": 1e-3}),
-    ("LPSPH lmax=0", {"solver": "lpsph", "lmax": "0", "dt": 5e-4}),
-    ("i-LPSPH", {"solver": "ilpsph", "lmax": "0", "dt": 1e-3}),
-    ("IISPH", {"solver": "iisph", "dt": 1e-3}),
-    ("DFSPH", {"solver": "dfsph", "dt": 1e-3}),
-)
+# the resolution study's solver: the paper's baseline, at its defaults
+RESOLUTION_SOLVER = "wcsph"
+
+
+def dam_solvers() -> tuple:
+    """(label, run parameters) of every registered solver at its defaults (lmax 0 for those
+    that take one), for the surge-front comparison."""
+    return tuple((rec.label, {"solver": n}) for n, rec in registry.solvers().items())
+
 HYDRO = {"solver": "wcsph", "alpha": 0.3}
 T_MAX = 3.2  # [1] dimensionless end time of the dam-break runs (experiment up to 3.10)
 N_DEPTHS = 7
@@ -179,13 +181,11 @@ def _md(df, floatfmt=".4g") -> str:
 
 
 def _front_figure(curves, exp, path: Path, title: str) -> list[Path]:
-    from lpsph.pipeline.figures import SOLVER_STYLE
-
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6, 4.2))
     ax.plot(exp[:, 0], exp[:, 1], "ko", mfc="none", label="Koshizuka & Oka 1996 (experiment)")
     for k, (label, solver, T, Z) in enumerate(curves):
-        st = SOLVER_STYLE.get(solver, {"color": "grey"})
+        st = registry.style(solver)
         ax.plot(T, Z, color=st["color"], linestyle=["-", "--", "-.", ":"][k % 4], label=label)
     finish_axes(ax, "T = t sqrt(2 g / a)", "Z = x_front / a", title)
     return save_figure(fig, path)
@@ -245,7 +245,7 @@ def run_validation(results: Path | str = "results", quick: bool = False,
     if "surge" in parts:
         exp = load_experiment()
         rows, curves, series = [], [], []
-        for label, params in DAM_SOLVERS:
+        for label, params in dam_solvers():
             row, T, Z = surge_front(label, params, res, s["T_max"], rdir, threads, log)
             rows.append(row)
             curves.append((label, params["solver"], T, Z))
@@ -271,7 +271,7 @@ def resolution_study(vdir: Path, s: dict, threads=None, log=None, quick=False) -
 
     rdir = vdir / "runs"
     exp = load_experiment()
-    label, params = DAM_SOLVERS[0]
+    label, params = registry.label(RESOLUTION_SOLVER), {"solver": RESOLUTION_SOLVER}
     rows, fronts = [], []
     order = sorted(s["study"], key=lambda r: SCENES["dam_break_2d"].resolution_factor(r))
     for res in order:

@@ -39,13 +39,15 @@ CASES = [
     (RUN + ["--eta", "x"], "eta must be float"),
     (RUN + ["--solver", "dfsph", "--eta-divergence", "-0.1"], "eta_divergence must be positive"),
     (RUN + ["--solver", "dfsph", "--eta-divergence", "0"], "eta_divergence must be positive"),
-    (RUN + ["--eta-divergence", "x"], "eta_divergence must be float"),
+    (RUN + ["--solver", "dfsph", "--eta-divergence", "x"], "eta_divergence must be float"),
+    (RUN + ["--eta-divergence", "0.5"], "eta_divergence is an option of dfsph, not of solver wcsph"),
     (RUN + ["--resolution", "-2"], "resolution must be positive"),
     (RUN + ["--resolution", "abc"], "resolution must be a positive number or a named resolution"),
-    (RUN + ["--lmax", "5q"], "lmax must be 0, h, 2h, 3h, inf or a positive length"),
-    (RUN + ["--lmax", "-1"], "lmax must be 0, h, 2h, 3h, inf or a positive length"),
-    (RUN + ["--max-iterations", "0"], "max_iterations must be positive"),
-    (RUN + ["--min-iterations", "5", "--max-iterations", "2"], "min_iterations must not exceed"),
+    (RUN + ["--solver", "lpsph", "--lmax", "5q"], "lmax must be 0, h, 2h, 3h, inf or a positive length"),
+    (RUN + ["--solver", "lpsph", "--lmax", "-1"], "lmax must be 0, h, 2h, 3h, inf or a positive length"),
+    (RUN + ["--solver", "pcisph", "--max-iterations", "0"], "max_iterations must be positive"),
+    (RUN + ["--solver", "pcisph", "--min-iterations", "5", "--max-iterations", "2"],
+     "min_iterations must not exceed"),
     (RUN + ["--threads", "0"], "Invalid value for '--threads'"),
     (RUN + ["--convergence-at", "x"], "--convergence-at expects times in seconds"),
     (RUN + ["--snapshot-every", "0"], "--snapshot-every must be a positive number"),
@@ -133,7 +135,9 @@ def test_a_choice_named_none_or_auto_is_that_choice():
     """'none' and 'auto' mean 'no value' for most parameters, but where they are one of the
     parameter's choices (lp_walls none, wall_collision none, wall_pressure auto) they are
     that choice: `--lp-walls none` used to fail with 'needs a value'."""
-    from lpsph.inputs.params import RUN_PARAM_INDEX as P
+    from lpsph.inputs.registry import param_index
+
+    P = param_index()
 
     assert P["lp_walls"].parse("none") == "none"
     assert P["wall_collision"].parse("none") == "none"

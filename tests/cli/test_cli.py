@@ -46,7 +46,7 @@ def _run(args):
     (["run", "dam_break_2d", "--t-end", "0"], "t_end must be positive"),
     (["run", "dam_break_2d", "--set", "nope=1"], "unknown parameter 'nope'"),
     (["run", "dam_break_2d", "--set", "column_width"], "KEY=VALUE"),
-    (["run", "dam_break_2d", "--lmax", "5q"], "lmax must be"),
+    (["run", "dam_break_2d", "--solver", "lpsph", "--lmax", "5q"], "lmax must be"),
     (["run", "dam_break_2d", "--resolution", "-2"], "resolution must be positive"),
     (["run", "dam_break_2d", "--solver", "sph9"], "Invalid value"),
     (["run", "dam_break_2d", "--bogus"], "No such option"),

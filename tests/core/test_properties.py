@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from lpsph import LpsphError
 from lpsph.core.neighbors import build_grid, query
-from lpsph.inputs.params import RUN_PARAMS
+from lpsph.inputs.registry import run_params
 from lpsph.pipeline.spec import load_runs
 
 # -- spec parser ------------------------------------------------------------------------------
@@ -52,7 +52,7 @@ def to_toml(d: dict) -> str:
     return "\n".join(head + tail) + "\n"
 
 
-PARAM_NAMES = [p.name for p in RUN_PARAMS] + ["column_width", "tank_width", "particles_across"]
+PARAM_NAMES = [p.name for p in run_params()] + ["column_width", "tank_width", "particles_across"]
 keys = st.one_of(st.sampled_from(PARAM_NAMES), st.text("abcdefghijklmnopqrstuvwxyz_", min_size=1,
                                                       max_size=8))
 scalars = st.one_of(

@@ -171,11 +171,11 @@ def test_readings_spec_expands(tmp_path):
         # WCSPH enters only density and h/dx: default, shepard, h/dx 1.0 and 1.5
         assert len(by["wcsph"]) == 4
         assert len({r.run_id for r in runs}) == len(runs) < 14 * 12
-        printed = [r for r in runs if r.config.params["lp_form_2d"] == "printed"]
-        assert printed and all(r.config.params["green"] != "dirichlet" for r in printed)
+        printed = [r for r in runs if r.config.params.get("lp_form_2d") == "printed"]
+        assert printed and all(r.config.get("green") != "dirichlet" for r in printed)
         # the green variant changes the lmax 0 rows only (the others name their own)
         lp = [r for r in by["lpsph"] if r.config.params["lmax"] != "0"]
-        assert {r.config.params["green"] for r in lp} == {"free", "dirichlet"}
+        assert {r.config.get("green") for r in lp} == {"free", "dirichlet"}
         assert all(r.config.params["min_iterations"] == 1 for r in by["ilpsph"])
         assert {r.config.params["min_iterations"] for r in by["pcisph"]} == {1, 3}
     assert {r.config.params["resolution"] for r in runs} == {"0.5"}
@@ -216,11 +216,11 @@ def test_readings_quick_subset_runs_to_table_figure_report(tmp_path):
     root = Path(__file__).resolve().parents[2]
     runs = load_runs(root / SPEC, quick=True, sets={"t_end": 0.003})
     keep = [r for r in runs if r.config.params["solver"] != "lpsph"
-            and r.config.params["particle_radius"] in ("ball", "h")
-            and r.config.params["density"] == "summation"
-            and r.config.params["lp_form_2d"] == "derived"
-            and r.config.params["green"] in ("auto", "free")
-            and r.config.params["error_norm"] == "max"
+            and r.config.get("particle_radius") in ("ball", "h")
+            and r.config.get("density") == "summation"
+            and r.config.get("lp_form_2d") == "derived"
+            and r.config.get("green") in ("auto", "free")
+            and r.config.get("error_norm") == "max"
             and r.config.scene_params["h_over_dx"] == 1.2]
     assert len(keep) == 5  # WCSPH, PCISPH (min 1 and 3), i-LPSPH (ball, h)
     res = tmp_path / "res"
@@ -243,7 +243,7 @@ def test_readings_quick_subset_runs_to_table_figure_report(tmp_path):
     # to (default and h/dx = 1 here) but never Table 1, which is the 2D dam break
     wd = [r for r in load_runs(root / "experiments/readings_3d.toml", quick=True,
                                sets={"t_end": 0.002}) if r.config.params["solver"] == "wcsph"
-          and r.config.params["density"] == "summation"
+          and r.config.get("density") == "summation"
           and r.config.scene_params["h_over_dx"] == 1.0]
     run_sweep(wd, res, jobs=1)
     rows3 = readings_table(res)[0].set_index("reading")

@@ -8,9 +8,11 @@ import numpy as np
 import pytest
 
 from lpsph.inputs.config import resolve
-from lpsph.inputs.params import SOLVERS
+from lpsph.inputs.registry import names
 from lpsph.inputs.scenes import SCENES, build_scene
 from lpsph.run.simulate import simulate
+
+SOLVERS = names()
 
 # scene -> resolution; fluid particles at that resolution in the comment
 RESOLUTION = {

@@ -10,13 +10,16 @@ import numpy as np
 import pytest
 import xarray as xr
 
-SOLVERS = ["wcsph", "pcisph", "lpsph", "ilpsph", "iisph", "dfsph"]
+from lpsph.inputs import registry
+
+SOLVERS = registry.names()
 WALL_VARS = {"wall_time", "threads"}
 WALL_ATTRS = {"wall_seconds", "phase_seconds", "threads", "threads_mode"}
 
 
 def cli_run(out, solver, threads):
-    extra = ["--lmax", "h", "--redistance-every", "3"] if solver in ("lpsph", "ilpsph") else []
+    takes = registry.record(solver).takes_lmax
+    extra = ["--lmax", "h", "--redistance-every", "3"] if takes else []
     r = subprocess.run([sys.executable, "-m", "lpsph.cli.main", "-q", "run", "dam_break_2d",
                         "--solver", solver, "--resolution", "0.5", "--t-end", "0.01",
                         "--convergence-at", "0.005", "--threads", str(threads), "--out", str(out),

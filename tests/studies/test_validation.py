@@ -9,6 +9,7 @@ from lpsph.cli.main import main
 
 from lpsph import LpsphError
 from lpsph.core.kernels import sigma
+from lpsph.inputs import registry
 from lpsph.inputs.config import resolve
 from lpsph.pipeline.spec import run_id
 from lpsph.run.probes import column_height, connected_front, shepard_pressure
@@ -148,7 +149,7 @@ def test_validation_outputs_produced(quick_validation):
                  "surge_front.png", "surge_front.pdf", "surge_front_series.csv"):
         assert (vdir / name).is_file() and (vdir / name).stat().st_size > 0
     df = pd.read_csv(vdir / "surge_front.csv")
-    assert list(df.method) == ["WCSPH", "PCISPH", "LPSPH lmax=0", "i-LPSPH", "IISPH", "DFSPH"]
+    assert list(df.method) == [r.label for r in registry.solvers().values()]  # every solver
     assert (df.status == "complete").all()
     assert np.isfinite(df.rms_dZ).all() and (df.points >= 4).all()
     hy = pd.read_csv(vdir / "hydrostatic.csv")
