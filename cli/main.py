@@ -53,8 +53,24 @@ class Ctx:
 @click.option("-v", "--verbose", count=True, help="more output (repeatable)")
 @click.pass_context
 def cli(ctx, quiet, verbose):
-    """lpsph: Local Poisson SPH (He et al. 2012) with WCSPH and PCISPH baselines."""
+    """lpsph: Local Poisson SPH (He et al. 2012) with WCSPH, PCISPH, IISPH, DFSPH and other
+    baselines (`lpsph solvers`)."""
     ctx.obj = Ctx(1 + verbose - quiet)
+
+
+@cli.command("solvers")
+def solvers_cmd():
+    """List the solvers (built-in and from installed plugins) with their own options."""
+    from lpsph.inputs import registry
+
+    for name, rec in registry.solvers().items():
+        tags = [t for t, on in (("iterative", rec.iterative), ("takes lmax", rec.takes_lmax),
+                                ("the paper's", rec.paper)) if on]
+        dt = "its own adaptive rule" if rec.default_dt is None else f"{rec.default_dt:g} s"
+        click.echo(f"{name:10s} {rec.label}: {rec.reference}")
+        click.echo(f"    class {rec.cls}; default dt {dt}" + (f"; {', '.join(tags)}" if tags else ""))
+        for p in rec.options:
+            click.echo(f"    --{p.name.replace('_', '-')}  {p.describe()}")
 
 
 @cli.command("scenes")
