@@ -48,9 +48,12 @@ attribute of cached runs when it changes.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import itertools
 import json
+import os
+import platform
 import re
 import tomllib
 from dataclasses import dataclass, field
@@ -70,6 +73,28 @@ _NAME_RE = re.compile(r"^[A-Za-z0-9_.-]+$")
 _SCALAR = (str, int, float, bool)
 
 
+@functools.cache
+def provenance() -> dict:
+    """Where a sweep's runs are made, stored in each run file: ``lpsph_commit`` (the short
+    git commit of the source tree, "+dirty" with uncommitted changes, "unknown" outside a
+    checkout), ``machine`` (processor, CPU count, operating system), ``python_version`` and
+    ``numpy_version``; once per process (the code a process runs is the code it imported)."""
+    import numpy
+
+    from lpsph.studies.bench import source_commit
+
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as fh:
+            cpu = next((ln.split(":", 1)[1].strip() for ln in fh
+                        if ln.startswith("model name")), cpu)
+    except OSError:
+        pass
+    return {"lpsph_commit": source_commit(),
+            "machine": f"{cpu}, {os.cpu_count()} CPUs, {platform.system()} {platform.machine()}",
+            "python_version": platform.python_version(), "numpy_version": numpy.__version__}
+
+
 @dataclass(frozen=True)
 class RunSpec:
     """One expanded run: the experiment it belongs to, its resolved config and its id."""
@@ -86,10 +111,10 @@ class RunSpec:
     index: int = 0  # the run's place in the expanded spec (figure order; not hashed)
 
     def attrs(self) -> dict:
-        """Attributes stored in the run's NetCDF file."""
+        """Attributes stored in the run's NetCDF file (with ``provenance()``)."""
         a = {"experiment": self.experiment, "run_id": self.run_id, "label": self.label,
              "quick": int(self.quick),
-             "convergence_at": json.dumps(list(self.convergence_at))}
+             "convergence_at": json.dumps(list(self.convergence_at)), **provenance()}
         if self.snapshot_every is not None:
             a["frames"] = json.dumps(list(self.frames))
             a["run_index"] = self.index
