@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv test test-slow lint validate quick readings readings-quick paper table1 table2 tables figures report demo bench bench-docs bench-peers bench-scaling pareto pareto-quick clean clean-results
+.PHONY: venv test test-slow lint validate quick readings readings-quick paper publish table1 table2 tables figures report demo bench bench-docs bench-peers bench-scaling pareto pareto-quick clean clean-results
 
 $(STAMP): pyproject.toml
 	@command -v $(PY) >/dev/null 2>&1 || { echo "Error: $(PY) not found (set PY=...)"; exit 2; }
@@ -80,6 +80,13 @@ figures: $(STAMP)
 
 report: $(STAMP)
 	$(LPSPH) report --results $(RESULTS)
+
+# the published reproduction: $(DIR)/README.md with its CSVs and figures from $(RESULTS) (only
+# read), and the claims block of README.md (docs/publish.md); commit the page only from the
+# full-size runs (make paper, make readings, make validate, make pareto)
+DIR ?= docs/reproduction
+publish: $(STAMP)
+	$(LPSPH) publish $(RESULTS) $(DIR) --readme README.md
 
 # physical validation: hydrostatics, dam-break surge front vs Koshizuka & Oka 1996, resolution
 # study (results/validation/); VALIDATE_FLAGS=--quick for the seconds-long smoke variant

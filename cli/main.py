@@ -256,6 +256,34 @@ def report_cmd(obj, results):
     obj.log(f"wrote {write_report(results, log=obj.log)}")
 
 
+@cli.command("publish")
+@click.argument("results", type=click.Path(file_okay=False))
+@click.argument("outdir", metavar="DIR", type=click.Path(file_okay=False))
+@click.option("--readme", type=click.Path(dir_okay=False), default=None,
+              help="also rewrite the claims block of this README (between its "
+                   "<!-- claims:begin ... --> and <!-- claims:end --> lines) from the page "
+                   "(default: none; make publish: README.md)")
+@click.option("--records", type=click.Path(file_okay=False), default="benchmarks/records",
+              help="committed records: the newest pareto and peers records are used where the "
+                   "results folder has no such runs (default: benchmarks/records)")
+@click.option("--specs", type=click.Path(file_okay=False), default="experiments",
+              help="the specs folder: each spec's runs are listed against its expansion "
+                   "(default: experiments)")
+@click.pass_obj
+def publish_cmd(obj, results, outdir, readme, records, specs):
+    """Write the published reproduction DIR/README.md from the RESULTS folder: the claims,
+    Tables 1 and 2 beside the paper's numbers, Figs. 2-9 beside what the paper's figures
+    show, the readings, the validation, the Pareto and the peers, the machine, versions,
+    commit and each run's cost; every table also as DIR/NAME.csv, the figures as
+    DIR/figures/NAME.png (at most 250 kB each, 6 MB in all). RESULTS is only read."""
+    from lpsph.pipeline.publish import publish
+
+    for p in publish(results, outdir, records=records, specs=specs, readme=readme,
+                     log=obj.log):
+        obj.log(f"wrote {p}", 2)
+    obj.log(f"wrote {Path(outdir) / 'README.md'}")
+
+
 from lpsph.cli.validate import validate_cmd  # noqa: E402  (lpsph validate)
 
 cli.add_command(validate_cmd)

@@ -1,0 +1,373 @@
+"""`lpsph publish`: the published page from a small results folder (tiny runs of small specs,
+made here; synthetic validation outputs; copies of the committed records), its structure,
+"not run" for the specs without runs, the CSVs and figures beside it and their limits, the
+same bytes on a second publish except the date, the README's claims block, and the errors."""
+
+import datetime
+import io
+import re
+import shutil
+import subprocess
+import textwrap
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+from lpsph.cli.main import cli, main
+
+from lpsph import LpsphError
+from lpsph.pipeline import publish as pub
+from lpsph.pipeline.figures import FIGURES
+from lpsph.pipeline.runner import run_sweep
+from lpsph.pipeline.spec import load_runs, provenance
+from lpsph.pipeline.tables import table1, table2, to_markdown
+
+ROOT = Path(__file__).resolve().parents[2]
+TINY = 'scene = "dam_break_2d"\n[fixed]\nresolution = "0.3"\nt_end = 0.003\n'
+SPECS = {
+    # three Table 1 rows; the third is in the spec but never run: a "not run" row
+    "table1": TINY + textwrap.dedent("""
+        [[runs]]
+        solver = "wcsph"
+        [[runs]]
+        solver = "lpsph"
+        lmax = "0"
+        [[runs]]
+        solver = "lpsph"
+        lmax = "h"
+        """),
+    "table2": TINY + '[sweep]\nsolver = ["wcsph", "pcisph", "ilpsph"]\n',
+    "readings": TINY + '[sweep]\nsolver = ["wcsph", "pcisph", "ilpsph"]\n',
+    "fig2": ('scene = "dam_break_2d"\n[fixed]\nresolution = "0.2"\nt_end = 0.01\n'
+             '[sweep]\nsolver = ["wcsph", "lpsph"]\n'
+             "[output]\nsnapshot_every = 0.005\nframes = [0.0, 0.005, 0.01]\n"),
+}
+RUN = {"table1": 2, "table2": 3, "readings": 3, "fig2": 2}  # how many of each spec's runs
+DATE = datetime.date(2030, 1, 2)
+
+
+def _spec(name: str, body: str) -> str:
+    return f'schema_version = 1\nname = "{name}"\n' + body
+
+
+@pytest.fixture(scope="module")
+def world(tmp_path_factory):
+    """results/, specs/ (the small specs and the real fig5, which is not run), records/ (the
+    committed pareto and peers records and an older pareto record) and a README copy."""
+    base = tmp_path_factory.mktemp("publish")
+    specs, results, records = base / "specs", base / "results", base / "records"
+    specs.mkdir()
+    for name, body in SPECS.items():
+        (specs / f"{name}.toml").write_text(_spec(name, body))
+        run_sweep(load_runs(specs / f"{name}.toml")[:RUN[name]], results, jobs=1)
+    shutil.copy(ROOT / "experiments" / "fig5.toml", specs / "fig5.toml")
+    _validation(results / "validation")
+    records.mkdir()
+    for kind, suffix in (("pareto", ".md"), ("peers", ".jsonl")):
+        shutil.copy(sorted((ROOT / "benchmarks" / "records").glob(f"{kind}-*{suffix}"))[-1],
+                    records)
+    (records / "pareto-old-2020-01-01-abc1234.md").write_text(
+        "# an older record\n\n| a | b |\n|---|---|\n| 1 | 2 |\n")
+    readme = base / "README.md"
+    shutil.copy(ROOT / "README.md", readme)
+    return {"base": base, "specs": specs, "results": results, "records": records,
+            "readme": readme}
+
+
+def _big_png() -> bytes:
+    """A detailed picture 1400 px wide, too large for MAX_FIGURE_BYTES as a plain PNG and
+    with 256 colours."""
+    import numpy as np
+    from PIL import Image
+
+    y, x = np.mgrid[0:1000, 0:1400]
+    rgb = np.stack([(x * 255 // 1400), (y * 255 // 1000), ((x * y) % 251)], axis=-1)
+    rgb = (rgb + np.random.default_rng(0).integers(0, 24, rgb.shape)).clip(0, 255)
+    buf = io.BytesIO()
+    Image.fromarray(rgb.astype("uint8")).save(buf, format="PNG")
+    assert buf.tell() > pub.MAX_FIGURE_BYTES
+    return buf.getvalue()
+
+
+def _validation(vdir: Path) -> None:
+    """What `lpsph validate` writes, minus the resolution study (not run)."""
+    vdir.mkdir(parents=True)
+    (vdir / "hydrostatic.md").write_text("Hydrostatic tanks.\n\n| scene | rel_error_pct |\n"
+                                         "|---|---|\n| hydrostatic_2d | 1.5 |\n")
+    (vdir / "hydrostatic.csv").write_text("scene,rel_error\nhydrostatic_2d,0.015\n")
+    (vdir / "hydrostatic_summary.csv").write_text("scene,v_max_m_s\nhydrostatic_2d,0.01\n")
+    (vdir / "surge_front.md").write_text("Surge front.\n\n| method | rms_dZ |\n|---|---|\n"
+                                         "| WCSPH | 0.1 |\n")
+    (vdir / "surge_front.csv").write_text("method,rms_dZ\nWCSPH,0.1\n")
+    (vdir / "surge_front_series.csv").write_text("method,T,Z\nWCSPH,0,1\n")
+    (vdir / "surge_front.png").write_bytes(_big_png())
+
+
+def _publish(world, out: Path, date=DATE, readme=True):
+    return pub.publish(world["results"], out, records=world["records"], specs=world["specs"],
+                       readme=world["readme"] if readme else None, date=date)
+
+
+@pytest.fixture(scope="module")
+def page(world):
+    out = world["base"] / "site"
+    _publish(world, out)
+    return out
+
+
+def _sections(text: str) -> list[str]:
+    return [ln for ln in text.splitlines() if ln.startswith("#")]
+
+
+def _section(text: str, heading: str) -> str:
+    """The text under one heading, to the next heading of the same or a higher level."""
+    level = len(heading) - len(heading.lstrip("#"))
+    lines = text.splitlines()
+    i = lines.index(heading)
+    out = []
+    for ln in lines[i + 1:]:
+        if ln.startswith("#") and len(ln) - len(ln.lstrip("#")) <= level:
+            break
+        out.append(ln)
+    return "\n".join(out)
+
+
+def test_every_section_is_there(page):
+    text = (page / "README.md").read_text()
+    heads = _sections(text)
+    for h in ("## Where the runs were made", "## The paper's claims",
+              "## Table 1: density error against lmax (2D dam break)",
+              "## Table 2: dam_break_2d", "## Table 2: water_drop_3d", "## Figures 2 to 9",
+              *[f"### Fig. {n[3:]}" for n in FIGURES],
+              "## How the verdicts depend on the reading",
+              "### Is each reading defensible from the paper's text?", "## Validation",
+              "### Hydrostatic pressure", "### Resolution study", "## Performance",
+              "### Run time against density error (Pareto)",
+              "### Peers: PySPH and SPlisHSPlasH side by side", "## The runs, spec by spec",
+              "## What each run cost"):
+        assert h in heads, h
+    assert text.startswith(pub.PAGE_MARK)
+
+
+def test_missing_specs_are_marked_not_run(page):
+    text = (page / "README.md").read_text()
+    for fig, spec in (("3", "fig3"), ("5", "fig5"), ("6", "fig6"), ("7", "fig7"),
+                      ("8", "fig8"), ("9", "fig9")):
+        assert f"**not run**: no runs of `experiments/{spec}.toml`" in \
+            _section(text, f"### Fig. {fig}"), fig
+    assert "**not run**" in _section(text, "## Table 2: water_drop_3d")
+    assert "**not run**" not in _section(text, "## Table 2: dam_break_2d")
+    assert "**not run**" in _section(text, "### Resolution study")
+    assert "`experiments/readings_3d.toml`" in _section(
+        text, "## How the verdicts depend on the reading")
+    specs = pd.read_csv(page / "specs.csv", comment="#").set_index("spec")
+    for spec in ("table2_3d", "fig3", "fig5", "readings_3d", "pareto", "pareto_3d"):
+        assert specs.loc[spec, "state"] == "not run", spec
+    assert specs.loc["fig5", "runs_in_spec"] == 4 and specs.loc["fig5", "not_run"] == 4
+    assert specs.loc["table1", "state"] == "partly run"  # its third run has no file
+    assert specs.loc["table1", "not_run"] == 1 and specs.loc["table1", "complete"] == 2
+    assert specs.loc["table2", "state"] == "complete"
+    runs = pd.read_csv(page / "runs.csv", comment="#")
+    assert (runs[runs.spec == "fig5"].status == "not run").all()
+    # the drawn figures are there, the others are not
+    assert (page / "figures" / "fig2.png").is_file() and (page / "figures" / "fig4.png").is_file()
+    assert not (page / "figures" / "fig5.png").exists()
+
+
+def test_csvs_beside_the_page_and_links(page):
+    text = (page / "README.md").read_text()
+    csvs = sorted(p.name for p in page.glob("*.csv"))
+    linked = sorted(set(re.findall(r"\]\(([\w.-]+\.csv)\)", text)))
+    assert csvs == linked
+    for name in ("claims", "table1", "table2", "table2_3d", "readings", "readings_defensible",
+                 "validation_hydrostatic", "validation_hydrostatic_summary",
+                 "validation_surge_front", "pareto", "peers", "specs", "runs"):
+        assert f"{name}.csv" in csvs, name
+    assert "validation_surge_front_series.csv" not in csvs  # a series, not a page table
+    for png in re.findall(r"\]\((figures/[\w.-]+\.png)\)", text):
+        assert (page / png).is_file(), png
+    assert sorted(f"figures/{p.name}" for p in (page / "figures").glob("*.png")) == \
+        sorted(set(re.findall(r"\]\((figures/[\w.-]+\.png)\)", text)))
+    for f in page.glob("*.csv"):
+        pd.read_csv(f, comment="#")  # every CSV reads back
+
+
+def test_figures_within_the_limits(page):
+    pngs = list((page / "figures").glob("*.png"))
+    assert {"fig2.png", "fig4.png", "readings.png", "validation_surge_front.png"} <= \
+        {p.name for p in pngs}
+    for p in pngs:
+        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        assert 1000 < p.stat().st_size <= pub.MAX_FIGURE_BYTES, p
+    assert sum(p.stat().st_size for p in pngs) <= pub.MAX_TOTAL_FIGURE_BYTES
+    assert not list(page.rglob("*.gif")) and not list(page.rglob("*.mp4"))
+    assert "Animations of Figs. 8 and 9 stay out of the repository" in \
+        (page / "README.md").read_text()
+
+
+def test_the_tables_are_the_pipelines(world, page):
+    """The page renders the DataFrames of lpsph.pipeline.tables as they are returned."""
+    text = (page / "README.md").read_text()
+    res = world["results"]
+    t1, n1 = table1(res)
+    assert to_markdown(t1, n1).rstrip("\n") in text
+    t2, n2 = table2(res)
+    d2 = t2[t2.case == "dam_break_2d"].reset_index(drop=True)
+    assert to_markdown(d2, n2).rstrip("\n") in text
+    back = pd.read_csv(page / "table1.csv", comment="#", keep_default_na=False)
+    assert list(back.columns) == list(t1.columns) and len(back) == len(t1)
+    assert list(back.status) == list(t1.status)
+    assert (t1.status == "complete").sum() == 2  # the two runs made
+    # the claims table is claims() on those tables, verdict for verdict
+    from lpsph.pipeline.claims import claims
+
+    got = pd.read_csv(page / "claims.csv", comment="#")
+    assert list(got.verdict) == [v for _, v, _ in claims(t1, t2)]
+    # the paper's figures in words come from the package's data file, beside ours
+    said = pub.figure_statements()
+    assert set(said) == set(FIGURES)
+    for name in FIGURES:
+        assert said[name]["shows"] in _section(text, f"### Fig. {name[3:]}")
+
+
+def test_records_the_newest_of_each_kind_named(world, page):
+    text = (page / "README.md").read_text()
+    newest = sorted((ROOT / "benchmarks" / "records").glob("pareto-*.md"))[-1].name
+    assert pub.newest_record(world["records"], "pareto", ".md").name == newest
+    assert newest in _section(text, "### Run time against density error (Pareto)")
+    assert "pareto-old" not in text
+    peers = sorted((ROOT / "benchmarks" / "records").glob("peers-*.jsonl"))[-1].name
+    assert peers in (page / "peers.csv").read_text()
+    assert len(pd.read_csv(page / "pareto.csv", comment="#")) > 10
+
+
+def test_provenance_from_the_run_files(world, page):
+    text = _section((page / "README.md").read_text(), "## Where the runs were made")
+    prov = provenance()
+    assert f"{prov['lpsph_commit']} (10 runs)" in text  # 2 + 3 + 3 + 2 run files
+    assert prov["machine"] in text and f"Python {prov['python_version']}" in text
+    assert "**quick variants**" not in text and "the full specs" in text
+    import netCDF4
+
+    one = sorted((world["results"] / "runs" / "table2").glob("*.nc"))[0]
+    with netCDF4.Dataset(one) as ds:  # the sweep stores where the run was made
+        assert {k: ds.getncattr(k) for k in prov} == prov
+    assert re.fullmatch(r"[0-9a-f]{7,}(\+dirty)?|unknown", prov["lpsph_commit"])
+    runs = pd.read_csv(world["base"] / "site" / "runs.csv", comment="#")
+    made = runs[runs.status == "complete"]
+    assert len(made) == 10 and (made.wall_s > 0).all() and (made.steps > 0).all()
+
+
+def test_second_publish_same_bytes_except_the_date(world, page):
+    before = {p.relative_to(page): p.read_bytes() for p in page.rglob("*") if p.is_file()}
+    _publish(world, page, date=datetime.date(2031, 5, 6))
+    after = {p.relative_to(page): p.read_bytes() for p in page.rglob("*") if p.is_file()}
+    assert sorted(before) == sorted(after)
+    for k in before:
+        if k.name == "README.md" and k.parent == Path("."):
+            a, b = before[k].decode().splitlines(), after[k].decode().splitlines()
+            diff = [(x, y) for x, y in zip(a, b, strict=True) if x != y]
+            assert len(diff) == 1 and all(s.startswith(pub.DATE_PREFIX) for s in diff[0])
+        else:
+            assert before[k] == after[k], k
+
+
+def test_readme_block_equals_the_page(world, page):
+    text = world["readme"].read_text()
+    block = text[text.index(pub.README_BEGIN):text.index(pub.README_END) + len(pub.README_END)]
+    got = pd.read_csv(page / "claims.csv", comment="#")
+    rows = [ln for ln in block.splitlines() if ln.startswith("| ") and "---" not in ln][1:]
+    assert len(rows) == len(got)
+    for ln, (claim, verdict) in zip(rows, zip(got["claim"], got["verdict"], strict=True),
+                                    strict=True):
+        assert ln == f"| {claim} | **{verdict}** |"
+    # the rest of the README is as it was
+    orig = (ROOT / "README.md").read_text()
+    ob, oe = orig.index(pub.README_BEGIN), orig.index(pub.README_END) + len(pub.README_END)
+    assert text.startswith(orig[:ob]) and text.endswith(orig[oe:])
+    assert block == pub.readme_block((page / "README.md").read_text(),
+                                     pub.readme_link(world["readme"], page / "README.md"))
+
+
+def test_committed_readme_block_matches_the_committed_page():
+    """README.md's claims block is the one `make publish` writes from docs/reproduction/
+    (before the page is published: the block that says so)."""
+    readme = (ROOT / "README.md").read_text()
+    page = ROOT / "docs" / "reproduction" / "README.md"
+    want = pub.readme_block(page.read_text() if page.is_file() else None,
+                            "docs/reproduction/README.md")
+    assert want in readme
+    assert "## What reproduces" in readme.split(pub.README_BEGIN)[0]
+
+
+def test_a_figure_that_cannot_fit_fails_and_leaves_the_page(world, page, monkeypatch):
+    before = {p: p.read_bytes() for p in page.rglob("*") if p.is_file()}
+    monkeypatch.setattr(pub, "MAX_FIGURE_BYTES", 400)
+    with pytest.raises(LpsphError, match="does not fit in 0.4 kB") as e:
+        _publish(world, page, readme=False)
+    assert "\n" not in str(e.value)
+    assert {p: p.read_bytes() for p in page.rglob("*") if p.is_file()} == before
+    assert not list(page.parent.glob(".*publish-tmp"))
+
+
+def test_total_limit(world, tmp_path, monkeypatch):
+    monkeypatch.setattr(pub, "MAX_TOTAL_FIGURE_BYTES", 100_000)
+    with pytest.raises(LpsphError, match="MB a published page may hold"):
+        _publish(world, tmp_path / "site", readme=False)
+    assert not (tmp_path / "site").exists()
+
+
+def test_fit_png_downscales_to_the_limit():
+    from PIL import Image
+
+    big = _big_png()
+    out = pub.fit_png(big, "big")
+    assert len(out) <= pub.MAX_FIGURE_BYTES < len(big)
+    with Image.open(io.BytesIO(out)) as im:
+        assert im.format == "PNG" and 0 < im.width < 1400  # downscaled to fit
+    assert pub.fit_png(big, "big") == out  # deterministic
+    with pytest.raises(LpsphError, match="figure big does not fit"):
+        pub.fit_png(big, "big", limit=100)
+
+
+def test_cli_publish_and_its_errors(world, tmp_path, capsys):
+    out = tmp_path / "site"
+    r = CliRunner().invoke(cli, ["publish", str(world["results"]), str(out), "--records",
+                                 str(world["records"]), "--specs", str(world["specs"])])
+    assert r.exit_code == 0, r.output
+    assert (out / "README.md").is_file() and (out / "claims.csv").is_file()
+    foreign = tmp_path / "foreign"
+    foreign.mkdir()
+    (foreign / "notes.txt").write_text("mine")
+    noblock = tmp_path / "README.md"
+    noblock.write_text("# no block\n")
+    for args, words in (([str(tmp_path / "nothing"), str(tmp_path / "o")], "not found"),
+                        ([str(world["results"]), str(foreign)], "not empty"),
+                        ([str(world["results"]), str(tmp_path / "o2"), "--readme",
+                          str(noblock)], "has no claims block")):
+        with pytest.raises(SystemExit) as e:
+            main(["publish", *args])
+        assert e.value.code == 2
+        err = capsys.readouterr().err
+        assert err.startswith("Error:") and words in err and err.count("\n") == 1, err
+    assert (foreign / "notes.txt").read_text() == "mine" and len(list(foreign.iterdir())) == 1
+    assert not (tmp_path / "o2").exists()
+
+
+def test_newest_record_by_the_date_in_its_name(tmp_path):
+    for n in ("peers-2026-12-18-aaaaaaa.jsonl", "peers-2027-01-02-bbbbbbb.jsonl",
+              "peers-notes.jsonl", "pareto-2028-01-01-ccccccc.md"):
+        (tmp_path / n).write_text("{}\n")
+    assert pub.newest_record(tmp_path, "peers", ".jsonl").name == \
+        "peers-2027-01-02-bbbbbbb.jsonl"
+    assert pub.newest_record(tmp_path / "none", "peers", ".jsonl") is None
+
+
+def test_reproduction_folder_is_not_ignored():
+    if not (ROOT / ".git").exists():
+        pytest.skip("not a git checkout")
+    for p in ("docs/reproduction/README.md", "docs/reproduction/table1.csv",
+              "docs/reproduction/figures/fig2.png"):
+        r = subprocess.run(["git", "check-ignore", "-q", p], cwd=ROOT)
+        assert r.returncode == 1, f"{p} is ignored by .gitignore"
