@@ -360,8 +360,8 @@ def _section_provenance(page: _Page, used: list[SpecRuns], vrows: list[dict]) ->
              + (_count(r["machine"] for r in files) or "-"),
              "- versions (the run files' attributes): " + (versions if files else "-"),
              f"- figures drawn with matplotlib {matplotlib.__version__} and encoded with Pillow "
-             f"{PIL.__version__} at {FIGURE_DPI} dpi (smaller where a figure would exceed "
-             f"{MAX_FIGURE_BYTES / 1000:g} kB)",
+             f"{PIL.__version__} at {FIGURE_DPI} dpi (with 256 colours, and smaller, where a "
+             f"figure would exceed {MAX_FIGURE_BYTES / 1000:g} kB)",
              "- variant: " + _variants(used), "")
 
 
@@ -458,7 +458,7 @@ def _section_figures(page: _Page, results: Path, log) -> None:
     page.add("## Figures 2 to 9", "",
              "Each of the paper's figures in words (its figures are not in the repository; "
              "`lpsph/data/paper/figures.toml`), then ours from the runs of the spec of the "
-             "same name.", "")
+             "same name (Fig. 4: of `table1`).", "")
     for name in FIGURES:
         s = said[name]
         spec = FIGURE_EXPERIMENT.get(name, name)
