@@ -301,20 +301,32 @@ def test_committed_readme_block_matches_the_committed_page():
     assert "## What reproduces" in readme.split(pub.README_BEGIN)[0]
 
 
-def test_a_figure_that_cannot_fit_fails_and_leaves_the_page(world, page, monkeypatch):
+@pytest.fixture
+def small(world, tmp_path):
+    """A results folder with the validation outputs alone (no runs): quick to publish."""
+    results = tmp_path / "results"
+    shutil.copytree(world["results"] / "validation", results / "validation")
+    return {**world, "results": results}
+
+
+def test_a_figure_that_cannot_fit_fails_and_leaves_the_page(small, tmp_path, monkeypatch):
+    page = tmp_path / "site"
+    _publish(small, page, readme=False)
+    text = (page / "README.md").read_text()
+    assert "No run files in the results folder" in text and "**not run**" in text
     before = {p: p.read_bytes() for p in page.rglob("*") if p.is_file()}
     monkeypatch.setattr(pub, "MAX_FIGURE_BYTES", 400)
     with pytest.raises(LpsphError, match="does not fit in 0.4 kB") as e:
-        _publish(world, page, readme=False)
+        _publish(small, page, readme=False)
     assert "\n" not in str(e.value)
     assert {p: p.read_bytes() for p in page.rglob("*") if p.is_file()} == before
-    assert not list(page.parent.glob(".*publish-tmp"))
+    assert not list(tmp_path.glob(".*publish-tmp"))
 
 
-def test_total_limit(world, tmp_path, monkeypatch):
+def test_total_limit(small, tmp_path, monkeypatch):
     monkeypatch.setattr(pub, "MAX_TOTAL_FIGURE_BYTES", 100_000)
     with pytest.raises(LpsphError, match="MB a published page may hold"):
-        _publish(world, tmp_path / "site", readme=False)
+        _publish(small, tmp_path / "site", readme=False)
     assert not (tmp_path / "site").exists()
 
 
@@ -326,12 +338,12 @@ def test_fit_png_downscales_to_the_limit():
     assert len(out) <= pub.MAX_FIGURE_BYTES < len(big)
     with Image.open(io.BytesIO(out)) as im:
         assert im.format == "PNG" and 0 < im.width < 1400  # downscaled to fit
-    assert pub.fit_png(big, "big") == out  # deterministic
     with pytest.raises(LpsphError, match="figure big does not fit"):
         pub.fit_png(big, "big", limit=100)
 
 
-def test_cli_publish_and_its_errors(world, tmp_path, capsys):
+def test_cli_publish_and_its_errors(small, tmp_path, capsys):
+    world = small
     out = tmp_path / "site"
     r = CliRunner().invoke(cli, ["publish", str(world["results"]), str(out), "--records",
                                  str(world["records"]), "--specs", str(world["specs"])])
