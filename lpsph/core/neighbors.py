@@ -18,9 +18,12 @@ single cell layer in z, so the same loops serve both dimensions.
 
 Every loop is gather-style: iteration i writes only row i, so 1 and N threads give
 identical lists in identical order.
+
+``Grid``, ``Neighbors`` and ``CSRNeighbors`` are named tuples: the kernels take them whole
+(``lpsph.core.bundles`` says why and how).
 """
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import prange
@@ -31,8 +34,7 @@ from lpsph._jit import njit, pjit
 MAX_CAPACITY = 4096
 
 
-@dataclass
-class Grid:
+class Grid(NamedTuple):
     """Cells are boxes of a global lattice: particle x lies in global cell floor(x / cell);
     this grid covers global cells lo_cell .. lo_cell + dims - 1 (local index = global - lo_cell).
     Two grids with the same ``cell`` therefore align exactly (the same floating-point formula
@@ -40,6 +42,7 @@ class Grid:
 
     lo_cell: np.ndarray  # (3,) int64 global index of the first cell
     cell: float  # cell edge [m]
+    inv_cell: float  # 1 / cell [1/m], the factor every kernel bins with
     dims: np.ndarray  # (3,) int64 number of cells per axis
     cell_start: np.ndarray  # (ncells + 1,) int64 start of each cell in the sorted order
     order: np.ndarray  # (n,) int64 permutation: sorted[k] = original[order[k]]
@@ -53,13 +56,11 @@ class Grid:
         """Lower corner of the first cell [m]."""
         return self.lo_cell * self.cell
 
-    @property
-    def inv_cell(self) -> float:
-        return 1.0 / self.cell
 
+class Neighbors(NamedTuple):
+    """Fixed-stride rows: the neighbours of query point i are ``idx[i, :cnt[i]]`` (the
+    fluid-fluid lists of the kernels)."""
 
-@dataclass
-class Neighbors:
     idx: np.ndarray  # (n, capacity) int32 neighbour indices into the target set
     cnt: np.ndarray  # (n,) int32 number of neighbours of each query point
 
@@ -71,8 +72,7 @@ class Neighbors:
         return int(self.cnt.sum())
 
 
-@dataclass
-class CSRNeighbors:
+class CSRNeighbors(NamedTuple):
     """Compressed rows: the neighbours of query point i are ``idx[start[i]:start[i] + cnt[i]]``.
     Used for the fluid-wall lists, where most fluid particles have no wall neighbour, so fixed
     rows would waste memory (measured: 128 B per fluid particle at capacity 32)."""
@@ -175,8 +175,8 @@ def build_grid(x: np.ndarray, cell_size: float, max_cells: int | None = None,
     # two points by two cells within a few ulps of the radius, where the kernel is zero
     cell = float(cell_size)
     if n == 0:
-        return Grid(np.zeros(3, np.int64), cell, np.ones(3, np.int64), np.zeros(2, np.int64),
-                    np.zeros(0, np.int64))
+        return Grid(np.zeros(3, np.int64), cell, 1.0 / cell, np.ones(3, np.int64),
+                    np.zeros(2, np.int64), np.zeros(0, np.int64))
     lo, hi = _bounds(x)
     if not (np.isfinite(lo).all() and np.isfinite(hi).all()):
         raise LpsphError("non-finite particle position in neighbour search")
@@ -195,18 +195,21 @@ def build_grid(x: np.ndarray, cell_size: float, max_cells: int | None = None,
         keys, order, start = work.get(n, ncells)
     _cell_keys(x, lo_cell, 1.0 / cell, dims, keys)
     _counting_sort(keys, ncells, start, order)
-    return Grid(lo_cell, cell, dims, start, order)
+    return Grid(lo_cell, cell, 1.0 / cell, dims, start, order)
 
 
 @njit
-def _gather(cx, cy, cz, xt, t_start, tnx, tny, tnz, bx, by, bz, bj, dd):
-    """Copy the target points of the 3^d cells around target cell (cx, cy, cz) into the
-    buffers (grown when too small). Returns (count, bx, by, bz, bj, dd)."""
+def _gather(cx, cy, cz, xt, t_start, tdims, buf):
+    """Copy the target points of the 3^d cells around target cell (cx, cy, cz) of the target
+    grid (cell starts ``t_start``, cells per axis ``tdims``) into the buffers ``buf`` = (bx,
+    by, bz, bj, dd), grown when too small. Returns (count, buffers)."""
+    bx, by, bz, bj, dd = buf
+    tnx, tny, tnz = tdims[0], tdims[1], tdims[2]
     xlo = max(cx - 1, 0)
     xhi = min(cx + 1, tnx - 1)
     m = 0
     if xlo > xhi:
-        return m, bx, by, bz, bj, dd
+        return m, (bx, by, bz, bj, dd)
     for z in range(max(cz - 1, 0), min(cz + 1, tnz - 1) + 1):
         for y in range(max(cy - 1, 0), min(cy + 1, tny - 1) + 1):
             base = (z * tny + y) * tnx
@@ -232,7 +235,7 @@ def _gather(cx, cy, cz, xt, t_start, tnx, tny, tnz, bx, by, bz, bj, dd):
                 bz[m] = xt[j, 2]
                 bj[m] = j
                 m += 1
-    return m, bx, by, bz, bj, dd
+    return m, (bx, by, bz, bj, dd)
 
 
 @njit
@@ -245,33 +248,33 @@ def _distances(xi0, xi1, xi2, m, bx, by, bz, dd):
 
 
 @pjit
-def _query_cells(xq, q_start, qdims, chunks, xt, t_start, tdims, off, r2, idx, cnt):
+def _query_cells(xq, gq, chunks, xt, gt, off, r2, rows):
     """Per query cell: copy the candidates of its 3^d neighbour cells once into a contiguous
     buffer (structure of arrays), then test every query point of the cell against it: all
     squared distances first (a SIMD loop), then the compaction (about 1.25x faster than the
-    fused test, 1 thread, 48^3 lattice, h = dx). Fixed-stride rows ``idx[i, :cnt[i]]``.
+    fused test, 1 thread, 48^3 lattice, h = dx). Fills the fixed-stride ``rows``
+    (``Neighbors``: ``idx[i, :cnt[i]]``).
 
-    ``xq`` is sorted by the query grid (``q_start``), ``xt`` by the target grid; query cell
+    ``xq`` is sorted by the query grid ``gq``, ``xt`` by the target grid ``gt``; query cell
     (cx, cy, cz) is target cell (cx, cy, cz) + off. ``chunks`` splits the query cells into
     runs holding about equal numbers of query points (load balance for prange). Candidates
     come in the same (z, y, x) order as in ``_query_csr``, so both give identical lists.
     """
-    qnx, qny = qdims[0], qdims[1]
+    q_start, qnx, qny = gq.cell_start, gq.dims[0], gq.dims[1]
+    t_start, tdims = gt.cell_start, gt.dims
+    idx, cnt = rows.idx, rows.cnt  # (written below: outside the tuple, bundles.py)
     cap = idx.shape[1]
     for ch in prange(chunks.shape[0] - 1):
-        bx = np.empty(256)
-        by = np.empty(256)
-        bz = np.empty(256)
-        bj = np.empty(256, np.int32)
-        dd = np.empty(256)
+        buf = (np.empty(256), np.empty(256), np.empty(256), np.empty(256, np.int32),
+               np.empty(256))
         for c in range(chunks[ch], chunks[ch + 1]):
             qs = q_start[c]
             qe = q_start[c + 1]
             if qs == qe:
                 continue
-            m, bx, by, bz, bj, dd = _gather(c % qnx + off[0], (c // qnx) % qny + off[1],
-                                            c // (qnx * qny) + off[2], xt, t_start, tdims[0],
-                                            tdims[1], tdims[2], bx, by, bz, bj, dd)
+            m, buf = _gather(c % qnx + off[0], (c // qnx) % qny + off[1],
+                             c // (qnx * qny) + off[2], xt, t_start, tdims, buf)
+            bx, by, bz, bj, dd = buf
             for i in range(qs, qe):
                 _distances(xq[i, 0], xq[i, 1], xq[i, 2], m, bx, by, bz, dd)
                 k = 0
@@ -284,14 +287,17 @@ def _query_cells(xq, q_start, qdims, chunks, xt, t_start, tdims, off, r2, idx, c
 
 
 @pjit
-def _query_csr(xq, xt, cell_start, lo_cell, inv_cell, dims, r2, start, flat, cnt, fill, cap):
+def _query_csr(xq, xt, grid, r2, rows, fill, cap):
     """Per query point (any order, any position): scan the 3 x-contiguous cell rows of each
-    (y, z) neighbour row of the target grid. Writes ``flat[start[i] + k]`` for k < cap and
-    counts all: compressed rows (a count pass with fill False, the caller's prefix sum into
-    start, a fill pass; cap unlimited) or fixed rows (start[i] = i cap, flat = idx.ravel()). Measured
+    (y, z) neighbour row of the target grid ``grid`` (``xt`` sorted by it). Writes
+    ``rows.idx[rows.start[i] + k]`` for k < cap and counts all in ``rows.cnt``: compressed
+    rows (a count pass with fill False, the caller's prefix sum into start, a fill pass; cap
+    unlimited) or fixed rows (start[i] = i cap, idx = the fixed rows raveled). Measured
     faster than the per-cell search for fluid-wall lists, where most cells have no candidate
     (3D block of 103,823: 0.13 against 0.28 us per particle for both passes, 1 thread)."""
-    nx, ny, nz = dims[0], dims[1], dims[2]
+    cell_start, lo_cell, inv_cell = grid.cell_start, grid.lo_cell, grid.inv_cell
+    nx, ny, nz = grid.dims[0], grid.dims[1], grid.dims[2]
+    start, flat, cnt = rows.start, rows.idx, rows.cnt  # (written below: bundles.py)
     for i in prange(xq.shape[0]):
         xi0 = xq[i, 0]
         xi1 = xq[i, 1]
@@ -376,8 +382,8 @@ def query(xq: np.ndarray, xt_sorted: np.ndarray, grid: Grid, radius: float,
     r2 = float(radius) ** 2
     while True:
         cap = nb.capacity
-        _query_csr(xq, xt_sorted, grid.cell_start, grid.lo_cell, grid.inv_cell, grid.dims, r2,
-                   np.arange(n, dtype=np.int64) * cap, nb.idx.reshape(-1), nb.cnt, True, cap)
+        rows = CSRNeighbors(np.arange(n, dtype=np.int64) * cap, nb.idx.reshape(-1), nb.cnt)
+        _query_csr(xq, xt_sorted, grid, r2, rows, True, cap)
         bigger = _regrow(nb, n)
         if bigger is None:
             return nb
@@ -404,8 +410,7 @@ def query_sorted(xq_sorted: np.ndarray, gq: Grid, xt_sorted: np.ndarray, gt: Gri
     off = (gq.lo_cell - gt.lo_cell).astype(np.int64)
     chunks = _chunks(gq.cell_start)
     while True:
-        _query_cells(xq_sorted, gq.cell_start, gq.dims, chunks, xt_sorted, gt.cell_start,
-                     gt.dims, off, r2, nb.idx, nb.cnt)
+        _query_cells(xq_sorted, gq, chunks, xt_sorted, gt, off, r2, nb)
         bigger = _regrow(nb, n)
         if bigger is None:
             return nb
@@ -429,13 +434,13 @@ def query_sorted_csr(xq: np.ndarray, gq: Grid, xt_sorted: np.ndarray, gt: Grid,
         nb.cnt[:] = 0
         nb.start[:] = 0
         return nb
-    args = (xq, xt_sorted, gt.cell_start, gt.lo_cell, gt.inv_cell, gt.dims, float(radius) ** 2)
+    r2 = float(radius) ** 2
     unlimited = np.iinfo(np.int64).max
-    _query_csr(*args, nb.start, nb.idx, nb.cnt, False, unlimited)
+    _query_csr(xq, xt_sorted, gt, r2, nb, False, unlimited)
     nnz = _exclusive_scan(nb.cnt, nb.start)
     if nnz > nb.idx.shape[0]:
-        nb.idx = np.empty(int(nnz * 1.25) + 16, np.int32)
-    _query_csr(*args, nb.start, nb.idx, nb.cnt, True, unlimited)
+        nb = nb._replace(idx=np.empty(int(nnz * 1.25) + 16, np.int32))
+    _query_csr(xq, xt_sorted, gt, r2, nb, True, unlimited)
     return nb
 
 

@@ -1,8 +1,12 @@
 """SPH operators shared by every solver (He et al. 2012; docs/physics.md).
 
 All kernels are gather-style numba loops over fixed-capacity neighbour rows: particle i
-sums over its fluid neighbours (``nf``, self included) and its boundary neighbours (``nb``)
-and writes only its own output. Positions are (n, 3) [m]; 2D problems have z = 0.
+sums over its fluid neighbours (``nf``, self included) and its wall neighbours (``walls``)
+and writes only its own output. Positions are (n, 3) [m]; 2D problems have z = 0. The
+neighbour lists, the wall data and the constants travel as named bundles
+(``lpsph.core.bundles``: ``nf`` a ``Neighbors``, ``walls`` a ``Walls``, ``consts`` a
+``Constants``, ``visc`` a ``Viscosity``, ``g`` the gravity (g0, g1, g2) [m/s^2]); the
+callers are the wrappers of ``lpsph.solvers.base`` and the core.
 
 Units: rho [kg/m^3], p [Pa], m [kg] (2D: kg per metre of depth), psi [kg] (same), v [m/s],
 accelerations [m/s^2].
@@ -41,11 +45,16 @@ def _artificial_viscosity_coef(m, ach, vx, rhoi, rhoj, r2, eps2):
 
 
 @pjit
-def density_summation(x, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, inv_h, sig, out):
+def density_summation(x, nf, walls, consts, out):
     """Summation density (Akinci et al. 2012, eq. 4):
 
         rho_i = sum_f m W_if + sum_b Psi_b W_ib   [kg/m^3]
+
+    (the wall pressures and coefficients of ``walls`` are not used).
     """
+    nf_idx, nf_cnt = nf.idx, nf.cnt
+    xb, nb_start, nb_idx, nb_cnt, psi = walls.xb, walls.start, walls.idx, walls.cnt, walls.psi
+    m, inv_h, sig = consts.m, consts.inv_h, consts.sig
     for i in prange(x.shape[0]):
         xi0 = x[i, 0]
         xi1 = x[i, 1]
@@ -64,7 +73,7 @@ def density_summation(x, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, i
 
 
 @pjit
-def density_shepard(x, rho_sum, nf_idx, nf_cnt, m, inv_h, sig, out):
+def density_shepard(x, rho_sum, nf, consts, out):
     """Randles & Libersky (1996) normalised (Shepard) density, second of two passes:
 
         rho_i = sum_f m W_if / sum_f (m / rho_f) W_if        [kg/m^3]
@@ -81,6 +90,8 @@ def density_shepard(x, rho_sum, nf_idx, nf_cnt, m, inv_h, sig, out):
       i, where their terms cancel): counted with their rest volumes Psi_b / rho0 they pull
       rho_i towards rho0 at a wall, and a WCSPH dam-break front then passes through the wall.
     """
+    nf_idx, nf_cnt = nf.idx, nf.cnt
+    m, inv_h, sig = consts.m, consts.inv_h, consts.sig
     s2 = 4.0 / (inv_h * inv_h)  # support^2: lists kept by a Verlet skin hold farther pairs
     for i in prange(x.shape[0]):
         xi0 = x[i, 0]
@@ -99,9 +110,11 @@ def density_shepard(x, rho_sum, nf_idx, nf_cnt, m, inv_h, sig, out):
 
 
 @pjit
-def boundary_psi(xb, bb_idx, bb_cnt, rho0, inv_h, sig, out):
+def boundary_psi(xb, bb, rho0, consts, out):
     """Akinci et al. (2012) boundary particle mass: V_b = 1 / sum_k W_bk over boundary
-    neighbours k (self included) [m^d], Psi_b = rho0 V_b [kg]."""
+    neighbours k (``bb``, fixed rows, self included) [m^d], Psi_b = rho0 V_b [kg]."""
+    bb_idx, bb_cnt = bb.idx, bb.cnt
+    inv_h, sig = consts.inv_h, consts.sig
     for i in prange(xb.shape[0]):
         s = 0.0
         for k in range(bb_cnt[i]):
@@ -114,11 +127,11 @@ def boundary_psi(xb, bb_idx, bb_cnt, rho0, inv_h, sig, out):
 
 
 @pjit
-def viscosity_accel(x, v, rho, nf_idx, nf_cnt, m, h, inv_h, sig, alpha, c_s, mu, dim,
-                    g0, g1, g2, out):
-    """Gravity plus viscosity accelerations [m/s^2] (fluid-fluid pairs; walls are free-slip).
+def viscosity_accel(x, v, rho, nf, consts, visc, g, out):
+    """Gravity g plus viscosity accelerations [m/s^2] (fluid-fluid pairs; walls are free-slip).
 
-    Artificial viscosity (Monaghan 1992; Becker & Teschner 2007), alpha [1], c_s [m/s]:
+    Artificial viscosity (Monaghan 1992; Becker & Teschner 2007), alpha [1], c_s [m/s]
+    (``visc``):
         a_i += - sum_j m Pi_ij grad W_ij,
         Pi_ij = - alpha c_s h (v_ij . x_ij) / (rho_ij (r_ij^2 + 0.01 h^2))  if v_ij . x_ij < 0
         rho_ij = (rho_i + rho_j) / 2.
@@ -127,6 +140,10 @@ def viscosity_accel(x, v, rho, nf_idx, nf_cnt, m, h, inv_h, sig, alpha, c_s, mu,
     (2005) form, because the cubic spline's own second derivative changes sign:
         lap v_i = 2 (d + 2) sum_j (m / rho_j) (v_ij . x_ij) / (r_ij^2 + 0.01 h^2) grad W_ij.
     """
+    nf_idx, nf_cnt = nf.idx, nf.cnt
+    m, h, inv_h, sig, dim = consts.m, consts.h, consts.inv_h, consts.sig, consts.dim
+    alpha, c_s, mu = visc.alpha, visc.c_s, visc.mu
+    g0, g1, g2 = g
     eps2 = 0.01 * h * h
     lapc = 2.0 * (dim + 2)
     ach = alpha * c_s * h
@@ -161,17 +178,16 @@ def viscosity_accel(x, v, rho, nf_idx, nf_cnt, m, h, inv_h, sig, alpha, c_s, mu,
 
 
 @pjit
-def pressure_accel(x, rho, p, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, pw, inv_rho_w2, m,
-                   inv_h, sig, bfac, out):
+def pressure_accel(x, rho, p, nf, walls, consts, out):
     """Symmetric, momentum-conserving pressure acceleration [m/s^2] (Monaghan 1992) with the
     wall particles b as neighbours of mass Psi_b:
 
         a_i = - sum_f m (p_i/rho_i^2 + p_f/rho_f^2) grad W_if
               - sum_b Psi_b (bfac p_i/rho_i^2 + p_b/rho_w^2) grad W_ib
 
-    pw (n_wall,) [Pa] the wall pressures p_b, inv_rho_w2 = 1/rho_w^2 [m^6/kg^2] (0 for the
-    models without wall pressures: the wall loop is then skipped where p_i = 0). The wall
-    models (``lpsph.solvers.base.WALL_MODELS``):
+    walls.pw (n_wall,) [Pa] the wall pressures p_b, walls.inv_rho_w2 = 1/rho_w^2 [m^6/kg^2]
+    (0 for the models without wall pressures: the wall loop is then skipped where p_i = 0),
+    walls.bfac [1]. The wall models (``lpsph.solvers.walls``):
     * adami (Adami, Hu & Adams 2012, eq. 27): bfac = 1, p_b extrapolated from the fluid
       (``wall_pressure_adami``), rho_w = rho0: the wall pushes back as fluid would;
     * akinci (Akinci et al. 2012): bfac = 1, p_b = 0: the term derivable from the SPH
@@ -181,6 +197,9 @@ def pressure_accel(x, rho, p, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi,
     The pair loops have no branch (``f_cubic_r2`` is 0 from 2h on, so the farther pairs of
     lists kept by a Verlet skin add nothing, and the self pair has x_ij = 0): they vectorise.
     """
+    nf_idx, nf_cnt = nf.idx, nf.cnt
+    m, inv_h, sig = consts.m, consts.inv_h, consts.sig
+    bfac, inv_rho_w2 = walls.bfac, walls.inv_rho_w2
     for i in prange(x.shape[0]):
         xi0 = x[i, 0]
         xi1 = x[i, 1]
@@ -197,9 +216,7 @@ def pressure_accel(x, rho, p, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi,
             a1 += c * d1
             a2 += c * d2
         if pi != 0.0 or inv_rho_w2 != 0.0:  # (no wall pressures: the term needs p_i > 0)
-            w0, w1, w2 = _wall_pressure(xi0, xi1, xi2, bfac * pi, nb_start[i],
-                                        nb_start[i] + nb_cnt[i], nb_idx, xb, psi, pw, inv_rho_w2,
-                                        inv_h, sig)
+            w0, w1, w2 = _wall_pressure(xi0, xi1, xi2, bfac * pi, i, walls, inv_h, sig)
             a0 += w0
             a1 += w1
             a2 += w2
@@ -209,9 +226,13 @@ def pressure_accel(x, rho, p, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi,
 
 
 @njit(inline="always")
-def _wall_pressure(xi0, xi1, xi2, bpi, s, e, nb_idx, xb, psi, pw, inv_rho_w2, inv_h, sig):
-    """Wall term - sum_b Psi_b (bpi + p_b/rho_w^2) grad W_ib over nb_idx[s:e] [m/s^2], bpi =
-    bfac p_i/rho_i^2 (see ``pressure_accel``)."""
+def _wall_pressure(xi0, xi1, xi2, bpi, i, walls, inv_h, sig):
+    """Wall term - sum_b Psi_b (bpi + p_b/rho_w^2) grad W_ib over the wall neighbours of
+    fluid particle i at (xi0, xi1, xi2) [m/s^2], bpi = bfac p_i/rho_i^2 (see
+    ``pressure_accel``)."""
+    nb_idx, xb, psi, pw, inv_rho_w2 = walls.idx, walls.xb, walls.psi, walls.pw, walls.inv_rho_w2
+    s = walls.start[i]
+    e = s + walls.cnt[i]
     a0 = 0.0
     a1 = 0.0
     a2 = 0.0
@@ -226,17 +247,20 @@ def _wall_pressure(xi0, xi1, xi2, bpi, s, e, nb_idx, xb, psi, pw, inv_rho_w2, in
 
 
 @pjit
-def wall_pressure_adami(xb, wf_start, wf_idx, wf_cnt, x, rho, p, g0, g1, g2, inv_h, sig, out):
+def wall_pressure_adami(xb, wf, x, rho, p, g, consts, out):
     """Extrapolated wall pressure of Adami, Hu & Adams 2012 (J. Comput. Phys. 231, 7057,
     eq. 27) for static walls (wall acceleration a_w = 0), clamped at 0 [Pa]:
 
         p_w = (sum_f p_f W_wf + g . sum_f rho_f (x_w - x_f) W_wf) / sum_f W_wf
 
-    over the fluid neighbours f of wall particle w (wall-to-fluid lists wf_*, compressed
+    over the fluid neighbours f of wall particle w (wall-to-fluid lists ``wf``, compressed
     rows); g = (g0, g1, g2) [m/s^2]. A wall particle below the fluid (x_w - x_f along g)
     carries the fluid's pressure plus the hydrostatic head between them. No fluid neighbour:
     p_w = 0.
     """
+    wf_start, wf_idx, wf_cnt = wf.start, wf.idx, wf.cnt
+    g0, g1, g2 = g
+    inv_h, sig = consts.inv_h, consts.sig
     s2 = 4.0 / (inv_h * inv_h)
     for w in prange(xb.shape[0]):
         sw = 0.0
@@ -256,10 +280,13 @@ def wall_pressure_adami(xb, wf_start, wf_idx, wf_cnt, x, rho, p, g0, g1, g2, inv
 
 
 @njit
-def transpose_csr(start, idx, cnt, n_cols, t_start, t_idx, t_cnt):
-    """The transpose of compressed rows (row i -> columns idx[start[i]:start[i]+cnt[i]]):
-    for each column c, the rows that hold it, in increasing row order. t_start, t_cnt (n_cols,)
-    and t_idx (>= sum cnt) are filled in place (serial, O(pairs))."""
+def transpose_csr(rows, n_cols, out):
+    """The transpose of compressed rows ``rows`` (row i -> columns idx[start[i]:start[i] +
+    cnt[i]]): for each column c, the rows that hold it, in increasing row order, into the
+    compressed rows ``out`` (start, cnt (n_cols,) and idx (>= sum cnt), filled in place;
+    serial, O(pairs))."""
+    start, idx, cnt = rows.start, rows.idx, rows.cnt
+    t_start, t_idx, t_cnt = out.start, out.idx, out.cnt
     for c in range(n_cols):
         t_cnt[c] = 0
     for i in range(start.shape[0]):
@@ -278,13 +305,18 @@ def transpose_csr(start, idx, cnt, n_cols, t_start, t_idx, t_cnt):
 
 
 @pjit
-def wcsph_accel(x, v, rho, p, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, pw, inv_rho_w2, m,
-                h, inv_h, sig, bfac, alpha, c_s, g0, g1, g2, out):
+def wcsph_accel(x, v, rho, p, nf, walls, consts, visc, g, out):
     """Gravity + Monaghan artificial viscosity + pressure in one pass over the pairs [m/s^2]
-    (WCSPH with alpha > 0 and mu = 0): the sum of ``viscosity_accel`` and ``pressure_accel``
-    (same formulas, see there), one gather per pair instead of two. The pair terms are the
-    same inline helpers (``pair_offset``, ``_artificial_viscosity_coef``, ``_pressure_coef``,
-    ``_wall_pressure``), which numba inlines before compiling: one loop body, no calls."""
+    (WCSPH with alpha > 0 and mu = 0: visc.mu is not read): the sum of ``viscosity_accel`` and
+    ``pressure_accel`` (same formulas, see there), one gather per pair instead of two. The
+    pair terms are the same inline helpers (``pair_offset``, ``_artificial_viscosity_coef``,
+    ``_pressure_coef``, ``_wall_pressure``), which numba inlines before compiling: one loop
+    body, no calls."""
+    nf_idx, nf_cnt = nf.idx, nf.cnt
+    m, h, inv_h, sig = consts.m, consts.h, consts.inv_h, consts.sig
+    bfac, inv_rho_w2 = walls.bfac, walls.inv_rho_w2
+    alpha, c_s = visc.alpha, visc.c_s
+    g0, g1, g2 = g
     eps2 = 0.01 * h * h
     ach = alpha * c_s * h
     for i in prange(x.shape[0]):
@@ -313,9 +345,7 @@ def wcsph_accel(x, v, rho, p, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi,
         # from here on the same lines as pressure_accel's, on purpose: this kernel is that one
         # and viscosity_accel in one loop
         if pi != 0.0 or inv_rho_w2 != 0.0:  # (no wall pressures: the term needs p_i > 0)
-            w0, w1, w2 = _wall_pressure(xi0, xi1, xi2, bfac * pi, nb_start[i],
-                                        nb_start[i] + nb_cnt[i], nb_idx, xb, psi, pw, inv_rho_w2,
-                                        inv_h, sig)
+            w0, w1, w2 = _wall_pressure(xi0, xi1, xi2, bfac * pi, i, walls, inv_h, sig)
             a0 += w0
             a1 += w1
             a2 += w2

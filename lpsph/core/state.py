@@ -5,12 +5,14 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numba import prange
 
 from lpsph import LpsphError
 from lpsph._jit import pjit
+from lpsph.core.bundles import Constants, Walls, constants
 from lpsph.core.kernels import sigma
 from lpsph.core.neighbors import (
     CSRNeighbors,
@@ -22,7 +24,7 @@ from lpsph.core.neighbors import (
     query_sorted,
     query_sorted_csr,
 )
-from lpsph.core.sph import boundary_psi, transpose_csr
+from lpsph.core.sph import boundary_psi
 from lpsph.inputs.scenes import Scene
 
 
@@ -91,6 +93,17 @@ class Fluid:
     def sig(self) -> float:
         return sigma(self.h, self.dim)
 
+    # (computed once: the fields of a Fluid do not change after it is made)
+    @cached_property
+    def consts(self) -> Constants:
+        """The kernel constants bundle (m, h, 1/h, sigma_d, dim) of ``lpsph.core.bundles``."""
+        return constants(self.mass, self.h, self.sig, self.dim)
+
+    @cached_property
+    def g(self) -> tuple[float, float, float]:
+        """The gravity (g0, g1, g2) [m/s^2] as the kernels take it."""
+        return float(self.gravity[0]), float(self.gravity[1]), float(self.gravity[2])
+
 
 class State:
     """Fluid particles (sorted by grid cell after every neighbour update) and static walls.
@@ -98,6 +111,12 @@ class State:
     Per-particle arrays are (n, 3) or (n,). ``ids`` keeps each particle's original index, so
     outputs can be written in a stable order. Arrays in ``persistent`` (e.g. the LPSPH local
     radius) are permuted with the particles.
+
+    The kernels' bundles (``lpsph.core.bundles``): ``nf`` the fluid-fluid lists, ``nb`` the
+    fluid-wall lists, ``walls(...)`` those with the wall data, ``grid`` the fluid grid.
+    ``lists_version`` counts the list builds and never goes back (a cache of something
+    derived from the lists, such as the wall-to-fluid lists of the Adami wall model, is
+    current while it was built at this version).
     """
 
     def __init__(self, scene: Scene, fluid: Fluid):
@@ -117,6 +136,7 @@ class State:
         self.skin = 0.0
         self.x_ref = np.empty((0, 3))  # positions when the lists were built
         self.rebuilds = 0  # neighbour-list builds so far
+        self.lists_version = 0  # every list build adds one (not checkpointed, never reset)
         self.reuses = 0  # steps that reused the lists
         self._stale = True
         # rho holds the density of x computed with the current lists (set by the solvers
@@ -124,7 +144,7 @@ class State:
         self.density_current = False
         self.grid: Grid | None = None
         self.nf: Neighbors | None = None
-        self.nb: Neighbors | None = None
+        self.nb: CSRNeighbors | None = None
         # static boundary: sorted once, Akinci volumes once
         xb = pad3(scene.x_boundary)
         # the wall grid may cover a box with more cells than walls: allow as many cells as the
@@ -137,18 +157,31 @@ class State:
         self.psi = np.full(xb.shape[0], fluid.mass)  # filled layers: Psi_b = rho0 dx^d
         if xb.shape[0] and scene.boundary_model == "akinci":
             bb = query(xb, xb, self.grid_b, fluid.support, capacity=32)
-            boundary_psi(xb, bb.idx, bb.cnt, fluid.rho0, fluid.inv_h, fluid.sig, self.psi)
-        # wall pressures p_b [Pa] (zero unless the solver's wall model extrapolates them) and,
-        # when ``wall_lists`` is set, the wall-to-fluid lists (the transpose of ``nb``)
-        self.pw = np.zeros(xb.shape[0])
-        self.wall_lists = False
-        self.wf: CSRNeighbors | None = None
+            boundary_psi(xb, bb, fluid.rho0, fluid.consts, self.psi)
+        self._no_pw = np.zeros(xb.shape[0])  # the wall pressures of ``walls()`` without any
         self._scratch = np.empty((0, 3))
         self._grid_work = GridWork()
 
     @property
     def n(self) -> int:
         return self.x.shape[0]
+
+    @property
+    def n_wall(self) -> int:
+        return self.xb.shape[0]
+
+    def walls(self, pw: np.ndarray | None = None, inv_rho_w2: float = 0.0,
+              bfac: float = 1.0) -> Walls:
+        """The wall bundle of the kernels: the fluid-wall lists ``nb`` with the wall
+        positions and masses, the wall pressures pw (n_wall,) [Pa] (None: zero) and the wall
+        model's coefficients 1/rho_w^2 [m^6/kg^2] and bfac [1] (``lpsph.solvers.walls``)."""
+        if pw is None:
+            if self._no_pw.shape[0] != self.n_wall:
+                self._no_pw = np.zeros(self.n_wall)
+            pw = self._no_pw
+        nb = self.nb
+        return Walls(nb.start, nb.idx, nb.cnt, self.xb, self.psi, pw, float(inv_rho_w2),
+                     float(bfac))
 
     def _permute(self, arr: np.ndarray, order: np.ndarray) -> None:
         """Reorder arr in place (one shared scratch buffer of n x 3 floats: no allocation
@@ -238,9 +271,8 @@ class State:
         elif self.nb is None or self.nb.cnt.shape[0] != self.n:
             self.nb = CSRNeighbors(np.zeros(self.n, np.int64), np.zeros(1, np.int32),
                                    np.zeros(self.n, np.int32))
-        if self.wall_lists:
-            self._build_wall_lists()
         self.rebuilds += 1
+        self.lists_version += 1
         self._stale = False
         self.density_current = False
         if self.skin > 0.0:
@@ -248,29 +280,16 @@ class State:
                 self.x_ref = np.empty_like(self.x)
             self.x_ref[:] = self.x
 
-    def _build_wall_lists(self) -> None:
-        """Wall-to-fluid lists ``wf`` (for each wall particle, its fluid neighbours): the
-        transpose of the fluid-to-wall lists ``nb``, same pairs."""
-        nw = self.xb.shape[0]
-        nnz = int(self.nb.cnt.sum())
-        wf = self.wf
-        if wf is None or wf.cnt.shape[0] != nw or wf.idx.shape[0] < nnz:
-            wf = CSRNeighbors(np.zeros(nw, np.int64), np.zeros(max(nnz, 1) + nnz // 4, np.int32),
-                              np.zeros(nw, np.int32))
-        transpose_csr(self.nb.start, self.nb.idx, self.nb.cnt, nw, wf.start, wf.idx, wf.cnt)
-        self.wf = wf
-
     def _regrid_walls(self, r: float) -> None:
         """Re-bin the static walls into cells of edge r (a skin widened the search radius);
-        the wall arrays (positions, Psi) are reordered together."""
+        the wall arrays (positions, Psi) are reordered together. (A wall model's per-wall
+        arrays follow: they are derived from the lists, rebuilt at the next list version.)"""
         nb_cells = max(4 * (self.xb.shape[0] + self.scene.n_fluid), 1 << 16)
         gb = build_grid(self.xb, r, max_cells=nb_cells)
         self.xb = np.ascontiguousarray(self.xb[gb.order])
         self.psi = np.ascontiguousarray(self.psi[gb.order])
-        self.pw = np.ascontiguousarray(self.pw[gb.order])
         self.grid_b = gb
         self.nb = None
-        self.wf = None
 
     def remove(self, keep: np.ndarray) -> int:
         """Drop the fluid particles where keep is False (they left the domain). Returns the
@@ -296,11 +315,11 @@ class State:
 
     def nbytes(self) -> int:
         total = 0
-        for a in (self.x, self.v, self.ids, self.rho, self.p, self.xb, self.psi, self.pw, self.x_ref):
+        for a in (self.x, self.v, self.ids, self.rho, self.p, self.xb, self.psi, self.x_ref):
             total += a.nbytes
         for a in self.persistent.values():
             total += a.nbytes
-        for nb in (self.nf, self.nb, self.wf):
+        for nb in (self.nf, self.nb):
             if nb is not None:
                 total += nb.idx.nbytes + nb.cnt.nbytes + getattr(nb, "start", nb.cnt[:0]).nbytes
         if self.grid is not None:

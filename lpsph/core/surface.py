@@ -26,15 +26,18 @@ from lpsph._jit import njit
 from lpsph.core.sph import density_summation
 
 
-def volume_sum(x, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, rho0, inv_h, sig, out):
+def volume_sum(x, nf, walls, consts, rho0, out):
     """s_i = sum_f (m / rho0) W_if + sum_b (Psi_b / rho0) W_ib [1]: the summation density
-    (``sph.density_summation``, the same pairs) over rho0."""
-    density_summation(x, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, inv_h, sig, out)
+    (``sph.density_summation``, the same pairs and bundles) over rho0 [kg/m^3]."""
+    density_summation(x, nf, walls, consts, out)
     out /= rho0
 
 
 @njit
-def _dijkstra(x, nf_idx, nf_cnt, is_surface, offset, cutoff, dist):
+def _dijkstra(x, nf, is_surface, offset, cutoff, dist):
+    """Multi-source Dijkstra over the fluid neighbour graph ``nf`` (edge length |x_ij| [m]):
+    dist[i] [m] = offset + the shortest path from a surface particle, inf beyond cutoff."""
+    nf_idx, nf_cnt = nf.idx, nf.cnt
     n = x.shape[0]
     for i in range(n):
         dist[i] = np.inf
@@ -65,8 +68,7 @@ def _dijkstra(x, nf_idx, nf_cnt, is_surface, offset, cutoff, dist):
 def surface_flags(state, threshold: float) -> np.ndarray:
     f = state.fluid
     s = np.empty(state.n)
-    volume_sum(state.x, state.nf.idx, state.nf.cnt, state.xb, state.nb.start, state.nb.idx, state.nb.cnt,
-               state.psi, f.mass, f.rho0, f.inv_h, f.sig, s)
+    volume_sum(state.x, state.nf, state.walls(), f.consts, f.rho0, s)
     return s < threshold
 
 
@@ -76,6 +78,5 @@ def surface_distance(state, threshold: float = 0.9, cutoff: float = math.inf) ->
     flags = surface_flags(state, threshold)
     dist = np.empty(state.n)
     if state.n:
-        _dijkstra(state.x, state.nf.idx, state.nf.cnt, flags, 0.5 * state.fluid.dx,
-                  float(cutoff), dist)
+        _dijkstra(state.x, state.nf, flags, 0.5 * state.fluid.dx, float(cutoff), dist)
     return dist

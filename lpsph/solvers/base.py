@@ -5,6 +5,12 @@ neighbour search, the density estimate, the boundary handling, the viscosity and
 (non-pressure) accelerations, the pressure-force form and the symplectic Euler integrator,
 lives here or in ``lpsph.core.sph`` and is identical for all of them.
 
+The methods below are the kernels' wrappers: a solver calls them (and its own kernels
+through wrappers of its own), never a core kernel with the state's arrays. They hand the
+kernels the bundles of ``lpsph.core.bundles`` (the state's neighbour lists, the wall model's
+wall data, the fluid's constants) and check the particle arrays' rows first (the kernels run
+without bounds checks, so a stale buffer would read past its end).
+
 Every step row describes the state at the END of the step (time t + dt): the density error
 is that of the new positions, evaluated with the step's neighbour lists. The iterative
 solvers get it from their last prediction; the explicit ones (WCSPH, LPSPH) pay one extra
@@ -19,12 +25,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lpsph.core import sph
+from lpsph.core.bundles import Viscosity
 from lpsph.core.state import Fluid, PhaseTimer, State
 from lpsph.inputs.params import RunConfig
 from lpsph.inputs.scenes import Scene
-
-# wall models (sph.pressure_accel): name -> (bfac, wall pressure extrapolated)
-WALL_MODELS = {"adami": (1.0, True), "akinci": (1.0, False), "mirrored": (2.0, False)}
+from lpsph.solvers.walls import make_wall_model
 
 # time-step limits, the codes of the ``dt_limited`` series
 DT_MAX, DT_VELOCITY, DT_FORCE, DT_END = 0, 1, 2, 3
@@ -127,8 +132,7 @@ class Solver:
         self.viscous = self.alpha > 0.0 or self.mu > 0.0
         wm = cfg.get("wall_pressure")
         self.wall_model = self.default_wall_model() if wm == "auto" else wm
-        self.bfac, self.adami = WALL_MODELS[self.wall_model]
-        self.inv_rho_w2 = 1.0 / f.rho0**2 if self.adami else 0.0  # wall density rho_w = rho0
+        self.walls = make_wall_model(self.wall_model, f)  # its wall pressures and lists
         self.a_max = float(max(np.abs(f.gravity).max(), 1e-12))  # |a|max of the last step
         self.passes: set[str] = set()
         self._best: list[np.ndarray] = []  # the step's best iterate (stall exit)
@@ -154,7 +158,7 @@ class Solver:
         """The start of an iterative step: v* = v + dt a_np, x* = x + dt v* (symplectic Euler
         without pressure), rho* = rho(x*), and the stop test begun at rho*'s error. Returns
         (stop test, convergence trace: [(mean, max)] when trace, else None)."""
-        sph.euler_update(state.x, state.v, self.a_np, dt, self.x_star, self.v_star)
+        self.predict_state(state, dt, self.a_np)
         self.density(state, self.x_star, self.rho_star)
         mean, mx = self.errors(self.rho_star)
         stop = self.stop_test(min_it, max_it)
@@ -164,7 +168,7 @@ class Solver:
     def accept(self, state: State, a_p: np.ndarray) -> None:
         """The end of an iterative step: the predicted x*, v*, rho* become the state (buffers
         swapped), and a_max = max |a_np + a_p| [m/s^2] is kept for the next time-step limit."""
-        self.a_max = max(sph.max_norm_sum(self.a_np, a_p), 1e-12)
+        self.keep_a_max(self.a_np, a_p)
         state.x, self.x_star = self.x_star, state.x
         state.v, self.v_star = self.v_star, state.v
         state.rho, self.rho_star = self.rho_star, state.rho
@@ -215,9 +219,7 @@ class Solver:
     # -- set-up -------------------------------------------------------------------------
     def initialize(self, state: State) -> None:
         state.skin = self.skin
-        if self.adami and not state.wall_lists:
-            state.wall_lists = True
-            state.invalidate_lists()
+        self.walls.initialize(state)
         n = state.n
         self.a_np = np.zeros((n, 3))
         self.a_p = np.zeros((n, 3))
@@ -255,13 +257,9 @@ class Solver:
         return dt, code
 
     def attrs(self) -> dict:
-        return {"c_s": self.c_s, "neighbor_skin": self.skin, "wall_pressure": self.wall_model,
-                "wall_pressure_bfac": self.bfac}
+        return {"c_s": self.c_s, "neighbor_skin": self.skin, **self.walls.attrs()}
 
-    # -- shared pieces of a step ----------------------------------------------------------
-    # These methods are the numba kernels' wrappers: they take the state and the solver, pass
-    # the 12-20 arrays and constants each kernel needs, and check the particle arrays' rows
-    # first (the kernels run without bounds checks, so a stale buffer would read past its end).
+    # -- shared pieces of a step: the kernels' wrappers (module docstring) -----------------
     @staticmethod
     def check_rows(state: State, **arrays: np.ndarray) -> None:
         """Every array has one row per fluid particle ((n,) or (n, 3)); ValueError if not."""
@@ -271,22 +269,48 @@ class Solver:
                 raise ValueError(f"{name} has shape {a.shape}; expected ({n},) or ({n}, 3)")
 
     def density(self, state: State, x: np.ndarray, out: np.ndarray) -> None:
-        f = self.fluid
+        """Density [kg/m^3] of the fluid at x with the state's lists: the summation, or with
+        ``density = shepard`` the Randles-Libersky normalisation of it (sph.density_*)."""
+        c = self.fluid.consts
         self.check_rows(state, x=x, out=out)
-        args = (state.nf.idx, state.nf.cnt, state.xb, state.nb.start, state.nb.idx, state.nb.cnt,
-                state.psi)
+        walls = self.walls.bundle(state)
         if self.shepard:  # two passes: the summation gives the volumes m / rho_f
             if self.rho_sum.shape[0] != out.shape[0]:
                 self.rho_sum = np.zeros(out.shape[0])
-            sph.density_summation(x, *args, f.mass, f.inv_h, f.sig, self.rho_sum)
-            sph.density_shepard(x, self.rho_sum, state.nf.idx, state.nf.cnt, f.mass, f.inv_h, f.sig,
-                                out)
+            sph.density_summation(x, state.nf, walls, c, self.rho_sum)
+            sph.density_shepard(x, self.rho_sum, state.nf, c, out)
         else:
-            sph.density_summation(x, *args, f.mass, f.inv_h, f.sig, out)
+            sph.density_summation(x, state.nf, walls, c, out)
 
     def errors(self, rho: np.ndarray) -> tuple[float, float]:
+        """(mean, max) over particles of the compression error max(rho - rho0, 0) / rho0."""
         sph.density_error(rho, self.fluid.rho0, self.err)
         return sph.error_norms(self.err)
+
+    def viscosity(self) -> Viscosity:
+        """The viscosity bundle of the kernels (alpha [1], c_s [m/s], mu [Pa s])."""
+        return Viscosity(float(self.alpha), float(self.c_s), float(self.mu))
+
+    def predict_state(self, state: State, dt: float, a: np.ndarray,
+                      a2: np.ndarray | None = None) -> None:
+        """Symplectic Euler into the predicted x*, v* (``x_star``, ``v_star``):
+        v* = v + dt (a + a2), x* = x + dt v* [m/s, m] (a, a2 [m/s^2]; a2 None: a alone)."""
+        if a2 is None:
+            self.check_rows(state, a=a, x_star=self.x_star, v_star=self.v_star)
+            sph.euler_update(state.x, state.v, a, dt, self.x_star, self.v_star)
+        else:
+            self.check_rows(state, a=a, a2=a2, x_star=self.x_star, v_star=self.v_star)
+            sph.predict_update(state.x, state.v, a, a2, dt, self.x_star, self.v_star)
+
+    def integrate(self, state: State, dt: float, a: np.ndarray) -> None:
+        """Symplectic Euler of the state in place: v += dt a, x += dt v (a [m/s^2])."""
+        self.check_rows(state, a=a)
+        sph.euler_update(state.x, state.v, a, dt, state.x, state.v)
+
+    def keep_a_max(self, a: np.ndarray, a2: np.ndarray | None = None) -> None:
+        """a_max = max_i |a_i (+ a2_i)| [m/s^2] of this step, for the next time-step limit."""
+        mx = sph.max_norm(a) if a2 is None else sph.max_norm_sum(a, a2)
+        self.a_max = max(mx, 1e-12)
 
     def prepare(self, state: State) -> None:
         """Neighbour lists at x(t), density rho(t), non-pressure accelerations a_np(t)."""
@@ -300,6 +324,7 @@ class Solver:
         state.update_neighbors()
         if self.a_np.shape[0] != state.n:
             self.initialize(state)
+        self.walls.prepare(state)  # (the Adami model's wall-to-fluid lists)
         t.start("density")
         if not state.density_current:
             # (lists kept by a Verlet skin: the last step's final density is this one, bit
@@ -317,35 +342,37 @@ class Solver:
             self.passes.add("viscosity")
         elif self.viscous:
             self.passes.add("viscosity")
-            sph.viscosity_accel(state.x, state.v, state.rho, state.nf.idx, state.nf.cnt,
-                                f.mass, f.h, f.inv_h, f.sig, self.alpha, self.c_s, self.mu,
-                                f.dim, f.gravity[0], f.gravity[1], f.gravity[2], self.a_np)
+            sph.viscosity_accel(state.x, state.v, state.rho, state.nf, f.consts,
+                                self.viscosity(), f.g, self.a_np)
         else:
             self.a_np[:] = f.gravity
         t.stop()
 
     def wall_pressure(self, state: State, x: np.ndarray, rho: np.ndarray, p: np.ndarray,
                       gravity: bool = True) -> None:
-        """Wall pressures state.pw [Pa] of the wall model from the fluid at x (adami only;
-        gravity False leaves out the hydrostatic term, for pressure increments)."""
-        if not self.adami or state.wf is None:
-            return
-        f = self.fluid
+        """The wall model's wall pressures [Pa] from the fluid at x (``WallModel.update``;
+        only the adami model has any; gravity False leaves out the hydrostatic term, for
+        pressure increments)."""
         self.check_rows(state, x=x, rho=rho, p=p)
-        g = f.gravity if gravity else (0.0, 0.0, 0.0)
-        sph.wall_pressure_adami(state.xb, state.wf.start, state.wf.idx, state.wf.cnt, x, rho, p,
-                                g[0], g[1], g[2], f.inv_h, f.sig, state.pw)
+        self.walls.update(state, x, rho, p, gravity)
 
     def pressure_accel(self, state: State, x: np.ndarray, rho: np.ndarray, p: np.ndarray,
                        out: np.ndarray, gravity: bool = True) -> None:
         """Pressure acceleration at positions x with the neighbour lists of time t, walls
         included (the wall pressures are extrapolated from this p first)."""
-        f = self.fluid
         self.check_rows(state, x=x, rho=rho, p=p, out=out)
         self.wall_pressure(state, x, rho, p, gravity)
-        sph.pressure_accel(x, rho, p, state.nf.idx, state.nf.cnt, state.xb,
-                           state.nb.start, state.nb.idx, state.nb.cnt, state.psi, state.pw,
-                           self.inv_rho_w2, f.mass, f.inv_h, f.sig, self.bfac, out)
+        sph.pressure_accel(x, rho, p, state.nf, self.walls.bundle(state), self.fluid.consts, out)
+
+    def fused_accel(self, state: State, out: np.ndarray) -> None:
+        """Gravity, artificial viscosity and pressure of x, v, rho, p (time t) in one pass
+        over the pairs (``sph.wcsph_accel``; mu = 0), walls included (the wall pressures are
+        extrapolated from p first)."""
+        f = self.fluid
+        self.check_rows(state, out=out)
+        self.wall_pressure(state, state.x, state.rho, state.p)
+        sph.wcsph_accel(state.x, state.v, state.rho, state.p, state.nf, self.walls.bundle(state),
+                        f.consts, self.viscosity(), f.g, out)
 
     def step(self, state: State, dt: float, trace: bool = False) -> StepInfo:
         raise NotImplementedError

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from lpsph.core import sph
 from lpsph.solvers.base import StopTest
 from lpsph.solvers.iisph import IISPH, clear_unsolved, jacobi_coefficient, jacobi_update
 from lpsph.solvers.pcisph import prototype_gradients
@@ -68,7 +67,7 @@ class DFSPH(IISPH):
     def _predict_divergence(self, state, dt, pv):
         """a_p(p_v) at x(t) (no hydrostatic wall term), v' = v + dt a_p, rho0 + D rho/Dt(v')."""
         self.pressure_accel(state, state.x, state.rho, pv, self.a_p, gravity=False)
-        sph.euler_update(state.x, state.v, self.a_p, dt, self.x_star, self.v_star)
+        self.predict_state(state, dt, self.a_p)
         self.rate(state, self.v_star, self.rho0_arr, 1.0, self.rho_star)
         clear_unsolved(self.coef_v, self.fluid.rho0, self.rho_star)
 

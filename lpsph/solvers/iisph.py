@@ -24,7 +24,6 @@ import numpy as np
 from numba import prange
 
 from lpsph._jit import pjit
-from lpsph.core import sph
 from lpsph.core.kernels import f_cubic_r2
 from lpsph.core.sph import pair_offset
 from lpsph.solvers.base import Solver, StepInfo
@@ -36,10 +35,10 @@ WARM_START = 0.5
 
 
 @pjit
-def diagonal_sums(x, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, inv_h, sig, bfac, out,
-                  count):
+def diagonal_sums(x, nf, walls, consts, out, count):
     """c_i [kg^2 m^-(2d+2)] of the pressure system's diagonal (module docstring), and in
-    ``count`` the number of neighbours (fluid and wall, r < 2h, not i itself):
+    ``count`` the number of neighbours (fluid and wall, r < 2h, not i itself); bfac is the
+    wall model's (``walls.bfac``; its wall pressures are not read):
 
         c_i = (G_f + bfac G_b) . (G_f + G_b) + sum_f m^2 |grad W_if|^2,
         G_f = sum_f m grad W_if,  G_b = sum_b Psi_b grad W_ib.
@@ -54,6 +53,10 @@ def diagonal_sums(x, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, inv_h
     model depend on p_i too; that coupling is left out of the diagonal (as the papers,
     whose walls carry no pressure of their own).
     """
+    nf_idx, nf_cnt = nf.idx, nf.cnt
+    xb, nb_start, nb_idx, nb_cnt, psi = walls.xb, walls.start, walls.idx, walls.cnt, walls.psi
+    bfac = walls.bfac
+    m, inv_h, sig = consts.m, consts.inv_h, consts.sig
     s2 = 4.0 / (inv_h * inv_h)
     for i in prange(x.shape[0]):
         xi0 = x[i, 0]
@@ -109,9 +112,9 @@ def clear_unsolved(coef, value, out):
 
 
 @pjit
-def density_rate(x, u, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, inv_h, sig, base, s,
-                 out):
-    """out_i = base_i + s D_i(u), the SPH velocity divergence of a field u (n, 3) (static walls):
+def density_rate(x, u, nf, walls, consts, base, s, out):
+    """out_i = base_i + s D_i(u), the SPH velocity divergence of a field u (n, 3) (static walls;
+    the wall pressures and coefficients of ``walls`` are not read):
 
         D_i(u) = sum_f m (u_i - u_f) . grad W_if + sum_b Psi_b u_i . grad W_ib
 
@@ -119,6 +122,9 @@ def density_rate(x, u, nf_idx, nf_cnt, xb, nb_start, nb_idx, nb_cnt, psi, m, inv
     predicted density rho*_i = rho_i + dt D rho_i / Dt (IISPH eq. 4, DFSPH Section 3.3).
     The loops have no branch (f_cubic_r2 is 0 from 2h on, the self pair adds F(0) * 0): the
     pass runs once or twice per iteration, and so it vectorises."""
+    nf_idx, nf_cnt = nf.idx, nf.cnt
+    xb, nb_start, nb_idx, nb_cnt, psi = walls.xb, walls.start, walls.idx, walls.cnt, walls.psi
+    m, inv_h, sig = consts.m, consts.inv_h, consts.sig
     for i in prange(x.shape[0]):
         xi0 = x[i, 0]
         xi1 = x[i, 1]
@@ -205,22 +211,21 @@ class IISPH(Solver):
         self.count = np.zeros(n, dtype=np.int64)  # neighbours within 2h, walls included
 
     def diagonal(self, state) -> None:
-        """c_i at x(t) (``diagonal_sums``)."""
-        f = self.fluid
-        diagonal_sums(state.x, state.nf.idx, state.nf.cnt, state.xb, state.nb.start,
-                      state.nb.idx, state.nb.cnt, state.psi, f.mass, f.inv_h, f.sig, self.bfac,
-                      self.c, self.count)
+        """c_i at x(t) (``diagonal_sums``, the wall model's bfac)."""
+        self.check_rows(state, c=self.c, count=self.count)
+        diagonal_sums(state.x, state.nf, self.walls.bundle(state), self.fluid.consts, self.c,
+                      self.count)
 
     def rate(self, state, u, base, s, out) -> None:
         """out = base + s D(u) at x(t) (``density_rate``)."""
-        f = self.fluid
-        density_rate(state.x, u, state.nf.idx, state.nf.cnt, state.xb, state.nb.start,
-                     state.nb.idx, state.nb.cnt, state.psi, f.mass, f.inv_h, f.sig, base, s, out)
+        self.check_rows(state, u=u, base=base, out=out)
+        density_rate(state.x, u, state.nf, self.walls.bundle(state), self.fluid.consts, base, s,
+                     out)
 
     def _predict(self, state, dt, p):
         """a_p(p) at x(t), v* = v + dt (a_np + a_p), x* = x + dt v*, rho* = rho + dt D(v*)."""
         self.pressure_accel(state, state.x, state.rho, p, self.a_p)
-        sph.predict_update(state.x, state.v, self.a_np, self.a_p, dt, self.x_star, self.v_star)
+        self.predict_state(state, dt, self.a_np, self.a_p)
         self.rate(state, self.v_star, state.rho, dt, self.rho_star)
 
     def step(self, state, dt, trace=False):

@@ -59,6 +59,7 @@ the current predicted density and applies its acceleration as an increment:
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import prange
@@ -79,6 +80,25 @@ EPS_2D = math.exp(-0.5)
 
 # particle_radius readings -> _radii mode: the volume of the ball, or a fixed length
 RADIUS_MODES = {"ball": 0, "rest": 1, "half_dx": 2, "h": 2, "support": 2}
+
+
+class LocalPoisson(NamedTuple):
+    """The constants of the Local Poisson pressure (``lp_pressure``), one bundle."""
+
+    m: float  # particle mass [kg] (2D: kg per metre of depth)
+    rho0: float  # rest density [kg/m^3]
+    dt: float  # time step [s]
+    dim: int  # 2 or 3
+    dirichlet: bool  # the Dirichlet Green's function of the ball (else the free one)
+    clamp: bool  # negative pressures to 0
+    printed: bool  # the paper's printed 2D terms (2D, free form only)
+
+
+def local_poisson(m: float, rho0: float, dt: float, dim: int, dirichlet: bool, clamp: bool,
+                  printed: bool) -> LocalPoisson:
+    """``LocalPoisson`` with the types the kernel is compiled for."""
+    return LocalPoisson(float(m), float(rho0), float(dt), int(dim), bool(dirichlet), bool(clamp),
+                        bool(printed))
 
 
 def fixed_radius(reading: str, dx: float, h: float) -> float:
@@ -104,10 +124,14 @@ def _radii(rho, m, dim, mode, rho0, fixed, out):
 
 
 @njit(inline="always")
-def _ball_sum(q0, q1, q2, skip, x, rho, rad, li, cell_start, lo_cell, inv_cell, nx, ny, nz, m,
-              rho0, c, dim, dirichlet, printed):
+def _ball_sum(q0, q1, q2, skip, li, src, grid, lp, c):
     """sum_j f_j G(q - x_j) over the fluid particles j != skip within l_i of the point q [Pa]
-    (module docstring: the near term for |q - x_j| <= eps_j, the far term beyond)."""
+    (module docstring: the near term for |q - x_j| <= eps_j, the far term beyond); src =
+    (x, rho, rad) of the sources, sorted by ``grid``; c = 1 / (rho0 dt^2)."""
+    x, rho, rad = src
+    cell_start, lo_cell, inv_cell = grid.cell_start, grid.lo_cell, grid.inv_cell
+    nx, ny, nz = grid.dims[0], grid.dims[1], grid.dims[2]
+    m, rho0, dim, dirichlet, printed = lp.m, lp.rho0, lp.dim, lp.dirichlet, lp.printed
     p = 0.0
     cx = int(np.floor(q0 * inv_cell)) - lo_cell[0]
     cy = int(np.floor(q1 * inv_cell)) - lo_cell[1]
@@ -164,10 +188,12 @@ def _ball_sum(q0, q1, q2, skip, x, rho, rad, li, cell_start, lo_cell, inv_cell, 
 
 
 @pjit
-def _lp_pressure(x, rho, rad, lrad, cell_start, lo_cell, inv_cell, dims, m, rho0, dt, dim,
-                 dirichlet, clamp, printed, planes, out):
-    nx, ny, nz = dims[0], dims[1], dims[2]
+def _lp_pressure(x, rho, rad, lrad, grid, lp, planes, out):
+    """``lp_pressure``'s kernel: p_i [Pa] of every particle into out."""
+    rho0, dt, dim = lp.rho0, lp.dt, lp.dim
+    dirichlet, clamp, printed = lp.dirichlet, lp.clamp, lp.printed
     c = 1.0 / (rho0 * dt * dt)
+    src = (x, rho, rad)
     for i in prange(x.shape[0]):
         ri = rad[i]
         li = lrad[i]
@@ -190,8 +216,7 @@ def _lp_pressure(x, rho, rad, lrad, cell_start, lo_cell, inv_cell, dims, m, rho0
             xi0 = x[i, 0]
             xi1 = x[i, 1]
             xi2 = x[i, 2]
-            p += _ball_sum(xi0, xi1, xi2, i, x, rho, rad, li, cell_start, lo_cell, inv_cell,
-                           nx, ny, nz, m, rho0, c, dim, dirichlet, printed)
+            p += _ball_sum(xi0, xi1, xi2, i, li, src, grid, lp, c)
             # the walls' images: the sources mirrored across each wall plane within l_i of
             # x_i, summed as the sources around the mirrored point (|x_i - x_j'| = |x_i' - x_j|)
             for k in range(planes.shape[0]):
@@ -201,8 +226,7 @@ def _lp_pressure(x, rho, rad, lrad, cell_start, lo_cell, inv_cell, dims, m, rho0
                     q0 = 2.0 * w - xi0 if a == 0 else xi0
                     q1 = 2.0 * w - xi1 if a == 1 else xi1
                     q2 = 2.0 * w - xi2 if a == 2 else xi2
-                    p += _ball_sum(q0, q1, q2, -1, x, rho, rad, li, cell_start, lo_cell,
-                                   inv_cell, nx, ny, nz, m, rho0, c, dim, dirichlet, printed)
+                    p += _ball_sum(q0, q1, q2, -1, li, src, grid, lp, c)
         if clamp and p < 0.0:
             p = 0.0
         out[i] = p
@@ -225,13 +249,13 @@ def wall_planes(scene) -> np.ndarray:
     return np.array(out, dtype=np.float64).reshape(-1, 2)
 
 
-def lp_pressure(x, rho, rad, lrad, cell_start, lo_cell, inv_cell, dims, m, rho0, dt, dim,
-                dirichlet, clamp, printed, out, planes=NO_PLANES):
+def lp_pressure(x, rho, rad, lrad, grid, lp, out, planes=NO_PLANES):
     """Local Poisson pressure p_i [Pa] (module docstring), gathering over the fluid grid.
 
-    x (n, 3) [m] positions sorted by the grid; rho (n,) predicted densities [kg/m^3];
-    rad (n,) particle radii r_j [m]; lrad (n,) local-domain radii l_i [m] (inf allowed);
-    printed (2D, free form only): the paper's printed 2D terms (module docstring).
+    x (n, 3) [m] positions sorted by ``grid`` (``neighbors.Grid``); rho (n,) predicted
+    densities [kg/m^3]; rad (n,) particle radii r_j [m]; lrad (n,) local-domain radii l_i [m]
+    (inf allowed); lp the ``LocalPoisson`` constants (mass, rho0, dt, dimension, Green's
+    function, clamp, printed: the paper's printed 2D terms, 2D free form only).
 
     planes (k, 2): the wall planes (axis 0/1/2, coordinate [m]) whose images enter the
     integral (``lp_walls = mirror``): a wall is a zero-flux (Neumann) boundary of the
@@ -246,8 +270,11 @@ def lp_pressure(x, rho, rad, lrad, cell_start, lo_cell, inv_cell, dims, m, rho0,
     Table 1 rows lmax 2h and 3h then lose particles through the walls at t = 0.62 and 0.48 s
     (docs/robustness.md), so they are an option, not the default.
     """
-    _lp_pressure(x, rho, rad, lrad, cell_start, lo_cell, inv_cell, dims, m, rho0, dt, dim,
-                 dirichlet, clamp, printed, np.ascontiguousarray(planes, dtype=np.float64), out)
+    n = x.shape[0]
+    for name, a in (("rho", rho), ("rad", rad), ("lrad", lrad), ("out", out)):
+        if a.shape != (n,):
+            raise ValueError(f"{name} has shape {a.shape}; expected ({n},)")
+    _lp_pressure(x, rho, rad, lrad, grid, lp, np.ascontiguousarray(planes, dtype=np.float64), out)
 
 
 @pjit
@@ -351,12 +378,11 @@ class LPSPH(Solver):
             _radii(rho, f.mass, f.dim, self.radius_mode, f.rho0, self.radius_fixed, self.rad)
             self.rad_current = True
         lrad = state.persistent["lrad"]
-        g = state.grid
         if self.lmax > 0 or self.global_domain:
             self.passes.add("far_field")
-        lp_pressure(state.x, rho, self.rad, lrad, g.cell_start, g.lo_cell, g.inv_cell,
-                    g.dims, f.mass, f.rho0, self._dt, f.dim, self.dirichlet, self.clamp,
-                    self.printed, out, self.planes)
+        lp = local_poisson(f.mass, f.rho0, self._dt, f.dim, self.dirichlet, self.clamp,
+                           self.printed)
+        lp_pressure(state.x, rho, self.rad, lrad, state.grid, lp, out, self.planes)
 
     def step(self, state, dt, trace=False):
         """One step; state.p ends as the sum of the step's corrections (the pressure applied)."""

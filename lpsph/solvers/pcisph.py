@@ -6,7 +6,6 @@ import numpy as np
 from numba import prange
 
 from lpsph._jit import pjit
-from lpsph.core import sph
 from lpsph.core.kernels import kernel_grad
 from lpsph.solvers.base import Solver, StepInfo
 
@@ -83,7 +82,7 @@ class PCISPH(Solver):
     def _correct(self, state, dt, p):
         """a_p from p at x*, then v* = v + dt (a_np + a_p), x* = x + dt v*, rho* = rho(x*)."""
         self.pressure_accel(state, self.x_star, self.rho_star, p, self.a_p)
-        sph.predict_update(state.x, state.v, self.a_np, self.a_p, dt, self.x_star, self.v_star)
+        self.predict_state(state, dt, self.a_np, self.a_p)
         self.density(state, self.x_star, self.rho_star)
 
     def step(self, state, dt, trace=False):

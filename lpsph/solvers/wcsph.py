@@ -8,7 +8,6 @@ from numba import prange
 
 from lpsph import LpsphError
 from lpsph._jit import pjit
-from lpsph.core import sph
 from lpsph.solvers.base import DT_FORCE, DT_MAX, DT_VELOCITY, Solver, StepInfo
 
 # [1] default Verlet skin by dimension, the fastest measured over whole dam-break runs
@@ -43,7 +42,7 @@ class WCSPH(Solver):
             raise LpsphError("wcsph needs gravity > 0 (B from the scene height) or an explicit B")
         self.B = B
         self.c_s = math.sqrt(self.gamma * B / fluid.rho0)  # = the base's c_s unless B is given
-        # artificial viscosity alone: fused into the pressure pass (sph.wcsph_accel)
+        # artificial viscosity alone: fused into the pressure pass (Solver.fused_accel)
         self.fused_forces = self.alpha > 0.0 and self.mu == 0.0
 
     def default_dt(self):
@@ -82,18 +81,13 @@ class WCSPH(Solver):
         t.start("pressure")
         tait(state.rho, f.rho0, self.B, self.gamma, state.p)
         if self.fused_forces:  # one pass over the pairs: gravity + viscosity + pressure
-            g = f.gravity
-            self.wall_pressure(state, state.x, state.rho, state.p)
-            sph.wcsph_accel(state.x, state.v, state.rho, state.p, state.nf.idx, state.nf.cnt,
-                            state.xb, state.nb.start, state.nb.idx, state.nb.cnt, state.psi,
-                            state.pw, self.inv_rho_w2, f.mass, f.h, f.inv_h, f.sig, self.bfac,
-                            self.alpha, self.c_s, g[0], g[1], g[2], self.a_p)
+            self.fused_accel(state, self.a_p)
         else:
             self.pressure_accel(state, state.x, state.rho, state.p, self.a_p)
             self.a_p += self.a_np
-        self.a_max = max(sph.max_norm(self.a_p), 1e-12)
+        self.keep_a_max(self.a_p)
         t.start("integrate")
-        sph.euler_update(state.x, state.v, self.a_p, dt, state.x, state.v)
+        self.integrate(state, dt, self.a_p)
         t.start("monitor")
         self.density(state, state.x, self.rho_star)
         mean, mx = self.errors(self.rho_star)

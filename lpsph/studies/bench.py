@@ -180,7 +180,7 @@ def measure(scene: str, solver: str, threads: int = 1, resolution: str = "1", st
         "wall_seconds": wall, "phase_seconds": ph,
         "peak_rss_mb": _peak_rss_bytes() / 2**20,
         "bytes_per_particle": max(_peak_rss_bytes() - base_rss, rss_max - base_rss, 0) / n_total,
-        "state_bytes_per_particle": (st.nbytes() + _array_bytes(s)) / n_total,
+        "state_bytes_per_particle": (st.nbytes() + _array_bytes(s) + s.walls.nbytes()) / n_total,
         "passes": ",".join(sorted(s.passes)) or "none",
         "neighbor_skin": s.skin, "neighbor_rebuilds": st.rebuilds - rebuilds0,
     })

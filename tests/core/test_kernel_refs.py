@@ -13,12 +13,13 @@ import numpy as np
 import pytest
 
 from lpsph.core import sph
+from lpsph.core.bundles import Viscosity, constants
 from lpsph.core.kernels import kernel_grad, kernel_w, sigma
 from lpsph.core.neighbors import build_grid, neighbor_lists, query
 from lpsph.core.state import State, make_fluid, pad3
 from lpsph.core.surface import volume_sum
 from lpsph.inputs.scenes import build_scene
-from lpsph.solvers.lpsph import lp_pressure
+from lpsph.solvers.lpsph import local_poisson, lp_pressure
 
 RHO0 = 1000.0
 G = np.array([0.0, -9.81, 0.0])
@@ -52,7 +53,7 @@ def test_boundary_psi_matches_direct_sum(scene, res):
     xb = np.ascontiguousarray(xb[gb.order])
     bb = query(xb, xb, gb, fl.support, capacity=8)  # small capacity: the rows regrow
     out = np.full(xb.shape[0], -1.0)
-    sph.boundary_psi(xb, bb.idx, bb.cnt, RHO0, fl.inv_h, fl.sig, out)
+    sph.boundary_psi(xb, bb, RHO0, fl.consts, out)
     W = kernel_w(_dist(xb, xb), fl.h, sc.dim)  # zero beyond 2h
     ref = RHO0 / W.sum(1)
     np.testing.assert_allclose(out, ref, rtol=1e-12)
@@ -106,8 +107,8 @@ def test_viscosity_accel_matches_pair_sum(dim, alpha, mu, rng):
     m = RHO0 * dx**dim
     c_s = 20.0
     out = np.empty((n, 3))
-    sph.viscosity_accel(xs, v, rho, nb.idx, nb.cnt, m, h, 1.0 / h, sigma(h, dim), alpha, c_s, mu,
-                        dim, *G, out)
+    sph.viscosity_accel(xs, v, rho, nb, constants(m, h, sigma(h, dim), dim),
+                        Viscosity(alpha, c_s, mu), tuple(G), out)
     ref = _viscosity_numpy(xs, v, rho, m, h, alpha, c_s, mu, dim, G)
     scale = np.abs(ref - G).max() if alpha or mu else 1.0
     np.testing.assert_allclose(out, ref, rtol=1e-9, atol=1e-10 * scale)
@@ -132,12 +133,11 @@ def test_viscosity_properties(dim, rng):
     out = np.empty((n, 3))
     v = np.zeros((n, 3))
     v[:, :dim] = [0.7, -0.3, 0.2][:dim]
-    sph.viscosity_accel(xs, v, rho, nb.idx, nb.cnt, m, h, 1.0 / h, sigma(h, dim), 0.5, 20.0, 0.8,
-                        dim, *G, out)
+    consts = constants(m, h, sigma(h, dim), dim)
+    sph.viscosity_accel(xs, v, rho, nb, consts, Viscosity(0.5, 20.0, 0.8), tuple(G), out)
     np.testing.assert_allclose(out, np.tile(G, (n, 1)), rtol=0, atol=1e-12)
     v[:, :dim] = rng.normal(scale=0.5, size=(n, dim))
-    sph.viscosity_accel(xs, v, rho, nb.idx, nb.cnt, m, h, 1.0 / h, sigma(h, dim), 0.5, 20.0, 0.0,
-                        dim, *G, out)
+    sph.viscosity_accel(xs, v, rho, nb, consts, Viscosity(0.5, 20.0, 0.0), tuple(G), out)
     visc = out - G
     assert np.abs(visc).max() > 1.0
     np.testing.assert_allclose((m * visc).sum(0), 0.0, atol=1e-10 * m * np.abs(visc).sum())
@@ -162,8 +162,7 @@ def test_volume_sum_matches_direct_sum(scene, res, boundary, rng):
     particle, with the state's lists (Akinci walls: Psi varies per wall particle)."""
     sc, fl, st = _state(scene, res, boundary, 0.1, rng)
     out = np.full(st.n, -1.0)
-    volume_sum(st.x, st.nf.idx, st.nf.cnt, st.xb, st.nb.start, st.nb.idx, st.nb.cnt, st.psi,
-               fl.mass, RHO0, fl.inv_h, fl.sig, out)
+    volume_sum(st.x, st.nf, st.walls(), fl.consts, RHO0, out)
     Wf = kernel_w(_dist(st.x, st.x), fl.h, sc.dim)
     Wb = kernel_w(_dist(st.x, st.xb), fl.h, sc.dim)
     ref = fl.mass / RHO0 * Wf.sum(1) + Wb @ (st.psi / RHO0)
@@ -175,8 +174,7 @@ def test_volume_sum_flags_the_free_surface_only():
     default threshold) and every other particle, walls included in their sums, is not."""
     sc, fl, st = _state("hydrostatic_2d", "0.5", "filled", 0.0, None)
     out = np.empty(st.n)
-    volume_sum(st.x, st.nf.idx, st.nf.cnt, st.xb, st.nb.start, st.nb.idx, st.nb.cnt, st.psi,
-               fl.mass, RHO0, fl.inv_h, fl.sig, out)
+    volume_sum(st.x, st.nf, st.walls(), fl.consts, RHO0, out)
     top = st.x[:, 1] > st.x[:, 1].max() - 0.5 * fl.dx
     assert (out[top] < 0.9).all() and (out[~top] >= 0.9).all()
     assert np.abs(out[~top] - 1.0).max() < 0.05
@@ -338,8 +336,7 @@ def test_lp_pressure_matches_brute_force(dim, green, lcase, clamp, rng):
     rs, ls = rho[g.order], lrad[g.order]
     ref, scale, rad, eps = _lp_numpy(xs, rs, ls, m, dim, dirichlet, clamp)
     out = np.full(n, np.nan)
-    lp_pressure(xs, rs, rad, ls, g.cell_start, g.lo_cell, g.inv_cell, g.dims, m, RHO0, DT, dim,
-                dirichlet, clamp, False, out)
+    lp_pressure(xs, rs, rad, ls, g, local_poisson(m, RHO0, DT, dim, dirichlet, clamp, False), out)
     err = np.abs(out - ref)
     assert (err <= 1e-10 * scale).all(), (err / scale).max()
     close = np.linalg.norm(xs[:, None] - xs[None], axis=-1) <= eps[None, :]
@@ -376,8 +373,8 @@ def test_lp_pressure_readings_match_brute_force(reading, lcase, rng):
     fixed = {"h": h, "support": 2.0 * h}.get(reading)
     ref, scale, rad, eps = _lp_numpy(xs, rs, ls, m, dim, dirichlet, False, printed, fixed)
     out = np.full(n, np.nan)
-    lp_pressure(xs, rs, rad, ls, g.cell_start, g.lo_cell, g.inv_cell, g.dims, m, RHO0, DT, dim,
-                dirichlet, False, printed, out)
+    lp_pressure(xs, rs, rad, ls, g, local_poisson(m, RHO0, DT, dim, dirichlet, False, printed),
+                out)
     assert (np.abs(out - ref) <= 1e-10 * scale).all()
     if printed:  # negative where compressed (r, |x_ij| < 1 m): the sign the derivation flips
         assert (out[rs > RHO0 * 1.01] < 0).all()
@@ -428,8 +425,9 @@ def test_lp_pressure_wall_images_match_brute_force(dim, rng):
         ref, scale, rad, _ = _lp_numpy(xs, rs, ls, m, dim, True, False, planes=planes)
         plain, _, _, _ = _lp_numpy(xs, rs, ls, m, dim, True, False)
         out = np.full(n, np.nan)
-        lp_pressure(xs, rs, rad, ls, g.cell_start, g.lo_cell, g.inv_cell, g.dims, m, RHO0, DT,
-                    dim, True, False, False, out, np.array(planes))
+        lp_pressure(xs, rs, rad, ls, g, local_poisson(m, RHO0, DT, dim, True, False, False), out,
+                    np.array(planes))
         err = np.abs(out - ref)
         assert (err <= 1e-10 * scale).all(), (err / scale).max()
         assert np.abs(ref - plain).max() > 1e-3 * np.abs(plain).max()  # the images count
+

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from lpsph.core import sph
+from lpsph.core.bundles import constants, no_walls
 from lpsph.core.kernels import kernel_grad, kernel_w, sigma
 from lpsph.core.neighbors import neighbor_lists
 from lpsph.core.state import State, make_fluid
@@ -25,17 +26,15 @@ def test_density_and_pressure_match_numpy(dim, rng):
     xs, _, nb = neighbor_lists(x, 2 * h)
     n = len(xs)
     m = 1000 * dx**dim
-    emp, s0, e0, c0 = np.zeros((0, 3)), np.zeros(n, np.int64), np.zeros(1, np.int32), np.zeros(n, np.int32)
+    consts = constants(m, h, sigma(h, dim), dim)
     rho = np.empty(n)
-    sph.density_summation(xs, nb.idx, nb.cnt, emp, s0, e0, c0, np.zeros(0), m, 1 / h,
-                          sigma(h, dim), rho)
+    sph.density_summation(xs, nb, no_walls(n), consts, rho)
     ref = np.array([(m * kernel_w(np.linalg.norm(xs[i] - xs, axis=1), h, dim)).sum()
                     for i in range(n)])
     np.testing.assert_allclose(rho, ref, rtol=1e-12)
     p = rng.uniform(0, 1e3, n)
     a = np.empty((n, 3))
-    sph.pressure_accel(xs, rho, p, nb.idx, nb.cnt, emp, s0, e0, c0, np.zeros(0), np.zeros(0), 1e-6,
-                       m, 1 / h, sigma(h, dim), 1.0, a)
+    sph.pressure_accel(xs, rho, p, nb, no_walls(n), consts, a)
     ref = np.zeros((n, 3))
     for i in range(n):
         g = kernel_grad(xs[i, :dim] - xs[:, :dim], h, dim)
@@ -54,9 +53,8 @@ def test_interior_lattice_density_is_rho0(dim, hdx):
     xs, order, nb = neighbor_lists(x, 2 * h)
     n = len(xs)
     rho = np.empty(n)
-    sph.density_summation(xs, nb.idx, nb.cnt, np.zeros((0, 3)), np.zeros(n, np.int64),
-                          np.zeros(1, np.int32), np.zeros(n, np.int32), np.zeros(0), 1000 * dx**dim, 1 / h,
-                          sigma(h, dim), rho)
+    sph.density_summation(xs, nb, no_walls(n), constants(1000 * dx**dim, h, sigma(h, dim), dim),
+                          rho)
     centre = np.argmin(np.linalg.norm(xs[:, :dim] - 4 * dx, axis=1))
     assert rho[centre] == pytest.approx(1000.0, rel=5e-3)
 
@@ -90,3 +88,4 @@ def test_akinci_single_layer_overcounts_as_documented():
     s.prepare(st)
     corner = (st.x[:, 0] < sc.dx) & (st.x[:, 1] < sc.dx)
     assert st.rho[corner].max() > 1050.0  # the over-count of one-layer volumes on several layers
+

@@ -86,6 +86,7 @@ def test_skin_is_refused_for_the_far_field():
 def test_fused_wcsph_forces_equal_the_two_passes():
     """sph.wcsph_accel (one pass) = viscosity_accel + pressure_accel, walls included."""
     from lpsph.core import sph
+    from lpsph.core.bundles import Viscosity
 
     sc, fl, st = _state(0.4)
     rng = np.random.default_rng(5)
@@ -93,20 +94,18 @@ def test_fused_wcsph_forces_equal_the_two_passes():
     st.v[:, :2] = rng.normal(scale=0.5, size=(st.n, 2))
     st.update_neighbors()
     rho = np.empty(st.n)
-    sph.density_summation(st.x, st.nf.idx, st.nf.cnt, st.xb, st.nb.start, st.nb.idx, st.nb.cnt,
-                          st.psi, fl.mass, fl.inv_h, fl.sig, rho)
+    sph.density_summation(st.x, st.nf, st.walls(), fl.consts, rho)
     p = np.maximum(1e4 * (rho / 1000.0 - 0.99), 0.0)
     assert (p > 0).any() and (st.nb.cnt > 0).any()
-    args = (st.nf.idx, st.nf.cnt)
     pw = rng.uniform(0.0, 2e3, st.xb.shape[0])  # extrapolated wall pressures (adami)
-    wall = (st.xb, st.nb.start, st.nb.idx, st.nb.cnt, st.psi, pw, 1e-6)
+    walls = st.walls(pw, 1e-6, 1.0)
+    vp = Viscosity(0.1, 20.0, 0.0)
+    g = (0.0, -9.81, 0.0)
     visc = np.empty((st.n, 3))
     pres = np.empty((st.n, 3))
     both = np.empty((st.n, 3))
-    sph.viscosity_accel(st.x, st.v, rho, *args, fl.mass, fl.h, fl.inv_h, fl.sig, 0.1, 20.0, 0.0,
-                        2, 0.0, -9.81, 0.0, visc)
-    sph.pressure_accel(st.x, rho, p, *args, *wall, fl.mass, fl.inv_h, fl.sig, 1.0, pres)
-    sph.wcsph_accel(st.x, st.v, rho, p, *args, *wall, fl.mass, fl.h, fl.inv_h, fl.sig, 1.0, 0.1,
-                    20.0, 0.0, -9.81, 0.0, both)
+    sph.viscosity_accel(st.x, st.v, rho, st.nf, fl.consts, vp, g, visc)
+    sph.pressure_accel(st.x, rho, p, st.nf, walls, fl.consts, pres)
+    sph.wcsph_accel(st.x, st.v, rho, p, st.nf, walls, fl.consts, vp, g, both)
     ref = visc + pres
     np.testing.assert_allclose(both, ref, rtol=1e-9, atol=1e-9 * np.abs(ref).max())

@@ -68,7 +68,7 @@ def _reference(st, fl, bfac, dt):
 @pytest.mark.parametrize("wall", ["adami", "mirrored"])
 def test_aii_and_alpha_match_numpy(wall):
     s, st, fl = _setup(wall_pressure=wall)
-    a_ref, alpha_ref = _reference(st, fl, s.bfac, DT)
+    a_ref, alpha_ref = _reference(st, fl, s.walls.bfac, DT)
     near_wall = st.nb.cnt > 0
     assert near_wall.sum() > 20 and (~near_wall).sum() > 20  # both kinds of particle
     inside = lambda g: ((g * g).sum(-1) > 0).sum(1)  # noqa: E731  (pairs with grad W != 0)
@@ -76,7 +76,7 @@ def test_aii_and_alpha_match_numpy(wall):
                                   + inside(_pairs(st.x, st.xb, fl.h, fl.sig)))
     np.testing.assert_allclose(iisph_aii(s.c, st.rho, DT), a_ref, rtol=1e-10)
     assert (a_ref < 0).all()
-    if s.bfac == 1.0:  # DFSPH's alpha is written for walls counted once
+    if s.walls.bfac == 1.0:  # DFSPH's alpha is written for walls counted once
         np.testing.assert_allclose(dfsph_alpha(s.c, st.rho), alpha_ref, rtol=1e-10)
         np.testing.assert_allclose(-1.0 / iisph_aii(s.c, st.rho, DT),
                                    st.rho * alpha_ref / DT**2, rtol=1e-10)
@@ -103,8 +103,7 @@ def test_density_rate_matches_numpy():
     u = np.random.default_rng(0).normal(size=(st.n, 3))
     u[:, 2] = 0.0
     out = np.zeros(st.n)
-    density_rate(st.x, u, st.nf.idx, st.nf.cnt, st.xb, st.nb.start, st.nb.idx, st.nb.cnt, st.psi,
-                 fl.mass, fl.inv_h, fl.sig, st.rho, 2.0, out)
+    density_rate(st.x, u, st.nf, st.walls(), fl.consts, st.rho, 2.0, out)
     gf = _pairs(st.x, st.x, fl.h, fl.sig)
     gb = _pairs(st.x, st.xb, fl.h, fl.sig)
     ref = (fl.mass * ((u[:, None, :] - u[None, :, :]) * gf).sum(-1)).sum(1) \

@@ -12,7 +12,7 @@ from lpsph.core.neighbors import build_grid
 from lpsph.core.state import pad3
 from lpsph.inputs.config import resolve
 from lpsph.run.simulate import simulate
-from lpsph.solvers.lpsph import lp_pressure
+from lpsph.solvers.lpsph import local_poisson, lp_pressure
 
 
 def _pressure(x, rho, rad, lrad, dim, dirichlet, dt=1e-3, m=None, rho0=1000.0, cell=None):
@@ -21,8 +21,8 @@ def _pressure(x, rho, rad, lrad, dim, dirichlet, dt=1e-3, m=None, rho0=1000.0, c
     g = build_grid(x3, cell)
     xs = np.ascontiguousarray(x3[g.order])
     out = np.empty(len(x))
-    lp_pressure(xs, rho[g.order], rad[g.order], lrad[g.order], g.cell_start, g.lo_cell,
-                g.inv_cell, g.dims, m, rho0, dt, dim, dirichlet, False, False, out)
+    lp_pressure(xs, rho[g.order], rad[g.order], lrad[g.order], g,
+                local_poisson(m, rho0, dt, dim, dirichlet, False, False), out)
     res = np.empty_like(out)
     res[g.order] = out
     return res
@@ -190,8 +190,8 @@ def test_wall_images_keep_the_pressure_up_at_the_floor(lmax, floor_without):
     ratios = []
     for planes in (NO_PLANES, wall_planes(run.scene)):
         p = np.zeros(st.n)
-        lp_pressure(st.x, rho, rad, np.full(st.n, run.solver.lmax), g.cell_start, g.lo_cell,
-                    g.inv_cell, g.dims, f.mass, f.rho0, 1e-3, f.dim, True, False, False, p, planes)
+        lp_pressure(st.x, rho, rad, np.full(st.n, run.solver.lmax), g,
+                    local_poisson(f.mass, f.rho0, 1e-3, f.dim, True, False, False), p, planes)
         ratios.append(p[floor].mean() / p[bulk].mean())
     assert ratios[0] < floor_without
     assert ratios[1] == pytest.approx(1.0, abs=1e-3)

@@ -13,7 +13,7 @@ from lpsph import LpsphError
 from lpsph.core.kernels import kernel_grad
 from lpsph.core.neighbors import build_grid
 from lpsph.core.state import pad3
-from lpsph.solvers.lpsph import lp_pressure
+from lpsph.solvers.lpsph import local_poisson, lp_pressure
 from lpsph.solvers.pcisph import pcisph_delta, prototype_gradients
 from lpsph.solvers.stability import (
     correction_eigenvalues,
@@ -43,8 +43,8 @@ def _centre_pressure(x, dx, rho, rad, l, dim, dirichlet, h, printed=False):
     g = build_grid(x3, 2.0 * h)
     xs = np.ascontiguousarray(x3[g.order])
     out = np.empty(len(x))
-    lp_pressure(xs, rho[g.order], rad[g.order], np.full(len(x), l), g.cell_start, g.lo_cell,
-                g.inv_cell, g.dims, m, RHO0, DT, dim, dirichlet, False, printed, out)
+    lp_pressure(xs, rho[g.order], rad[g.order], np.full(len(x), l), g,
+                local_poisson(m, RHO0, DT, dim, dirichlet, False, printed), out)
     return out[int(np.argmin(np.linalg.norm(xs, axis=1)))]
 
 

@@ -12,6 +12,7 @@ from lpsph.inputs.scenes import build_scene
 from lpsph.run.simulate import StepLoop, setup, simulate
 from lpsph.solvers import make_solver
 from lpsph.solvers.base import DT_END, DT_FORCE, DT_MAX, DT_VELOCITY, StopTest
+from lpsph.solvers.walls import Adami
 
 G = np.array([0.0, -9.81, 0.0])
 
@@ -20,12 +21,19 @@ def _state(scene="hydrostatic_2d", res="0.5", jitter=0.0, seed=3, **params):
     sc = build_scene(scene, res, **params)
     fl = make_fluid(sc, 1000.0, 9.81)
     st = State(sc, fl)
-    st.wall_lists = True
     if jitter:
         rng = np.random.default_rng(seed)
         st.x[:, : sc.dim] += rng.normal(scale=jitter * fl.dx, size=(st.n, sc.dim))
     st.update_neighbors()
     return sc, fl, st
+
+
+def _wall_lists(st, fl):
+    """The Adami wall model's wall-to-fluid lists of the state's current lists."""
+    adami = Adami(fl)
+    adami.initialize(st)
+    adami.prepare(st)
+    return adami.wf
 
 
 def _dist(a, b):
@@ -35,13 +43,14 @@ def _dist(a, b):
 @pytest.mark.parametrize("scene", ["hydrostatic_2d", "hydrostatic_3d"])
 def test_wall_lists_are_the_transpose_of_the_fluid_wall_lists(scene):
     sc, fl, st = _state(scene, "0.4" if scene.endswith("3d") else "0.5", jitter=0.1)
+    wf = _wall_lists(st, fl)
     d = _dist(st.xb, st.x)
     for w in np.nonzero((d < fl.support).any(1))[0][:200]:
-        got = st.wf.idx[st.wf.start[w]: st.wf.start[w] + st.wf.cnt[w]]
+        got = wf.idx[wf.start[w]: wf.start[w] + wf.cnt[w]]
         assert list(got) == sorted(got)
         ref = set(np.nonzero(d[w] < fl.support)[0])
         assert ref <= set(got)  # every pair inside the support (lists may hold a few more)
-    assert st.wf.cnt.sum() == st.nb.cnt.sum()
+    assert wf.cnt.sum() == st.nb.cnt.sum()
 
 
 @pytest.mark.parametrize("scene", ["hydrostatic_2d", "hydrostatic_3d"])
@@ -50,8 +59,7 @@ def test_adami_wall_pressure_matches_numpy(scene, rng):
     rho = rng.uniform(990.0, 1010.0, st.n)
     p = rng.uniform(0.0, 3e3, st.n)
     out = np.full(st.xb.shape[0], -1.0)
-    sph.wall_pressure_adami(st.xb, st.wf.start, st.wf.idx, st.wf.cnt, st.x, rho, p, *G,
-                            fl.inv_h, fl.sig, out)
+    sph.wall_pressure_adami(st.xb, _wall_lists(st, fl), st.x, rho, p, tuple(G), fl.consts, out)
     d = _dist(st.xb, st.x)
     W = kernel_w(d, fl.h, sc.dim)
     W[d >= fl.support] = 0.0
@@ -71,8 +79,7 @@ def test_adami_floor_pressure_extends_the_hydrostatic_profile():
     rho = np.full(st.n, 1000.0)
     p = 1000.0 * 9.81 * (top - st.x[:, 1])
     out = np.empty(st.xb.shape[0])
-    sph.wall_pressure_adami(st.xb, st.wf.start, st.wf.idx, st.wf.cnt, st.x, rho, p, *G,
-                            fl.inv_h, fl.sig, out)
+    sph.wall_pressure_adami(st.xb, _wall_lists(st, fl), st.x, rho, p, tuple(G), fl.consts, out)
     x_mid = 0.5 * (st.x[:, 0].min() + st.x[:, 0].max())
     floor = (np.abs(st.xb[:, 0] - x_mid) < 2 * fl.dx) & (st.xb[:, 1] < 0) & (out > 0)
     exact = 1000.0 * 9.81 * (top - st.xb[floor, 1])
@@ -86,8 +93,7 @@ def test_pressure_accel_wall_term_matches_numpy(rng):
     pw = rng.uniform(0.0, 3e3, st.xb.shape[0])
     for bfac in (1.0, 2.0):
         out = np.empty((st.n, 3))
-        sph.pressure_accel(st.x, rho, p, st.nf.idx, st.nf.cnt, st.xb, st.nb.start, st.nb.idx,
-                           st.nb.cnt, st.psi, pw, 1e-6, fl.mass, fl.inv_h, fl.sig, bfac, out)
+        sph.pressure_accel(st.x, rho, p, st.nf, st.walls(pw, 1e-6, bfac), fl.consts, out)
         ref = np.zeros((st.n, 3))
         for i in range(st.n):
             df = st.x[i, :2] - st.x[:, :2]
@@ -446,3 +452,4 @@ def test_filled_walls_have_a_layer_behind_the_first(h_over_dx, layers):
 
     assert wall_layers(h_over_dx, "filled") == layers
     assert wall_layers(h_over_dx, "akinci") == 1
+

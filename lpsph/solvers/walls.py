@@ -1,0 +1,146 @@
+"""Wall models: how the wall particles enter the pressure force, one type per model.
+
+The wall term of the symmetric pressure force (``sph.pressure_accel``) is
+
+    a_i += - sum_b Psi_b (bfac p_i/rho_i^2 + p_b/rho_w^2) grad W_ib     [m/s^2]
+
+over the wall neighbours b of fluid particle i (Psi_b [kg] the wall masses, p_b [Pa] the
+wall pressures, rho_w [kg/m^3] their density). A wall model decides bfac and p_b:
+
+* ``adami`` (Adami, Hu & Adams 2012, J. Comput. Phys. 231, 7057, eq. 27): p_b extrapolated
+  from the fluid with the hydrostatic head (``sph.wall_pressure_adami``), rho_w = rho0,
+  bfac = 1: the wall pushes back as fluid would;
+* ``akinci`` (Akinci et al. 2012): p_b = 0, bfac = 1, the fluid particle's own pressure
+  counted once (the term derivable from the SPH Lagrangian, energy-conserving);
+* ``mirrored``: p_b = 0, bfac = 2 (p_b = p_i, rho_b = rho_i in the symmetric form).
+
+Each model is a type with its own state and cache, chosen by name from ``WALL_MODELS``, in
+the spirit of TrixiParticles.jl's boundary models (a boundary model carries its own
+pressure rule and the cache that rule needs). A solver holds one (``Solver.walls``) and
+never asks which: it calls ``prepare`` after every neighbour update, ``update`` before every
+pressure pass and hands ``bundle(state)`` to the kernels. The Adami model keeps its
+extrapolated wall pressures and the wall-to-fluid lists it extrapolates over (the transpose
+of the state's fluid-to-wall lists, rebuilt when those change); the other two keep the zero
+wall pressures of their term.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from lpsph.core import sph
+from lpsph.core.bundles import Walls
+from lpsph.core.neighbors import CSRNeighbors
+from lpsph.core.state import Fluid, State
+
+
+class WallModel:
+    """A wall model without wall pressures (p_b = 0); ``bfac`` [1] its factor on p_i."""
+
+    name = ""
+    bfac = 1.0
+
+    def __init__(self, fluid: Fluid):
+        self.fluid = fluid
+        self.inv_rho_w2 = 0.0  # 1/rho_w^2 [m^6/kg^2]: 0, the term has no wall pressure
+        self.pw = np.zeros(0)  # wall pressures p_b [Pa]: zero for this model
+
+    def initialize(self, state: State) -> None:
+        """The model's arrays for the walls of this state."""
+        if self.pw.shape[0] != state.n_wall:
+            self.pw = np.zeros(state.n_wall)
+
+    def prepare(self, state: State) -> None:
+        """After a neighbour update: what the model derives from the lists (nothing here)."""
+
+    def update(self, state: State, x: np.ndarray, rho: np.ndarray, p: np.ndarray,
+               gravity: bool = True) -> None:
+        """Before a pressure pass from the fluid pressures p [Pa] at x [m] with densities rho
+        [kg/m^3]: the wall pressures (none here). gravity False: leave out the hydrostatic
+        part (for pressure increments)."""
+
+    def bundle(self, state: State) -> Walls:
+        """The kernels' wall bundle: the state's fluid-wall data with this model's wall
+        pressures and coefficients (one pressure per wall particle: the kernels read them
+        without bounds checks)."""
+        if self.pw.shape[0] != state.n_wall:
+            self.initialize(state)
+        return state.walls(self.pw, self.inv_rho_w2, self.bfac)
+
+    def nbytes(self) -> int:
+        return self.pw.nbytes
+
+    def attrs(self) -> dict:
+        return {"wall_pressure": self.name, "wall_pressure_bfac": self.bfac}
+
+
+class Akinci(WallModel):
+    """Akinci et al. (2012): the fluid particle's own pressure, counted once (bfac = 1)."""
+
+    name = "akinci"
+    bfac = 1.0
+
+
+class Mirrored(WallModel):
+    """The wall mirrors the fluid particle (p_b = p_i, rho_b = rho_i): bfac = 2."""
+
+    name = "mirrored"
+    bfac = 2.0
+
+
+class Adami(WallModel):
+    """Adami, Hu & Adams (2012): wall pressures extrapolated from the fluid (module
+    docstring), rho_w = rho0, bfac = 1. Its cache: the wall pressures ``pw`` [Pa] and the
+    wall-to-fluid lists ``wf`` (for each wall particle its fluid neighbours, compressed rows:
+    the transpose of ``state.nb``, same pairs), rebuilt when the state's lists change."""
+
+    name = "adami"
+    bfac = 1.0
+
+    def __init__(self, fluid: Fluid):
+        super().__init__(fluid)
+        self.inv_rho_w2 = 1.0 / fluid.rho0**2  # wall density rho_w = rho0
+        self.wf: CSRNeighbors | None = None
+        self._version = -1  # state.lists_version the lists wf were built at
+
+    def initialize(self, state: State) -> None:
+        super().initialize(state)
+        self._version = -1
+
+    def prepare(self, state: State) -> None:
+        """The wall-to-fluid lists of the current fluid-to-wall lists (when those changed)."""
+        if self._version == state.lists_version or state.nb is None:
+            return
+        nw = state.n_wall
+        nnz = int(state.nb.cnt.sum())
+        wf = self.wf
+        if wf is None or wf.cnt.shape[0] != nw or wf.idx.shape[0] < nnz:
+            wf = CSRNeighbors(np.zeros(nw, np.int64), np.zeros(max(nnz, 1) + nnz // 4, np.int32),
+                              np.zeros(nw, np.int32))
+        sph.transpose_csr(state.nb, nw, wf)
+        self.wf = wf
+        self._version = state.lists_version
+
+    def update(self, state, x, rho, p, gravity=True):
+        if self.pw.shape[0] != state.n_wall:
+            self.initialize(state)
+        self.prepare(state)  # (done already after the neighbour update of a step)
+        if self.wf is None:
+            return
+        f = self.fluid
+        g = f.g if gravity else (0.0, 0.0, 0.0)
+        sph.wall_pressure_adami(state.xb, self.wf, x, rho, p, g, f.consts, self.pw)
+
+    def nbytes(self) -> int:
+        wf = self.wf
+        lists = 0 if wf is None else wf.start.nbytes + wf.idx.nbytes + wf.cnt.nbytes
+        return super().nbytes() + lists
+
+
+# the wall models by the names of the ``wall_pressure`` parameter
+WALL_MODELS: dict[str, type[WallModel]] = {"adami": Adami, "akinci": Akinci, "mirrored": Mirrored}
+
+
+def make_wall_model(name: str, fluid: Fluid) -> WallModel:
+    """The wall model ``name`` (a key of WALL_MODELS) for this fluid."""
+    return WALL_MODELS[name](fluid)
