@@ -76,14 +76,18 @@ def density_summation(x, nf, walls, consts, out):
 def density_shepard(x, rho_sum, nf, consts, out):
     """Randles & Libersky (1996) normalised (Shepard) density, second of two passes:
 
-        rho_i = sum_f m W_if / sum_f (m / rho_f) W_if        [kg/m^3]
+        rho_i = sum_f m W_if / sum_f (m / rho_f) W_if
+              = sum_f W_if / sum_f (W_if / rho_f)             [kg/m^3]
 
     over the fluid neighbours f (self included), with the volumes m / rho_f taken from
     ``rho_sum``, the summation density of the same positions (first pass,
-    ``density_summation``, walls included there). So rho_i is the kernel-weighted mean of the
-    summation densities around i: near a free surface the kernel deficiency cancels between
-    numerator and denominator, while compression against a wall still shows through the
-    summation densities. Two choices, both measured (docs/robustness.md):
+    ``density_summation``, walls included there). So rho_i is the kernel-weighted harmonic
+    mean of the summation densities around i, and compression against a wall still shows
+    through them. It smooths the free-surface deficiency of the summation rather than
+    cancelling it: a light surface particle enters its neighbours' means too. On a 2D
+    half-plane lattice at h = 1.2 dx the surface row rises from 0.785 to 0.833 rho0 and the
+    row below falls from 0.996 to 0.943 rho0 (tests/core/test_sph.py). Two choices, both
+    measured (docs/robustness.md):
     * the volumes come from the summation: taken from this function's own previous output,
       rho = rho0 is a fixed point (a resting start never leaves it);
     * the walls stay out of the normalisation (as if they carried the density of particle

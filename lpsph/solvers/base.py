@@ -1,9 +1,11 @@
 """The solver interface and the parts every solver shares.
 
-A solver differs from the others only in how it computes pressure. Everything else, the
-neighbour search, the density estimate, the boundary handling, the viscosity and gravity
-(non-pressure) accelerations, the pressure-force form and the symplectic Euler integrator,
-lives here or in ``lpsph.core.sph`` and is identical for all of them.
+The neighbour search, the density estimate, the viscosity and gravity (non-pressure)
+accelerations, the pressure-force form and the symplectic Euler integrator live here or in
+``lpsph.core.sph`` and are the same code for every solver. The walls enter through one of
+three wall models (``lpsph.solvers.walls``), chosen by ``wall_pressure``; its default
+(``auto``) differs by solver (``default_wall_model``: WCSPH without viscosity takes akinci,
+the others adami), so two solvers at their defaults can differ in their wall term too.
 
 The methods below are the kernels' wrappers: a solver calls them (and its own kernels
 through wrappers of its own), never a core kernel with the state's arrays. They hand the
@@ -327,8 +329,11 @@ class Solver:
         self.walls.prepare(state)  # (the Adami model's wall-to-fluid lists)
         t.start("density")
         if not state.density_current:
-            # (lists kept by a Verlet skin: the last step's final density is this one, bit
-            # for bit: same positions, same lists, same order)
+            # (skipped while lists kept by a Verlet skin are in use: rho is then the last
+            # step's final density pass, with the same lists. That is the density of the
+            # current positions unless the time loop moved a particle after that pass, as the
+            # wall clamp does (wall_collision = clamp): this step's pressure then reads, for
+            # the moved particles and their neighbours, the density from before the move.)
             self.density(state, state.x, self.rho_star)
             state.rho, self.rho_star = self.rho_star, state.rho
         t.stop()

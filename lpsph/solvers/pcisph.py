@@ -52,7 +52,8 @@ class PCISPH(Solver):
         v* = v + dt a_np,  x* = x + dt v*,  rho* = rho(x*),  e_0 = err(rho*)
         repeat k = 1, 2, ...:
             p += relaxation * delta (rho* - rho0), p >= 0
-            a_p = pressure acceleration(p, rho*) at the positions of time t
+            a_p = pressure acceleration(p, rho*) at the predicted positions x* (with the
+                  neighbour lists of time t)
             v* = v + dt (a_np + a_p),  x* = x + dt v*,  rho* = rho(x*),  e_k = err(rho*)
         until k >= min_iterations and e_k <= eta, or k = max_iterations, or the error has
         stopped falling (base.StopTest: the step then goes back to its best iterate).

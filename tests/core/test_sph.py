@@ -89,3 +89,48 @@ def test_akinci_single_layer_overcounts_as_documented():
     corner = (st.x[:, 0] < sc.dx) & (st.x[:, 1] < sc.dx)
     assert st.rho[corner].max() > 1050.0  # the over-count of one-layer volumes on several layers
 
+
+def _half_plane_row(k, rows, dx, h, m, rho_sum=None):
+    """On a 2D square lattice filling y <= 0 (x unbounded), at row k below the surface: the
+    summation density sum_j m W_kj, or with the rows' summation densities rho_sum the
+    Shepard density sum_j m W_kj / sum_j (m / rho_j) W_kj [kg/m^3]."""
+    off = np.arange(-3, 4) * dx  # the columns within 2h = 2.4 dx
+    num = den = 0.0
+    for j in range(rows):
+        w = kernel_w(np.hypot(off, (j - k) * dx), h, 2).sum()
+        num += m * w
+        if rho_sum is not None:
+            den += m / rho_sum[j] * w
+    return num if rho_sum is None else num / den
+
+
+def test_shepard_density_smooths_the_free_surface_deficit_without_cancelling_it():
+    """The Randles-Libersky two-pass density on a 2D half-plane lattice at h = 1.2 dx (no
+    walls): the surface row's summation density 0.785 rho0 rises to 0.833 rho0 only, and the
+    row below falls from 0.996 to 0.943 rho0 (the light surface particles enter its kernel
+    mean), as ``sph.density_shepard`` says. Kernels against the NumPy lattice sums over the
+    half-plane (x unbounded: 60 columns, the middle ones read)."""
+    dx, h, rho0, dim = 0.01, 0.012, 1000.0, 2
+    m = rho0 * dx * dx
+    cols, rows = 60, 12
+    xx, yy = np.meshgrid(np.arange(cols) * dx, -np.arange(rows) * dx, indexing="ij")
+    x = np.stack([xx.ravel(), yy.ravel()], axis=1)
+    xs, order, nb = neighbor_lists(x, 2 * h)
+    n = len(xs)
+    consts = constants(m, h, sigma(h, dim), dim)
+    rho_sum, rho_shep = np.empty(n), np.empty(n)
+    sph.density_summation(xs, nb, no_walls(n), consts, rho_sum)
+    sph.density_shepard(xs, rho_sum, nb, consts, rho_shep)
+    mid = np.abs(xs[:, 0] - 0.5 * (cols - 1) * dx) < 10 * dx
+    row = np.rint(-xs[:, 1] / dx).astype(int)
+
+    # NumPy: the half-plane's row sums (rows k = 0, 1, ... below the surface, x unbounded)
+    ref_sum = np.array([_half_plane_row(k, rows, dx, h, m) for k in range(rows)])
+    ref_shep = np.array([_half_plane_row(k, rows, dx, h, m, ref_sum) for k in range(3)])
+    for k in range(3):
+        np.testing.assert_allclose(rho_sum[mid & (row == k)], ref_sum[k], rtol=1e-12)
+        np.testing.assert_allclose(rho_shep[mid & (row == k)], ref_shep[k], rtol=1e-12)
+    assert ref_sum[0] / rho0 == pytest.approx(0.785, abs=5e-4)
+    assert ref_shep[0] / rho0 == pytest.approx(0.833, abs=5e-4)
+    assert ref_sum[1] / rho0 == pytest.approx(0.996, abs=5e-4)
+    assert ref_shep[1] / rho0 == pytest.approx(0.943, abs=5e-4)
