@@ -4,7 +4,10 @@ neighbour row, a dropped term, a wrong constant or a wrong branch shows up as a 
 
 Kernels: Akinci boundary volumes (``sph.boundary_psi``), gravity plus viscosity
 (``sph.viscosity_accel``), the surface volume sum (``surface.volume_sum``), the domain check
-(``sph.inside_domain``) and the Local Poisson pressure (``solvers.lpsph.lp_pressure``).
+(``sph.inside_domain``), the Local Poisson pressure (``solvers.lpsph.lp_pressure``), the
+per-particle kernels of a step (density error and its norms, the Euler and predictor
+updates, norms, energy, finiteness), the transpose of compressed rows, the surface
+distance's Dijkstra, the state's displacement and permutation kernels and the cubic spline.
 """
 
 import math
@@ -15,7 +18,7 @@ import pytest
 from lpsph.core import sph
 from lpsph.core.bundles import Viscosity, constants
 from lpsph.core.kernels import kernel_grad, kernel_w, sigma
-from lpsph.core.neighbors import build_grid, neighbor_lists, query
+from lpsph.core.neighbors import CSRNeighbors, build_grid, neighbor_lists, query
 from lpsph.core.state import State, make_fluid, pad3
 from lpsph.core.surface import volume_sum
 from lpsph.inputs.scenes import build_scene
@@ -431,3 +434,144 @@ def test_lp_pressure_wall_images_match_brute_force(dim, rng):
         assert (err <= 1e-10 * scale).all(), (err / scale).max()
         assert np.abs(ref - plain).max() > 1e-3 * np.abs(plain).max()  # the images count
 
+
+# -- per-particle kernels of the step --------------------------------------------------------
+
+def test_density_error_and_its_norms_match_numpy(rng):
+    """density_error: e_i = max(rho_i - rho0, 0) / rho0 (under-density counts as 0);
+    error_norms: (mean, max) of e, and (0, 0) for no particle."""
+    rho = RHO0 * (1.0 + rng.uniform(-0.03, 0.02, 700))
+    e = np.full(700, -1.0)
+    sph.density_error(rho, RHO0, e)
+    ref = np.maximum(rho - RHO0, 0.0) / RHO0
+    np.testing.assert_allclose(e, ref, rtol=1e-14, atol=0.0)
+    assert (e == 0).any() and (e > 0).any()
+    mean, mx = sph.error_norms(e)
+    assert mean == pytest.approx(ref.mean(), rel=1e-12) and mx == ref.max()
+    assert sph.error_norms(np.zeros(0)) == (0.0, 0.0)
+
+
+def test_euler_and_predictor_updates_match_numpy(rng):
+    """euler_update: v' = v + dt a, x' = x + dt v'; predict_update: the same with a1 + a2;
+    both also in place (outputs the inputs, as WCSPH integrates)."""
+    n, dt = 300, 2.5e-3
+    x, v, a1, a2 = (rng.normal(size=(n, 3)) for _ in range(4))
+    xo, vo = np.empty((n, 3)), np.empty((n, 3))
+    sph.euler_update(x, v, a1, dt, xo, vo)
+    np.testing.assert_allclose(vo, v + dt * a1, rtol=1e-15, atol=1e-15)
+    np.testing.assert_allclose(xo, x + dt * (v + dt * a1), rtol=1e-15, atol=1e-15)
+    sph.predict_update(x, v, a1, a2, dt, xo, vo)
+    np.testing.assert_allclose(vo, v + dt * (a1 + a2), rtol=1e-15, atol=1e-15)
+    np.testing.assert_allclose(xo, x + dt * (v + dt * (a1 + a2)), rtol=1e-15, atol=1e-15)
+    xi, vi = x.copy(), v.copy()
+    sph.euler_update(xi, vi, a1, dt, xi, vi)
+    np.testing.assert_allclose(xi, x + dt * (v + dt * a1), rtol=1e-15, atol=1e-15)
+
+
+def test_norms_energy_and_finiteness_match_numpy(rng):
+    """kinetic_energy = m/2 sum |v|^2; max_norm = max |a_i|; max_norm_sum = max |a_i + b_i|;
+    all_finite is False for one NaN or inf anywhere."""
+    n, m = 400, 0.37
+    v, a, b = (rng.normal(size=(n, 3)) for _ in range(3))
+    assert sph.kinetic_energy(v, m) == pytest.approx(0.5 * m * (v * v).sum(), rel=1e-12)
+    assert sph.max_norm(a) == pytest.approx(np.linalg.norm(a, axis=1).max(), rel=1e-14)
+    assert sph.max_norm_sum(a, b) == pytest.approx(np.linalg.norm(a + b, axis=1).max(), rel=1e-14)
+    assert sph.max_norm(np.zeros((0, 3))) == 0.0
+    assert sph.all_finite(a)
+    for bad in (np.nan, np.inf, -np.inf):
+        for k in range(3):
+            c = a.copy()
+            c[n // 2, k] = bad
+            assert not sph.all_finite(c)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_transpose_csr_matches_a_dense_transpose(dim, rng):
+    """transpose_csr: for each wall particle, the fluid particles whose rows hold it, in
+    increasing order; on the fluid-wall lists of a scene (most rows empty) the dense
+    adjacency matrix transposed."""
+    sc, fl, st = _state("hydrostatic_2d" if dim == 2 else "hydrostatic_3d",
+                        "0.5" if dim == 2 else "0.4", "filled", 0.1, rng)
+    nw = st.xb.shape[0]
+    nnz = int(st.nb.cnt.sum())
+    out = CSRNeighbors(np.full(nw, -1, np.int64), np.full(nnz + 3, -1, np.int32),
+                       np.full(nw, -1, np.int32))
+    sph.transpose_csr(st.nb, nw, out)
+    dense = np.zeros((st.n, nw), bool)
+    for i in range(st.n):
+        dense[i, st.nb.idx[st.nb.start[i]: st.nb.start[i] + st.nb.cnt[i]]] = True
+    assert nnz > 0 and (out.cnt == 0).any() and (out.cnt > 0).any()
+    for w in range(nw):
+        got = out.idx[out.start[w]: out.start[w] + out.cnt[w]]
+        np.testing.assert_array_equal(got, np.flatnonzero(dense[:, w]))
+    np.testing.assert_array_equal(out.start, np.concatenate([[0], np.cumsum(out.cnt)[:-1]]))
+
+
+def test_surface_distance_dijkstra_matches_scipy(rng):
+    """_dijkstra: offset + the shortest path [m] over the neighbour graph (edge |x_ij|) from
+    the nearest surface particle, inf beyond the cutoff; scipy's Dijkstra on the same
+    graph is the reference."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    from lpsph.core.surface import _dijkstra
+
+    sc, fl, st = _state("hydrostatic_2d", "0.5", "filled", 0.15, rng)
+    rows, cols = [], []
+    for i in range(st.n):
+        js = st.nf.idx[i, : st.nf.cnt[i]]
+        js = js[js != i]
+        rows += [i] * len(js)
+        cols += js.tolist()
+    rows, cols = np.array(rows), np.array(cols)
+    w = np.linalg.norm(st.x[rows] - st.x[cols], axis=1)
+    graph = csr_matrix((w, (rows, cols)), shape=(st.n, st.n))
+    surface = st.x[:, 1] > st.x[:, 1].max() - 0.5 * fl.dx
+    offset = 0.5 * fl.dx
+    for cutoff in (np.inf, 6 * fl.dx):
+        got = np.empty(st.n)
+        _dijkstra(st.x, st.nf, surface, offset, cutoff, got)
+        ref = offset + dijkstra(graph, indices=np.flatnonzero(surface), min_only=True)
+        ref[ref > cutoff] = np.inf
+        assert np.isfinite(ref).sum() > st.n // 4
+        np.testing.assert_allclose(got, ref, rtol=1e-12)
+        assert np.array_equal(np.isinf(got), np.isinf(ref))
+
+
+def test_max_displacement_and_in_place_permutation_match_numpy(rng):
+    """max_displacement2 = max_i |x_i - x_ref_i|^2 (any n, chunked); _permute_inplace: arr =
+    arr[order] for (n, 3) floats and (n,) int64, through a scratch buffer."""
+    from lpsph.core.state import _permute_inplace, max_displacement2
+
+    for n in (1, 63, 64, 1000):
+        x, xr = rng.normal(size=(n, 3)), rng.normal(size=(n, 3))
+        assert max_displacement2(x, xr) == ((x - xr) ** 2).sum(1).max()
+    n = 500
+    order = rng.permutation(n)
+    a = rng.normal(size=(n, 3))
+    ref = a[order]
+    _permute_inplace(a, order, np.empty((n, 3)))
+    np.testing.assert_array_equal(a, ref)
+    ids = np.arange(n, dtype=np.int64) * 7
+    _permute_inplace(ids, order, np.empty(n, np.int64))
+    np.testing.assert_array_equal(ids, 7 * order)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_cubic_spline_matches_its_formula(dim):
+    """w_cubic and f_cubic (through kernel_w and kernel_grad) against the piecewise formula
+    of the kernels module: W = sigma (1 - 1.5 q^2 + 0.75 q^3) below q = 1, sigma (2 - q)^3 / 4
+    below 2, 0 beyond; grad W = dW/dr x / r."""
+    h = 0.013
+    r = np.concatenate([np.linspace(0.0, 2.5 * h, 1001), [h, 2 * h]])
+    q = r / h
+    s = sigma(h, dim)
+    w = np.where(q < 1, s * (1 - 1.5 * q**2 + 0.75 * q**3), np.where(q < 2, 0.25 * s * (2 - q) ** 3, 0.0))
+    dw = np.where(q < 1, s * (-3 * q + 2.25 * q**2) / h, np.where(q < 2, -0.75 * s * (2 - q) ** 2 / h, 0.0))
+    np.testing.assert_allclose(kernel_w(r, h, dim), w, rtol=1e-13, atol=1e-13 * s)
+    dirs = np.zeros((len(r), dim))
+    dirs[:, 0] = 0.6
+    dirs[:, -1] += 0.8  # a unit direction off the axes
+    g = kernel_grad(r[:, None] * dirs, h, dim)
+    ref = dw[:, None] * dirs
+    np.testing.assert_allclose(g, ref, rtol=1e-12, atol=1e-12 * s / h)

@@ -94,3 +94,58 @@ def test_aligned_grids_per_cell_and_compressed_queries_match_point_scan(dim, rng
     csr2 = query_sorted_csr(xq, gq, xt2, gbig, r)
     ref2 = query(xq, xt2, gbig, r)
     np.testing.assert_array_equal(csr2.cnt, ref2.cnt)
+
+
+# -- the grid's kernels against NumPy --------------------------------------------------------
+
+def test_grid_binning_kernels_match_numpy(rng):
+    """_bounds = per-axis min and max; _cell_keys = (z ny + y) nx + x of floor(x / cell) -
+    lo_cell, clamped into the grid; _counting_sort = a stable argsort of the keys with the
+    cell starts; _exclusive_scan = the exclusive prefix sum; _max = the largest count."""
+    from lpsph.core.neighbors import _bounds, _cell_keys, _counting_sort, _exclusive_scan, _max
+
+    x = rng.uniform(-0.3, 0.7, (2000, 3))
+    lo, hi = _bounds(x)
+    np.testing.assert_array_equal(lo, x.min(0))
+    np.testing.assert_array_equal(hi, x.max(0))
+    cell = 0.09
+    lo_cell = np.floor(lo / cell).astype(np.int64)
+    dims = np.floor(hi / cell).astype(np.int64) - lo_cell + 1
+    keys = np.empty(2000, np.int64)
+    _cell_keys(x, lo_cell, 1.0 / cell, dims, keys)
+    c = np.clip(np.floor(x * (1.0 / cell)).astype(np.int64) - lo_cell, 0, dims - 1)
+    np.testing.assert_array_equal(keys, (c[:, 2] * dims[1] + c[:, 1]) * dims[0] + c[:, 0])
+    ncells = int(dims.prod())
+    start, order = np.empty(ncells + 1, np.int64), np.empty(2000, np.int64)
+    _counting_sort(keys, ncells, start, order)
+    np.testing.assert_array_equal(order, np.argsort(keys, kind="stable"))
+    np.testing.assert_array_equal(start, np.searchsorted(np.sort(keys), np.arange(ncells + 1)))
+    cnt = rng.integers(0, 9, 300).astype(np.int32)
+    out = np.empty(300, np.int64)
+    assert _exclusive_scan(cnt, out) == cnt.sum()
+    np.testing.assert_array_equal(out, np.concatenate([[0], np.cumsum(cnt)[:-1]]))
+    assert _max(cnt) == cnt.max() and _max(np.zeros(0, np.int32)) == 0
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_gather_and_distances_match_numpy(dim, rng):
+    """_gather copies the points of the 3^d cells around a cell (growing buffers that start
+    too small) in cell order; _distances their squared distances to a point."""
+    from lpsph.core.neighbors import _distances, _gather
+
+    x = np.zeros((1500, 3))
+    x[:, :dim] = rng.uniform(0, 1, (1500, dim))
+    g = build_grid(x, 0.1)
+    xs = np.ascontiguousarray(x[g.order])
+    c = np.minimum(np.floor(xs * g.inv_cell).astype(np.int64) - g.lo_cell, g.dims - 1)
+    for cx, cy, cz in ((4, 5, 0 if dim == 2 else 3), (0, 0, 0), (9, 9, 0 if dim == 2 else 9)):
+        buf = (np.empty(1), np.empty(1), np.empty(1), np.empty(1, np.int32), np.empty(1))
+        m, buf = _gather(cx, cy, cz, xs, g.cell_start, g.dims, buf)
+        bx, by, bz, bj, dd = buf
+        near = (np.abs(c[:, 0] - cx) <= 1) & (np.abs(c[:, 1] - cy) <= 1) & (np.abs(c[:, 2] - cz) <= 1)
+        np.testing.assert_array_equal(bj[:m], np.flatnonzero(near))
+        np.testing.assert_array_equal(np.stack([bx[:m], by[:m], bz[:m]], 1), xs[bj[:m]])
+        p = xs[17]
+        _distances(p[0], p[1], p[2], m, bx, by, bz, dd)
+        np.testing.assert_allclose(dd[:m], ((xs[bj[:m]] - p) ** 2).sum(1), rtol=1e-14)
+        assert m > 5

@@ -1,0 +1,82 @@
+"""NumPy references for the solvers' own per-particle kernels: each against its docstring's
+formula on random inputs that reach every branch (the clamps at 0, the unsolved particles)."""
+
+import numpy as np
+import pytest
+
+from lpsph.solvers.iisph import clear_unsolved, jacobi_coefficient, jacobi_update
+from lpsph.solvers.lpsph import _increment
+from lpsph.solvers.pcisph import pcisph_update_pressure
+from lpsph.solvers.wcsph import tait
+
+RHO0 = 1000.0
+N = 600
+
+
+@pytest.mark.parametrize("gamma", [7.0, 1.0])
+def test_tait_matches_numpy(gamma, rng):
+    """p = max(B ((rho/rho0)^gamma - 1), 0) [Pa]: negative where expanded, clamped."""
+    rho = RHO0 * (1.0 + rng.uniform(-0.02, 0.02, N))
+    B = 2.1e5
+    p = np.full(N, -1.0)
+    tait(rho, RHO0, B, gamma, p)
+    ref = np.maximum(B * ((rho / RHO0) ** gamma - 1.0), 0.0)
+    np.testing.assert_allclose(p, ref, rtol=1e-12, atol=1e-9)
+    assert (p == 0).any() and (p > 0).any()
+
+
+def test_pcisph_pressure_update_matches_numpy(rng):
+    """p_i += delta (rho*_i - rho0), clamped at 0; in place (out = p) as the solver calls it."""
+    p = rng.uniform(0.0, 50.0, N)
+    rho_star = RHO0 * (1.0 + rng.uniform(-0.01, 0.01, N))
+    delta = 3.7e3
+    ref = np.maximum(p + delta * (rho_star - RHO0), 0.0)
+    out = np.empty(N)
+    pcisph_update_pressure(p, rho_star, RHO0, delta, out)
+    np.testing.assert_allclose(out, ref, rtol=1e-13, atol=1e-10)
+    pcisph_update_pressure(p, rho_star, RHO0, delta, p)
+    np.testing.assert_array_equal(p, out)
+    assert (out == 0).any() and (out > 0).any()
+
+
+def test_jacobi_coefficient_update_and_unsolved_match_numpy(rng):
+    """jacobi_coefficient: rho^2 / (s c), 0 where c = 0 or fewer than n_min neighbours;
+    jacobi_update: max(p + omega (pred - rho0) coef, 0); clear_unsolved: value where coef = 0,
+    the rest untouched."""
+    c = rng.uniform(0.5, 2.0, N) * 1e9
+    c[:20] = 0.0
+    count = rng.integers(0, 40, N)
+    rho = RHO0 * (1.0 + rng.uniform(-0.01, 0.01, N))
+    s, n_min = 1e-6, 12
+    coef = np.full(N, -1.0)
+    jacobi_coefficient(c, rho, s, count, n_min, coef)
+    ok = (c > 0) & (count >= n_min)
+    ref = np.where(ok, rho * rho / (s * np.where(c > 0, c, 1.0)), 0.0)
+    np.testing.assert_allclose(coef, ref, rtol=1e-13, atol=0.0)
+    assert (coef == 0).sum() > 20 and (coef > 0).any()
+
+    p = rng.uniform(0.0, 40.0, N)
+    pred = RHO0 * (1.0 + rng.uniform(-0.01, 0.01, N))
+    omega = 0.5
+    out = np.empty(N)
+    jacobi_update(p, pred, RHO0, coef, omega, out)
+    np.testing.assert_allclose(out, np.maximum(p + omega * (pred - RHO0) * coef, 0.0), rtol=1e-12,
+                               atol=1e-9)
+    assert (out == 0).any() and (out > 0).any()
+
+    vals = rng.normal(size=N)
+    before = vals.copy()
+    clear_unsolved(coef, 123.0, vals)
+    np.testing.assert_array_equal(vals, np.where(coef == 0.0, 123.0, before))
+
+
+def test_lpsph_increment_matches_numpy(rng):
+    """v* += dt a, x* += dt^2 a, p_acc += p_inc, in place."""
+    xs, vs, a = (rng.normal(size=(N, 3)) for _ in range(3))
+    p_acc, p_inc = rng.uniform(0.0, 10.0, N), rng.normal(size=N)
+    dt = 4e-3
+    ref_x, ref_v, ref_p = xs + dt * dt * a, vs + dt * a, p_acc + p_inc
+    _increment(xs, vs, a, dt, p_acc, p_inc)
+    np.testing.assert_allclose(xs, ref_x, rtol=1e-15, atol=1e-15)
+    np.testing.assert_allclose(vs, ref_v, rtol=1e-15, atol=1e-15)
+    np.testing.assert_allclose(p_acc, ref_p, rtol=1e-15, atol=1e-15)
