@@ -453,3 +453,79 @@ def test_filled_walls_have_a_layer_behind_the_first(h_over_dx, layers):
     assert wall_layers(h_over_dx, "filled") == layers
     assert wall_layers(h_over_dx, "akinci") == 1
 
+
+# -- the wall models as strategies (lpsph.solvers.walls) ---------------------------------------
+
+def test_wall_models_are_chosen_by_the_names_of_wall_pressure():
+    """One type per model in one table, keyed by the ``wall_pressure`` choices (auto aside)."""
+    from lpsph.inputs.params import RUN_PARAM_INDEX
+    from lpsph.solvers.walls import WALL_MODELS, Akinci, Mirrored, WallModel, make_wall_model
+
+    assert set(RUN_PARAM_INDEX["wall_pressure"].choices) == {"auto", *WALL_MODELS}
+    fl = make_fluid(build_scene("hydrostatic_2d", "0.25"), 1000.0, 9.81)
+    for name, cls in WALL_MODELS.items():
+        model = make_wall_model(name, fl)
+        assert type(model) is cls and isinstance(model, WallModel) and model.name == name
+    assert (Adami.bfac, Akinci.bfac, Mirrored.bfac) == (1.0, 1.0, 2.0)
+    assert make_wall_model("adami", fl).inv_rho_w2 == 1.0 / 1000.0**2
+    assert make_wall_model("akinci", fl).inv_rho_w2 == make_wall_model("mirrored", fl).inv_rho_w2 == 0.0
+
+
+@pytest.mark.parametrize("solver,params,model", [
+    ("wcsph", {}, "akinci"), ("wcsph", {"alpha": 0.1}, "adami"), ("pcisph", {}, "adami"),
+    ("lpsph", {}, "adami"), ("ilpsph", {}, "adami"), ("iisph", {}, "adami"), ("dfsph", {}, "adami"),
+    ("pcisph", {"wall_pressure": "mirrored"}, "mirrored"),
+    ("wcsph", {"alpha": 0.1, "wall_pressure": "akinci"}, "akinci")])
+def test_each_solver_keeps_its_default_wall_model(solver, params, model):
+    from lpsph.solvers.walls import WALL_MODELS
+
+    cfg = resolve("hydrostatic_2d", {"solver": solver, "resolution": "0.25", **params})
+    sc = build_scene("hydrostatic_2d", "0.25")
+    s = make_solver(cfg, make_fluid(sc, 1000.0, 9.81), sc)
+    assert s.wall_model == model and type(s.walls) is WALL_MODELS[model]
+    bfac = 2.0 if model == "mirrored" else 1.0
+    assert s.attrs()["wall_pressure"] == model and s.attrs()["wall_pressure_bfac"] == bfac
+
+
+def test_adami_keeps_its_pressures_and_lists_and_rebuilds_them_with_the_state_lists(rng):
+    """The Adami model's cache: wall pressures extrapolated into its own array, wall-to-fluid
+    lists rebuilt when the state's lists are rebuilt (the transpose of the new lists) and
+    kept while a Verlet skin keeps them; the other models keep zero wall pressures."""
+    from lpsph.solvers.walls import make_wall_model
+
+    sc, fl, st = _state("hydrostatic_2d", "0.5", jitter=0.1)
+    st.skin = 0.3
+    st.invalidate_lists()
+    st.update_neighbors()
+    adami = make_wall_model("adami", fl)
+    adami.initialize(st)
+    adami.prepare(st)
+    wf, version = adami.wf, st.lists_version
+    rho = rng.uniform(990.0, 1010.0, st.n)
+    p = rng.uniform(0.0, 3e3, st.n)
+    adami.update(st, st.x, rho, p)
+    ref = np.empty(st.n_wall)
+    sph.wall_pressure_adami(st.xb, wf, st.x, rho, p, fl.g, fl.consts, ref)
+    np.testing.assert_array_equal(adami.pw, ref)
+    assert (adami.pw > 0).any()
+    walls = adami.bundle(st)
+    assert walls.pw is adami.pw and walls.bfac == 1.0 and walls.inv_rho_w2 == 1e-6
+    st.x[:, 1] -= 0.2 * 0.5 * st.skin * fl.support  # a small move: the lists are kept
+    st.update_neighbors()
+    adami.prepare(st)
+    assert st.lists_version == version and adami.wf is wf
+    cnt_before = adami.wf.cnt.copy()
+    st.x[:, 1] -= 0.5 * st.skin * fl.support  # past the skin: rebuilt, and so is the transpose
+    st.update_neighbors()
+    assert st.lists_version == version + 1
+    adami.update(st, st.x, rho, p)  # (prepares itself when the lists changed)
+    fresh = _wall_lists(st, fl)
+    nnz = int(st.nb.cnt.sum())
+    np.testing.assert_array_equal(adami.wf.cnt, fresh.cnt)
+    np.testing.assert_array_equal(adami.wf.idx[:nnz], fresh.idx[:nnz])
+    assert not np.array_equal(adami.wf.cnt, cnt_before)  # (the lists did change)
+    for name in ("akinci", "mirrored"):
+        model = make_wall_model(name, fl)
+        model.update(st, st.x, rho, p)
+        w = model.bundle(st)
+        assert w.pw.shape == (st.n_wall,) and not w.pw.any() and w.inv_rho_w2 == 0.0
