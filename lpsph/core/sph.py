@@ -323,6 +323,8 @@ def wcsph_accel(x, v, rho, p, nf, walls, consts, visc, g, out):
     g0, g1, g2 = g
     eps2 = 0.01 * h * h
     ach = alpha * c_s * h
+    # the lines of viscosity_accel's loop and, below, of pressure_accel's wall term, on
+    # purpose: this kernel is those two in one pass over the pairs
     for i in prange(x.shape[0]):
         xi0 = x[i, 0]
         xi1 = x[i, 1]
@@ -346,8 +348,7 @@ def wcsph_accel(x, v, rho, p, nf, walls, consts, visc, g, out):
             a0 += coef * f * d0
             a1 += coef * f * d1
             a2 += coef * f * d2
-        # from here on the same lines as pressure_accel's, on purpose: this kernel is that one
-        # and viscosity_accel in one loop
+        # (the wall term: pressure_accel's lines)
         if pi != 0.0 or inv_rho_w2 != 0.0:  # (no wall pressures: the term needs p_i > 0)
             w0, w1, w2 = _wall_pressure(xi0, xi1, xi2, bfac * pi, i, walls, inv_h, sig)
             a0 += w0

@@ -121,7 +121,9 @@ def density_rate(x, u, nf, walls, consts, base, s, out):
     u a velocity [m/s]: D_i is D rho_i / Dt [kg/(m^3 s)]; with base = rho_i, s = dt it is the
     predicted density rho*_i = rho_i + dt D rho_i / Dt (IISPH eq. 4, DFSPH Section 3.3).
     The loops have no branch (f_cubic_r2 is 0 from 2h on, the self pair adds F(0) * 0): the
-    pass runs once or twice per iteration, and so it vectorises."""
+    pass runs once or twice per iteration, and so it vectorises. (Its loop is the gather
+    of ``sph.density_summation`` over the same bundles, by design: one kernel per pair sum,
+    since numba cannot take the pair term as an argument without a call per pair.)"""
     nf_idx, nf_cnt = nf.idx, nf.cnt
     xb, nb_start, nb_idx, nb_cnt, psi = walls.xb, walls.start, walls.idx, walls.cnt, walls.psi
     m, inv_h, sig = consts.m, consts.inv_h, consts.sig
