@@ -262,7 +262,7 @@ def _query_cells(xq, gq, chunks, xt, gt, off, r2, rows):
     """
     q_start, qnx, qny = gq.cell_start, gq.dims[0], gq.dims[1]
     t_start, tdims = gt.cell_start, gt.dims
-    idx, cnt = rows.idx, rows.cnt  # (written below: outside the tuple, bundles.py)
+    idx, cnt = rows.idx, rows.cnt  # bound to names: a write through a tuple in prange is lost
     cap = idx.shape[1]
     for ch in prange(chunks.shape[0] - 1):
         buf = (np.empty(256), np.empty(256), np.empty(256), np.empty(256, np.int32),
@@ -297,7 +297,7 @@ def _query_csr(xq, xt, grid, r2, rows, fill, cap):
     (3D block of 103,823: 0.13 against 0.28 us per particle for both passes, 1 thread)."""
     cell_start, lo_cell, inv_cell = grid.cell_start, grid.lo_cell, grid.inv_cell
     nx, ny, nz = grid.dims[0], grid.dims[1], grid.dims[2]
-    start, flat, cnt = rows.start, rows.idx, rows.cnt  # (written below: bundles.py)
+    start, flat, cnt = rows.start, rows.idx, rows.cnt  # (written in prange: bundles.py)
     for i in prange(xq.shape[0]):
         xi0 = xq[i, 0]
         xi1 = xq[i, 1]
