@@ -16,12 +16,12 @@ unnoticed and no kernel takes more than 10 arguments. The bundles:
 They are ``typing.NamedTuple`` classes at module level: numba types them by their fields
 (one compiled specialisation per field-type combination), caches the compiled kernels with
 ``cache=True`` (the class pickles by its importable name), and passes tuples to the
-``parallel=True`` loops element by element. One restriction, measured with numba 0.68: an
-array written inside a ``prange`` loop through a tuple argument (``rows.cnt[i] = k``) loses
-the write (numba issue 5872 is this family). So the bundles carry inputs; outputs are
-separate arguments, and a kernel that fills a bundle's arrays binds them to local names
-before its ``prange`` loop (``idx, cnt = rows.idx, rows.cnt``), where writes land. Every
-kernel's reference test would see a lost write.
+``parallel=True`` loops element by element. One restriction, seen with numba 0.68: an array
+written inside a ``prange`` loop through a tuple argument (``rows.cnt[i] = k``) loses the
+write (a serial loop keeps it). So the bundles carry inputs; outputs are separate
+arguments, and a kernel that fills a bundle's arrays binds them to local names before its
+``prange`` loop (``idx, cnt = rows.idx, rows.cnt``), where writes land. Every kernel's
+reference test would see a lost write.
 """
 
 from __future__ import annotations
