@@ -6,7 +6,6 @@ import numpy as np
 from numba import prange
 
 from lpsph._jit import pjit
-from lpsph.core import sph
 from lpsph.core.kernels import kernel_grad
 from lpsph.solvers.base import Solver, StepInfo
 
@@ -53,7 +52,8 @@ class PCISPH(Solver):
         v* = v + dt a_np,  x* = x + dt v*,  rho* = rho(x*),  e_0 = err(rho*)
         repeat k = 1, 2, ...:
             p += relaxation * delta (rho* - rho0), p >= 0
-            a_p = pressure acceleration(p, rho*) at the positions of time t
+            a_p = pressure acceleration(p, rho*) at the predicted positions x* (with the
+                  neighbour lists of time t)
             v* = v + dt (a_np + a_p),  x* = x + dt v*,  rho* = rho(x*),  e_k = err(rho*)
         until k >= min_iterations and e_k <= eta, or k = max_iterations, or the error has
         stopped falling (base.StopTest: the step then goes back to its best iterate).
@@ -83,7 +83,7 @@ class PCISPH(Solver):
     def _correct(self, state, dt, p):
         """a_p from p at x*, then v* = v + dt (a_np + a_p), x* = x + dt v*, rho* = rho(x*)."""
         self.pressure_accel(state, self.x_star, self.rho_star, p, self.a_p)
-        sph.predict_update(state.x, state.v, self.a_np, self.a_p, dt, self.x_star, self.v_star)
+        self.predict_state(state, dt, self.a_np, self.a_p)
         self.density(state, self.x_star, self.rho_star)
 
     def step(self, state, dt, trace=False):
