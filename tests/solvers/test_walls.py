@@ -458,10 +458,10 @@ def test_filled_walls_have_a_layer_behind_the_first(h_over_dx, layers):
 
 def test_wall_models_are_chosen_by_the_names_of_wall_pressure():
     """One type per model in one table, keyed by the ``wall_pressure`` choices (auto aside)."""
-    from lpsph.inputs.params import RUN_PARAM_INDEX
+    from lpsph.inputs.registry import param_index
     from lpsph.solvers.walls import WALL_MODELS, Akinci, Mirrored, WallModel, make_wall_model
 
-    assert set(RUN_PARAM_INDEX["wall_pressure"].choices) == {"auto", *WALL_MODELS}
+    assert set(param_index()["wall_pressure"].choices) == {"auto", *WALL_MODELS}
     fl = make_fluid(build_scene("hydrostatic_2d", "0.25"), 1000.0, 9.81)
     for name, cls in WALL_MODELS.items():
         model = make_wall_model(name, fl)
