@@ -9,12 +9,21 @@ max(rho - rho0, 0)/rho0) -- the paper does not state its unit; this is our assum
 table2: per case / method: particles, B, dt, dt ratio, wall time, average iterations and
 the speed-up over WCSPH, all ratios of our own run times; IISPH and DFSPH rows, where their
 runs exist, are marked "beyond the paper" (column ``source``).
+
+Every row of a run also shows what its numbers rest on (``run_quality``, the RUN_COLUMNS): the
+wall model's penetrations (particles found past the first wall layer), the clamp events and
+the kinetic energy the clamp removed, the steps that stalled and those that stopped at
+max_iterations, and the measured density error (the series density_error_mean and
+density_error_max, the summation density of each step's final positions for every solver): the
+time mean of the per-step mean, the time mean of the per-step max and the largest per-step
+max, in percent of rho0. A run file that predates a quantity shows "n/a" for it, never 0.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import numbers
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -90,6 +99,17 @@ def read_paper(name: str) -> pd.DataFrame:
                        keep_default_na=False)
 
 
+def paper_number(table: str, column: str, case: str, solver: str) -> float:
+    """The paper's published number in ``column`` of its table (table1, table2) for a case
+    (scene) and solver; NaN where the paper gives none."""
+    paper = read_paper(table)
+    method = next((m for m, s in METHODS.items() if s == solver), solver)
+    rows = paper[paper["method"] == method]
+    if "case" in paper:
+        rows = rows[rows["case"] == case]
+    return _f(rows[column].iloc[0]) if len(rows) and column in rows else math.nan
+
+
 def _f(s) -> float:
     try:
         return float(s)
@@ -108,6 +128,88 @@ def _variant(runs: list[Run]) -> str:
 def _green(r: Run) -> str:
     """The Green's function a run used (resolved by the solver; older runs: the parameter)."""
     return str(r.attrs.get("green", r.params.get("green", "free")))
+
+
+NA = "n/a"  # a quantity the run file does not record (written before it existed)
+# What a run's numbers rest on: (column, attribute, series, how the series gives the run's
+# total). The attribute is the run's total; a file without it falls back to the series:
+# "last" for a running total (counted so far, like particles_lost), "sum" for a per-step flag.
+QUALITY = (
+    ("wall_penetrations", "wall_penetrations", "wall_penetrations", "last"),
+    ("wall_clamps", "wall_clamps", "wall_clamps", "last"),
+    ("clamp_energy_removed_J", "clamp_energy_removed", "clamp_energy_removed", "last"),
+    ("steps_stalled", "steps_stalled", "stalled", "sum"),
+    ("steps_at_max_iterations", "steps_at_max_iterations", "hit_max_iterations", "sum"),
+)
+ENERGIES = ("clamp_energy_removed",)  # the one quantity that is not a count
+MEASURED = ("error_mean_pct", "error_max_mean_pct", "error_max_peak_pct")
+RUN_COLUMNS = tuple(q[0] for q in QUALITY) + MEASURED
+# the quantities that flag a run a verdict rests on, with how a flag reads
+FLAGS = (("wall_clamps", "clamp events"), ("steps_stalled", "stalled steps"),
+         ("steps_at_max_iterations", "steps at max_iterations"))
+
+
+def _total(r: Run, attr: str, var: str, how: str):
+    """A run's total of one quantity: its attribute, else its series, else NA."""
+    if attr in r.attrs:
+        v = _f(r.attrs[attr])
+    elif var in r.ds:
+        x = np.asarray(r.ds[var].values, dtype=np.float64)
+        v = 0.0 if not x.size else float(x[-1] if how == "last" else np.sum(x))
+    else:
+        return NA
+    if math.isnan(v):
+        return NA
+    return v if attr in ENERGIES or not math.isfinite(v) else int(round(v))
+
+
+def run_quality(r: Run) -> dict:
+    """The RUN_COLUMNS of run r: wall penetrations [1] (particles found past the first wall
+    layer so far, a quality measure of the wall model), wall_clamps [1] (clamp events),
+    clamp_energy_removed_J [J; 2D: J/m] (the kinetic energy the clamp removed), steps_stalled
+    and steps_at_max_iterations [1]; and the measured density error [% of rho0] from the
+    series density_error_mean e_mean(t) and density_error_max e_max(t) (compression
+    max(rho - rho0, 0)/rho0 of each step's final positions): error_mean_pct = 100 <e_mean>_t,
+    error_max_mean_pct = 100 <e_max>_t, error_max_peak_pct = 100 max_t e_max. NA where the
+    file records neither the attribute nor the series."""
+    out = {col: _total(r, attr, var, how) for col, attr, var, how in QUALITY}
+    em = np.asarray(r.ds["density_error_mean"].values, dtype=np.float64)
+    ex = (np.asarray(r.ds["density_error_max"].values, dtype=np.float64)
+          if "density_error_max" in r.ds else np.zeros(0))
+    out["error_mean_pct"] = 100.0 * float(np.mean(em)) if em.size else NA
+    out["error_max_mean_pct"] = 100.0 * float(np.mean(ex)) if ex.size else NA
+    out["error_max_peak_pct"] = 100.0 * float(np.max(ex)) if ex.size else NA
+    return out
+
+
+RUN_NOTE = ("What each run rests on: wall_penetrations (particles found past the first wall "
+            "layer, a quality measure of the wall model), wall_clamps (clamp events: a particle "
+            "put back on the wall face) and clamp_energy_removed_J (the kinetic energy they "
+            "removed; J, in 2D J per metre of depth), steps_stalled (the iteration stopped "
+            "because the error had stopped falling) and steps_at_max_iterations; the measured "
+            "density error of each step's final positions (summation density, every solver), "
+            "in % of rho0: error_mean_pct (time mean of the per-step mean), error_max_mean_pct "
+            "(time mean of the per-step max), error_max_peak_pct (largest per-step max). "
+            f"{NA}: the run file predates the quantity.")
+
+
+def no_run_quality() -> dict:
+    """The RUN_COLUMNS of a row without a run (not run): empty."""
+    return dict.fromkeys(RUN_COLUMNS, math.nan)
+
+
+def flags(row) -> list[str]:
+    """What a table row's run rests on that a verdict must say: its clamp events, stalled
+    steps and steps at max_iterations where there are any, and the quantities its file does
+    not record (NA), e.g. ['54 clamp events', 'clamp events not recorded']."""
+    out = []
+    for col, text in FLAGS:
+        v = row.get(col, math.nan)
+        if isinstance(v, str):
+            out.append(f"{text} not recorded")
+        elif isinstance(v, numbers.Real) and math.isfinite(v) and v > 0:
+            out.append(f"{float(v):g} {text}")
+    return out
 
 
 ERRORS = {"compression": "density_error_mean", "abs": "density_error_abs_mean"}
@@ -138,13 +240,17 @@ def table1(results: Path | str = "results", log=None, *, error: str = "compressi
                 return lmax == "0" or bool(r.params["redistance"]) == (redist == "yes")
 
             r = _pick(runs, pred)
-            row = {"method": p["method"], "lmax": lmax, "redistance": redist,
-                   "green": green or ("free" if solver == "lpsph" else "-"),
+            # the lmax 0 row names the Green's function its run used (free unless a reading
+            # chose dirichlet); the other rows are one Green's function each
+            g = green or (_green(r) if r is not None and solver == "lpsph" else
+                          "free" if solver == "lpsph" else "-")
+            row = {"method": p["method"], "lmax": lmax, "redistance": redist, "green": g,
                    "paper_mean_kgm3": _f(p["mean"])}
             if r is None:
                 row.update(mean_kgm3=math.nan, paper_std_kgm3=_f(p["std"]), std_kgm3=math.nan,
                            paper_tsim_min=_f(p["tsim_min"]), wall_min=math.nan,
-                           status="not run", t_final_s=math.nan, run_id="")
+                           status="not run", t_final_s=math.nan, **no_run_quality(),
+                           run_id="")
             else:
                 var = ERRORS[error]
                 e = (float(r.attrs["rho0"]) * r.ds[var].values if var in r.ds
@@ -155,7 +261,7 @@ def table1(results: Path | str = "results", log=None, *, error: str = "compressi
                            paper_tsim_min=_f(p["tsim_min"]),
                            wall_min=float(r.attrs["wall_seconds"]) / 60.0,
                            status=r.attrs["status"], t_final_s=float(r.attrs["t_final"]),
-                           run_id=r.attrs.get("run_id", r.path.stem))
+                           **run_quality(r), run_id=r.attrs.get("run_id", r.path.stem))
             rows.append(row)
     notes = [
         "He et al. 2012 Table 1 (paper_*) beside our runs; 2D dam break.",
@@ -169,6 +275,7 @@ def table1(results: Path | str = "results", log=None, *, error: str = "compressi
         "Wall time: ours [min] on this machine vs the paper's tsim [min] on a 2012 dual-core PC.",
         "Our runs: " + _variant(runs) + ". A diverged run's statistics cover the steps "
         "before it stopped (t_final_s).",
+        RUN_NOTE,
     ]
     return pd.DataFrame(rows), notes
 
@@ -192,7 +299,8 @@ def _table2_row(case: str, method: str, p, r: Run | None, dt_w: float, wall_w: f
                    paper_tsim_min=pv("tsim_min"), wall_min=math.nan,
                    paper_avg_iterations=pv("avg_iterations"),
                    avg_iterations=math.nan, avg_iterations_divergence=math.nan,
-                   paper_speedup=pv("speedup"), speedup=math.nan, status="not run", run_id="")
+                   paper_speedup=pv("speedup"), speedup=math.nan, status="not run",
+                   **no_run_quality(), run_id="")
         return row
     dt = float(np.mean(r.ds["dt"].values)) if r.ds["dt"].size else math.nan
     wall = float(r.attrs["wall_seconds"])
@@ -210,7 +318,7 @@ def _table2_row(case: str, method: str, p, r: Run | None, dt_w: float, wall_w: f
         avg_iterations_divergence=(float(np.mean(itv)) if method == "DFSPH" and itv is not None
                                    and itv.size else math.nan),
         paper_speedup=pv("speedup"), speedup=math.nan if wc else wall_w / wall,
-        status=r.attrs["status"], run_id=r.attrs.get("run_id", r.path.stem))
+        status=r.attrs["status"], **run_quality(r), run_id=r.attrs.get("run_id", r.path.stem))
     return row
 
 
@@ -246,6 +354,12 @@ def table2(results: Path | str = "results", log=None, *,
         "avg_iterations_divergence: DFSPH's divergence-free solve (avg_iterations is its "
         "constant-density solve).",
         "Our runs: " + ("; ".join(variants) if variants else "none") + ".",
+        RUN_NOTE,
+        "The same eta is not the same accuracy: PCISPH and i-LPSPH stop on the summation "
+        "density of their predicted positions, IISPH and DFSPH on their linearised density "
+        "prediction, so compare avg_iterations only beside the measured error columns. The "
+        "like-for-like comparison is run time against measured error (`make pareto`, "
+        "`lpsph figure pareto`; docs/benchmarks.md).",
     ]
     return pd.DataFrame(rows), notes
 

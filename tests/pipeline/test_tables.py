@@ -1,0 +1,161 @@
+"""The tables (lpsph.pipeline.tables): Table 1 and 2 through the CLI, a foreign file skipped
+with a warning naming it, and in every row what the run rests on: wall penetrations, clamp
+events and the energy they removed, stalled steps, steps at max_iterations (the run's
+attributes, else its series, else n/a, never a made-up 0) and the measured density error."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+from lpsph.cli.main import cli
+
+from lpsph.pipeline.tables import (
+    NA,
+    RUN_COLUMNS,
+    collect,
+    flags,
+    open_run,
+    paper_number,
+    run_quality,
+    table1,
+    table2,
+    to_markdown,
+    write_table,
+)
+from tests.pipeline.runfiles import tiny_sweep, write_run
+
+ATTRS = {"wall_penetrations": 7, "wall_clamps": 54, "clamp_energy_removed": 0.25,
+         "steps_stalled": 3, "steps_at_max_iterations": 2}
+
+
+@pytest.fixture(scope="module")
+def swept(tmp_path_factory):
+    """A tiny sweep through the CLI (2 runs, experiment fig5_2d)."""
+    return tiny_sweep(tmp_path_factory)
+
+
+def test_table2_cli_writes_every_format(swept):
+    _, results, _ = swept
+    r = CliRunner().invoke(cli, ["table", "table2", "--results", str(results)])
+    assert r.exit_code == 0, r.output
+    for ext in ("csv", "md", "tex"):
+        assert (results / "tables" / f"table2.{ext}").exists()
+
+
+def test_foreign_file_is_skipped_with_its_name(tmp_path):
+    (tmp_path / "runs" / "table2").mkdir(parents=True)
+    (tmp_path / "runs" / "table2" / "junk.nc").write_bytes(b"not a netcdf file")
+    write_run(tmp_path, "table2", solver="pcisph")
+    logged = []
+    runs = collect(tmp_path, "table2", logged.append)
+    assert len(runs) == 1 and any("junk.nc" in m for m in logged)
+
+
+def test_quality_from_attributes_first(tmp_path):
+    """The attributes are the run's totals: they win over the series (here deliberately
+    different), and the measured error is the time mean of the per-step mean, the time mean
+    of the per-step max and the largest per-step max, in % of rho0."""
+    p = write_run(tmp_path, "table2", solver="pcisph", steps=4,
+                  error_mean=[0.001, 0.002, 0.003, 0.002], error_max=[0.008, 0.01, 0.012, 0.01],
+                  attrs=ATTRS, series={"wall_clamps": [0, 1, 1, 1], "stalled": [1, 0, 0, 0],
+                                       "hit_max_iterations": [0, 0, 0, 0],
+                                       "wall_penetrations": [0, 0, 1, 1],
+                                       "clamp_energy_removed": [0, 0, 0, 0.1]})
+    q = run_quality(open_run(p))
+    assert {k: q[k] for k in ("wall_penetrations", "wall_clamps", "steps_stalled",
+                              "steps_at_max_iterations")} == {
+        "wall_penetrations": 7, "wall_clamps": 54, "steps_stalled": 3,
+        "steps_at_max_iterations": 2}
+    assert q["clamp_energy_removed_J"] == pytest.approx(0.25)
+    assert q["error_mean_pct"] == pytest.approx(0.2)
+    assert q["error_max_mean_pct"] == pytest.approx(1.0)
+    assert q["error_max_peak_pct"] == pytest.approx(1.2)
+    assert flags(q) == ["54 clamp events", "3 stalled steps", "2 steps at max_iterations"]
+
+
+def test_quality_falls_back_to_the_series(tmp_path):
+    """Without the attributes: running totals (penetrations, clamps, clamp energy) are the
+    series' last value, per-step flags (stalled, hit_max_iterations) their sum."""
+    p = write_run(tmp_path, "table2", solver="pcisph", steps=5,
+                  series={"wall_penetrations": [0, 2, 2, 3, 3], "wall_clamps": [0, 1, 1, 4, 4],
+                          "clamp_energy_removed": [0, 0.1, 0.1, 0.3, 0.3],
+                          "stalled": [0, 1, 0, 1, 1], "hit_max_iterations": [1, 0, 0, 0, 0]})
+    q = run_quality(open_run(p))
+    assert (q["wall_penetrations"], q["wall_clamps"], q["steps_stalled"],
+            q["steps_at_max_iterations"]) == (3, 4, 3, 1)
+    assert q["clamp_energy_removed_J"] == pytest.approx(0.3)
+
+
+def test_old_run_file_shows_na_never_zero(tmp_path):
+    """A file that records none of them (written before they existed) shows n/a in the
+    table, its csv and its markdown, and every verdict resting on it must say so; a clean
+    run that records zeros shows 0 and no flag."""
+    write_run(tmp_path, "table2", solver="wcsph", alpha=0.5)
+    write_run(tmp_path, "table2", solver="pcisph", dt=1e-3,
+              attrs=dict.fromkeys(ATTRS, 0), series={"stalled": [0] * 4})
+    t2, notes = table2(tmp_path)
+    w = t2[(t2.case == "dam_break_2d") & (t2.method == "WCSPH")].iloc[0]
+    pc = t2[(t2.case == "dam_break_2d") & (t2.method == "PCISPH")].iloc[0]
+    for col in ("wall_penetrations", "wall_clamps", "clamp_energy_removed_J", "steps_stalled",
+                "steps_at_max_iterations"):
+        assert w[col] == NA, col
+        assert pc[col] == 0, col
+    assert w["error_mean_pct"] == pytest.approx(0.2)  # the error series are always there
+    assert "clamp events not recorded" in flags(w) and flags(pc) == []
+    md = to_markdown(t2, notes)
+    assert "| n/a |" in md
+    paths = write_table("table2", tmp_path)
+    csv = pd.read_csv(paths[0], comment="#", dtype=str, keep_default_na=False)
+    row = csv[(csv.case == "dam_break_2d") & (csv.method == "WCSPH")].iloc[0]
+    assert row["wall_clamps"] == NA and row["steps_stalled"] == NA
+    assert any("Pareto" in n or "pareto" in n for n in notes)
+
+
+def test_every_row_of_both_tables_has_the_columns(tmp_path):
+    """Table 1 (every row) and Table 2 (2D and 3D rows, beyond-the-paper rows too) carry the
+    columns; rows without a run leave them empty (not run), rows with one fill them."""
+    write_run(tmp_path, "table1", solver="wcsph", alpha=0.5, attrs=ATTRS)
+    write_run(tmp_path, "table1", solver="lpsph", lmax="2h", redistance=True, green="dirichlet",
+              attrs={**ATTRS, "green": "dirichlet"})
+    write_run(tmp_path, "table2_3d", "water_drop_3d", solver="iisph", dt=1e-3, attrs=ATTRS,
+              resolution="0.2")
+    t1, _ = table1(tmp_path)
+    t2, _ = table2(tmp_path)
+    for t in (t1, t2):
+        assert set(RUN_COLUMNS) <= set(t.columns)
+        assert list(t.columns)[-1] == "run_id"
+        done = t[t.status != "not run"]
+        assert len(done) and (done.wall_clamps == 54).all()
+        assert t[t.status == "not run"].wall_clamps.map(
+            lambda v: isinstance(v, float) and math.isnan(v)).all()
+    lp = t1[(t1.method == "LPSPH") & (t1.lmax == "2h") & (t1.green == "dirichlet")]
+    assert lp.status.iloc[0] == "complete" and lp.steps_stalled.iloc[0] == 3
+    assert t2[(t2.case == "water_drop_3d") & (t2.method == "IISPH")].wall_clamps.iloc[0] == 54
+
+
+def test_lmax0_row_names_the_green_function_of_its_run(tmp_path):
+    """The lmax 0 row is one run: its green column is the Green's function that run used
+    (free by default, dirichlet under that reading), not a fixed word."""
+    write_run(tmp_path, "a", solver="lpsph", lmax="0", redistance=False,
+              attrs={"green": "dirichlet"})
+    write_run(tmp_path, "b", solver="lpsph", lmax="0", redistance=False, attrs={"green": "free"})
+    for exp, green in (("a", "dirichlet"), ("b", "free")):
+        t1, _ = table1(tmp_path, runs=collect(tmp_path, exp))
+        assert t1[(t1.method == "LPSPH") & (t1.lmax == "0")].green.iloc[0] == green
+    t1, _ = table1(tmp_path, runs=[])
+    assert t1[(t1.method == "LPSPH") & (t1.lmax == "0")].green.iloc[0] == "free"
+
+
+def test_paper_number_reads_the_paper_tables():
+    """The paper's numbers come from its files (lpsph/data/paper/), NaN where it has none."""
+    from lpsph.pipeline.tables import read_paper
+
+    p2 = read_paper("table2")
+    w2 = p2[(p2.case == "water_drop_3d") & (p2.method == "WCSPH")].iloc[0]
+    assert paper_number("table2", "dt_s", "water_drop_3d", "wcsph") == float(w2.dt_s)
+    assert paper_number("table2", "speedup", "dam_break_2d", "ilpsph") == float(
+        p2[(p2.case == "dam_break_2d") & (p2.method == "i-LPSPH")].speedup.iloc[0])
+    assert np.isnan(paper_number("table2", "dt_s", "dam_break_2d", "lpsph"))
+    assert np.isnan(paper_number("table2", "B_Pa", "dam_break_2d", "pcisph"))
