@@ -30,8 +30,8 @@ import pandas as pd
 from lpsph import LpsphError
 from lpsph.inputs.params import RUN_PARAM_INDEX
 from lpsph.inputs.scenes import SCENES, build_scene
-from lpsph.pipeline.claims import claims
-from lpsph.pipeline.tables import TABLE2_CASES, Run, _green, collect, table1, table2
+from lpsph.pipeline.claims import claims, trend_rows
+from lpsph.pipeline.tables import TABLE2_CASES, Run, _green, collect, flags, table1, table2
 from lpsph.solvers.stability import reading_summary
 
 EXPERIMENTS = ("readings", "readings_3d")
@@ -116,7 +116,7 @@ class Reading:
     runs: list
     t1: pd.DataFrame
     t2: pd.DataFrame
-    claims: list  # (claim, verdict, numbers) as claims() returns them
+    claims: list  # the Claims as claims() returns them
     stability: dict = field(default_factory=dict)  # {dim: reading_summary of lmax 0}
 
     @property
@@ -186,15 +186,14 @@ def _numbers(rd: Reading) -> dict:
     ip, pc = _f(d.loc["i-LPSPH", "avg_iterations"]), _f(d.loc["PCISPH", "avg_iterations"])
 
     def trend(green):
+        used, left = trend_rows(t1, green)
         vals = []
-        for lmax, red in (("0", "no"), ("h", "yes"), ("2h", "yes"), ("3h", "yes"),
-                          ("inf", "yes")):
-            row = t1[(t1.method == "LPSPH") & (t1.lmax == lmax) & (t1.redistance == red)
-                     & ((t1.green == green) | (t1.lmax == "0"))]
-            v = _f(row.mean_kgm3.iloc[0]) if len(row) else math.nan
-            st = row.status.iloc[0] if len(row) else "not run"
-            vals.append("-" if math.isnan(v) else f"{v:.3g}" + ("" if st == "complete" else "*"))
-        return " / ".join(vals)
+        for _, row in used:
+            v = _f(row.mean_kgm3) if row is not None else math.nan
+            mark = "" if row is None or row.status == "complete" else "*"
+            mark += "+" if row is not None and flags(row) else ""
+            vals.append("-" if math.isnan(v) else f"{v:.3g}{mark}")
+        return " / ".join(["(other green)"] * len(left) + vals)
 
     lp = t1[(t1.method == "LPSPH") & (t1.status == "complete")].mean_kgm3
     d3 = t2[t2.case == "water_drop_3d"].set_index("method")
@@ -229,8 +228,8 @@ def readings_table(results: Path | str = "results", log=None) -> tuple[pd.DataFr
         row = {"reading": rd.label,
                "runs": len(rd.runs),
                "complete": sum(r.attrs["status"] == "complete" for r in rd.runs)}
-        row.update({f"claim_{k}": SHORT[v] for k, (_, v, _) in zip(CLAIM_KEYS, rd.claims,
-                                                                    strict=True)})
+        row.update({f"claim_{k}": SHORT[c.verdict] + ("*" if c.flagged else "")
+                    for k, c in zip(CLAIM_KEYS, rd.claims, strict=True)})
         row.update(_numbers(rd))
         for dim, tail in ((2, ""), (3, "_3d")):
             s = rd.stability.get(dim, {})

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from lpsph import LpsphError, __version__
-from lpsph.pipeline.claims import LMAX_ORDER, claims  # noqa: F401 (re-exported)
+from lpsph.pipeline.claims import LMAX_ORDER, claims, rests_on_text  # noqa: F401 (re-exported)
 from lpsph.pipeline.figures import ANIMATED, FIGURES, animation_path, write_figure
 from lpsph.pipeline.tables import TABLES, build, collect, to_markdown, write_table
 
@@ -167,6 +167,11 @@ def _compact(k: int, row) -> str:
             f"(ratio {row.iteration_ratio_3d:.2f})")
 
 
+def _rests(c) -> str:
+    """What a reading's verdict rests on, when it must be said: its flagged runs."""
+    return f" (rests on flagged runs: {'; '.join(c.flagged)})" if c.flagged else ""
+
+
 def _readings(results: Path, log=None) -> list[str]:
     """The section 'How the verdicts depend on the reading', from the readings runs."""
     from lpsph.pipeline.readings import CLAIM_KEYS, SHORT, readings_table, study
@@ -193,7 +198,7 @@ def _readings(results: Path, log=None) -> list[str]:
             "|---|---|" + "---|" * (len(CLAIM_KEYS) + 8)]
     rows = [row for _, row in df.iterrows()]
     for rd, row in zip(st, rows, strict=True):
-        v = " | ".join(SHORT[x] for _, x, _ in rd.claims)
+        v = " | ".join(SHORT[c.verdict] + ("*" if c.flagged else "") for c in rd.claims)
         g = row.get
         out.append(f"| {rd.label} | {row.complete} of {row.runs} | {v} | "
                    f"{row.ilpsph_iterations:.2f} / {row.pcisph_iterations:.2f} | "
@@ -217,7 +222,8 @@ def _readings(results: Path, log=None) -> list[str]:
         for rd, row in yes:
             part = "" if row.complete == row.runs else \
                 f" ({row.complete} of the reading's {row.runs} runs complete)"
-            out.append(f"- reproduced under `{rd.label}`: {_compact(k, row)}{part}")
+            out.append(f"- reproduced under `{rd.label}`: {_compact(k, row)}{part}"
+                       f"{_rests(rd.claims[k])}")
         if not yes:
             out.append("- reproduced under no reading" + ("" if no else
                                                           " (not measured under any)"))
@@ -227,7 +233,7 @@ def _readings(results: Path, log=None) -> list[str]:
                        + (", ".join(f"`{x}`" for x in sup) if sup else "none"))
         if no:
             out.append("- not reproduced under: " + "; ".join(
-                f"`{rd.label}` {_compact(k, row)}" for rd, row in no))
+                f"`{rd.label}` {_compact(k, row)}{_rests(rd.claims[k])}" for rd, row in no))
         out.append("")
     out += ["### Is each reading defensible from the paper's text?", "",
             "Supported by the text (counted above): " + ", ".join(f"`{k}`" for k in
@@ -307,9 +313,13 @@ def write_report(results: Path | str = "results", log=None) -> Path:
     if quick:
         md += ["Some runs are the quick variants (short, coarse): the verdicts below are "
                "indicative only.", ""]
-    md += ["| claim | verdict | our numbers |", "|---|---|---|"]
-    for c, v, n in claims(tabs.get("table1"), tabs.get("table2")):
-        md.append(f"| {c} | **{v}** | {n} |")
+    md += ["Each verdict follows its criterion; the last column names the runs it rests on and "
+           "flags those with clamp events, stalled steps or steps at max_iterations (or whose "
+           "files do not record them). Where a claim compares iterations per step, its numbers "
+           "say whether the two solvers reached the same measured accuracy.", "",
+           "| claim | verdict | our numbers | rests on |", "|---|---|---|---|"]
+    for c in claims(tabs.get("table1"), tabs.get("table2")):
+        md.append(f"| {c.claim} | **{c.verdict}** | {c.numbers} | {rests_on_text(c)} |")
     md.append("")
     md += _readings(results, log)
     out = results / "REPORT.md"

@@ -27,7 +27,7 @@ def tables(tmp_path):
 
 
 def _verdicts(t1, t2):
-    return [v for _, v, _ in claims(t1, t2)]
+    return [c.verdict for c in claims(t1, t2)]
 
 
 def _lp_rows(t1, lmax, redistance):
@@ -165,3 +165,64 @@ def test_iterations_3d_criterion(tables, ratio, verdict):
     _set(t2, "water_drop_3d", "PCISPH", "avg_iterations", 2.5)
     _set(t2, "water_drop_3d", "i-LPSPH", "avg_iterations", 2.5 * ratio)
     assert _verdicts(t1, t2)[ITER_3D] == verdict
+
+
+def test_dirichlet_trend_leaves_out_the_free_lmax0_row(tables):
+    """Two Green's functions are not one trend: with the Dirichlet rows falling from h to inf
+    and the free lmax 0 row far below them, the Dirichlet trend compares h to inf only and
+    says that lmax 0 was left out (mixing them in would read 'not reproduced'); a Dirichlet
+    lmax 0 row (a reading that ran it so) belongs to the trend again."""
+    t1, t2 = tables
+    _set_means(t1, [2.0, 9.0, 7.0, 6.0, 5.0])
+    c = claims(t1, t2)[MONO_D]
+    assert c.verdict == "reproduced", c
+    assert "lmax 0 left out" in c.numbers and "0: 2" not in c.numbers
+    assert claims(t1, t2)[MONO].verdict == "not reproduced"  # the free trend: 2 -> 9 rises
+    t1.loc[_lp_rows(t1, "0", "no"), "green"] = "dirichlet"
+    c = claims(t1, t2)[MONO_D]
+    assert c.verdict == "not reproduced" and "0: 2" in c.numbers and "left out" not in c.numbers
+    f = claims(t1, t2)[MONO]  # now the free trend has no lmax 0 row of its own
+    assert "lmax 0 left out" in f.numbers and f.verdict == "reproduced"
+
+
+def test_verdicts_name_their_rows_and_flag_clamps_stalls_and_caps(tables):
+    """Each verdict names the rows it rests on; a row with clamp events, stalled steps or
+    steps at max_iterations is flagged with its counts, one whose file does not record them
+    is flagged as such, a clean one is not flagged; the verdict itself is unchanged."""
+    t1, t2 = tables
+    for t in (t1, t2):
+        t["run_id"] = [f"{i:012x}" for i in range(len(t))]
+        for col in ("wall_clamps", "steps_stalled", "steps_at_max_iterations"):
+            t[col] = 0
+    before = _verdicts(t1, t2)
+    _set(t2, "dam_break_2d", "i-LPSPH", "wall_clamps", 54)
+    _set(t2, "dam_break_2d", "PCISPH", "steps_at_max_iterations", 2)
+    t1["steps_stalled"] = t1["steps_stalled"].astype(object)
+    t1.loc[_lp_rows(t1, "2h", "yes") & (t1.green == "free"), "steps_stalled"] = "n/a"
+    cs = claims(t1, t2)
+    assert [c.verdict for c in cs] == before
+    it = cs[ITER]
+    assert len(it.rests_on) == 2 and all("dam_break_2d" in r for r in it.rests_on)
+    assert set(it.flagged) == {"i-LPSPH (dam_break_2d): 54 clamp events",
+                               "PCISPH (dam_break_2d): 2 steps at max_iterations"}
+    assert cs[MONO].flagged == ("LPSPH lmax=2h, redistance, free: stalled steps not recorded",)
+    assert cs[MONO_D].flagged == ()  # the Dirichlet rows are clean
+    assert len(cs[MONO_D].rests_on) == 4  # h, 2h, 3h, inf (lmax 0 is the free form)
+    assert len(cs[SPEED_3D].rests_on) == 3 and cs[SPEED_3D].flagged == ()
+    assert any("000000000000" in r for r in cs[WCSPH].rests_on)  # the WCSPH row, first
+
+
+@pytest.mark.parametrize("peak,same", [(1.05, True), (3.5, False)])
+def test_iteration_claims_say_whether_the_accuracy_was_the_same(tables, peak, same):
+    """IISPH-like: the time means of the per-step max alike, the largest per-step max 3.5 %
+    against 1.0 %: not the same measured accuracy, and the claim says so; missing errors:
+    not known."""
+    t1, t2 = tables
+    for m, p in (("PCISPH", 1.0), ("i-LPSPH", peak)):
+        _set(t2, "dam_break_2d", m, "error_mean_pct", 0.3)
+        _set(t2, "dam_break_2d", m, "error_max_mean_pct", 0.95)
+        _set(t2, "dam_break_2d", m, "error_max_peak_pct", p)
+    c = claims(t1, t2)[ITER]
+    assert ("NOT the same measured accuracy" in c.numbers) is not same
+    assert ("; the same measured accuracy" in c.numbers) is same
+    assert "not known" in claims(t1, t2)[ITER_3D].numbers  # no errors in the 3D rows

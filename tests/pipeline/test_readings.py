@@ -238,7 +238,9 @@ def test_readings_quick_subset_runs_to_table_figure_report(tmp_path):
     assert rows.loc["default, error=abs", "wcsph_mean_kgm3"] > rows.loc["default",
                                                                          "wcsph_mean_kgm3"] > 0
     assert rows.loc["default", "claim_trend_free"] == "-"  # no Table 1 LPSPH rows here
-    assert rows.loc["default", "claim_iterations"] in ("yes", "no")
+    # a verdict resting on a run with clamps, stalls or steps at the cap, or on one whose file
+    # does not record them, carries a *
+    assert rows.loc["default", "claim_iterations"] in ("yes", "no", "yes*", "no*")
     # a 3D run (the water drop's WCSPH at its default h = dx) joins the readings it belongs
     # to (default and h/dx = 1 here) but never Table 1, which is the 2D dam break
     wd = [r for r in load_runs(root / "experiments/readings_3d.toml", quick=True,
