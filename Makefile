@@ -28,9 +28,9 @@ lint: $(STAMP)
 # runs (complete or diverged) are skipped, interrupted ones resume from their checkpoints
 JOBS ?= 2
 RESULTS ?= results
-QUICK_SPECS := table1 table2 fig5 fig6 fig2 fig3 fig7 fig8 fig9
-PAPER_SPECS := table1 table2 table2_3d fig5 fig6 fig2 fig3 fig7 fig8 fig9
-FIGS := fig2 fig3 fig4 fig5 fig6 fig7 fig8 fig9
+QUICK_SPECS := table1 table2 fig5 fig5_2d fig6 fig2 fig3 fig7 fig8 fig9
+PAPER_SPECS := table1 table2 table2_3d fig5 fig5_2d fig6 fig2 fig3 fig7 fig8 fig9
+FIGS := fig2 fig3 fig4 fig5 fig5_2d fig6 fig7 fig8 fig9
 LPSPH := $(BIN)/lpsph
 
 # the quick reproduction: short, coarse variants ([quick] blocks), about 10 minutes on 2 cores, plus

@@ -34,8 +34,8 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 # the specs `make paper` sweeps (Makefile PAPER_SPECS), in its order
-PAPER_SPECS = ["table1", "table2", "table2_3d", "fig5", "fig6", "fig2", "fig3", "fig7", "fig8",
-               "fig9"]
+PAPER_SPECS = ["table1", "table2", "table2_3d", "fig5", "fig5_2d", "fig6", "fig2", "fig3", "fig7",
+               "fig8", "fig9"]
 
 
 def _commit() -> str:
@@ -125,8 +125,8 @@ def summary(results: Path, name: str) -> Path:
 
 HEADER = """# What `make paper` costs
 
-`make paper` sweeps every full-size spec (`table1`, `table2`, `table2_3d`, `fig5`, `fig6`,
-`fig2`, `fig3`, `fig7`, `fig8`, `fig9`), then writes the tables, figures and report. Every
+`make paper` sweeps every full-size spec (`table1`, `table2`, `table2_3d`, `fig5`, `fig5_2d`,
+`fig6`, `fig2`, `fig3`, `fig7`, `fig8`, `fig9`), then writes the tables, figures and report. Every
 run checkpoints every 0.1 s of simulated time, so an interrupted `make paper` resumes where it
 stopped, and each finished run prints the time elapsed and an estimate of the time left.
 

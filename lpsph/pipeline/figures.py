@@ -2,7 +2,9 @@
 
 Each solver has one colour and one marker in every figure (SOLVER_STYLE).
 fig4: density error [kg/m^3] over time, WCSPH and LPSPH for each lmax (experiment table1).
-fig5: pressure iterations per step over time, PCISPH vs i-LPSPH (experiment fig5).
+fig5: pressure iterations per step over time, PCISPH vs i-LPSPH, the 3D water drop as in the
+  paper, with the per-step max density error of the same runs below (experiment fig5);
+  fig5_2d: the same on the 2D dam break (experiment fig5_2d).
 fig6: density error against iteration inside the first traced step, eta drawn (fig6).
 
 The frame figures read the runs' particle snapshots (``<run id>.snapshots.nc``, written when
@@ -48,7 +50,7 @@ SOLVER_STYLE = {
     "dfsph": {"color": "#ff7f0e", "marker": "P", "name": "DFSPH"},
 }
 LINESTYLES = ["-", "--", "-.", ":", (0, (5, 1)), (0, (3, 1, 1, 1, 1, 1)), (0, (1, 3))]
-FIGURES = ("fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9")
+FIGURES = ("fig2", "fig3", "fig4", "fig5", "fig5_2d", "fig6", "fig7", "fig8", "fig9")
 FRAME_FIGURES = ("fig2", "fig3", "fig7", "fig8", "fig9")  # need particle snapshots
 ANIMATED = ("fig8", "fig9")
 CMAP = "coolwarm"  # diverging, its centre (no error) light grey: visible on white
@@ -105,21 +107,62 @@ def fig4(results, log=None):
     return fig
 
 
-def fig5(results, log=None):
-    runs = collect(results, "fig5", log)
-    _need(runs, "fig5", "fig5")
+# the scene of each iterations figure: fig5 is the paper's (the 3D water drop), fig5_2d the
+# 2D dam break
+ITERATION_FIGURES = {"fig5": "water_drop_3d", "fig5_2d": "dam_break_2d"}
+
+
+def iterations_figure(name: str, results, log=None):
+    """Iterations per step over time (top) and the per-step max density error of the same
+    runs (bottom, eta dotted): the iteration counts beside the accuracy they reached. Runs of
+    another scene in the experiment's folder (made before the spec changed scene) are left
+    out with a warning."""
+    scene = ITERATION_FIGURES[name]
+    runs = collect(results, name, log)
+    other = [r for r in runs if r.params["scene"] != scene]
+    if other:
+        msg = (f"warning: {name}: leaving out {len(other)} run(s) of "
+               f"{', '.join(sorted({r.params['scene'] for r in other}))} in "
+               f"{Path(results) / 'runs' / name} ({name} is the {scene})")
+        if log:
+            log(msg)
+        else:
+            import warnings
+
+            warnings.warn(msg, RuntimeWarning, stacklevel=2)
+    runs = [r for r in runs if r.params["scene"] == scene]
+    _need(runs, name, name)
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(7, 4.2))
+    fig, (ax, ax_e) = plt.subplots(2, 1, figsize=(7, 6.4), sharex=True,
+                                   gridspec_kw={"height_ratios": (3, 2)})
     for k, r in enumerate(sorted(runs, key=lambda r: r.params["solver"])):
         t = r.ds["time"].values
         it = r.ds["iterations"].values
+        e = 100.0 * r.ds["density_error_max"].values
         s = r.params["solver"]
-        name = SOLVER_STYLE.get(s, {}).get("name", s)
-        ax.plot(t, it, label=f"{name} (mean {np.mean(it):.2f})" if it.size else name,
-                **_style(s, k, t.size))
-    finish_axes(ax, "time [s]", "pressure iterations per step",
+        name_s = SOLVER_STYLE.get(s, {}).get("name", s)
+        st = "" if r.attrs["status"] == "complete" else f", {r.attrs['status']}"
+        ax.plot(t, it, label=(f"{name_s} (mean {np.mean(it):.2f}{st})" if it.size
+                              else name_s), **_style(s, k, t.size))
+        ax_e.plot(t, e, label=(f"{name_s} (time mean {np.mean(e):.3g} %, largest "
+                               f"{np.max(e):.3g} %)" if e.size else name_s),
+                  **_style(s, k, t.size))
+    eta = float(runs[0].attrs.get("eta", math.nan))
+    if math.isfinite(eta):
+        ax_e.axhline(100.0 * eta, color="k", linewidth=0.8, linestyle=":",
+                     label=f"eta = {100.0 * eta:g} %")
+    finish_axes(ax, "", "pressure iterations per step",
                 "Fig. 5: iterations per step, " + _subtitle(runs))
+    finish_axes(ax_e, "time [s]", "max density error [%]", None, legend=7)
     return fig
+
+
+def fig5(results, log=None):
+    return iterations_figure("fig5", results, log)
+
+
+def fig5_2d(results, log=None):
+    return iterations_figure("fig5_2d", results, log)
 
 
 def readings_figure(results, log=None):
@@ -599,7 +642,8 @@ def finish_axes(ax, xlabel: str, ylabel: str, title: str | None = None, legend: 
 def write_figure(name: str, results: Path | str = "results", log=None) -> list[Path]:
     """Write results/figures/NAME.png and .pdf (and the animation for fig8/fig9); return
     the paths."""
-    makers = {"fig2": fig2, "fig3": fig3, "fig4": fig4, "fig5": fig5, "fig6": fig6,
+    makers = {"fig2": fig2, "fig3": fig3, "fig4": fig4, "fig5": fig5, "fig5_2d": fig5_2d,
+              "fig6": fig6,
               "fig7": fig7, "fig8": fig8, "fig9": fig9, "readings": readings_figure}
     if name not in makers:
         raise LpsphError(f"unknown figure {name!r}; choose from "

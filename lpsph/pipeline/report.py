@@ -17,8 +17,8 @@ from lpsph.pipeline.claims import LMAX_ORDER, claims, rests_on_text  # noqa: F40
 from lpsph.pipeline.figures import ANIMATED, FIGURES, animation_path, write_figure
 from lpsph.pipeline.tables import TABLES, build, collect, to_markdown, write_table
 
-EXPERIMENTS = ("table1", "table2", "table2_3d", "fig2", "fig3", "fig5", "fig6", "fig7", "fig8",
-               "fig9", "readings", "readings_3d")
+EXPERIMENTS = ("table1", "table2", "table2_3d", "fig2", "fig3", "fig5", "fig5_2d", "fig6",
+               "fig7", "fig8", "fig9", "readings", "readings_3d")
 
 
 def _versions() -> str:

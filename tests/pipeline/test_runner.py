@@ -1,0 +1,100 @@
+"""The sweep runner (lpsph.pipeline.runner): a sweep through the CLI, the cache (a finished run
+is skipped, a missing snapshot file reruns it, changed frames refresh the attribute), the dry
+run, stacking a sweep's files with xarray, a failed run recorded, the dask executor."""
+
+import json
+
+import netCDF4
+import pytest
+import xarray as xr
+from click.testing import CliRunner
+from lpsph.cli.main import cli
+
+from lpsph.pipeline.runner import run_path, run_sweep
+from lpsph.pipeline.spec import load_runs
+from lpsph.run.snapshots import snapshot_path
+from tests.pipeline.runfiles import TINY, frame_spec_text, spec_text, tiny_sweep, write
+
+
+@pytest.fixture(scope="module")
+def swept(tmp_path_factory):
+    """A tiny sweep run once through the CLI (2 runs)."""
+    return tiny_sweep(tmp_path_factory)
+
+
+def test_sweep_cli_then_cache_skip(swept):
+    spec, results, out = swept
+    assert "2 to run" in out and "failed" not in out
+    runs = load_runs(spec)
+    files = [run_path(results, r) for r in runs]
+    assert all(f.exists() for f in files)
+    mtimes = [f.stat().st_mtime_ns for f in files]
+    summary = run_sweep(runs, results)
+    assert summary["cached"].all() and list(summary["status"]) == ["complete"] * 2
+    assert [f.stat().st_mtime_ns for f in files] == mtimes
+    ds = xr.open_dataset(files[0])
+    assert ds.attrs["run_id"] == runs[0].run_id and ds.attrs["quick"] == 0
+    ds.close()
+
+
+
+def test_dry_run_lists_runs(swept):
+    spec, results, _ = swept
+    res = CliRunner().invoke(cli, ["sweep", str(spec), "--dry-run", "--results", str(results)])
+    assert res.exit_code == 0 and "2 runs" in res.output and "solver=ilpsph" in res.output
+
+
+
+def test_open_mfdataset_stacks_a_sweep(swept):
+    spec, results, _ = swept
+    files = [run_path(results, r) for r in load_runs(spec)]
+    ds = xr.open_mfdataset(files, combine="nested", concat_dim="run")
+    assert ds.sizes["run"] == 2 and "density_error_mean" in ds
+    ds.close()
+
+
+
+def test_failed_run_is_recorded(tmp_path, monkeypatch):
+    import lpsph.run.simulate
+
+    def boom(*a, **k):
+        raise RuntimeError("boom")
+
+    monkeypatch.setattr(lpsph.run.simulate, "simulate", boom)
+    runs = load_runs(write(tmp_path, spec_text()))
+    summary = run_sweep(runs, tmp_path / "res")
+    assert list(summary["status"]) == ["failed"] and "boom" in summary["reason"][0]
+    nc = run_path(tmp_path / "res", runs[0])
+    assert nc.with_name(nc.stem + ".failed.json").exists()
+
+
+
+def test_dask_executor(tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    runs = load_runs(write(tmp_path, spec_text("[sweep]\nsolver = [\"wcsph\", \"pcisph\"]\n",
+                                               fixed=TINY + "dt = 1e-3\n")))
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  protocol="tcp", host="127.0.0.1", dashboard_address=None) as cluster:
+        summary = run_sweep(runs, tmp_path / "res", executor="dask", scheduler=cluster.scheduler_address)
+    assert list(summary["status"]) == ["complete", "complete"]
+    assert all(run_path(tmp_path / "res", r).exists() for r in runs)
+
+
+
+def test_cache_reruns_when_snapshots_missing_and_refreshes_frames(tmp_path):
+    p = write(tmp_path, frame_spec_text("[output]\nsnapshot_every = 0.001\nframes = [0.0]\n"))
+    runs = load_runs(p)
+    s1 = run_sweep(runs, tmp_path / "res")
+    assert not s1["cached"].any()
+    nc = run_path(tmp_path / "res", runs[0])
+    assert run_sweep(runs, tmp_path / "res")["cached"].all()
+    p.write_text(p.read_text().replace("frames = [0.0]", "frames = [0.0, 0.002]"))
+    runs2 = load_runs(p)
+    assert runs2[0].run_id == runs[0].run_id
+    assert run_sweep(runs2, tmp_path / "res")["cached"].all()
+    for f in (nc, snapshot_path(nc)):
+        with netCDF4.Dataset(f) as ds:
+            assert json.loads(ds.frames) == [0.0, 0.002]
+    snapshot_path(nc).unlink()
+    s3 = run_sweep(runs2, tmp_path / "res")
+    assert not s3["cached"].any() and snapshot_path(nc).exists()

@@ -1,0 +1,158 @@
+"""Experiment specs (lpsph.pipeline.spec): validation with one-line errors, expansion
+(sweeps, exclusions, rules, explicit runs, variants), run ids, the [output] table, and values
+read from the paper's Table 2."""
+
+import hashlib
+import json
+import re
+
+import pytest
+from conftest import assert_one_line_spec_error
+
+from lpsph import LpsphError
+from lpsph.pipeline.spec import load_runs
+from tests.pipeline.runfiles import ROOT, TINY, TINY_SETS, frame_spec_text, spec_text, write
+
+
+@pytest.mark.parametrize("body, fixed, words", [
+    ("colour = 1\n", TINY, ["colour", "allowed"]),
+    ("", TINY + "solver = 3\n", ["solver", "must be one of", "wcsph"]),
+    ("", TINY + "solver = \"sph\"\n", ["solver", "wcsph, pcisph"]),
+    ("", "resolution = \"0.3\"\nt_end = -1.0\n", ["t_end", "positive"]),
+    ("", TINY + "bogus = 1\n", ["bogus", "allowed", "t_end"]),
+    ("", TINY + 'lmax = "4q"\n', ["lmax", "2h"]),
+    ("[sweep]\nsolver = \"wcsph\"\n", TINY, ["solver", "list"]),
+    ("[[rule]]\nwhen = { solver = \"wcsph\" }\nmake = 1\n", TINY, ["make", "when, set, drop"]),
+])
+def test_bad_specs_give_one_line_errors(tmp_path, body, fixed, words):
+    p = write(tmp_path, spec_text(body, fixed))
+    assert_one_line_spec_error(p, words)
+
+
+
+def test_bad_toml_and_schema(tmp_path):
+    p = write(tmp_path, "schema_version = 1\nname = [")
+    with pytest.raises(LpsphError, match="invalid TOML"):
+        load_runs(p)
+    p = write(tmp_path, spec_text().replace("schema_version = 1", "schema_version = 2"))
+    with pytest.raises(LpsphError, match="schema_version must be 1"):
+        load_runs(p)
+
+
+
+def test_expansion_exclude_and_rules(tmp_path):
+    p = write(tmp_path, spec_text("""
+        [sweep]
+        solver = ["wcsph", "pcisph", "lpsph"]
+        lmax = ["0", "h", "2h"]
+        [[exclude]]
+        solver = "lpsph"
+        lmax = "2h"
+        [[rule]]
+        when = { solver = ["wcsph", "pcisph"] }
+        drop = ["lmax"]
+        [quick]
+        t_end = 0.002
+        lmax = ["0"]
+        """))
+    runs = load_runs(p)
+    # wcsph and pcisph collapse to one run each (lmax meaningless); lpsph 2h is excluded
+    assert sorted((r.config.get("solver"), r.config.get("lmax")) for r in runs) == [
+        ("lpsph", "0"), ("lpsph", "h"), ("pcisph", "0"), ("wcsph", "0")]
+    assert len({r.run_id for r in runs}) == 4
+    quick = load_runs(p, quick=True)
+    assert len(quick) == 3 and all(r.quick and r.config.get("t_end") == 0.002 for r in quick)
+
+
+
+def test_explicit_runs(tmp_path):
+    p = write(tmp_path, spec_text("""
+        [[runs]]
+        solver = "wcsph"
+        label = "W"
+        [[runs]]
+        solver = "lpsph"
+        lmax = "h"
+        redistance = false
+        """))
+    runs = load_runs(p)
+    assert [r.label for r in runs][0] == "W" and len(runs) == 2
+    assert runs[1].config.get("redistance") is False
+
+
+
+def test_run_id_stable_and_sensitive(tmp_path):
+    p = write(tmp_path, spec_text("[sweep]\nsolver = [\"wcsph\", \"pcisph\"]\n"))
+    a = [r.run_id for r in load_runs(p)]
+    assert a == [r.run_id for r in load_runs(p)]  # stable across two expansions
+    assert all(re.fullmatch(r"[0-9a-f]{12}", i) for i in a), a  # 12 lowercase hex digits
+    assert len(set(a)) == len(a) == 2  # one per run
+    p2 = write(tmp_path, spec_text("[sweep]\nsolver = [\"wcsph\", \"pcisph\"]\n",
+                                   fixed=TINY + "eta = 0.02\n"), "s2.toml")
+    b = [r.run_id for r in load_runs(p2)]
+    assert not set(a) & set(b)
+    assert [r.run_id for r in load_runs(p, sets={"eta": "0.02"})] == b
+
+
+
+@pytest.mark.parametrize("body, words", [
+    ("[output]\nsnapshot = 0.1\n", ["snapshot", "[output]", "snapshot_every, frames"]),
+    ("[output]\nsnapshot_every = -0.1\n", ["output.snapshot_every", "positive number of seconds"]),
+    ("[output]\nsnapshot_every = \"often\"\n", ["output.snapshot_every", "'often'"]),
+    ("[output]\nsnapshot_every = true\n", ["output.snapshot_every", "positive"]),
+    ("[output]\nsnapshot_every = 0.1\nframes = [0.1, -1]\n", ["output.frames", "non-negative"]),
+    ("[output]\nframes = [0.1]\n", ["output.frames needs output.snapshot_every"]),
+    ("output = 3\n", ["output must be a table"]),
+    ("[quick.output]\nevery = 1\n", ["every", "[quick.output]"]),
+])
+def test_bad_output_tables(tmp_path, body, words):
+    if body.startswith("output ="):  # a top-level key must precede the tables
+        text = frame_spec_text(fixed=TINY).replace("[fixed]", body + "[fixed]")
+    else:
+        text = frame_spec_text(body)
+    p = write(tmp_path, text)
+    assert_one_line_spec_error(p, words)
+
+
+
+def test_set_snapshot_every_is_validated(tmp_path):
+    p = write(tmp_path, frame_spec_text())
+    with pytest.raises(LpsphError, match="--set snapshot_every must be a positive"):
+        load_runs(p, sets={"snapshot_every": "0"})
+    assert load_runs(p, sets={"snapshot_every": "0.01"})[0].snapshot_every == 0.01
+
+
+
+def test_run_ids_without_output_unchanged_and_with_it_new(tmp_path):
+    plain = load_runs(write(tmp_path, frame_spec_text(), "a.toml"))[0]
+    # the id of a spec without [output] is the hash of the resolved config alone (as before)
+    d = plain.config.to_dict()  # the probe options enter the id only when set (test_validation),
+    # lp_form_2d, lp_walls and wall_collision only away from their defaults (derived, none,
+    # clamp)
+    d["params"] = {k: v for k, v in d["params"].items()
+                   if not k.startswith("probe_")
+                   and k not in ("lp_form_2d", "lp_walls", "wall_collision")}
+    text = json.dumps(d, sort_keys=True, separators=(",", ":"), default=str)
+    assert plain.run_id == hashlib.sha256(text.encode()).hexdigest()[:12]
+    assert plain.snapshot_every is None and "frames" not in plain.attrs()
+    snap = load_runs(write(tmp_path, frame_spec_text("[output]\nsnapshot_every = 0.001\n"), "b.toml"))[0]
+    assert snap.run_id != plain.run_id and snap.snapshot_every == 0.001
+    other = load_runs(write(tmp_path, frame_spec_text("[output]\nsnapshot_every = 0.002\n"), "c.toml"))[0]
+    assert other.run_id not in (plain.run_id, snap.run_id)
+    framed = load_runs(write(tmp_path, frame_spec_text(
+        "[output]\nsnapshot_every = 0.001\nframes = [0.0, 0.002]\n"), "d.toml"))[0]
+    assert framed.run_id == snap.run_id  # frames choose what is drawn, not what is run
+    assert json.loads(framed.attrs()["frames"]) == [0.0, 0.002]
+    quick = load_runs(write(tmp_path, frame_spec_text(
+        "[output]\nsnapshot_every = 0.001\n[quick]\nt_end = 0.002\n[quick.output]\n"
+        "snapshot_every = 0.0005\nframes = [0.001]\n"), "e.toml"), quick=True)[0]
+    assert quick.snapshot_every == 0.0005 and quick.frames == (0.001,)
+
+
+
+def test_real_frame_specs_load():
+    for name in TINY_SETS:
+        for quick in (False, True):
+            runs = load_runs(ROOT / "experiments" / f"{name}.toml", quick=quick)
+            assert runs and all(r.snapshot_every and r.frames for r in runs)
+            assert all(r.quick == quick for r in runs)
