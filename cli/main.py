@@ -200,13 +200,14 @@ def sweep_cmd(obj, spec, jobs, executor, scheduler, dry_run, quick, sets, result
 @click.pass_obj
 def table_cmd(obj, name, results, error):
     """Aggregate the runs into NAME: writes results/tables/NAME.csv, .md and .tex. readings:
-    one row per reading of the paper's open choices (experiments/readings.toml)."""
-    from lpsph.pipeline.tables import write_frame, write_table
+    one row per reading of the paper's open choices (experiments/readings.toml), and
+    readings_runs: one row per run of the study."""
+    from lpsph.pipeline.tables import write_table
 
     if name == "readings":
-        from lpsph.pipeline.readings import readings_table
+        from lpsph.pipeline.readings import write_readings
 
-        paths = write_frame(name, *readings_table(results, log=obj.log), results)
+        paths = write_readings(results, log=obj.log)
     else:
         paths = write_table(name, results, log=obj.log, error=error)
     for p in paths:

@@ -11,7 +11,15 @@ Table 2 are built from its runs exactly as ``lpsph table`` builds them, and the 
 judged by ``lpsph.pipeline.claims.claims``: one logic for the report and the readings.
 
 The density-error definition needs no runs (both are recorded): the readings in ABS_READINGS
-are listed a second time with Table 1 read as |rho - rho0| (error = abs).
+are listed a second time with Table 1 read as |rho - rho0| (error = abs). WCSPH's time step
+is a reading too (axis wcsph_dt): "paper" for a run held at the dt the paper's Table 2
+publishes for its scene, so the speed-ups, ratios to WCSPH's run time, show how much they
+rest on it.
+
+Each readings row shows, beside the verdicts, the measured errors of the runs whose
+iterations are compared and how many of the reading's runs carry clamp events, stalled steps
+or steps at max_iterations (a verdict resting on one is marked *); ``readings_runs_table``
+lists every run of the study once with what it rests on.
 
 The linear stiffness kappa/delta (LPSPH's dp/drho over PCISPH's delta), the largest
 eigenvalue of one correction and the critical particle radius of each reading come from
@@ -30,8 +38,21 @@ import pandas as pd
 from lpsph import LpsphError
 from lpsph.inputs.params import RUN_PARAM_INDEX
 from lpsph.inputs.scenes import SCENES, build_scene
-from lpsph.pipeline.claims import claims, trend_rows
-from lpsph.pipeline.tables import TABLE2_CASES, Run, _green, collect, flags, table1, table2
+from lpsph.pipeline.claims import SAME_ACCURACY, claims, same_accuracy, trend_rows
+from lpsph.pipeline.tables import (
+    MEASURED,
+    NA,
+    RUN_COLUMNS,
+    TABLE2_CASES,
+    Run,
+    _green,
+    collect,
+    flags,
+    paper_number,
+    run_quality,
+    table1,
+    table2,
+)
 from lpsph.solvers.stability import reading_summary
 
 EXPERIMENTS = ("readings", "readings_3d")
@@ -57,14 +78,30 @@ class Axis:
     def value(self, r: Run):
         if self.param == "green":
             return _green(r)
+        if self.param == "dt":
+            return dt_reading(r)
         return r.params.get(self.param, self.default(r))
 
     def default(self, r: Run):
         if self.param == "green":
             return "free"  # what auto resolves to at lmax 0
+        if self.param == "dt":
+            return "auto"
         if self.param in RUN_PARAM_INDEX:
             return RUN_PARAM_INDEX[self.param].default
         return SCENES[r.params["scene"]].params[self.param].default
+
+
+def dt_reading(r: Run) -> str:
+    """The time step of a run as a reading: auto (the solver's own adaptive step), paper
+    (held fixed at the paper's Table 2 dt for the run's scene and solver), or the number."""
+    dt, fixed = r.params.get("dt"), bool(r.params.get("fixed_dt", False))
+    if dt is None:
+        return "auto" if not fixed else "auto fixed"
+    paper = paper_number("table2", "dt_s", r.params["scene"], r.params["solver"])
+    if fixed and math.isfinite(paper) and math.isclose(float(dt), paper, rel_tol=1e-9):
+        return "paper"
+    return f"{float(dt):g}" + (" fixed" if fixed else "")
 
 
 AXES = (
@@ -76,6 +113,7 @@ AXES = (
     Axis("min_iterations", "min_iterations", ("pcisph",)),
     Axis("ilpsph_min_iterations", "min_iterations", ("ilpsph",)),
     Axis("h_over_dx", "h_over_dx", ALL),
+    Axis("wcsph_dt", "dt", ("wcsph",)),
 )
 AXIS_ORDER = {a.name: i for i, a in enumerate(AXES)}
 # the readings read a second time with the two-sided density error
@@ -180,7 +218,9 @@ def _f(v) -> float:
 
 
 def _numbers(rd: Reading) -> dict:
-    """The numbers behind the verdicts, from the reading's Table 1 and Table 2."""
+    """The numbers behind the verdicts, from the reading's Table 1 and Table 2: iterations
+    beside the measured errors of the runs they come from, the Table 1 trends, the speed-ups,
+    and how many of the reading's runs a verdict would have to flag."""
     t1, t2 = rd.t1, rd.t2
     d = t2[t2.case == "dam_break_2d"].set_index("method")
     ip, pc = _f(d.loc["i-LPSPH", "avg_iterations"]), _f(d.loc["PCISPH", "avg_iterations"])
@@ -198,32 +238,52 @@ def _numbers(rd: Reading) -> dict:
     lp = t1[(t1.method == "LPSPH") & (t1.status == "complete")].mean_kgm3
     d3 = t2[t2.case == "water_drop_3d"].set_index("method")
     ip3, pc3 = _f(d3.loc["i-LPSPH", "avg_iterations"]), _f(d3.loc["PCISPH", "avg_iterations"])
-    return {"ilpsph_iterations": ip, "pcisph_iterations": pc,
-            "iteration_ratio": ip / pc if pc > 0 else math.nan,
-            "wcsph_mean_kgm3": _f(t1.mean_kgm3.iloc[0]),
-            "lpsph_mean_min_kgm3": float(lp.min()) if len(lp) else math.nan,
-            "lpsph_mean_max_kgm3": float(lp.max()) if len(lp) else math.nan,
-            "trend_free_kgm3": trend("free"), "trend_dirichlet_kgm3": trend("dirichlet"),
-            "speedup_pcisph_2d": _f(d.loc["PCISPH", "speedup"]),
-            "speedup_ilpsph_2d": _f(d.loc["i-LPSPH", "speedup"]),
-            "ilpsph_iterations_3d": ip3, "pcisph_iterations_3d": pc3,
-            "iteration_ratio_3d": ip3 / pc3 if pc3 > 0 else math.nan,
-            "speedup_pcisph_3d": _f(d3.loc["PCISPH", "speedup"]),
-            "speedup_ilpsph_3d": _f(d3.loc["i-LPSPH", "speedup"])}
+    out = {"ilpsph_iterations": ip, "pcisph_iterations": pc,
+           "iteration_ratio": ip / pc if pc > 0 else math.nan}
+    for tag, dd in (("", d), ("_3d", d3)):
+        for m, key in (("i-LPSPH", "ilpsph"), ("PCISPH", "pcisph")):
+            for col in MEASURED:
+                v = dd.loc[m, col]
+                out[f"{key}_{col}{tag}"] = v if isinstance(v, str) else _f(v)
+        same = same_accuracy(dd.loc["i-LPSPH"], dd.loc["PCISPH"])
+        out[f"same_accuracy{tag}"] = "-" if same is None else ("yes" if same else "no")
+    out.update({
+        "wcsph_mean_kgm3": _f(t1.mean_kgm3.iloc[0]),
+        "lpsph_mean_min_kgm3": float(lp.min()) if len(lp) else math.nan,
+        "lpsph_mean_max_kgm3": float(lp.max()) if len(lp) else math.nan,
+        "trend_free_kgm3": trend("free"), "trend_dirichlet_kgm3": trend("dirichlet"),
+        "wcsph_dt_s_2d": _f(d.loc["WCSPH", "dt_s"]),
+        "speedup_pcisph_2d": _f(d.loc["PCISPH", "speedup"]),
+        "speedup_ilpsph_2d": _f(d.loc["i-LPSPH", "speedup"]),
+        "ilpsph_iterations_3d": ip3, "pcisph_iterations_3d": pc3,
+        "iteration_ratio_3d": ip3 / pc3 if pc3 > 0 else math.nan,
+        "wcsph_dt_s_3d": _f(d3.loc["WCSPH", "dt_s"]),
+        "speedup_pcisph_3d": _f(d3.loc["PCISPH", "speedup"]),
+        "speedup_ilpsph_3d": _f(d3.loc["i-LPSPH", "speedup"])})
+    q = [run_quality(r) for r in rd.runs]
+    out["runs_flagged"] = sum(any(not f.endswith("not recorded") for f in flags(x)) for x in q)
+    out["runs_not_recorded"] = sum(any(f.endswith("not recorded") for f in flags(x)) for x in q)
+    return out
 
 
 SHORT = {"reproduced": "yes", "not reproduced": "no", "not measured": "-"}
 
 
-def readings_table(results: Path | str = "results", log=None) -> tuple[pd.DataFrame, list[str]]:
+def _no_runs(results) -> LpsphError:
+    return LpsphError(f"no runs in {Path(results) / 'runs' / EXPERIMENTS[0]} or "
+                      f"{EXPERIMENTS[1]}; run `lpsph sweep experiments/readings.toml` "
+                      "(add --quick) first")
+
+
+def readings_table(results: Path | str = "results", log=None,
+                   st: list[Reading] | None = None) -> tuple[pd.DataFrame, list[str]]:
     """One row per reading: each claim's verdict, the numbers behind it, and kappa/delta,
-    lambda_max, stability and r_crit/dx of the reading's i-LPSPH correction (lmax 0)."""
+    lambda_max, stability and r_crit/dx of the reading's i-LPSPH correction (lmax 0); st: the
+    study() of results, if already made."""
     rows = []
-    st = study(results, log)
+    st = study(results, log) if st is None else st
     if not st:
-        raise LpsphError(f"no runs in {Path(results) / 'runs' / EXPERIMENTS[0]} or "
-                         f"{EXPERIMENTS[1]}; run `lpsph sweep experiments/readings.toml` "
-                         "(add --quick) first")
+        raise _no_runs(results)
     for rd in st:
         row = {"reading": rd.label,
                "runs": len(rd.runs),
@@ -250,12 +310,24 @@ def readings_table(results: Path | str = "results", log=None) -> tuple[pd.DataFr
         "Table 2 (2D) rows under each reading; the others at the defaults of the derivation "
         "(docs/physics.md). The defaults are not chosen by these verdicts.",
         "claim_*: the verdicts of the report's claims (yes reproduced, no not reproduced, - not "
-        "measured): iterations and iterations_3d (i-LPSPH about half of PCISPH, ratio "
+        "measured; * the verdict rests on a run with clamp events, stalled steps or steps at "
+        "max_iterations, or one whose file does not record them): iterations and "
+        "iterations_3d (i-LPSPH about half of PCISPH, ratio "
         "0.36-0.66 in 2D, 0.41-0.75 in 3D), trend_free and "
         "trend_dirichlet (Table 1 LPSPH mean error falls with lmax: 0 / h / 2h / 3h / inf, "
-        "kg/m^3, * a run that did not complete), wcsph_above (WCSPH mean error above every "
+        "kg/m^3, * a run that did not complete, + a flagged run; '(other green)': the lmax 0 "
+        "row uses the other Green's function and is left out of the trend), wcsph_above "
+        "(WCSPH mean error above every "
         "LPSPH row), speedup_2d / speedup_3d (PCISPH and i-LPSPH faster than WCSPH, i-LPSPH "
-        "faster than PCISPH; wall-time ratios of runs that shared the machine).",
+        "faster than PCISPH; wall-time ratios of runs that shared the machine; wcsph_dt_s_*: "
+        "the mean dt of the WCSPH run they are ratios to).",
+        "ilpsph_error_* / pcisph_error_* (2D; *_3d the water drop): the measured density "
+        "error of the runs whose iterations are compared, in % of rho0: time mean of the "
+        "per-step mean (error_mean_pct), of the per-step max (error_max_mean_pct), largest "
+        "per-step max (error_max_peak_pct); same_accuracy: both max errors within the claims' "
+        f"factor {SAME_ACCURACY:g} (- not known). runs_flagged: the reading's runs with clamp "
+        "events, stalled steps or steps at max_iterations; runs_not_recorded: those whose "
+        "files do not record them; per run: tables/readings_runs.md.",
         "error=abs: Table 1 read as |rho - rho0|/rho0 (both signs) instead of the compression "
         "max(rho - rho0, 0)/rho0.",
         "r_over_dx, kappa_over_delta, lambda_max, linear_stable, r_crit_over_dx: the i-LPSPH "
@@ -270,6 +342,50 @@ def readings_table(results: Path | str = "results", log=None) -> tuple[pd.DataFr
         "by default).",
     ]
     return pd.DataFrame(rows), notes
+
+
+def readings_runs_table(results: Path | str = "results", log=None,
+                        st: list[Reading] | None = None) -> tuple[pd.DataFrame, list[str]]:
+    """One row per run of the readings study: the readings it belongs to, its status, mean
+    iterations per step and what its numbers rest on (lpsph.pipeline.tables.RUN_COLUMNS)."""
+    st = study(results, log) if st is None else st
+    if not st:
+        raise _no_runs(results)
+    runs, member = {}, {}
+    for rd in st:
+        for r in rd.runs:
+            runs.setdefault(r.path, r)
+            if rd.label not in member.setdefault(r.path, []):
+                member[r.path].append(rd.label)
+    rows = []
+    for path, r in runs.items():
+        it = r.ds["iterations"].values
+        q = run_quality(r)
+        rows.append({"experiment": r.attrs.get("experiment", path.parent.name),
+                     "label": str(r.attrs.get("label") or path.stem),
+                     "readings": "; ".join(member[path]), "status": r.attrs["status"],
+                     "t_final_s": float(r.attrs["t_final"]),
+                     "avg_iterations": float(np.mean(it)) if it.size else math.nan,
+                     **q, "flags": ", ".join(flags(q)) or "-",
+                     "run_id": r.attrs.get("run_id", path.stem)})
+    notes = ["The runs of the readings study (experiments/readings.toml, readings_3d.toml), "
+             "each with the readings it counts in (a run shared by several readings is listed "
+             "once).",
+             "flags: what a verdict resting on the run must say (clamp events, stalled steps, "
+             f"steps at max_iterations; 'not recorded': the file predates them, {NA} in the "
+             "columns). The columns: " + ", ".join(RUN_COLUMNS) + " (as in Table 1 and 2)."]
+    return pd.DataFrame(rows), notes
+
+
+def write_readings(results: Path | str = "results", log=None,
+                   st: list[Reading] | None = None) -> list[Path]:
+    """Write results/tables/readings.* and readings_runs.* (csv, md, tex); return the
+    paths."""
+    from lpsph.pipeline.tables import write_frame
+
+    st = study(results, log) if st is None else st
+    return (write_frame("readings", *readings_table(results, log, st), results)
+            + write_frame("readings_runs", *readings_runs_table(results, log, st), results))
 
 
 def iteration_points(results: Path | str = "results", log=None) -> tuple[list[dict], dict]:

@@ -121,6 +121,12 @@ DEFENSIBLE = {
     "h_over_dx=1": "The paper does not state h/dx; 1.0 to 1.5 are all common: defensible.",
     "h_over_dx=1.2": "The paper does not state h/dx; 1.0 to 1.5 are all common: defensible.",
     "h_over_dx=1.5": "The paper does not state h/dx; 1.0 to 1.5 are all common: defensible.",
+    "wcsph_dt=paper": "WCSPH held at the time step the paper's Table 2 publishes for it "
+                      "(lpsph/data/paper/paper_table2.csv) instead of our BT07 adaptive step: "
+                      "the paper's own number, so defensible, although the paper's step "
+                      "formula (section 5.3) gives a larger step at h = 1.2 dx (docs/physics.md). "
+                      "Every speed-up is a ratio to WCSPH's run time, so this reading shows how "
+                      "much the speed-up claims rest on WCSPH's step.",
     "error=abs": "Table 1's error read as |rho - rho0| (both signs): the paper's Fig. 3 shows "
                  "under- and over-estimates and it gives no definition; defensible.",
 }
@@ -128,7 +134,7 @@ DEFENSIBLE = {
 
 # the readings the paper's text supports (DEFENSIBLE: defensible, not weakly or not at all)
 SUPPORTED = {"default", "particle_radius=rest", "density=shepard", "error_norm=mean",
-             "h_over_dx=1", "h_over_dx=1.2", "h_over_dx=1.5", "error=abs"}
+             "h_over_dx=1", "h_over_dx=1.2", "h_over_dx=1.5", "error=abs", "wcsph_dt=paper"}
 
 
 def _supported(label: str) -> bool:
@@ -151,7 +157,9 @@ def _compact(k: int, row) -> str:
     """The numbers behind claim k of one readings-table row, short."""
     if k == 0:
         return (f"{row.ilpsph_iterations:.2f} vs {row.pcisph_iterations:.2f} "
-                f"(ratio {row.iteration_ratio:.2f})")
+                f"(ratio {row.iteration_ratio:.2f}; largest per-step max error "
+                f"{_pct(row.ilpsph_error_max_peak_pct)} vs {_pct(row.pcisph_error_max_peak_pct)} "
+                f"%, same measured accuracy: {row.same_accuracy})")
     if k in (1, 5):
         t = row.trend_free_kgm3 if k == 1 else row.trend_dirichlet_kgm3
         return f"lmax 0 / h / 2h / 3h / inf: {t} kg/m^3"
@@ -160,11 +168,20 @@ def _compact(k: int, row) -> str:
               f"LPSPH {row.lpsph_mean_min_kgm3:.3g}-{row.lpsph_mean_max_kgm3:.3g} kg/m^3")
         return f"WCSPH {row.wcsph_mean_kgm3:.3g}, {lp}"
     if k == 3:
-        return f"PCISPH {row.speedup_pcisph_2d:.3g}, i-LPSPH {row.speedup_ilpsph_2d:.3g}"
+        return (f"PCISPH {row.speedup_pcisph_2d:.3g}, i-LPSPH {row.speedup_ilpsph_2d:.3g} "
+                f"(WCSPH mean dt {row.wcsph_dt_s_2d:.3g} s)")
     if k == 4:
-        return f"PCISPH {row.speedup_pcisph_3d:.3g}, i-LPSPH {row.speedup_ilpsph_3d:.3g}"
+        return (f"PCISPH {row.speedup_pcisph_3d:.3g}, i-LPSPH {row.speedup_ilpsph_3d:.3g} "
+                f"(WCSPH mean dt {row.wcsph_dt_s_3d:.3g} s)")
     return (f"{row.ilpsph_iterations_3d:.2f} vs {row.pcisph_iterations_3d:.2f} "
-            f"(ratio {row.iteration_ratio_3d:.2f})")
+            f"(ratio {row.iteration_ratio_3d:.2f}; largest per-step max error "
+            f"{_pct(row.ilpsph_error_max_peak_pct_3d)} vs "
+            f"{_pct(row.pcisph_error_max_peak_pct_3d)} %, same measured accuracy: "
+            f"{row.same_accuracy_3d})")
+
+
+def _pct(v) -> str:
+    return v if isinstance(v, str) else f"{v:.3g}"
 
 
 def _rests(c) -> str:
@@ -174,16 +191,15 @@ def _rests(c) -> str:
 
 def _readings(results: Path, log=None) -> list[str]:
     """The section 'How the verdicts depend on the reading', from the readings runs."""
-    from lpsph.pipeline.readings import CLAIM_KEYS, SHORT, readings_table, study
-    from lpsph.pipeline.tables import write_frame
+    from lpsph.pipeline.readings import CLAIM_KEYS, SHORT, readings_table, study, write_readings
 
     st = study(results, log)
     out = ["## How the verdicts depend on the reading", ""]
     if not st:
         return out + ["Not measured: no runs of `experiments/readings.toml` (run `lpsph sweep "
                       "experiments/readings.toml --quick`).", ""]
-    df, notes = readings_table(results, log)
-    write_frame("readings", df, notes, results)
+    write_readings(results, log, st)
+    df, _ = readings_table(results, log, st)
     quick = any(r.quick for rd in st for r in rd.runs)
     out += ["Each reading moves one open choice of the paper (or a named combination) away "
             "from our defaults and reruns the Table 1 and Table 2 (2D) rows "
@@ -192,24 +208,29 @@ def _readings(results: Path, log=None) -> list[str]:
             "the derivation: no reading becomes a default because it reproduces a claim."
             + (" These are the quick runs (coarse and short): the verdicts are indicative "
                "only." if quick else ""), "",
-            "| reading | runs complete | " + " | ".join(CLAIM_KEYS) + " | i-LPSPH / PCISPH "
-            "iterations 2D | 3D | kappa/delta 2D | 3D | stable (lmax 0) 2D | 3D | "
-            "r/dx (r_crit/dx) 2D | 3D |",
-            "|---|---|" + "---|" * (len(CLAIM_KEYS) + 8)]
+            "| reading | runs complete | runs flagged | " + " | ".join(CLAIM_KEYS) + " | "
+            "i-LPSPH / PCISPH iterations 2D | 3D | same measured accuracy 2D | 3D | "
+            "kappa/delta 2D | 3D | stable (lmax 0) 2D | 3D | r/dx (r_crit/dx) 2D | 3D |",
+            "|---|---|---|" + "---|" * (len(CLAIM_KEYS) + 10)]
     rows = [row for _, row in df.iterrows()]
     for rd, row in zip(st, rows, strict=True):
         v = " | ".join(SHORT[c.verdict] + ("*" if c.flagged else "") for c in rd.claims)
         g = row.get
-        out.append(f"| {rd.label} | {row.complete} of {row.runs} | {v} | "
-                   f"{row.ilpsph_iterations:.2f} / {row.pcisph_iterations:.2f} | "
+        unrec = f" ({row.runs_not_recorded} not recorded)" if row.runs_not_recorded else ""
+        out.append(f"| {rd.label} | {row.complete} of {row.runs} | {row.runs_flagged}{unrec} | "
+                   f"{v} | {row.ilpsph_iterations:.2f} / {row.pcisph_iterations:.2f} | "
                    f"{row.ilpsph_iterations_3d:.2f} / {row.pcisph_iterations_3d:.2f} | "
+                   f"{row.same_accuracy} | {row.same_accuracy_3d} | "
                    f"{row.kappa_over_delta:.3g} | {g('kappa_over_delta_3d', math.nan):.3g} | "
                    f"{row.linear_stable} | {g('linear_stable_3d', '-')} | "
                    f"{row.r_over_dx:.3g} ({row.r_crit_over_dx:.3g}) | "
                    f"{g('r_over_dx_3d', math.nan):.3g} ({g('r_crit_over_dx_3d', math.nan):.3g}) |")
-    out += ["", "yes: reproduced, no: not reproduced, -: not measured; full numbers in "
-            "`tables/readings.md`. kappa/delta, stability and r_crit/dx are computed "
-            "(`lpsph.solvers.stability`) for the reading's i-LPSPH correction at lmax 0.", ""]
+    out += ["", "yes: reproduced, no: not reproduced, -: not measured; *: the verdict rests on "
+            "a run with clamp events, stalled steps or steps at max_iterations (or one whose "
+            "file does not record them; named below). Full numbers in `tables/readings.md`, "
+            "each run with what it rests on in `tables/readings_runs.md`. kappa/delta, "
+            "stability and r_crit/dx are computed (`lpsph.solvers.stability`) for the "
+            "reading's i-LPSPH correction at lmax 0.", ""]
     for k in range(len(CLAIM_KEYS)):
         claim = st[0].claims[k][0]
         crit = next((m.group(0) for rd in st

@@ -37,6 +37,14 @@ A spec names one scene and the runs of one table or figure::
 Every value is checked with the parameter table (``lpsph.inputs.params``) when the spec is
 loaded; any error is one line naming the file, the key and the allowed values.
 
+A number may instead be read from the paper's Table 2 (``lpsph/data/paper/paper_table2.csv``)::
+
+    dt = { paper_table2 = "dt_s" }   # the column's value in the row of the run's scene and
+                                     # solver (the paper's published time step)
+
+so a spec states which published number it uses without copying it; a run whose scene and
+solver have no such number in the paper's table is a one-line error.
+
 The run id is a 12-hex-digit sha256 of the canonical JSON of the resolved config (plus the
 convergence times, the quick flag and ``snapshot_every`` when set): the same spec gives the
 same ids, any change of a value gives a new id. ``snapshot_every`` is left out of the hash
@@ -51,6 +59,7 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
+import math
 import re
 import tomllib
 from dataclasses import dataclass, field
@@ -199,10 +208,61 @@ def _param_names(scene: str) -> dict:
     return names
 
 
+PAPER_KEY = "paper_table2"
+
+
+@dataclass(frozen=True)
+class PaperValue:
+    """A value read from the paper's Table 2 when the run is expanded: the number in
+    ``column`` of the row of the run's scene (the table's case) and solver (its method)."""
+
+    column: str
+
+    def __str__(self) -> str:
+        return "paper"
+
+
+def _paper_ref(c: _Checker, names: dict, key: str, value: dict, where: str) -> PaperValue:
+    """Check a { paper_table2 = COLUMN } value of a number parameter."""
+    from lpsph.pipeline.tables import read_paper
+
+    if set(value) != {PAPER_KEY} or not isinstance(value[PAPER_KEY], str):
+        c.fail(f"{where}.{key}: a table value must be {{ {PAPER_KEY} = \"COLUMN\" }}, got "
+               f"{value!r}")
+    cols = [k for k in read_paper("table2").columns if k not in ("case", "method")]
+    if value[PAPER_KEY] not in cols:
+        c.fail(f"{where}.{key}: {PAPER_KEY} column {value[PAPER_KEY]!r} is not in the paper's "
+               f"Table 2; allowed: {', '.join(cols)}")
+    if getattr(names[key], "kind", None) is not float:
+        c.fail(f"{where}.{key}: only a number parameter can take a value from the paper's "
+               "Table 2")
+    return PaperValue(value[PAPER_KEY])
+
+
+def _paper_values(c: _Checker, scene: str, values: dict, defaults: dict) -> dict:
+    """values with every PaperValue replaced by the paper's number for the run's scene and
+    solver."""
+    if not any(isinstance(v, PaperValue) for v in values.values()):
+        return values
+    from lpsph.pipeline.tables import paper_number
+
+    solver = values.get("solver", defaults["solver"])
+    out = dict(values)
+    for k, v in values.items():
+        if isinstance(v, PaperValue):
+            out[k] = paper_number("table2", v.column, scene, solver)
+            if not math.isfinite(out[k]):
+                c.fail(f"{k} = {{ {PAPER_KEY} = {v.column!r} }}: the paper's Table 2 has no "
+                       f"{v.column} for solver {solver} in {scene}")
+    return out
+
+
 def _norm(c: _Checker, names: dict, key: str, value, where: str):
     """Parse one parameter value (for comparison and validation)."""
     if key not in names:
         c.fail(f"unknown parameter {key!r} in {where}; allowed: {', '.join(sorted(names))}")
+    if isinstance(value, dict):
+        return _paper_ref(c, names, key, value, where)
     if not isinstance(value, _SCALAR):
         c.fail(f"{where}.{key} must be a string, number or boolean, got {type(value).__name__}")
     out = names[key].parse(value, f"{c.path} [{where}]")
@@ -407,6 +467,7 @@ def expand(spec: Spec) -> list[RunSpec]:
                 values = {k: v for k, v in values.items() if k not in drop}
                 values.update(st)
                 full = {**defaults, **values}
+        values = _paper_values(c, spec.scene, values, defaults)
         try:
             cfg = resolve(spec.scene, values, where=str(spec.path))
         except LpsphError as e:

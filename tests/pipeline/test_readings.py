@@ -1,157 +1,25 @@
-"""The readings of the paper's open choices: each option changes what it should (particle
-radius, printed 2D terms, two-sided density error), the stability of each reading against the
-lp_pressure kernel, and the readings spec and table."""
+"""The readings study (lpsph.pipeline.readings): the readings specs expand as meant (one open
+choice at a time, shared runs once, WCSPH at the paper's published time step read from its
+Table 2), and a few readings run through the sweep into the readings table, the per-run table,
+the figure and the report section. (What each reading option does to the solver is tested with
+the solver: tests/solvers/test_lpsph.py, test_stability.py.)"""
 
-import math
-
-import numpy as np
 import pytest
 
 from lpsph import LpsphError
-from lpsph.inputs.config import resolve
-from lpsph.run.simulate import simulate
-from lpsph.solvers.lpsph import fixed_radius
-from lpsph.solvers.stability import (
-    correction_eigenvalues,
-    critical_particle_radius,
-    green_symbol,
-    k_grid,
-    reading_radius,
-    reading_summary,
-    stability_summary,
-)
-from tests.solvers.test_stability import DX2, H2, RHO0, _centre_pressure, _lattice_points
-
-
-@pytest.mark.parametrize("radius,form,green", [("h", "derived", "free"),
-                                               ("support", "derived", "dirichlet"),
-                                               ("ball", "printed", "free")])
-def test_green_symbol_readings_match_lp_pressure(radius, form, green):
-    """The symbol of a reading (a fixed radius whose eps reaches the neighbours; the printed
-    2D terms) equals a small lattice mode through the real lp_pressure kernel."""
-    dim, dx, h = 2, DX2, H2
-    l, nk = 3.0 * h, 16
-    x = _lattice_points(dim, dx, int(math.ceil(l / dx)) + 2)
-    rad = np.full(len(x), reading_radius(radius, dim, dx, h))
-    g_hat = green_symbol("lpsph", dim, dx, h, l=l, green=green, nk=nk, radius=radius, form=form)
-    ks = k_grid(dim, dx, nk)
-    a = 1e-3
-    scale = np.abs(g_hat).max()
-    for row in (0, 1, 5, 37, len(ks) - 1):
-        rho = RHO0 + a * np.cos(x @ ks[row])
-        p = _centre_pressure(x, dx, rho, rad, l, dim, green == "dirichlet", h,
-                             printed=form == "printed")
-        assert p / a == pytest.approx(g_hat[row], rel=1e-4, abs=1e-4 * scale)
-
-
-def test_radius_readings_scale_the_self_term():
-    """lmax = 0: kappa grows as r^2 in 3D (free form), and the fixed radii are dx/2, h, 2h."""
-    dx = h = 0.02
-    k = {r: stability_summary("lpsph", 3, dx, h, radius=r)["kappa"] for r in
-         ("ball", "half_dx", "h", "support")}
-    assert k["support"] / k["h"] == pytest.approx(4.0, rel=1e-12)
-    assert k["h"] / k["half_dx"] == pytest.approx(4.0, rel=1e-12)
-    assert k["ball"] < k["h"]
-    assert [fixed_radius(r, dx, 1.2 * dx) for r in ("ball", "half_dx", "h", "support")] == \
-        [0.0, 0.5 * dx, pytest.approx(1.2 * dx), pytest.approx(2.4 * dx)]
-
-
-@pytest.mark.parametrize("dim,h_over_dx,green", [(3, 1.0, "free"), (2, 1.2, "free"),
-                                                  (2, 1.2, "dirichlet")])
-def test_critical_particle_radius_is_the_stability_limit(dim, h_over_dx, green):
-    """Below r_crit the lmax = 0 correction is stable, above it lambda_max passes 2."""
-    dx = 0.02 if dim == 3 else DX2
-    h = h_over_dx * dx
-    rc = critical_particle_radius(dim, dx, h, green)
-    assert 0 < rc < 1.0
-
-    def lam_max(r):
-        from lpsph.solvers import stability as st
-        s = st.gradient_symbol(dim, dx, h, st.default_nk(dim))
-        return float((dx ** (2 * dim) * (s * s).sum(1)).max() *
-                     st._lp_near(dim, r, 0.0, green == "dirichlet"))
-
-    assert lam_max(rc) == pytest.approx(2.0, rel=1e-9)
-    assert lam_max(0.99 * rc) < 2.0 < lam_max(1.01 * rc)
-    # the 3D measurement behind the readings: the volume radius is 0.16 delta, 2h unstable
-    if dim == 3:
-        assert reading_summary(dim, dx, h)["kappa_over_delta"] == pytest.approx(0.1635, abs=1e-3)
-        assert not reading_summary(dim, dx, h, radius="support")["stable"]
-        assert reading_summary(dim, dx, h, radius="h")["stable"]
-
-
-def test_printed_form_is_indefinite():
-    """The printed 2D terms push the wrong way: negative stiffness, no stable radius."""
-    s = reading_summary(2, DX2, H2, form="printed")
-    assert s["kappa"] < 0 and not s["stable"] and s["r_crit"] == 0.0
-    assert (correction_eigenvalues("lpsph", 2, DX2, H2, form="printed") <= 1e-12).all()
-    with pytest.raises(LpsphError, match="free-space"):
-        stability_summary("lpsph", 2, DX2, H2, form="printed", green="dirichlet")
-
-
-def _run(**over):
-    base = {"t_end": 2e-3, "resolution": "0.25", "dt": 1e-4, "solver": "ilpsph"}
-    return simulate(resolve("dam_break_2d", {**base, **over}), None)
-
-
-def _solver_pressure(excess=0.01, **over):
-    """The LPSPH pressure [Pa] of a uniform density excess on the dam-break column, through
-    the solver built from the run parameters (its radius, form and Green's function)."""
-    from lpsph.core.state import State, make_fluid
-    from lpsph.inputs.scenes import SCENES
-    from lpsph.solvers import make_solver
-
-    cfg = resolve("dam_break_2d", {"resolution": "0.25", "solver": "lpsph", **over})
-    scene = SCENES[cfg.scene].make(cfg.get("resolution"), **cfg.scene_params)
-    fluid = make_fluid(scene, cfg.get("rho0"), cfg.get("gravity"))
-    solver = make_solver(cfg, fluid, scene)
-    state = State(scene, fluid)
-    solver.initialize(state)
-    state.update_neighbors()
-    solver._dt = 1e-3
-    out = np.empty(state.n)
-    solver.pressure(state, np.full(state.n, fluid.rho0 * (1 + excess)), out)
-    return out, solver, scene
-
-
-def test_particle_radius_option_changes_the_pressure():
-    """lmax = 0, derived 2D free form: p = f (r^2 / 4)(1 - 2 ln r) with r of the reading."""
-    p = {r: _solver_pressure(particle_radius=r)[0] for r in ("ball", "rest", "half_dx", "h",
-                                                            "support")}
-    _, solver, scene = _solver_pressure(particle_radius="support")
-    rho = 1010.0
-    f = (rho - 1000.0) * rho / (1000.0 * 1e-6)
-    for name, r in (("half_dx", 0.5 * scene.dx), ("h", scene.h), ("support", 2 * scene.h)):
-        np.testing.assert_allclose(p[name], f * r * r / 4 * (1 - 2 * math.log(r)), rtol=1e-10)
-    assert (p["ball"] < p["rest"]).all()  # the compressed ball is smaller than the rest one
-    assert (p["half_dx"] < p["rest"]).all() and (p["h"] < p["support"]).all()
-    assert solver.attrs()["particle_radius"] == "support"
-
-
-def test_printed_form_option():
-    """The printed 2D terms: negative pressure under compression (zero once clamped), the free
-    Green's function forced; dirichlet is refused; a run with them records the choice."""
-    p, solver, _ = _solver_pressure(lp_form_2d="printed", clamp_negative=False, lmax="2h")
-    assert (p < 0).all() and solver.green == "free"
-    assert (_solver_pressure(lp_form_2d="printed")[0] == 0).all()
-    assert (_solver_pressure(lmax="2h", green="free", clamp_negative=False)[0] > 0).all()
-    with pytest.raises(LpsphError, match="free-space"):
-        _solver_pressure(lp_form_2d="printed", green="dirichlet", lmax="h")
-    assert _run(solver="lpsph", lp_form_2d="printed").dataset.attrs["lp_form_2d"] == "printed"
-
-
-def test_abs_error_recorded():
-    """Both error definitions are in every run; the two-sided one is never below the
-    compression-only one."""
-    ds = _run(solver="wcsph").dataset
-    for v in ("density_error_abs_mean", "density_error_abs_max"):
-        assert ds[v].attrs["units"] == "1"
-    assert (ds["density_error_abs_mean"] >= ds["density_error_mean"] - 1e-15).all()
-    assert (ds["density_error_abs_max"] >= ds["density_error_max"] - 1e-15).all()
-    assert (ds["density_error_abs_mean"] > ds["density_error_mean"]).any()
-
 
 SPEC = "experiments/readings.toml"
+
+
+def _paper_dt(case: str) -> float:
+    """The WCSPH time step the paper's Table 2 publishes for a case [s], read from its file."""
+    import csv
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "lpsph/data/paper/paper_table2.csv"
+    rows = csv.DictReader(line for line in path.read_text().splitlines()
+                          if not line.startswith("#"))
+    return float(next(r["dt_s"] for r in rows if r["case"] == case and r["method"] == "WCSPH"))
 
 
 def test_readings_spec_expands(tmp_path):
@@ -168,8 +36,13 @@ def test_readings_spec_expands(tmp_path):
         by = {}
         for r in runs:
             by.setdefault(r.config.params["solver"], []).append(r)
-        # WCSPH enters only density and h/dx: default, shepard, h/dx 1.0 and 1.5
-        assert len(by["wcsph"]) == 4
+        # WCSPH enters only density, h/dx and its time step: default, shepard, h/dx 1.0 and
+        # 1.5, and held at the paper's published dt (read from the paper's Table 2 file)
+        assert len(by["wcsph"]) == 5
+        fixed = [r for r in by["wcsph"] if r.config.params["fixed_dt"]]
+        assert len(fixed) == 1 and fixed[0].config.params["dt"] == _paper_dt("dam_break_2d")
+        assert not any(r.config.params["fixed_dt"] for s, rs in by.items() if s != "wcsph"
+                       for r in rs)  # the other rows keep their own (adaptive) step
         assert len({r.run_id for r in runs}) == len(runs) < 14 * 12
         printed = [r for r in runs if r.config.params["lp_form_2d"] == "printed"]
         assert printed and all(r.config.params["green"] != "dirichlet" for r in printed)
@@ -181,7 +54,9 @@ def test_readings_spec_expands(tmp_path):
     assert {r.config.params["resolution"] for r in runs} == {"0.5"}
     for quick in (False, True):  # the 3D rows: WCSPH enters density and h/dx only
         runs3 = load_runs(root / "experiments/readings_3d.toml", quick=quick)
-        assert sum(r.config.params["solver"] == "wcsph" for r in runs3) == 4
+        assert sum(r.config.params["solver"] == "wcsph" for r in runs3) == 5
+        assert [r.config.params["dt"] for r in runs3 if r.config.params["fixed_dt"]] == \
+            [_paper_dt("water_drop_3d")]
         assert len({r.run_id for r in runs3}) == len(runs3)
     spec = tmp_path / "v.toml"
     spec.write_text('schema_version = 1\nname = "v"\nscene = "dam_break_2d"\n'
@@ -221,6 +96,7 @@ def test_readings_quick_subset_runs_to_table_figure_report(tmp_path):
             and r.config.params["lp_form_2d"] == "derived"
             and r.config.params["green"] in ("auto", "free")
             and r.config.params["error_norm"] == "max"
+            and not r.config.params["fixed_dt"]
             and r.config.scene_params["h_over_dx"] == 1.2]
     assert len(keep) == 5  # WCSPH, PCISPH (min 1 and 3), i-LPSPH (ball, h)
     res = tmp_path / "res"
@@ -245,7 +121,7 @@ def test_readings_quick_subset_runs_to_table_figure_report(tmp_path):
     # to (default and h/dx = 1 here) but never Table 1, which is the 2D dam break
     wd = [r for r in load_runs(root / "experiments/readings_3d.toml", quick=True,
                                sets={"t_end": 0.002}) if r.config.params["solver"] == "wcsph"
-          and r.config.params["density"] == "summation"
+          and r.config.params["density"] == "summation" and not r.config.params["fixed_dt"]
           and r.config.scene_params["h_over_dx"] == 1.0]
     run_sweep(wd, res, jobs=1)
     rows3 = readings_table(res)[0].set_index("reading")
@@ -265,3 +141,74 @@ def test_readings_quick_subset_runs_to_table_figure_report(tmp_path):
     assert isinstance(r.exception, LpsphError) and "readings.toml" in str(r.exception)
     r = CliRunner().invoke(cli, ["table", "table1", "--error", "abs", "--results", str(res)])
     assert r.exit_code == 0 and (res / "tables" / "table1_abs.md").is_file()
+
+
+def _reading_runs(results):
+    """Synthetic readings runs (2D): WCSPH at its own step and at the paper's, PCISPH and
+    i-LPSPH (the i-LPSPH run with clamp events): wall times chosen so the speed-ups are known."""
+    from tests.pipeline.runfiles import write_run
+
+    clean = {"wall_clamps": 0, "wall_penetrations": 0, "clamp_energy_removed": 0.0,
+             "steps_stalled": 0, "steps_at_max_iterations": 0}
+    write_run(results, "readings", solver="wcsph", alpha=0.5, wall_seconds=600.0,
+              step_dt=6e-5, attrs=clean, label="WCSPH")
+    write_run(results, "readings", solver="wcsph", alpha=0.5, fixed_dt=True,
+              dt=_paper_dt("dam_break_2d"), step_dt=_paper_dt("dam_break_2d"),
+              wall_seconds=1200.0, attrs=clean, label="WCSPH [fixed_dt=True dt=paper]")
+    write_run(results, "readings", solver="pcisph", dt=1e-3, iterations=3.4, wall_seconds=60.0,
+              error_max=0.01, attrs=clean, label="PCISPH")
+    write_run(results, "readings", solver="ilpsph", lmax="0", dt=1e-3, iterations=1.7,
+              wall_seconds=40.0, error_max=0.0095, attrs={**clean, "wall_clamps": 5},
+              label="i-LPSPH lmax=0")
+
+
+def test_wcsph_at_the_papers_step_is_a_reading(tmp_path):
+    """WCSPH held at the paper's Table 2 dt is the reading wcsph_dt=paper: its Table 2 takes
+    the speed-ups against that run (twice the wall time here: twice the speed-ups), the
+    other rows are shared with the default reading."""
+    from lpsph.pipeline.readings import dt_reading, readings_table, study
+    from lpsph.pipeline.tables import collect
+
+    _reading_runs(tmp_path)
+    labels = {str(r.attrs["label"]): r for r in collect(tmp_path, "readings")}
+    assert dt_reading(labels["WCSPH"]) == "auto"
+    assert dt_reading(labels["WCSPH [fixed_dt=True dt=paper]"]) == "paper"
+    assert dt_reading(labels["PCISPH"]) == "0.001"
+    st = study(tmp_path)
+    by = {rd.label: rd for rd in st}
+    assert set(by) == {"default", "default, error=abs", "wcsph_dt=paper"}
+    assert len(by["wcsph_dt=paper"].runs) == len(by["default"].runs) == 3
+    rows = readings_table(tmp_path)[0].set_index("reading")
+    assert rows.loc["default", "speedup_pcisph_2d"] == pytest.approx(10.0)
+    assert rows.loc["wcsph_dt=paper", "speedup_pcisph_2d"] == pytest.approx(20.0)
+    assert rows.loc["wcsph_dt=paper", "speedup_ilpsph_2d"] == pytest.approx(30.0)
+    assert rows.loc["wcsph_dt=paper", "wcsph_dt_s_2d"] == pytest.approx(_paper_dt("dam_break_2d"))
+
+
+def test_readings_rows_show_accuracy_and_flags_and_runs_table(tmp_path):
+    """Each readings row gives the measured errors beside the iterations, whether they are the
+    same accuracy, and how many of its runs a verdict must flag (the i-LPSPH run's clamp
+    events mark its iteration verdict with *); the per-run table lists each run once, with
+    the readings it counts in and its flags."""
+    from click.testing import CliRunner
+    from lpsph.cli.main import cli
+
+    _reading_runs(tmp_path)
+    r = CliRunner().invoke(cli, ["table", "readings", "--results", str(tmp_path)])
+    assert r.exit_code == 0, r.output
+    import pandas as pd
+
+    rows = pd.read_csv(tmp_path / "tables" / "readings.csv", comment="#").set_index("reading")
+    d = rows.loc["default"]
+    assert d.ilpsph_error_max_peak_pct == pytest.approx(0.95)
+    assert d.pcisph_error_max_peak_pct == pytest.approx(1.0)
+    assert d.same_accuracy == "yes" and d.runs_flagged == 1 and d.runs_not_recorded == 0
+    assert d.claim_iterations.endswith("*") and not d.claim_speedup_3d.endswith("*")
+    runs = pd.read_csv(tmp_path / "tables" / "readings_runs.csv", comment="#", dtype={"run_id": str})
+    assert len(runs) == 4 and runs.run_id.is_unique
+    ilp = runs[runs.label == "i-LPSPH lmax=0"].iloc[0]
+    assert ilp["flags"] == "5 clamp events" and ilp.wall_clamps == 5
+    assert "default" in ilp.readings and "wcsph_dt=paper" in ilp.readings
+    w = runs[runs.label == "WCSPH"].iloc[0]
+    assert "wcsph_dt=paper" not in w.readings and w["flags"] == "-"
+    assert (tmp_path / "tables" / "readings_runs.md").is_file()

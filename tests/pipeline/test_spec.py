@@ -156,3 +156,57 @@ def test_real_frame_specs_load():
             runs = load_runs(ROOT / "experiments" / f"{name}.toml", quick=quick)
             assert runs and all(r.snapshot_every and r.frames for r in runs)
             assert all(r.quick == quick for r in runs)
+
+
+def _paper_dt(case: str) -> float:
+    """WCSPH's time step in the paper's Table 2 file for a case [s], read here on its own."""
+    import csv
+
+    rows = csv.DictReader(line for line in (ROOT / "lpsph/data/paper/paper_table2.csv")
+                          .read_text().splitlines() if not line.startswith("#"))
+    return float(next(r["dt_s"] for r in rows if r["case"] == case and r["method"] == "WCSPH"))
+
+
+def test_value_from_the_papers_table(tmp_path):
+    """dt = { paper_table2 = "dt_s" } takes the paper's number for the run's scene and solver
+    when the spec is expanded: the run is the same run (same id) as one that names the number;
+    an entry's own value still wins over a variant's."""
+    body = ('[[runs]]\nsolver = "wcsph"\nlabel = "W"\n[[runs]]\nsolver = "pcisph"\ndt = 1e-3\n'
+            '[[variant]]\nfixed_dt = true\ndt = { paper_table2 = "dt_s" }\n')
+    runs = load_runs(write(tmp_path, frame_spec_text(body)))
+    by = {r.config.get("solver"): r for r in runs}
+    assert by["wcsph"].config.get("dt") == _paper_dt("dam_break_2d")
+    assert by["wcsph"].config.get("fixed_dt") is True
+    assert by["wcsph"].label == "W [fixed_dt=True dt=paper]"
+    assert by["pcisph"].config.get("dt") == 1e-3
+    named = load_runs(write(tmp_path, frame_spec_text(
+        f'[[runs]]\nsolver = "wcsph"\nfixed_dt = true\ndt = {_paper_dt("dam_break_2d")!r}\n'),
+        "n.toml"))[0]
+    assert named.run_id == by["wcsph"].run_id
+    drop = write(tmp_path, frame_spec_text(body).replace(
+        'scene = "dam_break_2d"', 'scene = "water_drop_3d"').replace(TINY, 't_end = 0.003\n'
+                                                                      'resolution = "0.2"\n'),
+        "w.toml")
+    w = [r for r in load_runs(drop) if r.config.get("solver") == "wcsph"][0]
+    assert w.config.get("dt") == _paper_dt("water_drop_3d") != _paper_dt("dam_break_2d")
+
+
+@pytest.mark.parametrize("value, words", [
+    ('{ paper_table2 = "dt" }', ["paper_table2 column 'dt'", "dt_s"]),
+    ('{ paper = "dt_s" }', ["paper_table2 = \"COLUMN\""]),
+    ('{ paper_table2 = 3 }', ["paper_table2 = \"COLUMN\""]),
+])
+def test_bad_paper_values_give_one_line_errors(tmp_path, value, words):
+    p = write(tmp_path, frame_spec_text(f'[[runs]]\nsolver = "wcsph"\ndt = {value}\n'))
+    assert_one_line_spec_error(p, words)
+
+
+def test_paper_value_without_a_number_is_an_error(tmp_path):
+    """The paper gives no dt for non-iterative LPSPH (not in its Table 2), and a run
+    parameter that is not a number cannot take a table value."""
+    p = write(tmp_path, frame_spec_text('[[runs]]\nsolver = "lpsph"\n'
+                                        'dt = { paper_table2 = "dt_s" }\n'))
+    assert_one_line_spec_error(p, ["has no dt_s for solver lpsph in dam_break_2d"])
+    p = write(tmp_path, frame_spec_text('[[runs]]\nsolver = "wcsph"\n'
+                                        'error_norm = { paper_table2 = "dt_s" }\n'), "e.toml")
+    assert_one_line_spec_error(p, ["error_norm", "number parameter"])

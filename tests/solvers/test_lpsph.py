@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from scipy import integrate
 
+from lpsph import LpsphError
 from lpsph.core.neighbors import build_grid
 from lpsph.core.state import pad3
 from lpsph.inputs.config import resolve
@@ -195,3 +196,59 @@ def test_wall_images_keep_the_pressure_up_at_the_floor(lmax, floor_without):
         ratios.append(p[floor].mean() / p[bulk].mean())
     assert ratios[0] < floor_without
     assert ratios[1] == pytest.approx(1.0, abs=1e-3)
+
+
+# -- the reading options (particle_radius, lp_form_2d) change what they should
+
+def _run(**over):
+    base = {"t_end": 2e-3, "resolution": "0.25", "dt": 1e-4, "solver": "ilpsph"}
+    return simulate(resolve("dam_break_2d", {**base, **over}), None)
+
+
+
+def _solver_pressure(excess=0.01, **over):
+    """The LPSPH pressure [Pa] of a uniform density excess on the dam-break column, through
+    the solver built from the run parameters (its radius, form and Green's function)."""
+    from lpsph.core.state import State, make_fluid
+    from lpsph.inputs.scenes import SCENES
+    from lpsph.solvers import make_solver
+
+    cfg = resolve("dam_break_2d", {"resolution": "0.25", "solver": "lpsph", **over})
+    scene = SCENES[cfg.scene].make(cfg.get("resolution"), **cfg.scene_params)
+    fluid = make_fluid(scene, cfg.get("rho0"), cfg.get("gravity"))
+    solver = make_solver(cfg, fluid, scene)
+    state = State(scene, fluid)
+    solver.initialize(state)
+    state.update_neighbors()
+    solver._dt = 1e-3
+    out = np.empty(state.n)
+    solver.pressure(state, np.full(state.n, fluid.rho0 * (1 + excess)), out)
+    return out, solver, scene
+
+
+
+def test_particle_radius_option_changes_the_pressure():
+    """lmax = 0, derived 2D free form: p = f (r^2 / 4)(1 - 2 ln r) with r of the reading."""
+    p = {r: _solver_pressure(particle_radius=r)[0] for r in ("ball", "rest", "half_dx", "h",
+                                                            "support")}
+    _, solver, scene = _solver_pressure(particle_radius="support")
+    rho = 1010.0
+    f = (rho - 1000.0) * rho / (1000.0 * 1e-6)
+    for name, r in (("half_dx", 0.5 * scene.dx), ("h", scene.h), ("support", 2 * scene.h)):
+        np.testing.assert_allclose(p[name], f * r * r / 4 * (1 - 2 * math.log(r)), rtol=1e-10)
+    assert (p["ball"] < p["rest"]).all()  # the compressed ball is smaller than the rest one
+    assert (p["half_dx"] < p["rest"]).all() and (p["h"] < p["support"]).all()
+    assert solver.attrs()["particle_radius"] == "support"
+
+
+
+def test_printed_form_option():
+    """The printed 2D terms: negative pressure under compression (zero once clamped), the free
+    Green's function forced; dirichlet is refused; a run with them records the choice."""
+    p, solver, _ = _solver_pressure(lp_form_2d="printed", clamp_negative=False, lmax="2h")
+    assert (p < 0).all() and solver.green == "free"
+    assert (_solver_pressure(lp_form_2d="printed")[0] == 0).all()
+    assert (_solver_pressure(lmax="2h", green="free", clamp_negative=False)[0] > 0).all()
+    with pytest.raises(LpsphError, match="free-space"):
+        _solver_pressure(lp_form_2d="printed", green="dirichlet", lmax="h")
+    assert _run(solver="lpsph", lp_form_2d="printed").dataset.attrs["lp_form_2d"] == "printed"

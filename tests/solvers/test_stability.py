@@ -13,15 +13,18 @@ from lpsph import LpsphError
 from lpsph.core.kernels import kernel_grad
 from lpsph.core.neighbors import build_grid
 from lpsph.core.state import pad3
-from lpsph.solvers.lpsph import lp_pressure
+from lpsph.solvers.lpsph import fixed_radius, lp_pressure
 from lpsph.solvers.pcisph import pcisph_delta, prototype_gradients
 from lpsph.solvers.stability import (
     correction_eigenvalues,
+    critical_particle_radius,
     critical_radius,
     green_symbol,
     k_grid,
     particle_radius,
     pcisph_factor,
+    reading_radius,
+    reading_summary,
     stability_summary,
 )
 
@@ -184,3 +187,75 @@ def test_bad_input():
         stability_summary("wcsph", 2, DX2, H2)
     with pytest.raises(LpsphError, match="green"):
         correction_eigenvalues("lpsph", 3, 0.02, 0.02, l=0.04, green="neumann")
+
+
+# -- the readings of the paper's open choices (lpsph.pipeline.readings): the particle radius,
+# the printed 2D terms and the Green's function of each reading, against lp_pressure
+
+@pytest.mark.parametrize("radius,form,green", [("h", "derived", "free"),
+                                               ("support", "derived", "dirichlet"),
+                                               ("ball", "printed", "free")])
+def test_green_symbol_readings_match_lp_pressure(radius, form, green):
+    """The symbol of a reading (a fixed radius whose eps reaches the neighbours; the printed
+    2D terms) equals a small lattice mode through the real lp_pressure kernel."""
+    dim, dx, h = 2, DX2, H2
+    l, nk = 3.0 * h, 16
+    x = _lattice_points(dim, dx, int(math.ceil(l / dx)) + 2)
+    rad = np.full(len(x), reading_radius(radius, dim, dx, h))
+    g_hat = green_symbol("lpsph", dim, dx, h, l=l, green=green, nk=nk, radius=radius, form=form)
+    ks = k_grid(dim, dx, nk)
+    a = 1e-3
+    scale = np.abs(g_hat).max()
+    for row in (0, 1, 5, 37, len(ks) - 1):
+        rho = RHO0 + a * np.cos(x @ ks[row])
+        p = _centre_pressure(x, dx, rho, rad, l, dim, green == "dirichlet", h,
+                             printed=form == "printed")
+        assert p / a == pytest.approx(g_hat[row], rel=1e-4, abs=1e-4 * scale)
+
+
+
+def test_radius_readings_scale_the_self_term():
+    """lmax = 0: kappa grows as r^2 in 3D (free form), and the fixed radii are dx/2, h, 2h."""
+    dx = h = 0.02
+    k = {r: stability_summary("lpsph", 3, dx, h, radius=r)["kappa"] for r in
+         ("ball", "half_dx", "h", "support")}
+    assert k["support"] / k["h"] == pytest.approx(4.0, rel=1e-12)
+    assert k["h"] / k["half_dx"] == pytest.approx(4.0, rel=1e-12)
+    assert k["ball"] < k["h"]
+    assert [fixed_radius(r, dx, 1.2 * dx) for r in ("ball", "half_dx", "h", "support")] == \
+        [0.0, 0.5 * dx, pytest.approx(1.2 * dx), pytest.approx(2.4 * dx)]
+
+
+
+@pytest.mark.parametrize("dim,h_over_dx,green", [(3, 1.0, "free"), (2, 1.2, "free"),
+                                                  (2, 1.2, "dirichlet")])
+def test_critical_particle_radius_is_the_stability_limit(dim, h_over_dx, green):
+    """Below r_crit the lmax = 0 correction is stable, above it lambda_max passes 2."""
+    dx = 0.02 if dim == 3 else DX2
+    h = h_over_dx * dx
+    rc = critical_particle_radius(dim, dx, h, green)
+    assert 0 < rc < 1.0
+
+    def lam_max(r):
+        from lpsph.solvers import stability as st
+        s = st.gradient_symbol(dim, dx, h, st.default_nk(dim))
+        return float((dx ** (2 * dim) * (s * s).sum(1)).max() *
+                     st._lp_near(dim, r, 0.0, green == "dirichlet"))
+
+    assert lam_max(rc) == pytest.approx(2.0, rel=1e-9)
+    assert lam_max(0.99 * rc) < 2.0 < lam_max(1.01 * rc)
+    # the 3D measurement behind the readings: the volume radius is 0.16 delta, 2h unstable
+    if dim == 3:
+        assert reading_summary(dim, dx, h)["kappa_over_delta"] == pytest.approx(0.1635, abs=1e-3)
+        assert not reading_summary(dim, dx, h, radius="support")["stable"]
+        assert reading_summary(dim, dx, h, radius="h")["stable"]
+
+
+
+def test_printed_form_is_indefinite():
+    """The printed 2D terms push the wrong way: negative stiffness, no stable radius."""
+    s = reading_summary(2, DX2, H2, form="printed")
+    assert s["kappa"] < 0 and not s["stable"] and s["r_crit"] == 0.0
+    assert (correction_eigenvalues("lpsph", 2, DX2, H2, form="printed") <= 1e-12).all()
+    with pytest.raises(LpsphError, match="free-space"):
+        stability_summary("lpsph", 2, DX2, H2, form="printed", green="dirichlet")
