@@ -12,9 +12,17 @@ Outputs go to ``<results>/validation/`` (the runs' NetCDF files to ``validation/
 * **Surge front** (dam_break_2d, every solver): ``front_position`` x_f (``probes.py``) in the
   dimensionless form of Koshizuka & Oka (1996), Z = x_f / a against T = t sqrt(2 g / a),
   a = column width, against their experiment (``lpsph/data``). Z_sim is interpolated
-  linearly in time at the experiment's T > 0 up to the end of the run (T = 0 is Z = 1 by
-  construction and left out); the table gives the RMS and max of Z_sim - Z_exp.
-  ``surge_front.csv``/``.md`` (table), ``surge_front_series.csv``, ``surge_front.png``/``.pdf``.
+  linearly in time at the experiment's T > 0 up to the end of the run or until the simulated
+  front reaches the far wall (x_f >= W - dx/2, W the tank width: after that the front cannot
+  move, the experiment's can), whichever is first (T = 0 is Z = 1 by construction and left
+  out); the table gives the RMS and max of Z_sim - Z_exp, raw and after fitting a start delay
+  T0 (``fit_delay``): the experiment's gate took time to lift, so a simulated front leads it by
+  a nearly constant time, and the comparison of Z_sim(T - T0) (Z = 1 before T0) with Z_exp(T)
+  at the T0 of least RMS says how well the front moves once it moves. The fitted T0 (also in
+  seconds) is itself a result. Each row also shows what the run rests on
+  (``lpsph.pipeline.tables.RUN_COLUMNS``: wall penetrations, clamp events, stalls, the
+  measured density error). ``surge_front.csv``/``.md`` (table), ``surge_front_series.csv``,
+  ``surge_front.png``/``.pdf`` (raw and delay-fitted fronts).
 * **Resolution study** (``--study resolution``; WCSPH at three resolution factors): the
   front RMS deviation from the experiment and from the finest run, and the RMS relative
   hydrostatic pressure error (hydrostatic_2d), against dx. ``resolution_study.csv``/``.md``,
@@ -129,17 +137,63 @@ def hydrostatic(scene: str, resolution: str, t_end: float, outdir: Path, threads
 # -- surge front --------------------------------------------------------------------------
 
 
-def front_metrics(t, xf, a, exp, g=9.81):
-    """Z_sim - Z_exp at the experiment's T in (0, T_end]: (rms, max |dev|, points, T, Z)."""
-    T = np.asarray(t) * math.sqrt(2 * g / a)
-    Z = np.asarray(xf) / a
+# the start delays fit_delay tries, in T = t sqrt(2 g / a): a gate lifts after the start,
+# never before, and by at most about half of the experiment's duration (T up to 3.1)
+DELAY_RANGE = (0.0, 1.5)
+DELAY_STEP = 1e-3
+
+
+def front_curve(t, xf, a, g=9.81, z_stop=None):
+    """The simulated front (T, Z) from T = 0 (Z = 1, the column's face), up to the first
+    sample at or past Z = z_stop (the far wall; None: the whole run), and T at that sample
+    (NaN if the front never gets there)."""
+    T = np.asarray(t, dtype=np.float64) * math.sqrt(2 * g / a)
+    Z = np.asarray(xf, dtype=np.float64) / a
     ok = np.isfinite(Z)
     T, Z = np.concatenate([[0.0], T[ok]]), np.concatenate([[1.0], Z[ok]])
-    sel = (exp[:, 0] > 0) & (exp[:, 0] <= T[-1] * (1 + 1e-9))
-    if not sel.any():
+    t_wall = math.nan
+    if z_stop is not None:
+        hit = np.flatnonzero(Z >= z_stop)
+        if hit.size:
+            T, Z = T[: hit[0] + 1], Z[: hit[0] + 1]
+            t_wall = float(T[-1])
+    return T, Z, t_wall
+
+
+def deviation(T, Z, exp, delay: float = 0.0):
+    """Z_sim(T - delay) - Z_exp(T) at the experiment's T in (0, T_sim_end + delay] (Z_sim = 1
+    before the delay: the front has not moved): the deviations, one per experiment point."""
+    Ts = np.asarray(T) + delay
+    sel = (exp[:, 0] > 0) & (exp[:, 0] <= Ts[-1] * (1 + 1e-9) + 1e-12)
+    return np.interp(exp[sel, 0], Ts, Z, left=1.0) - exp[sel, 1]
+
+
+def front_metrics(t, xf, a, exp, g=9.81, z_stop=None):
+    """Z_sim - Z_exp at the experiment's T in (0, T_end], T_end the end of the run or the
+    time the front reaches Z = z_stop (the far wall): (rms, max |dev|, points, T, Z)."""
+    T, Z, _ = front_curve(t, xf, a, g, z_stop)
+    dev = deviation(T, Z, exp)
+    if not dev.size:
         return math.nan, math.nan, 0, T, Z
-    dev = np.interp(exp[sel, 0], T, Z) - exp[sel, 1]
-    return float(np.sqrt(np.mean(dev**2))), float(np.max(np.abs(dev))), int(sel.sum()), T, Z
+    return float(np.sqrt(np.mean(dev**2))), float(np.max(np.abs(dev))), int(dev.size), T, Z
+
+
+def fit_delay(T, Z, exp, lo: float = DELAY_RANGE[0], hi: float = DELAY_RANGE[1],
+              step: float = DELAY_STEP) -> tuple[float, float, float, int]:
+    """The start delay T0 in [lo, hi] (dimensionless T) that minimises the RMS of
+    Z_sim(T - T0) - Z_exp(T) over the experiment points the shifted front covers (``deviation``;
+    at least as many as without a delay, so the fit cannot drop points), searched on a grid
+    of the given step: (T0, rms, max |dev|, points); NaNs where nothing is covered."""
+    n0 = deviation(T, Z, exp).size
+    best = (math.nan, math.inf, math.nan, 0)
+    for d in np.arange(lo, hi + 0.5 * step, step):
+        dev = deviation(T, Z, exp, float(d))
+        if not dev.size or dev.size < n0:
+            continue
+        rms = float(np.sqrt(np.mean(dev**2)))
+        if rms < best[1]:
+            best = (float(d), rms, float(np.max(np.abs(dev))), int(dev.size))
+    return best if math.isfinite(best[1]) else (math.nan, math.nan, math.nan, 0)
 
 
 def surge_front(label, params, resolution, T_max, outdir, threads=None, log=None, g=9.81):
@@ -149,18 +203,34 @@ def surge_front(label, params, resolution, T_max, outdir, threads=None, log=None
     a = sc.attrs["column_width"]
     t_end = T_max / math.sqrt(2 * g / a)
     slug = label.lower().replace(" ", "_").replace("=", "").replace("-", "")
-    r = _run("dam_break_2d", {**params, "t_end": t_end, "resolution": resolution},
-             outdir / f"dam_break_2d_{slug}_r{resolution}.nc", threads, log)
+    out = outdir / f"dam_break_2d_{slug}_r{resolution}.nc"
+    r = _run("dam_break_2d", {**params, "t_end": t_end, "resolution": resolution}, out, threads,
+             log)
     ds = r.dataset
     exp = load_experiment()
-    rms, mx, npts, T, Z = front_metrics(ds.time.values, ds["front_position"].values, a, exp, g)
+    z_stop = (sc.attrs["tank_width"] - 0.5 * sc.dx) / a  # the far wall
+    T, Z, t_wall = front_curve(ds.time.values, ds["front_position"].values, a, g, z_stop)
+    rms, mx, npts, _, _ = front_metrics(ds.time.values, ds["front_position"].values, a, exp, g,
+                                        z_stop)
+    delay, rms_f, mx_f, npts_f = fit_delay(T, Z, exp)
     row = {"method": label, "solver": params["solver"], "resolution": resolution,
            "dx_m": r.attrs["dx"], "n_fluid": r.attrs["n_fluid"],
            "dt": "auto" if params.get("dt") is None else params["dt"],
-           "status": r.status, "T_end": float(T[-1]), "points": npts, "rms_dZ": rms,
-           "max_abs_dZ": mx, "Z_at_T_end": float(Z[-1]), "steps": r.steps,
-           "wall_s": r.wall_seconds}
+           "status": r.status, "T_end": float(ds.time.values[-1] * math.sqrt(2 * g / a))
+           if ds.time.size else 0.0, "T_far_wall": t_wall, "points": npts, "rms_dZ": rms,
+           "max_abs_dZ": mx, "delay_T": delay, "delay_s": delay / math.sqrt(2 * g / a),
+           "points_fitted": npts_f, "rms_dZ_fitted": rms_f, "max_abs_dZ_fitted": mx_f,
+           "Z_at_T_end": float(ds["front_position"].values[-1] / a) if ds.time.size else 1.0,
+           "steps": r.steps, "wall_s": r.wall_seconds, **_quality(out)}
     return row, T, Z
+
+
+def _quality(path: Path) -> dict:
+    """What the run in ``path`` rests on (lpsph.pipeline.tables.run_quality)."""
+    from lpsph.pipeline.tables import RUN_COLUMNS, open_run, run_quality
+
+    run = open_run(path)
+    return run_quality(run) if run is not None else dict.fromkeys(RUN_COLUMNS, math.nan)
 
 
 # -- output -------------------------------------------------------------------------------
@@ -179,15 +249,25 @@ def _md(df, floatfmt=".4g") -> str:
 
 
 def _front_figure(curves, exp, path: Path, title: str) -> list[Path]:
+    """The fronts against the experiment: as run (left) and shifted by their fitted start
+    delays (right); each curve ends where the comparison ends (far wall or end of run)."""
     from lpsph.pipeline.figures import SOLVER_STYLE
 
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(6, 4.2))
-    ax.plot(exp[:, 0], exp[:, 1], "ko", mfc="none", label="Koshizuka & Oka 1996 (experiment)")
-    for k, (label, solver, T, Z) in enumerate(curves):
-        st = SOLVER_STYLE.get(solver, {"color": "grey"})
-        ax.plot(T, Z, color=st["color"], linestyle=["-", "--", "-.", ":"][k % 4], label=label)
-    finish_axes(ax, "T = t sqrt(2 g / a)", "Z = x_front / a", title)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
+    for ax, fitted in zip(axes, (False, True), strict=True):
+        ax.plot(exp[:, 0], exp[:, 1], "ko", mfc="none",
+                label="Koshizuka & Oka 1996 (experiment)")
+        for k, (label, solver, T, Z, delay) in enumerate(curves):
+            st = SOLVER_STYLE.get(solver, {"color": "grey"})
+            d = delay if fitted and math.isfinite(delay) else 0.0
+            ax.plot(np.concatenate([[0.0], T + d]) if d > 0 else T,
+                    np.concatenate([[1.0], Z]) if d > 0 else Z, color=st["color"],
+                    linestyle=["-", "--", "-.", ":"][k % 4],
+                    label=f"{label} (T0 = {delay:.3g})" if fitted else label)
+        finish_axes(ax, "T = t sqrt(2 g / a)", "Z = x_front / a",
+                    title + (", shifted by the fitted start delay T0" if fitted else
+                             ", as run"), legend=7)
     return save_figure(fig, path)
 
 
@@ -248,14 +328,22 @@ def run_validation(results: Path | str = "results", quick: bool = False,
         for label, params in DAM_SOLVERS:
             row, T, Z = surge_front(label, params, res, s["T_max"], rdir, threads, log)
             rows.append(row)
-            curves.append((label, params["solver"], T, Z))
+            curves.append((label, params["solver"], T, Z, row["delay_T"]))
             series.append(pd.DataFrame({"method": label, "T": T, "Z": Z}))
         df = pd.DataFrame(rows)
         df.to_csv(vdir / "surge_front.csv", index=False)
         pd.concat(series).to_csv(vdir / "surge_front_series.csv", index=False)
         (vdir / "surge_front.md").write_text(
             f"Dam-break surge front Z = x/a against T = t sqrt(2g/a), {tag}, against Koshizuka "
-            f"& Oka (1996) at their T in (0, T_end]: RMS and max |Z_sim - Z_exp|.\n\n" + _md(df))
+            "& Oka (1996) at their T in (0, T_end], T_end the end of the run or T_far_wall, "
+            "when the simulated front reaches the far wall (x >= W - dx/2), whichever is "
+            "first. rms_dZ, max_abs_dZ: RMS and max |Z_sim - Z_exp| as run; delay_T (delay_s "
+            "in seconds): the start delay T0 that minimises the RMS of Z_sim(T - T0) - "
+            f"Z_exp(T) (T0 in {DELAY_RANGE[0]:g}-{DELAY_RANGE[1]:g}; the experiment's gate "
+            "took time to lift), with rms_dZ_fitted, max_abs_dZ_fitted over points_fitted "
+            "points. The other columns: what each run rests on, as in Table 1 and 2 "
+            "(wall penetrations, clamp events and the energy they removed, stalled steps, "
+            "steps at max_iterations, measured density error in %).\n\n" + _md(df))
         written += [vdir / "surge_front.csv", vdir / "surge_front_series.csv", vdir / "surge_front.md"]
         written += _front_figure(curves, exp, vdir / "surge_front",
                                  f"2D dam break surge front, {tag}")

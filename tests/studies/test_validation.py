@@ -12,7 +12,14 @@ from lpsph.core.kernels import sigma
 from lpsph.inputs.config import resolve
 from lpsph.pipeline.spec import run_id
 from lpsph.run.probes import column_height, connected_front, shepard_pressure
-from lpsph.studies.validate import front_metrics, load_experiment, run_validation
+from lpsph.studies.validate import (
+    DELAY_RANGE,
+    fit_delay,
+    front_curve,
+    front_metrics,
+    load_experiment,
+    run_validation,
+)
 
 G, RHO0 = 9.81, 1000.0
 
@@ -151,6 +158,16 @@ def test_validation_outputs_produced(quick_validation):
     assert list(df.method) == ["WCSPH", "PCISPH", "LPSPH lmax=0", "i-LPSPH", "IISPH", "DFSPH"]
     assert (df.status == "complete").all()
     assert np.isfinite(df.rms_dZ).all() and (df.points >= 4).all()
+    # every solver: the deviation raw and after fitting a start delay (never worse: T0 = 0
+    # is among the delays tried), the delay in T and in seconds, what the run rests on
+    assert df.delay_T.between(*DELAY_RANGE).all()
+    assert (df.rms_dZ_fitted <= df.rms_dZ + 1e-12).all() and (df.points_fitted >= df.points).all()
+    a = 0.323  # the column width [m] at every resolution of the default scene
+    np.testing.assert_allclose(df.delay_s, df.delay_T / np.sqrt(2 * G / a), rtol=1e-3)
+    for col in ("wall_penetrations", "steps_stalled", "error_max_peak_pct", "T_far_wall"):
+        assert col in df, col
+    md = (vdir / "surge_front.md").read_text()
+    assert "delay_T" in md and "far wall" in md
     hy = pd.read_csv(vdir / "hydrostatic.csv")
     assert set(hy.scene) == {"hydrostatic_2d", "hydrostatic_3d"}
     assert np.isfinite(hy.rel_error).all()
@@ -186,3 +203,44 @@ def test_validate_cli_bad_input(tmp_path, capsys):
         assert e.value.code == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith("Error:")
+
+
+def _shifted_experiment(delay, t_end_T, z_wall=None, n=400):
+    """A simulated front that is the experiment moved earlier by DELAY (in T): it reaches
+    each Z of the experiment DELAY sooner; held at z_wall once there. (t, x_f) for a = 1."""
+    exp = load_experiment()
+    T = np.linspace(0.0, t_end_T, n)
+    Z = np.interp(T + delay, exp[:, 0], exp[:, 1],
+                  right=exp[-1, 1] + (T[-1] + delay - exp[-1, 0]) * 2.0)
+    if z_wall is not None:
+        Z = np.minimum(Z, z_wall)
+    return T / math.sqrt(2 * G), Z
+
+
+def test_delay_fit_recovers_a_known_start_delay():
+    """A front that leads the experiment by a constant 0.3 in T deviates from it as run, and
+    the fit finds the delay and leaves almost no deviation; a front without delay fits 0."""
+    exp = load_experiment()
+    t, xf = _shifted_experiment(0.3, 3.2)
+    rms, mx, n, T, Z = front_metrics(t, xf, 1.0, exp)
+    assert rms > 0.1 and n == len(exp) - 1
+    delay, rms_f, mx_f, n_f = fit_delay(T, Z, exp)
+    assert delay == pytest.approx(0.3, abs=0.01)
+    assert rms_f < 0.02 < rms and mx_f < mx and n_f >= n
+    t0, x0 = _shifted_experiment(0.0, 3.2)
+    _, _, _, T0, Z0 = front_metrics(t0, x0, 1.0, exp)
+    assert fit_delay(T0, Z0, exp)[0] == pytest.approx(0.0, abs=0.01)
+
+
+def test_comparison_stops_at_the_far_wall():
+    """Once the simulated front reaches the far wall (Z = 4 here) it cannot move on while the
+    experiment's can: the comparison ends there (fewer points), and the time is reported."""
+    exp = load_experiment()
+    t, xf = _shifted_experiment(0.6, 3.2, z_wall=4.0)
+    T, Z, t_wall = front_curve(t, xf, 1.0, z_stop=4.0 - 1e-9)
+    assert Z[-1] >= 4.0 - 1e-9 and np.all(Z[:-1] < 4.0 - 1e-9)
+    assert t_wall == pytest.approx(T[-1]) and t_wall < 3.2
+    _, _, n_all, _, _ = front_metrics(t, xf, 1.0, exp)
+    _, _, n_wall, _, _ = front_metrics(t, xf, 1.0, exp, z_stop=4.0 - 1e-9)
+    assert n_wall < n_all and exp[n_wall, 0] <= t_wall < exp[n_wall + 1, 0]
+    assert math.isnan(front_curve(t, xf, 1.0, z_stop=5.0)[2])  # never reached
