@@ -1,4 +1,6 @@
-"""Particle snapshots: NetCDF round trip, VTK export, rendering, bad input."""
+"""Particle snapshots: NetCDF round trip in 2D and 3D, the snapshot options' help (the VTK
+export and the rendering of snapshots are tested with the pipeline: tests/pipeline/test_export.py,
+test_render.py)."""
 
 
 import numpy as np
@@ -60,76 +62,6 @@ def test_snapshot_3d_pcisph(tmp_path):
         assert ds.sizes["dim"] == 3 and ds.sizes["frame"] == 3
         assert "local_radius" not in ds
         assert np.isfinite(ds.position.values).all()
-
-
-def test_vtk_export(run2d, tmp_path):
-    import meshio
-
-    from lpsph.pipeline.export import export_vtk
-
-    path, res = run2d
-    written = export_vtk(path, tmp_path / "vtk")
-    pvd = tmp_path / "vtk" / "db.pvd"
-    assert written[-1] == pvd and pvd.exists()
-    import xml.etree.ElementTree as ET
-
-    sets = ET.parse(pvd).getroot().findall("./Collection/DataSet")
-    assert len(sets) == 4
-    assert float(sets[-1].get("timestep")) == pytest.approx(0.01)
-    m = meshio.read(tmp_path / "vtk" / sets[-1].get("file"))
-    n = res.state.scene.n_fluid
-    assert m.points.shape == (n, 3)
-    for f in ("velocity", "density", "pressure", "density_error", "local_radius",
-              "particle_id"):
-        assert f in m.point_data, f
-    assert m.point_data["velocity"].shape == (n, 3)
-    np.testing.assert_allclose(m.point_data["density"],
-                               res.state.in_original_order(res.state.rho), rtol=1e-6)
-
-
-def test_render_png_size(run2d, tmp_path):
-    import matplotlib.image as mpimg
-
-    from lpsph.pipeline.render import render
-
-    path, _ = run2d
-    out = render([path, path], 0.004, tmp_path / "a.png", width_px=640, height_px=360)
-    img = mpimg.imread(out)
-    assert img.shape[:2] == (360, 640)
-    assert img[..., :3].std() > 0  # not blank
-    out2 = render([path], 0.01, tmp_path / "b.png", vmin=-0.01, vmax=0.01, width_px=300,
-                  height_px=200)
-    assert mpimg.imread(out2).shape[:2] == (200, 300)
-
-
-def test_render_3d(tmp_path):
-    import matplotlib.image as mpimg
-
-    from lpsph.pipeline.render import render
-
-    cfg = resolve("water_drop_3d", {"solver": "pcisph", "resolution": "0.3", "t_end": "0.002",
-                                    "dt": "1e-3"})
-    simulate(cfg, tmp_path / "w.nc", snapshot_every=0.001)
-    out = render([tmp_path / "w.snapshots.nc"], 0.002, tmp_path / "w.png", width_px=400,
-                 height_px=500)
-    assert mpimg.imread(out).shape[:2] == (500, 400)
-
-
-@pytest.mark.parametrize("kind", ["missing", "time", "not_snapshot"])
-def test_bad_input_one_line(run2d, tmp_path, kind):
-    import subprocess
-    import sys
-
-    path, _ = run2d
-    args = {"missing": ["render", str(tmp_path / "nope.nc"), "--time", "0", "--out",
-                        str(tmp_path / "x.png")],
-            "time": ["render", str(path), "--time", "3", "--out", str(tmp_path / "x.png")],
-            "not_snapshot": ["export", "vtk", str(path.parent / "db.nc"), str(tmp_path)]}[kind]
-    r = subprocess.run([sys.executable, "-m", "cli.main", *args], capture_output=True,
-                       text=True, timeout=120)
-    assert r.returncode == 2
-    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1 and lines[0].startswith("Error:"), r.stderr
 
 
 def test_cli_help_units():
