@@ -69,12 +69,12 @@ def tiny_sweep(tmp_path_factory, name="fig5_2d"):
     return spec, d / "res", res.output
 
 
-_FRAMES: dict = {}  # the frame sweep of this test session, made once
+_FRAMES: dict = {}  # the frame sweep, made once per pytest run
 
 
 def every_frame_sweep(tmp_path_factory):
     """Every frame figure's quick spec swept at a tiny resolution and time, through the CLI,
-    once per test session (the figure and report tests read the same runs)."""
+    once per pytest run (the figure and report tests read the same runs)."""
     if _FRAMES.get("results") is None or not _FRAMES["results"].is_dir():
         results = tmp_path_factory.mktemp("frames") / "res"
         for name in TINY_SETS:
