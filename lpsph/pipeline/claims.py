@@ -17,7 +17,7 @@ import math
 import numbers
 from typing import NamedTuple
 
-from lpsph.pipeline.tables import MEASURED, NA, flags
+from lpsph.pipeline.tables import MEASURED, NA, NOT_RECORDED, flags
 
 LMAX_ORDER = [("0", "no"), ("h", "yes"), ("2h", "yes"), ("3h", "yes"), ("inf", "yes")]
 # two runs reached the same measured accuracy when the time means of their per-step max
@@ -31,6 +31,12 @@ class Claim(NamedTuple):
     numbers: str  # our numbers and the criterion
     rests_on: tuple = ()  # the runs: "label [run id]" per table row used
     flagged: tuple = ()  # "label: 54 clamp events, 3 stalled steps" per flagged run
+    not_recorded: tuple = ()  # "clamp events (5 of 5 runs)": what some runs' files lack
+
+    @property
+    def marked(self) -> bool:
+        """Whether the verdict rests on a flagged run or on one that does not record them."""
+        return bool(self.flagged or self.not_recorded)
 
 
 def _num(v) -> bool:
@@ -51,16 +57,22 @@ def _name(row) -> str:
 
 def _claim(claim: str, verdict: str, numbers: str, rows=()) -> Claim:
     """A Claim resting on the runs of these table rows (rows without a run are left out)."""
-    rests, flagged = [], []
+    rests, flagged, missing = [], [], {}
     for row in rows:
         if row is None or row["status"] == "not run":
             continue
         rid = row.get("run_id", "")
         rests.append(f"{_name(row)} [{rid}]" if rid else _name(row))
         f = flags(row)
-        if f:
-            flagged.append(f"{_name(row)}: {', '.join(f)}")
-    return Claim(claim, verdict, numbers, tuple(rests), tuple(flagged))
+        for x in f:
+            if x.endswith(NOT_RECORDED):
+                q = x[: -len(NOT_RECORDED)]
+                missing[q] = missing.get(q, 0) + 1
+        events = [x for x in f if not x.endswith(NOT_RECORDED)]
+        if events:
+            flagged.append(f"{_name(row)}: {', '.join(events)}")
+    lacks = tuple(f"{q} ({k} of {len(rests)} runs)" for q, k in missing.items())
+    return Claim(claim, verdict, numbers, tuple(rests), tuple(flagged), lacks)
 
 
 def _pct(v) -> str:
@@ -233,10 +245,21 @@ def claims(t1, t2) -> list[Claim]:
     ]
 
 
+def flag_text(c: Claim) -> str:
+    """What a verdict must say about its runs, short: the flagged runs with their counts, and
+    the quantities some runs' files do not record (empty when there is nothing to say)."""
+    parts = []
+    if c.flagged:
+        parts.append("flagged: " + "; ".join(c.flagged))
+    if c.not_recorded:
+        parts.append("not recorded: " + ", ".join(c.not_recorded))
+    return ". ".join(parts)
+
+
 def rests_on_text(c: Claim) -> str:
-    """The runs a verdict rests on, for a table cell: the flagged ones first, in bold."""
+    """The runs a verdict rests on, for a table cell: what must be said first, in bold."""
     if not c.rests_on:
         return "no runs"
-    head = ("**flagged: " + "; ".join(c.flagged) + "**. " if c.flagged else "no clamp "
-            "events, stalled steps or steps at max_iterations. ")
+    head = (f"**{flag_text(c)}**. " if c.marked else "no clamp events, stalled steps or steps "
+            "at max_iterations. ")
     return head + "Runs: " + ", ".join(c.rests_on)

@@ -42,6 +42,7 @@ from lpsph.pipeline.claims import SAME_ACCURACY, claims, same_accuracy, trend_ro
 from lpsph.pipeline.tables import (
     MEASURED,
     NA,
+    NOT_RECORDED,
     RUN_COLUMNS,
     TABLE2_CASES,
     Run,
@@ -231,7 +232,8 @@ def _numbers(rd: Reading) -> dict:
         for _, row in used:
             v = _f(row.mean_kgm3) if row is not None else math.nan
             mark = "" if row is None or row.status == "complete" else "*"
-            mark += "+" if row is not None and flags(row) else ""
+            mark += "+" if row is not None and any(not f.endswith(NOT_RECORDED)
+                                                   for f in flags(row)) else ""
             vals.append("-" if math.isnan(v) else f"{v:.3g}{mark}")
         return " / ".join(["(other green)"] * len(left) + vals)
 
@@ -261,8 +263,8 @@ def _numbers(rd: Reading) -> dict:
         "speedup_pcisph_3d": _f(d3.loc["PCISPH", "speedup"]),
         "speedup_ilpsph_3d": _f(d3.loc["i-LPSPH", "speedup"])})
     q = [run_quality(r) for r in rd.runs]
-    out["runs_flagged"] = sum(any(not f.endswith("not recorded") for f in flags(x)) for x in q)
-    out["runs_not_recorded"] = sum(any(f.endswith("not recorded") for f in flags(x)) for x in q)
+    out["runs_flagged"] = sum(any(not f.endswith(NOT_RECORDED) for f in flags(x)) for x in q)
+    out["runs_not_recorded"] = sum(any(f.endswith(NOT_RECORDED) for f in flags(x)) for x in q)
     return out
 
 
@@ -288,7 +290,7 @@ def readings_table(results: Path | str = "results", log=None,
         row = {"reading": rd.label,
                "runs": len(rd.runs),
                "complete": sum(r.attrs["status"] == "complete" for r in rd.runs)}
-        row.update({f"claim_{k}": SHORT[c.verdict] + ("*" if c.flagged else "")
+        row.update({f"claim_{k}": SHORT[c.verdict] + ("*" if c.marked else "")
                     for k, c in zip(CLAIM_KEYS, rd.claims, strict=True)})
         row.update(_numbers(rd))
         for dim, tail in ((2, ""), (3, "_3d")):

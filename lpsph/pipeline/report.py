@@ -13,7 +13,12 @@ from pathlib import Path
 import numpy as np
 
 from lpsph import LpsphError, __version__
-from lpsph.pipeline.claims import LMAX_ORDER, claims, rests_on_text  # noqa: F401 (re-exported)
+from lpsph.pipeline.claims import (  # noqa: F401 (LMAX_ORDER re-exported)
+    LMAX_ORDER,
+    claims,
+    flag_text,
+    rests_on_text,
+)
 from lpsph.pipeline.figures import ANIMATED, FIGURES, animation_path, write_figure
 from lpsph.pipeline.tables import TABLES, build, collect, to_markdown, write_table
 
@@ -185,8 +190,8 @@ def _pct(v) -> str:
 
 
 def _rests(c) -> str:
-    """What a reading's verdict rests on, when it must be said: its flagged runs."""
-    return f" (rests on flagged runs: {'; '.join(c.flagged)})" if c.flagged else ""
+    """What a reading's verdict rests on, when it must be said (claims.flag_text)."""
+    return f" ({flag_text(c)})" if c.marked else ""
 
 
 def _readings(results: Path, log=None) -> list[str]:
@@ -214,7 +219,7 @@ def _readings(results: Path, log=None) -> list[str]:
             "|---|---|---|" + "---|" * (len(CLAIM_KEYS) + 10)]
     rows = [row for _, row in df.iterrows()]
     for rd, row in zip(st, rows, strict=True):
-        v = " | ".join(SHORT[c.verdict] + ("*" if c.flagged else "") for c in rd.claims)
+        v = " | ".join(SHORT[c.verdict] + ("*" if c.marked else "") for c in rd.claims)
         g = row.get
         unrec = f" ({row.runs_not_recorded} not recorded)" if row.runs_not_recorded else ""
         out.append(f"| {rd.label} | {row.complete} of {row.runs} | {row.runs_flagged}{unrec} | "

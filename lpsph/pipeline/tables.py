@@ -131,6 +131,7 @@ def _green(r: Run) -> str:
 
 
 NA = "n/a"  # a quantity the run file does not record (written before it existed)
+NOT_RECORDED = " not recorded"  # how flags() says so
 # What a run's numbers rest on: (column, attribute, series, how the series gives the run's
 # total). The attribute is the run's total; a file without it falls back to the series:
 # "last" for a running total (counted so far, like particles_lost), "sum" for a per-step flag.
@@ -206,7 +207,7 @@ def flags(row) -> list[str]:
     for col, text in FLAGS:
         v = row.get(col, math.nan)
         if isinstance(v, str):
-            out.append(f"{text} not recorded")
+            out.append(f"{text}{NOT_RECORDED}")
         elif isinstance(v, numbers.Real) and math.isfinite(v) and v > 0:
             out.append(f"{float(v):g} {text}")
     return out

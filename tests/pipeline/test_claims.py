@@ -187,8 +187,9 @@ def test_dirichlet_trend_leaves_out_the_free_lmax0_row(tables):
 
 def test_verdicts_name_their_rows_and_flag_clamps_stalls_and_caps(tables):
     """Each verdict names the rows it rests on; a row with clamp events, stalled steps or
-    steps at max_iterations is flagged with its counts, one whose file does not record them
-    is flagged as such, a clean one is not flagged; the verdict itself is unchanged."""
+    steps at max_iterations is flagged with its counts, a quantity some files do not record
+    is named with how many runs lack it, a clean run is not flagged; the verdict itself is
+    unchanged."""
     t1, t2 = tables
     for t in (t1, t2):
         t["run_id"] = [f"{i:012x}" for i in range(len(t))]
@@ -205,10 +206,11 @@ def test_verdicts_name_their_rows_and_flag_clamps_stalls_and_caps(tables):
     assert len(it.rests_on) == 2 and all("dam_break_2d" in r for r in it.rests_on)
     assert set(it.flagged) == {"i-LPSPH (dam_break_2d): 54 clamp events",
                                "PCISPH (dam_break_2d): 2 steps at max_iterations"}
-    assert cs[MONO].flagged == ("LPSPH lmax=2h, redistance, free: stalled steps not recorded",)
-    assert cs[MONO_D].flagged == ()  # the Dirichlet rows are clean
+    assert cs[MONO].flagged == () and cs[MONO].marked
+    assert cs[MONO].not_recorded == ("stalled steps (1 of 5 runs)",)
+    assert not cs[MONO_D].marked  # the Dirichlet rows are clean
     assert len(cs[MONO_D].rests_on) == 4  # h, 2h, 3h, inf (lmax 0 is the free form)
-    assert len(cs[SPEED_3D].rests_on) == 3 and cs[SPEED_3D].flagged == ()
+    assert len(cs[SPEED_3D].rests_on) == 3 and not cs[SPEED_3D].marked
     assert any("000000000000" in r for r in cs[WCSPH].rests_on)  # the WCSPH row, first
 
 

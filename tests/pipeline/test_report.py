@@ -92,3 +92,14 @@ def test_claim_says_when_the_accuracies_differ(tmp_path):
                        "i-LPSPH needs about half the iterations of PCISPH (2D")
     assert "NOT the same measured accuracy" in line and "3.5" in line
     assert "no clamp events, stalled steps or steps at max_iterations" in line
+
+
+def test_runs_that_predate_the_counts_are_named(tmp_path):
+    """Run files written before clamp events were recorded: the verdict says that its runs do
+    not record them (once, with how many runs), and never calls them clean."""
+    _table2_runs(tmp_path, {}, {})
+    CliRunner().invoke(cli, ["report", "--results", str(tmp_path)])
+    line = _claim_line((tmp_path / "REPORT.md").read_text(),
+                       "i-LPSPH needs about half the iterations of PCISPH (2D")
+    assert "not recorded: clamp events (2 of 2 runs)" in line
+    assert "no clamp events" not in line
