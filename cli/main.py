@@ -216,13 +216,14 @@ def sweep_cmd(obj, spec, jobs, executor, scheduler, dry_run, quick, sets, result
 @click.pass_obj
 def table_cmd(obj, name, results, error):
     """Aggregate the runs into NAME: writes results/tables/NAME.csv, .md and .tex. readings:
-    one row per reading of the paper's open choices (experiments/readings.toml)."""
-    from lpsph.pipeline.tables import write_frame, write_table
+    one row per reading of the paper's open choices (experiments/readings.toml), and
+    readings_runs: one row per run of the study."""
+    from lpsph.pipeline.tables import write_table
 
     if name == "readings":
-        from lpsph.pipeline.readings import readings_table
+        from lpsph.pipeline.readings import write_readings
 
-        paths = write_frame(name, *readings_table(results, log=obj.log), results)
+        paths = write_readings(results, log=obj.log)
     else:
         paths = write_table(name, results, log=obj.log, error=error)
     for p in paths:
@@ -235,7 +236,7 @@ def table_cmd(obj, name, results, error):
               help="results directory (default: results)")
 @click.pass_obj
 def figure_cmd(obj, name, results):
-    """Plot figure NAME (fig2 to fig9; pareto, scaling; readings: i-LPSPH iterations against the
+    """Plot figure NAME (fig2 to fig9, fig5_2d; pareto, scaling; readings: i-LPSPH iterations against the
     particle radius, from the readings runs): writes results/figures/NAME.png and
     .pdf (fig8 and fig9 also an animation, NAME.mp4 with ffmpeg, else NAME.gif; pareto and
     scaling also results/tables/NAME.csv, .md). fig2, fig3, fig7-fig9 need the runs' particle
