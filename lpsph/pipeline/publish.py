@@ -41,8 +41,8 @@ from lpsph import LpsphError
 from lpsph.pipeline.tables import PAPER_DIR, TABLE2_CASES, collect, to_markdown
 
 # the specs whose runs the page shows, in the order of `make paper`, then the studies
-PAGE_SPECS = ("table1", "table2", "table2_3d", "fig2", "fig3", "fig5", "fig6", "fig7", "fig8",
-              "fig9", "readings", "readings_3d", "pareto", "pareto_3d")
+PAGE_SPECS = ("table1", "table2", "table2_3d", "fig2", "fig3", "fig5", "fig5_2d", "fig6", "fig7",
+              "fig8", "fig9", "readings", "readings_3d", "pareto", "pareto_3d")
 MAX_FIGURE_BYTES = 250_000  # [B] one PNG
 MAX_TOTAL_FIGURE_BYTES = 6_000_000  # [B] all PNGs of the page
 FIGURE_DPI = 150  # [1/inch] before any downscaling
@@ -460,11 +460,16 @@ def _section_figures(page: _Page, results: Path, log) -> None:
              "`lpsph/data/paper/figures.toml`), then ours from the runs of the spec of the "
              "same name (Fig. 4: of `table1`).", "")
     for name in FIGURES:
-        s = said[name]
+        s = said.get(name)
         spec = FIGURE_EXPERIMENT.get(name, name)
-        page.add(f"### Fig. {name[3:]}", "",
-                 f"**The paper's figure** (section {s['section']}; {s['scene']}): "
-                 f"*{s['caption']}* {s['shows']}", "")
+        if s is not None:
+            page.add(f"### Fig. {name[3:]}", "",
+                     f"**The paper's figure** (section {s['section']}; {s['scene']}): "
+                     f"*{s['caption']}* {s['shows']}", "")
+        else:  # a further figure of ours (e.g. fig5_2d: Fig. 5's measurement on another scene)
+            page.add(f"### Further figure `{name}`", "",
+                     f"**Not a figure of the paper**: `experiments/{spec}.toml` beyond the "
+                     "paper's figures.", "")
         runs = collect(results, spec, log)
         if not runs:
             page.add(_not_run(spec), "")

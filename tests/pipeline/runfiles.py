@@ -96,7 +96,7 @@ def write_run(results: Path, experiment: str, scene: str = "dam_break_2d", *,
     error_mean, error_max: the per-step mean and max density error [1] (a number: every
     step; a list: one per step). series: further per-step variables (name -> values);
     attrs: further attributes (they override the defaults)."""
-    cfg = resolve(scene, params)
+    cfg = resolve(scene, params, foreign="drop")  # a solver's option: its runs only
     n = steps
     em = np.broadcast_to(np.asarray(error_mean, dtype=np.float64), (n,)).copy()
     ex = np.broadcast_to(np.asarray(error_max, dtype=np.float64), (n,)).copy()

@@ -139,7 +139,8 @@ def test_every_section_is_there(page):
     for h in ("## Where the runs were made", "## The paper's claims",
               "## Table 1: density error against lmax (2D dam break)",
               "## Table 2: dam_break_2d", "## Table 2: water_drop_3d", "## Figures 2 to 9",
-              *[f"### Fig. {n[3:]}" for n in FIGURES],
+              *[f"### Fig. {n[3:]}" for n in FIGURES if n in pub.figure_statements()],
+              "### Further figure `fig5_2d`",
               "## How the verdicts depend on the reading",
               "### Is each reading defensible from the paper's text?", "## Validation",
               "### Hydrostatic pressure", "### Resolution study", "## Performance",
@@ -164,7 +165,7 @@ def test_missing_specs_are_marked_not_run(page):
     specs = pd.read_csv(page / "specs.csv", comment="#").set_index("spec")
     for spec in ("table2_3d", "fig3", "fig5", "readings_3d", "pareto", "pareto_3d"):
         assert specs.loc[spec, "state"] == "not run", spec
-    assert specs.loc["fig5", "runs_in_spec"] == 4 and specs.loc["fig5", "not_run"] == 4
+    assert specs.loc["fig5", "runs_in_spec"] == 2 and specs.loc["fig5", "not_run"] == 2
     assert specs.loc["table1", "state"] == "partly run"  # its third run has no file
     assert specs.loc["table1", "not_run"] == 1 and specs.loc["table1", "complete"] == 2
     assert specs.loc["table2", "state"] == "complete"
@@ -223,11 +224,11 @@ def test_the_tables_are_the_pipelines(world, page):
     from lpsph.pipeline.claims import claims
 
     got = pd.read_csv(page / "claims.csv", comment="#")
-    assert list(got.verdict) == [v for _, v, _ in claims(t1, t2)]
+    assert list(got.verdict) == [c.verdict for c in claims(t1, t2)]
     # the paper's figures in words come from the package's data file, beside ours
     said = pub.figure_statements()
-    assert set(said) == set(FIGURES)
-    for name in FIGURES:
+    assert set(said) == set(FIGURES) - {"fig5_2d"}  # fig5_2d: a further figure of ours
+    for name in said:
         assert said[name]["shows"] in _section(text, f"### Fig. {name[3:]}")
 
 
