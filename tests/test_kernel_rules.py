@@ -110,6 +110,10 @@ REFERENCES = {
     "lpsph.solvers.lpsph._ball_sum": f"{_LP} > lpsph.solvers.lpsph._lp_pressure",
     "lpsph.solvers.lpsph._increment": "tests/solvers/test_solver_kernel_refs.py::"
                                       "test_lpsph_increment_matches_numpy",
+    "lpsph.solvers.pbf.pbf_lambda": "tests/solvers/test_pbf.py::test_pbf_lambda_and_displacement_match_numpy",
+    "lpsph.solvers.pbf.pbf_displacement": "tests/solvers/test_pbf.py::"
+                                          "test_pbf_lambda_and_displacement_match_numpy",
+    "lpsph.solvers.pbf.pbf_apply": "tests/solvers/test_pbf.py::test_pbf_apply_matches_numpy",
     # run/probes.py (against exact fields and hand-counted columns)
     "lpsph.run.probes.shepard_pressure": "tests/studies/test_validation.py::"
                                          "test_shepard_pressure_reads_linear_field_and_nan_outside",

@@ -57,6 +57,11 @@ DFSPH_OPTIONS = ITERATION_PARAMS + (
       "[%] at a step dt is maxErrorV / 100 / dt (the default: its 0.1 % at dt = 1e-3 s)",
       positive=True),
 )
+PBF_OPTIONS = ITERATION_PARAMS + (
+    P("pbf_epsilon", float, 1e-6, "1/m^2", "pbf constraint-force mixing epsilon in lambda_i = "
+      "-C_i / (sum_k |grad_k C_i|^2 + epsilon) (Macklin & Mueller 2013, eq. 11; SPlisHSPlasH's "
+      "1e-6)", positive=True),
+)
 
 BUILTIN: tuple[SolverRecord, ...] = (
     SolverRecord(
@@ -89,4 +94,9 @@ BUILTIN: tuple[SolverRecord, ...] = (
         reference="Bender & Koschier 2017, IEEE TVCG 23(3)",
         style={"color": "#ff7f0e", "marker": "P"}, iterative=True,
         options=DFSPH_OPTIONS, peers={"splishsplash": "DFSPH"}),
+    SolverRecord(
+        "pbf", "lpsph.solvers.pbf:PBF", "PBF",
+        reference="Macklin & Mueller 2013, ACM TOG 32(4), 104",
+        style={"color": "#17becf", "marker": "*"}, iterative=True,
+        options=PBF_OPTIONS, peers={"splishsplash": "PBF"}),
 )

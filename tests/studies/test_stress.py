@@ -10,6 +10,7 @@ import pytest
 
 from lpsph.core.neighbors import build_grid, query
 from lpsph.core.state import State, make_fluid, pad3
+from lpsph.inputs import registry
 from lpsph.studies import stress
 
 SOLVERS = stress.SOLVERS
@@ -18,7 +19,7 @@ RECORDED = {"completed", "converged", "capped", "diverged"}
 
 def ended(solver: str) -> str:
     """The outcome of a run that reaches t_end normally: iterative solvers also met eta."""
-    return "converged" if solver in ("pcisph", "ilpsph", "iisph", "dfsph") else "completed"
+    return "converged" if registry.record(solver).iterative else "completed"
 
 
 def check_recorded(o: stress.Outcome):
