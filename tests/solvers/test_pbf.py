@@ -106,20 +106,22 @@ def test_the_iterations_lower_the_compression_until_eta():
 def test_pbf_keeps_a_resting_tank_as_calm_as_pcisph_on_the_same_walls(tmp_path):
     """A resting tank, 0.3 s: every step meets eta, nothing is lost, and the velocities
     stirred up (the Akinci walls of both, measured: PBF 0.11 m/s rms, PCISPH 0.095) stay
-    within 1.5 times PCISPH's with the same walls."""
+    within 1.5 times PCISPH's with the same walls; with its default extrapolated (Adami) walls
+    PCISPH stays at less than half of that (measured 0.03 m/s): the walls, not PBF, set it."""
     rms = {}
-    for solver, walls in (("pbf", "auto"), ("pcisph", "akinci")):
+    for solver, walls in (("pbf", "auto"), ("pcisph", "akinci"), ("pcisph", "adami")):
         cfg = resolve("hydrostatic_2d", {"solver": solver, "t_end": 0.3, "resolution": "0.5",
                                          "wall_pressure": walls})
-        res = simulate(cfg, tmp_path / f"{solver}.nc")
+        res = simulate(cfg, tmp_path / f"{solver}-{walls}.nc")
         assert res.status == "complete"
-        with xr.open_dataset(tmp_path / f"{solver}.nc") as ds:
+        with xr.open_dataset(tmp_path / f"{solver}-{walls}.nc") as ds:
             assert float(ds.density_error_max.max()) <= 0.01 + 1e-12  # eta, max norm
             assert int(ds.hit_max_iterations.sum()) == 0
             assert int(ds.particles_lost[-1]) == 0
             mass = res.solver.fluid.mass * res.state.n
-            rms[solver] = float(np.sqrt(2.0 * ds.kinetic_energy.values[-1] / mass))
-    assert 0.0 < rms["pbf"] <= 1.5 * rms["pcisph"], rms
+            rms[solver, walls] = float(np.sqrt(2.0 * ds.kinetic_energy.values[-1] / mass))
+    assert 0.0 < rms["pbf", "auto"] <= 1.5 * rms["pcisph", "akinci"], rms
+    assert rms["pcisph", "adami"] < 0.5 * rms["pcisph", "akinci"], rms
 
 
 def test_pbf_walls_carry_no_pressure():
