@@ -17,16 +17,17 @@ e_i = max(rho_i / rho0 - 1, 0) over the fluid particles, per step its max and me
 the particles, then averaged over the timed steps; each code's own density estimate.
 
 Cases
-* 2D dam break (scene dam_break_2d, 48 x 96 = 4,608 fluid + 1,160 wall particles): our
+* 2D dam break (scene dam_break_2d, 48 x 96 = 4,608 fluid + 1,746 wall particles): our
   WCSPH and PySPH's WCSPHScheme on the same particle positions (taken from lpsph.inputs.scenes),
   mass rho0 dx^2, h = 1.2 dx, cubic spline, Tait gamma = 7 with c0 = our c_s (so the same
   B), the same fixed dt (our BT07 CFL step at t = 0), alpha as --alpha.
-* 3D dam break (scene dam_break_3d, 48^3 = 110,592 fluid, h = dx): SPlisHSPlasH WCSPH,
-  PCISPH, IISPH and DFSPH with fixed dt (cflMethod 0), particleRadius dx/2 (support
+* 3D dam break (scene dam_break_3d, 48^3 = 110,592 fluid, h = dx): SPlisHSPlasH's WCSPH,
+  PCISPH, PBF, IISPH and DFSPH with fixed dt (cflMethod 0), particleRadius dx/2 (support
   4 r = 2 dx = 2h), the same 48^3 lattice, cubic spline, no viscosity, Akinci 2012 particle
-  walls (boundaryHandlingMethod 0; their own sampling of the tank faces). Ours: wcsph,
-  pcisph and ilpsph (lmax 0) on the same lattice. See docs/benchmarks.md (peers) for the matching of
-  tolerances (their maxError is a mean error in percent) and minimum iterations.
+  walls (boundaryHandlingMethod 0; their own sampling of the tank faces). Ours: every solver
+  whose registry record names a SPlisHSPlasH counterpart, at our default walls and with
+  Akinci walls as theirs, on the same lattice. See docs/benchmarks.md (peers) for the
+  matching of tolerances (their maxError is a mean error in percent) and minimum iterations.
 """
 
 from __future__ import annotations
@@ -234,7 +235,7 @@ def markdown(rows: list[dict], meta: dict) -> str:
             f"{pct(r['peer_err_max'])} / {pct(r['peer_err_mean'])} | "
             f"{fmt(r['ours_iters'], '.2f')} / {fmt(r['peer_iters'], '.2f')}"
             + (f" (divergence {fmt(r['ours_iters_divergence'], '.2f')} / "
-               f"{fmt(r['peer_iters_divergence'], '.2f')})" if r["ours"].startswith("dfsph") else "")
+               f"{fmt(r['peer_iters_divergence'], '.2f')})" if r.get("ours_iters_divergence") else "")
             + " | "
             f"{r['ours_particles']} / {r['peer_particles'] or '-'} | {fmt(r['dt'])} |")
     versions = sorted({f"{r['peer'].split()[0]} {r['peer_version']}" for r in rows
@@ -249,7 +250,10 @@ def markdown(rows: list[dict], meta: dict) -> str:
         "DFSPH rows: our eta_divergence 1 /s against their maxErrorV = 100 eta_divergence dt % "
         "(both bound the mean density change from the velocity divergence; theirs per step).",
         "Ours '(mean)': stop test on the mean error <= eta, as SPlisHSPlasH's maxError "
-        f"= {100 * meta['eta']:g} % (a mean, in percent); '(max)': our default, max error <= eta.",
+        f"= {100 * meta['eta']:g} % (a mean, in percent), at SPlisHSPlasH's minimum iterations.",
+        "Walls: ours '(mean)' at our default wall model, '(mean, akinci walls)' with Akinci "
+        "et al. 2012's, as SPlisHSPlasH's boundaryHandlingMethod 0: compare density errors "
+        "only between rows with the same walls.",
     ]
     return "\n".join(lines + notes) + "\n"
 
@@ -277,17 +281,29 @@ def run_2d(a, th: int, n2d: int, status: dict) -> list[dict]:
     return [row("dam_break_2d", th, "wcsph", "PySPH WCSPHScheme", o, p, o.get("dt"))]
 
 
-# SPlisHSPlasH solver -> (simulationMethod, our runs next to it, minimum iterations).
-# Ours '(mean)' stops on the mean error like their maxError; '(max)' is our default norm.
-PAIRS_3D = [
-    ("WCSPH", 0, [("wcsph", None)], None),
-    ("PCISPH", 1, [("pcisph (mean)", ("pcisph", "mean", 3)),
-                   ("pcisph (max)", ("pcisph", "max", 3))], 3),
-    ("IISPH", 3, [("iisph (mean)", ("iisph", "mean", 2)),
-                  ("ilpsph lmax 0 (mean)", ("ilpsph", "mean", 2))], 2),
-    ("DFSPH", 4, [("dfsph (mean)", ("dfsph", "mean", 2)),
-                  ("ilpsph lmax 0 (mean)", ("ilpsph", "mean", 2))], 2),
-]
+# SPlisHSPlasH's simulationMethod numbers (its Simulation.h, SimulationMethods) and the minimum
+# iterations it uses (its TimeStep default 2; PCISPH 3). Which of our solvers runs beside
+# which of theirs is the solver registry's to say (a record's peers["splishsplash"]).
+SPLASH_METHODS = {"WCSPH": 0, "PCISPH": 1, "PBF": 2, "IISPH": 3, "DFSPH": 4}
+SPLASH_MIN_ITERATIONS = {"PCISPH": 3, "PBF": 2, "IISPH": 2, "DFSPH": 2}
+# our options that set a solver as that SPlisHSPlasH version does it, where our default is the
+# published method and theirs differs (a third row of ours: "as SPlisHSPlasH")
+SPLASH_AS_THEIRS: dict[str, dict] = {}
+
+
+def pairs_3d() -> list[tuple]:
+    """(their method name, their method number, our solver, minimum iterations) for every
+    registered solver whose record names a SPlisHSPlasH counterpart."""
+    from lpsph.inputs import registry
+
+    out = []
+    for name, rec in registry.solvers().items():
+        peer = rec.peers.get("splishsplash")
+        if peer in SPLASH_METHODS:
+            out.append((peer, SPLASH_METHODS[peer], name, SPLASH_MIN_ITERATIONS.get(peer)))
+    return out
+
+
 # DFSPH's divergence tolerance: their maxErrorV [%] bounds the mean density change per time
 # step, ours eta_divergence [1/s] per second, so maxErrorV = 100 eta_divergence dt (their
 # default 0.1 % at dt = 1 ms is our default 1 /s)
@@ -312,7 +328,7 @@ def run_3d(a, th: int, n3d: int, status: dict) -> list[dict]:
     geo = dict(base, eta=a.eta, rho0=1000.0, gravity=9.81, gamma=7.0,
                geometry=geometry_3d(n3d))
     rows = []
-    for peer_name, method, mine, min_it in PAIRS_3D:
+    for peer_name, method, solver, min_it in pairs_3d():
         if peer_name == "WCSPH":  # the same Tait B and our CFL step, held fixed, for both
             dt = ow.get("dt") if ow.get("status") == "ok" else None
         else:
@@ -329,20 +345,29 @@ def run_3d(a, th: int, n3d: int, status: dict) -> list[dict]:
                                 max_iterations=100,
                                 max_error_v_percent=100.0 * ETA_DIVERGENCE * dt),
                            th, a.timeout)
-        if peer_name == "WCSPH":  # also ours rebuilding its lists every step, as theirs do:
-            # 20 steps from rest keep the Verlet lists almost for free (docs/benchmarks.md)
-            o0 = our("wcsph, skin 0", "wcsph", "auto", neighbor_skin=0.0)
-            rows.append(row("dam_break_3d", th, "wcsph, skin 0", f"SPlisHSPlasH {peer_name}", o0,
-                            p, dt))
-        for label, spec in mine:
-            if spec is None:
-                o = ow
-            else:
-                solver, norm, k = spec
-                extra = {"eta_divergence": ETA_DIVERGENCE} if solver == "dfsph" else {}
-                o = our(label, solver, a.dt_3d, error_norm=norm, min_iterations=k,
-                        max_iterations=100, **extra)
-            rows.append(row("dam_break_3d", th, label, f"SPlisHSPlasH {peer_name}", o, p, dt))
+        peer = f"SPlisHSPlasH {peer_name}"
+        if peer_name == "WCSPH":
+            # WCSPH at alpha = 0 has SPlisHSPlasH's Akinci walls by default; also ours
+            # rebuilding its lists every step, as theirs do: 20 steps from rest keep the
+            # Verlet lists almost for free (docs/benchmarks.md)
+            rows.append(row("dam_break_3d", th, solver, peer, ow, p, dt))
+            o0 = our(f"{solver}, skin 0", solver, "auto", neighbor_skin=0.0)
+            rows.append(row("dam_break_3d", th, f"{solver}, skin 0", peer, o0, p, dt))
+            continue
+        from lpsph.inputs import registry
+
+        stop = {"error_norm": "mean", "min_iterations": min_it, "max_iterations": 100}
+        if "eta_divergence" in {o.name for o in registry.record(solver).options}:
+            stop["eta_divergence"] = ETA_DIVERGENCE
+        # ours at our default walls, ours with their (Akinci) walls: errors compare only there
+        variants = [(f"{solver} (mean)", {}),
+                    (f"{solver} (mean, akinci walls)", {"wall_pressure": "akinci"})]
+        if peer_name in SPLASH_AS_THEIRS:
+            variants.append((f"{solver} (mean, akinci walls, as SPlisHSPlasH)",
+                             {"wall_pressure": "akinci", **SPLASH_AS_THEIRS[peer_name]}))
+        for label, ov in variants:
+            o = our(label, solver, a.dt_3d, **stop, **ov)
+            rows.append(row("dam_break_3d", th, label, peer, o, p, dt))
     return rows
 
 
