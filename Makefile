@@ -100,8 +100,8 @@ validate: $(STAMP)
 BENCH_STEPS ?= 200
 RECORDS ?= benchmarks/records
 bench: $(STAMP)
-	$(LPSPH) bench dam_break_2d --solver wcsph --solver pcisph --solver ilpsph --solver lpsph --solver iisph --solver dfsph --threads 1 --threads 2 --steps $(BENCH_STEPS) --results $(RESULTS) --tag standard_2d --record $(RECORDS)
-	$(LPSPH) bench dam_break_3d --solver wcsph --solver pcisph --solver ilpsph --solver iisph --solver dfsph --threads 1 --threads 2 --steps 10 --results $(RESULTS) --tag standard_3d --record $(RECORDS)
+	$(LPSPH) bench dam_break_2d --solver all --threads 1 --threads 2 --steps $(BENCH_STEPS) --results $(RESULTS) --tag standard_2d --record $(RECORDS)
+	$(LPSPH) bench dam_break_3d --solver all --threads 1 --threads 2 --steps 10 --results $(RESULTS) --tag standard_3d --record $(RECORDS)
 
 bench-docs: $(STAMP)
 	$(LPSPH) bench-records $(sort $(wildcard $(RECORDS)/bench-*.jsonl)) --out docs/bench-records.md
@@ -109,7 +109,7 @@ bench-docs: $(STAMP)
 # cost and memory against particle count, dam_break_3d at about 33k..1M fluid particles
 SCALING_RES := --resolution 0.668 --resolution 0.874 --resolution 1.0066 --resolution 1.312 --resolution 1.654 --resolution 2.083
 bench-scaling: $(STAMP)
-	$(LPSPH) bench dam_break_3d --solver wcsph --solver pcisph --solver ilpsph --solver iisph --solver dfsph $(SCALING_RES) --set neighbor_skin=0 --threads 1 --threads 2 --steps 5 --warmup 1 --results $(RESULTS) --tag scaling
+	$(LPSPH) bench dam_break_3d --solver all $(SCALING_RES) --set neighbor_skin=0 --threads 1 --threads 2 --steps 5 --warmup 1 --results $(RESULTS) --tag scaling
 	$(LPSPH) figure scaling --results $(RESULTS)
 
 # run time against density error (dt x eta per solver), 2D dam break and reduced 3D drop

@@ -1,4 +1,4 @@
-"""Per-step cost of the 2D standard set in the tree on PYTHONPATH: run it from two trees,
+"""Per-step cost of every solver (the 2D standard set) in the tree on PYTHONPATH: run it from two trees,
 alternately, to compare two commits on one machine (each configuration in a fresh process,
 1 thread, 200 steps from rest after 2 warm-up steps, lpsph.studies.bench.run_isolated).
 
@@ -28,7 +28,13 @@ def main() -> None:
     src = Path(lpsph.__file__).resolve().parent
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=src, capture_output=True,
                             text=True).stdout.strip() or "unknown"
-    for s in ("wcsph", "pcisph", "ilpsph", "lpsph"):
+    try:  # every registered solver; a tree from before the registry: the 2D standard four
+        from lpsph.inputs.registry import names
+
+        solvers = names()
+    except ImportError:
+        solvers = ("wcsph", "pcisph", "ilpsph", "lpsph")
+    for s in solvers:
         r = run_isolated("dam_break_2d", s, 1, "1", a.steps, 2, {}, timeout=600)
         print(json.dumps({"label": a.label, "commit": commit, **{k: r.get(k) for k in FIELDS}}))
 

@@ -14,8 +14,10 @@ from lpsph.inputs import registry
 
 @click.command("bench")
 @click.argument("scene")
-@click.option("--solver", "solvers", multiple=True, type=click.Choice(registry.names()),
-              help="solver to measure (repeatable; default: wcsph)")
+@click.option("--solver", "solvers", multiple=True,
+              type=click.Choice(("all",) + registry.names()),
+              help="solver to measure (repeatable; all: every registered solver; default: "
+                   "wcsph)")
 @click.option("--threads", "threads", multiple=True, type=click.IntRange(min=1),
               help="[1] numba threads (repeatable; default: 1)")
 @click.option("--resolution", "resolutions", multiple=True,
@@ -60,6 +62,8 @@ def bench_cmd(obj, scene, solvers, threads, resolutions, lmaxes, eta, dt, sets, 
     if dt is not None:
         over["dt"] = dt
     solvers = solvers or ("wcsph",)
+    if "all" in solvers:
+        solvers = registry.names()
     threads = threads or (1,)
     resolutions = resolutions or ("1",)
     jobs = []
