@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv test test-slow lint validate quick readings readings-quick paper table1 table2 tables figures report demo bench bench-docs bench-peers bench-scaling pareto pareto-quick clean clean-results
+.PHONY: venv test test-slow lint validate quick readings readings-quick paper publish table1 table2 tables figures report demo bench bench-docs bench-peers bench-scaling pareto pareto-quick clean clean-results
 
 $(STAMP): pyproject.toml
 	@command -v $(PY) >/dev/null 2>&1 || { echo "Error: $(PY) not found (set PY=...)"; exit 2; }
@@ -28,9 +28,9 @@ lint: $(STAMP)
 # runs (complete or diverged) are skipped, interrupted ones resume from their checkpoints
 JOBS ?= 2
 RESULTS ?= results
-QUICK_SPECS := table1 table2 fig5 fig6 fig2 fig3 fig7 fig8 fig9
-PAPER_SPECS := table1 table2 table2_3d fig5 fig6 fig2 fig3 fig7 fig8 fig9
-FIGS := fig2 fig3 fig4 fig5 fig6 fig7 fig8 fig9
+QUICK_SPECS := table1 table2 fig5 fig5_2d fig6 fig2 fig3 fig7 fig8 fig9
+PAPER_SPECS := table1 table2 table2_3d fig5 fig5_2d fig6 fig2 fig3 fig7 fig8 fig9
+FIGS := fig2 fig3 fig4 fig5 fig5_2d fig6 fig7 fig8 fig9
 LPSPH := $(BIN)/lpsph
 
 # the quick reproduction: short, coarse variants ([quick] blocks), about 10 minutes on 2 cores, plus
@@ -81,6 +81,13 @@ figures: $(STAMP)
 report: $(STAMP)
 	$(LPSPH) report --results $(RESULTS)
 
+# the published reproduction: $(DIR)/README.md with its CSVs and figures from $(RESULTS) (only
+# read), and the claims block of README.md (docs/publish.md); commit the page only from the
+# full-size runs (make paper, make readings, make validate, make pareto)
+DIR ?= docs/reproduction
+publish: $(STAMP)
+	$(LPSPH) publish $(RESULTS) $(DIR) --readme README.md
+
 # physical validation: hydrostatics, dam-break surge front vs Koshizuka & Oka 1996, resolution
 # study (results/validation/); VALIDATE_FLAGS=--quick for the seconds-long smoke variant
 VALIDATE_FLAGS ?=
@@ -93,8 +100,8 @@ validate: $(STAMP)
 BENCH_STEPS ?= 200
 RECORDS ?= benchmarks/records
 bench: $(STAMP)
-	$(LPSPH) bench dam_break_2d --solver wcsph --solver pcisph --solver ilpsph --solver lpsph --solver iisph --solver dfsph --threads 1 --threads 2 --steps $(BENCH_STEPS) --results $(RESULTS) --tag standard_2d --record $(RECORDS)
-	$(LPSPH) bench dam_break_3d --solver wcsph --solver pcisph --solver ilpsph --solver iisph --solver dfsph --threads 1 --threads 2 --steps 10 --results $(RESULTS) --tag standard_3d --record $(RECORDS)
+	$(LPSPH) bench dam_break_2d --solver all --threads 1 --threads 2 --steps $(BENCH_STEPS) --results $(RESULTS) --tag standard_2d --record $(RECORDS)
+	$(LPSPH) bench dam_break_3d --solver all --threads 1 --threads 2 --steps 10 --results $(RESULTS) --tag standard_3d --record $(RECORDS)
 
 bench-docs: $(STAMP)
 	$(LPSPH) bench-records $(sort $(wildcard $(RECORDS)/bench-*.jsonl)) --out docs/bench-records.md
@@ -102,7 +109,7 @@ bench-docs: $(STAMP)
 # cost and memory against particle count, dam_break_3d at about 33k..1M fluid particles
 SCALING_RES := --resolution 0.668 --resolution 0.874 --resolution 1.0066 --resolution 1.312 --resolution 1.654 --resolution 2.083
 bench-scaling: $(STAMP)
-	$(LPSPH) bench dam_break_3d --solver wcsph --solver pcisph --solver ilpsph --solver iisph --solver dfsph $(SCALING_RES) --set neighbor_skin=0 --threads 1 --threads 2 --steps 5 --warmup 1 --results $(RESULTS) --tag scaling
+	$(LPSPH) bench dam_break_3d --solver all $(SCALING_RES) --set neighbor_skin=0 --threads 1 --threads 2 --steps 5 --warmup 1 --results $(RESULTS) --tag scaling
 	$(LPSPH) figure scaling --results $(RESULTS)
 
 # run time against density error (dt x eta per solver), 2D dam break and reduced 3D drop

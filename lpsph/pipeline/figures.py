@@ -1,8 +1,10 @@
 """The paper's figures from our runs (NetCDF only), as PNG and PDF in results/figures/.
 
-Each solver has one colour and one marker in every figure (SOLVER_STYLE).
+Each solver has one colour and one marker in every figure (its registry record's style).
 fig4: density error [kg/m^3] over time, WCSPH and LPSPH for each lmax (experiment table1).
-fig5: pressure iterations per step over time, PCISPH vs i-LPSPH (experiment fig5).
+fig5: pressure iterations per step over time, PCISPH vs i-LPSPH, the 3D water drop as in the
+  paper, with the per-step max density error of the same runs below (experiment fig5);
+  fig5_2d: the same on the 2D dam break (experiment fig5_2d).
 fig6: density error against iteration inside the first traced step, eta drawn (fig6).
 
 The frame figures read the runs' particle snapshots (``<run id>.snapshots.nc``, written when
@@ -36,19 +38,13 @@ from pathlib import Path
 import numpy as np
 
 from lpsph import LpsphError
+from lpsph.inputs.registry import label as solver_label
+from lpsph.inputs.registry import style as solver_style
 from lpsph.pipeline.tables import collect
 from lpsph.run.snapshots import open_snapshots, snapshot_path
 
-SOLVER_STYLE = {
-    "wcsph": {"color": "#333333", "marker": "s", "name": "WCSPH"},
-    "pcisph": {"color": "#1f77b4", "marker": "o", "name": "PCISPH"},
-    "lpsph": {"color": "#d62728", "marker": "^", "name": "LPSPH"},
-    "ilpsph": {"color": "#2ca02c", "marker": "D", "name": "i-LPSPH"},
-    "iisph": {"color": "#9467bd", "marker": "v", "name": "IISPH"},
-    "dfsph": {"color": "#ff7f0e", "marker": "P", "name": "DFSPH"},
-}
 LINESTYLES = ["-", "--", "-.", ":", (0, (5, 1)), (0, (3, 1, 1, 1, 1, 1)), (0, (1, 3))]
-FIGURES = ("fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9")
+FIGURES = ("fig2", "fig3", "fig4", "fig5", "fig5_2d", "fig6", "fig7", "fig8", "fig9")
 FRAME_FIGURES = ("fig2", "fig3", "fig7", "fig8", "fig9")  # need particle snapshots
 ANIMATED = ("fig8", "fig9")
 CMAP = "coolwarm"  # diverging, its centre (no error) light grey: visible on white
@@ -68,7 +64,7 @@ def _plt():
 
 
 def _style(solver: str, k: int = 0, n: int = 1) -> dict:
-    s = SOLVER_STYLE.get(solver, {"color": "grey", "marker": "x"})
+    s = solver_style(solver)
     return {"color": s["color"], "marker": s["marker"], "linestyle": LINESTYLES[k % len(LINESTYLES)],
             "markevery": max(n // 12, 1), "markersize": 4, "linewidth": 1.2}
 
@@ -105,21 +101,62 @@ def fig4(results, log=None):
     return fig
 
 
-def fig5(results, log=None):
-    runs = collect(results, "fig5", log)
-    _need(runs, "fig5", "fig5")
+# the scene of each iterations figure: fig5 is the paper's (the 3D water drop), fig5_2d the
+# 2D dam break
+ITERATION_FIGURES = {"fig5": "water_drop_3d", "fig5_2d": "dam_break_2d"}
+
+
+def iterations_figure(name: str, results, log=None):
+    """Iterations per step over time (top) and the per-step max density error of the same
+    runs (bottom, eta dotted): the iteration counts beside the accuracy they reached. Runs of
+    another scene in the experiment's folder (made before the spec changed scene) are left
+    out with a warning."""
+    scene = ITERATION_FIGURES[name]
+    runs = collect(results, name, log)
+    other = [r for r in runs if r.params["scene"] != scene]
+    if other:
+        msg = (f"warning: {name}: leaving out {len(other)} run(s) of "
+               f"{', '.join(sorted({r.params['scene'] for r in other}))} in "
+               f"{Path(results) / 'runs' / name} ({name} is the {scene})")
+        if log:
+            log(msg)
+        else:
+            import warnings
+
+            warnings.warn(msg, RuntimeWarning, stacklevel=2)
+    runs = [r for r in runs if r.params["scene"] == scene]
+    _need(runs, name, name)
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(7, 4.2))
+    fig, (ax, ax_e) = plt.subplots(2, 1, figsize=(7, 6.4), sharex=True,
+                                   gridspec_kw={"height_ratios": (3, 2)})
     for k, r in enumerate(sorted(runs, key=lambda r: r.params["solver"])):
         t = r.ds["time"].values
         it = r.ds["iterations"].values
+        e = 100.0 * r.ds["density_error_max"].values
         s = r.params["solver"]
-        name = SOLVER_STYLE.get(s, {}).get("name", s)
-        ax.plot(t, it, label=f"{name} (mean {np.mean(it):.2f})" if it.size else name,
-                **_style(s, k, t.size))
-    finish_axes(ax, "time [s]", "pressure iterations per step",
+        name_s = solver_label(s)
+        st = "" if r.attrs["status"] == "complete" else f", {r.attrs['status']}"
+        ax.plot(t, it, label=(f"{name_s} (mean {np.mean(it):.2f}{st})" if it.size
+                              else name_s), **_style(s, k, t.size))
+        ax_e.plot(t, e, label=(f"{name_s} (time mean {np.mean(e):.3g} %, largest "
+                               f"{np.max(e):.3g} %)" if e.size else name_s),
+                  **_style(s, k, t.size))
+    eta = float(runs[0].attrs.get("eta", math.nan))
+    if math.isfinite(eta):
+        ax_e.axhline(100.0 * eta, color="k", linewidth=0.8, linestyle=":",
+                     label=f"eta = {100.0 * eta:g} %")
+    finish_axes(ax, "", "pressure iterations per step",
                 "Fig. 5: iterations per step, " + _subtitle(runs))
+    finish_axes(ax_e, "time [s]", "max density error [%]", None, legend=7)
     return fig
+
+
+def fig5(results, log=None):
+    return iterations_figure("fig5", results, log)
+
+
+def fig5_2d(results, log=None):
+    return iterations_figure("fig5_2d", results, log)
 
 
 def readings_figure(results, log=None):
@@ -160,7 +197,7 @@ def readings_figure(results, log=None):
                     ax.axvline(rc, color=c, linestyle=":", linewidth=1.0,
                                label=f"linear stability limit r/dx = {rc:.3g} (h = {hdx:g} dx)")
             if hdx in lines:
-                ax.axhline(lines[hdx], color=SOLVER_STYLE["pcisph"]["color"],
+                ax.axhline(lines[hdx], color=solver_style("pcisph")["color"],
                            linestyle=LINESTYLES[k % len(LINESTYLES)], linewidth=1.2,
                            label=f"PCISPH, h = {hdx:g} dx (mean {lines[hdx]:.2f})")
         ax.set_xlabel("LPSPH particle radius r / dx")
@@ -187,7 +224,7 @@ def fig6(results, log=None):
             tr = tr[np.isfinite(tr)]
             k = resolutions.index(str(r.params["resolution"]))
             s = r.params["solver"]
-            name = SOLVER_STYLE.get(s, {}).get("name", s)
+            name = solver_label(s)
             ax.plot(np.arange(tr.size), np.maximum(tr, 1e-8),
                     label=f"{name}, resolution {r.params['resolution']} ({r.attrs['n_fluid']} "
                           f"particles)", **{**_style(s, k, 12), "markevery": 1})
@@ -308,7 +345,7 @@ _VIEWS = {"xy": (0, 1, 2, "side view (projection along z)"),
 
 def _draw(ax, s: _Snaps, k, note: str, norm, view: str = "xy", window=None, sized=None):
     """Draw frame k of run s into ax (k None: a blank panel with the note)."""
-    st = SOLVER_STYLE.get(s.solver, {"color": "grey", "marker": "x"})
+    st = solver_style(s.solver)
     for sp in ax.spines.values():
         sp.set_edgecolor(st["color"])
         sp.set_linewidth(1.5)
@@ -354,13 +391,13 @@ def _draw(ax, s: _Snaps, k, note: str, norm, view: str = "xy", window=None, size
 
 def _mark(ax, s: _Snaps):
     """The solver's marker in the panel's lower left corner."""
-    st = SOLVER_STYLE.get(s.solver, {"color": "grey", "marker": "x"})
+    st = solver_style(s.solver)
     ax.plot([0.05], [0.08], marker=st["marker"], color=st["color"], transform=ax.transAxes,
             markersize=6, clip_on=False)
 
 
 def _row_label(ax, s: _Snaps, extra: str = ""):
-    st = SOLVER_STYLE.get(s.solver, {"color": "grey", "marker": "x"})
+    st = solver_style(s.solver)
     ax.set_ylabel(s.label + (f"\n{extra}" if extra else ""), color=st["color"], fontsize=8)
 
 
@@ -406,7 +443,7 @@ def _frame_grid(snaps, times, title, views=("xy",), window_of=None, col_titles=N
                 _mark(ax, s)
                 if transpose:  # a column per run, a row per time
                     ax.set_title(s.label + (f", t = {s.times[k]:.3g} s" if k is not None else ""),
-                                 fontsize=8, color=SOLVER_STYLE.get(s.solver, {}).get("color"))
+                                 fontsize=8, color=solver_style(s.solver)["color"])
                     if r == 0 and col_titles:
                         ax.set_ylabel(col_titles[min(c, len(col_titles) - 1)], fontsize=8)
                 elif c == 0:
@@ -599,7 +636,8 @@ def finish_axes(ax, xlabel: str, ylabel: str, title: str | None = None, legend: 
 def write_figure(name: str, results: Path | str = "results", log=None) -> list[Path]:
     """Write results/figures/NAME.png and .pdf (and the animation for fig8/fig9); return
     the paths."""
-    makers = {"fig2": fig2, "fig3": fig3, "fig4": fig4, "fig5": fig5, "fig6": fig6,
+    makers = {"fig2": fig2, "fig3": fig3, "fig4": fig4, "fig5": fig5, "fig5_2d": fig5_2d,
+              "fig6": fig6,
               "fig7": fig7, "fig8": fig8, "fig9": fig9, "readings": readings_figure}
     if name not in makers:
         raise LpsphError(f"unknown figure {name!r}; choose from "

@@ -13,12 +13,17 @@ from pathlib import Path
 import numpy as np
 
 from lpsph import LpsphError, __version__
-from lpsph.pipeline.claims import LMAX_ORDER, claims  # noqa: F401 (re-exported)
+from lpsph.pipeline.claims import (  # noqa: F401 (LMAX_ORDER re-exported)
+    LMAX_ORDER,
+    claims,
+    flag_text,
+    rests_on_text,
+)
 from lpsph.pipeline.figures import ANIMATED, FIGURES, animation_path, write_figure
 from lpsph.pipeline.tables import TABLES, build, collect, to_markdown, write_table
 
-EXPERIMENTS = ("table1", "table2", "table2_3d", "fig2", "fig3", "fig5", "fig6", "fig7", "fig8",
-               "fig9", "readings", "readings_3d")
+EXPERIMENTS = ("table1", "table2", "table2_3d", "fig2", "fig3", "fig5", "fig5_2d", "fig6",
+               "fig7", "fig8", "fig9", "readings", "readings_3d")
 
 
 def _versions() -> str:
@@ -121,6 +126,12 @@ DEFENSIBLE = {
     "h_over_dx=1": "The paper does not state h/dx; 1.0 to 1.5 are all common: defensible.",
     "h_over_dx=1.2": "The paper does not state h/dx; 1.0 to 1.5 are all common: defensible.",
     "h_over_dx=1.5": "The paper does not state h/dx; 1.0 to 1.5 are all common: defensible.",
+    "wcsph_dt=paper": "WCSPH held at the time step the paper's Table 2 publishes for it "
+                      "(lpsph/data/paper/paper_table2.csv) instead of our BT07 adaptive step: "
+                      "the paper's own number, so defensible, although the paper's step "
+                      "formula (section 5.3) gives a larger step at h = 1.2 dx (docs/physics.md). "
+                      "Every speed-up is a ratio to WCSPH's run time, so this reading shows how "
+                      "much the speed-up claims rest on WCSPH's step.",
     "error=abs": "Table 1's error read as |rho - rho0| (both signs): the paper's Fig. 3 shows "
                  "under- and over-estimates and it gives no definition; defensible.",
 }
@@ -128,7 +139,7 @@ DEFENSIBLE = {
 
 # the readings the paper's text supports (DEFENSIBLE: defensible, not weakly or not at all)
 SUPPORTED = {"default", "particle_radius=rest", "density=shepard", "error_norm=mean",
-             "h_over_dx=1", "h_over_dx=1.2", "h_over_dx=1.5", "error=abs"}
+             "h_over_dx=1", "h_over_dx=1.2", "h_over_dx=1.5", "error=abs", "wcsph_dt=paper"}
 
 
 def _supported(label: str) -> bool:
@@ -151,7 +162,9 @@ def _compact(k: int, row) -> str:
     """The numbers behind claim k of one readings-table row, short."""
     if k == 0:
         return (f"{row.ilpsph_iterations:.2f} vs {row.pcisph_iterations:.2f} "
-                f"(ratio {row.iteration_ratio:.2f})")
+                f"(ratio {row.iteration_ratio:.2f}; largest per-step max error "
+                f"{_pct(row.ilpsph_error_max_peak_pct)} vs {_pct(row.pcisph_error_max_peak_pct)} "
+                f"%, same measured accuracy: {row.same_accuracy})")
     if k in (1, 5):
         t = row.trend_free_kgm3 if k == 1 else row.trend_dirichlet_kgm3
         return f"lmax 0 / h / 2h / 3h / inf: {t} kg/m^3"
@@ -160,25 +173,38 @@ def _compact(k: int, row) -> str:
               f"LPSPH {row.lpsph_mean_min_kgm3:.3g}-{row.lpsph_mean_max_kgm3:.3g} kg/m^3")
         return f"WCSPH {row.wcsph_mean_kgm3:.3g}, {lp}"
     if k == 3:
-        return f"PCISPH {row.speedup_pcisph_2d:.3g}, i-LPSPH {row.speedup_ilpsph_2d:.3g}"
+        return (f"PCISPH {row.speedup_pcisph_2d:.3g}, i-LPSPH {row.speedup_ilpsph_2d:.3g} "
+                f"(WCSPH mean dt {row.wcsph_dt_s_2d:.3g} s)")
     if k == 4:
-        return f"PCISPH {row.speedup_pcisph_3d:.3g}, i-LPSPH {row.speedup_ilpsph_3d:.3g}"
+        return (f"PCISPH {row.speedup_pcisph_3d:.3g}, i-LPSPH {row.speedup_ilpsph_3d:.3g} "
+                f"(WCSPH mean dt {row.wcsph_dt_s_3d:.3g} s)")
     return (f"{row.ilpsph_iterations_3d:.2f} vs {row.pcisph_iterations_3d:.2f} "
-            f"(ratio {row.iteration_ratio_3d:.2f})")
+            f"(ratio {row.iteration_ratio_3d:.2f}; largest per-step max error "
+            f"{_pct(row.ilpsph_error_max_peak_pct_3d)} vs "
+            f"{_pct(row.pcisph_error_max_peak_pct_3d)} %, same measured accuracy: "
+            f"{row.same_accuracy_3d})")
+
+
+def _pct(v) -> str:
+    return v if isinstance(v, str) else f"{v:.3g}"
+
+
+def _rests(c) -> str:
+    """What a reading's verdict rests on, when it must be said (claims.flag_text)."""
+    return f" ({flag_text(c)})" if c.marked else ""
 
 
 def _readings(results: Path, log=None) -> list[str]:
     """The section 'How the verdicts depend on the reading', from the readings runs."""
-    from lpsph.pipeline.readings import CLAIM_KEYS, SHORT, readings_table, study
-    from lpsph.pipeline.tables import write_frame
+    from lpsph.pipeline.readings import CLAIM_KEYS, SHORT, readings_table, study, write_readings
 
     st = study(results, log)
     out = ["## How the verdicts depend on the reading", ""]
     if not st:
         return out + ["Not measured: no runs of `experiments/readings.toml` (run `lpsph sweep "
                       "experiments/readings.toml --quick`).", ""]
-    df, notes = readings_table(results, log)
-    write_frame("readings", df, notes, results)
+    write_readings(results, log, st)
+    df, _ = readings_table(results, log, st)
     quick = any(r.quick for rd in st for r in rd.runs)
     out += ["Each reading moves one open choice of the paper (or a named combination) away "
             "from our defaults and reruns the Table 1 and Table 2 (2D) rows "
@@ -187,24 +213,29 @@ def _readings(results: Path, log=None) -> list[str]:
             "the derivation: no reading becomes a default because it reproduces a claim."
             + (" These are the quick runs (coarse and short): the verdicts are indicative "
                "only." if quick else ""), "",
-            "| reading | runs complete | " + " | ".join(CLAIM_KEYS) + " | i-LPSPH / PCISPH "
-            "iterations 2D | 3D | kappa/delta 2D | 3D | stable (lmax 0) 2D | 3D | "
-            "r/dx (r_crit/dx) 2D | 3D |",
-            "|---|---|" + "---|" * (len(CLAIM_KEYS) + 8)]
+            "| reading | runs complete | runs flagged | " + " | ".join(CLAIM_KEYS) + " | "
+            "i-LPSPH / PCISPH iterations 2D | 3D | same measured accuracy 2D | 3D | "
+            "kappa/delta 2D | 3D | stable (lmax 0) 2D | 3D | r/dx (r_crit/dx) 2D | 3D |",
+            "|---|---|---|" + "---|" * (len(CLAIM_KEYS) + 10)]
     rows = [row for _, row in df.iterrows()]
     for rd, row in zip(st, rows, strict=True):
-        v = " | ".join(SHORT[x] for _, x, _ in rd.claims)
+        v = " | ".join(SHORT[c.verdict] + ("*" if c.marked else "") for c in rd.claims)
         g = row.get
-        out.append(f"| {rd.label} | {row.complete} of {row.runs} | {v} | "
-                   f"{row.ilpsph_iterations:.2f} / {row.pcisph_iterations:.2f} | "
+        unrec = f" ({row.runs_not_recorded} not recorded)" if row.runs_not_recorded else ""
+        out.append(f"| {rd.label} | {row.complete} of {row.runs} | {row.runs_flagged}{unrec} | "
+                   f"{v} | {row.ilpsph_iterations:.2f} / {row.pcisph_iterations:.2f} | "
                    f"{row.ilpsph_iterations_3d:.2f} / {row.pcisph_iterations_3d:.2f} | "
+                   f"{row.same_accuracy} | {row.same_accuracy_3d} | "
                    f"{row.kappa_over_delta:.3g} | {g('kappa_over_delta_3d', math.nan):.3g} | "
                    f"{row.linear_stable} | {g('linear_stable_3d', '-')} | "
                    f"{row.r_over_dx:.3g} ({row.r_crit_over_dx:.3g}) | "
                    f"{g('r_over_dx_3d', math.nan):.3g} ({g('r_crit_over_dx_3d', math.nan):.3g}) |")
-    out += ["", "yes: reproduced, no: not reproduced, -: not measured; full numbers in "
-            "`tables/readings.md`. kappa/delta, stability and r_crit/dx are computed "
-            "(`lpsph.solvers.stability`) for the reading's i-LPSPH correction at lmax 0.", ""]
+    out += ["", "yes: reproduced, no: not reproduced, -: not measured; *: the verdict rests on "
+            "a run with clamp events, stalled steps or steps at max_iterations (or one whose "
+            "file does not record them; named below). Full numbers in `tables/readings.md`, "
+            "each run with what it rests on in `tables/readings_runs.md`. kappa/delta, "
+            "stability and r_crit/dx are computed (`lpsph.solvers.stability`) for the "
+            "reading's i-LPSPH correction at lmax 0.", ""]
     for k in range(len(CLAIM_KEYS)):
         claim = st[0].claims[k][0]
         crit = next((m.group(0) for rd in st
@@ -217,7 +248,8 @@ def _readings(results: Path, log=None) -> list[str]:
         for rd, row in yes:
             part = "" if row.complete == row.runs else \
                 f" ({row.complete} of the reading's {row.runs} runs complete)"
-            out.append(f"- reproduced under `{rd.label}`: {_compact(k, row)}{part}")
+            out.append(f"- reproduced under `{rd.label}`: {_compact(k, row)}{part}"
+                       f"{_rests(rd.claims[k])}")
         if not yes:
             out.append("- reproduced under no reading" + ("" if no else
                                                           " (not measured under any)"))
@@ -227,7 +259,7 @@ def _readings(results: Path, log=None) -> list[str]:
                        + (", ".join(f"`{x}`" for x in sup) if sup else "none"))
         if no:
             out.append("- not reproduced under: " + "; ".join(
-                f"`{rd.label}` {_compact(k, row)}" for rd, row in no))
+                f"`{rd.label}` {_compact(k, row)}{_rests(rd.claims[k])}" for rd, row in no))
         out.append("")
     out += ["### Is each reading defensible from the paper's text?", "",
             "Supported by the text (counted above): " + ", ".join(f"`{k}`" for k in
@@ -307,9 +339,13 @@ def write_report(results: Path | str = "results", log=None) -> Path:
     if quick:
         md += ["Some runs are the quick variants (short, coarse): the verdicts below are "
                "indicative only.", ""]
-    md += ["| claim | verdict | our numbers |", "|---|---|---|"]
-    for c, v, n in claims(tabs.get("table1"), tabs.get("table2")):
-        md.append(f"| {c} | **{v}** | {n} |")
+    md += ["Each verdict follows its criterion; the last column names the runs it rests on and "
+           "flags those with clamp events, stalled steps or steps at max_iterations (or whose "
+           "files do not record them). Where a claim compares iterations per step, its numbers "
+           "say whether the two solvers reached the same measured accuracy.", "",
+           "| claim | verdict | our numbers | rests on |", "|---|---|---|---|"]
+    for c in claims(tabs.get("table1"), tabs.get("table2")):
+        md.append(f"| {c.claim} | **{c.verdict}** | {c.numbers} | {rests_on_text(c)} |")
     md.append("")
     md += _readings(results, log)
     out = results / "REPORT.md"

@@ -34,8 +34,19 @@ A spec names one scene and the runs of one table or figure::
     resolution = "0.5"               # convergence_at, runs and [quick.output] keys
                                      # replace theirs too)
 
-Every value is checked with the parameter table (``lpsph.inputs.params``) when the spec is
-loaded; any error is one line naming the file, the key and the allowed values.
+Every value is checked with the parameter table (the common parameters and every solver's
+own options, ``lpsph.inputs.registry``) when the spec is loaded; any error is one line naming
+the file, the key and the allowed values. A solver's own option (lmax, relaxation, ...) applies
+to the runs of the solvers that have it and is left out of the others' runs, so one [fixed]
+table or sweep axis can serve runs of several solvers.
+
+A number may instead be read from the paper's Table 2 (``lpsph/data/paper/paper_table2.csv``)::
+
+    dt = { paper_table2 = "dt_s" }   # the column's value in the row of the run's scene and
+                                     # solver (the paper's published time step)
+
+so a spec states which published number it uses without copying it; a run whose scene and
+solver have no such number in the paper's table is a one-line error.
 
 The run id is a 12-hex-digit sha256 of the canonical JSON of the resolved config, every
 parameter at its value (plus the convergence times, the quick flag and ``snapshot_every``
@@ -48,17 +59,21 @@ attribute of cached runs when it changes.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import itertools
 import json
+import math
+import os
+import platform
 import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from lpsph import LpsphError
-from lpsph.inputs.config import resolve
-from lpsph.inputs.params import RUN_PARAM_INDEX, RunConfig, check_lmax_text
+from lpsph.inputs.config import RunConfig, resolve
+from lpsph.inputs.registry import param_index
 
 SCHEMA_VERSION = 1
 TOP_KEYS = ("schema_version", "name", "description", "scene", "convergence_at", "fixed",
@@ -68,6 +83,28 @@ RULE_KEYS = ("when", "set", "drop")
 QUICK_EXTRA = ("scene", "convergence_at", "runs", "variant", "output")
 _NAME_RE = re.compile(r"^[A-Za-z0-9_.-]+$")
 _SCALAR = (str, int, float, bool)
+
+
+@functools.cache
+def provenance() -> dict:
+    """Where a sweep's runs are made, stored in each run file: ``lpsph_commit`` (the short
+    git commit of the source tree, "+dirty" with uncommitted changes, "unknown" outside a
+    checkout), ``machine`` (processor, CPU count, operating system), ``python_version`` and
+    ``numpy_version``; once per process (the code a process runs is the code it imported)."""
+    import numpy
+
+    from lpsph.studies.bench import source_commit
+
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as fh:
+            cpu = next((ln.split(":", 1)[1].strip() for ln in fh
+                        if ln.startswith("model name")), cpu)
+    except OSError:
+        pass
+    return {"lpsph_commit": source_commit(),
+            "machine": f"{cpu}, {os.cpu_count()} CPUs, {platform.system()} {platform.machine()}",
+            "python_version": platform.python_version(), "numpy_version": numpy.__version__}
 
 
 @dataclass(frozen=True)
@@ -86,10 +123,10 @@ class RunSpec:
     index: int = 0  # the run's place in the expanded spec (figure order; not hashed)
 
     def attrs(self) -> dict:
-        """Attributes stored in the run's NetCDF file."""
+        """Attributes stored in the run's NetCDF file (with ``provenance()``)."""
         a = {"experiment": self.experiment, "run_id": self.run_id, "label": self.label,
              "quick": int(self.quick),
-             "convergence_at": json.dumps(list(self.convergence_at))}
+             "convergence_at": json.dumps(list(self.convergence_at)), **provenance()}
         if self.snapshot_every is not None:
             a["frames"] = json.dumps(list(self.frames))
             a["run_index"] = self.index
@@ -185,25 +222,70 @@ class _Checker:
 def _param_names(scene: str) -> dict:
     from lpsph.inputs.scenes import SCENES
 
-    names = dict(RUN_PARAM_INDEX)
+    names = dict(param_index())
     if scene in SCENES:
         names.update(SCENES[scene].params)
     return names
+
+
+PAPER_KEY = "paper_table2"
+
+
+@dataclass(frozen=True)
+class PaperValue:
+    """A value read from the paper's Table 2 when the run is expanded: the number in
+    ``column`` of the row of the run's scene (the table's case) and solver (its method)."""
+
+    column: str
+
+    def __str__(self) -> str:
+        return "paper"
+
+
+def _paper_ref(c: _Checker, names: dict, key: str, value: dict, where: str) -> PaperValue:
+    """Check a { paper_table2 = COLUMN } value of a number parameter."""
+    from lpsph.pipeline.tables import read_paper
+
+    if set(value) != {PAPER_KEY} or not isinstance(value[PAPER_KEY], str):
+        c.fail(f"{where}.{key}: a table value must be {{ {PAPER_KEY} = \"COLUMN\" }}, got "
+               f"{value!r}")
+    cols = [k for k in read_paper("table2").columns if k not in ("case", "method")]
+    if value[PAPER_KEY] not in cols:
+        c.fail(f"{where}.{key}: {PAPER_KEY} column {value[PAPER_KEY]!r} is not in the paper's "
+               f"Table 2; allowed: {', '.join(cols)}")
+    if getattr(names[key], "kind", None) is not float:
+        c.fail(f"{where}.{key}: only a number parameter can take a value from the paper's "
+               "Table 2")
+    return PaperValue(value[PAPER_KEY])
+
+
+def _paper_values(c: _Checker, scene: str, values: dict, defaults: dict) -> dict:
+    """values with every PaperValue replaced by the paper's number for the run's scene and
+    solver."""
+    if not any(isinstance(v, PaperValue) for v in values.values()):
+        return values
+    from lpsph.pipeline.tables import paper_number
+
+    solver = values.get("solver", defaults["solver"])
+    out = dict(values)
+    for k, v in values.items():
+        if isinstance(v, PaperValue):
+            out[k] = paper_number("table2", v.column, scene, solver)
+            if not math.isfinite(out[k]):
+                c.fail(f"{k} = {{ {PAPER_KEY} = {v.column!r} }}: the paper's Table 2 has no "
+                       f"{v.column} for solver {solver} in {scene}")
+    return out
 
 
 def _norm(c: _Checker, names: dict, key: str, value, where: str):
     """Parse one parameter value (for comparison and validation)."""
     if key not in names:
         c.fail(f"unknown parameter {key!r} in {where}; allowed: {', '.join(sorted(names))}")
+    if isinstance(value, dict):
+        return _paper_ref(c, names, key, value, where)
     if not isinstance(value, _SCALAR):
         c.fail(f"{where}.{key} must be a string, number or boolean, got {type(value).__name__}")
-    out = names[key].parse(value, f"{c.path} [{where}]")
-    if key == "lmax":
-        try:
-            out = check_lmax_text(out)
-        except LpsphError as e:
-            c.fail(f"[{where}] {e}")
-    return out
+    return names[key].parse(value, f"{c.path} [{where}]")
 
 
 def _check_params(c: _Checker, names: dict, d: dict, where: str, lists: bool = False) -> dict:
@@ -399,8 +481,9 @@ def expand(spec: Spec) -> list[RunSpec]:
                 values = {k: v for k, v in values.items() if k not in drop}
                 values.update(st)
                 full = {**defaults, **values}
+        values = _paper_values(c, spec.scene, values, defaults)
         try:
-            cfg = resolve(spec.scene, values, where=str(spec.path))
+            cfg = resolve(spec.scene, values, where=str(spec.path), foreign="drop")
         except LpsphError as e:
             msg = str(e)
             if not msg.startswith(str(spec.path)):
@@ -414,10 +497,11 @@ def expand(spec: Spec) -> list[RunSpec]:
     if not out:
         c.fail("the spec expands to no runs (check [sweep], [[runs]] and [[exclude]])")
     flat = [{**cfg.params, **cfg.scene_params} for cfg, _, _ in out]
-    vary = [k for k in flat[0] if len({json.dumps(f[k], default=str) for f in flat}) > 1]
+    keys = list(dict.fromkeys(k for f in flat for k in f))  # a solver's options: its runs only
+    vary = [k for k in keys if len({json.dumps(f.get(k), default=str) for f in flat}) > 1]
     runs = []
     for i, ((cfg, rid, label), f) in enumerate(zip(out, flat, strict=True)):
-        varying = {k: f[k] for k in vary}
+        varying = {k: f[k] for k in vary if k in f}
         lab = label or (" ".join(f"{k}={_fmt(v)}" for k, v in varying.items()) or spec.name)
         runs.append(RunSpec(spec.name, cfg, rid, lab, spec.convergence_at, spec.quick, varying,
                             spec.snapshot_every, spec.frames, i))

@@ -1,8 +1,8 @@
 """Checkpoint and resume: the full state of a run in ``<out stem>.checkpoint.npz``.
 
-``simulate(..., checkpoint_every=S)`` saves, after the first step that ends at or past each
-multiple of S seconds of simulated time, everything the time loop needs to go on exactly as
-if it had never stopped:
+``simulate(cfg, Outputs(out, checkpoint_every=S))`` saves, after the first step that ends
+at or past each multiple of S seconds of simulated time, everything the time loop needs to
+go on exactly as if it had never stopped:
 
 * the particle arrays in their current (cell-sorted) order: x, v, ids, rho, p and every
   array of ``State.persistent`` (e.g. the LPSPH local radius l_i from the last redistancing);

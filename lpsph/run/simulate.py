@@ -23,7 +23,7 @@ from lpsph import LpsphError, __version__
 from lpsph._jit import set_threads
 from lpsph.core import sph
 from lpsph.core.state import State, make_fluid
-from lpsph.inputs.params import RunConfig
+from lpsph.inputs.config import RunConfig
 from lpsph.inputs.scenes import SCENES, wall_layers
 from lpsph.run.outputs import RunFiles
 from lpsph.run.probes import ObserverSeries, make_observers

@@ -233,7 +233,7 @@ def test_interrupted_sweep_run_resumes_from_its_checkpoint(tmp_path, monkeypatch
 
 
 def test_a_segment_stops_at_its_time_and_resumes_to_the_same_run(tmp_path):
-    """stop_at_time interrupts the run at that simulated time with a checkpoint there; the
+    """Stop(time=T) interrupts the run at that simulated time with a checkpoint there; the
     resumed run equals one that went through (benchmarks/paper_cost.py segments)."""
     cfg = cfg_for("ilpsph")
     simulate(cfg, tmp_path / "a.nc", threads=1)

@@ -12,6 +12,7 @@ from lpsph.inputs.scenes import build_scene
 from lpsph.run.simulate import StepLoop, setup, simulate
 from lpsph.solvers import make_solver
 from lpsph.solvers.base import DT_END, DT_FORCE, DT_MAX, DT_VELOCITY, StopTest
+from lpsph.solvers.walls import Adami
 
 G = np.array([0.0, -9.81, 0.0])
 
@@ -20,12 +21,19 @@ def _state(scene="hydrostatic_2d", res="0.5", jitter=0.0, seed=3, **params):
     sc = build_scene(scene, res, **params)
     fl = make_fluid(sc, 1000.0, 9.81)
     st = State(sc, fl)
-    st.wall_lists = True
     if jitter:
         rng = np.random.default_rng(seed)
         st.x[:, : sc.dim] += rng.normal(scale=jitter * fl.dx, size=(st.n, sc.dim))
     st.update_neighbors()
     return sc, fl, st
+
+
+def _wall_lists(st, fl):
+    """The Adami wall model's wall-to-fluid lists of the state's current lists."""
+    adami = Adami(fl)
+    adami.initialize(st)
+    adami.prepare(st)
+    return adami.wf
 
 
 def _dist(a, b):
@@ -35,13 +43,14 @@ def _dist(a, b):
 @pytest.mark.parametrize("scene", ["hydrostatic_2d", "hydrostatic_3d"])
 def test_wall_lists_are_the_transpose_of_the_fluid_wall_lists(scene):
     sc, fl, st = _state(scene, "0.4" if scene.endswith("3d") else "0.5", jitter=0.1)
+    wf = _wall_lists(st, fl)
     d = _dist(st.xb, st.x)
     for w in np.nonzero((d < fl.support).any(1))[0][:200]:
-        got = st.wf.idx[st.wf.start[w]: st.wf.start[w] + st.wf.cnt[w]]
+        got = wf.idx[wf.start[w]: wf.start[w] + wf.cnt[w]]
         assert list(got) == sorted(got)
         ref = set(np.nonzero(d[w] < fl.support)[0])
         assert ref <= set(got)  # every pair inside the support (lists may hold a few more)
-    assert st.wf.cnt.sum() == st.nb.cnt.sum()
+    assert wf.cnt.sum() == st.nb.cnt.sum()
 
 
 @pytest.mark.parametrize("scene", ["hydrostatic_2d", "hydrostatic_3d"])
@@ -50,8 +59,7 @@ def test_adami_wall_pressure_matches_numpy(scene, rng):
     rho = rng.uniform(990.0, 1010.0, st.n)
     p = rng.uniform(0.0, 3e3, st.n)
     out = np.full(st.xb.shape[0], -1.0)
-    sph.wall_pressure_adami(st.xb, st.wf.start, st.wf.idx, st.wf.cnt, st.x, rho, p, *G,
-                            fl.inv_h, fl.sig, out)
+    sph.wall_pressure_adami(st.xb, _wall_lists(st, fl), st.x, rho, p, tuple(G), fl.consts, out)
     d = _dist(st.xb, st.x)
     W = kernel_w(d, fl.h, sc.dim)
     W[d >= fl.support] = 0.0
@@ -71,8 +79,7 @@ def test_adami_floor_pressure_extends_the_hydrostatic_profile():
     rho = np.full(st.n, 1000.0)
     p = 1000.0 * 9.81 * (top - st.x[:, 1])
     out = np.empty(st.xb.shape[0])
-    sph.wall_pressure_adami(st.xb, st.wf.start, st.wf.idx, st.wf.cnt, st.x, rho, p, *G,
-                            fl.inv_h, fl.sig, out)
+    sph.wall_pressure_adami(st.xb, _wall_lists(st, fl), st.x, rho, p, tuple(G), fl.consts, out)
     x_mid = 0.5 * (st.x[:, 0].min() + st.x[:, 0].max())
     floor = (np.abs(st.xb[:, 0] - x_mid) < 2 * fl.dx) & (st.xb[:, 1] < 0) & (out > 0)
     exact = 1000.0 * 9.81 * (top - st.xb[floor, 1])
@@ -86,8 +93,7 @@ def test_pressure_accel_wall_term_matches_numpy(rng):
     pw = rng.uniform(0.0, 3e3, st.xb.shape[0])
     for bfac in (1.0, 2.0):
         out = np.empty((st.n, 3))
-        sph.pressure_accel(st.x, rho, p, st.nf.idx, st.nf.cnt, st.xb, st.nb.start, st.nb.idx,
-                           st.nb.cnt, st.psi, pw, 1e-6, fl.mass, fl.inv_h, fl.sig, bfac, out)
+        sph.pressure_accel(st.x, rho, p, st.nf, st.walls(pw, 1e-6, bfac), fl.consts, out)
         ref = np.zeros((st.n, 3))
         for i in range(st.n):
             df = st.x[i, :2] - st.x[:, :2]
@@ -489,3 +495,80 @@ def test_filled_walls_have_a_layer_behind_the_first(h_over_dx, layers):
 
     assert wall_layers(h_over_dx, "filled") == layers
     assert wall_layers(h_over_dx, "akinci") == 1
+
+
+# -- the wall models as strategies (lpsph.solvers.walls) ---------------------------------------
+
+def test_wall_models_are_chosen_by_the_names_of_wall_pressure():
+    """One type per model in one table, keyed by the ``wall_pressure`` choices (auto aside)."""
+    from lpsph.inputs.registry import param_index
+    from lpsph.solvers.walls import WALL_MODELS, Akinci, Mirrored, WallModel, make_wall_model
+
+    assert set(param_index()["wall_pressure"].choices) == {"auto", *WALL_MODELS}
+    fl = make_fluid(build_scene("hydrostatic_2d", "0.25"), 1000.0, 9.81)
+    for name, cls in WALL_MODELS.items():
+        model = make_wall_model(name, fl)
+        assert type(model) is cls and isinstance(model, WallModel) and model.name == name
+    assert (Adami.bfac, Akinci.bfac, Mirrored.bfac) == (1.0, 1.0, 2.0)
+    assert make_wall_model("adami", fl).inv_rho_w2 == 1.0 / 1000.0**2
+    assert make_wall_model("akinci", fl).inv_rho_w2 == make_wall_model("mirrored", fl).inv_rho_w2 == 0.0
+
+
+@pytest.mark.parametrize("solver,params,model", [
+    ("wcsph", {}, "akinci"), ("wcsph", {"alpha": 0.1}, "adami"), ("pcisph", {}, "adami"),
+    ("lpsph", {}, "adami"), ("ilpsph", {}, "adami"), ("iisph", {}, "adami"), ("dfsph", {}, "adami"),
+    ("pcisph", {"wall_pressure": "mirrored"}, "mirrored"),
+    ("wcsph", {"alpha": 0.1, "wall_pressure": "akinci"}, "akinci")])
+def test_each_solver_keeps_its_default_wall_model(solver, params, model):
+    from lpsph.solvers.walls import WALL_MODELS
+
+    cfg = resolve("hydrostatic_2d", {"solver": solver, "resolution": "0.25", **params})
+    sc = build_scene("hydrostatic_2d", "0.25")
+    s = make_solver(cfg, make_fluid(sc, 1000.0, 9.81), sc)
+    assert s.wall_model == model and type(s.walls) is WALL_MODELS[model]
+    bfac = 2.0 if model == "mirrored" else 1.0
+    assert s.attrs()["wall_pressure"] == model and s.attrs()["wall_pressure_bfac"] == bfac
+
+
+def test_adami_keeps_its_pressures_and_lists_and_rebuilds_them_with_the_state_lists(rng):
+    """The Adami model's cache: wall pressures extrapolated into its own array, wall-to-fluid
+    lists rebuilt when the state's lists are rebuilt (the transpose of the new lists) and
+    kept while a Verlet skin keeps them; the other models keep zero wall pressures."""
+    from lpsph.solvers.walls import make_wall_model
+
+    sc, fl, st = _state("hydrostatic_2d", "0.5", jitter=0.1)
+    st.skin = 0.3
+    st.invalidate_lists()
+    st.update_neighbors()
+    adami = make_wall_model("adami", fl)
+    adami.initialize(st)
+    adami.prepare(st)
+    wf, version = adami.wf, st.lists_version
+    rho = rng.uniform(990.0, 1010.0, st.n)
+    p = rng.uniform(0.0, 3e3, st.n)
+    adami.update(st, st.x, rho, p)
+    ref = np.empty(st.n_wall)
+    sph.wall_pressure_adami(st.xb, wf, st.x, rho, p, fl.g, fl.consts, ref)
+    np.testing.assert_array_equal(adami.pw, ref)
+    assert (adami.pw > 0).any()
+    walls = adami.bundle(st)
+    assert walls.pw is adami.pw and walls.bfac == 1.0 and walls.inv_rho_w2 == 1e-6
+    st.x[:, 1] -= 0.2 * 0.5 * st.skin * fl.support  # a small move: the lists are kept
+    st.update_neighbors()
+    adami.prepare(st)
+    assert st.lists_version == version and adami.wf is wf
+    cnt_before = adami.wf.cnt.copy()
+    st.x[:, 1] -= 0.5 * st.skin * fl.support  # past the skin: rebuilt, and so is the transpose
+    st.update_neighbors()
+    assert st.lists_version == version + 1
+    adami.update(st, st.x, rho, p)  # (prepares itself when the lists changed)
+    fresh = _wall_lists(st, fl)
+    nnz = int(st.nb.cnt.sum())
+    np.testing.assert_array_equal(adami.wf.cnt, fresh.cnt)
+    np.testing.assert_array_equal(adami.wf.idx[:nnz], fresh.idx[:nnz])
+    assert not np.array_equal(adami.wf.cnt, cnt_before)  # (the lists did change)
+    for name in ("akinci", "mirrored"):
+        model = make_wall_model(name, fl)
+        model.update(st, st.x, rho, p)
+        w = model.bundle(st)
+        assert w.pw.shape == (st.n_wall,) and not w.pw.any() and w.inv_rho_w2 == 0.0
