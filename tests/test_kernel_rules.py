@@ -89,7 +89,7 @@ REFERENCES = {
     "lpsph.core.sph.all_finite": _STEP,
     "lpsph.core.sph.inside_domain": f"{_REFS}::test_inside_domain_count_on_many_rows",
     "lpsph.core.sph.wall_penetrations": "tests/solvers/test_walls.py::"
-                                        "test_wall_clamp_puts_particles_back_on_the_face_against_numpy",
+                                        "test_wall_clamp_acts_past_the_clamp_depth_against_numpy",
     # state.py, surface.py
     "lpsph.core.state.max_displacement2": f"{_REFS}::test_max_displacement_and_in_place_permutation_match_numpy",
     "lpsph.core.state._permute_inplace": f"{_REFS}::test_max_displacement_and_in_place_permutation_match_numpy",

@@ -333,10 +333,9 @@ class Solver:
         t.start("density")
         if not state.density_current:
             # (skipped while lists kept by a Verlet skin are in use: rho is then the last
-            # step's final density pass, with the same lists. That is the density of the
-            # current positions unless the time loop moved a particle after that pass, as the
-            # wall clamp does (wall_collision = clamp): this step's pressure then reads, for
-            # the moved particles and their neighbours, the density from before the move.)
+            # step's final density pass, with the same lists, the density of the current
+            # positions; the time loop clears density_current when it moves particles after
+            # that pass, as the wall clamp does)
             self.density(state, state.x, self.rho_star)
             state.rho, self.rho_star = self.rho_star, state.rho
         t.stop()

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from lpsph.inputs.config import resolve
-from lpsph.run.simulate import simulate
+from lpsph.run.simulate import Outputs, simulate
 
 
 @pytest.fixture(scope="module")
@@ -17,7 +17,7 @@ def run2d(tmp_path_factory):
     d = tmp_path_factory.mktemp("snap")
     cfg = resolve("dam_break_2d", {"solver": "ilpsph", "resolution": "0.3", "t_end": "0.01",
                                    "dt": "1e-3"})
-    res = simulate(cfg, d / "db.nc", snapshot_every=0.004)
+    res = simulate(cfg, Outputs(d / "db.nc", snapshot_every=0.004))
     return d / "db.snapshots.nc", res
 
 

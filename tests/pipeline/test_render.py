@@ -7,7 +7,7 @@ import sys
 import pytest
 
 from lpsph.inputs.config import resolve
-from lpsph.run.simulate import simulate
+from lpsph.run.simulate import Outputs, simulate
 
 
 @pytest.fixture(scope="module")
@@ -16,7 +16,7 @@ def run2d(tmp_path_factory):
     d = tmp_path_factory.mktemp("snap")
     cfg = resolve("dam_break_2d", {"solver": "ilpsph", "resolution": "0.3", "t_end": "0.01",
                                    "dt": "1e-3"})
-    res = simulate(cfg, d / "db.nc", snapshot_every=0.004)
+    res = simulate(cfg, Outputs(d / "db.nc", snapshot_every=0.004))
     return d / "db.snapshots.nc", res
 
 
@@ -43,7 +43,7 @@ def test_render_3d(tmp_path):
 
     cfg = resolve("water_drop_3d", {"solver": "pcisph", "resolution": "0.3", "t_end": "0.002",
                                     "dt": "1e-3"})
-    simulate(cfg, tmp_path / "w.nc", snapshot_every=0.001)
+    simulate(cfg, Outputs(tmp_path / "w.nc", snapshot_every=0.001))
     out = render([tmp_path / "w.snapshots.nc"], 0.002, tmp_path / "w.png", width_px=400,
                  height_px=500)
     assert mpimg.imread(out).shape[:2] == (500, 400)

@@ -98,3 +98,26 @@ def test_cache_reruns_when_snapshots_missing_and_refreshes_frames(tmp_path):
     snapshot_path(nc).unlink()
     s3 = run_sweep(runs2, tmp_path / "res")
     assert not s3["cached"].any() and snapshot_path(nc).exists()
+
+
+def test_sweep_reruns_a_cached_run_whose_stored_config_differs(tmp_path):
+    """A finished run file under the run's id is reused only when the config stored in it
+    (its spec attribute) is the run's resolved config, every parameter counted; a file from
+    before wall_collision existed is run again."""
+    p = write(tmp_path, spec_text(fixed=TINY + 'solver = "pcisph"\n'))
+    runs = load_runs(p)
+    res = tmp_path / "res"
+    assert list(run_sweep(runs, res)["status"]) == ["complete"]
+    nc = run_path(res, runs[0])
+    assert run_sweep(runs, res)["cached"].all()
+    with netCDF4.Dataset(nc, "a") as ds:
+        spec = json.loads(ds.getncattr("spec"))
+        del spec["params"]["wall_collision"]
+        ds.setncattr("spec", json.dumps(spec, sort_keys=True))
+    lines = []
+    again = run_sweep(runs, res, log=lines.append)
+    assert not again["cached"].any() and list(again["status"]) == ["complete"]
+    assert any("stored config differs" in s for s in lines)
+    with xr.open_dataset(nc) as ds:
+        assert json.loads(ds.attrs["spec"]) == runs[0].config.to_dict()
+    assert run_sweep(runs, res)["cached"].all()

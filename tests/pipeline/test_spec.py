@@ -94,6 +94,28 @@ def test_run_id_stable_and_sensitive(tmp_path):
     assert [r.run_id for r in load_runs(p, sets={"eta": "0.02"})] == b
 
 
+def test_run_id_counts_every_parameter_of_the_resolved_config():
+    """A config without any one parameter (a run made before it existed) or with any one at
+    another value (a run made before its default changed) has another id: none is left out
+    at its default (as wall_collision was, so that results from before the clamp existed
+    were reused as clamp runs)."""
+    from lpsph.inputs.config import RunConfig, resolve
+    from lpsph.pipeline.spec import run_id
+
+    for solver in ("wcsph", "pcisph", "lpsph"):
+        cfg = resolve("dam_break_2d", {"solver": solver})
+        ids = {run_id(cfg)}
+        for k, v in cfg.params.items():
+            without = RunConfig(cfg.scene, {q: w for q, w in cfg.params.items() if q != k},
+                                cfg.scene_params)
+            other = RunConfig(cfg.scene, {**cfg.params, k: f"not {v!r}"}, cfg.scene_params)
+            ids |= {run_id(without), run_id(other)}
+        assert len(ids) == 1 + 2 * len(cfg.params)
+        assert {"wall_collision", "max_clamp_fraction", "stall_streak"} <= set(cfg.params)
+        assert run_id(resolve("dam_break_2d", {"solver": solver, "wall_collision": "clamp"})) \
+            == run_id(cfg)
+
+
 
 @pytest.mark.parametrize("body, words", [
     ("[output]\nsnapshot = 0.1\n", ["snapshot", "[output]", "snapshot_every, frames"]),
@@ -125,13 +147,9 @@ def test_set_snapshot_every_is_validated(tmp_path):
 
 def test_run_ids_without_output_unchanged_and_with_it_new(tmp_path):
     plain = load_runs(write(tmp_path, frame_spec_text(), "a.toml"))[0]
-    # the id of a spec without [output] is the hash of the resolved config alone (as before)
-    d = plain.config.to_dict()  # the probe options enter the id only when set (test_validation),
-    # lp_form_2d, lp_walls and wall_collision only away from their defaults (derived, none,
-    # clamp)
-    d["params"] = {k: v for k, v in d["params"].items()
-                   if not k.startswith("probe_")
-                   and k not in ("lp_form_2d", "lp_walls", "wall_collision")}
+    # the id of a spec without [output] is the hash of the resolved config alone: every
+    # parameter, defaults included
+    d = plain.config.to_dict()
     text = json.dumps(d, sort_keys=True, separators=(",", ":"), default=str)
     assert plain.run_id == hashlib.sha256(text.encode()).hexdigest()[:12]
     assert plain.snapshot_every is None and "frames" not in plain.attrs()
