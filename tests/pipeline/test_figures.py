@@ -11,6 +11,7 @@ from click.testing import CliRunner
 from lpsph.cli.main import cli, main
 
 from lpsph import LpsphError
+from lpsph.inputs import registry
 from lpsph.pipeline import figures
 from lpsph.pipeline.figures import fig2
 from lpsph.pipeline.runner import run_path
@@ -118,7 +119,8 @@ def test_fig5_is_the_papers_scene():
         res = {r.config.get("resolution") for r in runs}
         assert (t_end, res) == (({4.0}, {"113k"}) if not quick else ({0.5}, {"0.25"}))
     two = load_runs(ROOT / "experiments" / "fig5_2d.toml")
-    assert {r.config.scene for r in two} == {"dam_break_2d"} and len(two) == 4
+    assert {r.config.scene for r in two} == {"dam_break_2d"}
+    assert sorted(r.config.get("solver") for r in two) == sorted(registry.names(iterative=True))
     makefile = (ROOT / "Makefile").read_text()
     for var in ("QUICK_SPECS", "PAPER_SPECS", "FIGS"):
         line = next(ln for ln in makefile.splitlines() if ln.startswith(f"{var} :="))

@@ -37,10 +37,10 @@ def test_pareto_sweep_figure_and_table(tmp_path):
     for f in ("figures/pareto.png", "figures/pareto.pdf", "tables/pareto.csv", "tables/pareto.md"):
         assert (tmp_path / f).stat().st_size > 0, f
     df = pd.read_csv(tmp_path / "tables" / "pareto.csv")
-    # 3 dt x 2 eta per dt-and-eta solver (pcisph, ilpsph, iisph, dfsph), 3 dt for lpsph, 2
-    # eta for wcsph
-    assert len(df) == 29 and set(df.solver) == {"wcsph", "pcisph", "ilpsph", "lpsph", "iisph",
-                                                "dfsph"}
+    # 3 dt x 2 eta per dt-and-eta solver (pcisph, ilpsph, iisph, dfsph, pbf), 3 dt for lpsph,
+    # 2 eta for wcsph
+    assert len(df) == 35 and set(df.solver) == {"wcsph", "pcisph", "ilpsph", "lpsph", "iisph",
+                                                "dfsph", "pbf"}
     assert (df.wall_per_sim_second > 0).all() and df.density_error_max.notna().all()
     assert "cheapest" in (tmp_path / "tables" / "pareto.md").read_text()
 
