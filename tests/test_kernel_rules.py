@@ -38,6 +38,9 @@ _LP = f"{_REFS}::test_lp_pressure_matches_brute_force > lpsph.solvers.lpsph.lp_p
 _JACOBI = "tests/solvers/test_solver_kernel_refs.py::test_jacobi_coefficient_update_and_unsolved_match_numpy"
 _WALL_TERM = "tests/solvers/test_walls.py::test_pressure_accel_wall_term_matches_numpy"
 _FRONT = "tests/studies/test_validation.py::test_height_and_front_kernels"
+_PAIRS = "tests/solvers/test_pairs.py"
+_PAIR_PASSES = f"{_PAIRS}::test_pair_passes_match_the_recomputing_passes"
+_DFSPH_WARM = "tests/solvers/test_solver_kernel_refs.py::test_dfsph_warm_start_kernels_match_numpy"
 
 REFERENCES = {
     # kernels.py: the cubic spline
@@ -102,6 +105,15 @@ REFERENCES = {
                                          " > tests/solvers/test_iisph_dfsph.py::_setup"
                                          " > lpsph.solvers.iisph.IISPH.diagonal",
     "lpsph.solvers.iisph.density_rate": "tests/solvers/test_iisph_dfsph.py::test_density_rate_matches_numpy",
+    "lpsph.solvers.pairs.row_offsets": f"{_PAIRS}::test_row_offsets_and_the_store_follow_the_lists",
+    "lpsph.solvers.pairs.density_diagonal": f"{_PAIRS}::test_density_diagonal_matches_numpy",
+    "lpsph.solvers.pairs.pressure_over_rho2": _PAIR_PASSES,
+    "lpsph.solvers.pairs.pressure_pairs": _PAIR_PASSES,
+    "lpsph.solvers.pairs.rate_pairs": _PAIR_PASSES,
+    "lpsph.solvers.dfsph.warm_start": _DFSPH_WARM,
+    "lpsph.solvers.dfsph.advected_excess": _DFSPH_WARM,
+    "lpsph.solvers.dfsph.wall_gravity_rate": _DFSPH_WARM,
+    "lpsph.solvers.dfsph.masked_density_error": _DFSPH_WARM,
     "lpsph.solvers.iisph.jacobi_coefficient": _JACOBI,
     "lpsph.solvers.iisph.jacobi_update": _JACOBI,
     "lpsph.solvers.iisph.clear_unsolved": _JACOBI,

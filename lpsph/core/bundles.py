@@ -11,7 +11,9 @@ unnoticed and no kernel takes more than 10 arguments. The bundles:
   and the wall model's two coefficients (``State.walls``);
 * ``Constants``: particle mass, smoothing length, 1/h, the kernel normalisation and the
   dimension (``Fluid.consts``);
-* ``Viscosity``: the artificial and Laplacian viscosity parameters.
+* ``Viscosity``: the artificial and Laplacian viscosity parameters;
+* ``PairData``: the kernel gradients of a step's fixed pairs, computed once per step for the
+  solvers that iterate at fixed positions (IISPH and DFSPH, ``lpsph.solvers.pairs``).
 
 They are ``typing.NamedTuple`` classes at module level: numba types them by their fields
 (one compiled specialisation per field-type combination), caches the compiled kernels with
@@ -66,6 +68,33 @@ class Viscosity(NamedTuple):
     alpha: float  # artificial viscosity (Monaghan 1992) [1]
     c_s: float  # sound speed of the artificial viscosity [m/s]
     mu: float  # dynamic viscosity of the Laplacian term [Pa s]
+
+
+class PairData(NamedTuple):
+    """The kernel gradients of a step's pairs at the positions x(t) they were computed at
+    (``lpsph.solvers.pairs``), as F(r) with grad_i W_ij = F(r_ij) (x_i - x_j): the fluid
+    pairs in the order of the fixed-stride rows, packed without their rows' unused slots, the
+    wall pairs in the walls' compressed rows.
+
+    Fluid particle i's k-th fluid neighbour ``nf.idx[i, k]`` has F(r_ij) at ``f[off[i] + k]``;
+    its wall neighbour ``walls.idx[k]`` has Psi_b F(r_ib) at ``fw[k]``. ``f`` and ``fw`` are
+    float32 or float64 (the ``pair_data`` option). ``gb`` is the wall sum G_b,i = sum_b Psi_b
+    grad_i W_ib in float64."""
+
+    off: np.ndarray  # (n,) int64 first entry of particle i's fluid pairs in f
+    f: np.ndarray  # (>= pairs,) F(r_ij) [m^-(d+2)]
+    fw: np.ndarray  # (>= wall pairs,) Psi_b F(r_ib) [kg m^-(d+2)] (2D: per metre)
+    gb: np.ndarray  # (n, 3) float64 G_b,i [kg m^-(d+1)]
+
+
+class Predictor(NamedTuple):
+    """The symplectic Euler predictor a pressure pass ends with (``lpsph.solvers.pairs``):
+    v* = v + dt (a + a_p), x* = x + dt v* for the pass's pressure acceleration a_p."""
+
+    x: np.ndarray  # (n, 3) positions x(t) [m]
+    v: np.ndarray  # (n, 3) velocities v(t) [m/s]
+    a: np.ndarray  # (n, 3) the other accelerations [m/s^2], or (0, 3): none
+    dt: float  # time step [s]
 
 
 def constants(m: float, h: float, sig: float, dim: int) -> Constants:

@@ -137,6 +137,7 @@ class State:
         self.x_ref = np.empty((0, 3))  # positions when the lists were built
         self.rebuilds = 0  # neighbour-list builds so far
         self.lists_version = 0  # every list build adds one (not checkpointed, never reset)
+        self._pairs = (-1, 0, 0)  # (lists_version, fluid pairs, wall pairs) of pair_counts
         self.reuses = 0  # steps that reused the lists
         self._stale = True
         # rho holds the density of x computed with the current lists (set by the solvers
@@ -313,6 +314,14 @@ class State:
         out[self.ids] = arr
         return out
 
+    def pair_counts(self) -> tuple[int, int]:
+        """(fluid-fluid, fluid-wall) pairs of the current lists, the self pairs included
+        (counted once per list build)."""
+        if self._pairs[0] != self.lists_version:
+            nb = 0 if self.nb is None else self.nb.pairs()
+            self._pairs = (self.lists_version, self.nf.pairs(), nb)
+        return self._pairs[1], self._pairs[2]
+
     def nbytes(self) -> int:
         total = 0
         for a in (self.x, self.v, self.ids, self.rho, self.p, self.xb, self.psi, self.x_ref):
@@ -348,6 +357,11 @@ class PhaseTimer:
             self.start("_")
             self.seconds.pop("_", None)
             self._name = None
+
+    @property
+    def current(self) -> str:
+        """The running phase ("other" between phases)."""
+        return self._name or "other"
 
 
 def make_fluid(scene: Scene, rho0: float, gravity: float) -> Fluid:

@@ -51,7 +51,21 @@ LPSPH_OPTIONS = (
     P("surface_threshold", float, 0.9, "1", "LPSPH redistancing: a particle is on the free "
       "surface when its kernel-weighted volume sum is below this", positive=True),
 )
-DFSPH_OPTIONS = ITERATION_PARAMS + (
+# IISPH's and DFSPH's options (lpsph.solvers.iisph, lpsph.solvers.pairs)
+FIXED_POSITION_OPTIONS = (
+    P("stop_density", str, "measured", "", "iisph, dfsph: the density the pressure iteration "
+      "is driven by and stops on: measured (the summation density of the predicted positions, "
+      "so the recorded error is the one the stop test reads) or predicted (the linearised "
+      "rho + dt Drho/Dt of the papers; the recorded error, the summation density of the new "
+      "positions, can exceed eta)", choices=("measured", "predicted")),
+    P("pair_data", str, "float32", "", "iisph, dfsph: the kernel gradients of the step's pairs, "
+      "computed once per step and read by every iteration: float32, float64, or off (every "
+      "pass recomputes them)", choices=("float32", "float64", "off")),
+)
+DFSPH_OPTIONS = ITERATION_PARAMS + FIXED_POSITION_OPTIONS + (
+    P("dfsph_relaxation", float, 0.5, "1", "dfsph: relaxation omega of the Jacobi updates of both "
+      "solves: 0.5 (SPlisHSPlasH from 2.13) or 1 (the full step of Bender & Koschier 2017 and "
+      "SPlisHSPlasH up to 2.11: unstable on our lattices, docs/iisph-dfsph.md)", positive=True),
     P("eta_divergence", float, 1.0, "1/s", "dfsph: allowed mean divergence error "
       "mean_i max(Drho_i/Dt, 0) / rho0 of the divergence-free solve; SPlisHSPlasH's maxErrorV "
       "[%] at a step dt is maxErrorV / 100 / dt (the default: its 0.1 % at dt = 1e-3 s)",
@@ -83,7 +97,7 @@ BUILTIN: tuple[SolverRecord, ...] = (
         "iisph", "lpsph.solvers.iisph:IISPH", "IISPH",
         reference="Ihmsen, Cornelis, Solenthaler, Horvath & Teschner 2014, IEEE TVCG 20(3)",
         style={"color": "#9467bd", "marker": "v"}, iterative=True,
-        options=ITERATION_PARAMS, peers={"splishsplash": "IISPH"}),
+        options=ITERATION_PARAMS + FIXED_POSITION_OPTIONS, peers={"splishsplash": "IISPH"}),
     SolverRecord(
         "dfsph", "lpsph.solvers.dfsph:DFSPH", "DFSPH",
         reference="Bender & Koschier 2017, IEEE TVCG 23(3)",

@@ -138,6 +138,9 @@ class Solver:
         self.walls = make_wall_model(self.wall_model, f)  # its wall pressures and lists
         self.a_max = float(max(np.abs(f.gravity).max(), 1e-12))  # |a|max of the last step
         self.passes: set[str] = set()
+        # pair terms evaluated by the passes over the neighbour lists, per timer phase (one
+        # pass adds its lists' pairs: ``count_pass``); lpsph studies read them
+        self.pair_terms: dict[str, int] = {}
         self._best: list[np.ndarray] = []  # the step's best iterate (stall exit)
         self.fused_forces = False  # WCSPH: gravity, viscosity and pressure in one pass
         skin = cfg.get("neighbor_skin")
@@ -177,17 +180,19 @@ class Solver:
         state.rho, self.rho_star = self.rho_star, state.rho
         state.density_current = True  # rho of the new x, with these lists
 
-    def iterate(self, stop: StopTest, correct, conv: list | None, best: tuple) -> tuple:
+    def iterate(self, stop: StopTest, correct, conv: list | None, best: tuple,
+                errors=None) -> tuple:
         """The pressure iteration shared by the iterative solvers: ``correct()`` does one
-        correction and leaves the new prediction in rho_star; the errors of rho_star go to the
-        stop test (and to ``conv`` when tracing). The arrays in ``best`` are kept at the best
-        iterate; a stalled iteration ends there (``StopTest``). Returns (iterations, mean, max)
-        of the final prediction."""
+        correction and leaves the new prediction in rho_star; the errors of rho_star (``errors``,
+        by default ``Solver.errors``) go to the stop test (and to ``conv`` when tracing). The
+        arrays in ``best`` are kept at the best iterate; a stalled iteration ends there
+        (``StopTest``). Returns (iterations, mean, max) of the final prediction."""
+        errors = self.errors if errors is None else errors
         it = 0
         while True:
             it += 1
             correct()
-            mean, mx = self.errors(self.rho_star)
+            mean, mx = errors(self.rho_star)
             if conv is not None:
                 conv.append((mean, mx))
             if stop.done(it, mean, mx):
@@ -196,7 +201,7 @@ class Solver:
                 self.keep_best(*best)
         if stop.stalled and not stop.is_best:  # back to the step's best iterate
             self.restore_best(*best)
-            mean, mx = self.errors(self.rho_star)
+            mean, mx = errors(self.rho_star)
             if conv is not None:
                 conv.append((mean, mx))
         return it, mean, mx
@@ -264,7 +269,19 @@ class Solver:
     def attrs(self) -> dict:
         return {"c_s": self.c_s, "neighbor_skin": self.skin, **self.walls.attrs()}
 
+    def nbytes(self) -> int:
+        """Bytes of the arrays the solver keeps in helpers of its own (beyond its array
+        attributes and its wall model): IISPH's and DFSPH's pair data."""
+        return 0
+
     # -- shared pieces of a step: the kernels' wrappers (module docstring) -----------------
+    def count_pass(self, state: State, fluid: bool = True, wall: bool = True) -> None:
+        """Count one pass over the state's lists (its fluid pairs, its fluid-wall pairs or
+        both, self pairs included) in ``pair_terms`` under the running timer phase."""
+        nf, nb = state.pair_counts()
+        phase = self.timer.current
+        self.pair_terms[phase] = self.pair_terms.get(phase, 0) + nf * fluid + nb * wall
+
     @staticmethod
     def check_rows(state: State, **arrays: np.ndarray) -> None:
         """Every array has one row per fluid particle ((n,) or (n, 3)); ValueError if not."""
@@ -279,18 +296,33 @@ class Solver:
         c = self.fluid.consts
         self.check_rows(state, x=x, out=out)
         walls = self.walls.bundle(state)
+        self.count_pass(state)
         if self.shepard:  # two passes: the summation gives the volumes m / rho_f
             if self.rho_sum.shape[0] != out.shape[0]:
                 self.rho_sum = np.zeros(out.shape[0])
             sph.density_summation(x, state.nf, walls, c, self.rho_sum)
+            self.count_pass(state, wall=False)
             sph.density_shepard(x, self.rho_sum, state.nf, c, out)
         else:
             sph.density_summation(x, state.nf, walls, c, out)
+
+    def shepard_density(self, state: State, x: np.ndarray, rho_sum: np.ndarray,
+                        out: np.ndarray) -> None:
+        """The second pass of ``density = shepard`` (sph.density_shepard) from the summation
+        density rho_sum [kg/m^3] of the same positions x (a pass that computed it already)."""
+        self.check_rows(state, x=x, rho_sum=rho_sum, out=out)
+        self.count_pass(state, wall=False)
+        sph.density_shepard(x, rho_sum, state.nf, self.fluid.consts, out)
 
     def errors(self, rho: np.ndarray) -> tuple[float, float]:
         """(mean, max) over particles of the compression error max(rho - rho0, 0) / rho0."""
         sph.density_error(rho, self.fluid.rho0, self.err)
         return sph.error_norms(self.err)
+
+    @staticmethod
+    def error_norms(err: np.ndarray) -> tuple[float, float]:
+        """(mean, max) of per-particle errors (serial: the sum order is fixed)."""
+        return sph.error_norms(err)
 
     def viscosity(self) -> Viscosity:
         """The viscosity bundle of the kernels (alpha [1], c_s [m/s], mu [Pa s])."""
@@ -322,14 +354,21 @@ class Solver:
         self.prepare_density(state)
         self.nonpressure(state)
 
-    def prepare_density(self, state: State) -> None:
-        """Neighbour lists at x(t) and density rho(t) (the first half of ``prepare``)."""
+    def update_lists(self, state: State) -> None:
+        """Neighbour lists at x(t) (``State.update_neighbors``), the solver's arrays sized to
+        the state and the wall model's derived lists (phase neighbors)."""
         t = self.timer
         t.start("neighbors")
         state.update_neighbors()
         if self.a_np.shape[0] != state.n:
             self.initialize(state)
         self.walls.prepare(state)  # (the Adami model's wall-to-fluid lists)
+        t.stop()
+
+    def prepare_density(self, state: State) -> None:
+        """Neighbour lists at x(t) and density rho(t) (the first half of ``prepare``)."""
+        t = self.timer
+        self.update_lists(state)
         t.start("density")
         if not state.density_current:
             # (skipped while lists kept by a Verlet skin are in use: rho is then the last
@@ -350,6 +389,7 @@ class Solver:
             self.passes.add("viscosity")
         elif self.viscous:
             self.passes.add("viscosity")
+            self.count_pass(state, wall=False)
             sph.viscosity_accel(state.x, state.v, state.rho, state.nf, f.consts,
                                 self.viscosity(), f.g, self.a_np)
         else:
@@ -362,6 +402,8 @@ class Solver:
         only the adami model has any; gravity False leaves out the hydrostatic term, for
         pressure increments)."""
         self.check_rows(state, x=x, rho=rho, p=p)
+        if self.walls.inv_rho_w2 != 0.0:  # (a model with wall pressures: a pass over the walls)
+            self.count_pass(state, fluid=False)
         self.walls.update(state, x, rho, p, gravity)
 
     def pressure_accel(self, state: State, x: np.ndarray, rho: np.ndarray, p: np.ndarray,
@@ -370,6 +412,7 @@ class Solver:
         included (the wall pressures are extrapolated from this p first)."""
         self.check_rows(state, x=x, rho=rho, p=p, out=out)
         self.wall_pressure(state, x, rho, p, gravity)
+        self.count_pass(state)
         sph.pressure_accel(x, rho, p, state.nf, self.walls.bundle(state), self.fluid.consts, out)
 
     def fused_accel(self, state: State, out: np.ndarray) -> None:
@@ -379,6 +422,7 @@ class Solver:
         f = self.fluid
         self.check_rows(state, out=out)
         self.wall_pressure(state, state.x, state.rho, state.p)
+        self.count_pass(state)
         sph.wcsph_accel(state.x, state.v, state.rho, state.p, state.nf, self.walls.bundle(state),
                         f.consts, self.viscosity(), f.g, out)
 

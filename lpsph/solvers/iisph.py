@@ -15,7 +15,19 @@ for both methods: with
 
 (sums over neighbours f != i, bfac the wall model's factor on p_i), IISPH's diagonal is
 a_ii = -dt^2 c_i / rho_i^2 [(kg/m^3)/Pa = s^2/m^2 in 3D] and DFSPH's factor is
-alpha_i = rho_i / c_i, so -1/a_ii = rho_i alpha_i / dt^2 (docs/physics.md).
+alpha_i = rho_i / c_i, so -1/a_ii = rho_i alpha_i / dt^2 (docs/iisph-dfsph.md).
+
+Derivation of c_i (symmetric pressure force with walls, sph.pressure_accel, rho_i fixed): a
+unit p_i gives a_i = -(G_f + bfac G_b) / rho_i^2 and a_f = m grad W_if / rho_i^2 on each
+fluid neighbour f, so the density change dt^2 D(a)/Dt at i is -dt^2 c_i / rho_i^2 = a_ii.
+This is IISPH's a_ii = sum_f m (d_ii - d_fi) . grad W_if + sum_b Psi_b d_ii . grad W_ib with
+d_ii = -dt^2 (G_f + bfac G_b) / rho_i^2 and d_fi = dt^2 m grad W_if / rho_i^2, and the
+denominator of DFSPH's alpha_i with the walls (Bender & Koschier 2017, eq. 11 with the
+boundary of Section 4). The extrapolated wall pressures of the adami model depend on p_i
+too; that coupling is left out of the diagonal (as the papers, whose walls carry no
+pressure of their own). c_i is computed in the pass that opens the step, with the density
+and the pair data (``lpsph.solvers.pairs.density_diagonal``), or with ``pair_data = off`` in
+a pass of its own (``diagonal_sums``).
 """
 
 from __future__ import annotations
@@ -24,9 +36,18 @@ import numpy as np
 from numba import prange
 
 from lpsph._jit import pjit
+from lpsph.core.bundles import Predictor
 from lpsph.core.kernels import f_cubic_r2
 from lpsph.core.sph import pair_offset
 from lpsph.solvers.base import Solver, StepInfo
+from lpsph.solvers.pairs import (
+    DTYPES,
+    PairStore,
+    density_diagonal,
+    pressure_over_rho2,
+    pressure_pairs,
+    rate_pairs,
+)
 
 # relaxation of the Jacobi update (Ihmsen et al. 2014, Section 3.2: omega = 0.5)
 OMEGA = 0.5
@@ -36,22 +57,15 @@ WARM_START = 0.5
 
 @pjit
 def diagonal_sums(x, nf, walls, consts, out, count):
-    """c_i [kg^2 m^-(2d+2)] of the pressure system's diagonal (module docstring), and in
-    ``count`` the number of neighbours (fluid and wall, r < 2h, not i itself); bfac is the
-    wall model's (``walls.bfac``; its wall pressures are not read):
+    """c_i [kg^2 m^-(2d+2)] of the pressure system's diagonal (module docstring, with its
+    derivation), and in ``count`` the number of neighbours (fluid and wall, r < 2h, not i
+    itself); bfac is the wall model's (``walls.bfac``; its wall pressures are not read):
 
         c_i = (G_f + bfac G_b) . (G_f + G_b) + sum_f m^2 |grad W_if|^2,
         G_f = sum_f m grad W_if,  G_b = sum_b Psi_b grad W_ib.
 
-    Derivation (symmetric pressure force with walls, sph.pressure_accel, rho_i fixed): a unit
-    p_i gives a_i = -(G_f + bfac G_b) / rho_i^2 and a_f = m grad W_if / rho_i^2 on each
-    fluid neighbour f, so the density change dt^2 D(a)/Dt at i is -dt^2 c_i / rho_i^2 =
-    a_ii. This is IISPH's a_ii = sum_f m (d_ii - d_fi) . grad W_if + sum_b Psi_b d_ii .
-    grad W_ib with d_ii = -dt^2 (G_f + bfac G_b) / rho_i^2 and d_fi = dt^2 m grad W_if /
-    rho_i^2, and the denominator of DFSPH's alpha_i with the walls (Bender & Koschier 2017,
-    eq. 11 with the boundary of Section 4). The extrapolated wall pressures of the adami
-    model depend on p_i too; that coupling is left out of the diagonal (as the papers,
-    whose walls carry no pressure of their own).
+    The separate diagonal pass of ``pair_data = off``; with pair data the pass that opens the
+    step computes c_i with the density and the gradients (``pairs.density_diagonal``).
     """
     nf_idx, nf_cnt = nf.idx, nf.cnt
     xb, nb_start, nb_idx, nb_cnt, psi = walls.xb, walls.start, walls.idx, walls.cnt, walls.psi
@@ -175,11 +189,13 @@ def dfsph_alpha(c: np.ndarray, rho: np.ndarray) -> np.ndarray:
         return np.where(c > 0.0, rho / np.where(c > 0.0, c, 1.0), 0.0)
 
 
+
+
 class IISPH(Solver):
     """IISPH: relaxed Jacobi on the pressure Poisson equation of the predicted density.
 
     One step (neighbour lists, density rho and a_np of time t; d the dimension):
-        c_i, a_ii = -dt^2 c_i / rho_i^2                 (diagonal_sums, once per step)
+        rho_i, c_i, a_ii = -dt^2 c_i / rho_i^2, pair data      (one pass, density_diagonal)
         p^0 = 0.5 p(t - dt)                             (warm start, as the paper)
         v* = v + dt (a_np + a_p(p)),  rho*_i = rho_i + dt D rho_i / Dt (v*)     (iterate 0)
         repeat k = 1, 2, ...:
@@ -190,9 +206,18 @@ class IISPH(Solver):
         x(t + dt) = x + dt v*
     rho* - rho0 is the residual of Ihmsen et al.'s system A p = rho0 - rho_adv, (A p)_i =
     dt^2 D_i(a_p), applied through the shared pressure force, so each iteration is their
-    eq. 9 (two pair loops). The convergence trace holds the errors of this linearised
-    prediction; the step's recorded error is that of the summation density at x(t + dt)
-    (one density pass, phase monitor), as for every solver.
+    eq. 9 (two pair loops, reading the pair data of the step: ``lpsph.solvers.pairs``).
+
+    ``stop_density`` chooses the density the iteration is driven by and stops on:
+    * predicted (Ihmsen et al.): the linearised rho* above. The convergence trace holds its
+      errors; the step's recorded error is that of the summation density at x(t + dt) (one
+      density pass, phase monitor), as for every solver, and lies above eta where the
+      linearisation errs (at impacts and splashes);
+    * measured: rho*_i is the summation density at the predicted positions x* = x + dt v*
+      (with the step's lists), the residual of the nonlinear equations rho_i(x*(p)) = rho0,
+      iterated with the same diagonal a_ii. Each iteration's second pass is then a density
+      pass at x* in place of D rho/Dt, the last one is the step's recorded density (no
+      monitor pass), and the stop test reads the error the step records.
     """
 
     def __init__(self, cfg, fluid, scene, name="iisph"):
@@ -201,9 +226,15 @@ class IISPH(Solver):
         self.max_it = cfg.get("max_iterations")
         self.omega = OMEGA
         self.warm_start = WARM_START
+        self.measured = cfg.get("stop_density") == "measured"
+        self.pair_data = cfg.get("pair_data")
+        self.pairs = PairStore(DTYPES[self.pair_data])
+        self.pd = None  # the step's PairData bundle (set by open_step)
 
     def attrs(self):
-        return {**super().attrs(), "jacobi_omega": self.omega, "warm_start": self.warm_start}
+        return {**super().attrs(), "jacobi_omega": self.omega, "warm_start": self.warm_start,
+                "stop_density": "measured" if self.measured else "predicted",
+                "pair_data": self.pair_data}
 
     def initialize(self, state):
         super().initialize(state)
@@ -211,30 +242,107 @@ class IISPH(Solver):
         self.c = np.zeros(n)  # diagonal sums c_i
         self.coef = np.zeros(n)  # -1/a_ii [Pa per kg/m^3]
         self.count = np.zeros(n, dtype=np.int64)  # neighbours within 2h, walls included
+        self.q = np.zeros(n)  # p / rho^2 of the pressure pass
 
-    def diagonal(self, state) -> None:
-        """c_i at x(t) (``diagonal_sums``, the wall model's bfac)."""
-        self.check_rows(state, c=self.c, count=self.count)
-        diagonal_sums(state.x, state.nf, self.walls.bundle(state), self.fluid.consts, self.c,
-                      self.count)
+    def open_step(self, state) -> None:
+        """Lists at x(t) (phase neighbors), then rho(t), c_i, the neighbour counts and the
+        step's pair data (``diagonal``; phase density)."""
+        self.update_lists(state)
+        self.timer.start("density")
+        self.diagonal(state, density=True)
+        self.timer.stop()
+
+    def diagonal(self, state, density: bool = False) -> None:
+        """c_i and the neighbour counts at x(t) with the state's current lists, and with
+        ``density`` the density rho(t) (kept as it is while current: Verlet lists reused,
+        ``State.density_current``). With pair data one pass (``pairs.density_diagonal``: the
+        density, c_i, the gradients; with ``density = shepard`` the normalisation follows from
+        its summation, ``Solver.shepard_density``); with pair_data off the separate density
+        and diagonal passes (``diagonal_sums``), and DFSPH's D rho/Dt of v(t) in a pass of
+        its own."""
+        self.check_rows(state, c=self.c, count=self.count, rho_sum=self.rho_sum)
+        walls = self.walls.bundle(state)
+        v, div = self.divergence_input(state)
+        current = state.density_current or not density
+        if self.pairs.stored:
+            self.pd = self.pairs.bundle(state)
+            self.count_pass(state)
+            density_diagonal(state.x, state.nf, walls, self.fluid.consts, self.pd, v,
+                             self.rho_sum, self.c, self.count, div)
+            if not current:
+                if self.shepard:
+                    self.shepard_density(state, state.x, self.rho_sum, state.rho)
+                else:
+                    state.rho, self.rho_sum = self.rho_sum, state.rho
+            return
+        if not current:
+            self.density(state, state.x, self.rho_star)
+            state.rho, self.rho_star = self.rho_star, state.rho
+        self.count_pass(state)
+        diagonal_sums(state.x, state.nf, walls, self.fluid.consts, self.c, self.count)
+        if div.shape[0]:
+            self.rate(state, v, np.zeros(state.n), 1.0, div)
+
+    def divergence_input(self, state):
+        """The velocities whose divergence the opening pass computes, and its output (none
+        for IISPH: arrays without rows)."""
+        return self.a_np[:0], self.c[:0]
 
     def rate(self, state, u, base, s, out) -> None:
-        """out = base + s D(u) at x(t) (``density_rate``)."""
+        """out = base + s D(u) at x(t) (``pairs.rate_pairs``, or ``density_rate`` with
+        pair_data off)."""
         self.check_rows(state, u=u, base=base, out=out)
-        density_rate(state.x, u, state.nf, self.walls.bundle(state), self.fluid.consts, base, s,
-                     out)
+        self.count_pass(state, wall=not self.pairs.stored)
+        if self.pairs.stored:
+            rate_pairs(state.x, u, state.nf, self.pd, self.fluid.consts, base, s, out)
+        else:
+            density_rate(state.x, u, state.nf, self.walls.bundle(state), self.fluid.consts, base,
+                         s, out)
+
+    def pressure_step(self, state, dt, p, a, gravity=True) -> None:
+        """a_p(p) at x(t) (walls included; gravity False: no hydrostatic wall term), then
+        v* = v + dt (a + a_p), x* = x + dt v* (a None: v* = v + dt a_p), into a_p, v_star,
+        x_star: ``pairs.pressure_pairs`` in one pass, or with pair_data off
+        ``sph.pressure_accel`` and the predictor."""
+        if self.pairs.stored:
+            self.check_rows(state, p=p, q=self.q, a_p=self.a_p, v_star=self.v_star,
+                            x_star=self.x_star)
+            self.wall_pressure(state, state.x, state.rho, p, gravity)
+            pressure_over_rho2(p, state.rho, self.q)
+            a0 = self.a_np[:0] if a is None else a
+            if a is not None:
+                self.check_rows(state, a=a)
+            self.count_pass(state, wall=self.walls.inv_rho_w2 != 0.0)
+            pressure_pairs(self.q, state.nf, self.pd, self.walls.bundle(state), self.fluid.consts,
+                           Predictor(state.x, state.v, a0, float(dt)), self.a_p, self.v_star,
+                           self.x_star)
+        else:
+            self.pressure_accel(state, state.x, state.rho, p, self.a_p, gravity=gravity)
+            if a is None:
+                self.predict_state(state, dt, self.a_p)
+            else:
+                self.predict_state(state, dt, a, self.a_p)
 
     def _predict(self, state, dt, p):
-        """a_p(p) at x(t), v* = v + dt (a_np + a_p), x* = x + dt v*, rho* = rho + dt D(v*)."""
-        self.pressure_accel(state, state.x, state.rho, p, self.a_p)
-        self.predict_state(state, dt, self.a_np, self.a_p)
-        self.rate(state, self.v_star, state.rho, dt, self.rho_star)
+        """a_p(p) at x(t), v* = v + dt (a_np + a_p), x* = x + dt v*, then rho*: rho + dt D(v*)
+        (predicted) or the summation density at x* (measured)."""
+        self.pressure_step(state, dt, p, self.a_np)
+        if self.measured:
+            self.density(state, self.x_star, self.rho_star)
+        else:
+            self.rate(state, self.v_star, state.rho, dt, self.rho_star)
 
     def step(self, state, dt, trace=False):
-        self.prepare(state)
-        self.timer.start("pressure")
-        self.diagonal(state)
+        self.open_step(state)
+        self.nonpressure(state)
         return self.density_solve(state, dt, trace)
+
+    def start_pressure(self, state, dt, p) -> None:
+        """The density solve's first iterate: p^0 = 0.5 p(t - dt) (Ihmsen et al. 2014)."""
+        p *= self.warm_start
+
+    def end_pressure(self, state, dt, p) -> None:
+        """After the density solve (DFSPH keeps its warm start here)."""
 
     def density_solve(self, state, dt, trace) -> StepInfo:
         """The constant-density solve of the step (class docstring); ends the step."""
@@ -242,7 +350,7 @@ class IISPH(Solver):
         t = self.timer
         t.start("pressure")
         p = state.p
-        p *= self.warm_start
+        self.start_pressure(state, dt, p)
         jacobi_coefficient(self.c, state.rho, dt * dt, self.count, 0, self.coef)
         self._predict(state, dt, p)
         mean, mx = self.errors(self.rho_star)
@@ -258,11 +366,16 @@ class IISPH(Solver):
 
         it, mean, mx = self.iterate(stop, correct, conv, best)
         met = stop.met(mean, mx)
-        t.start("monitor")  # the density of the new positions, the step's recorded error
-        self.density(state, self.x_star, self.rho_star)
-        mean, mx = self.errors(self.rho_star)
+        self.end_pressure(state, dt, p)
+        if not self.measured:
+            t.start("monitor")  # the density of the new positions, the step's recorded error
+            self.density(state, self.x_star, self.rho_star)
+            mean, mx = self.errors(self.rho_star)
         self.accept(state, self.a_p)
         t.stop()
         return StepInfo(dt=dt, iterations=it, density_error_mean=mean, density_error_max=mx,
                         hit_cap=not met and not stop.stalled, stalled=stop.stalled,
                         convergence=conv)
+
+    def nbytes(self) -> int:
+        return self.pairs.nbytes()

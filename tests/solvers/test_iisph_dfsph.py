@@ -18,10 +18,13 @@ from lpsph.solvers.iisph import density_rate, dfsph_alpha, iisph_aii
 DT = 1e-3
 
 
-def _setup(solver="iisph", scene="hydrostatic_2d", resolution="0.5", squeeze=0.98, **params):
+def _setup(solver="iisph", scene="hydrostatic_2d", resolution="0.5", squeeze=0.98,
+           pair_data="off", **params):
     """A small tank with walls, fluid compressed towards the floor (so that particles touch
-    the walls at less than the rest spacing), lists and density of that state."""
-    cfg = resolve(scene, {"solver": solver, "resolution": resolution, **params})
+    the walls at less than the rest spacing), lists and density of that state (pair data
+    off: the separate diagonal pass; float64: the opening pass's)."""
+    cfg = resolve(scene, {"solver": solver, "resolution": resolution, "pair_data": pair_data,
+                          **params})
     sc = SCENES[scene].make(resolution)
     fl = make_fluid(sc, 1000.0, 9.81)
     st = State(sc, fl)
@@ -65,9 +68,10 @@ def _reference(st, fl, bfac, dt):
     return a_ii, alpha
 
 
+@pytest.mark.parametrize("pair_data", ["off", "float64"])
 @pytest.mark.parametrize("wall", ["adami", "mirrored"])
-def test_aii_and_alpha_match_numpy(wall):
-    s, st, fl = _setup(wall_pressure=wall)
+def test_aii_and_alpha_match_numpy(wall, pair_data):
+    s, st, fl = _setup(wall_pressure=wall, pair_data=pair_data)
     a_ref, alpha_ref = _reference(st, fl, s.walls.bfac, DT)
     near_wall = st.nb.cnt > 0
     assert near_wall.sum() > 20 and (~near_wall).sum() > 20  # both kinds of particle
@@ -82,10 +86,12 @@ def test_aii_and_alpha_match_numpy(wall):
                                    st.rho * alpha_ref / DT**2, rtol=1e-10)
 
 
-def test_aii_is_the_diagonal_of_the_pressure_operator():
+@pytest.mark.parametrize("pair_data", ["off", "float64"])
+def test_aii_is_the_diagonal_of_the_pressure_operator(pair_data):
     """Without wall pressures (akinci), a unit pressure on particle i changes its predicted
-    density by exactly a_ii: A e_i = dt^2 D(a_p(e_i)), read off at i."""
-    s, st, fl = _setup(wall_pressure="akinci")
+    density by exactly a_ii: A e_i = dt^2 D(a_p(e_i)), read off at i (the recomputing passes
+    and the pair data's)."""
+    s, st, fl = _setup(wall_pressure="akinci", pair_data=pair_data)
     aii = iisph_aii(s.c, st.rho, DT)
     rng = np.random.default_rng(1)
     picks = np.concatenate([np.flatnonzero(st.nb.cnt > 0)[:3], rng.choice(st.n, 3, replace=False)])
@@ -93,7 +99,7 @@ def test_aii_is_the_diagonal_of_the_pressure_operator():
     for i in picks:
         p = np.zeros(st.n)
         p[i] = 1.0
-        s.pressure_accel(st, st.x, st.rho, p, s.a_p)
+        s.pressure_step(st, DT, p, None)  # a_p of the unit pressure
         s.rate(st, s.a_p, np.zeros(st.n), DT * DT, out)
         assert out[i] == pytest.approx(aii[i], rel=1e-9)
 
@@ -208,3 +214,96 @@ def test_water_drop_14k_through_the_impact(solver):
     t = ds["time"].values
     assert ke[t < 0.24].max() > 10 * ke[0]  # it fell, then hit the pool: the energy drops
     assert ke[-1] < ke.max()
+
+
+@pytest.mark.parametrize("solver", ["iisph", "dfsph"])
+def test_measured_stop_meets_eta_where_the_predicted_stop_does_not(solver):
+    """2D dam break at half resolution, 0.4 s, eta = 1 % (max norm): stopping on the
+    linearised predicted density, steps end with a recorded (summation) max error above
+    eta (measured: 39 steps for IISPH, 23 for DFSPH, up to 2.3 % and 3.6 %, from the front's
+    impact on the far wall); stopping on the measured density of the predicted positions,
+    every step's recorded max error meets eta, without a stalled step and with no more than
+    1.3 times the iterations."""
+    eta = 0.01
+    runs = {}
+    for mode in ("predicted", "measured"):
+        r = simulate(resolve("dam_break_2d", {"solver": solver, "resolution": "0.5",
+                                              "t_end": 0.4, "eta": eta, "stop_density": mode}),
+                     None, threads=1)
+        assert r.status == "complete", r.reason
+        assert r.attrs["stop_density"] == mode
+        runs[mode] = r.dataset
+    pred, meas = runs["predicted"], runs["measured"]
+    assert (pred["density_error_max"].values > eta * 1.05).sum() >= 5
+    assert meas["density_error_max"].values.max() <= eta * (1 + 1e-9)
+    assert meas["stalled"].values.sum() == 0 and meas["hit_max_iterations"].values.sum() == 0
+    assert meas["iterations"].values.mean() <= 1.3 * pred["iterations"].values.mean()
+
+
+def test_dfsph_density_warm_start_rescales_with_dt(moving_state):
+    """The density solve starts from 0.5 of the last step's p dt^2 over the new dt^2 where
+    the advected density is above rest (and the divergence solve from 0.5 p_v dt over the new
+    dt): after a step at dt, a step at dt / 2 starts from twice the last pressure, a step at
+    dt from half of it. The advected density of that rule, rho + dt D rho/Dt(v' + dt a_np),
+    comes out of the two solves' own sums by linearity; here against the recomputing pass."""
+    from lpsph.solvers.dfsph import P_KEY, PV_KEY, WARM_LIMIT_DENSITY
+
+    cfg = resolve("dam_break_2d", {"solver": "dfsph", "resolution": "0.5", "pair_data": "float64"})
+    for factor in (0.5, 1.0):
+        st = State(moving_state.scene, moving_state.fluid)
+        st.x, st.v, st.p = moving_state.x.copy(), moving_state.v.copy(), moving_state.p.copy()
+        st.ids = moving_state.ids.copy()
+        s = make_solver(cfg, st.fluid, st.scene)
+        s.initialize(st)
+        s.step(st, DT)
+        np.testing.assert_allclose(st.persistent[P_KEY], st.p * DT**2, rtol=1e-15)
+        np.testing.assert_allclose(st.persistent[PV_KEY], s.p_v * DT, rtol=1e-15)
+        p_by_id = st.in_original_order(st.p)
+        dt2 = factor * DT
+        s.open_step(st)  # the next step, up to the density solve's first iterate
+        p_last = p_by_id[st.ids]  # (the list build reorders the particles)
+        s.divergence_solve(st, dt2)
+        s.nonpressure(st)
+        p0 = np.zeros(st.n)
+        s.start_pressure(st, dt2, p0)
+        # the advected density above rest, directly: rho + dt2 D(v' + dt2 a_np) - rho0
+        v_adv = st.v + dt2 * s.a_np
+        ref = np.zeros(st.n)
+        density_rate(st.x, v_adv, st.nf, st.walls(), st.fluid.consts, st.rho, dt2, ref)
+        ref -= st.fluid.rho0
+        np.testing.assert_allclose(s.excess, ref, rtol=0, atol=1e-9 * np.abs(ref).max())
+        up = s.excess > 0
+        cap = WARM_LIMIT_DENSITY * st.rho**2 / st.fluid.rho0
+        free = up & (p_last * DT**2 < cap)
+        assert free.sum() > 20 and (~up).sum() > 20
+        np.testing.assert_allclose(p0[free], 0.5 * p_last[free] / factor**2, rtol=1e-14)
+        assert (p0[~up] == 0).all()
+
+
+def test_dfsph_relaxation_one_overshoots_and_diverges():
+    """At rest the Jacobi step of IISPH and DFSPH is PCISPH's correction with 2 omega in place
+    of 1 (on a full neighbourhood their coefficient rho^2 / (dt^2 c_i) is twice PCISPH's
+    delta), so its largest eigenvalue is 2 omega lambda_max (lpsph.solvers.stability): above
+    2 at omega = 1 in 2D at h = 1.2 dx and in 3D at h = dx, below at omega = 0.5. The full
+    step of Bender & Koschier diverges in the 2D dam break within 0.03 s; the default 0.5 runs."""
+    from lpsph.solvers.pcisph import pcisph_delta
+    from lpsph.solvers.stability import stability_summary
+
+    for scene, dim, h in (("hydrostatic_2d", 2, 1.2), ("hydrostatic_3d", 3, 1.0)):
+        lam = stability_summary("pcisph", dim, 1.0, h)["lambda_max"]
+        assert 2 * 1.0 * lam > 2.0 > 2 * 0.5 * lam, (dim, lam)
+        s, st, fl = _setup(scene=scene, resolution="1" if dim == 2 else "0.5", squeeze=1.0)
+        full = (st.nb.cnt == 0) & (s.count == s.count.max())  # interior particles
+        assert full.sum() > 5
+        coef = st.rho**2 / (DT**2 * s.c)
+        delta = pcisph_delta(fl.dx, fl.h, dim, DT, fl.mass, fl.rho0)
+        np.testing.assert_allclose(coef[full] / delta, 2.0, rtol=0.02)
+    out = {}
+    for omega in (1.0, 0.5):
+        r = simulate(resolve("dam_break_2d", {"solver": "dfsph", "t_end": 0.03,
+                                              "dfsph_relaxation": omega}), None, threads=1)
+        assert r.attrs["jacobi_omega"] == omega
+        out[omega] = r
+    assert out[1.0].status == "diverged"
+    assert out[0.5].status == "complete"
+    assert out[0.5].dataset["stalled"].values.sum() == 0

@@ -4,6 +4,12 @@ formula on random inputs that reach every branch (the clamps at 0, the unsolved 
 import numpy as np
 import pytest
 
+from lpsph.solvers.dfsph import (
+    advected_excess,
+    masked_density_error,
+    wall_gravity_rate,
+    warm_start,
+)
 from lpsph.solvers.iisph import clear_unsolved, jacobi_coefficient, jacobi_update
 from lpsph.solvers.lpsph import _increment
 from lpsph.solvers.pcisph import pcisph_update_pressure
@@ -80,3 +86,37 @@ def test_lpsph_increment_matches_numpy(rng):
     np.testing.assert_allclose(xs, ref_x, rtol=1e-15, atol=1e-15)
     np.testing.assert_allclose(vs, ref_v, rtol=1e-15, atol=1e-15)
     np.testing.assert_allclose(p_acc, ref_p, rtol=1e-15, atol=1e-15)
+
+
+def test_dfsph_warm_start_kernels_match_numpy(rng):
+    """warm_start: 0.5 min(stored, limit rho^2 / rho0) scale where cond > 0, else 0;
+    advected_excess: rho + dt (rate_v - rho0 + dt rate_a) - rho0; wall_gravity_rate: g . G_b;
+    masked_density_error: the compression error, 0 where coef = 0."""
+    rho = RHO0 * (1.0 + rng.uniform(-0.02, 0.02, N))
+    stored = rng.uniform(0.0, 0.5, N)
+    cond = rng.normal(size=N)
+    limit, scale = 2.5e-4, 1e6
+    out = np.full(N, -1.0)
+    warm_start(stored, limit, rho, RHO0, cond, scale, out)
+    ref = np.where(cond > 0, 0.5 * np.minimum(stored, limit * rho**2 / RHO0) * scale, 0.0)
+    np.testing.assert_allclose(out, ref, rtol=1e-14)
+    assert (stored > limit * rho**2 / RHO0).any() and (out == 0).any() and (out > 0).any()
+
+    rate_v = RHO0 + rng.normal(scale=5.0, size=N)
+    rate_a = rng.normal(scale=1e3, size=N)
+    dt = 1e-3
+    out = np.empty(N)
+    advected_excess(rho, rate_v, rate_a, RHO0, dt, out)
+    np.testing.assert_allclose(out, rho + dt * (rate_v - RHO0 + dt * rate_a) - RHO0, rtol=1e-12,
+                               atol=1e-9)
+
+    gb = rng.normal(size=(N, 3))
+    g = (0.0, -9.81, 0.5)
+    wall_gravity_rate(gb, g, out)
+    np.testing.assert_allclose(out, gb @ np.array(g), rtol=1e-13, atol=1e-13)
+
+    coef = np.where(rng.uniform(size=N) < 0.2, 0.0, 1.0)
+    masked_density_error(rho, RHO0, coef, out)
+    np.testing.assert_allclose(out, np.where(coef != 0, np.maximum(rho - RHO0, 0) / RHO0, 0.0),
+                               rtol=1e-13, atol=0)
+    assert ((coef == 0) & (rho > RHO0)).any()  # a cleared compression
