@@ -103,6 +103,20 @@ def test_page_check_finds_a_stale_table_and_page_rewrites_it(tmp_path, capsys):
     capsys.readouterr()
 
 
+def test_iisph_dfsph_page_table_equals_its_record():
+    """docs/iisph-dfsph.md's table is what `benchmarks/iisph_dfsph_options.py page` renders from
+    its committed record, and the record holds both stop densities and both relaxations."""
+    spec = importlib.util.spec_from_file_location("iisph_dfsph_options",
+                                                  ROOT / "benchmarks" / "iisph_dfsph_options.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    text = (ROOT / "docs" / "iisph-dfsph.md").read_text()
+    assert mod.render_page(text) == text, "run: python benchmarks/iisph_dfsph_options.py page"
+    rows = [json.loads(ln) for ln in (mod.RECORDS / mod.PAGE_RECORD).read_text().splitlines()]
+    assert {r["stop_density"] for r in rows} == {"predicted", "measured"}
+    assert {r.get("dfsph_relaxation") for r in rows if r["solver"] == "dfsph"} == {0.5, 1.0}
+
+
 def test_docs_pages_stay_short():
     """Every page under 30 KB; the robustness page, a summary of its records, about 20 KB."""
     sizes = {p.name: len(p.read_bytes()) for p in (ROOT / "docs").glob("*.md")}

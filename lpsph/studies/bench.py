@@ -31,6 +31,13 @@ Reported per configuration (JSON keys; units in the names or below):
   baseline) / (fluid + boundary particles) [B] (0 for scenes too small to show above the
   warm-up's own peak); ``state_bytes_per_particle``: the arrays
   the state and solver hold / (fluid + boundary) [B];
+* ``pair_terms``: per phase, the pair terms the passes over the neighbour lists evaluated in
+  the timed steps (each pass adds its lists' fluid and/or wall pairs, self pairs included:
+  ``Solver.count_pass``; LPSPH's local Poisson integral and the redistancing are not list
+  passes and are not counted); ``pair_terms_per_step``; ``ns_per_pair_term``: per phase, its
+  seconds over its pair terms [ns] (the phase's elementwise work included), the figure to set
+  beside the floors of ``benchmarks/floor_probe.py``; ``ns_per_pair_term_pressure`` that of
+  the pressure phase (the iterations, DFSPH's density solve);
 * ``passes``: the optional passes that ran (viscosity, redistance, far_field, ...);
 * ``neighbor_skin`` [1] and ``neighbor_rebuilds``: the Verlet skin and how many of the timed
   steps rebuilt the neighbour lists (a run from rest rebuilds rarely: the per-step time of a
@@ -65,8 +72,8 @@ FIELDS = ("scene", "solver", "lmax", "resolution", "threads", "n_fluid", "n_boun
           "ms_per_step", "iterations_mean", "iterations_divergence_mean", "density_error_mean",
           "density_error_max",
           "compile_seconds", "setup_seconds", "wall_seconds", "peak_rss_mb", "bytes_per_particle",
-          "state_bytes_per_particle", "passes", "neighbor_skin", "neighbor_rebuilds", "status",
-          "reason")
+          "state_bytes_per_particle", "pair_terms_per_step", "ns_per_pair_term_pressure", "passes",
+          "neighbor_skin", "neighbor_rebuilds", "status", "reason")
 
 
 def _rss_bytes() -> int:
@@ -141,6 +148,7 @@ def measure(scene: str, solver: str, threads: int = 1, resolution: str = "1", st
             return row
     s.timer.seconds.clear()
     s.passes.clear()
+    s.pair_terms.clear()
     rebuilds0 = st.rebuilds
     first = len(loop.series["time"])
     rss_max = _rss_bytes()
@@ -168,6 +176,8 @@ def measure(scene: str, solver: str, threads: int = 1, resolution: str = "1", st
         ph.setdefault(k, 0.0)
     it_mean = float(np.mean(its))
     per_step = wall / steps
+    terms = {k: int(v) for k, v in s.pair_terms.items() if v}
+    ns_pair = {k: ph.get(k, 0.0) / v * 1e9 for k, v in terms.items()}
     n_it = steps * max(it_mean, 1.0)
     row.update({
         "steps": steps, "dt": float(np.mean(dts)),
@@ -181,7 +191,10 @@ def measure(scene: str, solver: str, threads: int = 1, resolution: str = "1", st
         "wall_seconds": wall, "phase_seconds": ph,
         "peak_rss_mb": _peak_rss_bytes() / 2**20,
         "bytes_per_particle": max(_peak_rss_bytes() - base_rss, rss_max - base_rss, 0) / n_total,
-        "state_bytes_per_particle": (st.nbytes() + _array_bytes(s) + s.walls.nbytes()) / n_total,
+        "state_bytes_per_particle": (st.nbytes() + _array_bytes(s) + s.walls.nbytes()
+                                     + s.nbytes()) / n_total,
+        "pair_terms": terms, "pair_terms_per_step": sum(terms.values()) / steps,
+        "ns_per_pair_term": ns_pair, "ns_per_pair_term_pressure": ns_pair.get("pressure", 0.0),
         "passes": ",".join(sorted(s.passes)) or "none",
         "neighbor_skin": s.skin, "neighbor_rebuilds": st.rebuilds - rebuilds0,
     })
@@ -321,12 +334,13 @@ def write_csv(rows: list[dict], path: Path) -> Path:
 
 def markdown(rows: list[dict]) -> str:
     head = ("| scene | solver | threads | fluid | wall | ms/step | us/p-step | us/fluid-p-step | "
-            "it/step | us/p-it | err mean | err max | nbr | dens | press | B/p | compile s | status |")
-    lines = [head, "|" + "---|" * 18]
+            "it/step | us/p-it | err mean | err max | nbr | dens | press | ns/pair press | B/p | "
+            "compile s | status |")
+    lines = [head, "|" + "---|" * 19]
     for r in rows:
         if r.get("status") != "complete":
             lines.append(f"| {r['scene']} | {r['solver']} | {r['threads']} | {r.get('n_fluid', '')} | "
-                         f"{r.get('n_boundary', '')} |" + " |" * 12 + f" {r['status']}: {r.get('reason', '')} |")
+                         f"{r.get('n_boundary', '')} |" + " |" * 13 + f" {r['status']}: {r.get('reason', '')} |")
             continue
         ph = r["phase_seconds"]
         n = r["n_fluid"] + r["n_boundary"]
@@ -340,6 +354,7 @@ def markdown(rows: list[dict]) -> str:
             f"{r['iterations_mean']:.2f} | {r['us_per_particle_iteration']:.3f} | "
             f"{100 * r['density_error_mean']:.3f} % | {100 * r['density_error_max']:.2f} % | "
             f"{per['neighbors']:.3f} | {per['density']:.3f} | {per['pressure']:.3f} | "
+            f"{r.get('ns_per_pair_term_pressure', 0.0):.2f} | "
             f"{r['bytes_per_particle']:.0f} | {r['compile_seconds']:.1f} | {r['status']} |")
     return "\n".join(lines)
 

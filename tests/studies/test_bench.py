@@ -62,7 +62,21 @@ def test_bench_json_fields_and_csv(tmp_path):
         assert r["us_per_particle_step"] * 1e-6 * n * r["steps"] < elapsed
         assert r["us_per_fluid_particle_step"] > r["us_per_particle_step"]
         assert 0 <= r["density_error_mean"] <= r["density_error_max"] < 0.5
+        # the pair terms: every pass over the lists counted in its phase, each phase's time
+        # per term finite and positive
+        terms = r["pair_terms"]  # (WCSPH's density of a step: its last step's monitor pass)
+        assert terms["pressure"] > 0 and terms.get("density", 0) + terms.get("monitor", 0) > 0
+        assert r["pair_terms_per_step"] == pytest.approx(sum(terms.values()) / r["steps"])
+        assert set(r["ns_per_pair_term"]) == set(terms)
+        for k, v in r["ns_per_pair_term"].items():
+            assert v == pytest.approx(ph[k] / terms[k] * 1e9) and v > 0
+        assert r["ns_per_pair_term_pressure"] == r["ns_per_pair_term"]["pressure"]
     assert rows[0]["iterations_mean"] == 0 and rows[1]["iterations_mean"] >= 1
+    # PCISPH's pressure phase: a force and a density pass per iteration over the same lists
+    # (at rest the lists do not change), the walls' extrapolation over the wall pairs
+    pc = rows[1]
+    per_it = pc["pair_terms"]["pressure"] / (pc["iterations_mean"] * pc["steps"] + pc["steps"])
+    assert pc["pair_terms"]["density"] / pc["steps"] < per_it
     assert "viscosity" not in rows[0]["passes"]  # alpha = mu = 0: no viscosity pass
     df = pd.read_csv(tmp_path / "bench" / "t.csv")
     assert len(df) == 2 and {"us_per_particle_step", "phase_neighbors_s", "numba"} <= set(df.columns)

@@ -1,0 +1,377 @@
+"""This machine's floors for the passes over the neighbour lists, and each solver's cost per
+pair term beside them.
+
+    .venv/bin/python benchmarks/floor_probe.py [--scene dam_break_3d] [--resolution 1]
+        [--threads 1 --threads 2] [--solver wcsph --solver iisph ...] [--steps 10]
+        [--layouts] [--record benchmarks/records/floors-DATE-COMMIT.jsonl]
+
+The floors are measured on the scene's state after two steps (its lists, particles sorted by
+cell), each the minimum of --repeats calls, per thread count:
+
+* ``memory``: a contiguous read of a large float64 array [GB/s, ns per 8 bytes]: the bandwidth
+  one pass can have;
+* ``stream``: a pass reading one float32 per listed pair in the lists' order (stored pair
+  data) and the row counts [ns per pair, GB/s]: the streaming floor of a pass over pair data;
+* ``gather``: a pass reading each pair's neighbour index and gathering one float64 of that
+  neighbour, nothing else [ns per pair]: what a pass over the lists pays for its indirection;
+* ``density``: the cheapest density sum over the stored lists, recomputing the kernel
+  (sum_j W(r_ij) over the fluid rows, no walls) [ns per pair]: the arithmetic floor of a
+  density pass;
+* ``force``: the cheapest symmetric pressure-force pass over the stored lists, recomputing the
+  kernel (-m sum_j (q_i + q_j) F(r_ij) x_ij, no walls) [ns per pair]: the arithmetic floor of
+  a force pass.
+
+With ``--layouts`` also the two forms of IISPH's and DFSPH's pair data (lpsph.solvers.pairs):
+F(r) per pair (what is stored) and the gradient vector per pair (three float32 arrays): the
+opening pass that stores them, and the pressure and divergence passes that read them.
+
+With ``--solver``, ``lpsph bench`` of each solver on the same scene (a fresh process each,
+lpsph.studies.bench.run_isolated) at each thread count, and per solver and phase its ns per
+pair term (``ns_per_pair_term``: the phase's time over the pair terms its passes evaluated)
+with its ratio to the floor of its kind (density and monitor phases against ``density``, the
+others against ``force``). A ratio near 1 means the pass runs at the floor; the floors'
+ratio between 2 threads and 1 shows what a second core can give a pass of that kind.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numba
+import numpy as np
+from numba import prange
+
+from lpsph._jit import pjit, set_threads
+from lpsph.core.kernels import f_cubic_r2, w_cubic_r2
+
+FLOORS = ("memory", "stream", "gather", "density", "force")
+DENSITY_PHASES = ("density", "monitor")
+
+
+@pjit
+def _memory(a):
+    s = 0.0
+    for i in prange(a.shape[0]):
+        s += a[i]
+    return s
+
+
+@pjit
+def _stream(cnt, off, f, out):
+    for i in prange(cnt.shape[0]):
+        o = off[i]
+        s = 0.0
+        for k in range(cnt[i]):
+            s += f[o + k]
+        out[i] = s
+
+
+@pjit
+def _gather(idx, cnt, q, out):
+    for i in prange(cnt.shape[0]):
+        s = 0.0
+        for k in range(cnt[i]):
+            s += q[idx[i, k]]
+        out[i] = s
+
+
+@pjit
+def _density(x, idx, cnt, inv_h, sig, out):
+    for i in prange(x.shape[0]):
+        xi0 = x[i, 0]
+        xi1 = x[i, 1]
+        xi2 = x[i, 2]
+        s = 0.0
+        for k in range(cnt[i]):
+            j = idx[i, k]
+            d0 = xi0 - x[j, 0]
+            d1 = xi1 - x[j, 1]
+            d2 = xi2 - x[j, 2]
+            s += w_cubic_r2(d0 * d0 + d1 * d1 + d2 * d2, inv_h, sig)
+        out[i] = s
+
+
+@pjit
+def _force(x, q, idx, cnt, m, inv_h, sig, out):
+    for i in prange(x.shape[0]):
+        xi0 = x[i, 0]
+        xi1 = x[i, 1]
+        xi2 = x[i, 2]
+        qi = q[i]
+        a0 = 0.0
+        a1 = 0.0
+        a2 = 0.0
+        for k in range(cnt[i]):
+            j = idx[i, k]
+            d0 = xi0 - x[j, 0]
+            d1 = xi1 - x[j, 1]
+            d2 = xi2 - x[j, 2]
+            c = -m * (qi + q[j]) * f_cubic_r2(d0 * d0 + d1 * d1 + d2 * d2, inv_h, sig)
+            a0 += c * d0
+            a1 += c * d1
+            a2 += c * d2
+        out[i, 0] = a0
+        out[i, 1] = a1
+        out[i, 2] = a2
+
+
+@pjit
+def _store_vector(x, idx, cnt, off, inv_h, sig, g0, g1, g2):
+    for i in prange(x.shape[0]):
+        xi0 = x[i, 0]
+        xi1 = x[i, 1]
+        xi2 = x[i, 2]
+        o = off[i]
+        for k in range(cnt[i]):
+            j = idx[i, k]
+            d0 = xi0 - x[j, 0]
+            d1 = xi1 - x[j, 1]
+            d2 = xi2 - x[j, 2]
+            f = f_cubic_r2(d0 * d0 + d1 * d1 + d2 * d2, inv_h, sig)
+            g0[o + k] = f * d0
+            g1[o + k] = f * d1
+            g2[o + k] = f * d2
+
+
+@pjit
+def _store_f(x, idx, cnt, off, inv_h, sig, fp):
+    for i in prange(x.shape[0]):
+        xi0 = x[i, 0]
+        xi1 = x[i, 1]
+        xi2 = x[i, 2]
+        o = off[i]
+        for k in range(cnt[i]):
+            j = idx[i, k]
+            d0 = xi0 - x[j, 0]
+            d1 = xi1 - x[j, 1]
+            d2 = xi2 - x[j, 2]
+            fp[o + k] = f_cubic_r2(d0 * d0 + d1 * d1 + d2 * d2, inv_h, sig)
+
+
+@pjit
+def _force_vector(q, idx, cnt, off, m, g0, g1, g2, out):
+    for i in prange(q.shape[0]):
+        qi = q[i]
+        o = off[i]
+        a0 = 0.0
+        a1 = 0.0
+        a2 = 0.0
+        for k in range(cnt[i]):
+            c = -m * (qi + q[idx[i, k]])
+            a0 += c * g0[o + k]
+            a1 += c * g1[o + k]
+            a2 += c * g2[o + k]
+        out[i, 0] = a0
+        out[i, 1] = a1
+        out[i, 2] = a2
+
+
+@pjit
+def _force_f(x, q, idx, cnt, off, m, fp, out):
+    for i in prange(q.shape[0]):
+        xi0 = x[i, 0]
+        xi1 = x[i, 1]
+        xi2 = x[i, 2]
+        qi = q[i]
+        o = off[i]
+        a0 = 0.0
+        a1 = 0.0
+        a2 = 0.0
+        for k in range(cnt[i]):
+            j = idx[i, k]
+            c = -m * (qi + q[j]) * fp[o + k]
+            a0 += c * (xi0 - x[j, 0])
+            a1 += c * (xi1 - x[j, 1])
+            a2 += c * (xi2 - x[j, 2])
+        out[i, 0] = a0
+        out[i, 1] = a1
+        out[i, 2] = a2
+
+
+@pjit
+def _rate_vector(u, idx, cnt, off, m, g0, g1, g2, out):
+    for i in prange(u.shape[0]):
+        ui0 = u[i, 0]
+        ui1 = u[i, 1]
+        ui2 = u[i, 2]
+        o = off[i]
+        acc = 0.0
+        for k in range(cnt[i]):
+            j = idx[i, k]
+            acc += ((ui0 - u[j, 0]) * g0[o + k] + (ui1 - u[j, 1]) * g1[o + k]
+                    + (ui2 - u[j, 2]) * g2[o + k])
+        out[i] = m * acc
+
+
+@pjit
+def _rate_f(x, u, idx, cnt, off, m, fp, out):
+    for i in prange(u.shape[0]):
+        xi0 = x[i, 0]
+        xi1 = x[i, 1]
+        xi2 = x[i, 2]
+        ui0 = u[i, 0]
+        ui1 = u[i, 1]
+        ui2 = u[i, 2]
+        o = off[i]
+        acc = 0.0
+        for k in range(cnt[i]):
+            j = idx[i, k]
+            acc += fp[o + k] * ((ui0 - u[j, 0]) * (xi0 - x[j, 0]) + (ui1 - u[j, 1]) * (xi1 - x[j, 1])
+                                + (ui2 - u[j, 2]) * (xi2 - x[j, 2]))
+        out[i] = m * acc
+
+
+def _tmin(call, repeats: int) -> float:
+    call()
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        call()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def _state(scene: str, resolution: str):
+    from lpsph.inputs.config import resolve
+    from lpsph.run.simulate import StepLoop, setup
+
+    run = setup(resolve(scene, {"solver": "pcisph", "resolution": resolution}))
+    loop = StepLoop(run)
+    for _ in range(2):
+        loop.advance()
+    run.state.update_neighbors()
+    return run
+
+
+def floors(run, threads: int, repeats: int, layouts: bool) -> list[dict]:
+    """The floors of the module docstring on the run's state with ``threads`` threads."""
+    set_threads(threads)
+    st, c = run.state, run.fluid.consts
+    x, n = st.x, st.n
+    idx, cnt = st.nf.idx, st.nf.cnt
+    pairs = int(cnt.sum())
+    off = np.zeros(n, np.int64)
+    off[1:] = np.cumsum(cnt)[:-1]
+    rng = np.random.default_rng(0)
+    q = rng.uniform(1e-4, 2e-3, n)
+    u = rng.normal(size=(n, 3))
+    f32 = np.zeros(pairs, np.float32)
+    _store_f(x, idx, cnt, off, c.inv_h, c.sig, f32)
+    out1, out3 = np.zeros(n), np.zeros((n, 3))
+    big = np.ones(max(64 * 2**20 // 8, 4 * pairs))
+    rows = []
+
+    def add(name, seconds, per, nbytes=None):
+        row = {"kind": "floor", "name": name, "threads": threads, "n_fluid": n, "pairs": pairs,
+               "ns_per_pair": seconds / per * 1e9}
+        if nbytes is not None:
+            row["gb_per_s"] = nbytes / seconds / 1e9
+        rows.append(row)
+
+    t = _tmin(lambda: _memory(big), repeats)
+    add("memory", t, big.shape[0], big.nbytes)
+    rows[-1]["ns_per_pair"] = None  # (a contiguous read: per 8 bytes, not per pair)
+    rows[-1]["ns_per_8_bytes"] = t / big.shape[0] * 1e9
+    add("stream", _tmin(lambda: _stream(cnt, off, f32, out1), repeats), pairs,
+        f32.nbytes + cnt.nbytes + off.nbytes + out1.nbytes)
+    add("gather", _tmin(lambda: _gather(idx, cnt, q, out1), repeats), pairs)
+    add("density", _tmin(lambda: _density(x, idx, cnt, c.inv_h, c.sig, out1), repeats), pairs)
+    add("force", _tmin(lambda: _force(x, q, idx, cnt, c.m, c.inv_h, c.sig, out3), repeats),
+        pairs)
+    if layouts:
+        g = [np.zeros(pairs, np.float32) for _ in range(3)]
+        cases = {
+            "store F": lambda: _store_f(x, idx, cnt, off, c.inv_h, c.sig, f32),
+            "store vector": lambda: _store_vector(x, idx, cnt, off, c.inv_h, c.sig, *g),
+            "force from F": lambda: _force_f(x, q, idx, cnt, off, c.m, f32, out3),
+            "force from vector": lambda: _force_vector(q, idx, cnt, off, c.m, *g, out3),
+            "divergence from F": lambda: _rate_f(x, u, idx, cnt, off, c.m, f32, out1),
+            "divergence from vector": lambda: _rate_vector(u, idx, cnt, off, c.m, *g, out1),
+        }
+        for name, call in cases.items():
+            add(f"layout: {name}", _tmin(call, repeats), pairs)
+    return rows
+
+
+def solver_rows(scene, resolution, solver, threads, steps, floor_rows) -> list[dict]:
+    """``lpsph bench`` of one solver, per phase its ns per pair term and the ratio to its
+    floor (measured at the same thread count)."""
+    from lpsph.studies.bench import run_isolated
+
+    r = run_isolated(scene, solver, threads, resolution, steps, 2, {}, timeout=3600)
+    fl = {f["name"]: f["ns_per_pair"] for f in floor_rows if f["threads"] == threads}
+    out = []
+    for phase, ns in sorted(r.get("ns_per_pair_term", {}).items()):
+        kind = "density" if phase in DENSITY_PHASES else "force"
+        out.append({"kind": "solver", "solver": solver, "threads": threads, "phase": phase,
+                    "status": r.get("status"), "ms_per_step": r.get("ms_per_step"),
+                    "iterations_mean": r.get("iterations_mean"),
+                    "pair_terms_per_step": r.get("pair_terms_per_step"),
+                    "ns_per_pair_term": ns, "floor": kind, "ratio_to_floor": ns / fl[kind]})
+    if not out:
+        out.append({"kind": "solver", "solver": solver, "threads": threads, "phase": "",
+                    "status": r.get("status"), "reason": r.get("reason", "")})
+    return out
+
+
+def markdown(rows: list[dict]) -> str:
+    lines = ["| floor | threads | ns per pair | GB/s |", "|---|---|---|---|"]
+    for r in rows:
+        if r["kind"] == "floor":
+            ns = r["ns_per_pair"]
+            ns = f"{ns:.2f}" if ns is not None else f"{r['ns_per_8_bytes']:.3f} per 8 B"
+            gb = f"{r['gb_per_s']:.1f}" if "gb_per_s" in r else ""
+            lines.append(f"| {r['name']} | {r['threads']} | {ns} | {gb} |")
+    sol = [r for r in rows if r["kind"] == "solver"]
+    if sol:
+        lines += ["", "| solver | threads | phase | ns per pair term | floor | ratio |",
+                  "|---|---|---|---|---|---|"]
+        for r in sol:
+            if not r["phase"]:
+                lines.append(f"| {r['solver']} | {r['threads']} | {r['status']}: "
+                             f"{r.get('reason', '')} | | | |")
+                continue
+            lines.append(f"| {r['solver']} | {r['threads']} | {r['phase']} | "
+                         f"{r['ns_per_pair_term']:.2f} | {r['floor']} | "
+                         f"{r['ratio_to_floor']:.2f} |")
+    return "\n".join(lines)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scene", default="dam_break_3d")
+    ap.add_argument("--resolution", default="1")
+    ap.add_argument("--threads", type=int, action="append", help="repeatable (default 1)")
+    ap.add_argument("--solver", action="append", default=[], help="repeatable (default none)")
+    ap.add_argument("--steps", type=int, default=10, help="timed steps of each solver's bench")
+    ap.add_argument("--repeats", type=int, default=15, help="calls per floor (the minimum)")
+    ap.add_argument("--layouts", action="store_true", help="also the two pair-data layouts")
+    ap.add_argument("--record", default="", help="also write the rows (JSON lines) here")
+    a = ap.parse_args()
+    threads = a.threads or [1]
+    if max(threads) > numba.config.NUMBA_NUM_THREADS:
+        raise SystemExit(f"Error: {max(threads)} threads asked, NUMBA_NUM_THREADS is "
+                         f"{numba.config.NUMBA_NUM_THREADS}")
+    run = _state(a.scene, a.resolution)
+    rows = []
+    for t in threads:
+        rows += floors(run, t, a.repeats, a.layouts)
+    for s in a.solver:
+        for t in threads:
+            rows += solver_rows(a.scene, a.resolution, s, t, a.steps, rows)
+    for r in rows:
+        r.update(scene=a.scene, resolution=a.resolution)
+    print(markdown(rows))
+    if a.record:
+        from lpsph.studies.bench import environment, source_commit
+
+        env = {**environment(), "commit": source_commit()}
+        with open(a.record, "w") as f:
+            for r in rows:
+                f.write(json.dumps({**r, "environment": env}) + "\n")
+
+
+if __name__ == "__main__":
+    main()
