@@ -76,6 +76,7 @@ REFERENCES = {
     "lpsph.core.sph.boundary_psi": f"{_REFS}::test_boundary_psi_matches_direct_sum",
     "lpsph.core.sph.viscosity_accel": f"{_REFS}::test_viscosity_accel_matches_pair_sum",
     "lpsph.core.sph.pressure_accel": _WALL_TERM,
+    "lpsph.core.sph.pressure_predict": f"{_REFS}::test_pressure_predict_is_the_force_and_the_predictor",
     "lpsph.core.sph._wall_pressure": f"{_WALL_TERM} > lpsph.core.sph.pressure_accel",
     "lpsph.core.sph.wall_pressure_adami": "tests/solvers/test_walls.py::test_adami_wall_pressure_matches_numpy",
     "lpsph.core.sph.transpose_csr": f"{_REFS}::test_transpose_csr_matches_a_dense_transpose",

@@ -14,6 +14,7 @@ accelerations [m/s^2].
 
 import math
 
+import numpy as np
 from numba import prange
 
 from lpsph._jit import njit, pjit
@@ -229,6 +230,62 @@ def pressure_accel(x, rho, p, nf, walls, consts, out):
         out[i, 2] = a2
 
 
+@pjit
+def pressure_predict(x, rho, p, nf, walls, consts, pred, a_out, v_out, x_out):
+    """``pressure_accel`` at the positions x and the predictor after it, in one pass:
+
+        a_i = pressure acceleration of p at x (``pressure_accel``)             [m/s^2]
+        v*_i = v_i + dt (a_np,i + a_i),   x*_i = x0_i + dt v*_i                [m/s, m]
+
+    pred = (x0, v, a_np, dt) (``bundles.Predictor``: the positions and velocities of time t, the
+    other accelerations, or an a_np with no rows for none). PCISPH and i-LPSPH evaluate the
+    force at the predicted positions x and predict from x0: x_out must not be x (every
+    particle reads its neighbours' x). The force loop is ``pressure_accel``'s, line for line;
+    the predictor lines are ``predict_update``'s: the same arithmetic as those two passes."""
+    nf_idx, nf_cnt = nf.idx, nf.cnt
+    m, inv_h, sig = consts.m, consts.inv_h, consts.sig
+    bfac, inv_rho_w2 = walls.bfac, walls.inv_rho_w2
+    x0, v, a_np, dt = pred.x, pred.v, pred.a, pred.dt
+    has_a = a_np.shape[0] > 0
+    for i in prange(x.shape[0]):
+        xi0 = x[i, 0]
+        xi1 = x[i, 1]
+        xi2 = x[i, 2]
+        pi = p[i] / (rho[i] * rho[i])
+        a0 = 0.0
+        a1 = 0.0
+        a2 = 0.0
+        for k in range(nf_cnt[i]):  # (pressure_accel's loop)
+            j = nf_idx[i, k]
+            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j)
+            c = _pressure_coef(m, pi, p[j], rho[j]) * f_cubic_r2(r2, inv_h, sig)
+            a0 += c * d0
+            a1 += c * d1
+            a2 += c * d2
+        if pi != 0.0 or inv_rho_w2 != 0.0:
+            w0, w1, w2 = _wall_pressure(xi0, xi1, xi2, bfac * pi, i, walls, inv_h, sig)
+            a0 += w0
+            a1 += w1
+            a2 += w2
+        a_out[i, 0] = a0
+        a_out[i, 1] = a1
+        a_out[i, 2] = a2
+        if has_a:  # (predict_update's lines: v + dt (a1 + a2))
+            v0 = v[i, 0] + dt * (a_np[i, 0] + a0)
+            v1 = v[i, 1] + dt * (a_np[i, 1] + a1)
+            v2 = v[i, 2] + dt * (a_np[i, 2] + a2)
+        else:
+            v0 = v[i, 0] + dt * a0
+            v1 = v[i, 1] + dt * a1
+            v2 = v[i, 2] + dt * a2
+        v_out[i, 0] = v0
+        v_out[i, 1] = v1
+        v_out[i, 2] = v2
+        x_out[i, 0] = x0[i, 0] + dt * v0
+        x_out[i, 1] = x0[i, 1] + dt * v1
+        x_out[i, 2] = x0[i, 2] + dt * v2
+
+
 @njit(inline="always")
 def _wall_pressure(xi0, xi1, xi2, bpi, i, walls, inv_h, sig):
     """Wall term - sum_b Psi_b (bpi + p_b/rho_w^2) grad W_ib over the wall neighbours of
@@ -427,28 +484,42 @@ def kinetic_energy(v, m):
     return 0.5 * m * s
 
 
-@njit
+# chunks of the parallel max reductions: a fixed number, so that the chunks (and the result,
+# a max being exact in any order) do not depend on the thread count
+MAX_CHUNKS = 64
+
+
+@pjit
 def max_norm(a):
-    mx = 0.0
-    for i in range(a.shape[0]):
-        s = a[i, 0] * a[i, 0] + a[i, 1] * a[i, 1] + a[i, 2] * a[i, 2]
-        if s > mx:
-            mx = s
-    return math.sqrt(mx)
+    """max_i |a_i| over an (n, 3) array, in MAX_CHUNKS parallel chunks (exact)."""
+    n = a.shape[0]
+    part = np.zeros(MAX_CHUNKS)
+    for c in prange(MAX_CHUNKS):
+        mx = 0.0
+        for i in range(c * n // MAX_CHUNKS, (c + 1) * n // MAX_CHUNKS):
+            s = a[i, 0] * a[i, 0] + a[i, 1] * a[i, 1] + a[i, 2] * a[i, 2]
+            if s > mx:
+                mx = s
+        part[c] = mx
+    return math.sqrt(part.max())
 
 
-@njit
+@pjit
 def max_norm_sum(a, b):
-    """max_i |a_i + b_i| over (n, 3) arrays."""
-    mx = 0.0
-    for i in range(a.shape[0]):
-        c0 = a[i, 0] + b[i, 0]
-        c1 = a[i, 1] + b[i, 1]
-        c2 = a[i, 2] + b[i, 2]
-        s = c0 * c0 + c1 * c1 + c2 * c2
-        if s > mx:
-            mx = s
-    return math.sqrt(mx)
+    """max_i |a_i + b_i| over (n, 3) arrays, in MAX_CHUNKS parallel chunks (exact)."""
+    n = a.shape[0]
+    part = np.zeros(MAX_CHUNKS)
+    for c in prange(MAX_CHUNKS):
+        mx = 0.0
+        for i in range(c * n // MAX_CHUNKS, (c + 1) * n // MAX_CHUNKS):
+            c0 = a[i, 0] + b[i, 0]
+            c1 = a[i, 1] + b[i, 1]
+            c2 = a[i, 2] + b[i, 2]
+            s = c0 * c0 + c1 * c1 + c2 * c2
+            if s > mx:
+                mx = s
+        part[c] = mx
+    return math.sqrt(part.max())
 
 
 @pjit

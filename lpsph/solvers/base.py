@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lpsph.core import sph
-from lpsph.core.bundles import Viscosity
+from lpsph.core.bundles import Predictor, Viscosity
 from lpsph.core.state import Fluid, PhaseTimer, State
 from lpsph.inputs import registry
 from lpsph.inputs.config import RunConfig
@@ -185,9 +185,11 @@ class Solver:
         """The pressure iteration shared by the iterative solvers: ``correct()`` does one
         correction and leaves the new prediction in rho_star; the errors of rho_star (``errors``,
         by default ``Solver.errors``) go to the stop test (and to ``conv`` when tracing). The
-        arrays in ``best`` are kept at the best iterate; a stalled iteration ends there
-        (``StopTest``). Returns (iterations, mean, max) of the final prediction."""
+        arrays in ``best`` (a tuple, or a callable returning it for a solver that swaps its
+        buffers) are kept at the best iterate; a stalled iteration ends there (``StopTest``).
+        Returns (iterations, mean, max) of the final prediction."""
         errors = self.errors if errors is None else errors
+        arrays = best if callable(best) else (lambda: best)  # (a solver that swaps buffers)
         it = 0
         while True:
             it += 1
@@ -198,9 +200,9 @@ class Solver:
             if stop.done(it, mean, mx):
                 break
             if stop.is_best:
-                self.keep_best(*best)
+                self.keep_best(*arrays())
         if stop.stalled and not stop.is_best:  # back to the step's best iterate
-            self.restore_best(*best)
+            self.restore_best(*arrays())
             mean, mx = errors(self.rho_star)
             if conv is not None:
                 conv.append((mean, mx))
@@ -338,6 +340,22 @@ class Solver:
         else:
             self.check_rows(state, a=a, a2=a2, x_star=self.x_star, v_star=self.v_star)
             sph.predict_update(state.x, state.v, a, a2, dt, self.x_star, self.v_star)
+
+    def pressure_predict(self, state: State, x: np.ndarray, rho: np.ndarray, p: np.ndarray,
+                         dt: float, a: np.ndarray, x_out: np.ndarray) -> None:
+        """The pressure acceleration at positions x (walls included, their pressures from p
+        first) into a_p, and the predictor from time t after it, v* = v + dt (a + a_p) into
+        v_star and x(t) + dt v* into x_out, in one pass (``sph.pressure_predict``: the
+        arithmetic of ``pressure_accel`` and ``predict_state``). x_out is not x."""
+        self.check_rows(state, x=x, rho=rho, p=p, a=a, x_out=x_out, a_p=self.a_p,
+                        v_star=self.v_star)
+        if x_out is x:
+            raise ValueError("pressure_predict: x_out must not be x")
+        self.wall_pressure(state, x, rho, p)
+        self.count_pass(state)
+        sph.pressure_predict(x, rho, p, state.nf, self.walls.bundle(state), self.fluid.consts,
+                             Predictor(state.x, state.v, a, float(dt)), self.a_p, self.v_star,
+                             x_out)
 
     def integrate(self, state: State, dt: float, a: np.ndarray) -> None:
         """Symplectic Euler of the state in place: v += dt a, x += dt v (a [m/s^2])."""

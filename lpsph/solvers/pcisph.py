@@ -69,6 +69,7 @@ class PCISPH(Solver):
         self._delta_dt2 = pcisph_delta(f.dx, f.h, f.dim, 1.0, f.mass, f.rho0)  # delta dt^2
         self.delta = None
         self._dt_delta = None
+        self.x_next = np.zeros((0, 3))  # the second buffer of x* (_correct)
 
     def attrs(self):
         return {**super().attrs(), "delta": float(self.delta or 0.0),
@@ -81,9 +82,13 @@ class PCISPH(Solver):
         return self.delta
 
     def _correct(self, state, dt, p):
-        """a_p from p at x*, then v* = v + dt (a_np + a_p), x* = x + dt v*, rho* = rho(x*)."""
-        self.pressure_accel(state, self.x_star, self.rho_star, p, self.a_p)
-        self.predict_state(state, dt, self.a_np, self.a_p)
+        """a_p from p at x*, then v* = v + dt (a_np + a_p), x* = x + dt v*, rho* = rho(x*):
+        the force and the predictor in one pass (``Solver.pressure_predict``), the new x* in
+        the second buffer, then the buffers swapped."""
+        if self.x_next.shape != self.x_star.shape:
+            self.x_next = np.zeros_like(self.x_star)
+        self.pressure_predict(state, self.x_star, self.rho_star, p, dt, self.a_np, self.x_next)
+        self.x_star, self.x_next = self.x_next, self.x_star
         self.density(state, self.x_star, self.rho_star)
 
     def step(self, state, dt, trace=False):
@@ -96,8 +101,10 @@ class PCISPH(Solver):
         p[:] = 0.0
         self.a_p[:] = 0.0
         stop, conv = self.predict(state, dt, self.min_it, self.max_it, trace)
-        best = (p, self.x_star, self.v_star, self.rho_star)
-        self.keep_best(*best)
+        def best():  # (the current buffers: _correct swaps x*'s two)
+            return p, self.x_star, self.v_star, self.rho_star
+
+        self.keep_best(*best())
 
         def correct():
             pcisph_update_pressure(p, self.rho_star, f.rho0, delta, p)

@@ -575,3 +575,37 @@ def test_cubic_spline_matches_its_formula(dim):
     g = kernel_grad(r[:, None] * dirs, h, dim)
     ref = dw[:, None] * dirs
     np.testing.assert_allclose(g, ref, rtol=1e-12, atol=1e-12 * s / h)
+
+
+# -- the pressure force with the predictor after it ----------------------------------------------
+
+@pytest.mark.parametrize("scene,res", [("hydrostatic_2d", "0.5"), ("hydrostatic_3d", "0.4")])
+@pytest.mark.parametrize("walls_on", [True, False])
+def test_pressure_predict_is_the_force_and_the_predictor(scene, res, walls_on, rng):
+    """pressure_predict = pressure_accel at the predicted positions x, then v* = v + dt (a_np
+    + a_p) and x* = x0 + dt v* (predict_update's formula in NumPy; without a_np: v + dt a_p),
+    with wall pressures and without; the positions it reads are not those it predicts from."""
+    from lpsph.core.bundles import Predictor
+
+    sc, fl, st = _state(scene, res, "filled", 0.1, rng)
+    n, nw = st.n, st.xb.shape[0]
+    dt = 1e-3
+    x = st.x + rng.normal(scale=0.02 * fl.dx, size=st.x.shape) * (np.arange(3) < sc.dim)
+    rho = RHO0 * (1.0 + rng.uniform(-0.01, 0.02, n))
+    p = rng.uniform(0.0, 2000.0, n)
+    pw = rng.uniform(0.0, 1000.0, nw) if walls_on else np.zeros(nw)
+    walls = st.walls(pw, 1e-6 if walls_on else 0.0, 1.0)
+    v = rng.normal(scale=0.2, size=(n, 3)) * (np.arange(3) < sc.dim)
+    a_np = np.tile(G, (n, 1))
+    ref_a = np.zeros((n, 3))
+    sph.pressure_accel(x, rho, p, st.nf, walls, fl.consts, ref_a)
+    assert np.abs(ref_a).max() > 1.0
+    a, vs, xs = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))
+    sph.pressure_predict(x, rho, p, st.nf, walls, fl.consts, Predictor(st.x, v, a_np, dt), a, vs,
+                         xs)
+    np.testing.assert_allclose(a, ref_a, rtol=1e-13, atol=1e-13 * np.abs(ref_a).max())
+    np.testing.assert_allclose(vs, v + dt * (a_np + ref_a), rtol=1e-14, atol=1e-15)
+    np.testing.assert_allclose(xs, st.x + dt * vs, rtol=1e-15, atol=1e-15)
+    sph.pressure_predict(x, rho, p, st.nf, walls, fl.consts, Predictor(st.x, v, a_np[:0], dt), a,
+                         vs, xs)
+    np.testing.assert_allclose(vs, v + dt * ref_a, rtol=1e-14, atol=1e-15)

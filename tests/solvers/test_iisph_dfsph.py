@@ -232,6 +232,8 @@ def test_measured_stop_meets_eta_where_the_predicted_stop_does_not(solver):
                      None, threads=1)
         assert r.status == "complete", r.reason
         assert r.attrs["stop_density"] == mode
+        # the measured stop's last density is the step's recorded one: no monitor pass
+        assert ("monitor" in r.solver.pair_terms) == (mode == "predicted")
         runs[mode] = r.dataset
     pred, meas = runs["predicted"], runs["measured"]
     assert (pred["density_error_max"].values > eta * 1.05).sum() >= 5
@@ -307,3 +309,25 @@ def test_dfsph_relaxation_one_overshoots_and_diverges():
     assert out[1.0].status == "diverged"
     assert out[0.5].status == "complete"
     assert out[0.5].dataset["stalled"].values.sum() == 0
+
+
+def test_dfsph_divergence_solve_makes_no_more_passes_than_the_density_solve(moving_state):
+    """From a flowing state, both solves held to the same 3 iterations (tolerances out of
+    reach, no stall test): the divergence solve evaluates no more pair terms than the density
+    solve (both: a pressure pass and one more pass per iteration, the walls' extrapolation),
+    and the opening pass (density, alpha, D rho/Dt, pair data) is one pass over the lists."""
+    cfg = resolve("dam_break_2d", {"solver": "dfsph", "resolution": "0.5", "eta": 1e-9,
+                                   "eta_divergence": 1e-9, "max_iterations": 3,
+                                   "stall_iterations": 0})
+    st = State(moving_state.scene, moving_state.fluid)
+    st.x, st.v, st.p = moving_state.x.copy(), moving_state.v.copy(), moving_state.p.copy()
+    st.ids = moving_state.ids.copy()
+    s = make_solver(cfg, st.fluid, st.scene)
+    s.initialize(st)
+    info = s.step(st, DT)
+    assert info.iterations == 3 and info.iterations_divergence == 3
+    terms = s.pair_terms
+    nf, nb = st.pair_counts()
+    assert terms["density"] == nf + nb
+    assert 0 < terms["divergence"] <= terms["pressure"], terms
+    assert "monitor" not in terms
