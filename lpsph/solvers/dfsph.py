@@ -32,7 +32,7 @@ DEFICIENT_FRACTION = 0.6
 @pjit
 def warm_start(stored, limit, rho, rho0, cond, scale, out):
     """The first iterate of a DFSPH solve from the last step's stored value (SPlisHSPlasH's
-    TimeStepDFSPH, 2.11 to 2.19):
+    TimeStepDFSPH, 2.11 to its current version):
 
         out_i = 0.5 min(stored_i, limit rho_i^2 / rho0) scale   where cond_i > 0, else 0
 

@@ -165,13 +165,14 @@ def density_rate(x, u, nf, walls, consts, base, s, out):
 
 @pjit
 def jacobi_update(p, pred, rho0, coef, omega, out):
-    """Relaxed Jacobi step, clamped at 0 (IISPH eq. 9 with the residual of the predicted
-    density; no suction):
+    """Relaxed Jacobi step, clamped at 0 (IISPH eq. 9 with the residual of the density the
+    solve is driven by; no suction):
 
         p_i <- max(p_i + omega (pred_i - rho0) coef_i, 0)   [Pa]
 
-    pred [kg/m^3] the predicted density (or rho0 + D rho/Dt for the divergence solve), coef
-    from ``jacobi_coefficient``."""
+    pred [kg/m^3] the linearised predicted density, or the summation density at the predicted
+    positions (``stop_density``), or rho0 + D rho/Dt for the divergence solve; coef from
+    ``jacobi_coefficient``."""
     for i in prange(p.shape[0]):
         q = p[i] + omega * (pred[i] - rho0) * coef[i]
         out[i] = q if q > 0.0 else 0.0
