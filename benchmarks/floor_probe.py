@@ -301,7 +301,8 @@ def solver_rows(scene, resolution, solver, threads, steps, floor_rows) -> list[d
     from lpsph.studies.bench import run_isolated
 
     r = run_isolated(scene, solver, threads, resolution, steps, 2, {}, timeout=3600)
-    fl = {f["name"]: f["ns_per_pair"] for f in floor_rows if f["threads"] == threads}
+    fl = {f["name"]: f["ns_per_pair"] for f in floor_rows
+          if f["kind"] == "floor" and f["threads"] == threads}
     out = []
     for phase, ns in sorted(r.get("ns_per_pair_term", {}).items()):
         kind = "density" if phase in DENSITY_PHASES else "force"
