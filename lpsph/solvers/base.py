@@ -272,7 +272,7 @@ class Solver:
         return {"c_s": self.c_s, "neighbor_skin": self.skin, **self.walls.attrs()}
 
     def nbytes(self) -> int:
-        """Bytes of the arrays the solver keeps in helpers of its own (beyond its array
+        """Bytes of the arrays the solver keeps in objects of its own (beyond its array
         attributes and its wall model): IISPH's and DFSPH's pair data."""
         return 0
 

@@ -18,8 +18,8 @@ pair), float64, or off (the recomputing kernels ``sph.pressure_accel`` and
 ``iisph.density_rate``, with the density and the diagonal in passes of their own).
 
 Why F and not the gradient vector: storing grad W itself would spare the passes the gather of
-the neighbour's position, but its three stores per pair keep the opening pass from
-vectorising, which a step of 6 to 10 passes does not win back, at three times the memory
+the neighbour's position, but its three stores per pair make the opening pass much
+slower, which a step of 6 to 10 passes does not win back, at three times the memory
 (``benchmarks/floor_probe.py --layouts`` measures both forms).
 
 Rounding against the recomputing form: the terms and their order are the same, but a stored
