@@ -286,9 +286,11 @@ def run_2d(a, th: int, n2d: int, status: dict) -> list[dict]:
 # which of theirs is the solver registry's to say (a record's peers["splishsplash"]).
 SPLASH_METHODS = {"WCSPH": 0, "PCISPH": 1, "PBF": 2, "IISPH": 3, "DFSPH": 4}
 SPLASH_MIN_ITERATIONS = {"PCISPH": 3, "PBF": 2, "IISPH": 2, "DFSPH": 2}
-# our options that set a solver as that SPlisHSPlasH version does it, where our default is the
-# published method and theirs differs (a third row of ours: "as SPlisHSPlasH")
-SPLASH_AS_THEIRS: dict[str, dict] = {}
+# our options that set a solver as SPlisHSPlasH does it, where our default differs (a third row
+# of ours, with Akinci walls: "as SPlisHSPlasH"): IISPH and DFSPH stop on their linearised
+# (predicted) density there, ours by default on the measured one (docs/iisph-dfsph.md)
+SPLASH_AS_THEIRS: dict[str, dict] = {"IISPH": {"stop_density": "predicted"},
+                                     "DFSPH": {"stop_density": "predicted"}}
 
 
 def pairs_3d() -> list[tuple]:
