@@ -18,7 +18,9 @@ go on exactly as if it had never stopped:
 Nothing else carries over between steps: every step rebuilds the neighbour lists and the
 density from these arrays, and the solver work arrays are overwritten before they are read.
 A resumed run therefore repeats the uninterrupted run's arithmetic in the same order and its
-NetCDF data equal the uninterrupted run's bit for bit (wall-clock fields aside).
+NetCDF data equal the uninterrupted run's bit for bit (wall-clock fields aside), as long as
+both processes run the same compiled kernels (a fresh compile and numba's cached copy can
+differ in the last bits: docs/validation.md).
 
 ``save(loop)`` writes and ``restore(loop)`` reads the time loop object (lpsph.run.simulate
 .StepLoop) with its run. The file is written under ``<name>.tmp`` and renamed into place
