@@ -10,16 +10,6 @@ from lpsph.inputs.config import resolve
 from lpsph.run.simulate import Outputs, simulate
 
 
-@pytest.fixture(scope="module")
-def run2d(tmp_path_factory):
-    """A short i-LPSPH dam-break run with particle snapshots: (snapshot file, result)."""
-    d = tmp_path_factory.mktemp("snap")
-    cfg = resolve("dam_break_2d", {"solver": "ilpsph", "resolution": "0.3", "t_end": "0.01",
-                                   "dt": "1e-3"})
-    res = simulate(cfg, Outputs(d / "db.nc", snapshot_every=0.004))
-    return d / "db.snapshots.nc", res
-
-
 def test_render_png_size(run2d, tmp_path):
     import matplotlib.image as mpimg
 

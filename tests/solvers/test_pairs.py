@@ -8,10 +8,7 @@ import pytest
 from lpsph.core import sph
 from lpsph.core.bundles import Predictor
 from lpsph.core.neighbors import Neighbors
-from lpsph.core.state import State, make_fluid
 from lpsph.inputs.config import resolve
-from lpsph.inputs.scenes import SCENES
-from lpsph.solvers import make_solver
 from lpsph.solvers.iisph import density_rate, diagonal_sums
 from lpsph.solvers.pairs import (
     PairStore,
@@ -21,6 +18,7 @@ from lpsph.solvers.pairs import (
     rate_pairs,
     row_offsets,
 )
+from tests.solvers.test_iisph_dfsph import _setup
 
 DT = 1e-3
 CASES = [("hydrostatic_2d", "0.5"), ("hydrostatic_3d", "0.3")]
@@ -29,18 +27,9 @@ CASES = [("hydrostatic_2d", "0.5"), ("hydrostatic_3d", "0.3")]
 def _state(scene, resolution, wall="adami", squeeze=0.98, seed=0):
     """A tank compressed towards its floor (fluid particles closer than dx to the walls), with
     lists, random velocities and pressures; the solver of that state (IISPH, pair data off)."""
-    cfg = resolve(scene, {"solver": "iisph", "resolution": resolution, "wall_pressure": wall,
-                          "pair_data": "off"})
-    sc = SCENES[scene].make(resolution)
-    fl = make_fluid(sc, 1000.0, 9.81)
-    st = State(sc, fl)
-    lo = sc.x_fluid.min(0)
-    st.x[:, : sc.dim] = lo + (st.x[:, : sc.dim] - lo) * squeeze
-    s = make_solver(cfg, fl, sc)
-    s.initialize(st)
-    s.prepare_density(st)
+    s, st, fl = _setup("iisph", scene, resolution, squeeze, "off", wall_pressure=wall)
     rng = np.random.default_rng(seed)
-    st.v[:, : sc.dim] = rng.normal(scale=0.3, size=(st.n, sc.dim))
+    st.v[:, : st.scene.dim] = rng.normal(scale=0.3, size=(st.n, st.scene.dim))
     st.p[:] = rng.uniform(0.0, 3000.0, st.n)
     return s, st, fl
 
