@@ -346,6 +346,19 @@ def _bnd():
                  choices=("filled", "akinci"))
 
 
+def _resting_tank(width: float, width_help: str, h_over_dx: Param) -> dict:
+    """The parameters of a resting tank (hydrostatic_2d, hydrostatic_3d): width [m] its
+    default tank width, 0.2 m of water, 0.3 m walls, dx 0.01 m at resolution 1."""
+    return {
+        "width": Param("width", float, width, "m", width_help, positive=True),
+        "depth": Param("depth", float, 0.2, "m", "water depth", positive=True),
+        "tank_height": Param("tank_height", float, 0.3, "m", "side-wall height", positive=True),
+        "dx": Param("dx", float, 0.01, "m", "particle spacing at resolution 1", positive=True),
+        "h_over_dx": h_over_dx,
+        "boundary": _bnd(),
+    }
+
+
 # the scene registry: one parameter table per scene (name, unit, default, help). The tables
 # are data and repeat the same shape (tank sizes, dx, h/dx, boundary) by design.
 SCENES: dict[str, SceneDef] = {}
@@ -375,14 +388,7 @@ register(SceneDef(
 ))
 register(SceneDef(
     "hydrostatic_2d", 2, hydrostatic_2d,
-    {
-        "width": Param("width", float, 0.6, "m", "tank width", positive=True),
-        "depth": Param("depth", float, 0.2, "m", "water depth", positive=True),
-        "tank_height": Param("tank_height", float, 0.3, "m", "side-wall height", positive=True),
-        "dx": Param("dx", float, 0.01, "m", "particle spacing at resolution 1", positive=True),
-        "h_over_dx": _h(),
-        "boundary": _bnd(),
-    },
+    _resting_tank(0.6, "tank width", _h()),
     "2D resting tank (hydrostatic pressure check)",
 ))
 
@@ -474,14 +480,7 @@ register(SceneDef(
 ))
 register(SceneDef(
     "hydrostatic_3d", 3, hydrostatic_3d,
-    {
-        "width": Param("width", float, 0.2, "m", "tank width in x and z", positive=True),
-        "depth": Param("depth", float, 0.2, "m", "water depth", positive=True),
-        "tank_height": Param("tank_height", float, 0.3, "m", "side-wall height", positive=True),
-        "dx": Param("dx", float, 0.01, "m", "particle spacing at resolution 1", positive=True),
-        "h_over_dx": _h(1.0),
-        "boundary": _bnd(),
-    },
+    _resting_tank(0.2, "tank width in x and z", _h(1.0)),
     "3D resting tank 0.2 x 0.2 x 0.2 m (hydrostatic pressure check)",
 ))
 register(SceneDef(

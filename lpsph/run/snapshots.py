@@ -155,13 +155,18 @@ class Recorder:
 
     def _put_back(self) -> None:
         """A file that cannot be continued goes back to its own name, as it was."""
+        self._close_quietly()
+        os.replace(self.tmp, self.path)
+
+    def _close_quietly(self) -> None:
+        """Close the file if it is open; a close that fails (a full disk) is not an error
+        here: the caller puts the file back or removes it."""
         if self.nc is not None:
             try:
                 self.nc.close()
             except (OSError, RuntimeError):
                 pass
             self.nc = None
-        os.replace(self.tmp, self.path)
 
     def maybe(self, state) -> None:
         """Snapshot if state.t reached the next multiple of ``every`` (t = 0 included)."""
@@ -244,11 +249,7 @@ class Recorder:
                 self._set_attrs(attrs)
             except (OSError, RuntimeError):
                 pass
-            try:
-                self.nc.close()
-            except (OSError, RuntimeError):
-                pass
-            self.nc = None
+        self._close_quietly()
         if keep and self.tmp.exists() and _appendable(self.tmp):
             os.replace(self.tmp, self.path)
             return True
@@ -257,12 +258,7 @@ class Recorder:
 
     def discard(self) -> None:
         """Close and remove the temporary file."""
-        if self.nc is not None:
-            try:
-                self.nc.close()
-            except (OSError, RuntimeError):
-                pass
-            self.nc = None
+        self._close_quietly()
         self.tmp.unlink(missing_ok=True)
 
 

@@ -27,6 +27,10 @@ F is rounded to float32 (relative 6e-8) or float64 before it is used, and the co
 orders each loop's sums as it vectorises it (fast-math). One pass therefore differs from the
 recomputing one by about 1e-7 of its largest term with float32 and about 1e-15 with float64
 (tests/solvers/test_pairs.py); whole runs differ as any two roundings of a chaotic flow do.
+
+The passes here repeat the loops of the recomputing kernels (``sph.pressure_accel``,
+``iisph.density_rate``, ``iisph.diagonal_sums``) line for line but for where F comes from, on
+purpose: ``pair_data = off`` keeps those, and each pass is one loop over the pairs.
 """
 
 from __future__ import annotations
