@@ -11,15 +11,22 @@ fresh process, lpsph.studies.bench.run_isolated, the steps from rest after 2 war
 
 Defaults: dam_break_2d, every solver of the tree's registry, 1 thread, 200 steps; overrides
 (--set KEY=VALUE) must be parameters both trees know. NUMBA_NUM_THREADS is set per
-configuration to its thread count.
+configuration to its thread count. PYTHONPATH picks the tree only where no lpsph is installed
+in the interpreter's environment (the project's .venv has an editable one, which wins): use a
+venv with lpsph's dependencies and not lpsph, and run from outside both trees (the workers run
+``python -m``, which puts the working directory first).
+
+    python benchmarks/bench_ab.py --render RECORD.jsonl [--baseline LABEL]
+
+prints the record as a table: per scene, solver and thread count the fastest step of each
+tree over the passes (the machine's noise only ever slows a step) and its ratio to the
+baseline tree (the first label in the record unless given).
 """
 
 import argparse
 import json
 import subprocess
 from pathlib import Path
-
-from lpsph.studies.bench import run_isolated
 
 FIELDS = ("solver", "threads", "status", "ms_per_step", "iterations_mean",
           "iterations_divergence_mean", "us_per_particle_iteration", "density_error_mean",
@@ -36,6 +43,38 @@ def _solvers() -> tuple:
     return registry.names()
 
 
+def render(path: Path, baseline: str | None = None) -> str:
+    """The markdown table of an A/B record (module docstring)."""
+    rows = [json.loads(ln) for ln in path.read_text().splitlines() if ln.strip()]
+    labels = list(dict.fromkeys(r["label"] for r in rows))
+    commits = {r["label"]: r["commit"] for r in rows}
+    base = baseline or labels[0]
+    best: dict = {}
+    n: dict = {}
+    for r in rows:
+        if r.get("status") != "complete" or r.get("ms_per_step") is None:
+            continue
+        k = (r.get("scene", "dam_break_2d"), r["solver"], r.get("threads", 1), r["label"])
+        best[k] = min(best.get(k, float("inf")), r["ms_per_step"])
+        n[k] = n.get(k, 0) + 1
+    keys = sorted({k[:3] for k in best})
+    head = (["scene", "solver", "threads"] + [f"{commits[lb]} ms/step" for lb in labels]
+            + [f"{commits[lb]} / {commits[base]}" for lb in labels if lb != base])
+    out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for sc, s, t in keys:
+        ms = [best.get((sc, s, t, lb)) for lb in labels]
+        b = best.get((sc, s, t, base))
+        cells = [sc, s, str(t)] + [f"{m:.3g}" if m else "-" for m in ms]
+        cells += [f"{best[(sc, s, t, lb)] / b:.2f}" if b and (sc, s, t, lb) in best else "-"
+                  for lb in labels if lb != base]
+        out.append("| " + " | ".join(cells) + " |")
+    passes = max(n.values()) if n else 0
+    out.append("")
+    out.append(f"`{path.name}`: the fastest step of up to {passes} passes per tree, trees run "
+               "alternately, back to back, each configuration in a fresh process.")
+    return "\n".join(out) + "\n"
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--label", default="", help="a name for this tree's rows")
@@ -45,8 +84,14 @@ def main() -> None:
     ap.add_argument("--threads", type=int, action="append", help="repeatable (default 1)")
     ap.add_argument("--steps", type=int, default=200, help="timed steps (default 200)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    ap.add_argument("--render", type=Path, default=None, help="print this record as a table")
+    ap.add_argument("--baseline", default=None, help="--render: the label to compare with")
     a = ap.parse_args()
+    if a.render is not None:
+        print(render(a.render, a.baseline), end="")
+        return
     import lpsph
+    from lpsph.studies.bench import run_isolated
 
     src = Path(lpsph.__file__).resolve().parent
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=src, capture_output=True,

@@ -31,6 +31,10 @@ pair term (``ns_per_pair_term``: the phase's time over the pair terms its passes
 with its ratio to the floor of its kind (density and monitor phases against ``density``, the
 others against ``force``). A ratio near 1 means the pass runs at the floor; the floors'
 ratio between 2 threads and 1 shows what a second core can give a pass of that kind.
+
+The probe's kernels repeat the solvers' loop skeletons on purpose: each is the cheapest form of
+one kind of pass (one quantity, no walls), the floor the solvers' own passes are measured
+against, so they share no code with those passes.
 """
 
 from __future__ import annotations

@@ -16,6 +16,9 @@ same measured error, to 0.01 %).
    the recorded mean and max density errors (time averages), and the run time.
 
 One JSON line per measurement; --record keeps them (with the commit and the machine).
+
+The float32 passes repeat the float64 ones line for line, on purpose: the comparison needs the
+same arithmetic in both precisions.
 """
 
 from __future__ import annotations

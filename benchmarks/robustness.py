@@ -420,7 +420,9 @@ def page(path: Path = PAGE, check: bool = False, out: Path | None = None) -> int
     return 0
 
 
-def _record(study, rows, wall, args, name=None):
+def _record(study, rows, wall, args, name=None, prefix="robustness"):
+    """Write benchmarks/records/PREFIX-STUDY[-NAME]-DATE-COMMIT.jsonl: a meta line (study,
+    date, commit, machine, versions, wall time, arguments), then one line per row."""
     import numba
 
     try:
@@ -430,7 +432,7 @@ def _record(study, rows, wall, args, name=None):
         commit = "unknown"
     day = datetime.date.today().isoformat()
     stem = f"{study}-{name}" if name else study
-    path = HERE / "records" / f"robustness-{stem}-{day}-{commit}.jsonl"
+    path = HERE / "records" / f"{prefix}-{stem}-{day}-{commit}.jsonl"
     path.parent.mkdir(exist_ok=True)
     meta = dict(study=study, date=day, commit=commit, machine=platform.machine(),
                 processor=platform.processor(), python=platform.python_version(),

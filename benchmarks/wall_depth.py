@@ -33,12 +33,9 @@ commit, to benchmarks/records/wall-depth-<study>-<date>-<commit>.jsonl.
 from __future__ import annotations
 
 import argparse
-import datetime
 import json
 import math
 import os
-import platform
-import subprocess
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -194,23 +191,10 @@ def render(rows: list[dict]) -> str:
 
 
 def _record(study: str, rows: list[dict], wall: float, args: dict) -> Path:
-    import numba
+    """benchmarks/records/wall-depth-STUDY-DATE-COMMIT.jsonl (robustness.py's record format)."""
+    from robustness import _record as record  # benchmarks/ is this script's folder
 
-    try:
-        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=HERE, text=True,
-                                capture_output=True).stdout.strip() or "unknown"
-    except OSError:
-        commit = "unknown"
-    day = datetime.date.today().isoformat()
-    path = HERE / "records" / f"wall-depth-{study}-{day}-{commit}.jsonl"
-    meta = dict(study=study, date=day, commit=commit, machine=platform.machine(),
-                python=platform.python_version(), numpy=np.__version__,
-                numba=numba.__version__, wall_seconds=round(wall, 1), args=args)
-    with open(path, "w") as f:
-        f.write(json.dumps({"meta": meta}) + "\n")
-        for r in rows:
-            f.write(json.dumps(r, default=str) + "\n")
-    return path
+    return record(study, rows, wall, args, prefix="wall-depth")
 
 
 def main(argv=None) -> None:
