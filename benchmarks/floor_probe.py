@@ -40,7 +40,6 @@ against, so they share no code with those passes.
 from __future__ import annotations
 
 import argparse
-import json
 import time
 
 import numba
@@ -370,12 +369,9 @@ def main() -> None:
         r.update(scene=a.scene, resolution=a.resolution)
     print(markdown(rows))
     if a.record:
-        from lpsph.studies.bench import environment, source_commit
+        from lpsph.studies.bench import write_rows
 
-        env = {**environment(), "commit": source_commit()}
-        with open(a.record, "w") as f:
-            for r in rows:
-                f.write(json.dumps({**r, "environment": env}) + "\n")
+        write_rows(rows, a.record)
 
 
 if __name__ == "__main__":

@@ -147,14 +147,10 @@ def main() -> int:
             print(json.dumps(row), flush=True)
             rows.append(row)
     if a.record:
-        from lpsph.studies.bench import environment, source_commit
+        from lpsph.studies.bench import write_rows
 
-        env = {**environment(), "commit": source_commit()}
-        with open(a.record, "w") as f:
-            for row in rows:
-                if not a.with_time:
-                    row = {k: v for k, v in row.items() if k != "wall_seconds"}
-                f.write(json.dumps({**row, "environment": env}) + "\n")
+        write_rows([row if a.with_time else {k: v for k, v in row.items() if k != "wall_seconds"}
+                    for row in rows], a.record)
     return 0
 
 

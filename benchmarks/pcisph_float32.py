@@ -244,12 +244,9 @@ def main() -> None:
     for r in rows:
         print(json.dumps(r), flush=True)
     if a.record:
-        from lpsph.studies.bench import environment, source_commit
+        from lpsph.studies.bench import write_rows
 
-        env = {**environment(), "commit": source_commit()}
-        with open(a.record, "w") as f:
-            for r in rows:
-                f.write(json.dumps({**r, "environment": env}) + "\n")
+        write_rows(rows, a.record)
 
 
 if __name__ == "__main__":

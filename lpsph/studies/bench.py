@@ -253,6 +253,15 @@ def write_record(rows: list[dict], directory: Path, tag: str) -> Path:
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     path = directory / f"bench-{tag}-{env['date'][:10]}-{env['commit']}.jsonl"
+    return write_rows(rows, path, env)
+
+
+def write_rows(rows: list[dict], path: Path | str, env: dict | None = None) -> Path:
+    """Write rows as JSON lines to path, each with ``"environment"``: env, by default the
+    commit, the date, the machine and the versions (``environment``, ``source_commit``);
+    through a temporary file, so that an interrupted write leaves no half record."""
+    env = {**environment(), "commit": source_commit()} if env is None else env
+    path = Path(path)
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text("".join(json.dumps({**r, "environment": env}) + "\n" for r in rows))
     tmp.replace(path)

@@ -112,6 +112,18 @@ def test_records_carry_the_machine_and_render_side_by_side(tmp_path):
     assert last.startswith("| dam_break_2d | pcisph |  | 1 | 1 | 4.000 | 6.000 | 1.50 |")
 
 
+def test_write_rows_writes_every_row_with_the_environment_and_no_temporary_file(tmp_path):
+    from lpsph.studies.bench import write_rows
+
+    path = write_rows([{"a": 1}, {"a": 2}], tmp_path / "r.jsonl")
+    rows = [json.loads(ln) for ln in path.read_text().splitlines()]
+    assert [r["a"] for r in rows] == [1, 2]
+    assert {"commit", "python", "numba"} <= set(rows[0]["environment"])
+    assert write_rows([{"a": 3}], path, {"tag": "x"}) == path
+    assert json.loads(path.read_text()) == {"a": 3, "environment": {"tag": "x"}}
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r.jsonl"]
+
+
 def test_paper_cost_extrapolates_an_interrupted_run_and_measures_a_finished_one(tmp_path):
     """benchmarks/paper_cost.py: a run stopped at a segment is extrapolated to its t_end at
     its own cost per simulated second; a complete one is measured; a missing one is not run."""
