@@ -241,7 +241,8 @@ def pressure_predict(x, rho, p, nf, walls, consts, pred, a_out, v_out, x_out):
     other accelerations, or an a_np with no rows for none). PCISPH and i-LPSPH evaluate the
     force at the predicted positions x and predict from x0: x_out must not be x (every
     particle reads its neighbours' x). The force loop is ``pressure_accel``'s, line for line;
-    the predictor lines are ``predict_update``'s: the same arithmetic as those two passes."""
+    the predictor lines are ``predict_update``'s: the same arithmetic as those two passes,
+    repeated here on purpose (one loop over the pairs for both, the results bit for bit)."""
     nf_idx, nf_cnt = nf.idx, nf.cnt
     m, inv_h, sig = consts.m, consts.inv_h, consts.sig
     bfac, inv_rho_w2 = walls.bfac, walls.inv_rho_w2
