@@ -221,10 +221,18 @@ def test_the_tables_are_the_pipelines(world, page):
     assert list(back.status) == list(t1.status)
     assert (t1.status == "complete").sum() == 2  # the two runs made
     # the claims table is claims() on those tables, verdict for verdict
-    from lpsph.pipeline.claims import claims
+    from lpsph.pipeline.claims import claims, rests_on_text
 
-    got = pd.read_csv(page / "claims.csv", comment="#")
-    assert list(got.verdict) == [c.verdict for c in claims(t1, t2)]
+    got = pd.read_csv(page / "claims.csv", comment="#", keep_default_na=False)
+    cs = claims(t1, t2)
+    assert list(got.verdict) == [c.verdict for c in cs]
+    assert tuple(got.columns) == pub.CLAIM_COLUMNS
+    assert list(got["our numbers"]) == [c.numbers for c in cs]
+    assert list(got["rests on"]) == [rests_on_text(c) for c in cs]
+    assert list(got["runs"]) == ["; ".join(c.rests_on) for c in cs]
+    block = text.split(pub.CLAIMS_BEGIN)[1].split(pub.CLAIMS_END)[0]
+    assert "| claim | verdict | our numbers | rests on |" in block
+    assert "()" not in block and "('" not in block  # no Python tuples in the cells
     # the paper's figures in words come from the package's data file, beside ours
     said = pub.figure_statements()
     assert set(said) == set(FIGURES) - {"fig5_2d"}  # fig5_2d: a further figure of ours
