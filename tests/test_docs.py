@@ -122,3 +122,9 @@ def test_docs_pages_stay_short():
     sizes = {p.name: len(p.read_bytes()) for p in (ROOT / "docs").glob("*.md")}
     assert sizes and all(n < 30_000 for n in sizes.values()), sizes
     assert sizes["robustness.md"] <= 21_000, sizes["robustness.md"]
+
+
+def test_readme_stays_a_short_user_guide():
+    """README.md, the user guide, at most 15 KB (the claims block `lpsph publish` writes
+    included); methods and references live in docs/."""
+    assert len((ROOT / "README.md").read_bytes()) <= 15_000
