@@ -58,8 +58,9 @@ def render(path: Path, baseline: str | None = None) -> str:
         best[k] = min(best.get(k, float("inf")), r["ms_per_step"])
         n[k] = n.get(k, 0) + 1
     keys = sorted({k[:3] for k in best})
-    head = (["scene", "solver", "threads"] + [f"{commits[lb]} ms/step" for lb in labels]
-            + [f"{commits[lb]} / {commits[base]}" for lb in labels if lb != base])
+    name = {lb: lb if lb == commits[lb] else f"{lb} ({commits[lb]})" for lb in labels}
+    head = (["scene", "solver", "threads"] + [f"{name[lb]} ms/step" for lb in labels]
+            + [f"{name[lb]} / {name[base]}" for lb in labels if lb != base])
     out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for sc, s, t in keys:
         ms = [best.get((sc, s, t, lb)) for lb in labels]
