@@ -147,6 +147,8 @@ RUN_COLUMNS = tuple(q[0] for q in QUALITY) + MEASURED
 # the quantities that flag a run a verdict rests on, with how a flag reads
 FLAGS = (("wall_clamps", "clamp events"), ("steps_stalled", "stalled steps"),
          ("steps_at_max_iterations", "steps at max_iterations"))
+FLAG_ONE = {"clamp events": "clamp event", "stalled steps": "stalled step",
+            "steps at max_iterations": "step at max_iterations"}  # (a count of 1)
 
 
 def _total(r: Run, attr: str, var: str, how: str):
@@ -208,7 +210,7 @@ def flags(row) -> list[str]:
         if isinstance(v, str):
             out.append(f"{text}{NOT_RECORDED}")
         elif isinstance(v, numbers.Real) and math.isfinite(v) and v > 0:
-            out.append(f"{float(v):g} {text}")
+            out.append(f"{float(v):g} {FLAG_ONE[text] if v == 1 else text}")
     return out
 
 

@@ -228,3 +228,12 @@ def test_iteration_claims_say_whether_the_accuracy_was_the_same(tables, peak, sa
     assert ("NOT the same measured accuracy" in c.numbers) is not same
     assert ("; the same measured accuracy" in c.numbers) is same
     assert "not known" in claims(t1, t2)[ITER_3D].numbers  # no errors in the 3D rows
+
+
+def test_flags_count_in_words_one_and_many():
+    from lpsph.pipeline.tables import flags
+
+    row = {"wall_clamps": 1, "steps_stalled": 24, "steps_at_max_iterations": 1}
+    assert flags(row) == ["1 clamp event", "24 stalled steps", "1 step at max_iterations"]
+    assert flags({"wall_clamps": 0, "steps_stalled": "n/a", "steps_at_max_iterations": 2}) == [
+        "stalled steps not recorded", "2 steps at max_iterations"]
