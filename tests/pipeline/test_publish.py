@@ -392,3 +392,12 @@ def test_reproduction_folder_is_not_ignored():
               "docs/reproduction/figures/fig2.png"):
         r = subprocess.run(["git", "check-ignore", "-q", p], cwd=ROOT)
         assert r.returncode == 1, f"{p} is ignored by .gitignore"
+
+
+def test_the_claims_variant_is_that_of_the_tables_specs():
+    """Quick readings do not make the claims, read from Tables 1 and 2, 'indicative only'."""
+    used = [pub.SpecRuns("table1", rows=[{"status": "complete"}]),
+            pub.SpecRuns("readings", quick=True, rows=[{"status": "complete"}])]
+    assert pub.claims_variant(used) == "the full specs"
+    used.append(pub.SpecRuns("table2", quick=True, rows=[{"status": "complete"}]))
+    assert "**quick variants**" in pub.claims_variant(used) and "table2" in pub.claims_variant(used)
