@@ -47,33 +47,57 @@ from lpsph._jit import pjit
 from lpsph.core.kernels import f_cubic_r2
 from lpsph.core.sph import pair_offset
 from lpsph.solvers.base import Solver, StepInfo
-from lpsph.solvers.iisph import diagonal_sums
 
 # the wall models PBF can take: the walls carry no pressure (lambda) of their own
 PBF_WALL_MODELS = ("akinci", "mirrored")
 
 
 @pjit
-def pbf_lambda(rho, c, rho0, eps, out):
+def pbf_lambda(x, rho, nf, walls, consts, rho0, eps, out):
     """lambda_i = -C_i / (sum_j |grad_j C_i|^2 + |grad_i C_i|^2 + eps) [m^2] (module
-    docstring), C_i = max(rho_i / rho0 - 1, 0); 0 where C_i = 0. rho (n,) [kg/m^3] the density
-    of the positions; c (n,) [kg^2 m^-(2d+2)] their IISPH/DFSPH diagonal sums with bfac = 1
-    (``iisph.diagonal_sums``): sum_j |grad_j C_i|^2 + |grad_i C_i|^2 = c_i / rho0^2, the same
-    gradients (grad_j C_i = -(m / rho0) grad W_ij, grad_i C_i = (G_f + G_b) / rho0); eps
-    [1/m^2]."""
+    docstring), C_i = max(rho_i / rho0 - 1, 0); 0 where C_i = 0. x (n, 3) [m], rho (n,)
+    [kg/m^3] the density of x, eps [1/m^2]. The gradient sums repeat those of
+    ``iisph.diagonal_sums`` on purpose: this loop skips every particle with C_i = 0 (most of
+    a splashing flow), which the shared pass cannot (measured: PBF's 3D step 1.15-1.27x slower
+    on the shared pass)."""
+    nf_idx, nf_cnt = nf.idx, nf.cnt
+    xb, nb_start, nb_idx, nb_cnt, psi = walls.xb, walls.start, walls.idx, walls.cnt, walls.psi
+    m, inv_h, sig = consts.m, consts.inv_h, consts.sig
     inv_rho0 = 1.0 / rho0
-    inv_rho02 = inv_rho0 * inv_rho0
-    for i in prange(rho.shape[0]):
-        ci = rho[i] * inv_rho0 - 1.0
-        out[i] = -ci / (c[i] * inv_rho02 + eps) if ci > 0.0 else 0.0
+    for i in prange(x.shape[0]):
+        c = rho[i] * inv_rho0 - 1.0
+        if c <= 0.0:
+            out[i] = 0.0
+            continue
+        xi0 = x[i, 0]
+        xi1 = x[i, 1]
+        xi2 = x[i, 2]
+        g0 = 0.0
+        g1 = 0.0
+        g2 = 0.0
+        sq = 0.0
+        for k in range(nf_cnt[i]):  # no branch: F = 0 from 2h on, the self pair adds 0
+            j = nf_idx[i, k]
+            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j)
+            f = m * inv_rho0 * f_cubic_r2(r2, inv_h, sig)  # |grad_j C_i| = |f d|
+            g0 += f * d0
+            g1 += f * d1
+            g2 += f * d2
+            sq += f * f * r2
+        for k in range(nb_start[i], nb_start[i] + nb_cnt[i]):
+            j = nb_idx[k]
+            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, xb, j)
+            f = psi[j] * inv_rho0 * f_cubic_r2(r2, inv_h, sig)
+            g0 += f * d0
+            g1 += f * d1
+            g2 += f * d2
+        out[i] = -c / (sq + g0 * g0 + g1 * g1 + g2 * g2 + eps)
 
 
 @pjit
 def pbf_displacement(x, lam, nf, walls, consts, rho0, out):
     """dx_i = (1/rho0) (sum_f m (lambda_i + lambda_f) grad W_if + bfac sum_b Psi_b lambda_i
-    grad W_ib) [m] (module docstring); lam (n,) [m^2], bfac the wall bundle's factor. The
-    loop is ``sph.pressure_accel``'s with lambda in place of p / rho^2, on purpose (one pass;
-    the pressure force has the walls' pressures and a sign of its own)."""
+    grad W_ib) [m] (module docstring); lam (n,) [m^2], bfac the wall bundle's factor."""
     nf_idx, nf_cnt = nf.idx, nf.cnt
     xb, nb_start, nb_idx, nb_cnt, psi = walls.xb, walls.start, walls.idx, walls.cnt, walls.psi
     m, inv_h, sig = consts.m, consts.inv_h, consts.sig
@@ -145,8 +169,6 @@ class PBF(Solver):
         super().initialize(state)
         n = state.n
         self.lam = np.zeros(n)  # lambda_i of the current iteration [m^2]
-        self.c = np.zeros(n)  # the diagonal sums of the constraint gradients (pbf_lambda)
-        self.count = np.zeros(n, dtype=np.int64)  # (their neighbour counts, not used)
         self.dx = np.zeros((n, 3))  # its displacement [m]
         self.acc = np.zeros((n, 3))  # the step's total correction x(t + dt) - x* [m]
 
@@ -156,10 +178,8 @@ class PBF(Solver):
         self.check_rows(state, x_star=self.x_star, rho_star=self.rho_star, lam=self.lam,
                         dx=self.dx, acc=self.acc)
         walls = self.walls.bundle(state)
-        # the constraint gradients: the diagonal sums with the walls counted once (bfac = 1)
-        diagonal_sums(self.x_star, state.nf, walls._replace(bfac=1.0), f.consts, self.c,
-                      self.count)
-        pbf_lambda(self.rho_star, self.c, f.rho0, self.eps, self.lam)
+        pbf_lambda(self.x_star, self.rho_star, state.nf, walls, f.consts, f.rho0, self.eps,
+                   self.lam)
         pbf_displacement(self.x_star, self.lam, state.nf, walls, f.consts, f.rho0, self.dx)
         pbf_apply(self.x_star, self.v_star, self.dx, self.lam, 1.0 / dt, -f.rho0 / (dt * dt),
                   self.acc, state.p)

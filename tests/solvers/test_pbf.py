@@ -14,7 +14,6 @@ from lpsph.inputs.config import resolve
 from lpsph.inputs.scenes import build_scene
 from lpsph.run.simulate import setup, simulate
 from lpsph.solvers import make_solver
-from lpsph.solvers.iisph import diagonal_sums
 from lpsph.solvers.pbf import pbf_apply, pbf_displacement, pbf_lambda
 
 RHO0 = 1000.0
@@ -58,9 +57,7 @@ def test_pbf_lambda_and_displacement_match_numpy(bfac):
     lam_ref = -C / (sq + eps)
     walls = st.walls(np.zeros(st.n_wall), 0.0, bfac)
     lam = np.full(st.n, 7.0)
-    c, count = np.empty(st.n), np.empty(st.n, dtype=np.int64)
-    diagonal_sums(st.x, st.nf, walls._replace(bfac=1.0), fl.consts, c, count)
-    pbf_lambda(rho, c, RHO0, eps, lam)
+    pbf_lambda(st.x, rho, st.nf, walls, fl.consts, RHO0, eps, lam)
     np.testing.assert_allclose(lam, lam_ref, rtol=1e-9, atol=1e-14)
     dx_ref = (fl.mass * ((lam[:, None] + lam[None, :])[:, :, None] * gf).sum(1)
               + bfac * lam[:, None] * np.einsum("b,ibk->ik", st.psi, gb)) / RHO0
