@@ -62,6 +62,9 @@ REFERENCES = {
                                          " > tests/core/test_neighbors.py::_pairs_lpsph"
                                          " > lpsph.core.neighbors.neighbor_lists"
                                          " > lpsph.core.neighbors.query_sorted",
+    "lpsph.core.neighbors._query_cells_csr": "tests/core/test_neighbors.py::"
+                                             "test_aligned_grids_per_cell_and_compressed_queries_match_point_scan"
+                                             " > lpsph.core.neighbors.query_sorted_csr",
     "lpsph.core.neighbors._query_csr": "tests/core/test_neighbors.py::"
                                        "test_query_points_outside_target_box_and_regrow"
                                        " > lpsph.core.neighbors.query",

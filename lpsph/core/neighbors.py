@@ -324,6 +324,62 @@ def _query_csr(xq, xt, grid, r2, rows, fill, cap):
         cnt[i] = c
 
 
+@pjit
+def _query_cells_csr(xq, gq, chunks, xt, gt, off, r2, rows, fill):
+    """``_query_csr`` per query cell, for query points sorted by their own grid ``gq`` on the
+    lattice of the target grid ``gt`` (query cell (cx, cy, cz) is target cell (cx, cy, cz) +
+    off): the target ranges of the 3^d cells around a query cell are looked up once for all
+    its points, and a cell with no target around it is passed over. The fluid-wall lists,
+    where most fluid cells have no wall near: 2.6 against 7.4 ms for both passes (3D dam
+    break, 110,592 fluid particles, 1 thread). Candidates come in the same (z, y, x) order
+    as in ``_query_csr``, so both give identical rows; ``rows``, ``fill`` as there (cap
+    unlimited)."""
+    q_start, qnx, qny = gq.cell_start, gq.dims[0], gq.dims[1]
+    t_start, tdims = gt.cell_start, gt.dims
+    tnx, tny, tnz = tdims[0], tdims[1], tdims[2]
+    start, flat, cnt = rows.start, rows.idx, rows.cnt  # (written in prange: bundles.py)
+    for ch in prange(chunks.shape[0] - 1):
+        rs = np.empty(9, np.int64)
+        re = np.empty(9, np.int64)
+        for c in range(chunks[ch], chunks[ch + 1]):
+            qs = q_start[c]
+            qe = q_start[c + 1]
+            if qs == qe:
+                continue
+            cx = c % qnx + off[0]
+            cy = (c // qnx) % qny + off[1]
+            cz = c // (qnx * qny) + off[2]
+            xlo = max(cx - 1, 0)
+            xhi = min(cx + 1, tnx - 1)
+            nr = 0
+            if xlo <= xhi:
+                for z in range(max(cz - 1, 0), min(cz + 1, tnz - 1) + 1):
+                    for y in range(max(cy - 1, 0), min(cy + 1, tny - 1) + 1):
+                        base = (z * tny + y) * tnx
+                        s = t_start[base + xlo]
+                        e = t_start[base + xhi + 1]
+                        if e > s:
+                            rs[nr] = s
+                            re[nr] = e
+                            nr += 1
+            for i in range(qs, qe):
+                xi0 = xq[i, 0]
+                xi1 = xq[i, 1]
+                xi2 = xq[i, 2]
+                k = 0
+                s0 = start[i]
+                for q in range(nr):
+                    for j in range(rs[q], re[q]):
+                        d0 = xi0 - xt[j, 0]
+                        d1 = xi1 - xt[j, 1]
+                        d2 = xi2 - xt[j, 2]
+                        if d0 * d0 + d1 * d1 + d2 * d2 < r2:
+                            if fill:
+                                flat[s0 + k] = j
+                            k += 1
+                cnt[i] = k
+
+
 @njit
 def _max(a):
     m = 0
@@ -420,8 +476,10 @@ def query_sorted(xq_sorted: np.ndarray, gq: Grid, xt_sorted: np.ndarray, gt: Gri
 def query_sorted_csr(xq: np.ndarray, gq: Grid, xt_sorted: np.ndarray, gt: Grid,
                      radius: float, out: CSRNeighbors | None = None) -> CSRNeighbors:
     """Target points (sorted by ``gt``) within ``radius`` [m] of each query point, into
-    compressed rows (count pass, prefix sum, fill pass; per-point scan). ``gq`` is unused
-    (kept for the signature of ``query_sorted``). ``out`` is reused when large enough."""
+    compressed rows (count pass, prefix sum, fill pass). With the query points sorted by
+    ``gq`` on the lattice of ``gt`` (equal cells, as the fluid and wall grids of a state) the
+    search goes per query cell (``_query_cells_csr``), otherwise per point (``_query_csr``;
+    ``gq`` may then be any grid: it is not read). ``out`` is reused when large enough."""
     if radius > gt.cell:
         raise LpsphError(f"search radius {radius} exceeds grid cell {gt.cell}")
     n = xq.shape[0]
@@ -436,11 +494,23 @@ def query_sorted_csr(xq: np.ndarray, gq: Grid, xt_sorted: np.ndarray, gt: Grid,
         return nb
     r2 = float(radius) ** 2
     unlimited = np.iinfo(np.int64).max
-    _query_csr(xq, xt_sorted, gt, r2, nb, False, unlimited)
+    per_cell = gq.cell == gt.cell and gq.cell_start.shape[0] - 1 == int(np.prod(gq.dims)) \
+        and int(gq.cell_start[-1]) == n
+    if per_cell:
+        off = (gq.lo_cell - gt.lo_cell).astype(np.int64)
+        chunks = _chunks(gq.cell_start)
+
+    def search(rows, fill):
+        if per_cell:
+            _query_cells_csr(xq, gq, chunks, xt_sorted, gt, off, r2, rows, fill)
+        else:
+            _query_csr(xq, xt_sorted, gt, r2, rows, fill, unlimited)
+
+    search(nb, False)
     nnz = _exclusive_scan(nb.cnt, nb.start)
     if nnz > nb.idx.shape[0]:
         nb = nb._replace(idx=np.empty(int(nnz * 1.25) + 16, np.int32))
-    _query_csr(xq, xt_sorted, gt, r2, nb, True, unlimited)
+    search(nb, True)
     return nb
 
 

@@ -281,13 +281,13 @@ class IISPH(Solver):
             state.rho, self.rho_star = self.rho_star, state.rho
         self.count_pass(state)
         diagonal_sums(state.x, state.nf, walls, self.fluid.consts, self.c, self.count)
-        if div.shape[0]:
+        if v is not None:
             self.rate(state, v, np.zeros(state.n), 1.0, div)
 
     def divergence_input(self, state):
         """The velocities whose divergence the opening pass computes, and its output (none
-        for IISPH: arrays without rows)."""
-        return self.a_np[:0], self.c[:0]
+        for IISPH: None, and an array without rows)."""
+        return None, self.c[:0]
 
     def rate(self, state, u, base, s, out) -> None:
         """out = base + s D(u) at x(t) (``pairs.rate_pairs``, or ``density_rate`` with

@@ -76,7 +76,7 @@ def density_diagonal(x, nf, walls, consts, pd, v, rho, c, count, div):
     Koschier 2017's alpha_i = rho_i / c_i; bfac the wall model's factor, ``walls.bfac``),
     ``count`` the neighbours within 2h (fluid and wall, not i itself), the pair data ``pd``
     (``lpsph.core.bundles.PairData``: every F(r_ij), Psi_b F(r_ib) and G_b) and, unless
-    ``div`` has no rows, the velocity divergence of v (n, 3) [m/s] at x(t),
+    v is None, the velocity divergence of v (n, 3) [m/s] at x(t) into ``div``,
 
         div_i = D rho_i/Dt = m sum_f (v_i - v_f) . grad W_if + v_i . G_b    [kg/(m^3 s)]
 
@@ -85,21 +85,29 @@ def density_diagonal(x, nf, walls, consts, pd, v, rho, c, count, div):
     square root serves W, F and the divergence. The sums are those of the separate passes,
     term for term; their order within a row is the compiler's (the fast-math flags let it
     vectorise each loop as it chooses), so rho and c differ from the separate passes' by a
-    rounding (about 1e-16 relative, tests/solvers/test_pairs.py)."""
+    rounding (about 1e-16 relative, tests/solvers/test_pairs.py).
+
+    v None compiles a kernel of its own without the divergence (numba prunes the ``v is
+    None`` branches by the argument's type): a flag tested inside the pair loop keeps the
+    compiler from vectorising it, and the pass took 1.8x as long without the divergence and
+    1.8x with it (3D dam break, 110,592 particles, 1 thread)."""
     nf_idx, nf_cnt = nf.idx, nf.cnt
     xb, nb_start, nb_idx, nb_cnt, psi = walls.xb, walls.start, walls.idx, walls.cnt, walls.psi
     bfac = walls.bfac
     m, inv_h, sig = consts.m, consts.inv_h, consts.sig
     off, fp, fw, gb = pd.off, pd.f, pd.fw, pd.gb  # (local names: the writes land, bundles.py)
-    with_div = div.shape[0] > 0
     s2 = 4.0 / (inv_h * inv_h)
     for i in prange(x.shape[0]):
         xi0 = x[i, 0]
         xi1 = x[i, 1]
         xi2 = x[i, 2]
-        vi0 = v[i, 0] if with_div else 0.0
-        vi1 = v[i, 1] if with_div else 0.0
-        vi2 = v[i, 2] if with_div else 0.0
+        vi0 = 0.0
+        vi1 = 0.0
+        vi2 = 0.0
+        if v is not None:
+            vi0 = v[i, 0]
+            vi1 = v[i, 1]
+            vi2 = v[i, 2]
         o = off[i]
         s = 0.0
         f0 = 0.0
@@ -120,7 +128,7 @@ def density_diagonal(x, nf, walls, consts, pd, v, rho, c, count, div):
             f2 += cf * d2
             sq += cf * cf * r2
             nn += (r2 > 0.0) * (r2 < s2)
-            if with_div:
+            if v is not None:
                 dv += f * ((vi0 - v[j, 0]) * d0 + (vi1 - v[j, 1]) * d1 + (vi2 - v[j, 2]) * d2)
         s *= m
         b0 = 0.0
@@ -138,7 +146,7 @@ def density_diagonal(x, nf, walls, consts, pd, v, rho, c, count, div):
             nn += (r2 > 0.0) * (r2 < s2)
         rho[i] = s
         count[i] = nn
-        if with_div:
+        if v is not None:
             div[i] = m * dv + vi0 * b0 + vi1 * b1 + vi2 * b2
         gb[i, 0] = b0
         gb[i, 1] = b1

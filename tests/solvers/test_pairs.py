@@ -92,12 +92,16 @@ def test_density_diagonal_matches_numpy(scene, res, wall):
         bs = st.nb.idx[k0:k1]
         np.testing.assert_allclose(pd.fw[k0:k1], psi[bs] * f_b[i, bs], rtol=1e-12)
     assert pd.off[-1] + cnt[-1] == st.nf.pairs()
-    # float32: F rounded once (relative 6e-8), the sums as before
+    # float32, and without the divergence (v None, its own compiled kernel: div untouched):
+    # F rounded once (relative 6e-8), the sums as before
     p32 = PairStore(np.float32).bundle(st)
-    rho32, c32 = np.zeros(n), np.zeros(n)
-    density_diagonal(st.x, st.nf, walls, fl.consts, p32, st.v[:0], rho32, c32, count, div[:0])
+    rho32, c32, count32, div32 = np.zeros(n), np.zeros(n), np.zeros(n, np.int64), np.full(n, 7.0)
+    density_diagonal(st.x, st.nf, walls, fl.consts, p32, None, rho32, c32, count32, div32)
     np.testing.assert_allclose(rho32, rho, rtol=1e-13)
     np.testing.assert_allclose(c32, c, rtol=1e-13)
+    np.testing.assert_array_equal(count32, ref_count)
+    np.testing.assert_allclose(p32.gb, pd.gb, rtol=1e-13, atol=1e-13 * np.abs(pd.gb).max())
+    assert (div32 == 7.0).all()
     used = pd.f[: st.nf.pairs()]
     np.testing.assert_allclose(p32.f[: st.nf.pairs()], used, rtol=1e-7, atol=1e-7 * np.abs(used).max())
 
@@ -131,7 +135,7 @@ def test_pair_passes_match_the_recomputing_passes(scene, res, wall):
     for dtype in (np.float64, np.float32):
         pd = PairStore(dtype).bundle(st)
         junk = np.zeros(n), np.zeros(n), np.zeros(n, np.int64)
-        density_diagonal(st.x, st.nf, walls, fl.consts, pd, st.v[:0], *junk, junk[0][:0])
+        density_diagonal(st.x, st.nf, walls, fl.consts, pd, None, *junk, junk[0][:0])
         a, v, x = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))
         pressure_pairs(q, st.nf, pd, walls, fl.consts, Predictor(st.x, st.v, a_np, DT), a, v, x)
         rate = np.zeros(n)
@@ -183,7 +187,7 @@ def test_diagonal_sums_matches_the_opening_pass():
     diagonal_sums(st.x, st.nf, walls, fl.consts, c, count)
     pd = PairStore(np.float64).bundle(st)
     c2, count2 = np.zeros(n), np.zeros(n, np.int64)
-    density_diagonal(st.x, st.nf, walls, fl.consts, pd, st.v[:0], np.zeros(n), c2, count2,
+    density_diagonal(st.x, st.nf, walls, fl.consts, pd, None, np.zeros(n), c2, count2,
                      c2[:0])
     np.testing.assert_allclose(c, c2, rtol=1e-13)
     np.testing.assert_array_equal(count, count2)
