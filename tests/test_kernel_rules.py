@@ -89,6 +89,7 @@ REFERENCES = {
     "lpsph.core.sph.error_norms": f"{_REFS}::test_density_error_and_its_norms_match_numpy",
     "lpsph.core.sph.abs_error_norms": f"{_REFS}::test_abs_error_norms_match_numpy",
     "lpsph.core.sph.euler_update": f"{_REFS}::test_euler_and_predictor_updates_match_numpy",
+    "lpsph.core.sph.fill_rows": f"{_REFS}::test_euler_and_predictor_updates_match_numpy",
     "lpsph.core.sph.predict_update": f"{_REFS}::test_euler_and_predictor_updates_match_numpy",
     "lpsph.core.sph.kinetic_energy": _STEP,
     "lpsph.core.sph.max_norm": _STEP,

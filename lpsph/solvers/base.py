@@ -410,7 +410,7 @@ class Solver:
             sph.viscosity_accel(state.x, state.v, state.rho, state.nf, f.consts,
                                 self.viscosity(), f.g, self.a_np)
         else:
-            self.a_np[:] = f.gravity
+            sph.fill_rows(f.gravity, self.a_np)
         t.stop()
 
     def wall_pressure(self, state: State, x: np.ndarray, rho: np.ndarray, p: np.ndarray,

@@ -453,7 +453,7 @@ def test_density_error_and_its_norms_match_numpy(rng):
 
 def test_euler_and_predictor_updates_match_numpy(rng):
     """euler_update: v' = v + dt a, x' = x + dt v'; predict_update: the same with a1 + a2;
-    both also in place (outputs the inputs, as WCSPH integrates)."""
+    both also in place (outputs the inputs, as WCSPH integrates); fill_rows: every row g."""
     n, dt = 300, 2.5e-3
     x, v, a1, a2 = (rng.normal(size=(n, 3)) for _ in range(4))
     xo, vo = np.empty((n, 3)), np.empty((n, 3))
@@ -466,6 +466,9 @@ def test_euler_and_predictor_updates_match_numpy(rng):
     xi, vi = x.copy(), v.copy()
     sph.euler_update(xi, vi, a1, dt, xi, vi)
     np.testing.assert_allclose(xi, x + dt * (v + dt * a1), rtol=1e-15, atol=1e-15)
+    g = np.array([0.5, -9.81, 2.0])
+    sph.fill_rows(g, xo)
+    np.testing.assert_array_equal(xo, np.broadcast_to(g, (n, 3)))
 
 
 def test_norms_energy_and_finiteness_match_numpy(rng):

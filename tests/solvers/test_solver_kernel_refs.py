@@ -19,9 +19,10 @@ RHO0 = 1000.0
 N = 600
 
 
-@pytest.mark.parametrize("gamma", [7.0, 1.0])
+@pytest.mark.parametrize("gamma", [7.0, 1.0, 16.0, 17.0, 7.5])
 def test_tait_matches_numpy(gamma, rng):
-    """p = max(B ((rho/rho0)^gamma - 1), 0) [Pa]: negative where expanded, clamped."""
+    """p = max(B ((rho/rho0)^gamma - 1), 0) [Pa]: negative where expanded, clamped; the
+    integral gammas up to 16 by repeated multiplication, the others by the power function."""
     rho = RHO0 * (1.0 + rng.uniform(-0.02, 0.02, N))
     B = 2.1e5
     p = np.full(N, -1.0)
