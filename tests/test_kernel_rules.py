@@ -71,6 +71,8 @@ REFERENCES = {
     # sph.py: the shared operators
     "lpsph.core.sph.pair_offset": f"{_SPH} > lpsph.core.sph.density_summation",
     "lpsph.core.sph._pressure_coef": f"{_SPH} > lpsph.core.sph.pressure_accel",
+    "lpsph.core.sph._over_rho2": f"{_SPH} > lpsph.core.sph.pressure_accel",
+    "lpsph.core.sph.over_rho2_into": f"{_PAIR_PASSES} > lpsph.solvers.pairs.pressure_over_rho2",
     "lpsph.core.sph._artificial_viscosity_coef": f"{_REFS}::test_viscosity_accel_matches_pair_sum"
                                                  " > lpsph.core.sph.viscosity_accel",
     "lpsph.core.sph.density_summation": _SPH,

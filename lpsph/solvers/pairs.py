@@ -41,7 +41,7 @@ from numba import prange
 from lpsph._jit import njit, pjit
 from lpsph.core.bundles import PairData
 from lpsph.core.kernels import f_cubic_r2, w_cubic_r2
-from lpsph.core.sph import pair_offset
+from lpsph.core.sph import over_rho2_into, pair_offset
 
 # the ``pair_data`` option's storage types
 DTYPES = {"float32": np.float32, "float64": np.float64, "off": None}
@@ -157,9 +157,9 @@ def density_diagonal(x, nf, walls, consts, pd, v, rho, c, count, div):
 
 @pjit
 def pressure_over_rho2(p, rho, q):
-    """q_i = p_i / rho_i^2 [Pa m^6/kg^2 = m^5/(kg s^2)], the factor the pressure pass gathers."""
-    for i in prange(p.shape[0]):
-        q[i] = p[i] / (rho[i] * rho[i])
+    """q_i = p_i / rho_i^2 [Pa m^6/kg^2 = m^5/(kg s^2)], the factor the pressure pass gathers
+    (``sph.over_rho2_into``)."""
+    over_rho2_into(p, rho, q)
 
 
 @pjit
