@@ -18,6 +18,10 @@ venv with lpsph's dependencies and not lpsph, and run from outside both trees (t
 
     python benchmarks/bench_ab.py --render RECORD.jsonl [--baseline LABEL]
 
+``--control`` first times a compute-bound parallel loop at 1 and 2 threads (``CONTROL``) and
+writes its ratio as a row of its own; ``--render`` lists those ratios under the table: a pass
+whose control is well below 2 ran while this process did not have two whole cores.
+
 prints the record as a table: per scene, solver and thread count the fastest step of each
 tree over the passes (the machine's noise only ever slows a step) and its ratio to the
 baseline tree (the first label in the record unless given).
@@ -51,6 +55,7 @@ def render(path: Path, baseline: str | None = None) -> str:
     base = baseline or labels[0]
     best: dict = {}
     n: dict = {}
+    controls = [r["speedup_2"] for r in rows if r.get("control") and "speedup_2" in r]
     for r in rows:
         if r.get("status") != "complete" or r.get("ms_per_step") is None:
             continue
@@ -73,7 +78,56 @@ def render(path: Path, baseline: str | None = None) -> str:
     out.append("")
     out.append(f"`{path.name}`: the fastest step of up to {passes} passes per tree, trees run "
                "alternately, back to back, each configuration in a fresh process.")
+    if controls:
+        out.append("")
+        out.append("Control (a compute-bound loop, 2 threads against 1; 2.0 = two whole cores), "
+                   "in the order run: " + ", ".join(f"{c:.2f}" for c in controls) + ".")
     return "\n".join(out) + "\n"
+
+
+# a compute-bound parallel loop (no memory traffic) timed at 1 and 2 threads in a fresh
+# process: 2.0 when the machine gives this process two whole cores, less when the second is
+# shared (another process, or a virtual machine's second CPU on the host's other hyperthread)
+CONTROL = """
+import json, math, time
+import numba
+import numpy as np
+from numba import prange
+
+@numba.njit(parallel=True, fastmath=True)
+def f(a, out):
+    for i in prange(a.shape[0]):
+        s = 0.0
+        for k in range(200):
+            s += math.sqrt(a[i] + k)
+        out[i] = s
+
+a = np.random.default_rng(0).random(200000)
+o = np.zeros_like(a)
+best = {}
+for t in (1, 2, 1, 2):
+    numba.set_num_threads(t)
+    f(a, o)
+    for _ in range(10):
+        t0 = time.perf_counter()
+        f(a, o)
+        best[t] = min(best.get(t, 1e9), time.perf_counter() - t0)
+print(json.dumps({"ms_1": 1e3 * best[1], "ms_2": 1e3 * best[2]}))
+"""
+
+
+def control() -> dict:
+    """The CONTROL loop's fastest call at 1 and 2 threads [ms] and their ratio."""
+    import os
+    import sys
+
+    env = {**os.environ, "NUMBA_NUM_THREADS": "2"}
+    p = subprocess.run([sys.executable, "-c", CONTROL], capture_output=True, text=True, env=env)
+    try:
+        r = json.loads(p.stdout.strip().splitlines()[-1])
+    except (IndexError, ValueError):
+        return {"control_status": "failed"}
+    return {**r, "speedup_2": r["ms_1"] / r["ms_2"]}
 
 
 def main() -> None:
@@ -87,6 +141,8 @@ def main() -> None:
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--render", type=Path, default=None, help="print this record as a table")
     ap.add_argument("--baseline", default=None, help="--render: the label to compare with")
+    ap.add_argument("--control", action="store_true",
+                    help="first time a compute-bound loop at 1 and 2 threads (CONTROL)")
     a = ap.parse_args()
     if a.render is not None:
         print(render(a.render, a.baseline), end="")
@@ -98,6 +154,9 @@ def main() -> None:
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=src, capture_output=True,
                             text=True).stdout.strip() or "unknown"
     over = dict(kv.split("=", 1) for kv in a.set)
+    if a.control:
+        print(json.dumps({"label": a.label, "commit": commit, "control": True, **control()}),
+              flush=True)
     for s in a.solver or _solvers():
         for t in a.threads or [1]:
             r = run_isolated(a.scene, s, t, a.resolution, a.steps, 2, over, timeout=3600)
