@@ -4,6 +4,7 @@ pair term beside them.
     .venv/bin/python benchmarks/floor_probe.py [--scene dam_break_3d] [--resolution 1]
         [--threads 1 --threads 2] [--solver wcsph --solver iisph ...] [--steps 10]
         [--layouts] [--record benchmarks/records/floors-DATE-COMMIT.jsonl]
+    .venv/bin/python benchmarks/floor_probe.py --render RECORD    (its tables, nothing measured)
 
 The floors are measured on the scene's state after two steps (its lists, particles sorted by
 cell), each the minimum of --repeats calls, per thread count:
@@ -353,7 +354,15 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=15, help="calls per floor (the minimum)")
     ap.add_argument("--layouts", action="store_true", help="also the two pair-data layouts")
     ap.add_argument("--record", default="", help="also write the rows (JSON lines) here")
+    ap.add_argument("--render", default="", metavar="RECORD",
+                    help="print the tables of a record written by --record, measure nothing")
     a = ap.parse_args()
+    if a.render:
+        import json
+
+        with open(a.render) as fh:
+            print(markdown([json.loads(ln) for ln in fh if ln.strip()]))
+        return
     threads = a.threads or [1]
     if max(threads) > numba.config.NUMBA_NUM_THREADS:
         raise SystemExit(f"Error: {max(threads)} threads asked, NUMBA_NUM_THREADS is "
