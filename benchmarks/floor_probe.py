@@ -7,7 +7,9 @@ pair term beside them.
     .venv/bin/python benchmarks/floor_probe.py --render RECORD    (its tables, nothing measured)
 
 The floors are measured on the scene's state after two steps (its lists, particles sorted by
-cell), each the minimum of --repeats calls, per thread count:
+cell), each the minimum of --repeats calls, per thread count, in --rounds rounds over every
+floor and thread count in turn (the fastest round kept: a spell of noise on a shared machine
+outlasts one round's calls):
 
 * ``memory``: a contiguous read of a large float64 array [GB/s, ns per 8 bytes]: the bandwidth
   one pass can have;
@@ -27,9 +29,10 @@ F(r) per pair (what is stored) and the gradient vector per pair (three float32 a
 opening pass that stores them, and the pressure and divergence passes that read them.
 
 With ``--solver``, ``lpsph bench`` of each solver on the same scene (a fresh process each,
-lpsph.studies.bench.run_isolated) at each thread count, and per solver and phase its ns per
-pair term (``ns_per_pair_term``: the phase's time over the pair terms its passes evaluated)
-with its ratio to the floor of its kind (density and monitor phases against ``density``, the
+lpsph.studies.bench.run_isolated) at each thread count, ``--solver-runs`` times, and per solver
+and phase its lowest ns per pair term over those runs (``ns_per_pair_term``: the phase's time
+over the pair terms its passes evaluated; the lowest, as each floor is its fastest call) with
+its ratio to the floor of its kind (density and monitor phases against ``density``, the
 others against ``force``). A ratio near 1 means the pass runs at the floor; the floors'
 ratio between 2 threads and 1 shows what a second core can give a pass of that kind.
 
@@ -299,21 +302,47 @@ def floors(run, threads: int, repeats: int, layouts: bool) -> list[dict]:
     return rows
 
 
-def solver_rows(scene, resolution, solver, threads, steps, floor_rows) -> list[dict]:
-    """``lpsph bench`` of one solver, per phase its ns per pair term and the ratio to its
-    floor (measured at the same thread count)."""
+def fastest(rows: list[dict]) -> list[dict]:
+    """One row per floor and thread count from the rows of several rounds: the fastest (the
+    machine's noise only ever slows a pass, and on a shared machine it comes in spells that
+    a single round of calls can fall into)."""
+    best: dict = {}
+    for r in rows:
+        k = (r["name"], r["threads"])
+        t = r["ns_per_8_bytes"] if r["ns_per_pair"] is None else r["ns_per_pair"]
+        if k not in best or t < best[k][0]:
+            best[k] = (t, r)
+    out = [r for _, r in best.values()]
+    rounds = len(rows) // max(len(out), 1)
+    for r in out:
+        r["rounds"] = rounds
+    return out
+
+
+def solver_rows(scene, resolution, solver, threads, steps, floor_rows, runs=3) -> list[dict]:
+    """``lpsph bench`` of one solver ``runs`` times (each in a fresh process), per phase its
+    lowest ns per pair term over the runs (as a floor is the fastest of its calls: the
+    machine's noise only ever slows a pass) and the ratio to its floor (measured at the same
+    thread count)."""
     from lpsph.studies.bench import run_isolated
 
-    r = run_isolated(scene, solver, threads, resolution, steps, 2, {}, timeout=3600)
+    results = [run_isolated(scene, solver, threads, resolution, steps, 2, {}, timeout=3600)
+               for _ in range(max(1, runs))]
+    done = [r for r in results if r.get("status") == "complete"] or results[:1]
+    r = min(done, key=lambda x: x.get("ms_per_step") or float("inf"))
+    best: dict = {}
+    for x in done:
+        for phase, ns in x.get("ns_per_pair_term", {}).items():
+            best[phase] = min(best.get(phase, float("inf")), ns)
     fl = {f["name"]: f["ns_per_pair"] for f in floor_rows
           if f["kind"] == "floor" and f["threads"] == threads}
     out = []
-    for phase, ns in sorted(r.get("ns_per_pair_term", {}).items()):
+    for phase, ns in sorted(best.items()):
         kind = "density" if phase in DENSITY_PHASES else "force"
         out.append({"kind": "solver", "solver": solver, "threads": threads, "phase": phase,
                     "status": r.get("status"), "ms_per_step": r.get("ms_per_step"),
                     "iterations_mean": r.get("iterations_mean"),
-                    "pair_terms_per_step": r.get("pair_terms_per_step"),
+                    "pair_terms_per_step": r.get("pair_terms_per_step"), "runs": len(done),
                     "ns_per_pair_term": ns, "floor": kind, "ratio_to_floor": ns / fl[kind]})
     if not out:
         out.append({"kind": "solver", "solver": solver, "threads": threads, "phase": "",
@@ -351,7 +380,11 @@ def main() -> None:
     ap.add_argument("--threads", type=int, action="append", help="repeatable (default 1)")
     ap.add_argument("--solver", action="append", default=[], help="repeatable (default none)")
     ap.add_argument("--steps", type=int, default=10, help="timed steps of each solver's bench")
+    ap.add_argument("--solver-runs", type=int, default=3,
+                    help="benches per solver and thread count, the fastest phase of each kept")
     ap.add_argument("--repeats", type=int, default=15, help="calls per floor (the minimum)")
+    ap.add_argument("--rounds", type=int, default=3,
+                    help="rounds of every floor at every thread count, alternately (the fastest)")
     ap.add_argument("--layouts", action="store_true", help="also the two pair-data layouts")
     ap.add_argument("--record", default="", help="also write the rows (JSON lines) here")
     ap.add_argument("--render", default="", metavar="RECORD",
@@ -368,12 +401,11 @@ def main() -> None:
         raise SystemExit(f"Error: {max(threads)} threads asked, NUMBA_NUM_THREADS is "
                          f"{numba.config.NUMBA_NUM_THREADS}")
     run = _state(a.scene, a.resolution)
-    rows = []
-    for t in threads:
-        rows += floors(run, t, a.repeats, a.layouts)
+    rows = fastest([r for _ in range(max(1, a.rounds)) for t in threads
+                    for r in floors(run, t, a.repeats, a.layouts)])
     for s in a.solver:
         for t in threads:
-            rows += solver_rows(a.scene, a.resolution, s, t, a.steps, rows)
+            rows += solver_rows(a.scene, a.resolution, s, t, a.steps, rows, a.solver_runs)
     for r in rows:
         r.update(scene=a.scene, resolution=a.resolution)
     print(markdown(rows))
