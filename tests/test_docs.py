@@ -117,6 +117,39 @@ def test_iisph_dfsph_page_table_equals_its_record():
     assert {r.get("dfsph_relaxation") for r in rows if r["solver"] == "dfsph"} == {0.5, 1.0}
 
 
+def _doc_tables():
+    spec = importlib.util.spec_from_file_location("doc_tables", ROOT / "benchmarks" / "doc_tables.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.mark.parametrize("page", ["floors.md", "benchmarks.md"])
+def test_record_tables_equal_their_records(page):
+    """Every table block of the page is what `benchmarks/doc_tables.py` renders from the
+    record its marker names (each page holds at least one)."""
+    mod = _doc_tables()
+    text = (ROOT / "docs" / page).read_text()
+    assert mod.BLOCK.search(text), f"no table block in {page}"
+    assert mod.render_page(text) == text, f"run: python benchmarks/doc_tables.py docs/{page}"
+
+
+def test_doc_tables_rewrites_a_stale_block_and_refuses_a_missing_record(tmp_path, capsys):
+    mod = _doc_tables()
+    rec = "benchmarks/records/ab-2026-12-18-0cc58ef-277c796-9e28060.jsonl"
+    page = tmp_path / "p.md"
+    page.write_text(f"x\n<!-- table: bench_ab {rec} -->\n| stale |\n<!-- /table -->\ny\n")
+    assert mod.main(["--check", str(page)]) == 1
+    assert mod.main([str(page)]) == 0
+    assert "| stale |" not in page.read_text() and "0cc58ef" in page.read_text()
+    assert mod.main(["--check", str(page)]) == 0
+    page.write_text("<!-- table: bench_ab benchmarks/records/none.jsonl -->\n<!-- /table -->\n")
+    assert mod.main(["--check", str(page)]) == 2
+    page.write_text(f"<!-- table: nosuch {rec} -->\n<!-- /table -->\n")
+    assert mod.main(["--check", str(page)]) == 2
+    capsys.readouterr()
+
+
 def test_docs_pages_stay_short():
     """Every page under 30 KB; the robustness page, a summary of its records, about 20 KB."""
     sizes = {p.name: len(p.read_bytes()) for p in (ROOT / "docs").glob("*.md")}
