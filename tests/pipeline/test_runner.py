@@ -48,7 +48,8 @@ def test_dry_run_lists_runs(swept):
 def test_open_mfdataset_stacks_a_sweep(swept):
     spec, results, _ = swept
     files = [run_path(results, r) for r in load_runs(spec)]
-    ds = xr.open_mfdataset(files, combine="nested", concat_dim="run")
+    # runs of different lengths: outer join on the step axis (xarray's default until it changes)
+    ds = xr.open_mfdataset(files, combine="nested", concat_dim="run", join="outer")
     assert ds.sizes["run"] == 2 and "density_error_mean" in ds
     ds.close()
 
