@@ -89,8 +89,8 @@ def density_diagonal(x, nf, walls, consts, pd, v, rho, c, count, div):
 
     v None compiles a kernel of its own without the divergence (numba prunes the ``v is
     None`` branches by the argument's type): a flag tested inside the pair loop keeps the
-    compiler from vectorising it, and the pass took 1.8x as long without the divergence and
-    1.8x with it (3D dam break, 110,592 particles, 1 thread)."""
+    compiler from vectorising it, and the pass took about twice as long without the
+    divergence and 1.8x as long with it (3D dam break, 110,592 particles, 1 thread)."""
     nf_idx, nf_cnt = nf.idx, nf.cnt
     xb, nb_start, nb_idx, nb_cnt, psi = walls.xb, walls.start, walls.idx, walls.cnt, walls.psi
     bfac = walls.bfac
