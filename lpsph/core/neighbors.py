@@ -198,7 +198,7 @@ def build_grid(x: np.ndarray, cell_size: float, max_cells: int | None = None,
     return Grid(lo_cell, cell, 1.0 / cell, dims, start, order)
 
 
-@njit(inline="always")
+@njit
 def _gather(cx, cy, cz, xt, t_start, tdims, buf):
     """Copy the target points of the 3^d cells around target cell (cx, cy, cz) of the target
     grid (cell starts ``t_start``, cells per axis ``tdims``) into the buffers ``buf`` = (bx,
@@ -238,7 +238,7 @@ def _gather(cx, cy, cz, xt, t_start, tdims, buf):
     return m, (bx, by, bz, bj, dd)
 
 
-@njit(inline="always")
+@njit
 def _distances(xi0, xi1, xi2, m, bx, by, bz, dd):
     for a in range(m):  # all squared distances first: a loop the compiler vectorises
         d0 = xi0 - bx[a]
@@ -252,10 +252,8 @@ def _query_cells(xq, gq, chunks, xt, gt, off, r2, rows):
     """Per query cell: copy the candidates of its 3^d neighbour cells once into a contiguous
     buffer (structure of arrays), then test every query point of the cell against it: all
     squared distances first (a SIMD loop), then the compaction (about 1.25x faster than the
-    fused test, 1 thread, 48^3 lattice, h = dx). ``_gather`` and ``_distances`` are inlined:
-    as calls, once per cell and once per query point, the search took 1.15x as long (3D dam
-    break, 110,592 particles, 1 thread). Fills the fixed-stride ``rows`` (``Neighbors``:
-    ``idx[i, :cnt[i]]``).
+    fused test, 1 thread, 48^3 lattice, h = dx). Fills the fixed-stride ``rows``
+    (``Neighbors``: ``idx[i, :cnt[i]]``).
 
     ``xq`` is sorted by the query grid ``gq``, ``xt`` by the target grid ``gt``; query cell
     (cx, cy, cz) is target cell (cx, cy, cz) + off. ``chunks`` splits the query cells into

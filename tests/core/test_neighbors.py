@@ -34,6 +34,17 @@ def test_random_points_match_kdtree(dim, rng):
 
 
 @pytest.mark.parametrize("dim", [2, 3])
+def test_dense_points_grow_the_candidate_buffers(dim, rng):
+    # more than 256 candidates around a cell (the per-cell query's first buffers): the
+    # buffers grow inside the parallel query and the lists still match the tree
+    x = rng.uniform(0, 1, (4000 if dim == 2 else 6000, dim))
+    r = 0.2
+    g = build_grid(np.concatenate([x, np.zeros((len(x), 3 - dim))], 1), r)
+    assert np.diff(g.cell_start).max() * 3**dim > 256
+    assert _pairs_lpsph(x, r) == _pairs_oracle(x, r)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
 def test_lattice_points_on_cell_faces(dim):
     # spacing r/2: lattice points lie exactly on grid cell faces of edge r
     r = 0.1
