@@ -375,16 +375,16 @@ def markdown(rows: list[dict]) -> str:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--scene", default="dam_break_3d")
-    ap.add_argument("--resolution", default="1")
+    ap.add_argument("--scene", default="dam_break_3d", help="scene (default dam_break_3d)")
+    ap.add_argument("--resolution", default="1", help="linear resolution factor (default 1)")
     ap.add_argument("--threads", type=int, action="append", help="repeatable (default 1)")
     ap.add_argument("--solver", action="append", default=[], help="repeatable (default none)")
-    ap.add_argument("--steps", type=int, default=10, help="timed steps of each solver's bench")
+    ap.add_argument("--steps", type=int, default=10, help="timed steps of each solver's bench (default 10)")
     ap.add_argument("--solver-runs", type=int, default=3,
-                    help="benches per solver and thread count, the fastest phase of each kept")
-    ap.add_argument("--repeats", type=int, default=15, help="calls per floor (the minimum)")
+                    help="benches per solver and thread count, the fastest phase of each kept (default 3)")
+    ap.add_argument("--repeats", type=int, default=15, help="calls per floor, the fastest kept (default 15)")
     ap.add_argument("--rounds", type=int, default=3,
-                    help="rounds of every floor at every thread count, alternately (the fastest)")
+                    help="rounds of every floor at every thread count in turn, the fastest kept (default 3)")
     ap.add_argument("--layouts", action="store_true", help="also the two pair-data layouts")
     ap.add_argument("--record", default="", help="also write the rows (JSON lines) here")
     ap.add_argument("--render", default="", metavar="RECORD",
