@@ -98,7 +98,21 @@ def segments(spec: str, until: float, results: Path, threads) -> None:
               f"{res.steps} steps, {res.wall_seconds:.0f} s", flush=True)
 
 
-def summary(results: Path, name: str) -> Path:
+def _cpu() -> str:
+    """The processor's model name (Linux /proc/cpuinfo; else platform.processor())."""
+    try:
+        for ln in open("/proc/cpuinfo"):
+            if ln.startswith("model name"):
+                return ln.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+HOW = "two runs at a time, one numba thread each (make paper's --jobs 2)"
+
+
+def summary(results: Path, name: str, how: str = HOW, compare: Path | None = None) -> Path:
     from lpsph.pipeline.runner import run_path
     from lpsph.pipeline.spec import load_runs
 
@@ -111,14 +125,14 @@ def summary(results: Path, name: str) -> Path:
     meta = {"study": "paper-cost", "name": name, "commit": _commit(),
             "date": datetime.date.today().isoformat(), "machine": platform.machine(),
             "cpus": __import__("os").cpu_count(), "python": platform.python_version(),
-            "numba": numba.__version__, "results": str(results)}
+            "numba": numba.__version__, "cpu": _cpu(), "how": how, "results": str(results)}
     out = HERE / "records" / f"paper-cost-{name}-{meta['date']}-{meta['commit']}.jsonl"
     out.parent.mkdir(parents=True, exist_ok=True)
     with open(out, "w") as fh:
         fh.write(json.dumps({"meta": meta}) + "\n")
         for r in rows:
             fh.write(json.dumps(r) + "\n")
-    print(render([out]))
+    print(render([out], compare))
     print(f"wrote {out}", file=sys.stderr)
     return out
 
@@ -130,19 +144,26 @@ HEADER = """# What `make paper` costs
 run checkpoints every 0.1 s of simulated time, so an interrupted `make paper` resumes where it
 stopped, and each finished run prints the time elapsed and an estimate of the time left.
 
-The table below is the cost of each run on this project's 2-core machine, one numba thread
-per run, two runs at a time (each beside another run: the times are those of a shared
-machine). A run that reached its `t_end` (complete) or stopped as diverged is measured. The
-long 3D runs were run in segments (`python benchmarks/paper_cost.py segments SPEC --until T`:
-each run stops at simulated time T with a checkpoint, and `make paper` resumes it); a run
-still at its segment is extrapolated to its `t_end` at its own cost per simulated second, and
-labelled "extrapolated". Every segment reaches past the scene's impact (the water drop meets
-the pool at about 0.24 s, the splash drop at 0.23 s), so the extrapolation carries the
-costlier part of the run at its measured rate, not the cheap fall.
+The table below is the cost of each run on this project's 2-core machine, run as the record
+line says (two runs at a time: each beside another run, so the times are those of a shared
+machine). A run that reached its `t_end` (complete) or stopped as diverged is measured.
 
-This page is generated: `python benchmarks/paper_cost.py summary --name full-size` reads the
-results directory and writes the record named below, and `python benchmarks/paper_cost.py
-render RECORD --out docs/paper-cost.md` writes this page from it.
+This page is generated: `python benchmarks/paper_cost.py summary --name full-size [--compare
+OLD_RECORD]` reads the results directory and writes the record named below, and `python
+benchmarks/paper_cost.py render RECORD [--compare OLD_RECORD] --out docs/paper-cost.md` writes
+this page from it. With `--compare`, each run's cost stands beside its cost in the older record
+(the same spec and run id: the same run); the ratio is new over old, and where the two records
+were made on different processors (named on each record line) it mixes the code's change with
+the machine's.
+
+"""
+
+SEGMENTS = """Some runs were run in segments (`python benchmarks/paper_cost.py segments SPEC --until T`:
+each run stops at simulated time T with a checkpoint, and `make paper` resumes it), or were
+stopped part way: a run that stopped part way is extrapolated to its `t_end` at its own cost
+per simulated second, and labelled "extrapolated". A segment should reach past the scene's
+impact (the water drop meets the pool at about 0.24 s, the splash drop at 0.23 s), so that the
+extrapolation carries the costlier part of the run at its measured rate, not the cheap fall.
 
 """
 
@@ -151,43 +172,114 @@ def _h(seconds: float) -> str:
     return f"{seconds / 3600:.2f}"
 
 
-def render(records: list[Path]) -> str:
+def _read(rec: Path) -> tuple[dict, list[dict]]:
+    rows = [json.loads(ln) for ln in open(rec) if ln.strip()]
+    return rows[0]["meta"], rows[1:]
+
+
+def _name(rec: Path) -> str:
+    rec = Path(rec)
+    try:
+        return str(rec.resolve().relative_to(ROOT))
+    except ValueError:
+        return str(rec)
+
+
+def _record_line(rec: Path, meta: dict, rows: list[dict]) -> str:
+    """The record's name, where it was made and, from its rows, the commits of the runs."""
+    cpu = f", {meta['cpu']}" if meta.get("cpu") else ""
+    how = f"; {meta['how']}" if meta.get("how") else ""
+    runs = sorted({r["lpsph_commit"] for r in rows if r.get("lpsph_commit")})
+    made = f"; runs made at {', '.join(runs)}" if runs else ""
+    return (f"`{_name(rec)}`: summarised at commit {meta['commit']}, {meta['date']}, "
+            f"{meta['machine']}{cpu}, {meta['cpus']} CPUs, Python {meta['python']}, numba "
+            f"{meta['numba']}{made}{how}.")
+
+
+def _costed(r: dict) -> bool:
+    return r.get("status") != "not run" and "cost_seconds" in r
+
+
+def render(records: list[Path], compare: Path | None = None) -> str:
+    """The markdown tables of ``records`` (a run table and a per-spec table each); with
+    ``compare`` (an older record) each run's and spec's cost beside the older one and the
+    ratio new / old, runs matched by spec and run id (two specs may hold the same run)."""
+    old = {}
     lines = []
+    if compare is not None:
+        cmeta, crows = _read(compare)
+        old = {(r["spec"], r["run_id"]): r for r in crows if _costed(r) and "run_id" in r}
+        lines += [f"Compared with {_record_line(compare, cmeta, crows)}", ""]
     for rec in records:
-        rows = [json.loads(ln) for ln in open(rec) if ln.strip()]
-        meta = rows[0]["meta"]
-        rows = rows[1:]
-        lines += [f"`{Path(rec).relative_to(ROOT) if Path(rec).is_absolute() else rec}`: "
-                  f"commit {meta['commit']}, {meta['date']}, {meta['machine']}, {meta['cpus']} "
-                  f"CPUs, Python {meta['python']}, numba {meta['numba']}.", "",
+        meta, rows = _read(rec)
+        cmp_cols = " before [s] | after / before |" if old else ""
+        lines += [_record_line(rec, meta, rows), "",
                   "| spec | run | status | fluid particles | t reached / t_end [s] | steps | "
-                  "iterations/step | threads | wall [s] | cost to t_end [s] | basis |",
-                  "|---|---|---|---|---|---|---|---|---|---|---|"]
+                  "iterations/step | threads | wall [s] | cost to t_end [s] | basis |" + cmp_cols,
+                  "|---|---|---|---|---|---|---|---|---|---|---|" + ("---|---|" if old else "")]
         for r in rows:
+            o = old.get((r["spec"], r.get("run_id")))
             if r["status"] == "not run":
+                extra = (f" {o['cost_seconds']:.0f} | |" if o else " | |") if old else ""
                 lines.append(f"| {r['spec']} | {r['label']} | not run | | / {r['t_end']:g} | | | "
-                             "| | | not run |")
+                             "| | | not run |" + extra)
                 continue
             it = r.get("iterations_mean")
+            extra = ""
+            if old:
+                extra = " | |"
+                if o:
+                    ratio = (f"{r['cost_seconds'] / o['cost_seconds']:.2f}"
+                             if o["cost_seconds"] > 0 else "")
+                    extra = f" {o['cost_seconds']:.0f} | {ratio} |"
             lines.append(
                 f"| {r['spec']} | {r['label']} | {r['status']} | {r['n_fluid']:,} | "
                 f"{r['t_final']:.3g} / {r['t_end']:g} | {r['steps']:,} | "
                 f"{'' if it is None else f'{it:.2f}'} | {r['threads']} | "
-                f"{r['wall_seconds']:.0f} | {r['cost_seconds']:.0f} | {r['basis']} |")
-        lines += ["", "| spec | runs | measured [h] | extrapolated [h] | not run | total known [h] |",
-                  "|---|---|---|---|---|---|"]
-        tot_m = tot_e = 0.0
+                f"{r['wall_seconds']:.0f} | {r['cost_seconds']:.0f} | {r['basis']} |" + extra)
+        head = "| spec | runs | measured [h] | extrapolated [h] | not run | total known [h] |"
+        lines += ["", head + (" before, same runs [h] | after / before |" if old else ""),
+                  "|---|---|---|---|---|---|" + ("---|---|" if old else "")]
+        tot_m = tot_e = tot_new = tot_old = 0.0
+
+        def both(rr):  # (new, old) seconds over the runs costed in both records
+            pairs = [(r["cost_seconds"], old[(r["spec"], r["run_id"])]["cost_seconds"])
+                     for r in rr if _costed(r) and (r["spec"], r.get("run_id")) in old]
+            return sum(p[0] for p in pairs), sum(p[1] for p in pairs)
+
+        def cmp_cells(new_s, old_s):
+            if not old:
+                return ""
+            if old_s <= 0:
+                return " | |"
+            return f" {_h(old_s)} | {new_s / old_s:.2f} |"
+
         for spec in dict.fromkeys(r["spec"] for r in rows):
             rr = [r for r in rows if r["spec"] == spec]
             m = sum(r["cost_seconds"] for r in rr if r.get("basis") == "measured")
             e = sum(r["cost_seconds"] for r in rr if str(r.get("basis", "")).startswith("extra"))
             nr = sum(r["status"] == "not run" for r in rr)
             tot_m, tot_e = tot_m + m, tot_e + e
-            lines.append(f"| {spec} | {len(rr)} | {_h(m)} | {_h(e)} | {nr} | {_h(m + e)} |")
+            bn, bo = both(rr)
+            tot_new, tot_old = tot_new + bn, tot_old + bo
+            lines.append(f"| {spec} | {len(rr)} | {_h(m)} | {_h(e)} | {nr} | {_h(m + e)} |"
+                         + cmp_cells(bn, bo))
         nr_all = sum(r["status"] == "not run" for r in rows)
         lines += [f"| all | {len(rows)} | {_h(tot_m)} | {_h(tot_e)} | {nr_all} | "
-                  f"{_h(tot_m + tot_e)} |", ""]
+                  f"{_h(tot_m + tot_e)} |" + cmp_cells(tot_new, tot_old), ""]
+        if old:
+            lines += ["\"before, same runs\" sums the older record's cost over the runs that both "
+                      "records cost (measured or extrapolated); the ratio sets this record's cost "
+                      "of the same runs against it.", ""]
     return "\n".join(lines)
+
+
+def page(records: list[Path], compare: Path | None = None) -> str:
+    """docs/paper-cost.md: the header, the segments paragraph when a run is extrapolated,
+    and the tables of ``render``."""
+    extrapolated = any(str(r.get("basis", "")).startswith("extra")
+                       for rec in records for r in _read(rec)[1])
+    return HEADER + (SEGMENTS if extrapolated else "") + render(records, compare)
 
 
 def main(argv=None) -> int:
@@ -203,21 +295,28 @@ def main(argv=None) -> int:
     s.add_argument("--results", default=str(ROOT / "results"), help="results directory "
                    "(default: results)")
     s.add_argument("--name", default="full-size", help="record name (default: full-size)")
+    s.add_argument("--how", default=HOW, help=f"how the runs were made, kept in the record "
+                   f"(default: {HOW})")
+    s.add_argument("--compare", default=None, help="an older record to set beside it "
+                   "(default: none)")
     r = sub.add_parser("render", help="records -> markdown")
     r.add_argument("records", nargs="+")
+    r.add_argument("--compare", default=None, help="an older record to set beside it "
+                   "(default: none)")
     r.add_argument("--out", default="", help="write the markdown here (default: print)")
     a = ap.parse_args(argv)
     if a.cmd == "segments":
         segments(a.spec, a.until, Path(a.results), a.threads)
         return 0
     if a.cmd == "summary":
-        summary(Path(a.results), a.name)
+        summary(Path(a.results), a.name, a.how, Path(a.compare) if a.compare else None)
         return 0
-    md = render([Path(p).resolve() for p in a.records])
+    recs = [Path(p).resolve() for p in a.records]
+    cmp = Path(a.compare).resolve() if a.compare else None
     if a.out:
-        Path(a.out).write_text(HEADER + md)
+        Path(a.out).write_text(page(recs, cmp))
     else:
-        print(md)
+        print(render(recs, cmp))
     return 0
 
 

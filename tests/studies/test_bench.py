@@ -152,3 +152,45 @@ def test_paper_cost_extrapolates_an_interrupted_run_and_measures_a_finished_one(
     assert ra["cost_seconds"] == pytest.approx(a.wall_seconds * 0.01 / a.t)
     assert rb["basis"] == "measured" and rb["cost_seconds"] == pytest.approx(b.wall_seconds)
     assert rc["status"] == "not run"
+
+
+def test_paper_cost_render_sets_each_run_beside_an_older_record(tmp_path):
+    """benchmarks/paper_cost.py render --compare: runs matched by run id, the ratio new / old
+    per run and over the runs both records cost; the segments paragraph only when a run is
+    extrapolated."""
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / "paper_cost.py"
+    spec = importlib.util.spec_from_file_location("paper_cost", path)
+    pc = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(pc)
+    meta = {"study": "paper-cost", "name": "x", "commit": "abc", "date": "2026-01-01",
+            "machine": "x86_64", "cpus": 2, "python": "3.11", "numba": "0.68"}
+
+    def row(rid, cost, basis="measured", status="complete"):
+        return {"spec": "s", "run_id": rid, "label": rid, "t_end": 1.0, "status": status,
+                "n_fluid": 10, "t_final": 1.0, "steps": 5, "threads": 1, "wall_seconds": cost,
+                "iterations_mean": 1.0, "basis": basis, "cost_seconds": cost}
+
+    def write(name, m, rows):
+        p = tmp_path / name
+        p.write_text("\n".join(json.dumps(r) for r in [{"meta": m}, *rows]) + "\n")
+        return p
+
+    old = write("old.jsonl", meta, [row("a", 100.0), row("b", 50.0),
+                                    {"spec": "s", "run_id": "c", "label": "c", "t_end": 1.0,
+                                     "status": "not run", "basis": "not run"}])
+    new = write("new.jsonl", {**meta, "cpu": "Some CPU", "how": "one at a time"},
+                [row("a", 80.0), row("b", 60.0), row("c", 7200.0)])
+    md = pc.render([new], old)
+    line_a = next(ln for ln in md.splitlines() if ln.startswith("| s | a |"))
+    assert line_a.endswith("| 100 | 0.80 |")
+    line_c = next(ln for ln in md.splitlines() if ln.startswith("| s | c |"))
+    assert line_c.endswith("| | |")  # not costed before: no ratio
+    total = next(ln for ln in md.splitlines() if ln.startswith("| all |"))
+    assert total.endswith(f"| {150 / 3600:.2f} | {140 / 150:.2f} |")  # a and b only
+    assert "Some CPU" in md and "one at a time" in md
+    assert pc.SEGMENTS not in pc.page([new], old)
+    ext = write("ext.jsonl", meta, [row("a", 80.0, basis="extrapolated from t = 0..0.5 s",
+                                        status="interrupted")])
+    assert pc.SEGMENTS in pc.page([ext])
