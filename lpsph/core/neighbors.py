@@ -198,47 +198,47 @@ def build_grid(x: np.ndarray, cell_size: float, max_cells: int | None = None,
     return Grid(lo_cell, cell, 1.0 / cell, dims, start, order)
 
 
-@njit
-def _gather(cx, cy, cz, xt, t_start, tdims, buf):
-    """Copy the target points of the 3^d cells around target cell (cx, cy, cz) of the target
-    grid (cell starts ``t_start``, cells per axis ``tdims``) into the buffers ``buf`` = (bx,
-    by, bz, bj, dd), grown when too small. Returns (count, buffers)."""
-    bx, by, bz, bj, dd = buf
+@njit(inline="always")
+def _candidates(cx, cy, cz, t_start, tdims):
+    """The number of target points in the 3^d cells around target cell (cx, cy, cz) of the
+    target grid (cell starts ``t_start``, cells per axis ``tdims``): what ``_gather`` copies."""
     tnx, tny, tnz = tdims[0], tdims[1], tdims[2]
     xlo = max(cx - 1, 0)
     xhi = min(cx + 1, tnx - 1)
     m = 0
     if xlo > xhi:
-        return m, (bx, by, bz, bj, dd)
+        return m
     for z in range(max(cz - 1, 0), min(cz + 1, tnz - 1) + 1):
         for y in range(max(cy - 1, 0), min(cy + 1, tny - 1) + 1):
             base = (z * tny + y) * tnx
-            s = t_start[base + xlo]
-            e = t_start[base + xhi + 1]
-            if m + e - s > bx.shape[0]:
-                size = bx.shape[0]
-                while m + e - s > size:
-                    size *= 2
-                nbx = np.empty(size)
-                nby = np.empty(size)
-                nbz = np.empty(size)
-                nbj = np.empty(size, np.int32)
-                nbx[:m] = bx[:m]
-                nby[:m] = by[:m]
-                nbz[:m] = bz[:m]
-                nbj[:m] = bj[:m]
-                bx, by, bz, bj = nbx, nby, nbz, nbj
-                dd = np.empty(size)
-            for j in range(s, e):
+            m += t_start[base + xhi + 1] - t_start[base + xlo]
+    return m
+
+
+@njit(inline="always")
+def _gather(cx, cy, cz, xt, t_start, tdims, bx, by, bz, bj):
+    """Copy the target points of the 3^d cells around target cell (cx, cy, cz) into the
+    buffers bx, by, bz (coordinates) and bj (indices), which hold at least
+    ``_candidates(cx, cy, cz, t_start, tdims)`` points. Returns the count."""
+    tnx, tny, tnz = tdims[0], tdims[1], tdims[2]
+    xlo = max(cx - 1, 0)
+    xhi = min(cx + 1, tnx - 1)
+    m = 0
+    if xlo > xhi:
+        return m
+    for z in range(max(cz - 1, 0), min(cz + 1, tnz - 1) + 1):
+        for y in range(max(cy - 1, 0), min(cy + 1, tny - 1) + 1):
+            base = (z * tny + y) * tnx
+            for j in range(t_start[base + xlo], t_start[base + xhi + 1]):
                 bx[m] = xt[j, 0]
                 by[m] = xt[j, 1]
                 bz[m] = xt[j, 2]
                 bj[m] = j
                 m += 1
-    return m, (bx, by, bz, bj, dd)
+    return m
 
 
-@njit
+@njit(inline="always")
 def _distances(xi0, xi1, xi2, m, bx, by, bz, dd):
     for a in range(m):  # all squared distances first: a loop the compiler vectorises
         d0 = xi0 - bx[a]
@@ -252,7 +252,9 @@ def _query_cells(xq, gq, chunks, xt, gt, off, r2, rows):
     """Per query cell: copy the candidates of its 3^d neighbour cells once into a contiguous
     buffer (structure of arrays), then test every query point of the cell against it: all
     squared distances first (a SIMD loop), then the compaction (about 1.25x faster than the
-    fused test, 1 thread, 48^3 lattice, h = dx). Fills the fixed-stride ``rows``
+    fused test, 1 thread, 48^3 lattice, h = dx). Each chunk sizes its buffers once, to its
+    largest candidate count (``_candidates``), so the gather never reallocates and
+    ``_gather`` and ``_distances`` are inlined into the loop. Fills the fixed-stride ``rows``
     (``Neighbors``: ``idx[i, :cnt[i]]``).
 
     ``xq`` is sorted by the query grid ``gq``, ``xt`` by the target grid ``gt``; query cell
@@ -265,16 +267,23 @@ def _query_cells(xq, gq, chunks, xt, gt, off, r2, rows):
     idx, cnt = rows.idx, rows.cnt  # bound to names: a write through a tuple in prange is lost
     cap = idx.shape[1]
     for ch in prange(chunks.shape[0] - 1):
-        buf = (np.empty(256), np.empty(256), np.empty(256), np.empty(256, np.int32),
-               np.empty(256))
+        size = 1  # the chunk's largest candidate count: buffers that never grow
+        for c in range(chunks[ch], chunks[ch + 1]):
+            if q_start[c + 1] > q_start[c]:
+                size = max(size, _candidates(c % qnx + off[0], (c // qnx) % qny + off[1],
+                                             c // (qnx * qny) + off[2], t_start, tdims))
+        bx = np.empty(size)
+        by = np.empty(size)
+        bz = np.empty(size)
+        bj = np.empty(size, np.int32)
+        dd = np.empty(size)
         for c in range(chunks[ch], chunks[ch + 1]):
             qs = q_start[c]
             qe = q_start[c + 1]
             if qs == qe:
                 continue
-            m, buf = _gather(c % qnx + off[0], (c // qnx) % qny + off[1],
-                             c // (qnx * qny) + off[2], xt, t_start, tdims, buf)
-            bx, by, bz, bj, dd = buf
+            m = _gather(c % qnx + off[0], (c // qnx) % qny + off[1], c // (qnx * qny) + off[2],
+                        xt, t_start, tdims, bx, by, bz, bj)
             for i in range(qs, qe):
                 _distances(xq[i, 0], xq[i, 1], xq[i, 2], m, bx, by, bz, dd)
                 k = 0

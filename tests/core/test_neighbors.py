@@ -35,8 +35,8 @@ def test_random_points_match_kdtree(dim, rng):
 
 @pytest.mark.parametrize("dim", [2, 3])
 def test_dense_points_grow_the_candidate_buffers(dim, rng):
-    # more than 256 candidates around a cell (the per-cell query's first buffers): the
-    # buffers grow inside the parallel query and the lists still match the tree
+    # more than 256 candidates around a cell (more than a small fixed buffer would hold):
+    # the parallel query sizes its buffers per chunk and the lists still match the tree
     x = rng.uniform(0, 1, (4000 if dim == 2 else 6000, dim))
     r = 0.2
     g = build_grid(np.concatenate([x, np.zeros((len(x), 3 - dim))], 1), r)
@@ -140,23 +140,29 @@ def test_grid_binning_kernels_match_numpy(rng):
 
 @pytest.mark.parametrize("dim", [2, 3])
 def test_gather_and_distances_match_numpy(dim, rng):
-    """_gather copies the points of the 3^d cells around a cell (growing buffers that start
-    too small) in cell order; _distances their squared distances to a point."""
-    from lpsph.core.neighbors import _distances, _gather
+    """_candidates counts the points of the 3^d cells around a cell, _gather copies them (into
+    buffers of exactly that size) in cell order, _distances gives their squared distances to
+    a point."""
+    from lpsph.core.neighbors import _candidates, _distances, _gather
 
     x = np.zeros((1500, 3))
     x[:, :dim] = rng.uniform(0, 1, (1500, dim))
     g = build_grid(x, 0.1)
     xs = np.ascontiguousarray(x[g.order])
     c = np.minimum(np.floor(xs * g.inv_cell).astype(np.int64) - g.lo_cell, g.dims - 1)
-    for cx, cy, cz in ((4, 5, 0 if dim == 2 else 3), (0, 0, 0), (9, 9, 0 if dim == 2 else 9)):
-        buf = (np.empty(1), np.empty(1), np.empty(1), np.empty(1, np.int32), np.empty(1))
-        m, buf = _gather(cx, cy, cz, xs, g.cell_start, g.dims, buf)
-        bx, by, bz, bj, dd = buf
+    for cx, cy, cz in ((4, 5, 0 if dim == 2 else 3), (0, 0, 0), (9, 9, 0 if dim == 2 else 9),
+                       (12, 4, 0), (-2, 4, 0)):  # (the last two: no target cell around them)
         near = (np.abs(c[:, 0] - cx) <= 1) & (np.abs(c[:, 1] - cy) <= 1) & (np.abs(c[:, 2] - cz) <= 1)
-        np.testing.assert_array_equal(bj[:m], np.flatnonzero(near))
-        np.testing.assert_array_equal(np.stack([bx[:m], by[:m], bz[:m]], 1), xs[bj[:m]])
-        p = xs[17]
-        _distances(p[0], p[1], p[2], m, bx, by, bz, dd)
-        np.testing.assert_allclose(dd[:m], ((xs[bj[:m]] - p) ** 2).sum(1), rtol=1e-14)
-        assert m > 5
+        size = _candidates(cx, cy, cz, g.cell_start, g.dims)
+        assert size == near.sum()
+        bx, by, bz, dd = (np.full(size, np.nan) for _ in range(4))
+        bj = np.full(size, -1, np.int32)
+        m = _gather(cx, cy, cz, xs, g.cell_start, g.dims, bx, by, bz, bj)
+        assert m == size
+        np.testing.assert_array_equal(bj, np.flatnonzero(near))
+        np.testing.assert_array_equal(np.stack([bx, by, bz], 1), xs[bj])
+        if m:
+            p = xs[17]
+            _distances(p[0], p[1], p[2], m, bx, by, bz, dd)
+            np.testing.assert_allclose(dd, ((xs[bj] - p) ** 2).sum(1), rtol=1e-14)
+        assert m > 5 or cx in (12, -2)
