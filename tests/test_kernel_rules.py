@@ -56,6 +56,7 @@ REFERENCES = {
     "lpsph.core.neighbors._counting_sort": _BINNING,
     "lpsph.core.neighbors._exclusive_scan": _BINNING,
     "lpsph.core.neighbors._max": _BINNING,
+    "lpsph.core.neighbors._cell_ranges": "tests/core/test_neighbors.py::test_gather_and_distances_match_numpy",
     "lpsph.core.neighbors._candidates": "tests/core/test_neighbors.py::test_gather_and_distances_match_numpy",
     "lpsph.core.neighbors._gather": "tests/core/test_neighbors.py::test_gather_and_distances_match_numpy",
     "lpsph.core.neighbors._distances": "tests/core/test_neighbors.py::test_gather_and_distances_match_numpy",

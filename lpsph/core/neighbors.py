@@ -199,42 +199,51 @@ def build_grid(x: np.ndarray, cell_size: float, max_cells: int | None = None,
 
 
 @njit(inline="always")
-def _candidates(cx, cy, cz, t_start, tdims):
-    """The number of target points in the 3^d cells around target cell (cx, cy, cz) of the
-    target grid (cell starts ``t_start``, cells per axis ``tdims``): what ``_gather`` copies."""
+def _cell_ranges(cx, cy, cz, t_start, tdims, rs, re):
+    """The target points of the 3^d cells around target cell (cx, cy, cz) of the target grid
+    (cell starts ``t_start``, cells per axis ``tdims``) as index ranges [rs[q], re[q]), one per
+    (z, y) row of up to 3 x-contiguous cells, empty rows left out, in (z, y) order; rs and re
+    hold 9. Returns the number of ranges."""
     tnx, tny, tnz = tdims[0], tdims[1], tdims[2]
     xlo = max(cx - 1, 0)
     xhi = min(cx + 1, tnx - 1)
-    m = 0
+    nr = 0
     if xlo > xhi:
-        return m
+        return nr
     for z in range(max(cz - 1, 0), min(cz + 1, tnz - 1) + 1):
         for y in range(max(cy - 1, 0), min(cy + 1, tny - 1) + 1):
             base = (z * tny + y) * tnx
-            m += t_start[base + xhi + 1] - t_start[base + xlo]
+            s = t_start[base + xlo]
+            e = t_start[base + xhi + 1]
+            if e > s:
+                rs[nr] = s
+                re[nr] = e
+                nr += 1
+    return nr
+
+
+@njit(inline="always")
+def _candidates(rs, re, nr):
+    """The number of target points in the first nr ranges of ``_cell_ranges``."""
+    m = 0
+    for q in range(nr):
+        m += re[q] - rs[q]
     return m
 
 
 @njit(inline="always")
-def _gather(cx, cy, cz, xt, t_start, tdims, bx, by, bz, bj):
-    """Copy the target points of the 3^d cells around target cell (cx, cy, cz) into the
-    buffers bx, by, bz (coordinates) and bj (indices), which hold at least
-    ``_candidates(cx, cy, cz, t_start, tdims)`` points. Returns the count."""
-    tnx, tny, tnz = tdims[0], tdims[1], tdims[2]
-    xlo = max(cx - 1, 0)
-    xhi = min(cx + 1, tnx - 1)
+def _gather(xt, rs, re, nr, bx, by, bz, bj):
+    """Copy the target points of the first nr ranges of ``_cell_ranges`` into the buffers bx,
+    by, bz (coordinates) and bj (indices), which hold at least ``_candidates(rs, re, nr)``.
+    Returns the count."""
     m = 0
-    if xlo > xhi:
-        return m
-    for z in range(max(cz - 1, 0), min(cz + 1, tnz - 1) + 1):
-        for y in range(max(cy - 1, 0), min(cy + 1, tny - 1) + 1):
-            base = (z * tny + y) * tnx
-            for j in range(t_start[base + xlo], t_start[base + xhi + 1]):
-                bx[m] = xt[j, 0]
-                by[m] = xt[j, 1]
-                bz[m] = xt[j, 2]
-                bj[m] = j
-                m += 1
+    for q in range(nr):
+        for j in range(rs[q], re[q]):
+            bx[m] = xt[j, 0]
+            by[m] = xt[j, 1]
+            bz[m] = xt[j, 2]
+            bj[m] = j
+            m += 1
     return m
 
 
@@ -253,8 +262,8 @@ def _query_cells(xq, gq, chunks, xt, gt, off, r2, rows):
     buffer (structure of arrays), then test every query point of the cell against it: all
     squared distances first (a SIMD loop), then the compaction (about 1.25x faster than the
     fused test, 1 thread, 48^3 lattice, h = dx). Each chunk sizes its buffers once, to its
-    largest candidate count (``_candidates``), so the gather never reallocates and
-    ``_gather`` and ``_distances`` are inlined into the loop. Fills the fixed-stride ``rows``
+    largest candidate count (``_cell_ranges``, ``_candidates``), so the gather never
+    reallocates; the helpers are inlined into the loop. Fills the fixed-stride ``rows``
     (``Neighbors``: ``idx[i, :cnt[i]]``).
 
     ``xq`` is sorted by the query grid ``gq``, ``xt`` by the target grid ``gt``; query cell
@@ -267,11 +276,14 @@ def _query_cells(xq, gq, chunks, xt, gt, off, r2, rows):
     idx, cnt = rows.idx, rows.cnt  # bound to names: a write through a tuple in prange is lost
     cap = idx.shape[1]
     for ch in prange(chunks.shape[0] - 1):
+        rs = np.empty(9, np.int64)
+        re = np.empty(9, np.int64)
         size = 1  # the chunk's largest candidate count: buffers that never grow
         for c in range(chunks[ch], chunks[ch + 1]):
             if q_start[c + 1] > q_start[c]:
-                size = max(size, _candidates(c % qnx + off[0], (c // qnx) % qny + off[1],
-                                             c // (qnx * qny) + off[2], t_start, tdims))
+                nr = _cell_ranges(c % qnx + off[0], (c // qnx) % qny + off[1],
+                                  c // (qnx * qny) + off[2], t_start, tdims, rs, re)
+                size = max(size, _candidates(rs, re, nr))
         bx = np.empty(size)
         by = np.empty(size)
         bz = np.empty(size)
@@ -282,8 +294,9 @@ def _query_cells(xq, gq, chunks, xt, gt, off, r2, rows):
             qe = q_start[c + 1]
             if qs == qe:
                 continue
-            m = _gather(c % qnx + off[0], (c // qnx) % qny + off[1], c // (qnx * qny) + off[2],
-                        xt, t_start, tdims, bx, by, bz, bj)
+            nr = _cell_ranges(c % qnx + off[0], (c // qnx) % qny + off[1],
+                              c // (qnx * qny) + off[2], t_start, tdims, rs, re)
+            m = _gather(xt, rs, re, nr, bx, by, bz, bj)
             for i in range(qs, qe):
                 _distances(xq[i, 0], xq[i, 1], xq[i, 2], m, bx, by, bz, dd)
                 k = 0
@@ -345,7 +358,6 @@ def _query_cells_csr(xq, gq, chunks, xt, gt, off, r2, rows, fill):
     unlimited)."""
     q_start, qnx, qny = gq.cell_start, gq.dims[0], gq.dims[1]
     t_start, tdims = gt.cell_start, gt.dims
-    tnx, tny, tnz = tdims[0], tdims[1], tdims[2]
     start, flat, cnt = rows.start, rows.idx, rows.cnt  # (written in prange: bundles.py)
     for ch in prange(chunks.shape[0] - 1):
         rs = np.empty(9, np.int64)
@@ -355,22 +367,8 @@ def _query_cells_csr(xq, gq, chunks, xt, gt, off, r2, rows, fill):
             qe = q_start[c + 1]
             if qs == qe:
                 continue
-            cx = c % qnx + off[0]
-            cy = (c // qnx) % qny + off[1]
-            cz = c // (qnx * qny) + off[2]
-            xlo = max(cx - 1, 0)
-            xhi = min(cx + 1, tnx - 1)
-            nr = 0
-            if xlo <= xhi:
-                for z in range(max(cz - 1, 0), min(cz + 1, tnz - 1) + 1):
-                    for y in range(max(cy - 1, 0), min(cy + 1, tny - 1) + 1):
-                        base = (z * tny + y) * tnx
-                        s = t_start[base + xlo]
-                        e = t_start[base + xhi + 1]
-                        if e > s:
-                            rs[nr] = s
-                            re[nr] = e
-                            nr += 1
+            nr = _cell_ranges(c % qnx + off[0], (c // qnx) % qny + off[1],
+                              c // (qnx * qny) + off[2], t_start, tdims, rs, re)
             for i in range(qs, qe):
                 xi0 = xq[i, 0]
                 xi1 = xq[i, 1]

@@ -140,10 +140,10 @@ def test_grid_binning_kernels_match_numpy(rng):
 
 @pytest.mark.parametrize("dim", [2, 3])
 def test_gather_and_distances_match_numpy(dim, rng):
-    """_candidates counts the points of the 3^d cells around a cell, _gather copies them (into
-    buffers of exactly that size) in cell order, _distances gives their squared distances to
-    a point."""
-    from lpsph.core.neighbors import _candidates, _distances, _gather
+    """_cell_ranges gives the index ranges of the 3^d cells around a cell, _candidates their
+    size, _gather copies them (into buffers of exactly that size) in cell order, _distances
+    gives their squared distances to a point."""
+    from lpsph.core.neighbors import _candidates, _cell_ranges, _distances, _gather
 
     x = np.zeros((1500, 3))
     x[:, :dim] = rng.uniform(0, 1, (1500, dim))
@@ -153,11 +153,14 @@ def test_gather_and_distances_match_numpy(dim, rng):
     for cx, cy, cz in ((4, 5, 0 if dim == 2 else 3), (0, 0, 0), (9, 9, 0 if dim == 2 else 9),
                        (12, 4, 0), (-2, 4, 0)):  # (the last two: no target cell around them)
         near = (np.abs(c[:, 0] - cx) <= 1) & (np.abs(c[:, 1] - cy) <= 1) & (np.abs(c[:, 2] - cz) <= 1)
-        size = _candidates(cx, cy, cz, g.cell_start, g.dims)
+        rs, re = np.full(9, -1, np.int64), np.full(9, -1, np.int64)
+        nr = _cell_ranges(cx, cy, cz, g.cell_start, g.dims, rs, re)
+        assert nr <= 3 ** (dim - 1) and (re[:nr] > rs[:nr]).all()
+        size = _candidates(rs, re, nr)
         assert size == near.sum()
         bx, by, bz, dd = (np.full(size, np.nan) for _ in range(4))
         bj = np.full(size, -1, np.int32)
-        m = _gather(cx, cy, cz, xs, g.cell_start, g.dims, bx, by, bz, bj)
+        m = _gather(xs, rs, re, nr, bx, by, bz, bj)
         assert m == size
         np.testing.assert_array_equal(bj, np.flatnonzero(near))
         np.testing.assert_array_equal(np.stack([bx, by, bz], 1), xs[bj])
