@@ -26,7 +26,11 @@ outlasts one round's calls):
 
 With ``--layouts`` also the two forms of IISPH's and DFSPH's pair data (lpsph.solvers.pairs):
 F(r) per pair (what is stored) and the gradient vector per pair (three float32 arrays): the
-opening pass that stores them, and the pressure and divergence passes that read them.
+opening pass that stores them, and the pressure and divergence passes that read them; and the
+density, force and divergence passes that visit each pair once (the neighbours j > i of each
+row), add its term to both ends and run the cell layers of one parity at a time in parallel
+(the form of ``pairs.rate_pairs``). Their ns per pair is per listed pair, as for the others,
+so a pass that halves its work at no extra cost per term shows half its full-row figure.
 
 With ``--solver``, ``lpsph bench`` of each solver on the same scene (a fresh process each,
 lpsph.studies.bench.run_isolated) at each thread count, ``--solver-runs`` times, and per solver
@@ -230,6 +234,108 @@ def _rate_f(x, u, idx, cnt, off, m, fp, out):
         out[i] = m * acc
 
 
+
+# each pair once (k0: the first entry j > i of each ascending row; slabs: the first particle of
+# each cell layer across the slowest axis; the slabs of one parity at a time, in parallel)
+@pjit
+def _density_once(x, idx, cnt, k0, slabs, inv_h, sig, out):
+    out[:] = 0.0
+    ns = slabs.shape[0] - 1
+    for parity in range(2):
+        for h in prange((ns - parity + 1) // 2):
+            z = 2 * h + parity
+            buf = np.empty(idx.shape[1])
+            for i in range(slabs[z], slabs[z + 1]):
+                xi0 = x[i, 0]
+                xi1 = x[i, 1]
+                xi2 = x[i, 2]
+                a = k0[i]
+                s = 0.0
+                for k in range(a, cnt[i]):  # the terms (a SIMD loop), then their scatter
+                    j = idx[i, k]
+                    d0 = xi0 - x[j, 0]
+                    d1 = xi1 - x[j, 1]
+                    d2 = xi2 - x[j, 2]
+                    w = w_cubic_r2(d0 * d0 + d1 * d1 + d2 * d2, inv_h, sig)
+                    buf[k - a] = w
+                    s += w
+                for k in range(a, cnt[i]):
+                    out[idx[i, k]] += buf[k - a]
+                out[i] += s
+
+
+@pjit
+def _force_f_once(x, q, idx, cnt, off, k0, slabs, m, fp, out):
+    out[:] = 0.0
+    ns = slabs.shape[0] - 1
+    for parity in range(2):
+        for h in prange((ns - parity + 1) // 2):
+            z = 2 * h + parity
+            for i in range(slabs[z], slabs[z + 1]):
+                xi0 = x[i, 0]
+                xi1 = x[i, 1]
+                xi2 = x[i, 2]
+                qi = q[i]
+                o = off[i]
+                a0 = 0.0
+                a1 = 0.0
+                a2 = 0.0
+                for k in range(k0[i], cnt[i]):
+                    j = idx[i, k]
+                    c = -m * (qi + q[j]) * fp[o + k]
+                    t0 = c * (xi0 - x[j, 0])
+                    t1 = c * (xi1 - x[j, 1])
+                    t2 = c * (xi2 - x[j, 2])
+                    a0 += t0
+                    a1 += t1
+                    a2 += t2
+                    out[j, 0] -= t0
+                    out[j, 1] -= t1
+                    out[j, 2] -= t2
+                out[i, 0] += a0
+                out[i, 1] += a1
+                out[i, 2] += a2
+
+
+@pjit
+def _rate_f_once(x, u, idx, cnt, off, k0, slabs, m, fp, out):
+    out[:] = 0.0
+    ns = slabs.shape[0] - 1
+    for parity in range(2):
+        for h in prange((ns - parity + 1) // 2):
+            z = 2 * h + parity
+            for i in range(slabs[z], slabs[z + 1]):
+                xi0 = x[i, 0]
+                xi1 = x[i, 1]
+                xi2 = x[i, 2]
+                ui0 = u[i, 0]
+                ui1 = u[i, 1]
+                ui2 = u[i, 2]
+                o = off[i]
+                acc = 0.0
+                for k in range(k0[i], cnt[i]):
+                    j = idx[i, k]
+                    t = fp[o + k] * ((ui0 - u[j, 0]) * (xi0 - x[j, 0]) + (ui1 - u[j, 1]) * (xi1 - x[j, 1])
+                                     + (ui2 - u[j, 2]) * (xi2 - x[j, 2]))
+                    acc += t
+                    out[j] += t
+                out[i] += acc
+    for i in prange(out.shape[0]):
+        out[i] *= m
+
+
+def _each_pair_once(st):
+    """k0 (first entry j > i of each row) and the slab starts of the state's grid (NumPy)."""
+    idx, cnt = st.nf.idx, st.nf.cnt
+    k = np.arange(idx.shape[1])[None, :]
+    k0 = ((idx <= np.arange(st.n)[:, None]) & (k < cnt[:, None])).sum(1).astype(np.int64)
+    dims = [int(d) for d in st.grid.dims]
+    axis = 2 if dims[2] > 1 else 1 if dims[1] > 1 else 0
+    stride = int(np.prod(dims[:axis]))
+    slabs = np.ascontiguousarray(st.grid.cell_start[np.arange(dims[axis] + 1) * stride], np.int64)
+    return k0, slabs
+
+
 def _tmin(call, repeats: int) -> float:
     call()
     best = float("inf")
@@ -297,6 +403,15 @@ def floors(run, threads: int, repeats: int, layouts: bool) -> list[dict]:
             "divergence from F": lambda: _rate_f(x, u, idx, cnt, off, c.m, f32, out1),
             "divergence from vector": lambda: _rate_vector(u, idx, cnt, off, c.m, *g, out1),
         }
+        k0, slabs = _each_pair_once(st)
+        cases.update({
+            "density, each pair once": lambda: _density_once(x, idx, cnt, k0, slabs, c.inv_h,
+                                                             c.sig, out1),
+            "force from F, each pair once": lambda: _force_f_once(x, q, idx, cnt, off, k0, slabs,
+                                                                  c.m, f32, out3),
+            "divergence from F, each pair once": lambda: _rate_f_once(x, u, idx, cnt, off, k0,
+                                                                      slabs, c.m, f32, out1),
+        })
         for name, call in cases.items():
             add(f"layout: {name}", _tmin(call, repeats), pairs)
     return rows

@@ -60,6 +60,7 @@ REFERENCES = {
     "lpsph.core.neighbors._candidates": "tests/core/test_neighbors.py::test_gather_and_distances_match_numpy",
     "lpsph.core.neighbors._gather": "tests/core/test_neighbors.py::test_gather_and_distances_match_numpy",
     "lpsph.core.neighbors._distances": "tests/core/test_neighbors.py::test_gather_and_distances_match_numpy",
+    "lpsph.core.neighbors._position": "tests/core/test_neighbors.py::test_gather_and_distances_match_numpy",
     "lpsph.core.neighbors._query_cells": "tests/core/test_neighbors.py::test_random_points_match_kdtree"
                                          " > tests/core/test_neighbors.py::_pairs_lpsph"
                                          " > lpsph.core.neighbors.neighbor_lists"

@@ -79,12 +79,18 @@ class PairData(NamedTuple):
     Fluid particle i's k-th fluid neighbour ``nf.idx[i, k]`` has F(r_ij) at ``f[off[i] + k]``;
     its wall neighbour ``walls.idx[k]`` has Psi_b F(r_ib) at ``fw[k]``. ``f`` and ``fw`` are
     float32 or float64 (the ``pair_data`` option). ``gb`` is the wall sum G_b,i = sum_b Psi_b
-    grad_i W_ib in float64."""
+    grad_i W_ib in float64.
+
+    The passes that visit each fluid pair once (``lpsph.solvers.pairs.rate_pairs``) read row i
+    from ``nf.k0[i]`` on, its neighbours j > i (``neighbors.Neighbors``). ``slabs`` are the
+    first particles of the grid's slabs, one cell thick across the slowest axis of the cell
+    order, so every such j lies in i's slab or the next."""
 
     off: np.ndarray  # (n,) int64 first entry of particle i's fluid pairs in f
     f: np.ndarray  # (>= pairs,) F(r_ij) [m^-(d+2)]
     fw: np.ndarray  # (>= wall pairs,) Psi_b F(r_ib) [kg m^-(d+2)] (2D: per metre)
     gb: np.ndarray  # (n, 3) float64 G_b,i [kg m^-(d+1)]
+    slabs: np.ndarray  # (slabs + 1,) int64 first particle of each slab, then n
 
 
 class Predictor(NamedTuple):

@@ -59,10 +59,15 @@ class Grid(NamedTuple):
 
 class Neighbors(NamedTuple):
     """Fixed-stride rows: the neighbours of query point i are ``idx[i, :cnt[i]]`` (the
-    fluid-fluid lists of the kernels)."""
+    fluid-fluid lists of the kernels), in ascending index order (``query_sorted``).
+
+    ``k0`` serves the passes that visit each pair once: for the lists of a point set against
+    itself (``query_sorted`` with the same points and grid), row i's entries from ``k0[i]`` on
+    are its neighbours j > i (i itself is entry k0[i] - 1); other lists leave it 0."""
 
     idx: np.ndarray  # (n, capacity) int32 neighbour indices into the target set
     cnt: np.ndarray  # (n,) int32 number of neighbours of each query point
+    k0: np.ndarray  # (n,) int32 first entry j > i of row i (lists of a set against itself)
 
     @property
     def capacity(self) -> int:
@@ -256,8 +261,20 @@ def _distances(xi0, xi1, xi2, m, bx, by, bz, dd):
         dd[a] = d0 * d0 + d1 * d1 + d2 * d2
 
 
+@njit(inline="always")
+def _position(rs, re, nr, j):
+    """The position of target point j in the candidate buffer of the ranges (``_gather``),
+    -1 if no range holds it."""
+    p = 0
+    for q in range(nr):
+        if rs[q] <= j < re[q]:
+            return p + j - rs[q]
+        p += re[q] - rs[q]
+    return -1
+
+
 @pjit
-def _query_cells(xq, gq, chunks, xt, gt, off, r2, rows):
+def _query_cells(xq, gq, chunks, xt, gt, off, r2, rows, k0):
     """Per query cell: copy the candidates of its 3^d neighbour cells once into a contiguous
     buffer (structure of arrays), then test every query point of the cell against it: all
     squared distances first (a SIMD loop), then the compaction (about 1.25x faster than the
@@ -269,7 +286,12 @@ def _query_cells(xq, gq, chunks, xt, gt, off, r2, rows):
     ``xq`` is sorted by the query grid ``gq``, ``xt`` by the target grid ``gt``; query cell
     (cx, cy, cz) is target cell (cx, cy, cz) + off. ``chunks`` splits the query cells into
     runs holding about equal numbers of query points (load balance for prange). Candidates
-    come in the same (z, y, x) order as in ``_query_csr``, so both give identical lists.
+    come in the same (z, y, x) order as in ``_query_csr``, so both give identical lists, in
+    ascending index order (the cells' order). ``k0`` None, or (xq is xt with the same grid)
+    ``rows.k0``, into which each row's count of entries j <= i goes (``Neighbors``): a kernel
+    of its own (numba prunes the ``k0 is None`` lines by the argument's type): the count
+    costs the list build about 2 % (110k 3D dam break, 1 thread), which solvers that do not
+    read k0 do not pay.
     """
     q_start, qnx, qny = gq.cell_start, gq.dims[0], gq.dims[1]
     t_start, tdims = gt.cell_start, gt.dims
@@ -297,15 +319,24 @@ def _query_cells(xq, gq, chunks, xt, gt, off, r2, rows):
             nr = _cell_ranges(c % qnx + off[0], (c // qnx) % qny + off[1],
                               c // (qnx * qny) + off[2], t_start, tdims, rs, re)
             m = _gather(xt, rs, re, nr, bx, by, bz, bj)
+            first = 0
+            if k0 is not None:
+                first = _position(rs, re, nr, qs)  # the buffer entry of point qs itself
             for i in range(qs, qe):
                 _distances(xq[i, 0], xq[i, 1], xq[i, 2], m, bx, by, bz, dd)
+                last = first + (i - qs)  # the entry of point i itself
                 k = 0
+                low = 0
                 for a in range(m):
                     if dd[a] < r2:
                         if k < cap:
                             idx[i, k] = bj[a]
                         k += 1
+                        if k0 is not None:
+                            low += a <= last
                 cnt[i] = k
+                if k0 is not None:
+                    k0[i] = low
 
 
 @pjit
@@ -411,7 +442,7 @@ def _rows(n: int, capacity: int, out: Neighbors | None) -> Neighbors:
     if out is not None and out.idx.shape[0] == n:
         return out
     cap = max(capacity, out.capacity if out is not None else 0)
-    return Neighbors(np.empty((n, cap), np.int32), np.zeros(n, np.int32))
+    return Neighbors(np.empty((n, cap), np.int32), np.zeros(n, np.int32), np.zeros(n, np.int32))
 
 
 def _regrow(nb: Neighbors, n: int) -> Neighbors | None:
@@ -423,7 +454,7 @@ def _regrow(nb: Neighbors, n: int) -> Neighbors | None:
         raise LpsphError(
             f"neighbour count {need} exceeds the list capacity limit {MAX_CAPACITY}: "
             "particles are collapsing onto each other (the run is unstable)")
-    return Neighbors(np.empty((n, min(cap, MAX_CAPACITY)), np.int32), nb.cnt)
+    return Neighbors(np.empty((n, min(cap, MAX_CAPACITY)), np.int32), nb.cnt, nb.k0)
 
 
 def query(xq: np.ndarray, xt_sorted: np.ndarray, grid: Grid, radius: float,
@@ -439,6 +470,7 @@ def query(xq: np.ndarray, xt_sorted: np.ndarray, grid: Grid, radius: float,
         raise LpsphError(f"search radius {radius} exceeds grid cell {grid.cell}")
     n = xq.shape[0]
     nb = _rows(n, capacity, out)
+    nb.k0[:] = 0
     if n == 0 or xt_sorted.shape[0] == 0:
         nb.cnt[:] = 0
         return nb
@@ -454,10 +486,16 @@ def query(xq: np.ndarray, xt_sorted: np.ndarray, grid: Grid, radius: float,
 
 
 def query_sorted(xq_sorted: np.ndarray, gq: Grid, xt_sorted: np.ndarray, gt: Grid,
-                 radius: float, capacity: int = 32, out: Neighbors | None = None) -> Neighbors:
+                 radius: float, capacity: int = 32, out: Neighbors | None = None,
+                 mark_self: bool = False) -> Neighbors:
     """Like ``query`` for query points sorted by their own grid ``gq``: the per-cell
     candidate-buffer search (about 2x faster than the per-point scan in 3D). Falls back to
-    ``query`` when the two grids' cells differ (one was enlarged for a huge domain)."""
+    ``query`` when the two grids' cells differ (one was enlarged for a huge domain).
+    ``mark_self``: the lists of a set against itself (the same arrays and grid), with each
+    row's first entry j > i in ``k0`` (``Neighbors``); otherwise k0 is 0."""
+    same = xq_sorted is xt_sorted and gq is gt
+    if mark_self and not same:
+        raise LpsphError("mark_self needs the lists of a point set against itself")
     if gq.cell != gt.cell:
         return query(xq_sorted, xt_sorted, gt, radius, capacity, out)
     # the checks, the empty case and the regrow loop below are query's, by design: the two
@@ -468,12 +506,16 @@ def query_sorted(xq_sorted: np.ndarray, gq: Grid, xt_sorted: np.ndarray, gt: Gri
     nb = _rows(n, capacity, out)
     if n == 0 or xt_sorted.shape[0] == 0:
         nb.cnt[:] = 0
+        nb.k0[:] = 0
         return nb
     r2 = float(radius) ** 2
     off = (gq.lo_cell - gt.lo_cell).astype(np.int64)
     chunks = _chunks(gq.cell_start)
+    if not mark_self:
+        nb.k0[:] = 0
     while True:
-        _query_cells(xq_sorted, gq, chunks, xt_sorted, gt, off, r2, nb)
+        _query_cells(xq_sorted, gq, chunks, xt_sorted, gt, off, r2, nb,
+                     nb.k0 if mark_self else None)
         bigger = _regrow(nb, n)
         if bigger is None:
             return nb

@@ -144,6 +144,10 @@ class State:
         # after a step's final density pass; any list rebuild clears it)
         self.density_current = False
         self.grid: Grid | None = None
+        # the fluid lists carry each row's first entry j > i (Neighbors.k0) once a solver
+        # asks for it (``mark_lists``: the passes that visit each pair once)
+        self.mark_self = False
+        self.lists_marked = False
         self.nf: Neighbors | None = None
         self.nb: CSRNeighbors | None = None
         # static boundary: sorted once, Akinci volumes once
@@ -197,6 +201,16 @@ class State:
             _permute_inplace(arr, order, flat[:n].view(arr.dtype))
         else:
             arr[:] = arr[order]
+
+    def mark_lists(self) -> None:
+        """From now on every list build gives ``nf.k0`` (``neighbors.query_sorted``); lists
+        already built get it here (NumPy, once), so they need no rebuild."""
+        self.mark_self = True
+        if self.nf is not None and not self.lists_marked:
+            idx, cnt = self.nf.idx, self.nf.cnt
+            live = np.arange(idx.shape[1])[None, :] < cnt[:, None]
+            self.nf.k0[:] = ((idx <= np.arange(self.n)[:, None]) & live).sum(1)
+            self.lists_marked = True
 
     def invalidate_lists(self) -> None:
         """Make the next ``update_neighbors`` rebuild (particles removed, state replaced)."""
@@ -266,7 +280,9 @@ class State:
             cap0 = max(8, -(-int(1.3 * full) // 8) * 8)
         else:
             cap0 = self.nf.capacity
-        self.nf = query_sorted(self.x, g, self.x, g, r, capacity=cap0, out=self.nf)
+        self.nf = query_sorted(self.x, g, self.x, g, r, capacity=cap0, out=self.nf,
+                               mark_self=self.mark_self)
+        self.lists_marked = self.mark_self
         if self.grid_b is not None:
             self.nb = query_sorted_csr(self.x, g, self.xb, self.grid_b, r, out=self.nb)
         elif self.nb is None or self.nb.cnt.shape[0] != self.n:

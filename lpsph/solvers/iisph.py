@@ -244,6 +244,8 @@ class IISPH(Solver):
         self.coef = np.zeros(n)  # -1/a_ii [Pa per kg/m^3]
         self.count = np.zeros(n, dtype=np.int64)  # neighbours within 2h, walls included
         self.q = np.zeros(n)  # p / rho^2 of the pressure pass
+        if self.pairs.stored:
+            state.mark_lists()  # (pairs.rate_pairs visits each pair once)
 
     def open_step(self, state) -> None:
         """Lists at x(t) (phase neighbors), then rho(t), c_i, the neighbour counts and the
@@ -295,6 +297,8 @@ class IISPH(Solver):
         self.check_rows(state, u=u, base=base, out=out)
         self.count_pass(state, wall=not self.pairs.stored)
         if self.pairs.stored:
+            if np.may_share_memory(base, out):  # (rate_pairs sums the pairs into out first)
+                raise ValueError("rate: out must not share memory with base")
             rate_pairs(state.x, u, state.nf, self.pd, self.fluid.consts, base, s, out)
         else:
             density_rate(state.x, u, state.nf, self.walls.bundle(state), self.fluid.consts, base,

@@ -22,11 +22,24 @@ the neighbour's position, but its three stores per pair make the opening pass mu
 slower, which a step of 6 to 10 passes does not win back, at three times the memory
 (``benchmarks/floor_probe.py --layouts`` measures both forms).
 
-Rounding against the recomputing form: the terms and their order are the same, but a stored
-F is rounded to float32 (relative 6e-8) or float64 before it is used, and the compiler
-orders each loop's sums as it vectorises it (fast-math). One pass therefore differs from the
-recomputing one by about 1e-7 of its largest term with float32 and about 1e-15 with float64
-(tests/solvers/test_pairs.py); whole runs differ as any two roundings of a chaotic flow do.
+Each pair once, in the divergence pass: ``rate_pairs`` evaluates the term F_if (u_i - u_f) .
+x_if of a pair i < f once and adds it to both ends (it is symmetric), reading row i from its
+first neighbour j > i (``Neighbors.k0``, which the list build gives once a solver asks for
+it, ``State.mark_lists``). The particles are sorted by cell, so such a j lies in i's cell layer
+across the slowest axis of the cell order or the next (``slab_starts``): the even layers run in
+parallel, then the odd ones, each layer one task in a fixed order, so no two tasks write to
+one particle and a particle's sum comes in the same order at any thread count (results
+identical across thread counts). The pass costs about 0.65 of its full-row form; the pressure
+and density passes gain too little the same way to be worth it (their terms cost more than
+the scatter saves: ``benchmarks/floor_probe.py --layouts``, docs/floors.md).
+
+Rounding against the recomputing form: the terms are the same, but a stored F is rounded to
+float32 (relative 6e-8) or float64 before it is used, the compiler orders each loop's sums as
+it vectorises it (fast-math), and the divergence pass sums a row's terms in another order
+(those of j > i in the row, the others as they arrive from the earlier rows). One pass
+therefore differs from the recomputing one by about 1e-7 of its largest term with float32 and
+about 1e-15 with float64 (tests/solvers/test_pairs.py); whole runs differ as any two roundings
+of a chaotic flow do.
 
 The passes here repeat the loops of the recomputing kernels (``sph.pressure_accel``,
 ``iisph.density_rate``, ``iisph.diagonal_sums``) line for line but for where F comes from, on
@@ -38,6 +51,7 @@ from __future__ import annotations
 import numpy as np
 from numba import prange
 
+from lpsph import LpsphError
 from lpsph._jit import njit, pjit
 from lpsph.core.bundles import PairData
 from lpsph.core.kernels import f_cubic_r2, w_cubic_r2
@@ -241,26 +255,52 @@ def rate_pairs(x, u, nf, pd, consts, base, s, out):
 
         D_i(u) = m sum_f F_if (u_i - u_f) . x_if + u_i . G_b,i      (static walls, u_b = 0)
 
-    u (n, 3) [m/s] gives D rho_i/Dt [kg/(m^3 s)]; base [kg/m^3] and s [s] as there."""
-    nf_idx, nf_cnt = nf.idx, nf.cnt
-    off, fp, gb = pd.off, pd.f, pd.gb
+    u (n, 3) [m/s] gives D rho_i/Dt [kg/(m^3 s)]; base [kg/m^3] and s [s] as there (``out``
+    holds the pair sums before the last loop: it must not be ``base``). Each fluid pair once:
+    its term F_if (u_i - u_f) . x_if is the same for f, added to both (module docstring)."""
+    nf_idx, nf_cnt, k0 = nf.idx, nf.cnt, nf.k0
+    off, fp, gb, slabs = pd.off, pd.f, pd.gb, pd.slabs
     m = consts.m
-    for i in prange(u.shape[0]):
-        xi0 = x[i, 0]
-        xi1 = x[i, 1]
-        xi2 = x[i, 2]
-        ui0 = u[i, 0]
-        ui1 = u[i, 1]
-        ui2 = u[i, 2]
-        o = off[i]
-        acc = 0.0
-        for k in range(nf_cnt[i]):
-            j = nf_idx[i, k]
-            acc += fp[o + k] * ((ui0 - u[j, 0]) * (xi0 - x[j, 0]) + (ui1 - u[j, 1]) * (xi1 - x[j, 1])
-                                + (ui2 - u[j, 2]) * (xi2 - x[j, 2]))
-        acc *= m
-        acc += ui0 * gb[i, 0] + ui1 * gb[i, 1] + ui2 * gb[i, 2]
-        out[i] = base[i] + s * acc
+    n = u.shape[0]
+    for i in prange(n):
+        out[i] = 0.0
+    ns = slabs.shape[0] - 1
+    for parity in range(2):
+        for h in prange((ns - parity + 1) // 2):
+            z = 2 * h + parity
+            for i in range(slabs[z], slabs[z + 1]):
+                xi0 = x[i, 0]
+                xi1 = x[i, 1]
+                xi2 = x[i, 2]
+                ui0 = u[i, 0]
+                ui1 = u[i, 1]
+                ui2 = u[i, 2]
+                o = off[i]
+                acc = 0.0
+                for k in range(k0[i], nf_cnt[i]):
+                    j = nf_idx[i, k]
+                    t = fp[o + k] * ((ui0 - u[j, 0]) * (xi0 - x[j, 0])
+                                     + (ui1 - u[j, 1]) * (xi1 - x[j, 1])
+                                     + (ui2 - u[j, 2]) * (xi2 - x[j, 2]))
+                    acc += t
+                    out[j] += t
+                out[i] += acc
+    for i in prange(n):
+        out[i] = base[i] + s * (m * out[i] + u[i, 0] * gb[i, 0] + u[i, 1] * gb[i, 1]
+                                + u[i, 2] * gb[i, 2])
+
+
+def slab_starts(grid) -> np.ndarray:
+    """The first particle of each slab of ``grid`` (``neighbors.Grid``, particles sorted by
+    it), then n: the slabs are the cell layers across the slowest axis of the cell order
+    (z in 3D, y in 2D, where the grid is one cell deep in z), one cell thick. A neighbour j
+    > i of i (within one cell on every axis, later in the cell order) is in i's slab or the
+    next, so the slabs of one parity touch disjoint particles."""
+    dims = [int(d) for d in grid.dims]
+    axis = 2 if dims[2] > 1 else 1 if dims[1] > 1 else 0
+    stride = int(np.prod(dims[:axis]))
+    return np.ascontiguousarray(grid.cell_start[np.arange(dims[axis] + 1) * stride],
+                                dtype=np.int64)
 
 
 class PairStore:
@@ -276,6 +316,7 @@ class PairStore:
         self._version = -1
         width = np.float64 if dtype is None else dtype
         self.off = np.zeros(0, np.int64)
+        self.slabs = np.zeros(1, np.int64)
         self.gb = np.zeros((0, 3))
         self.f = np.zeros(0, width)
         self.fw = np.zeros(0, width)
@@ -291,14 +332,19 @@ class PairStore:
             self.off = np.zeros(n, np.int64)
             self._version = -1
         if self._version != state.lists_version:
+            if not state.lists_marked:
+                raise LpsphError("pair data needs lists with each row's first j > i "
+                                 "(State.mark_lists)")
             pairs = row_offsets(state.nf, self.off)
+            self.slabs = slab_starts(state.grid)
             wall_pairs = state.nb.pairs()
             if self.f.shape[0] < pairs:
                 self.f = np.zeros(int(SLACK * pairs) + 1, self.dtype)
             if self.fw.shape[0] < wall_pairs:
                 self.fw = np.zeros(int(SLACK * wall_pairs) + 1, self.dtype)
             self._version = state.lists_version
-        return PairData(self.off, self.f, self.fw, self.gb)
+        return PairData(self.off, self.f, self.fw, self.gb, self.slabs)
 
     def nbytes(self) -> int:
-        return self.off.nbytes + self.gb.nbytes + self.f.nbytes + self.fw.nbytes
+        return (self.off.nbytes + self.gb.nbytes + self.f.nbytes + self.fw.nbytes
+                + self.slabs.nbytes)

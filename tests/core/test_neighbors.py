@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
+from lpsph import LpsphError
 from lpsph.core.neighbors import build_grid, neighbor_lists, query
 
 
@@ -107,6 +108,39 @@ def test_aligned_grids_per_cell_and_compressed_queries_match_point_scan(dim, rng
     np.testing.assert_array_equal(csr2.cnt, ref2.cnt)
 
 
+@pytest.mark.parametrize("dim", [2, 3])
+def test_rows_of_a_set_against_itself_ascend_and_mark_the_point(dim, rng):
+    """The lists of a point set against itself (sorted by its own grid) hold each row in
+    ascending index order, with the point itself at k0 - 1: k0 counts the row's j <= i, so
+    the entries from k0 on are its j > i. Rows that overflow the first capacity regrow with
+    the same k0; unmarked lists and lists between two sets leave k0 at 0, and marking
+    those is refused."""
+    from lpsph.core.neighbors import query_sorted
+
+    r = 0.08
+    x = np.zeros((1500, 3))
+    x[:, :dim] = rng.uniform(0.0, 1.0, (1500, dim))
+    x[:300, :dim] = rng.uniform(0.4, 0.45, (300, dim))  # a dense clump: rows past capacity 8
+    g = build_grid(x, r)
+    xs = np.ascontiguousarray(x[g.order])
+    nb = query_sorted(xs, g, xs, g, r, capacity=8, mark_self=True)
+    assert nb.capacity > 8
+    ref = query(xs, xs, g, r)
+    np.testing.assert_array_equal(nb.cnt, ref.cnt)
+    for i in range(len(xs)):
+        row = nb.idx[i, : nb.cnt[i]]
+        np.testing.assert_array_equal(row, np.sort(ref.idx[i, : ref.cnt[i]]))
+        assert (np.diff(row) > 0).all()
+        assert nb.k0[i] == (row <= i).sum() and row[nb.k0[i] - 1] == i
+    other = np.ascontiguousarray(xs[: 700].copy())
+    g2 = build_grid(other, r)
+    other = np.ascontiguousarray(other[g2.order])
+    assert (query_sorted(other, g2, xs, g, r, out=nb).k0 == 0).all()
+    assert (query_sorted(xs, g, xs, g, r).k0 == 0).all()
+    with pytest.raises(LpsphError, match="itself"):
+        query_sorted(other, g2, xs, g, r, mark_self=True)
+
+
 # -- the grid's kernels against NumPy --------------------------------------------------------
 
 def test_grid_binning_kernels_match_numpy(rng):
@@ -141,9 +175,10 @@ def test_grid_binning_kernels_match_numpy(rng):
 @pytest.mark.parametrize("dim", [2, 3])
 def test_gather_and_distances_match_numpy(dim, rng):
     """_cell_ranges gives the index ranges of the 3^d cells around a cell, _candidates their
-    size, _gather copies them (into buffers of exactly that size) in cell order, _distances
-    gives their squared distances to a point."""
-    from lpsph.core.neighbors import _candidates, _cell_ranges, _distances, _gather
+    size, _gather copies them (into buffers of exactly that size) in cell order, _position
+    finds a point's entry in those buffers, _distances gives their squared distances to a
+    point."""
+    from lpsph.core.neighbors import _candidates, _cell_ranges, _distances, _gather, _position
 
     x = np.zeros((1500, 3))
     x[:, :dim] = rng.uniform(0, 1, (1500, dim))
@@ -168,4 +203,8 @@ def test_gather_and_distances_match_numpy(dim, rng):
             p = xs[17]
             _distances(p[0], p[1], p[2], m, bx, by, bz, dd)
             np.testing.assert_allclose(dd, ((xs[bj] - p) ** 2).sum(1), rtol=1e-14)
+            for a in (0, m // 2, m - 1):
+                assert _position(rs, re, nr, bj[a]) == a
+            far = np.flatnonzero(~near)[0]
+            assert _position(rs, re, nr, far) == -1
         assert m > 5 or cx in (12, -2)

@@ -5,6 +5,7 @@ the rounding difference float32 and float64 storage make, and the store's bookke
 import numpy as np
 import pytest
 
+from lpsph._jit import set_threads
 from lpsph.core import sph
 from lpsph.core.bundles import Predictor
 from lpsph.core.neighbors import Neighbors
@@ -17,6 +18,7 @@ from lpsph.solvers.pairs import (
     pressure_pairs,
     rate_pairs,
     row_offsets,
+    slab_starts,
 )
 from tests.solvers.test_iisph_dfsph import _setup
 
@@ -26,8 +28,10 @@ CASES = [("hydrostatic_2d", "0.5"), ("hydrostatic_3d", "0.3")]
 
 def _state(scene, resolution, wall="adami", squeeze=0.98, seed=0):
     """A tank compressed towards its floor (fluid particles closer than dx to the walls), with
-    lists, random velocities and pressures; the solver of that state (IISPH, pair data off)."""
+    lists (with each row's first j > i, State.mark_lists), random velocities and pressures;
+    the solver of that state (IISPH, pair data off)."""
     s, st, fl = _setup("iisph", scene, resolution, squeeze, "off", wall_pressure=wall)
+    st.mark_lists()  # (pair data off marks none: the lists built, marked here)
     rng = np.random.default_rng(seed)
     st.v[:, : st.scene.dim] = rng.normal(scale=0.3, size=(st.n, st.scene.dim))
     st.p[:] = rng.uniform(0.0, 3000.0, st.n)
@@ -161,7 +165,7 @@ def test_row_offsets_and_the_store_follow_the_lists():
     when the lists change and regrows its F arrays when the lists hold more pairs."""
     cnt = np.array([3, 0, 5, 2], np.int32)
     off = np.zeros(4, np.int64)
-    assert row_offsets(Neighbors(np.zeros((4, 8), np.int32), cnt), off) == 10
+    assert row_offsets(Neighbors(np.zeros((4, 8), np.int32), cnt, cnt * 0), off) == 10
     np.testing.assert_array_equal(off, [0, 3, 3, 8])
     s, st, fl = _state("hydrostatic_2d", "0.5")
     ps = PairStore(np.float32)
@@ -175,7 +179,7 @@ def test_row_offsets_and_the_store_follow_the_lists():
     pd2 = ps.bundle(st)
     assert st.nf.pairs() > small and pd2.f.shape[0] >= st.nf.pairs()
     assert pd2.off[-1] + st.nf.cnt[-1] == st.nf.pairs()
-    assert ps.nbytes() == pd2.off.nbytes + pd2.gb.nbytes + pd2.f.nbytes + pd2.fw.nbytes
+    assert ps.nbytes() == sum(a.nbytes for a in pd2)
 
 
 def test_diagonal_sums_matches_the_opening_pass():
@@ -213,3 +217,72 @@ def test_pair_data_runs_agree_with_the_recomputing_form(solver):
         e, x = out[mode]
         np.testing.assert_allclose(e, out["off"][0], rtol=tol, atol=tol * 1e-2)
         np.testing.assert_allclose(x, out["off"][1], rtol=0, atol=tol * 1e-2)
+
+
+@pytest.mark.parametrize("scene,res", CASES + [("dam_break_3d", "0.25")])
+def test_rows_ascend_and_the_slabs_hold_each_pair(scene, res):
+    """What the pass that visits each pair once rests on: every row of the lists is in
+    ascending index order with i itself just before k0_i (the list build's count of the
+    row's j <= i), and every pair i < j lies in one slab or two adjacent ones, so the slabs
+    of one parity never write to the same particle."""
+    if scene.startswith("dam"):
+        from lpsph.run.simulate import setup
+
+        st = setup(resolve(scene, {"solver": "iisph", "resolution": res})).state
+        st.update_neighbors()
+    else:
+        st = _state(scene, res)[1]
+    idx, cnt, k0, n = st.nf.idx, st.nf.cnt, st.nf.k0, st.n
+    slabs = slab_starts(st.grid)
+    assert slabs[0] == 0 and slabs[-1] == n and (np.diff(slabs) >= 0).all()
+    assert st.lists_marked
+    assert slabs.shape[0] - 1 >= 4  # the case has slabs of both parities to split
+    slab_of = np.searchsorted(slabs, np.arange(n), side="right") - 1
+    for i in range(n):
+        row = idx[i, : cnt[i]]
+        assert (np.diff(row) > 0).all()
+        assert k0[i] == (row <= i).sum() and row[k0[i] - 1] == i
+        later = row[k0[i]:]
+        assert ((slab_of[later] - slab_of[i]) >= 0).all() and ((slab_of[later] - slab_of[i]) <= 1).all()
+
+
+def test_rate_pairs_is_the_same_on_one_and_two_threads():
+    """The pass that adds each pair's term to both ends gives the same bits at 1 and 2
+    threads (3D, four slabs): each slab is one task, and a particle's sum comes in the same
+    order however the tasks are shared out."""
+    s, st, fl = _state("hydrostatic_3d", "0.3", "adami")
+    walls = s.walls.bundle(st)
+    n = st.n
+    pd = PairStore(np.float32).bundle(st)
+    assert pd.slabs.shape[0] - 1 >= 4
+    junk = np.zeros(n), np.zeros(n), np.zeros(n, np.int64)
+    density_diagonal(st.x, st.nf, walls, fl.consts, pd, None, *junk, junk[0][:0])
+    out = []
+    before = set_threads(None)
+    try:
+        for threads in (1, 2, 1):
+            set_threads(threads)
+            rate = np.zeros(n)
+            rate_pairs(st.x, st.v, st.nf, pd, fl.consts, st.rho, DT, rate)
+            out.append(rate)
+    finally:
+        set_threads(before)
+    np.testing.assert_array_equal(out[0], out[1])
+    np.testing.assert_array_equal(out[0], out[2])
+
+
+def test_lists_marked_after_they_were_built_and_pair_data_refuses_unmarked_lists():
+    """Lists built before a solver asks for marks get them from State.mark_lists (NumPy),
+    equal to those of a marked build; the pair store refuses lists without them."""
+    from lpsph import LpsphError
+
+    s, st, fl = _setup("iisph", "hydrostatic_3d", "0.3", 0.98, "off")
+    assert not st.lists_marked and (st.nf.k0 == 0).all()
+    with pytest.raises(LpsphError, match="mark_lists"):
+        PairStore(np.float32).bundle(st)
+    st.mark_lists()
+    k0 = st.nf.k0.copy()
+    st.invalidate_lists()
+    st.update_neighbors()
+    assert st.lists_marked and k0.min() >= 1
+    np.testing.assert_array_equal(st.nf.k0, k0)
