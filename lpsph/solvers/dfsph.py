@@ -140,6 +140,11 @@ class DFSPH(IISPH):
             if state.persistent.get(key, np.zeros(0)).shape[0] != n:
                 state.persistent[key] = np.zeros(n)
 
+    @property
+    def visits_pairs_once(self) -> bool:
+        """With pair data always: the divergence solve calls ``pairs.rate_pairs``."""
+        return self.pairs.stored
+
     def divergence_input(self, state):
         self.check_rows(state, div=self.div)
         return state.v, self.div

@@ -244,8 +244,17 @@ class IISPH(Solver):
         self.coef = np.zeros(n)  # -1/a_ii [Pa per kg/m^3]
         self.count = np.zeros(n, dtype=np.int64)  # neighbours within 2h, walls included
         self.q = np.zeros(n)  # p / rho^2 of the pressure pass
-        if self.pairs.stored:
-            state.mark_lists()  # (pairs.rate_pairs visits each pair once)
+        if self.visits_pairs_once:
+            state.mark_lists()
+
+    @property
+    def visits_pairs_once(self) -> bool:
+        """Whether the solve calls ``pairs.rate_pairs``, whose pass visits each pair once and
+        needs lists that mark each row's first j > i (``State.mark_lists``; the list build
+        then counts them): with pair data, IISPH with the predicted density (its iterations'
+        D rho/Dt). The measured density's iterations make density passes instead, and its
+        lists are left unmarked."""
+        return self.pairs.stored and not self.measured
 
     def open_step(self, state) -> None:
         """Lists at x(t) (phase neighbors), then rho(t), c_i, the neighbour counts and the
@@ -299,6 +308,8 @@ class IISPH(Solver):
         if self.pairs.stored:
             if np.may_share_memory(base, out):  # (rate_pairs sums the pairs into out first)
                 raise ValueError("rate: out must not share memory with base")
+            if not state.lists_marked:  # (a call outside this solver's solve)
+                state.mark_lists()
             rate_pairs(state.x, u, state.nf, self.pd, self.fluid.consts, base, s, out)
         else:
             density_rate(state.x, u, state.nf, self.walls.bundle(state), self.fluid.consts, base,

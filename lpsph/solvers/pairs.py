@@ -25,13 +25,14 @@ slower, which a step of 6 to 10 passes does not win back, at three times the mem
 Each pair once, in the divergence pass: ``rate_pairs`` evaluates the term F_if (u_i - u_f) .
 x_if of a pair i < f once and adds it to both ends (it is symmetric), reading row i from its
 first neighbour j > i (``Neighbors.k0``, which the list build gives once a solver asks for
-it, ``State.mark_lists``). The particles are sorted by cell, so such a j lies in i's cell layer
-across the slowest axis of the cell order or the next (``slab_starts``): the even layers run in
-parallel, then the odd ones, each layer one task in a fixed order, so no two tasks write to
-one particle and a particle's sum comes in the same order at any thread count (results
-identical across thread counts). The pass costs about 0.65 of its full-row form; the pressure
-and density passes gain too little the same way to be worth it (their terms cost more than
-the scatter saves: ``benchmarks/floor_probe.py --layouts``, docs/floors.md).
+it, ``State.mark_lists``; the solver has them marked before it calls the pass). The
+particles are sorted by cell, so such a j lies in i's cell layer across the slowest axis of
+the cell order or the next (``slab_starts``): the even layers run in parallel, then the odd
+ones, each layer one task in a fixed order, so no two tasks write to one particle and a
+particle's sum comes in the same order at any thread count (results identical across thread
+counts). The pass costs about 0.65 of its full-row form; the pressure and density passes gain
+too little the same way to be worth it (their terms cost more than the scatter saves:
+``benchmarks/floor_probe.py --layouts``, docs/floors.md).
 
 Rounding against the recomputing form: the terms are the same, but a stored F is rounded to
 float32 (relative 6e-8) or float64 before it is used, the compiler orders each loop's sums as
@@ -51,7 +52,6 @@ from __future__ import annotations
 import numpy as np
 from numba import prange
 
-from lpsph import LpsphError
 from lpsph._jit import njit, pjit
 from lpsph.core.bundles import PairData
 from lpsph.core.kernels import f_cubic_r2, w_cubic_r2
@@ -332,9 +332,6 @@ class PairStore:
             self.off = np.zeros(n, np.int64)
             self._version = -1
         if self._version != state.lists_version:
-            if not state.lists_marked:
-                raise LpsphError("pair data needs lists with each row's first j > i "
-                                 "(State.mark_lists)")
             pairs = row_offsets(state.nf, self.off)
             self.slabs = slab_starts(state.grid)
             wall_pairs = state.nb.pairs()

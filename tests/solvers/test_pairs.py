@@ -228,7 +228,7 @@ def test_rows_ascend_and_the_slabs_hold_each_pair(scene, res):
     if scene.startswith("dam"):
         from lpsph.run.simulate import setup
 
-        st = setup(resolve(scene, {"solver": "iisph", "resolution": res})).state
+        st = setup(resolve(scene, {"solver": "dfsph", "resolution": res})).state
         st.update_neighbors()
     else:
         st = _state(scene, res)[1]
@@ -271,18 +271,36 @@ def test_rate_pairs_is_the_same_on_one_and_two_threads():
     np.testing.assert_array_equal(out[0], out[2])
 
 
-def test_lists_marked_after_they_were_built_and_pair_data_refuses_unmarked_lists():
+def test_lists_marked_after_they_were_built_and_rate_marks_unmarked_lists():
     """Lists built before a solver asks for marks get them from State.mark_lists (NumPy),
-    equal to those of a marked build; the pair store refuses lists without them."""
-    from lpsph import LpsphError
-
-    s, st, fl = _setup("iisph", "hydrostatic_3d", "0.3", 0.98, "off")
+    equal to those of a marked build; the divergence pass that visits each pair once, called
+    on unmarked lists (measured-density IISPH does not mark them), marks them first and gives
+    the same rates as on lists marked by their build."""
+    s, st, fl = _setup("iisph", "hydrostatic_3d", "0.3", 0.98, "float64")
     assert not st.lists_marked and (st.nf.k0 == 0).all()
-    with pytest.raises(LpsphError, match="mark_lists"):
-        PairStore(np.float32).bundle(st)
-    st.mark_lists()
+    n = st.n
+    first = np.zeros(n)
+    s.rate(st, st.v, st.rho, DT, first)
     k0 = st.nf.k0.copy()
+    assert st.lists_marked and k0.min() >= 1
     st.invalidate_lists()
     st.update_neighbors()
-    assert st.lists_marked and k0.min() >= 1
+    assert st.lists_marked
     np.testing.assert_array_equal(st.nf.k0, k0)
+    s.diagonal(st)
+    again = np.zeros(n)
+    s.rate(st, st.v, st.rho, DT, again)
+    np.testing.assert_array_equal(again, first)
+
+
+@pytest.mark.parametrize("solver,stop,marked", [
+    ("iisph", "measured", False), ("iisph", "predicted", True), ("dfsph", "measured", True)])
+def test_only_solvers_that_visit_each_pair_once_mark_their_lists(solver, stop, marked):
+    """DFSPH (its divergence solve) and predicted-density IISPH call rate_pairs and have their
+    lists marked; measured-density IISPH, whose iterations make density passes, spares the
+    list build the count (its k0 stay 0); with pair data off no solver marks."""
+    s, st, fl = _setup(solver, "hydrostatic_2d", "0.5", 0.98, "float32", stop_density=stop)
+    assert st.lists_marked is marked and s.visits_pairs_once is marked
+    assert (st.nf.k0[: st.n] > 0).all() if marked else (st.nf.k0 == 0).all()
+    s, st, fl = _setup(solver, "hydrostatic_2d", "0.5", 0.98, "off", stop_density=stop)
+    assert not st.lists_marked and not s.visits_pairs_once
