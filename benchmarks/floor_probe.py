@@ -56,6 +56,7 @@ from numba import prange
 
 from lpsph._jit import pjit, set_threads
 from lpsph.core.kernels import f_cubic_r2, w_cubic_r2
+from lpsph.solvers.pairs import slab_starts
 
 FLOORS = ("memory", "stream", "gather", "density", "force")
 DENSITY_PHASES = ("density", "monitor")
@@ -234,12 +235,12 @@ def _rate_f(x, u, idx, cnt, off, m, fp, out):
         out[i] = m * acc
 
 
-
 # each pair once (k0: the first entry j > i of each ascending row; slabs: the first particle of
 # each cell layer across the slowest axis; the slabs of one parity at a time, in parallel)
 @pjit
 def _density_once(x, idx, cnt, k0, slabs, inv_h, sig, out):
     out[:] = 0.0
+    w0 = w_cubic_r2(0.0, inv_h, sig)  # the row's own entry i, before k0[i]
     ns = slabs.shape[0] - 1
     for parity in range(2):
         for h in prange((ns - parity + 1) // 2):
@@ -261,7 +262,7 @@ def _density_once(x, idx, cnt, k0, slabs, inv_h, sig, out):
                     s += w
                 for k in range(a, cnt[i]):
                     out[idx[i, k]] += buf[k - a]
-                out[i] += s
+                out[i] += s + w0
 
 
 @pjit
@@ -322,18 +323,6 @@ def _rate_f_once(x, u, idx, cnt, off, k0, slabs, m, fp, out):
                 out[i] += acc
     for i in prange(out.shape[0]):
         out[i] *= m
-
-
-def _each_pair_once(st):
-    """k0 (first entry j > i of each row) and the slab starts of the state's grid (NumPy)."""
-    idx, cnt = st.nf.idx, st.nf.cnt
-    k = np.arange(idx.shape[1])[None, :]
-    k0 = ((idx <= np.arange(st.n)[:, None]) & (k < cnt[:, None])).sum(1).astype(np.int64)
-    dims = [int(d) for d in st.grid.dims]
-    axis = 2 if dims[2] > 1 else 1 if dims[1] > 1 else 0
-    stride = int(np.prod(dims[:axis]))
-    slabs = np.ascontiguousarray(st.grid.cell_start[np.arange(dims[axis] + 1) * stride], np.int64)
-    return k0, slabs
 
 
 def _tmin(call, repeats: int) -> float:
@@ -403,7 +392,8 @@ def floors(run, threads: int, repeats: int, layouts: bool) -> list[dict]:
             "divergence from F": lambda: _rate_f(x, u, idx, cnt, off, c.m, f32, out1),
             "divergence from vector": lambda: _rate_vector(u, idx, cnt, off, c.m, *g, out1),
         }
-        k0, slabs = _each_pair_once(st)
+        st.mark_lists()  # (k0 of the state's lists, as the solvers that read it have)
+        k0, slabs = st.nf.k0, slab_starts(st.grid)
         cases.update({
             "density, each pair once": lambda: _density_once(x, idx, cnt, k0, slabs, c.inv_h,
                                                              c.sig, out1),

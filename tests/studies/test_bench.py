@@ -7,6 +7,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -194,3 +195,46 @@ def test_paper_cost_render_sets_each_run_beside_an_older_record(tmp_path):
     ext = write("ext.jsonl", meta, [row("a", 80.0, basis="extrapolated from t = 0..0.5 s",
                                         status="interrupted")])
     assert pc.SEGMENTS in pc.page([ext])
+
+
+def test_floor_probe_each_pair_once_passes_match_numpy():
+    """benchmarks/floor_probe.py --layouts: the density, force and divergence passes that
+    visit each pair once give the sums over the full rows, computed in NumPy from the same
+    lists and stored F (3D tank, slabs of both parities)."""
+    import importlib.util
+
+    from lpsph.core.kernels import f_cubic_r2, w_cubic_r2
+    from lpsph.solvers.pairs import slab_starts
+
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / "floor_probe.py"
+    spec = importlib.util.spec_from_file_location("floor_probe", path)
+    fp_mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(fp_mod)
+    run = fp_mod._state("hydrostatic_3d", "0.3")
+    st, c = run.state, run.fluid.consts
+    st.mark_lists()
+    x, n, idx, cnt, k0 = st.x, st.n, st.nf.idx, st.nf.cnt, st.nf.k0
+    slabs = slab_starts(st.grid)
+    assert slabs.shape[0] - 1 >= 4
+    off = np.zeros(n, np.int64)
+    off[1:] = np.cumsum(cnt)[:-1]
+    rng = np.random.default_rng(1)
+    q = rng.uniform(1e-4, 2e-3, n)
+    u = rng.normal(size=(n, 3))
+    i_of = np.repeat(np.arange(n), cnt)
+    j_of = np.concatenate([idx[i, : cnt[i]] for i in range(n)])
+    d = x[i_of] - x[j_of]
+    r2 = (d * d).sum(1)
+    w = np.array([w_cubic_r2(v, c.inv_h, c.sig) for v in r2])
+    f = np.array([f_cubic_r2(v, c.inv_h, c.sig) for v in r2])
+    rho = np.bincount(i_of, w, n)
+    force = np.stack([np.bincount(i_of, -c.m * (q[i_of] + q[j_of]) * f * d[:, a], n)
+                      for a in range(3)], 1)
+    rate = c.m * np.bincount(i_of, f * ((u[i_of] - u[j_of]) * d).sum(1), n)
+    out1, out3 = np.zeros(n), np.zeros((n, 3))
+    fp_mod._density_once(x, idx, cnt, k0, slabs, c.inv_h, c.sig, out1)
+    np.testing.assert_allclose(out1, rho, rtol=1e-12)
+    fp_mod._force_f_once(x, q, idx, cnt, off, k0, slabs, c.m, f, out3)
+    np.testing.assert_allclose(out3, force, rtol=1e-9, atol=1e-12 * np.abs(force).max())
+    fp_mod._rate_f_once(x, u, idx, cnt, off, k0, slabs, c.m, f, out1)
+    np.testing.assert_allclose(out1, rate, rtol=1e-9, atol=1e-12 * np.abs(rate).max())
