@@ -238,3 +238,29 @@ def test_floor_probe_each_pair_once_passes_match_numpy():
     np.testing.assert_allclose(out3, force, rtol=1e-9, atol=1e-12 * np.abs(force).max())
     fp_mod._rate_f_once(x, u, idx, cnt, off, k0, slabs, c.m, f, out1)
     np.testing.assert_allclose(out1, rate, rtol=1e-9, atol=1e-12 * np.abs(rate).max())
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_query_variants_find_the_library_pairs(dim):
+    """benchmarks/query_variants.py: every variant it times finds the pairs of the library's
+    query (the half stencil its rows entry for entry, k0 too), and the library's pairs are
+    the NumPy brute-force pairs closer than the radius (jittered lattice, 2D and 3D)."""
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / "query_variants.py"
+    spec = importlib.util.spec_from_file_location("query_variants", path)
+    qv = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(qv)
+    rng = np.random.default_rng(3)
+    side = 11 if dim == 3 else 36
+    axes = [np.arange(side) * 0.1] * dim + [np.zeros(1)] * (3 - dim)
+    x = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
+    x[:, :dim] += rng.uniform(-0.03, 0.03, (x.shape[0], dim))
+    radius = 0.2
+    cases, pairs = qv.variants(x, radius, capacity=64)
+    d2 = ((x[:, None, :] - x[None, :, :]) ** 2).sum(-1)
+    assert pairs == int((d2 < radius * radius).sum())
+    for name, setup in cases:
+        call, check = setup()
+        call()
+        assert check().startswith("same"), name
