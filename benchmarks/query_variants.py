@@ -21,9 +21,10 @@ pairs:
   x, and per point and row only the x window that the row's y and z gap leave (two binary
   searches per row): fewer candidates for more work per row.
 
-A line per variant and thread count: the fastest of ``--repeats`` calls over ``--rounds``
-rounds [ms], its ratio to the library's query in the same round, and whether the lists
-hold the same pairs (and, for the half stencil, the same rows in the same order).
+A line per variant and thread count: the fastest of ``--repeats`` calls in each of
+``--rounds`` rounds (every variant in turn in each round) [ms], its ratio to the library's
+fastest at the same thread count, and whether the lists hold the same pairs (and, for the
+half stencil, the same rows in the same order).
 """
 
 from __future__ import annotations
@@ -490,30 +491,27 @@ def measure(x, radius, capacity, threads, repeats, rounds) -> list[dict]:
     cases, pairs = variants(x, radius, capacity)
     made = [(name, setup()) for name, setup in cases]
     best: dict = {}
-    for _ in range(max(1, rounds)):
+    for _ in range(max(1, rounds)):  # every variant in turn, each round: noise spreads evenly
         for t in threads:
             set_threads(t)
-            lib = None
             for name, (call, _) in made:
                 s = _tmin(call, repeats)
-                lib = s if lib is None else lib
-                k = (name, t)
-                if k not in best or s < best[k][0]:
-                    best[k] = (s, s / lib)
+                best[(name, t)] = min(best.get((name, t), s), s)
     rows = []
     for name, (call, check) in made:
         call()
         verdict = check()
         for t in threads:
-            s, ratio = best[(name, t)]
+            s = best[(name, t)]
             rows.append({"kind": "query", "name": name, "threads": t, "n_fluid": x.shape[0],
-                         "pairs": pairs, "ms": 1e3 * s, "ratio_to_library": ratio,
+                         "pairs": pairs, "ms": 1e3 * s,
+                         "ratio_to_library": s / best[(made[0][0], t)],
                          "lists": verdict})
     return rows
 
 
 def markdown(rows: list[dict]) -> str:
-    out = ["| variant | threads | ms | / library (same round) | lists |", "|---|---|---|---|---|"]
+    out = ["| variant | threads | ms | / library | lists |", "|---|---|---|---|---|"]
     for r in rows:
         out.append(f"| {r['name']} | {r['threads']} | {r['ms']:.1f} | "
                    f"{r['ratio_to_library']:.2f} | {r['lists']} |")
