@@ -354,6 +354,38 @@ def publish_cmd(obj, results, outdir, readme, records, specs):
     obj.log(f"wrote {Path(outdir) / 'README.md'}")
 
 
+@cli.command("compare")
+@click.argument("results", type=click.Path(file_okay=False))
+@click.argument("published", metavar="[DIR]", type=click.Path(file_okay=False),
+                default="docs/reproduction")
+@click.option("--specs", type=click.Path(file_okay=False), default="experiments",
+              help="the specs folder, for the runs' provenance (default: experiments)")
+@click.option("--out", type=click.Path(dir_okay=False), default=None,
+              help="write the markdown report to this file (default: print it)")
+@click.pass_obj
+def compare_cmd(obj, results, published, specs, out):
+    """Set the runs in RESULTS beside the published page in DIR (default: docs/reproduction):
+    each claim's verdict and flags, and per run of Tables 1 and 2 how many columns differ,
+    the largest relative difference and the flags that differ (run times not compared).
+    Both folders are only read."""
+    from lpsph.pipeline.compare import compare, report
+
+    text = report(compare(results, published, specs, log=obj.log), results, published)
+    if out is None:
+        click.echo(text, nl=False)
+        return
+    import os
+
+    tmp = Path(f"{out}.tmp")
+    try:
+        tmp.write_text(text)
+        os.replace(tmp, out)
+    except OSError as e:
+        tmp.unlink(missing_ok=True)
+        raise WriteError(f"{out}: {e.strerror or e}") from None
+    obj.log(f"wrote {out}")
+
+
 from lpsph.cli.validate import validate_cmd  # noqa: E402  (lpsph validate)
 
 cli.add_command(validate_cmd)
