@@ -206,8 +206,12 @@ def report(c: dict, results: str, published: str) -> str:
         f"{len(runs) - same} differing, {status} with another status; verdicts: "
         f"{sum(r['same'] for r in verdicts)} of {len(verdicts)} measured claims the same",
         "- compared: every numeric column of the tables but the paper's and the run times "
-        f"({', '.join(TIMING)}); relative difference |ours - published| / max of the two", "",
-        "## The claims", ""]
+        f"({', '.join(TIMING)}); relative difference |ours - published| / max of the two", ""]
+    if not runs:
+        lines += ["**No run is on both sides**: runs match by run id, and a spec's quick "
+                  "variant (`make quick`, `--quick`) has run ids of its own; the published "
+                  "page is made from the full specs (`make paper`).", ""]
+    lines += ["## The claims", ""]
     lines += _table(["claim", "published verdict", "our verdict", "same", "published flags",
                      "our flags"],
                     [[r["claim"], r["published"], r["ours"],

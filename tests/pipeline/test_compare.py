@@ -129,6 +129,18 @@ def test_a_run_missing_on_one_side(world, tmp_path):
     assert "| - | - | - |" in cmp.report(c, "R", "D")
 
 
+def test_no_run_on_both_sides_is_said(world, tmp_path):
+    site = world["site"]
+    for name in ("table1", "table2"):
+        site = _edit(site, tmp_path / name, name,
+                     lambda df: df.__setitem__("run_id", "x" + df.run_id.astype(str)))
+    c = cmp.compare(world["results"], site, world["specs"])
+    assert not [r for r in c["runs"] if r["columns"]]
+    assert "**No run is on both sides**" in cmp.report(c, "R", "D")
+    assert "**No run is on both sides**" not in cmp.report(
+        cmp.compare(world["results"], world["site"], world["specs"]), "R", "D")
+
+
 @pytest.mark.parametrize(("a", "b", "d"), [(1.0, 1.0, 0.0), (2.0, 1.0, 0.5), (0.0, 3.0, 1.0),
                                            (-1.0, 1.0, 2.0), (math.nan, math.nan, 0.0),
                                            (math.nan, 1.0, 1.0)])
