@@ -48,7 +48,6 @@ against, so they share no code with those passes.
 from __future__ import annotations
 
 import argparse
-import time
 
 import numba
 import numpy as np
@@ -57,6 +56,7 @@ from numba import prange
 from lpsph._jit import pjit, set_threads
 from lpsph.core.kernels import f_cubic_r2, w_cubic_r2
 from lpsph.solvers.pairs import slab_starts
+from lpsph.studies.bench import fastest_call
 
 FLOORS = ("memory", "stream", "gather", "density", "force")
 DENSITY_PHASES = ("density", "monitor")
@@ -325,16 +325,6 @@ def _rate_f_once(x, u, idx, cnt, off, k0, slabs, m, fp, out):
         out[i] *= m
 
 
-def _tmin(call, repeats: int) -> float:
-    call()
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        call()
-        best = min(best, time.perf_counter() - t0)
-    return best
-
-
 def _state(scene: str, resolution: str):
     from lpsph.inputs.config import resolve
     from lpsph.run.simulate import StepLoop, setup
@@ -372,15 +362,15 @@ def floors(run, threads: int, repeats: int, layouts: bool) -> list[dict]:
             row["gb_per_s"] = nbytes / seconds / 1e9
         rows.append(row)
 
-    t = _tmin(lambda: _memory(big), repeats)
+    t = fastest_call(lambda: _memory(big), repeats)
     add("memory", t, big.shape[0], big.nbytes)
     rows[-1]["ns_per_pair"] = None  # (a contiguous read: per 8 bytes, not per pair)
     rows[-1]["ns_per_8_bytes"] = t / big.shape[0] * 1e9
-    add("stream", _tmin(lambda: _stream(cnt, off, f32, out1), repeats), pairs,
+    add("stream", fastest_call(lambda: _stream(cnt, off, f32, out1), repeats), pairs,
         f32.nbytes + cnt.nbytes + off.nbytes + out1.nbytes)
-    add("gather", _tmin(lambda: _gather(idx, cnt, q, out1), repeats), pairs)
-    add("density", _tmin(lambda: _density(x, idx, cnt, c.inv_h, c.sig, out1), repeats), pairs)
-    add("force", _tmin(lambda: _force(x, q, idx, cnt, c.m, c.inv_h, c.sig, out3), repeats),
+    add("gather", fastest_call(lambda: _gather(idx, cnt, q, out1), repeats), pairs)
+    add("density", fastest_call(lambda: _density(x, idx, cnt, c.inv_h, c.sig, out1), repeats), pairs)
+    add("force", fastest_call(lambda: _force(x, q, idx, cnt, c.m, c.inv_h, c.sig, out3), repeats),
         pairs)
     if layouts:
         g = [np.zeros(pairs, np.float32) for _ in range(3)]
@@ -403,7 +393,7 @@ def floors(run, threads: int, repeats: int, layouts: bool) -> list[dict]:
                                                                       slabs, c.m, f32, out1),
         })
         for name, call in cases.items():
-            add(f"layout: {name}", _tmin(call, repeats), pairs)
+            add(f"layout: {name}", fastest_call(call, repeats), pairs)
     return rows
 
 

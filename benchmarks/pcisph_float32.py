@@ -31,6 +31,7 @@ import numpy as np
 from numba import prange
 
 from lpsph._jit import pjit, set_threads
+from lpsph.studies.bench import fastest_call
 
 F32 = np.float32
 
@@ -139,16 +140,6 @@ class Single:
         out[:] = r
 
 
-def _tmin(call, repeats=15):
-    call()
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        call()
-        best = min(best, time.perf_counter() - t0)
-    return best
-
-
 def passes(rounds: int, threads: int) -> list[dict]:
     """Part 1 of the module docstring."""
     from lpsph.core import sph
@@ -177,11 +168,11 @@ def passes(rounds: int, threads: int) -> list[dict]:
     rows = []
     for r in range(rounds):
         t = {
-            "density64": _tmin(lambda: sph.density_summation(x, st.nf, w, fl.consts, out1)),
-            "density32": _tmin(lambda: density32(x32, st.nf, one.xb, nb.start, nb.idx, nb.cnt,
+            "density64": fastest_call(lambda: sph.density_summation(x, st.nf, w, fl.consts, out1)),
+            "density32": fastest_call(lambda: density32(x32, st.nf, one.xb, nb.start, nb.idx, nb.cnt,
                                                  one.psi, one.m, one.inv_h, one.sig, o1)),
-            "pressure64": _tmin(lambda: sph.pressure_accel(x, rho, p, st.nf, w, fl.consts, out3)),
-            "pressure32": _tmin(lambda: pressure32(x32, rho32, p32, st.nf, one.xb, nb.start,
+            "pressure64": fastest_call(lambda: sph.pressure_accel(x, rho, p, st.nf, w, fl.consts, out3)),
+            "pressure32": fastest_call(lambda: pressure32(x32, rho32, p32, st.nf, one.xb, nb.start,
                                                    nb.idx, nb.cnt, one.psi, pw32, one.consts, o3)),
         }
         rows.append({"kind": "passes", "round": r, "threads": threads, "n_fluid": st.n,

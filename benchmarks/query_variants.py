@@ -32,7 +32,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import time
 
 import numba
 import numpy as np
@@ -40,6 +39,7 @@ from numba import prange
 
 from lpsph._jit import njit, pjit, set_threads
 from lpsph.core import neighbors as nbm
+from lpsph.studies.bench import fastest_call
 
 
 @njit(inline="always")
@@ -466,16 +466,6 @@ def variants(x: np.ndarray, radius: float, capacity: int):
             ("cells of r/2", fine), ("x windows", windows)], int(ref.cnt.sum())
 
 
-def _tmin(call, repeats: int) -> float:
-    call()
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        call()
-        best = min(best, time.perf_counter() - t0)
-    return best
-
-
 def _state(scene: str, resolution: str):
     from lpsph.inputs.config import resolve
     from lpsph.run.simulate import StepLoop, setup
@@ -495,7 +485,7 @@ def measure(x, radius, capacity, threads, repeats, rounds) -> list[dict]:
         for t in threads:
             set_threads(t)
             for name, (call, _) in made:
-                s = _tmin(call, repeats)
+                s = fastest_call(call, repeats)
                 best[(name, t)] = min(best.get((name, t), s), s)
     rows = []
     for name, (call, check) in made:

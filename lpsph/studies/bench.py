@@ -256,6 +256,18 @@ def write_record(rows: list[dict], directory: Path, tag: str) -> Path:
     return write_rows(rows, path, env)
 
 
+def fastest_call(call, repeats: int = 15) -> float:
+    """The fastest of ``repeats`` timed calls of ``call()`` [s], after one untimed call (which
+    compiles or loads its kernels): the machine's noise only ever slows a call."""
+    call()
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        call()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
 def write_rows(rows: list[dict], path: Path | str, env: dict | None = None) -> Path:
     """Write rows as JSON lines to path, each with ``"environment"``: env, by default the
     commit, the date, the machine and the versions (``environment``, ``source_commit``);

@@ -264,3 +264,14 @@ def test_query_variants_find_the_library_pairs(dim):
         call, check = setup()
         call()
         assert check().startswith("same"), name
+
+
+def test_fastest_call_keeps_the_fastest_timed_call(monkeypatch):
+    """One untimed call, then repeats timed ones; the shortest interval is returned."""
+    from lpsph.studies import bench as bm
+
+    ticks = iter([0.0, 3.0, 10.0, 11.5, 20.0, 22.0])  # intervals 3.0, 1.5, 2.0
+    monkeypatch.setattr(bm.time, "perf_counter", lambda: next(ticks))
+    calls = []
+    assert bm.fastest_call(lambda: calls.append(1), repeats=3) == 1.5
+    assert len(calls) == 4
