@@ -48,8 +48,6 @@ def relative_difference(a: float, b: float) -> float:
 
 def _number(v) -> float | None:
     """v as a float, or None for a value that is not a number (text)."""
-    if isinstance(v, bool):
-        return float(v)
     try:
         return float(v)
     except (TypeError, ValueError):
