@@ -1,6 +1,7 @@
 """Probes (pressure, surface height, dam-break front) and `lpsph validate` (quick mode)."""
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -103,6 +104,8 @@ def test_pressure_probe_on_resting_tank(quick_validation):
     assert np.sqrt(np.mean(errs**2)) < 0.06, errs
     assert ds.probe_height_0.attrs["units"] == "m"
     assert "front_position" not in ds  # not a dam break
+    assert re.fullmatch(r"[0-9a-f]{7,}(\+dirty)?|unknown", ds.attrs["lpsph_commit"])
+    assert "CPUs" in ds.attrs["machine"]  # where it was made, as a sweep's runs record it
     hy = pd.read_csv(vdir / "hydrostatic.csv")  # the table agrees with the file
     assert hy[hy.scene == "hydrostatic_2d"].rel_error.values == pytest.approx(errs, rel=1e-9)
     ds.close()
@@ -139,6 +142,7 @@ def test_cli_probe_repeatable_and_bad_input(tmp_path, capsys):
         assert ds[f"probe_pressure_{k}"].attrs["units"] == "Pa"
         assert ds[f"probe_pressure_{k}"].dims == ("step",)
     assert ds.attrs["probe_pressure_0_position"] == "0.3,0.1"
+    assert "CPUs" in ds.attrs["machine"] and ds.attrs["lpsph_commit"]  # lpsph run records it
     assert np.isnan(ds.probe_pressure_2.values).all()  # 8 cm above the water
     assert np.isfinite(ds.probe_pressure_0.values).all()
     ds.close()
