@@ -18,7 +18,6 @@ nothing is written and the exit status is 1 when a block differs from what its r
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import re
 import sys
@@ -31,10 +30,9 @@ MODULES = {"bench_ab": "benchmarks/bench_ab.py", "peers": "benchmarks/peers/run_
 
 
 def _module(name: str):
-    spec = importlib.util.spec_from_file_location(f"doc_tables_{name}", ROOT / MODULES[name])
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    from lpsph.studies.bench import load_script
+
+    return load_script(ROOT / MODULES[name])
 
 
 def render(kind: str, record: Path) -> str:

@@ -4,25 +4,18 @@ stays short enough to read (README.md has its own limit)."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 
 import pytest
 
+from lpsph.studies.bench import load_script
+
 ROOT = Path(__file__).resolve().parents[1]
 PAGE = ROOT / "docs" / "robustness.md"
 
 
-def _robustness():
-    spec = importlib.util.spec_from_file_location("robustness_bench",
-                                                  ROOT / "benchmarks" / "robustness.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-rb = _robustness()
+rb = load_script(ROOT / "benchmarks" / "robustness.py")
 
 
 def test_robustness_page_tables_equal_their_records():
@@ -106,10 +99,7 @@ def test_page_check_finds_a_stale_table_and_page_rewrites_it(tmp_path, capsys):
 def test_iisph_dfsph_page_table_equals_its_record():
     """docs/iisph-dfsph.md's table is what `benchmarks/iisph_dfsph_options.py page` renders from
     its committed record, and the record holds both stop densities and both relaxations."""
-    spec = importlib.util.spec_from_file_location("iisph_dfsph_options",
-                                                  ROOT / "benchmarks" / "iisph_dfsph_options.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = load_script(ROOT / "benchmarks" / "iisph_dfsph_options.py")
     text = (ROOT / "docs" / "iisph-dfsph.md").read_text()
     assert mod.render_page(text) == text, "run: python benchmarks/iisph_dfsph_options.py page"
     rows = [json.loads(ln) for ln in (mod.RECORDS / mod.PAGE_RECORD).read_text().splitlines()]
@@ -118,10 +108,7 @@ def test_iisph_dfsph_page_table_equals_its_record():
 
 
 def _doc_tables():
-    spec = importlib.util.spec_from_file_location("doc_tables", ROOT / "benchmarks" / "doc_tables.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script(ROOT / "benchmarks" / "doc_tables.py")
 
 
 @pytest.mark.parametrize("page", ["floors.md", "benchmarks.md"])

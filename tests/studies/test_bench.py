@@ -11,7 +11,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from lpsph.studies.bench import PHASES
+from lpsph.studies.bench import PHASES, load_script
+
+BENCHMARKS = Path(__file__).resolve().parents[2] / "benchmarks"
 
 NUMERIC = ("n_fluid", "n_boundary", "threads", "steps", "us_per_particle_step",
            "us_per_fluid_particle_step", "us_per_particle_iteration", "ms_per_step",
@@ -128,16 +130,11 @@ def test_write_rows_writes_every_row_with_the_environment_and_no_temporary_file(
 def test_paper_cost_extrapolates_an_interrupted_run_and_measures_a_finished_one(tmp_path):
     """benchmarks/paper_cost.py: a run stopped at a segment is extrapolated to its t_end at
     its own cost per simulated second; a complete one is measured; a missing one is not run."""
-    import importlib.util
-
     from lpsph.pipeline.runner import run_path
     from lpsph.pipeline.spec import load_runs
     from lpsph.run.simulate import Outputs, Stop, simulate
 
-    path = Path(__file__).resolve().parents[2] / "benchmarks" / "paper_cost.py"
-    spec = importlib.util.spec_from_file_location("paper_cost", path)
-    pc = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(pc)
+    pc = load_script(BENCHMARKS / "paper_cost.py")
     toml = tmp_path / "tiny.toml"
     toml.write_text('schema_version = 1\nname = "tiny"\nscene = "dam_break_2d"\n'
                     '[sweep]\nsolver = ["pcisph", "wcsph", "ilpsph"]\n'
@@ -159,12 +156,7 @@ def test_paper_cost_render_sets_each_run_beside_an_older_record(tmp_path):
     """benchmarks/paper_cost.py render --compare: runs matched by run id, the ratio new / old
     per run and over the runs both records cost; the segments paragraph only when a run is
     extrapolated."""
-    import importlib.util
-
-    path = Path(__file__).resolve().parents[2] / "benchmarks" / "paper_cost.py"
-    spec = importlib.util.spec_from_file_location("paper_cost", path)
-    pc = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(pc)
+    pc = load_script(BENCHMARKS / "paper_cost.py")
     meta = {"study": "paper-cost", "name": "x", "commit": "abc", "date": "2026-01-01",
             "machine": "x86_64", "cpus": 2, "python": "3.11", "numba": "0.68"}
 
@@ -201,15 +193,10 @@ def test_floor_probe_each_pair_once_passes_match_numpy():
     """benchmarks/floor_probe.py --layouts: the density, force and divergence passes that
     visit each pair once give the sums over the full rows, computed in NumPy from the same
     lists and stored F (3D tank, slabs of both parities)."""
-    import importlib.util
-
     from lpsph.core.kernels import f_cubic_r2, w_cubic_r2
     from lpsph.solvers.pairs import slab_starts
 
-    path = Path(__file__).resolve().parents[2] / "benchmarks" / "floor_probe.py"
-    spec = importlib.util.spec_from_file_location("floor_probe", path)
-    fp_mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(fp_mod)
+    fp_mod = load_script(BENCHMARKS / "floor_probe.py")
     run = fp_mod._state("hydrostatic_3d", "0.3")
     st, c = run.state, run.fluid.consts
     st.mark_lists()
@@ -245,12 +232,7 @@ def test_query_variants_find_the_library_pairs(dim):
     """benchmarks/query_variants.py: every variant it times finds the pairs of the library's
     query (the half stencil its rows entry for entry, k0 too), and the library's pairs are
     the NumPy brute-force pairs closer than the radius (jittered lattice, 2D and 3D)."""
-    import importlib.util
-
-    path = Path(__file__).resolve().parents[2] / "benchmarks" / "query_variants.py"
-    spec = importlib.util.spec_from_file_location("query_variants", path)
-    qv = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(qv)
+    qv = load_script(BENCHMARKS / "query_variants.py")
     rng = np.random.default_rng(3)
     side = 11 if dim == 3 else 36
     axes = [np.arange(side) * 0.1] * dim + [np.zeros(1)] * (3 - dim)
@@ -275,3 +257,23 @@ def test_fastest_call_keeps_the_fastest_timed_call(monkeypatch):
     calls = []
     assert bm.fastest_call(lambda: calls.append(1), repeats=3) == 1.5
     assert len(calls) == 4
+
+
+def test_load_script_kernels_load_from_the_cache_in_a_later_process():
+    """A cached kernel of a script loaded with load_script runs in a later process, which
+    loads it from numba's disk cache: a script module left out of sys.modules is cached as
+    "<dynamic>" (or by a name the later process cannot import), and there that load fails
+    (floor_probe's each-pair-once density on a two-particle row)."""
+    code = ("import numpy as np; from lpsph.studies.bench import load_script; "
+            f"m = load_script({str(BENCHMARKS / 'floor_probe.py')!r}); "
+            "x = np.zeros((2, 3)); x[1, 0] = 0.5; o = np.zeros(2); "
+            "i1 = lambda *v: np.array(v, np.int64); "
+            "m._density_once(x, np.array([[1], [0]], np.int64), i1(1, 1), i1(0, 1), i1(0, 1, 2), "
+            "1.0, 1.0, o); print(o[0], o[1])")
+    outs = [subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                           timeout=300) for _ in range(2)]
+    for o in outs:
+        assert o.returncode == 0, o.stderr[-2000:]
+    assert outs[0].stdout == outs[1].stdout
+    a, b = map(float, outs[0].stdout.split())
+    assert a == b > 0  # w(0) + w(0.5) at each end of the pair
