@@ -176,7 +176,6 @@ def run_cmd(obj, scene, out, sets, threads, progress, convergence_at, overwrite,
             checkpoint_every, resume, **kwargs):
     """Run one simulation of SCENE and write its time series to NetCDF."""
     from lpsph.inputs.config import resolve
-    from lpsph.pipeline.spec import provenance
     from lpsph.run.simulate import Outputs, simulate
 
     overrides = collect_overrides(kwargs, sets)
@@ -194,7 +193,7 @@ def run_cmd(obj, scene, out, sets, threads, progress, convergence_at, overwrite,
         raise LpsphError(f"--snapshot-every must be a positive number of seconds, got "
                          f"{snapshot_every}")
     outs = Outputs(out, overwrite=overwrite, snapshot_every=snapshot_every,
-                   checkpoint_every=checkpoint_every, resume=resume, attrs=provenance())
+                   checkpoint_every=checkpoint_every, resume=resume)
     res = simulate(cfg, outs, threads=threads, progress=progress, convergence_at=times,
                    log=obj.log)
     obj.log(f"wrote {out}")

@@ -59,13 +59,10 @@ attribute of cached runs when it changes.
 
 from __future__ import annotations
 
-import functools
 import hashlib
 import itertools
 import json
 import math
-import os
-import platform
 import re
 import tomllib
 from dataclasses import dataclass, field
@@ -74,6 +71,7 @@ from pathlib import Path
 from lpsph import LpsphError
 from lpsph.inputs.config import RunConfig, resolve
 from lpsph.inputs.registry import param_index
+from lpsph.run.provenance import provenance
 
 SCHEMA_VERSION = 1
 TOP_KEYS = ("schema_version", "name", "description", "scene", "convergence_at", "fixed",
@@ -83,28 +81,6 @@ RULE_KEYS = ("when", "set", "drop")
 QUICK_EXTRA = ("scene", "convergence_at", "runs", "variant", "output")
 _NAME_RE = re.compile(r"^[A-Za-z0-9_.-]+$")
 _SCALAR = (str, int, float, bool)
-
-
-@functools.cache
-def provenance() -> dict:
-    """Where a sweep's runs are made, stored in each run file: ``lpsph_commit`` (the short
-    git commit of the source tree, "+dirty" with uncommitted changes, "unknown" outside a
-    checkout), ``machine`` (processor, CPU count, operating system), ``python_version`` and
-    ``numpy_version``; once per process (the code a process runs is the code it imported)."""
-    import numpy
-
-    from lpsph.studies.bench import source_commit
-
-    cpu = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo") as fh:
-            cpu = next((ln.split(":", 1)[1].strip() for ln in fh
-                        if ln.startswith("model name")), cpu)
-    except OSError:
-        pass
-    return {"lpsph_commit": source_commit(),
-            "machine": f"{cpu}, {os.cpu_count()} CPUs, {platform.system()} {platform.machine()}",
-            "python_version": platform.python_version(), "numpy_version": numpy.__version__}
 
 
 @dataclass(frozen=True)
@@ -123,7 +99,8 @@ class RunSpec:
     index: int = 0  # the run's place in the expanded spec (figure order; not hashed)
 
     def attrs(self) -> dict:
-        """Attributes stored in the run's NetCDF file (with ``provenance()``)."""
+        """Attributes stored in the run's NetCDF file (with ``provenance()``, which a failure
+        record, written without a run, needs too)."""
         a = {"experiment": self.experiment, "run_id": self.run_id, "label": self.label,
              "quick": int(self.quick),
              "convergence_at": json.dumps(list(self.convergence_at)), **provenance()}

@@ -27,6 +27,7 @@ from lpsph.inputs.config import RunConfig
 from lpsph.inputs.scenes import SCENES, wall_layers
 from lpsph.run.outputs import RunFiles
 from lpsph.run.probes import ObserverSeries, make_observers
+from lpsph.run.provenance import provenance
 from lpsph.run.recorder import build_dataset
 from lpsph.run.threads import ThreadTuner
 from lpsph.solvers import make_solver
@@ -478,6 +479,7 @@ def run_attrs(loop: StepLoop, status: str, reason: str, nthreads: int, tuner) ->
         "neighbor_rebuilds": int(state.rebuilds), "neighbor_reuses": int(state.reuses),
         "phase_seconds": json.dumps(solver.timer.seconds, sort_keys=True),
         "Conventions": "CF-1.8",
+        **provenance(),
     }
     attrs.update({f"scene_{k}": v for k, v in scene.attrs.items()})
     attrs.update(scene.attrs)

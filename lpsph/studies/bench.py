@@ -64,6 +64,7 @@ import numpy as np
 
 from lpsph import LpsphError
 from lpsph.inputs import registry
+from lpsph.run.provenance import source_commit
 
 PHASES = ("neighbors", "density", "nonpressure", "divergence", "pressure", "redistance",
           "integrate", "monitor", "output", "other")
@@ -228,22 +229,6 @@ def environment() -> dict:
     return {"host": platform.node(), "cpu_count": os.cpu_count(), "python": platform.python_version(),
             "numba": numba.__version__, "numpy": np.__version__,
             "date": time.strftime("%Y-%m-%dT%H:%M:%S")}
-
-
-def source_commit() -> str:
-    """The short git commit of the source tree this package runs from ("+dirty" with local
-    changes to tracked files), or "unknown" outside a git checkout."""
-    here = Path(__file__).resolve().parent
-    try:
-        rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=here, capture_output=True,
-                             text=True, timeout=10)
-        if rev.returncode != 0:
-            return "unknown"
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=here,
-                               capture_output=True, text=True, timeout=10).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
-    return rev.stdout.strip() + ("+dirty" if dirty else "")
 
 
 def write_record(rows: list[dict], directory: Path, tag: str) -> Path:

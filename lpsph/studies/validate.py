@@ -83,14 +83,12 @@ def _settings(quick: bool, resolution: str | None, study_resolutions=None) -> di
 
 def _run(scene, params, out: Path, threads, log):
     from lpsph.inputs.config import resolve
-    from lpsph.pipeline.spec import provenance
     from lpsph.run.simulate import Outputs, simulate
 
     cfg = resolve(scene, params)
     if log:
         log(f"validate: {scene} {params}")
-    return simulate(cfg, Outputs(out, overwrite=True, attrs=provenance()), threads=threads,
-                    log=log)
+    return simulate(cfg, Outputs(out, overwrite=True), threads=threads, log=log)
 
 
 # -- hydrostatics -------------------------------------------------------------------------

@@ -1,0 +1,45 @@
+"""Where a run is made: the source commit, the machine and the versions, stored in every run
+file (``lpsph.run.simulate.run_attrs``, a sweep's failure records) and in benchmark records."""
+
+from __future__ import annotations
+
+import functools
+import os
+import platform
+import subprocess
+from pathlib import Path
+
+
+def source_commit() -> str:
+    """The short git commit of the source tree this package runs from ("+dirty" with local
+    changes to tracked files), or "unknown" outside a git checkout."""
+    here = Path(__file__).resolve().parent
+    try:
+        rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=here, capture_output=True,
+                             text=True, timeout=10)
+        if rev.returncode != 0:
+            return "unknown"
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=here,
+                               capture_output=True, text=True, timeout=10).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return rev.stdout.strip() + ("+dirty" if dirty else "")
+
+
+@functools.cache
+def provenance() -> dict:
+    """Where a process's runs are made: ``lpsph_commit`` (``source_commit``), ``machine``
+    (processor, CPU count, operating system), ``python_version`` and ``numpy_version``; once
+    per process (the code a process runs is the code it imported)."""
+    import numpy
+
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as fh:
+            cpu = next((ln.split(":", 1)[1].strip() for ln in fh
+                        if ln.startswith("model name")), cpu)
+    except OSError:
+        pass
+    return {"lpsph_commit": source_commit(),
+            "machine": f"{cpu}, {os.cpu_count()} CPUs, {platform.system()} {platform.machine()}",
+            "python_version": platform.python_version(), "numpy_version": numpy.__version__}
