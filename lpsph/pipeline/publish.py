@@ -35,10 +35,20 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from lpsph import LpsphError
-from lpsph.pipeline.tables import PAPER_DIR, TABLE2_CASES, collect, to_markdown
+from lpsph.pipeline.tables import (
+    NA,
+    PAPER_DIR,
+    TABLE2_CASES,
+    Run,
+    collect,
+    flags,
+    run_quality,
+    to_markdown,
+)
 
 # the specs whose runs the page shows, in the order of `make paper`, then the studies
 PAGE_SPECS = ("table1", "table2", "table2_3d", "fig2", "fig3", "fig5", "fig5_2d", "fig6", "fig7",
@@ -457,6 +467,56 @@ def _ran(df: pd.DataFrame) -> pd.DataFrame | None:
     return df if (df.status != "not run").any() else None
 
 
+FIGURE_RUNS_NOTE = (
+    "What the runs behind each figure rest on (`lpsph.pipeline.publish.figure_runs`), which "
+    "the picture does not show: t_final_s and t_end_s the simulated time reached and asked "
+    "for [s]; iterations_per_step the mean pressure iterations per step (of the "
+    "constant-density solve where a solver also has a divergence-free one, whose mean is "
+    "iterations_divergence_per_step; - for a solver without iterations); particles_lost "
+    "(particles that left the domain, so far); then the columns of the tables' runs "
+    "(`lpsph.pipeline.tables.run_quality`): wall_penetrations, wall_clamps (clamp events), "
+    "clamp_energy_removed_J, steps_stalled, steps_at_max_iterations and the measured density "
+    "error in % of rho0 (time mean of the per-step mean, of the per-step max, and the largest "
+    "per-step max); rests_on the flags a verdict read from the run would have to state "
+    f"(clamp events, stalled steps, steps at max_iterations). {NA}: the run file predates "
+    "the quantity.")
+
+
+def _mean_series(r: Run, var: str) -> float:
+    x = np.asarray(r.ds[var].values, dtype=np.float64) if var in r.ds else np.zeros(0)
+    return float(np.mean(x)) if x.size else math.nan
+
+
+def figure_runs(runs: list[Run]) -> pd.DataFrame:
+    """One row per run behind a figure (FIGURE_RUNS_NOTE): run label, solver, status and its
+    reason, t_final_s and t_end_s [s], steps, iterations_per_step and
+    iterations_divergence_per_step [1] (NaN where the solver does not iterate, or has no
+    divergence-free solve), particles_lost [1], the columns of ``tables.run_quality`` and
+    ``rests_on`` (``tables.flags`` joined, "-" for none)."""
+    from lpsph.inputs import registry
+
+    rows = []
+    for r in runs:
+        a = r.attrs
+        solver = str(a.get("solver", ""))
+        rec = registry.solvers().get(solver)
+        its = _mean_series(r, "iterations")
+        iterative = rec.iterative if rec is not None else bool(its > 0)
+        itv = _mean_series(r, "iterations_divergence")
+        lost = a.get("particles_lost")
+        q = run_quality(r)
+        row = {"run": str(a.get("label", r.path.stem)), "solver": solver,
+               "status": str(a.get("status", "")), "reason": str(a.get("status_reason", "")),
+               "t_final_s": float(a.get("t_final", math.nan)),
+               "t_end_s": float(a.get("t_end", math.nan)), "steps": int(a.get("steps", 0)),
+               "iterations_per_step": its if iterative else math.nan,
+               "iterations_divergence_per_step": itv if itv > 0 else math.nan,
+               "particles_lost": int(lost) if lost is not None else NA, **q}
+        row["rests_on"] = "; ".join(flags(row)) or "-"
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
 def _section_figures(page: _Page, results: Path, log) -> None:
     from lpsph.pipeline.figures import FIGURES, FRAME_FIGURES
     from lpsph.pipeline.report import FIGURE_EXPERIMENT
@@ -466,7 +526,9 @@ def _section_figures(page: _Page, results: Path, log) -> None:
     page.add("## Figures 2 to 9", "",
              "Each of the paper's figures in words (its figures are not in the repository; "
              "`lpsph/data/paper/figures.toml`), then ours from the runs of the spec of the "
-             "same name (Fig. 4: of `table1`).", "")
+             "same name (Fig. 4: of `table1`). Below each figure, what its runs rest on, one "
+             "row per run: " + FIGURE_RUNS_NOTE, "")
+    behind = []
     for name in FIGURES:
         s = said.get(name)
         spec = FIGURE_EXPERIMENT.get(name, name)
@@ -491,9 +553,15 @@ def _section_figures(page: _Page, results: Path, log) -> None:
             fig = makers[name](results, log)
         except LpsphError as e:
             page.add(f"not produced: {e}", "")
-            continue
-        page.figure(name, _figure_bytes(fig, name, tight=name not in FRAME_FIGURES),
-                    f"{name}, ours")
+        else:
+            page.figure(name, _figure_bytes(fig, name, tight=name not in FRAME_FIGURES),
+                        f"{name}, ours")
+        df = figure_runs(runs)
+        page.add(to_markdown(df, []).rstrip("\n"), "")
+        behind.append(df.assign(figure=name))
+    if behind:
+        page.csv("figure_runs", pd.concat(behind, ignore_index=True), [FIGURE_RUNS_NOTE])
+        page.add("CSV of these tables: [figure_runs.csv](figure_runs.csv)", "")
     page.add("Animations of Figs. 8 and 9 stay out of the repository: `lpsph figure fig8 "
              "--results RESULTS` (and `fig9`) writes `RESULTS/figures/fig8.mp4` (`.gif` "
              "without ffmpeg) from the same runs' snapshots, RESULTS being the results folder "

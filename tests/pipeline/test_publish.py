@@ -240,6 +240,50 @@ def test_the_tables_are_the_pipelines(world, page):
         assert said[name]["shows"] in _section(text, f"### Fig. {name[3:]}")
 
 
+def test_each_figure_lists_what_its_runs_rest_on(world, page):
+    """Below each drawn figure, one row per run behind it (figure_runs), the same rows in
+    figure_runs.csv with the figure's name."""
+    from lpsph.pipeline.tables import collect, run_quality
+
+    text = (page / "README.md").read_text()
+    runs = collect(world["results"], "fig2")
+    df = pub.figure_runs(runs)
+    assert len(df) == 2 and set(df.solver) == {"wcsph", "lpsph"}
+    assert to_markdown(df, []).rstrip("\n") in _section(text, "### Fig. 2")
+    for r, row in zip(runs, df.itertuples(index=False), strict=True):
+        assert row.steps == int(r.attrs["steps"]) and row.status == r.attrs["status"]
+        assert row.error_max_peak_pct == run_quality(r)["error_max_peak_pct"]
+    assert df.set_index("solver").loc["wcsph", "iterations_per_step"] != \
+        df.set_index("solver").loc["wcsph", "iterations_per_step"]  # NaN: no iterations
+    back = pd.read_csv(page / "figure_runs.csv", comment="#")
+    assert set(back.figure) == {"fig2", "fig4"}  # fig4: the table1 runs
+    assert (back.figure == "fig2").sum() == 2 and (back.figure == "fig4").sum() == 2
+    assert "figure_runs.csv" in _section(text, "## Figures 2 to 9")
+
+
+def test_figure_runs_states_the_flags(world):
+    """A run that stalled and hit max_iterations says so in rests_on, with its means."""
+    import numpy as np
+    import xarray as xr
+
+    from lpsph.pipeline.tables import Run
+
+    ds = xr.Dataset({"iterations": ("step", np.array([1.0, 3.0, 100.0])),
+                     "iterations_divergence": ("step", np.zeros(3)),
+                     "density_error_mean": ("step", np.array([0.001, 0.002, 0.003])),
+                     "density_error_max": ("step", np.array([0.01, 0.02, 0.04]))})
+    attrs = {"solver": "ilpsph", "label": "i-LPSPH", "status": "complete", "t_final": 0.3,
+             "t_end": 0.3, "steps": 3, "steps_stalled": 5, "steps_at_max_iterations": 1,
+             "wall_clamps": 0, "particles_lost": 7}
+    df = pub.figure_runs([Run(Path("x.nc"), ds, attrs, {}, False)])
+    row = df.iloc[0]
+    assert row.rests_on == "5 stalled steps; 1 step at max_iterations"
+    assert row.iterations_per_step == pytest.approx(104.0 / 3)
+    assert np.isnan(row.iterations_divergence_per_step)
+    assert row.particles_lost == 7 and row.error_max_peak_pct == pytest.approx(4.0)
+    assert row.wall_penetrations == "n/a"  # neither attribute nor series: not recorded
+
+
 def test_records_the_newest_of_each_kind_named(world, page):
     text = (page / "README.md").read_text()
     newest = sorted((ROOT / "benchmarks" / "records").glob("pareto-*.md"))[-1].name
