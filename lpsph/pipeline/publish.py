@@ -74,7 +74,7 @@ RECORD_DATE = re.compile(r"-(\d{4}-\d{2}-\d{2})-")
 VERSION_ATTRS = (("lpsph", "lpsph_version"), ("numba", "numba_version"),
                  ("Python", "python_version"), ("NumPy", "numpy_version"))
 RUN_COLUMNS = ("spec", "run_id", "label", "in_current_spec", "variant", "status", "reason",
-               "n_fluid", "t_end_s", "t_final_s", "steps", "threads", "wall_s", "commit",
+               "n_fluid", "t_end_s", "t_final_s", "steps", "threads", "wall_s", "compile_s", "commit",
                "machine")
 
 
@@ -239,7 +239,8 @@ def _row(spec: str, run_id: str, label: str, t_end, a: dict | None, in_spec: boo
            "in_current_spec": "yes" if in_spec else "no", "variant": "-", "status": "not run",
            "reason": "", "n_fluid": math.nan,
            "t_end_s": float(t_end) if t_end is not None else math.nan, "t_final_s": math.nan,
-           "steps": math.nan, "threads": "", "wall_s": math.nan, "commit": "", "machine": "",
+           "steps": math.nan, "threads": "", "wall_s": math.nan, "compile_s": math.nan,
+           "commit": "", "machine": "",
            "_versions": {}}
     if failed is not None:
         row.update(status="failed", reason=str(failed.get("status_reason", "")))
@@ -255,6 +256,7 @@ def _row(spec: str, run_id: str, label: str, t_end, a: dict | None, in_spec: boo
                t_final_s=float(a.get("t_final", math.nan)), steps=int(a.get("steps", 0)),
                threads=f"{a.get('threads', '')} ({a.get('threads_mode', '')})",
                wall_s=float(a.get("wall_seconds", math.nan)),
+               compile_s=float(a.get("compile_seconds", math.nan)),
                commit=str(a.get("lpsph_commit", "")) or "not recorded",
                machine=str(a.get("machine", "")) or "not recorded",
                _versions={k: str(a[k]) for _, k in VERSION_ATTRS if a.get(k)})
@@ -467,13 +469,14 @@ def _ran(df: pd.DataFrame) -> pd.DataFrame | None:
     return df if (df.status != "not run").any() else None
 
 
+FIGURE_RUNS_WHAT = ("what its runs rest on, which the picture does not show (one row per "
+                    "run, `lpsph.pipeline.publish.figure_runs`)")
 FIGURE_RUNS_NOTE = (
-    "What the runs behind each figure rest on (`lpsph.pipeline.publish.figure_runs`), which "
-    "the picture does not show: t_final_s and t_end_s the simulated time reached and asked "
+    "t_final_s and t_end_s the simulated time reached and asked "
     "for [s]; iterations_per_step the mean pressure iterations per step (of the "
     "constant-density solve where a solver also has a divergence-free one, whose mean is "
     "iterations_divergence_per_step; - for a solver without iterations); particles_lost "
-    "(particles that left the domain, so far); then the columns of the tables' runs "
+    "(fluid particles removed for leaving the domain); then the columns of the tables' runs "
     "(`lpsph.pipeline.tables.run_quality`): wall_penetrations, wall_clamps (clamp events), "
     "clamp_energy_removed_J, steps_stalled, steps_at_max_iterations and the measured density "
     "error in % of rho0 (time mean of the per-step mean, of the per-step max, and the largest "
@@ -526,8 +529,8 @@ def _section_figures(page: _Page, results: Path, log) -> None:
     page.add("## Figures 2 to 9", "",
              "Each of the paper's figures in words (its figures are not in the repository; "
              "`lpsph/data/paper/figures.toml`), then ours from the runs of the spec of the "
-             "same name (Fig. 4: of `table1`). Below each figure, what its runs rest on, one "
-             "row per run: " + FIGURE_RUNS_NOTE, "")
+             f"same name (Fig. 4: of `table1`). Below each figure, {FIGURE_RUNS_WHAT}: "
+             + FIGURE_RUNS_NOTE, "")
     behind = []
     for name in FIGURES:
         s = said.get(name)
@@ -560,7 +563,8 @@ def _section_figures(page: _Page, results: Path, log) -> None:
         page.add(to_markdown(df, []).rstrip("\n"), "")
         behind.append(df.assign(figure=name))
     if behind:
-        page.csv("figure_runs", pd.concat(behind, ignore_index=True), [FIGURE_RUNS_NOTE])
+        page.csv("figure_runs", pd.concat(behind, ignore_index=True),
+                 [f"For each figure, {FIGURE_RUNS_WHAT}: {FIGURE_RUNS_NOTE}"])
         page.add("CSV of these tables: [figure_runs.csv](figure_runs.csv)", "")
     page.add("Animations of Figs. 8 and 9 stay out of the repository: `lpsph figure fig8 "
              "--results RESULTS` (and `fig9`) writes `RESULTS/figures/fig8.mp4` (`.gif` "
@@ -697,7 +701,10 @@ def _section_cost(page: _Page, used: list[SpecRuns], vrows: list[dict]) -> None:
     df = pd.DataFrame(rows, columns=list(RUN_COLUMNS))
     page.add("<details><summary>" + f"{len(df)} runs" + "</summary>", "")
     page.table("runs", df, ["One row per run: wall_s is the run's wall time [s] on the "
-                            "machine named in its file; threads: the most used count (mode)."])
+                            "machine named in its file, compile_s the part of it spent in "
+                            "numba's compiler (compiling, or loading the cached kernels; - "
+                            "for a file that predates the attribute); threads: the most used "
+                            "count (mode)."])
     page.add("</details>", "")
 
 

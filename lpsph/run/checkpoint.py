@@ -167,6 +167,7 @@ class Checkpointer:
         loop.load_counters(m["loop"])
         loop.trace_times[:] = [float(t) for t in m["trace_times"]]
         loop.wall_before = m["wall_seconds"]
+        loop.compile_before = m.get("compile_seconds", 0.0)  # (older checkpoints: none)
 
     # -- save -----------------------------------------------------------------------------
     def maybe(self, loop) -> bool:
@@ -189,6 +190,7 @@ class Checkpointer:
             "t": float(state.t), "step": int(state.step), "loop": loop.counters(),
             "trace_times": [float(t) for t in loop.trace_times],
             "every": self.every, "next_t": self.next_t, "wall_seconds": float(loop.elapsed()),
+            "compile_seconds": float(loop.compile_seconds()),
             "saved_at": time.strftime("%Y-%m-%dT%H:%M:%S"),
             "solver": {k: _py(v) for k, v in _solver_scalars(solver).items()},
             "passes": sorted(solver.passes), "phase_seconds": dict(solver.timer.seconds),

@@ -135,6 +135,37 @@ def clamp_depth(scene) -> float:
     return (wall_layers(scene.h / scene.dx, scene.boundary_model) - 0.5) * scene.dx
 
 
+class CompileTimer:
+    """The wall time [s] spent in numba's compiler while started: the time the dispatchers
+    hold numba's compiler lock (the "numba:compiler_lock" event of numba.core.event), which
+    covers compiling a kernel on a cold cache and loading it from a warm one. A run's first
+    step compiles or loads every kernel it calls; one first called later (a path a scene
+    reaches only after some steps) counts when it is called. ``seconds`` sums every
+    start/stop span."""
+
+    KIND = "numba:compiler_lock"
+
+    def __init__(self):
+        self.seconds = 0.0
+        self._listener = None
+
+    def start(self) -> None:
+        from numba.core import event
+
+        if self._listener is None:
+            self._listener = event.TimingListener()
+            event.register(self.KIND, self._listener)
+
+    def stop(self) -> None:
+        from numba.core import event
+
+        if self._listener is not None:
+            event.unregister(self.KIND, self._listener)
+            if self._listener.done:
+                self.seconds += self._listener.duration
+            self._listener = None
+
+
 class StepLoop:
     """The time loop of one run, shared by ``simulate`` and ``lpsph bench``.
 
@@ -190,6 +221,8 @@ class StepLoop:
                 self.series[f"_probe/{name}"] = values
         self.snaps = snaps
         self.wall_before = 0.0  # [s] wall time of the run before this loop (a resumed run)
+        self.compile_before = 0.0  # [s] of it spent in numba's compiler (compile_seconds)
+        self._compile = CompileTimer()
         self._t0 = time.perf_counter()
 
     def counters(self) -> dict:
@@ -203,6 +236,11 @@ class StepLoop:
     def elapsed(self) -> float:
         """Wall time of the run so far [s], a resumed run's earlier part included."""
         return self.wall_before + time.perf_counter() - self._t0
+
+    def compile_seconds(self) -> float:
+        """Of ``elapsed()``, the seconds spent in numba's compiler [s] (CompileTimer), a
+        resumed run's earlier part included."""
+        return self.compile_before + self._compile.seconds
 
     @property
     def done(self) -> bool:
@@ -226,6 +264,7 @@ class StepLoop:
         except ValueError:  # not in the main thread
             old = None
         try:
+            self._compile.start()
             while not self.done:
                 why = self.advance()
                 if why is not None:
@@ -245,6 +284,7 @@ class StepLoop:
             status = "interrupted"
             reason = f"step {state.step}, t = {state.t:.6g} s: {type(e).__name__} {e}".strip()
         finally:
+            self._compile.stop()
             if old is not None:
                 signal.signal(signal.SIGTERM, old)
         if bar is not None:
@@ -469,6 +509,7 @@ def run_attrs(loop: StepLoop, status: str, reason: str, nthreads: int, tuner) ->
         "threads": nthreads, "threads_mode": "fixed" if tuner is None else "auto",
         "steps": state.step, "t_final": state.t,
         "wall_seconds": loop.elapsed(),
+        "compile_seconds": loop.compile_seconds(),
         "boundary_model": (f"{scene.boundary_model}: "
                            + ("one layer, Akinci 2012 volumes V_b = 1/sum W"
                               if scene.boundary_model == "akinci"

@@ -159,3 +159,42 @@ def test_the_run_file_carries_the_totals():
         assert a[k] == ds[k].values[-1]
     assert ds["clamp_energy_removed"].attrs["units"] == "J m-1"
     assert ds["wall_clamps"].dtype == np.int32
+
+
+def test_compile_timer_counts_a_compile_and_not_a_call():
+    """CompileTimer measures the time in numba's compiler: a fresh function's first call
+    compiles (seconds > 0), its next calls do not add to it, and stopped it counts nothing."""
+    from numba import njit
+
+    from lpsph.run.simulate import CompileTimer
+
+    @njit(cache=False)
+    def fresh(x):
+        return x * 2.0 + 1.0
+
+    t = CompileTimer()
+    t.start()
+    assert fresh(1.0) == 3.0
+    t.stop()
+    first = t.seconds
+    assert first > 0.0
+    t.start()
+    for _ in range(100):
+        fresh(2.0)
+    t.stop()
+    assert t.seconds == pytest.approx(first, abs=1e-3)
+
+    @njit(cache=False)
+    def other(x):
+        return x - 1.0
+
+    assert other(1.0) == 0.0  # compiled while stopped: not counted
+    assert t.seconds == pytest.approx(first, abs=1e-3)
+
+
+def test_the_run_file_carries_its_compile_time():
+    """compile_seconds: the part of wall_seconds spent in numba's compiler (loading the
+    cached kernels in a process that has not called them yet), never more than the wall."""
+    cfg = resolve("hydrostatic_2d", {"solver": "wcsph", "resolution": "0.5", "t_end": 0.01})
+    a = simulate(cfg, None).attrs
+    assert 0.0 <= a["compile_seconds"] <= a["wall_seconds"]
