@@ -88,7 +88,8 @@ def run_one(rs: RunSpec, path: str, threads: int | None = None,
         from lpsph.run.checkpoint import checkpoint_path
         from lpsph.run.simulate import Outputs, simulate
 
-        kw = dict(threads=threads, progress=progress, convergence_at=rs.convergence_at)
+        kw = dict(threads=threads, progress=progress, convergence_at=rs.convergence_at,
+                  warm=True)  # kernels compiled or loaded outside the run's wall time
         outs = dict(path=nc, overwrite=True, attrs=rs.attrs(), snapshot_every=rs.snapshot_every,
                     checkpoint_every=checkpoint_every or None)
         ck = checkpoint_path(nc)

@@ -456,21 +456,58 @@ def choose_threads(threads: int | str | None) -> tuple[int, ThreadTuner | None]:
     return set_threads(int(threads)), None
 
 
+# the tiny scene and resolution a warm-up runs on, per dimension (warm_kernels)
+WARM_SCENES = {2: ("hydrostatic_2d", "0.25"), 3: ("hydrostatic_3d", "0.3")}
+# run parameters a warm-up does not take from the run (its own resolution and end; the
+# probes name positions of the run's scene)
+WARM_DROP = ("resolution", "t_end", "probe_pressure", "probe_height")
+WARM_SCENE_PARAMS = ("h_over_dx", "boundary")  # scene parameters it does take
+
+
+def warm_kernels(cfg: RunConfig) -> float:
+    """Compile, or load from numba's cache, the kernels a run of cfg calls, before the run
+    is timed: one step of the same solver with the same options on a tiny scene of the same
+    dimension (WARM_SCENES, with the run's h_over_dx and boundary model). Returns its wall
+    time [s]. The warm-up's own result is discarded: if it fails (an option the tiny scene
+    refuses, a step that diverges), the kernels it reached are compiled all the same, and the
+    run itself reports whatever is wrong with its config. Kernels the run reaches only later
+    (a path the tiny scene does not take) still compile inside the run, where
+    compile_seconds counts them."""
+    from lpsph.inputs.config import resolve
+
+    t0 = time.perf_counter()
+    tiny, res = WARM_SCENES[SCENES[cfg.scene].dim]
+    over = {k: v for k, v in cfg.params.items() if v is not None and k not in WARM_DROP}
+    over.update({k: cfg.scene_params[k] for k in WARM_SCENE_PARAMS
+                 if k in cfg.scene_params and k in SCENES[tiny].params})
+    over["resolution"] = res
+    try:
+        run = setup(resolve(tiny, over, where="warm-up"))
+        StepLoop(run, t_end=math.inf).advance()
+    except Exception:  # noqa: BLE001 -- discarded by design (docstring); the run repeats it
+        pass
+    return time.perf_counter() - t0
+
+
 def simulate(cfg: RunConfig, out: Outputs | Path | str | None = None, *,
              threads: int | str | None = None, progress: bool | None = False,
-             convergence_at=(), log=None, stop: Stop | None = None) -> RunResult:
+             convergence_at=(), log=None, stop: Stop | None = None,
+             warm: bool = False) -> RunResult:
     """Run one simulation to cfg t_end and write its outputs (``out``: an Outputs, or the
     path of the time series alone).
 
     The run ends complete, diverged or interrupted (``stop``, SIGINT, SIGTERM); its files are
     written only once all of them can be (lpsph.run.outputs). convergence_at [s]: record the
     error after every iteration of the steps at these times. threads: see choose_threads.
-    progress: a progress bar on stderr (None: when it is a terminal). A write that fails
-    raises WriteError, with no temporary file left and the last checkpoint kept.
+    progress: a progress bar on stderr (None: when it is a terminal). warm: compile or load the
+    run's kernels first, outside its wall time (``warm_kernels``; the run file's
+    ``warmup_seconds``), as a sweep does. A write that fails raises WriteError, with no
+    temporary file left and the last checkpoint kept.
     """
     outs = out if isinstance(out, Outputs) else Outputs(out)
     files = RunFiles(outs, cfg, convergence_at)  # refuses unwritable outputs before any work
     nthreads, tuner = choose_threads(threads)
+    warmup = warm_kernels(cfg) if warm else 0.0
     run = setup(cfg)
     probes = ObserverSeries(make_observers(cfg, run.scene, run.fluid))  # probes.py
     loop = StepLoop(run, probes=probes, tuner=tuner, trace_times=convergence_at)
@@ -478,7 +515,7 @@ def simulate(cfg: RunConfig, out: Outputs | Path | str | None = None, *,
         files.start(loop)  # resume: the checkpointed loop; snapshots: the first frame
         status, reason = loop.run_to_end(files.after_step, stop, Progress(loop.t_end, progress))
         attrs = {**run_attrs(loop, status, reason, nthreads, tuner), **outs.attrs,
-                 **files.attrs()}
+                 **files.attrs(), "warmup_seconds": warmup}
         attrs.update(probes.attrs())
         loop.series["_extra"] = probes.series(len(loop.series["time"]))
         ds = build_dataset(loop.series, attrs, run.scene.dim, loop.convergence)

@@ -17,7 +17,7 @@ from lpsph.run.simulate import Outputs, Stop, simulate
 
 # wall-clock fields: the only ones allowed to differ between a resumed and an uninterrupted run
 WALL_VARS = {"wall_time"}
-WALL_ATTRS = {"wall_seconds", "compile_seconds", "phase_seconds"}
+WALL_ATTRS = {"wall_seconds", "compile_seconds", "warmup_seconds", "phase_seconds"}
 
 CASES = {
     "wcsph": {"cfl": 3.0, "cfl_force": 0.02},  # force-limited dt: depends on the saved |a|max

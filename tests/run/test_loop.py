@@ -198,3 +198,30 @@ def test_the_run_file_carries_its_compile_time():
     cfg = resolve("hydrostatic_2d", {"solver": "wcsph", "resolution": "0.5", "t_end": 0.01})
     a = simulate(cfg, None).attrs
     assert 0.0 <= a["compile_seconds"] <= a["wall_seconds"]
+
+
+WARM_PROBE = """
+import sys
+from lpsph.inputs.config import resolve
+from lpsph.run.simulate import simulate
+cfg = resolve("dam_break_2d", {"solver": "pcisph", "resolution": "0.3", "t_end": 0.01})
+a = simulate(cfg, None, warm=sys.argv[1] == "1").attrs
+print(a["compile_seconds"], a["warmup_seconds"])
+"""
+
+
+def test_a_warm_up_moves_the_kernels_compile_out_of_the_run():
+    """In a fresh process the first run loads (or compiles) its kernels inside its wall
+    time; with warm=True (as a sweep runs) warm_kernels does it first, outside the run."""
+    import subprocess
+    import sys
+
+    def probe(warm: bool) -> tuple[float, float]:
+        out = subprocess.run([sys.executable, "-c", WARM_PROBE, "1" if warm else "0"],
+                             capture_output=True, text=True, check=True).stdout.split()
+        return float(out[0]), float(out[1])
+
+    cold, w0 = probe(False)
+    warm, w1 = probe(True)
+    assert cold > 0.0 and w0 == 0.0
+    assert w1 > 0.0 and warm < 0.5 * cold, (warm, cold)

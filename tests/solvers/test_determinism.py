@@ -14,7 +14,8 @@ from lpsph.inputs import registry
 
 SOLVERS = registry.names()
 WALL_VARS = {"wall_time", "threads"}
-WALL_ATTRS = {"wall_seconds", "compile_seconds", "phase_seconds", "threads", "threads_mode"}
+WALL_ATTRS = {"wall_seconds", "compile_seconds", "warmup_seconds", "phase_seconds", "threads",
+              "threads_mode"}
 
 
 def cli_run(out, solver, threads):
