@@ -498,11 +498,12 @@ def figure_runs(runs: list[Run]) -> pd.DataFrame:
     ``rests_on`` (``tables.flags`` joined, "-" for none)."""
     from lpsph.inputs import registry
 
+    records = registry.solvers()
     rows = []
     for r in runs:
         a = r.attrs
         solver = str(a.get("solver", ""))
-        rec = registry.solvers().get(solver)
+        rec = records.get(solver)
         its = _mean_series(r, "iterations")
         iterative = rec.iterative if rec is not None else bool(its > 0)
         itv = _mean_series(r, "iterations_divergence")

@@ -4,7 +4,7 @@ Every measured configuration (scene, solver, threads, resolution) runs in its ow
 process, so its peak memory and its numba start-up are its own:
 
 1. a warm-up run of the same solver and options on a tiny scene of the same dimension
-   (``hydrostatic_2d`` / ``hydrostatic_3d`` at low resolution) loads or compiles every
+   (``lpsph.run.simulate.warm_kernels``, as every run of a sweep) loads or compiles every
    kernel: its first step's wall time is ``compile_seconds`` (seconds; a cold numba cache
    compiles, a warm one loads the cached machine code);
 2. the resident set size after that is the baseline for ``bytes_per_particle``;
@@ -116,19 +116,12 @@ def measure(scene: str, solver: str, threads: int = 1, resolution: str = "1", st
     nthreads = set_threads(threads)
     # 1. warm-up on a tiny scene of the same dimension: compile / load every kernel
     from lpsph.inputs.config import resolve
+    from lpsph.run.simulate import warm_kernels
 
-    resolve(scene, over, where="bench")  # bad options fail here, before the warm-up
+    cfg = resolve(scene, over, where="bench")  # bad options fail here, before the warm-up
     dim = SCENES[scene].dim
-    tiny = "hydrostatic_3d" if dim == 3 else "hydrostatic_2d"
-    tiny_over = {k: v for k, v in over.items()
-                 if k not in ("resolution",) and k not in SCENES[scene].params}
-    tiny_over["resolution"] = "0.3" if dim == 3 else "0.25"
     t0 = time.perf_counter()
-    try:
-        _, warm = _setup(tiny, tiny_over)
-        warm.advance()  # a tiny warm-up that diverges still compiled its kernels
-    except LpsphError:
-        pass
+    warm_kernels(cfg)  # the warm-up a sweep's runs make
     with tempfile.TemporaryDirectory() as tmp:  # load xarray / netCDF4 outside the timing
         write_atomic(build_dataset({"time": [0.0]}, {}, dim, []), Path(tmp) / "warm.nc")
     compile_seconds = time.perf_counter() - t0
