@@ -5,8 +5,10 @@ the same logic).
 
 Every verdict names the table rows (runs) it rests on and flags those with clamp events,
 stalled steps or steps at max_iterations, or whose file does not record them
-(``lpsph.pipeline.tables.flags``): the verdict itself follows the claim's criterion, the flags
-say what it rests on. A claim that compares iterations per step between solvers also says
+(``lpsph.pipeline.tables.flags``); a speed-up verdict, which divides wall times, also flags a
+run whose compile time is above 1 % of its wall time or not recorded
+(``lpsph.pipeline.tables.compile_flags``): the verdict itself follows the claim's criterion,
+the flags say what it rests on. A claim that compares iterations per step between solvers also says
 whether the two runs reached the same measured accuracy (``same_accuracy``): the same eta is
 not the same accuracy when the stop tests differ.
 """
@@ -17,7 +19,7 @@ import math
 import numbers
 from typing import NamedTuple
 
-from lpsph.pipeline.tables import MEASURED, NA, NOT_RECORDED, flags
+from lpsph.pipeline.tables import MEASURED, NA, NOT_RECORDED, compile_flags, flags
 
 LMAX_ORDER = [("0", "no"), ("h", "yes"), ("2h", "yes"), ("3h", "yes"), ("inf", "yes")]
 # two runs reached the same measured accuracy when the time means of their per-step max
@@ -55,15 +57,17 @@ def _name(row) -> str:
     return f"LPSPH lmax={row['lmax']}{red}, {row['green']}"
 
 
-def _claim(claim: str, verdict: str, numbers: str, rows=()) -> Claim:
-    """A Claim resting on the runs of these table rows (rows without a run are left out)."""
+def _claim(claim: str, verdict: str, numbers: str, rows=(), timed: bool = False) -> Claim:
+    """A Claim resting on the runs of these table rows (rows without a run are left out);
+    timed: the verdict divides the runs' wall times, so their compile time is flagged too
+    (``tables.compile_flags``)."""
     rests, flagged, missing = [], [], {}
     for row in rows:
         if row is None or row["status"] == "not run":
             continue
         rid = row.get("run_id", "")
         rests.append(f"{_name(row)} [{rid}]" if rid else _name(row))
-        f = flags(row)
+        f = flags(row) + (compile_flags(row) if timed else [])
         for x in f:
             if x.endswith(NOT_RECORDED):
                 q = x[: -len(NOT_RECORDED)]
@@ -220,8 +224,10 @@ def _speedup(t2, case: str, paper: str) -> Claim:
                 "the paper's step)" if _num(dt_w) and _num(dt_p) else "")
         return _claim(c, "reproduced" if ok else "not reproduced",
                       f"PCISPH {sp:.2f}, i-LPSPH {si:.2f} (criterion: both > 1 and i-LPSPH > "
-                      f"PCISPH; magnitudes depend on machine and run length){step}", rows)
-    return _claim(c, "not measured", f"no complete WCSPH/PCISPH/i-LPSPH runs for {case}", rows)
+                      f"PCISPH; magnitudes depend on machine and run length){step}", rows,
+                      timed=True)
+    return _claim(c, "not measured", f"no complete WCSPH/PCISPH/i-LPSPH runs for {case}", rows,
+                  timed=True)
 
 
 def claims(t1, t2) -> list[Claim]:

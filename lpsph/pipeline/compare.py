@@ -13,7 +13,7 @@ published page in DIR (``claims.csv``, ``table1.csv``, ``table2.csv``, ``table2_
   flag columns the verdicts rest on (stalled steps, steps at max_iterations, clamp events,
   wall penetrations) where they differ.
 
-The run-time columns (``wall_min``, ``speedup``) measure the machine, not the physics, and
+The run-time columns (``wall_min``, ``compile_s``, ``speedup``) measure the machine, not the physics, and
 the paper's columns are the same on both sides: neither is compared. Both folders are only
 read. Equal physics and equal code give equal tables only where the compiled kernels are the
 same: another processor (or numba version) vectorises the sums in another order, and a
@@ -30,7 +30,7 @@ import pandas as pd
 from lpsph import LpsphError
 
 TABLES = ("table1", "table2", "table2_3d")  # the tables the claims read
-TIMING = ("wall_min", "speedup")  # columns that measure the machine: not compared
+TIMING = ("wall_min", "compile_s", "speedup")  # columns that measure the machine: not compared
 FLAGS = ("steps_stalled", "steps_at_max_iterations", "wall_clamps", "wall_penetrations")
 LABEL_COLUMNS = ("case", "method", "lmax", "redistance", "green")
 

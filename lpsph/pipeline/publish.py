@@ -475,10 +475,10 @@ FIGURE_RUNS_NOTE = (
     "t_final_s and t_end_s the simulated time reached and asked "
     "for [s]; iterations_per_step the mean pressure iterations per step (of the "
     "constant-density solve where a solver also has a divergence-free one, whose mean is "
-    "iterations_divergence_per_step; - for a solver without iterations); particles_lost "
-    "(fluid particles removed for leaving the domain); then the columns of the tables' runs "
-    "(`lpsph.pipeline.tables.run_quality`): wall_penetrations, wall_clamps (clamp events), "
-    "clamp_energy_removed_J, steps_stalled, steps_at_max_iterations and the measured density "
+    "iterations_divergence_per_step; - for a solver without iterations); then the columns "
+    "of the tables' runs (`lpsph.pipeline.tables.run_quality`): wall_penetrations, "
+    "wall_clamps (clamp events), clamp_energy_removed_J, particles_lost (fluid particles "
+    "removed for leaving the domain), steps_stalled, steps_at_max_iterations and the measured density "
     "error in % of rho0 (time mean of the per-step mean, of the per-step max, and the largest "
     "per-step max); rests_on the flags a verdict read from the run would have to state "
     f"(clamp events, stalled steps, steps at max_iterations). {NA}: the run file predates "
@@ -494,7 +494,7 @@ def figure_runs(runs: list[Run]) -> pd.DataFrame:
     """One row per run behind a figure (FIGURE_RUNS_NOTE): run label, solver, status and its
     reason, t_final_s and t_end_s [s], steps, iterations_per_step and
     iterations_divergence_per_step [1] (NaN where the solver does not iterate, or has no
-    divergence-free solve), particles_lost [1], the columns of ``tables.run_quality`` and
+    divergence-free solve), the columns of ``tables.run_quality`` and
     ``rests_on`` (``tables.flags`` joined, "-" for none)."""
     from lpsph.inputs import registry
 
@@ -507,15 +507,13 @@ def figure_runs(runs: list[Run]) -> pd.DataFrame:
         its = _mean_series(r, "iterations")
         iterative = rec.iterative if rec is not None else bool(its > 0)
         itv = _mean_series(r, "iterations_divergence")
-        lost = a.get("particles_lost")
         q = run_quality(r)
         row = {"run": str(a.get("label", r.path.stem)), "solver": solver,
                "status": str(a.get("status", "")), "reason": str(a.get("status_reason", "")),
                "t_final_s": float(a.get("t_final", math.nan)),
                "t_end_s": float(a.get("t_end", math.nan)), "steps": int(a.get("steps", 0)),
                "iterations_per_step": its if iterative else math.nan,
-               "iterations_divergence_per_step": itv if itv > 0 else math.nan,
-               "particles_lost": int(lost) if lost is not None else NA, **q}
+               "iterations_divergence_per_step": itv if itv > 0 else math.nan, **q}
         row["rests_on"] = "; ".join(flags(row)) or "-"
         rows.append(row)
     return pd.DataFrame(rows)

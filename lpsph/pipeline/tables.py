@@ -138,6 +138,7 @@ QUALITY = (
     ("wall_penetrations", "wall_penetrations", "wall_penetrations", "last"),
     ("wall_clamps", "wall_clamps", "wall_clamps", "last"),
     ("clamp_energy_removed_J", "clamp_energy_removed", "clamp_energy_removed", "last"),
+    ("particles_lost", "particles_lost", "particles_lost", "last"),
     ("steps_stalled", "steps_stalled", "stalled", "sum"),
     ("steps_at_max_iterations", "steps_at_max_iterations", "hit_max_iterations", "sum"),
 )
@@ -168,7 +169,9 @@ def _total(r: Run, attr: str, var: str, how: str):
 def run_quality(r: Run) -> dict:
     """The RUN_COLUMNS of run r: wall penetrations [1] (particles found past the first wall
     layer so far, a quality measure of the wall model), wall_clamps [1] (clamp events),
-    clamp_energy_removed_J [J; 2D: J/m] (the kinetic energy the clamp removed), steps_stalled
+    clamp_energy_removed_J [J; 2D: J/m] (the kinetic energy the clamp removed),
+    particles_lost [1] (fluid particles removed for leaving the domain: the run's statistics
+    after their loss are over fewer particles), steps_stalled
     and steps_at_max_iterations [1]; and the measured density error [% of rho0] from the
     series density_error_mean e_mean(t) and density_error_max e_max(t) (compression
     max(rho - rho0, 0)/rho0 of each step's final positions): error_mean_pct = 100 <e_mean>_t,
@@ -187,8 +190,10 @@ def run_quality(r: Run) -> dict:
 RUN_NOTE = ("What each run rests on: wall_penetrations (particles found past the first wall "
             "layer, a quality measure of the wall model), wall_clamps (clamp events: a particle "
             "put back on the wall face) and clamp_energy_removed_J (the kinetic energy they "
-            "removed; J, in 2D J per metre of depth), steps_stalled (the iteration stopped "
-            "because the error had stopped falling) and steps_at_max_iterations; the measured "
+            "removed; J, in 2D J per metre of depth), particles_lost (fluid particles removed "
+            "for leaving the domain, over a wall's top or through it), steps_stalled (the "
+            "iteration stopped because the error had stopped falling) and "
+            "steps_at_max_iterations; the measured "
             "density error of each step's final positions (summation density, every solver), "
             "in % of rho0: error_mean_pct (time mean of the per-step mean), error_max_mean_pct "
             "(time mean of the per-step max), error_max_peak_pct (largest per-step max). "
@@ -283,6 +288,33 @@ def table1(results: Path | str = "results", log=None, *, error: str = "compressi
 
 
 SOURCE_PAPER, SOURCE_BEYOND = "paper", "beyond the paper"
+# a run whose wall time a verdict divides is flagged when more than this fraction of it was
+# spent in numba's compiler (compiling, or loading cached kernels): the ratio then measures
+# the compile, not the solver
+COMPILE_SHARE = 0.01
+COMPILE_FLAG = "compile time"  # how compile_flags() names it
+
+
+def _compile_seconds(r: Run):
+    """compile_seconds [s] of run r (the part of wall_seconds in numba's compiler), NA for a
+    file that predates the attribute."""
+    v = _f(r.attrs.get("compile_seconds"))
+    return NA if math.isnan(v) else v
+
+
+def compile_flags(row) -> list[str]:
+    """What a Table 2 row's run says to a verdict that divides its wall time: its compile
+    time where it is above COMPILE_SHARE of the wall time, or that the file does not record
+    it (NA), e.g. ['12.3 s of its 37.9 s wall time in the compiler']."""
+    v, wall = row.get("compile_s", math.nan), row.get("wall_min", math.nan)
+    if isinstance(v, str):
+        return [f"{COMPILE_FLAG}{NOT_RECORDED}"]
+    if not (isinstance(v, numbers.Real) and isinstance(wall, numbers.Real)
+            and math.isfinite(v) and math.isfinite(wall)):
+        return []
+    w = 60.0 * float(wall)
+    return [f"{float(v):.3g} s of its {w:.3g} s wall time in the compiler"] \
+        if v > COMPILE_SHARE * w else []
 
 
 def _table2_row(case: str, method: str, p, r: Run | None, dt_w: float, wall_w: float) -> dict:
@@ -296,7 +328,7 @@ def _table2_row(case: str, method: str, p, r: Run | None, dt_w: float, wall_w: f
         row.update(particles=math.nan, paper_B_Pa=pv("B_Pa"), B_Pa=math.nan,
                    paper_dt_s=pv("dt_s"), dt_s=math.nan,
                    paper_dt_ratio=pv("dt_ratio"), dt_ratio=math.nan,
-                   paper_tsim_min=pv("tsim_min"), wall_min=math.nan,
+                   paper_tsim_min=pv("tsim_min"), wall_min=math.nan, compile_s=math.nan,
                    paper_avg_iterations=pv("avg_iterations"),
                    avg_iterations=math.nan, avg_iterations_divergence=math.nan,
                    paper_speedup=pv("speedup"), speedup=math.nan, status="not run",
@@ -312,7 +344,7 @@ def _table2_row(case: str, method: str, p, r: Run | None, dt_w: float, wall_w: f
         B_Pa=_f(r.attrs.get("B")) if wc else math.nan,
         paper_dt_s=pv("dt_s"), dt_s=dt, paper_dt_ratio=pv("dt_ratio"),
         dt_ratio=math.nan if wc else dt / dt_w,
-        paper_tsim_min=pv("tsim_min"), wall_min=wall / 60.0,
+        paper_tsim_min=pv("tsim_min"), wall_min=wall / 60.0, compile_s=_compile_seconds(r),
         paper_avg_iterations=pv("avg_iterations"),
         avg_iterations=math.nan if wc or not its.size else float(np.mean(its)),
         avg_iterations_divergence=(float(np.mean(itv)) if itv is not None and np.any(itv)
@@ -350,7 +382,10 @@ def table2(results: Path | str = "results", log=None, *,
     notes = [
         "He et al. 2012 Table 2 (paper_*) beside our runs; eta = 1 %.",
         "dt_s: mean time step (WCSPH adapts it); dt_ratio = dt / dt_WCSPH; speedup = our WCSPH "
-        "wall time / our wall time for the same case (ratios of our own run times).",
+        "wall time / our wall time for the same case (ratios of our own run times); compile_s "
+        "[s]: the part of the run's wall time spent in numba's compiler (compiling, or loading "
+        f"the cached kernels; {NA}: the file predates it), which a speed-up verdict flags above "
+        f"{COMPILE_SHARE:.0%} of the wall time.",
         "source: rows marked 'beyond the paper' ("
         + "; ".join(f"{m}, {registry.record(n).reference}" for m, n in beyond.items())
         + ") are not in He et al.'s Table 2 and have no paper numbers; they run on the same "

@@ -214,6 +214,28 @@ def test_verdicts_name_their_rows_and_flag_clamps_stalls_and_caps(tables):
     assert any("000000000000" in r for r in cs[WCSPH].rests_on)  # the WCSPH row, first
 
 
+def test_speedup_verdicts_flag_compile_time_and_only_they(tables):
+    """A speed-up divides wall times: a run that spent more than 1 % of its wall time in
+    numba's compiler is flagged with its seconds, one whose file does not record it is named
+    as not recorded; the iteration claim on the same rows is not flagged for either, and the
+    verdicts stay as the numbers say."""
+    t1, t2 = tables
+    t2["run_id"] = [f"{i:012x}" for i in range(len(t2))]
+    t2["wall_min"] = 1.0
+    t2["compile_s"] = 0.1
+    before = _verdicts(t1, t2)
+    assert not claims(t1, t2)[SPEED_2D].marked
+    _set(t2, "dam_break_2d", "PCISPH", "compile_s", 16.7)
+    t2["compile_s"] = t2["compile_s"].astype(object)
+    _set(t2, "dam_break_2d", "i-LPSPH", "compile_s", "n/a")
+    cs = claims(t1, t2)
+    assert [c.verdict for c in cs] == before
+    assert cs[SPEED_2D].flagged == (
+        "PCISPH (dam_break_2d): 16.7 s of its 60 s wall time in the compiler",)
+    assert cs[SPEED_2D].not_recorded == ("compile time (1 of 3 runs)",)
+    assert not cs[ITER].marked and not cs[SPEED_3D].marked
+
+
 @pytest.mark.parametrize("peak,same", [(1.05, True), (3.5, False)])
 def test_iteration_claims_say_whether_the_accuracy_was_the_same(tables, peak, same):
     """IISPH-like: the time means of the per-step max alike, the largest per-step max 3.5 %

@@ -15,6 +15,7 @@ from lpsph.pipeline.tables import (
     NA,
     RUN_COLUMNS,
     collect,
+    compile_flags,
     flags,
     open_run,
     paper_number,
@@ -27,7 +28,7 @@ from lpsph.pipeline.tables import (
 from tests.pipeline.runfiles import tiny_sweep, write_run
 
 ATTRS = {"wall_penetrations": 7, "wall_clamps": 54, "clamp_energy_removed": 0.25,
-         "steps_stalled": 3, "steps_at_max_iterations": 2}
+         "particles_lost": 5, "steps_stalled": 3, "steps_at_max_iterations": 2}
 
 
 @pytest.fixture(scope="module")
@@ -62,11 +63,12 @@ def test_quality_from_attributes_first(tmp_path):
                   attrs=ATTRS, series={"wall_clamps": [0, 1, 1, 1], "stalled": [1, 0, 0, 0],
                                        "hit_max_iterations": [0, 0, 0, 0],
                                        "wall_penetrations": [0, 0, 1, 1],
+                                       "particles_lost": [0, 0, 0, 1],
                                        "clamp_energy_removed": [0, 0, 0, 0.1]})
     q = run_quality(open_run(p))
-    assert {k: q[k] for k in ("wall_penetrations", "wall_clamps", "steps_stalled",
-                              "steps_at_max_iterations")} == {
-        "wall_penetrations": 7, "wall_clamps": 54, "steps_stalled": 3,
+    assert {k: q[k] for k in ("wall_penetrations", "wall_clamps", "particles_lost",
+                              "steps_stalled", "steps_at_max_iterations")} == {
+        "wall_penetrations": 7, "wall_clamps": 54, "particles_lost": 5, "steps_stalled": 3,
         "steps_at_max_iterations": 2}
     assert q["clamp_energy_removed_J"] == pytest.approx(0.25)
     assert q["error_mean_pct"] == pytest.approx(0.2)
@@ -81,10 +83,11 @@ def test_quality_falls_back_to_the_series(tmp_path):
     p = write_run(tmp_path, "table2", solver="pcisph", steps=5,
                   series={"wall_penetrations": [0, 2, 2, 3, 3], "wall_clamps": [0, 1, 1, 4, 4],
                           "clamp_energy_removed": [0, 0.1, 0.1, 0.3, 0.3],
+                          "particles_lost": [0, 0, 2, 2, 6],
                           "stalled": [0, 1, 0, 1, 1], "hit_max_iterations": [1, 0, 0, 0, 0]})
     q = run_quality(open_run(p))
-    assert (q["wall_penetrations"], q["wall_clamps"], q["steps_stalled"],
-            q["steps_at_max_iterations"]) == (3, 4, 3, 1)
+    assert (q["wall_penetrations"], q["wall_clamps"], q["particles_lost"], q["steps_stalled"],
+            q["steps_at_max_iterations"]) == (3, 4, 6, 3, 1)
     assert q["clamp_energy_removed_J"] == pytest.approx(0.3)
 
 
@@ -98,8 +101,8 @@ def test_old_run_file_shows_na_never_zero(tmp_path):
     t2, notes = table2(tmp_path)
     w = t2[(t2.case == "dam_break_2d") & (t2.method == "WCSPH")].iloc[0]
     pc = t2[(t2.case == "dam_break_2d") & (t2.method == "PCISPH")].iloc[0]
-    for col in ("wall_penetrations", "wall_clamps", "clamp_energy_removed_J", "steps_stalled",
-                "steps_at_max_iterations"):
+    for col in ("wall_penetrations", "wall_clamps", "clamp_energy_removed_J", "particles_lost",
+                "steps_stalled", "steps_at_max_iterations"):
         assert w[col] == NA, col
         assert pc[col] == 0, col
     assert w["error_mean_pct"] == pytest.approx(0.2)  # the error series are always there
@@ -111,6 +114,27 @@ def test_old_run_file_shows_na_never_zero(tmp_path):
     row = csv[(csv.case == "dam_break_2d") & (csv.method == "WCSPH")].iloc[0]
     assert row["wall_clamps"] == NA and row["steps_stalled"] == NA
     assert any("Pareto" in n or "pareto" in n for n in notes)
+
+
+def test_table2_shows_each_runs_compile_time(tmp_path):
+    """compile_s is the run file's compile_seconds beside its wall time, n/a for a file that
+    predates the attribute (never 0); compile_flags names a compile above 1 % of the wall
+    time, and a compile time not recorded, and nothing for a small one."""
+    write_run(tmp_path, "table2", solver="wcsph", alpha=0.5, wall_seconds=40.0,
+              attrs={**dict.fromkeys(ATTRS, 0), "compile_seconds": 12.5})
+    write_run(tmp_path, "table2", solver="pcisph", dt=1e-3, wall_seconds=40.0,
+              attrs={"compile_seconds": 0.2})
+    write_run(tmp_path, "table2", solver="ilpsph", dt=1e-3, lmax="0", wall_seconds=40.0)
+    t2, notes = table2(tmp_path)
+    d = t2[t2.case == "dam_break_2d"].set_index("method")
+    assert d.loc["WCSPH", "compile_s"] == pytest.approx(12.5)
+    assert d.loc["PCISPH", "compile_s"] == pytest.approx(0.2)
+    assert d.loc["i-LPSPH", "compile_s"] == NA
+    assert compile_flags(d.loc["WCSPH"]) == ["12.5 s of its 40 s wall time in the compiler"]
+    assert compile_flags(d.loc["PCISPH"]) == []  # 0.5 % of the wall time
+    assert compile_flags(d.loc["i-LPSPH"]) == ["compile time not recorded"]
+    assert flags(d.loc["WCSPH"]) == []  # a verdict that does not divide wall times: no flag
+    assert any("compile_s" in n for n in notes)
 
 
 def test_every_row_of_both_tables_has_the_columns(tmp_path):
