@@ -196,6 +196,19 @@ class FrontPosition:
                                 "last particle + dx/2 - wall_x"}
 
 
+def warm_observers(state, scene, fluid) -> None:
+    """Sample every kind of observer once on this state (a warm-up's tiny scene), so that
+    their kernels are compiled, or loaded from numba's cache, before a timed run: the run's
+    own observers depend on its scene and options (the dam-break front, the probes it asks
+    for), and their kernels have the same signatures whatever the points. The samples are
+    discarded."""
+    x0 = state.x[0]
+    pt = tuple(float(v) for v in x0[: scene.dim])
+    for obs in (PressureProbes([pt], scene, fluid), HeightProbes([pt[::2]], scene, fluid),
+                FrontPosition(scene, fluid)):
+        obs.sample(state)
+
+
 def make_observers(cfg, scene, fluid) -> list:
     """The observers a run asks for (probe_pressure, probe_height) plus the dam-break front."""
     obs = []

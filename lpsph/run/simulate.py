@@ -26,7 +26,7 @@ from lpsph.core.state import State, make_fluid
 from lpsph.inputs.config import RunConfig
 from lpsph.inputs.scenes import SCENES, wall_layers
 from lpsph.run.outputs import RunFiles
-from lpsph.run.probes import ObserverSeries, make_observers
+from lpsph.run.probes import ObserverSeries, make_observers, warm_observers
 from lpsph.run.provenance import provenance
 from lpsph.run.recorder import build_dataset
 from lpsph.run.threads import ThreadTuner
@@ -462,13 +462,18 @@ WARM_SCENES = {2: ("hydrostatic_2d", "0.25"), 3: ("hydrostatic_3d", "0.3")}
 # probes name positions of the run's scene)
 WARM_DROP = ("resolution", "t_end", "probe_pressure", "probe_height")
 WARM_SCENE_PARAMS = ("h_over_dx", "boundary")  # scene parameters it does take
+# steps a warm-up takes: the second reaches what the first does not (a Verlet skin's
+# displacement check on kept lists, the warm starts from a stored pressure)
+WARM_STEPS = 2
 
 
 def warm_kernels(cfg: RunConfig) -> float:
     """Compile, or load from numba's cache, the kernels a run of cfg calls, before the run
-    is timed: one step of the same solver with the same options on a tiny scene of the same
-    dimension (WARM_SCENES, with the run's h_over_dx and boundary model). Returns its wall
-    time [s]. The warm-up's own result is discarded: if it fails (an option the tiny scene
+    is timed: WARM_STEPS steps of the same solver with the same options on a tiny scene of
+    the same dimension (WARM_SCENES, with the run's h_over_dx and boundary model), then one
+    sample of every kind of observer (``probes.warm_observers``: the dam-break front, the
+    pressure and height probes, which the tiny scene has none of). Returns its wall time
+    [s]. The warm-up's own result is discarded: if it fails (an option the tiny scene
     refuses, a step that diverges), the kernels it reached are compiled all the same, and the
     run itself reports whatever is wrong with its config. Kernels the run reaches only later
     (a path the tiny scene does not take) still compile inside the run, where
@@ -483,7 +488,10 @@ def warm_kernels(cfg: RunConfig) -> float:
     over["resolution"] = res
     try:
         run = setup(resolve(tiny, over, where="warm-up"))
-        StepLoop(run, t_end=math.inf).advance()
+        loop = StepLoop(run, t_end=math.inf)
+        for _ in range(WARM_STEPS):
+            loop.advance()
+        warm_observers(run.state, run.scene, run.fluid)
     except Exception:  # noqa: BLE001 -- discarded by design (docstring); the run repeats it
         pass
     return time.perf_counter() - t0

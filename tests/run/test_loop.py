@@ -225,3 +225,51 @@ def test_a_warm_up_moves_the_kernels_compile_out_of_the_run():
     warm, w1 = probe(True)
     assert cold > 0.0 and w0 == 0.0
     assert w1 > 0.0 and warm < 0.5 * cold, (warm, cold)
+
+
+EVERY_KERNEL_PROBE = """
+import sys
+from numba.core.dispatcher import Dispatcher
+from lpsph.inputs.config import resolve
+from lpsph.run.simulate import simulate, warm_kernels
+
+
+def loaded():
+    # every numba kernel of the package, with the signatures it has compiled or loaded
+    out = {}
+    for name, mod in list(sys.modules.items()):
+        if name.startswith("lpsph"):
+            for k, v in vars(mod).items():
+                if isinstance(v, Dispatcher):
+                    out[f"{name}.{k}"] = len(v.overloads)
+    return out
+
+
+for solver in sys.argv[1:]:
+    cfg = resolve("dam_break_2d", {"solver": solver, "resolution": "0.3", "t_end": 0.01,
+                                   "probe_pressure": "0.1,0.05", "probe_height": "0.3"})
+    warm_kernels(cfg)
+    before = loaded()
+    simulate(cfg, None)
+    after = loaded()
+    new = sorted(k for k, n in after.items() if n > before.get(k, 0))
+    print(solver, ",".join(new) or "-")
+"""
+
+
+def test_after_the_warm_up_a_run_loads_no_kernel_of_its_own():
+    """After warm_kernels, a run of the dam break (its surge front, a pressure and a height
+    probe, WCSPH's Verlet skin checked on kept lists from the second step on) compiles or
+    loads no kernel of the package that the warm-up left out, for every solver: a kernel
+    first called inside the run puts its compile (seconds on a cold cache) into the wall
+    time a speed-up divides. Checked in a fresh process, where nothing is loaded yet."""
+    import subprocess
+    import sys
+
+    from lpsph.inputs import registry
+
+    solvers = sorted(registry.solvers())
+    out = subprocess.run([sys.executable, "-c", EVERY_KERNEL_PROBE, *solvers],
+                         capture_output=True, text=True, check=True).stdout.split()
+    got = dict(zip(out[::2], out[1::2], strict=True))
+    assert got == dict.fromkeys(solvers, "-"), got
