@@ -314,7 +314,9 @@ def readings_table(results: Path | str = "results", log=None,
         "(docs/physics.md). The defaults are not chosen by these verdicts.",
         "claim_*: the verdicts of the report's claims (yes reproduced, no not reproduced, - not "
         "measured; * the verdict rests on a run with clamp events, stalled steps or steps at "
-        "max_iterations, or one whose file does not record them): iterations and "
+        "max_iterations, or one whose file does not record them; a speed-up verdict also on "
+        "a run with more than 1 % of its wall time in numba's compiler, or one whose file "
+        "does not record it): iterations and "
         "iterations_3d (i-LPSPH about half of PCISPH, ratio "
         "0.36-0.66 in 2D, 0.41-0.75 in 3D), trend_free and "
         "trend_dirichlet (Table 1 LPSPH mean error falls with lmax: 0 / h / 2h / 3h / inf, "
