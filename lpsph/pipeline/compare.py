@@ -13,8 +13,8 @@ published page in DIR (``claims.csv``, ``table1.csv``, ``table2.csv``, ``table2_
   flag columns the verdicts rest on (stalled steps, steps at max_iterations, clamp events,
   wall penetrations) where they differ.
 
-The run-time columns (``wall_min``, ``compile_s``, ``speedup``) measure the machine, not the physics, and
-the paper's columns are the same on both sides: neither is compared. Both folders are only
+The run-time columns (``wall_min``, ``compile_s``, ``speedup``) measure the machine, not the
+physics, and the paper's columns are the same on both sides: neither is compared. Both folders are only
 read. Equal physics and equal code give equal tables only where the compiled kernels are the
 same: another processor (or numba version) vectorises the sums in another order, and a
 chaotic flow grows that rounding over a long run (docs/validation.md, Determinism).

@@ -478,8 +478,8 @@ FIGURE_RUNS_NOTE = (
     "iterations_divergence_per_step; - for a solver without iterations); then the columns "
     "of the tables' runs (`lpsph.pipeline.tables.run_quality`): wall_penetrations, "
     "wall_clamps (clamp events), clamp_energy_removed_J, particles_lost (fluid particles "
-    "removed for leaving the domain), steps_stalled, steps_at_max_iterations and the measured density "
-    "error in % of rho0 (time mean of the per-step mean, of the per-step max, and the largest "
+    "removed for leaving the domain), steps_stalled, steps_at_max_iterations and the measured "
+    "density error in % of rho0 (time mean of the per-step mean, of the per-step max, and the largest "
     "per-step max); rests_on the flags a verdict read from the run would have to state "
     f"(clamp events, stalled steps, steps at max_iterations). {NA}: the run file predates "
     "the quantity.")

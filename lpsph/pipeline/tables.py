@@ -306,15 +306,11 @@ def compile_flags(row) -> list[str]:
     """What a Table 2 row's run says to a verdict that divides its wall time: its compile
     time where it is above COMPILE_SHARE of the wall time, or that the file does not record
     it (NA), e.g. ['12.3 s of its 37.9 s wall time in the compiler']."""
-    v, wall = row.get("compile_s", math.nan), row.get("wall_min", math.nan)
+    v = row.get("compile_s", math.nan)
     if isinstance(v, str):
         return [f"{COMPILE_FLAG}{NOT_RECORDED}"]
-    if not (isinstance(v, numbers.Real) and isinstance(wall, numbers.Real)
-            and math.isfinite(v) and math.isfinite(wall)):
-        return []
-    w = 60.0 * float(wall)
-    return [f"{float(v):.3g} s of its {w:.3g} s wall time in the compiler"] \
-        if v > COMPILE_SHARE * w else []
+    v, w = _f(v), 60.0 * _f(row.get("wall_min"))  # (a NaN compares False: no flag)
+    return [f"{v:.3g} s of its {w:.3g} s wall time in the compiler"] if v > COMPILE_SHARE * w else []
 
 
 def _table2_row(case: str, method: str, p, r: Run | None, dt_w: float, wall_w: float) -> dict:
