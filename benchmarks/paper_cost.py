@@ -70,10 +70,10 @@ def _row(spec: str, rs, nc: Path) -> dict:
 
 
 def segments(spec: str, until: float, results: Path, threads) -> None:
-    from lpsph.pipeline.runner import DONE_STATUSES, read_status, run_path
-    from lpsph.pipeline.spec import load_runs
     from lpsph.run.checkpoint import checkpoint_path
     from lpsph.run.simulate import Outputs, Stop, simulate
+    from lpsph.sweep.runner import DONE_STATUSES, read_status, run_path
+    from lpsph.sweep.spec import load_runs
 
     for rs in load_runs(ROOT / "experiments" / f"{spec}.toml"):
         nc = run_path(results, rs)
@@ -113,8 +113,8 @@ HOW = "two runs at a time, one numba thread each (make paper's --jobs 2)"
 
 
 def summary(results: Path, name: str, how: str = HOW, compare: Path | None = None) -> Path:
-    from lpsph.pipeline.runner import run_path
-    from lpsph.pipeline.spec import load_runs
+    from lpsph.sweep.runner import run_path
+    from lpsph.sweep.spec import load_runs
 
     rows = []
     for spec in PAPER_SPECS:

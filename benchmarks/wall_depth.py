@@ -158,7 +158,7 @@ def run_case(case: dict) -> dict:
 
 
 def table1_cases(quick: bool) -> list[dict]:
-    from lpsph.pipeline.spec import load_runs
+    from lpsph.sweep.spec import load_runs
 
     runs = load_runs(HERE.parent / "experiments" / "table1.toml", quick=quick)
     return [dict(label=r.label, scene=r.config.scene, params=dict(r.config.params))

@@ -237,7 +237,7 @@ def sweep_cmd(obj, spec, jobs, executor, scheduler, dry_run, quick, sets, result
     """Expand the experiment SPEC (TOML) and run every run not already done (an interrupted
     run resumes from its checkpoint). After each run: the time elapsed and an estimate of the
     time left."""
-    from lpsph.pipeline.spec import load_runs
+    from lpsph.sweep.spec import load_runs
 
     runs = load_runs(spec, quick=quick, sets=parse_sets(sets))
     if dry_run:
@@ -247,7 +247,7 @@ def sweep_cmd(obj, spec, jobs, executor, scheduler, dry_run, quick, sets, result
             vary = " ".join(f"{k}={'auto' if v is None else v}" for k, v in rs.varying.items())
             click.echo(f"{rs.run_id}  {rs.label:32s}  {vary}")
         return
-    from lpsph.pipeline.runner import run_sweep
+    from lpsph.sweep.runner import run_sweep
 
     summary = run_sweep(runs, results, jobs=jobs, executor=executor, scheduler=scheduler,
                         log=obj.log, checkpoint_every=checkpoint_every or None,

@@ -10,7 +10,7 @@ def rng():
 def assert_one_line_spec_error(path, words):
     """load_runs(path) raises LpsphError in one line that names the file and every word."""
     from lpsph import LpsphError
-    from lpsph.pipeline.spec import load_runs
+    from lpsph.sweep.spec import load_runs
 
     with pytest.raises(LpsphError) as e:
         load_runs(path)

@@ -1,8 +1,10 @@
 """The package layout: no import circles, and each layer imports only the layers below it.
 
 Layers, bottom to top: lpsph (the error type) and lpsph.inputs (the parameter table, the
-scenes and the run configuration that every layer reads), core, solvers, run (the time loop
-and its outputs), pipeline and studies, cli. There are no exceptions.
+scenes, the paper's tables and the run configuration that every layer reads), core, solvers,
+run (the time loop and its outputs), sweep (specs and the runner: the input side of
+experiments), pipeline (the output side: tables, figures, claims, report, publish) and
+studies, cli. There are no exceptions.
 Every import counts, also those inside functions; imports under ``if TYPE_CHECKING:`` do not
 (they never run).
 """
@@ -15,7 +17,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-LAYER = {"inputs": 0, "core": 1, "solvers": 2, "run": 3, "pipeline": 4, "studies": 4, "cli": 5}
+LAYER = {"inputs": 0, "core": 1, "solvers": 2, "run": 3, "sweep": 4, "pipeline": 5, "studies": 5, "cli": 6}
 
 
 def _modules() -> dict[str, Path]:
@@ -90,6 +92,8 @@ def _cycle() -> list[str] | None:
 def test_graph_sees_the_modules():
     assert "lpsph.core.sph" in GRAPH and "lpsph.cli.main" in GRAPH
     assert "lpsph.core.sph" in GRAPH["lpsph.solvers.base"]  # `from lpsph.core import sph`
+    assert _layer("lpsph.sweep.spec") < _layer("lpsph.pipeline.tables")  # the sweep never reads
+    assert "lpsph.sweep.runner" in GRAPH["lpsph.cli.main"]  # tables back, the CLI runs both
 
 
 def test_no_import_circle():

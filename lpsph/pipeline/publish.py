@@ -39,9 +39,9 @@ import numpy as np
 import pandas as pd
 
 from lpsph import LpsphError
+from lpsph.inputs.paper import PAPER_DIR
 from lpsph.pipeline.tables import (
     NA,
-    PAPER_DIR,
     TABLE2_CASES,
     Run,
     collect,
@@ -267,8 +267,8 @@ def spec_runs(results: Path, spec: str, specs_dir: Path) -> SpecRuns:
     """Every run of SPECS_DIR/SPEC.toml (its full variant when any full run of it is in the
     results, as the tables choose, else the quick one) with its file's status and cost, then
     the files of the spec's folder that the current spec does not produce."""
-    from lpsph.pipeline.runner import failed_path
-    from lpsph.pipeline.spec import load_runs
+    from lpsph.sweep.runner import failed_path
+    from lpsph.sweep.spec import load_runs
 
     d = results / "runs" / spec
     files = {f.stem: (_attrs(f) or {}) for f in _run_files(d)} if d.is_dir() else {}

@@ -36,6 +36,7 @@ import numpy as np
 import pandas as pd
 
 from lpsph import LpsphError
+from lpsph.inputs.paper import paper_number
 from lpsph.inputs.registry import names, param_index
 from lpsph.inputs.scenes import SCENES, build_scene
 from lpsph.pipeline.claims import SAME_ACCURACY, claims, same_accuracy, trend_rows
@@ -49,7 +50,6 @@ from lpsph.pipeline.tables import (
     _green,
     collect,
     flags,
-    paper_number,
     run_quality,
     table1,
     table2,

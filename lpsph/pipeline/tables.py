@@ -34,8 +34,8 @@ import xarray as xr
 
 from lpsph import LpsphError
 from lpsph.inputs import registry
+from lpsph.inputs.paper import read_paper
 
-PAPER_DIR = Path(__file__).resolve().parents[1] / "data" / "paper"  # shipped with the package
 TABLES = ("table1", "table2")
 TABLE2_CASES = {"dam_break_2d": "table2", "water_drop_3d": "table2_3d"}
 
@@ -91,22 +91,6 @@ def _pick(runs: list[Run], pred) -> Run | None:
     hits = [r for r in runs if pred(r)]
     done = [r for r in hits if r.attrs["status"] in ("complete", "diverged")]
     return (done or hits or [None])[-1]
-
-
-def read_paper(name: str) -> pd.DataFrame:
-    return pd.read_csv(PAPER_DIR / f"paper_{name}.csv", comment="#", dtype=str,
-                       keep_default_na=False)
-
-
-def paper_number(table: str, column: str, case: str, solver: str) -> float:
-    """The paper's published number in ``column`` of its table (table1, table2) for a case
-    (scene) and solver; NaN where the paper gives none."""
-    paper = read_paper(table)
-    method = registry.label(solver)
-    rows = paper[paper["method"] == method]
-    if "case" in paper:
-        rows = rows[rows["case"] == case]
-    return _f(rows[column].iloc[0]) if len(rows) and column in rows else math.nan
 
 
 def _f(s) -> float:

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from lpsph import LpsphError
 from lpsph.core.neighbors import build_grid, query
 from lpsph.inputs.registry import run_params
-from lpsph.pipeline.spec import load_runs
+from lpsph.sweep.spec import load_runs
 
 # -- spec parser ------------------------------------------------------------------------------
 

@@ -14,8 +14,8 @@ from lpsph.cli.main import cli, main
 
 from lpsph.pipeline import compare as cmp
 from lpsph.pipeline import publish as pub
-from lpsph.pipeline.runner import run_sweep
-from lpsph.pipeline.spec import load_runs
+from lpsph.sweep.runner import run_sweep
+from lpsph.sweep.spec import load_runs
 
 TINY = 'scene = "dam_break_2d"\n[fixed]\nresolution = "0.3"\nt_end = 0.003\n'
 SPECS = {

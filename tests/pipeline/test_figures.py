@@ -14,9 +14,9 @@ from lpsph import LpsphError
 from lpsph.inputs import registry
 from lpsph.pipeline import figures
 from lpsph.pipeline.figures import fig2
-from lpsph.pipeline.runner import run_path
-from lpsph.pipeline.spec import load_runs
 from lpsph.run.snapshots import snapshot_path
+from lpsph.sweep.runner import run_path
+from lpsph.sweep.spec import load_runs
 from tests.pipeline.runfiles import ROOT, TINY_SETS, every_frame_sweep, frame_sweep, tiny_sweep
 
 

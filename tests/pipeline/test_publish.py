@@ -19,9 +19,9 @@ from lpsph.cli.main import cli, main
 from lpsph import LpsphError
 from lpsph.pipeline import publish as pub
 from lpsph.pipeline.figures import FIGURES
-from lpsph.pipeline.runner import run_sweep
-from lpsph.pipeline.spec import load_runs, provenance
 from lpsph.pipeline.tables import table1, table2, to_markdown
+from lpsph.sweep.runner import run_sweep
+from lpsph.sweep.spec import load_runs, provenance
 
 ROOT = Path(__file__).resolve().parents[2]
 TINY = 'scene = "dam_break_2d"\n[fixed]\nresolution = "0.3"\nt_end = 0.003\n'

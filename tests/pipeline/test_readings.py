@@ -28,7 +28,7 @@ def test_readings_spec_expands(tmp_path):
     but under an entry's own keys."""
     from pathlib import Path
 
-    from lpsph.pipeline.spec import load_runs
+    from lpsph.sweep.spec import load_runs
 
     root = Path(__file__).resolve().parents[2]
     for quick in (False, True):
@@ -85,8 +85,8 @@ def test_readings_quick_subset_runs_to_table_figure_report(tmp_path):
     from lpsph.cli.main import cli
 
     from lpsph.pipeline.readings import readings_table
-    from lpsph.pipeline.runner import run_sweep
-    from lpsph.pipeline.spec import load_runs
+    from lpsph.sweep.runner import run_sweep
+    from lpsph.sweep.spec import load_runs
 
     root = Path(__file__).resolve().parents[2]
     runs = load_runs(root / SPEC, quick=True, sets={"t_end": 0.003})

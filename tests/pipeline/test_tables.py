@@ -5,7 +5,6 @@ attributes, else its series, else n/a, never a made-up 0) and the measured densi
 
 import math
 
-import numpy as np
 import pandas as pd
 import pytest
 from click.testing import CliRunner
@@ -18,7 +17,6 @@ from lpsph.pipeline.tables import (
     compile_flags,
     flags,
     open_run,
-    paper_number,
     run_quality,
     table1,
     table2,
@@ -170,16 +168,3 @@ def test_lmax0_row_names_the_green_function_of_its_run(tmp_path):
         assert t1[(t1.method == "LPSPH") & (t1.lmax == "0")].green.iloc[0] == green
     t1, _ = table1(tmp_path, runs=[])
     assert t1[(t1.method == "LPSPH") & (t1.lmax == "0")].green.iloc[0] == "free"
-
-
-def test_paper_number_reads_the_paper_tables():
-    """The paper's numbers come from its files (lpsph/data/paper/), NaN where it has none."""
-    from lpsph.pipeline.tables import read_paper
-
-    p2 = read_paper("table2")
-    w2 = p2[(p2.case == "water_drop_3d") & (p2.method == "WCSPH")].iloc[0]
-    assert paper_number("table2", "dt_s", "water_drop_3d", "wcsph") == float(w2.dt_s)
-    assert paper_number("table2", "speedup", "dam_break_2d", "ilpsph") == float(
-        p2[(p2.case == "dam_break_2d") & (p2.method == "i-LPSPH")].speedup.iloc[0])
-    assert np.isnan(paper_number("table2", "dt_s", "dam_break_2d", "lpsph"))
-    assert np.isnan(paper_number("table2", "B_Pa", "dam_break_2d", "pcisph"))

@@ -123,9 +123,9 @@ dt = 1e-3
 
 def test_interrupted_sweep_reruns_only_missing_runs(tmp_path, monkeypatch):
     import lpsph.run.simulate
-    from lpsph.pipeline.runner import run_path, run_sweep
-    from lpsph.pipeline.spec import load_runs
     from lpsph.pipeline.tables import collect
+    from lpsph.sweep.runner import run_path, run_sweep
+    from lpsph.sweep.spec import load_runs
 
     spec = tmp_path / "tiny.toml"
     spec.write_text(TINY_SPEC)
@@ -200,8 +200,8 @@ def test_interrupted_sweep_run_resumes_from_its_checkpoint(tmp_path, monkeypatch
     """With checkpoint_every, the sweep's second attempt at an interrupted run resumes it
     (fewer steps computed) and the result equals a run that went through."""
     import lpsph.run.simulate
-    from lpsph.pipeline.runner import run_path, run_sweep
-    from lpsph.pipeline.spec import load_runs
+    from lpsph.sweep.runner import run_path, run_sweep
+    from lpsph.sweep.spec import load_runs
 
     spec = tmp_path / "tiny.toml"
     spec.write_text(TINY_SPEC.replace("t_end = 0.003", "t_end = 0.012"))

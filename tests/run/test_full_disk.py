@@ -200,8 +200,8 @@ def test_a_snapshot_file_broken_by_the_write_is_removed_and_said_so(tmp_path, mo
 def test_a_sweep_never_takes_a_run_cut_by_a_full_disk_for_finished(tmp_path, monkeypatch):
     """In a sweep the run whose snapshot frame found no room is recorded as failed with the
     one-line reason, keeps its checkpoint, and the next sweep resumes it to complete."""
-    from lpsph.pipeline.runner import run_path, run_sweep
-    from lpsph.pipeline.spec import load_runs
+    from lpsph.sweep.runner import run_path, run_sweep
+    from lpsph.sweep.spec import load_runs
 
     spec = tmp_path / "tiny.toml"
     spec.write_text('schema_version = 1\nname = "tiny"\nscene = "dam_break_2d"\n'

@@ -12,7 +12,6 @@ from lpsph import LpsphError
 from lpsph.core.kernels import sigma
 from lpsph.inputs import registry
 from lpsph.inputs.config import resolve
-from lpsph.pipeline.spec import run_id
 from lpsph.run.probes import column_height, connected_front, shepard_pressure
 from lpsph.studies.validate import (
     DELAY_RANGE,
@@ -22,6 +21,7 @@ from lpsph.studies.validate import (
     load_experiment,
     run_validation,
 )
+from lpsph.sweep.spec import run_id
 
 G, RHO0 = 9.81, 1000.0
 

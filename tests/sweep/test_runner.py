@@ -1,4 +1,4 @@
-"""The sweep runner (lpsph.pipeline.runner): a sweep through the CLI, the cache (a finished run
+"""The sweep runner (lpsph.sweep.runner): a sweep through the CLI, the cache (a finished run
 is skipped, a missing snapshot file reruns it, changed frames refresh the attribute), the dry
 run, stacking a sweep's files with xarray, a failed run recorded, the dask executor."""
 
@@ -10,9 +10,9 @@ import xarray as xr
 from click.testing import CliRunner
 from lpsph.cli.main import cli
 
-from lpsph.pipeline.runner import run_path, run_sweep
-from lpsph.pipeline.spec import load_runs
 from lpsph.run.snapshots import snapshot_path
+from lpsph.sweep.runner import run_path, run_sweep
+from lpsph.sweep.spec import load_runs
 from tests.pipeline.runfiles import TINY, frame_spec_text, spec_text, tiny_sweep, write
 
 

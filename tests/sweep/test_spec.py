@@ -1,4 +1,4 @@
-"""Experiment specs (lpsph.pipeline.spec): validation with one-line errors, expansion
+"""Experiment specs (lpsph.sweep.spec): validation with one-line errors, expansion
 (sweeps, exclusions, rules, explicit runs, variants), run ids, the [output] table, and values
 read from the paper's Table 2."""
 
@@ -10,7 +10,7 @@ import pytest
 from conftest import assert_one_line_spec_error
 
 from lpsph import LpsphError
-from lpsph.pipeline.spec import load_runs
+from lpsph.sweep.spec import load_runs
 from tests.pipeline.runfiles import ROOT, TINY, TINY_SETS, frame_spec_text, spec_text, write
 
 
@@ -100,7 +100,7 @@ def test_run_id_counts_every_parameter_of_the_resolved_config():
     at its default (as wall_collision was, so that results from before the clamp existed
     were reused as clamp runs)."""
     from lpsph.inputs.config import RunConfig, resolve
-    from lpsph.pipeline.spec import run_id
+    from lpsph.sweep.spec import run_id
 
     for solver in ("wcsph", "pcisph", "lpsph"):
         cfg = resolve("dam_break_2d", {"solver": solver})

@@ -27,8 +27,8 @@ from pathlib import Path
 import pandas as pd
 
 from lpsph import LpsphError, WriteError
-from lpsph.pipeline.spec import RunSpec
 from lpsph.run.snapshots import snapshot_path
+from lpsph.sweep.spec import RunSpec
 
 DONE_STATUSES = ("complete", "diverged")
 SUMMARY_COLUMNS = ["run_id", "label", "status", "steps", "wall_seconds", "reason", "cached"]

@@ -134,7 +134,7 @@ def run_id(cfg: RunConfig, convergence_at=(), quick: bool = False,
     the resolved config, each at its value (defaults included), plus the convergence times,
     the quick flag and ``snapshot_every`` when set. A run made before a parameter existed or
     before a default changed therefore has another id (and a sweep also compares a cached
-    run's stored config with the resolved one: lpsph.pipeline.runner)."""
+    run's stored config with the resolved one: lpsph.sweep.runner)."""
     d = cfg.to_dict()
     if convergence_at:
         d["convergence_at"] = [float(t) for t in convergence_at]
@@ -221,7 +221,7 @@ class PaperValue:
 
 def _paper_ref(c: _Checker, names: dict, key: str, value: dict, where: str) -> PaperValue:
     """Check a { paper_table2 = COLUMN } value of a number parameter."""
-    from lpsph.pipeline.tables import read_paper
+    from lpsph.inputs.paper import read_paper
 
     if set(value) != {PAPER_KEY} or not isinstance(value[PAPER_KEY], str):
         c.fail(f"{where}.{key}: a table value must be {{ {PAPER_KEY} = \"COLUMN\" }}, got "
@@ -241,7 +241,7 @@ def _paper_values(c: _Checker, scene: str, values: dict, defaults: dict) -> dict
     solver."""
     if not any(isinstance(v, PaperValue) for v in values.values()):
         return values
-    from lpsph.pipeline.tables import paper_number
+    from lpsph.inputs.paper import paper_number
 
     solver = values.get("solver", defaults["solver"])
     out = dict(values)
