@@ -282,18 +282,20 @@ def _check_params(c: _Checker, names: dict, d: dict, where: str, lists: bool = F
     return out
 
 
-def load(path: Path | str, quick: bool = False, sets: dict | None = None) -> Spec:
-    """Read and validate a spec (the quick variant if ``quick``); raise LpsphError."""
-    path = Path(path)
-    c = _Checker(path)
+def _read_toml(path: Path) -> dict:
+    """The spec file's TOML table; a missing, unreadable or malformed file is one line."""
     try:
-        raw = tomllib.loads(path.read_text())
+        return tomllib.loads(path.read_text())
     except FileNotFoundError:
         raise LpsphError(f"{path}: spec file not found") from None
     except OSError as e:
         raise LpsphError(f"{path}: cannot read spec: {e.strerror or e}") from None
     except tomllib.TOMLDecodeError as e:
         raise LpsphError(f"{path}: invalid TOML: {e}") from None
+
+
+def _check_header(c: _Checker, raw: dict) -> None:
+    """The top-level keys, schema_version, name, description and scene."""
     c.keys(raw, TOP_KEYS, "the spec")
     if "schema_version" not in raw:
         c.fail(f"schema_version is missing; allowed: {SCHEMA_VERSION}")
@@ -308,18 +310,9 @@ def load(path: Path | str, quick: bool = False, sets: dict | None = None) -> Spe
     if not _NAME_RE.match(raw["name"]):
         c.fail(f"name must use letters, digits, '_', '-' or '.', got {raw['name']!r}")
 
-    fixed = dict(c.table(raw.get("fixed", {}), "fixed"))
-    sweep = dict(c.table(raw.get("sweep", {}), "sweep"))
-    exclude = c.tables(raw.get("exclude", []), "exclude")
-    rules = c.tables(raw.get("rule", []), "rule")
-    runs = c.tables(raw.get("runs", []), "runs")
-    variants = c.tables(raw.get("variant", [{}]), "variant")
-    q = c.table(raw.get("quick", {}), "quick")
-    scene = raw["scene"]
-    conv = c.times(raw.get("convergence_at", []), "convergence_at")
-    output = c.output(raw.get("output", {}), "output")
 
-    # the structural checks of the quick block run for both variants
+def _check_quick_block(c: _Checker, q: dict) -> None:
+    """The structural checks of the [quick] block, made for both variants."""
     for k, v in q.items():
         if k in ("scene",) and not isinstance(v, str):
             c.fail(f"quick.scene must be a string, got {v!r}")
@@ -329,34 +322,104 @@ def load(path: Path | str, quick: bool = False, sets: dict | None = None) -> Spe
             c.tables(v, f"quick.{k}")
         if k == "output":
             c.output(v, "quick.output")
-    if quick:
-        for k, v in q.items():
-            if k == "scene":
-                scene = v
-            elif k == "convergence_at":
-                conv = c.times(v, "quick.convergence_at")
-            elif k == "runs":
-                runs = v
-            elif k == "variant":
-                variants = v
-            elif k == "output":
-                output.update(c.output(v, "quick.output"))
-            elif isinstance(v, list):
-                sweep[k] = v
-                fixed.pop(k, None)
-            else:
-                fixed[k] = v
-                sweep.pop(k, None)
-    if sets:
-        for k, v in sets.items():
-            if k == "snapshot_every":  # --set snapshot_every=SECONDS: an [output] value
-                output[k] = c.interval(v, "--set snapshot_every")
-                continue
+
+
+def _apply_quick(c: _Checker, q: dict, parts: dict) -> None:
+    """Lay the [quick] block over the spec's parts (scene, conv, runs, variants, output,
+    fixed, sweep): a list replaces a sweep axis, a scalar a fixed value."""
+    fixed, sweep = parts["fixed"], parts["sweep"]
+    for k, v in q.items():
+        if k == "scene":
+            parts["scene"] = v
+        elif k == "convergence_at":
+            parts["conv"] = c.times(v, "quick.convergence_at")
+        elif k == "runs":
+            parts["runs"] = v
+        elif k == "variant":
+            parts["variants"] = v
+        elif k == "output":
+            parts["output"].update(c.output(v, "quick.output"))
+        elif isinstance(v, list):
+            sweep[k] = v
+            fixed.pop(k, None)
+        else:
             fixed[k] = v
             sweep.pop(k, None)
-    if "frames" in output and "snapshot_every" not in output:
-        c.fail("output.frames needs output.snapshot_every (the frames are particle snapshots)")
 
+
+def _apply_sets(c: _Checker, sets: dict, parts: dict) -> None:
+    """--set KEY=VALUE over [fixed] (and out of [sweep]); snapshot_every is an [output] value."""
+    for k, v in sets.items():
+        if k == "snapshot_every":  # --set snapshot_every=SECONDS: an [output] value
+            parts["output"][k] = c.interval(v, "--set snapshot_every")
+            continue
+        parts["fixed"][k] = v
+        parts["sweep"].pop(k, None)
+
+
+def _parts(c: _Checker, raw: dict, quick: bool, sets: dict | None) -> dict:
+    """The spec's tables, structurally checked, with [quick] (if ``quick``) and ``sets``
+    laid over them; parameter values are not yet parsed."""
+    parts = {"fixed": dict(c.table(raw.get("fixed", {}), "fixed")),
+             "sweep": dict(c.table(raw.get("sweep", {}), "sweep")),
+             "exclude": c.tables(raw.get("exclude", []), "exclude"),
+             "rules": c.tables(raw.get("rule", []), "rule"),
+             "runs": c.tables(raw.get("runs", []), "runs"),
+             "variants": c.tables(raw.get("variant", [{}]), "variant"),
+             "quick": c.table(raw.get("quick", {}), "quick"),
+             "scene": raw["scene"],
+             "conv": c.times(raw.get("convergence_at", []), "convergence_at"),
+             "output": c.output(raw.get("output", {}), "output")}
+    _check_quick_block(c, parts["quick"])
+    if quick:
+        _apply_quick(c, parts["quick"], parts)
+    if sets:
+        _apply_sets(c, sets, parts)
+    if "frames" in parts["output"] and "snapshot_every" not in parts["output"]:
+        c.fail("output.frames needs output.snapshot_every (the frames are particle snapshots)")
+    return parts
+
+
+def _check_rule(c: _Checker, names: dict, r: dict, i: int) -> tuple[dict, dict, dict]:
+    """One [[rule]]: (when, set, the dropped parameters at their defaults)."""
+    c.keys(r, RULE_KEYS, f"rule[{i}]")
+    when = c.table(r.get("when", {}), f"rule[{i}].when")
+    if not when:
+        c.fail(f"rule[{i}].when is missing or empty")
+    st = c.table(r.get("set", {}), f"rule[{i}].set")
+    drop = r.get("drop", [])
+    if not isinstance(drop, list) or not all(isinstance(x, str) for x in drop):
+        c.fail(f"rule[{i}].drop must be a list of parameter names")
+    for x in drop:
+        if x not in names:
+            c.fail(f"unknown parameter {x!r} in rule[{i}].drop; allowed: "
+                   f"{', '.join(sorted(names))}")
+    return (_check_params(c, names, when, f"rule[{i}].when"),
+            _check_params(c, names, st, f"rule[{i}].set"),
+            {x: names[x].default for x in drop})
+
+
+def _check_run_entry(c: _Checker, names: dict, r: dict, i: int) -> tuple[dict, str | None]:
+    """One [[runs]] entry: (its parameters, its label or None)."""
+    r = dict(r)
+    label = r.pop("label", None)
+    if label is not None and not isinstance(label, str):
+        c.fail(f"runs[{i}].label must be a string, got {label!r}")
+    return _check_params(c, names, r, f"runs[{i}]"), label
+
+
+def _check_excludes(c: _Checker, names: dict, exclude: list) -> list[dict]:
+    out = []
+    for i, e in enumerate(exclude):
+        if not e:
+            c.fail(f"exclude[{i}] is empty")
+        out.append(_check_params(c, names, e, f"exclude[{i}]"))
+    return out
+
+
+def _scene_names(c: _Checker, scene: str, q: dict) -> dict:
+    """The parameter table of ``scene`` (one line if the scene is unknown), with the [quick]
+    block's keys checked against it."""
     from lpsph.inputs.scenes import SCENES
 
     if scene not in SCENES:
@@ -366,43 +429,29 @@ def load(path: Path | str, quick: bool = False, sets: dict | None = None) -> Spe
         if k not in QUICK_EXTRA and k not in names:
             c.fail(f"unknown parameter {k!r} in quick; allowed: "
                    f"{', '.join(sorted(list(names) + list(QUICK_EXTRA)))}")
-    fixed_n = _check_params(c, names, fixed, "fixed")
-    sweep_n = _check_params(c, names, sweep, "sweep", lists=True)
-    excl_n = []
-    for i, e in enumerate(exclude):
-        if not e:
-            c.fail(f"exclude[{i}] is empty")
-        excl_n.append(_check_params(c, names, e, f"exclude[{i}]"))
-    rules_n = []
-    for i, r in enumerate(rules):
-        c.keys(r, RULE_KEYS, f"rule[{i}]")
-        when = c.table(r.get("when", {}), f"rule[{i}].when")
-        if not when:
-            c.fail(f"rule[{i}].when is missing or empty")
-        st = c.table(r.get("set", {}), f"rule[{i}].set")
-        drop = r.get("drop", [])
-        if not isinstance(drop, list) or not all(isinstance(x, str) for x in drop):
-            c.fail(f"rule[{i}].drop must be a list of parameter names")
-        for x in drop:
-            if x not in names:
-                c.fail(f"unknown parameter {x!r} in rule[{i}].drop; allowed: "
-                       f"{', '.join(sorted(names))}")
-        rules_n.append((_check_params(c, names, when, f"rule[{i}].when"),
-                        _check_params(c, names, st, f"rule[{i}].set"),
-                        {x: names[x].default for x in drop}))
-    runs_n = []
-    for i, r in enumerate(runs):
-        r = dict(r)
-        label = r.pop("label", None)
-        if label is not None and not isinstance(label, str):
-            c.fail(f"runs[{i}].label must be a string, got {label!r}")
-        runs_n.append((_check_params(c, names, r, f"runs[{i}]"), label))
-    if not variants:
+    return names
+
+
+def load(path: Path | str, quick: bool = False, sets: dict | None = None) -> Spec:
+    """Read and validate a spec (the quick variant if ``quick``); raise LpsphError."""
+    path = Path(path)
+    c = _Checker(path)
+    raw = _read_toml(path)
+    _check_header(c, raw)
+    p = _parts(c, raw, quick, sets)
+    names = _scene_names(c, p["scene"], p["quick"])
+    fixed = _check_params(c, names, p["fixed"], "fixed")
+    sweep = _check_params(c, names, p["sweep"], "sweep", lists=True)
+    exclude = _check_excludes(c, names, p["exclude"])
+    rules = [_check_rule(c, names, r, i) for i, r in enumerate(p["rules"])]
+    runs = [_check_run_entry(c, names, r, i) for i, r in enumerate(p["runs"])]
+    if not p["variants"]:
         c.fail("variant must hold at least one table (an empty [[variant]]: the runs as they are)")
-    variants_n = [_check_params(c, names, v, f"variant[{i}]") for i, v in enumerate(variants)]
-    spec = Spec(path, raw["name"], raw.get("description", ""), scene, fixed_n, sweep_n, excl_n,
-                rules_n, runs_n, conv, quick, output.get("snapshot_every"),
-                tuple(output.get("frames", ())), variants_n)
+    variants = [_check_params(c, names, v, f"variant[{i}]") for i, v in enumerate(p["variants"])]
+    output = p["output"]
+    spec = Spec(path, raw["name"], raw.get("description", ""), p["scene"], fixed, sweep, exclude,
+                rules, runs, p["conv"], quick, output.get("snapshot_every"),
+                tuple(output.get("frames", ())), variants)
     expand(spec)  # resolve every run now, so a bad combination fails on load
     return spec
 
@@ -429,50 +478,51 @@ def _fmt(v) -> str:
     return "auto" if v is None else str(v)
 
 
-def expand(spec: Spec) -> list[RunSpec]:
-    """The runs of a spec: [fixed] x product([sweep]) (or each [[runs]] entry), for each
-    [[variant]] (its values over [fixed] and [sweep], under the entry's own keys), minus
-    exclusions, with the rules applied; duplicates (same run id) are expanded once."""
-    c = _Checker(spec.path)
-    names = _param_names(spec.scene)
-    defaults = {k: p.default for k, p in names.items()}
+def _combinations(spec: Spec) -> list[tuple[dict, str | None]]:
+    """(values, label) of every run before exclusions and rules: [fixed] x product([sweep])
+    (under each [[runs]] entry, if any), for each [[variant]]."""
+    axes = [dict(zip(spec.sweep, vals, strict=True))
+            for vals in itertools.product(*spec.sweep.values())]
     combos = []
     for var in spec.variants:
         if spec.runs:
-            base_axes = [dict(zip(spec.sweep, vals, strict=True))
-                         for vals in itertools.product(*spec.sweep.values())] if spec.sweep else [{}]
             for entry, label in spec.runs:
-                for ax in base_axes:
+                for ax in axes:
                     combos.append(({**spec.fixed, **ax, **var, **entry}, _vlabel(label, var)))
         else:
-            for vals in itertools.product(*spec.sweep.values()):
-                combos.append(({**spec.fixed, **dict(zip(spec.sweep, vals, strict=True)), **var},
-                               None))
-    out, seen = [], set()
-    for values, label in combos:
-        full = {**defaults, **values}
-        if any(_matches(full, e) for e in spec.exclude):
-            continue
-        for when, st, drop in spec.rules:
-            if _matches(full, when):
-                values = {k: v for k, v in values.items() if k not in drop}
-                values.update(st)
-                full = {**defaults, **values}
-        values = _paper_values(c, spec.scene, values, defaults)
-        try:
-            cfg = resolve(spec.scene, values, where=str(spec.path), foreign="drop")
-        except LpsphError as e:
-            msg = str(e)
-            if not msg.startswith(str(spec.path)):
-                msg = f"{spec.path}: {msg}"
-            raise LpsphError(msg) from None
-        rid = run_id(cfg, spec.convergence_at, spec.quick, spec.snapshot_every)
-        if rid in seen:
-            continue
-        seen.add(rid)
-        out.append((cfg, rid, label))
-    if not out:
-        c.fail("the spec expands to no runs (check [sweep], [[runs]] and [[exclude]])")
+            for ax in axes:
+                combos.append(({**spec.fixed, **ax, **var}, None))
+    return combos
+
+
+def _apply_rules(spec: Spec, values: dict, defaults: dict) -> dict | None:
+    """``values`` with every matching [[rule]] applied in turn; None if an [[exclude]]
+    matches first."""
+    full = {**defaults, **values}
+    if any(_matches(full, e) for e in spec.exclude):
+        return None
+    for when, st, drop in spec.rules:
+        if _matches(full, when):
+            values = {k: v for k, v in values.items() if k not in drop}
+            values.update(st)
+            full = {**defaults, **values}
+    return values
+
+
+def _resolve(spec: Spec, values: dict) -> RunConfig:
+    """The resolved run config; an error names the spec file once."""
+    try:
+        return resolve(spec.scene, values, where=str(spec.path), foreign="drop")
+    except LpsphError as e:
+        msg = str(e)
+        if not msg.startswith(str(spec.path)):
+            msg = f"{spec.path}: {msg}"
+        raise LpsphError(msg) from None
+
+
+def _label_runs(spec: Spec, out: list) -> list[RunSpec]:
+    """RunSpecs of the resolved (cfg, run id, label) triples; an unlabelled run is labelled
+    by the parameters that vary between the spec's runs (else by the spec's name)."""
     flat = [{**cfg.params, **cfg.scene_params} for cfg, _, _ in out]
     keys = list(dict.fromkeys(k for f in flat for k in f))  # a solver's options: its runs only
     vary = [k for k in keys if len({json.dumps(f.get(k), default=str) for f in flat}) > 1]
@@ -483,6 +533,28 @@ def expand(spec: Spec) -> list[RunSpec]:
         runs.append(RunSpec(spec.name, cfg, rid, lab, spec.convergence_at, spec.quick, varying,
                             spec.snapshot_every, spec.frames, i))
     return runs
+
+
+def expand(spec: Spec) -> list[RunSpec]:
+    """The runs of a spec: [fixed] x product([sweep]) (or each [[runs]] entry), for each
+    [[variant]] (its values over [fixed] and [sweep], under the entry's own keys), minus
+    exclusions, with the rules applied; duplicates (same run id) are expanded once."""
+    c = _Checker(spec.path)
+    defaults = {k: p.default for k, p in _param_names(spec.scene).items()}
+    out, seen = [], set()
+    for values, label in _combinations(spec):
+        values = _apply_rules(spec, values, defaults)
+        if values is None:
+            continue
+        cfg = _resolve(spec, _paper_values(c, spec.scene, values, defaults))
+        rid = run_id(cfg, spec.convergence_at, spec.quick, spec.snapshot_every)
+        if rid in seen:
+            continue
+        seen.add(rid)
+        out.append((cfg, rid, label))
+    if not out:
+        c.fail("the spec expands to no runs (check [sweep], [[runs]] and [[exclude]])")
+    return _label_runs(spec, out)
 
 
 def load_runs(path, quick: bool = False, sets: dict | None = None) -> list[RunSpec]:
