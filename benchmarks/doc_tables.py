@@ -24,14 +24,16 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:  # the repository root, for benchmarks.harness
+    sys.path.insert(0, str(ROOT))
+from benchmarks.harness import load_script  # noqa: E402
+
 BLOCK = re.compile(r"(<!-- table: (\S+) (\S+) -->\n)(.*?)(<!-- /table -->)", re.S)
 MODULES = {"bench_ab": "benchmarks/bench_ab.py", "peers": "benchmarks/peers/run_peers.py",
            "floors": "benchmarks/floor_probe.py"}
 
 
 def _module(name: str):
-    from lpsph.studies.bench import load_script
-
     return load_script(ROOT / MODULES[name])
 
 

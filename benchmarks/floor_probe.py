@@ -48,6 +48,8 @@ against, so they share no code with those passes.
 from __future__ import annotations
 
 import argparse
+import sys
+from pathlib import Path
 
 import numba
 import numpy as np
@@ -56,7 +58,11 @@ from numba import prange
 from lpsph._jit import pjit, set_threads
 from lpsph.core.kernels import f_cubic_r2, w_cubic_r2
 from lpsph.solvers.pairs import slab_starts
-from lpsph.studies.bench import fastest_call
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:  # the repository root, for benchmarks.harness
+    sys.path.insert(0, str(ROOT))
+from benchmarks.harness import fastest_call  # noqa: E402
 
 FLOORS = ("memory", "stream", "gather", "density", "force")
 DENSITY_PHASES = ("density", "monitor")

@@ -25,13 +25,19 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 from numba import prange
 
 from lpsph._jit import pjit, set_threads
-from lpsph.studies.bench import fastest_call
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:  # the repository root, for benchmarks.harness
+    sys.path.insert(0, str(ROOT))
+from benchmarks.harness import fastest_call  # noqa: E402
 
 F32 = np.float32
 

@@ -32,6 +32,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
 import numba
 import numpy as np
@@ -39,7 +40,11 @@ from numba import prange
 
 from lpsph._jit import njit, pjit, set_threads
 from lpsph.core import neighbors as nbm
-from lpsph.studies.bench import fastest_call
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:  # the repository root, for benchmarks.harness
+    sys.path.insert(0, str(ROOT))
+from benchmarks.harness import fastest_call  # noqa: E402
 
 
 @njit(inline="always")

@@ -5,13 +5,16 @@ stays short enough to read (README.md has its own limit)."""
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 import pytest
 
-from lpsph.studies.bench import load_script
-
 ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:  # the repository root, for benchmarks.harness
+    sys.path.insert(0, str(ROOT))
+from benchmarks.harness import load_script  # noqa: E402
+
 PAGE = ROOT / "docs" / "robustness.md"
 
 

@@ -234,45 +234,6 @@ def write_record(rows: list[dict], directory: Path, tag: str) -> Path:
     return write_rows(rows, path, env)
 
 
-def fastest_call(call, repeats: int = 15) -> float:
-    """The fastest of ``repeats`` timed calls of ``call()`` [s], after one untimed call (which
-    compiles or loads its kernels): the machine's noise only ever slows a call."""
-    call()
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        call()
-        best = min(best, time.perf_counter() - t0)
-    return best
-
-
-def load_script(path: Path | str):
-    """The Python file ``path`` (a script under benchmarks/) as a module named by its file
-    stem, registered in ``sys.modules`` before it runs, once per process. numba's disk cache
-    stores the module a kernel's globals come from and imports it again when a later process
-    loads the kernel: a module missing from ``sys.modules`` is stored as "<dynamic>", which
-    cannot be imported, and that later load fails."""
-    import importlib.util
-
-    path = Path(path).resolve()
-    name = path.stem
-    mod = sys.modules.get(name)
-    if mod is not None:
-        if Path(getattr(mod, "__file__", "") or "").resolve() != path:
-            raise ValueError(f"cannot load {path} as module {name!r}: another module has "
-                             f"that name ({getattr(mod, '__file__', None) or 'built in'})")
-        return mod
-    spec = importlib.util.spec_from_file_location(name, path)
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[name] = mod
-    try:
-        spec.loader.exec_module(mod)
-    except BaseException:
-        del sys.modules[name]
-        raise
-    return mod
-
-
 def write_rows(rows: list[dict], path: Path | str, env: dict | None = None) -> Path:
     """Write rows as JSON lines to path, each with ``"environment"``: env, by default the
     commit, the date, the machine and the versions (``environment``, ``source_commit``);

@@ -11,9 +11,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from lpsph.studies.bench import PHASES, load_script
+from lpsph.studies.bench import PHASES
 
-BENCHMARKS = Path(__file__).resolve().parents[2] / "benchmarks"
+ROOT = Path(__file__).resolve().parents[2]
+BENCHMARKS = ROOT / "benchmarks"
+if str(ROOT) not in sys.path:  # the repository root, for benchmarks.harness
+    sys.path.insert(0, str(ROOT))
+from benchmarks.harness import load_script  # noqa: E402
 
 NUMERIC = ("n_fluid", "n_boundary", "threads", "steps", "us_per_particle_step",
            "us_per_fluid_particle_step", "us_per_particle_iteration", "ms_per_step",
@@ -250,7 +254,7 @@ def test_query_variants_find_the_library_pairs(dim):
 
 def test_fastest_call_keeps_the_fastest_timed_call(monkeypatch):
     """One untimed call, then repeats timed ones; the shortest interval is returned."""
-    from lpsph.studies import bench as bm
+    from benchmarks import harness as bm
 
     ticks = iter([0.0, 3.0, 10.0, 11.5, 20.0, 22.0])  # intervals 3.0, 1.5, 2.0
     monkeypatch.setattr(bm.time, "perf_counter", lambda: next(ticks))
@@ -264,7 +268,8 @@ def test_load_script_kernels_load_from_the_cache_in_a_later_process():
     loads it from numba's disk cache: a script module left out of sys.modules is cached as
     "<dynamic>" (or by a name the later process cannot import), and there that load fails
     (floor_probe's each-pair-once density on a two-particle row)."""
-    code = ("import numpy as np; from lpsph.studies.bench import load_script; "
+    code = (f"import sys; sys.path.insert(0, {str(ROOT)!r}); import numpy as np; "
+            "from benchmarks.harness import load_script; "
             f"m = load_script({str(BENCHMARKS / 'floor_probe.py')!r}); "
             "x = np.zeros((2, 3)); x[1, 0] = 0.5; o = np.zeros(2); "
             "i1 = lambda *v: np.array(v, np.int64); "
