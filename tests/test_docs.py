@@ -1,6 +1,7 @@
-"""The docs pages: docs/robustness.md's tables are what `benchmarks/robustness.py page` renders
-from the committed records, the renderer shows the rows and columns it is told, and every page
-stays short enough to read (README.md has its own limit)."""
+"""The docs pages: docs/robustness.md's tables are what
+`benchmarks/experiments/robustness/robustness.py page` renders from the committed records, the
+renderer shows the rows and columns it is told, and every page stays short enough to read
+(README.md has its own limit)."""
 
 from __future__ import annotations
 
@@ -15,15 +16,16 @@ if str(ROOT) not in sys.path:  # the repository root, for benchmarks.harness
     sys.path.insert(0, str(ROOT))
 from benchmarks.harness import load_script  # noqa: E402
 
+EXPERIMENTS = ROOT / "benchmarks" / "experiments"
 PAGE = ROOT / "docs" / "robustness.md"
 
 
-rb = load_script(ROOT / "benchmarks" / "robustness.py")
+rb = load_script(EXPERIMENTS / "robustness" / "robustness.py")
 
 
 def test_robustness_page_tables_equal_their_records():
     text = PAGE.read_text()
-    assert rb.render_page(text) == text, "run: python benchmarks/robustness.py page"
+    assert rb.render_page(text) == text, "run: python benchmarks/experiments/robustness/robustness.py page"
     for name, t in rb.PAGE_TABLES.items():
         assert f"<!-- table {name} -->\nRecord: `{t.record}`" in text
         assert (rb.RECORDS / t.record).is_file()
@@ -100,11 +102,13 @@ def test_page_check_finds_a_stale_table_and_page_rewrites_it(tmp_path, capsys):
 
 
 def test_iisph_dfsph_page_table_equals_its_record():
-    """docs/iisph-dfsph.md's table is what `benchmarks/iisph_dfsph_options.py page` renders from
-    its committed record, and the record holds both stop densities and both relaxations."""
-    mod = load_script(ROOT / "benchmarks" / "iisph_dfsph_options.py")
+    """docs/iisph-dfsph.md's table is what
+    `benchmarks/experiments/iisph_dfsph_options/iisph_dfsph_options.py page` renders from its
+    committed record, and the record holds both stop densities and both relaxations."""
+    mod = load_script(EXPERIMENTS / "iisph_dfsph_options" / "iisph_dfsph_options.py")
     text = (ROOT / "docs" / "iisph-dfsph.md").read_text()
-    assert mod.render_page(text) == text, "run: python benchmarks/iisph_dfsph_options.py page"
+    assert mod.render_page(text) == text, \
+        "run: python benchmarks/experiments/iisph_dfsph_options/iisph_dfsph_options.py page"
     rows = [json.loads(ln) for ln in (mod.RECORDS / mod.PAGE_RECORD).read_text().splitlines()]
     assert {r["stop_density"] for r in rows} == {"predicted", "measured"}
     assert {r.get("dfsph_relaxation") for r in rows if r["solver"] == "dfsph"} == {0.5, 1.0}

@@ -13,7 +13,7 @@ from lpsph.run.simulate import StepLoop, clamp_depth, setup, simulate
 def _run_droplets(mode: str, **extra):
     """Five lone droplets (1.3 % of the fluid) thrown at the floor at 8 m/s: LPSPH at
     lmax = inf (one correction per step) builds too little pressure to stop a lone particle
-    (benchmarks/wall_depth.py droplet). Returns the loop and its divergence reason."""
+    (benchmarks/experiments/wall_depth/wall_depth.py droplet). Returns the loop and its divergence reason."""
     cfg = resolve("dam_break_2d", {"solver": "lpsph", "lmax": "inf", "dt": 5e-4,
                                    "resolution": "0.3", "t_end": 0.05, "wall_collision": mode,
                                    **extra})

@@ -233,10 +233,11 @@ def test_floor_probe_each_pair_once_passes_match_numpy():
 
 @pytest.mark.parametrize("dim", [2, 3])
 def test_query_variants_find_the_library_pairs(dim):
-    """benchmarks/query_variants.py: every variant it times finds the pairs of the library's
-    query (the half stencil its rows entry for entry, k0 too), and the library's pairs are
-    the NumPy brute-force pairs closer than the radius (jittered lattice, 2D and 3D)."""
-    qv = load_script(BENCHMARKS / "query_variants.py")
+    """benchmarks/experiments/query_variants/query_variants.py: every variant it times finds the
+    pairs of the library's query (the half stencil its rows entry for entry, k0 too), and the
+    library's pairs are the NumPy brute-force pairs closer than the radius (jittered lattice,
+    2D and 3D)."""
+    qv = load_script(BENCHMARKS / "experiments" / "query_variants" / "query_variants.py")
     rng = np.random.default_rng(3)
     side = 11 if dim == 3 else 36
     axes = [np.arange(side) * 0.1] * dim + [np.zeros(1)] * (3 - dim)

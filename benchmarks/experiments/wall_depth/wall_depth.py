@@ -1,8 +1,8 @@
 """How deep particles get into the walls, and whether they come back (docs/physics.md, walls).
 
-    .venv/bin/python benchmarks/wall_depth.py table1   [--quick] [--jobs 2]
-    .venv/bin/python benchmarks/wall_depth.py droplet  [--jobs 2]
-    .venv/bin/python benchmarks/wall_depth.py render RECORD.jsonl
+    .venv/bin/python benchmarks/experiments/wall_depth/wall_depth.py table1   [--quick] [--jobs 2]
+    .venv/bin/python benchmarks/experiments/wall_depth/wall_depth.py droplet  [--jobs 2]
+    .venv/bin/python benchmarks/experiments/wall_depth/wall_depth.py render RECORD.jsonl
 
 Every run goes without the no-penetration clamp (wall_collision = none) and with
 max_lost_fraction = 1, so nothing stops a particle that gets into a wall and no loss ends
@@ -43,6 +43,7 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
+ROOT = HERE.parents[2]
 SPEEDS = (1.0, 2.0, 3.0, 4.0, 6.0, 8.0, 16.0)  # [m/s] droplet speeds towards the wall
 
 
@@ -160,7 +161,7 @@ def run_case(case: dict) -> dict:
 def table1_cases(quick: bool) -> list[dict]:
     from lpsph.sweep.spec import load_runs
 
-    runs = load_runs(HERE.parent / "experiments" / "table1.toml", quick=quick)
+    runs = load_runs(ROOT / "experiments" / "table1.toml", quick=quick)
     return [dict(label=r.label, scene=r.config.scene, params=dict(r.config.params))
             for r in runs if r.config.get("solver") == "lpsph"]
 
@@ -192,7 +193,13 @@ def render(rows: list[dict]) -> str:
 
 def _record(study: str, rows: list[dict], wall: float, args: dict) -> Path:
     """benchmarks/records/wall-depth-STUDY-DATE-COMMIT.jsonl (robustness.py's record format)."""
-    from robustness import _record as record  # benchmarks/ is this script's folder
+    import sys
+
+    if str(ROOT) not in sys.path:  # the repository root, for benchmarks.harness
+        sys.path.insert(0, str(ROOT))
+    from benchmarks.harness import load_script
+
+    record = load_script(HERE.parent / "robustness" / "robustness.py")._record
 
     return record(study, rows, wall, args, prefix="wall-depth")
 

@@ -2,7 +2,8 @@
 density error (the bar for a ``precision = float32`` option: at least 1.3 times faster at the
 same measured error, to 0.01 %).
 
-    .venv/bin/python benchmarks/pcisph_float32.py [--rounds 3] [--t-end 1.0] [--record FILE]
+    .venv/bin/python benchmarks/experiments/pcisph_float32/pcisph_float32.py [--rounds 3] [--t-end 1.0]
+        [--record FILE]
 
 1. The passes: PCISPH's density pass and pressure-force pass at the predicted positions
    (``sph.density_summation``, ``sph.pressure_accel``, walls included, adami wall pressures),
@@ -34,7 +35,7 @@ from numba import prange
 
 from lpsph._jit import pjit, set_threads
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 if str(ROOT) not in sys.path:  # the repository root, for benchmarks.harness
     sys.path.insert(0, str(ROOT))
 from benchmarks.harness import fastest_call  # noqa: E402

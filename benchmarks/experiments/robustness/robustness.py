@@ -1,13 +1,14 @@
 """Robustness studies of the shared building blocks (docs/robustness.md): wall models, stop
 tests, and a before/after table of the robustness sweeps.
 
-    .venv/bin/python benchmarks/robustness.py walls   [--quick] [--threads N]
-    .venv/bin/python benchmarks/robustness.py stop    [--quick] [--threads N]
-    .venv/bin/python benchmarks/robustness.py dt      [--quick] [--threads N]
-    .venv/bin/python benchmarks/robustness.py compare --before DIR [--after DIR] [--labels A B]
-    .venv/bin/python benchmarks/robustness.py summary RUN.nc ...
-    .venv/bin/python benchmarks/robustness.py render RECORD.jsonl ...
-    .venv/bin/python benchmarks/robustness.py page [--check] [--out FILE]
+    .venv/bin/python benchmarks/experiments/robustness/robustness.py walls   [--quick] [--threads N]
+    .venv/bin/python benchmarks/experiments/robustness/robustness.py stop    [--quick] [--threads N]
+    .venv/bin/python benchmarks/experiments/robustness/robustness.py dt      [--quick] [--threads N]
+    .venv/bin/python benchmarks/experiments/robustness/robustness.py compare --before DIR [--after DIR]
+        [--labels A B]
+    .venv/bin/python benchmarks/experiments/robustness/robustness.py summary RUN.nc ...
+    .venv/bin/python benchmarks/experiments/robustness/robustness.py render RECORD.jsonl ...
+    .venv/bin/python benchmarks/experiments/robustness/robustness.py page [--check] [--out FILE]
 
 walls: each wall model (adami, akinci, mirrored) on a resting tank without damping (kinetic
 energy over 2 s, WCSPH), the floor row's pressure against rho0 g z and the corner pressure
@@ -45,8 +46,8 @@ from typing import NamedTuple
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
-ROOT = HERE.parent
-RECORDS = HERE / "records"
+ROOT = HERE.parents[2]
+RECORDS = ROOT / "benchmarks" / "records"
 PAGE = ROOT / "docs" / "robustness.md"
 RHO0, G = 1000.0, 9.81
 
@@ -410,7 +411,7 @@ def page(path: Path = PAGE, check: bool = False, out: Path | None = None) -> int
     if check:
         if new != text:
             print(f"{path}: its tables differ from the records; run "
-                  "python benchmarks/robustness.py page")
+                  "python benchmarks/experiments/robustness/robustness.py page")
             return 1
         print(f"{path}: every table equals its record")
         return 0
@@ -432,7 +433,7 @@ def _record(study, rows, wall, args, name=None, prefix="robustness"):
         commit = "unknown"
     day = datetime.date.today().isoformat()
     stem = f"{study}-{name}" if name else study
-    path = HERE / "records" / f"{prefix}-{stem}-{day}-{commit}.jsonl"
+    path = RECORDS / f"{prefix}-{stem}-{day}-{commit}.jsonl"
     path.parent.mkdir(exist_ok=True)
     meta = dict(study=study, date=day, commit=commit, machine=platform.machine(),
                 processor=platform.processor(), python=platform.python_version(),

@@ -1,7 +1,7 @@
 """Thread counts on a quiet and on a busy machine: the wall time of whole runs with 1 thread,
 all threads, and ``--threads auto`` (docs/benchmarks.md, Threads).
 
-    .venv/bin/python benchmarks/threads.py [--t-end 0.3] [--solver wcsph --solver pcisph]
+    .venv/bin/python benchmarks/experiments/threads/threads.py [--t-end 0.3] [--solver wcsph --solver pcisph]
 
 For each solver the same `lpsph run dam_break_2d` runs with each thread setting, first on
 the machine as it is ("quiet"), then with one core kept busy by another process (``yes >
@@ -24,6 +24,7 @@ import tempfile
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
+RECORDS = HERE.parents[1] / "records"
 LPSPH = [sys.executable, "-m", "lpsph.cli.main"]
 
 
@@ -78,7 +79,7 @@ def main() -> int:
     meta = {"study": "threads", "date": day, "commit": commit, "cpu_count": most,
             "machine": platform.machine(), "python": platform.python_version(),
             "t_end": a.t_end, "scene": "dam_break_2d"}
-    path = HERE / "records" / f"threads-{day}-{commit}.jsonl"
+    path = RECORDS / f"threads-{day}-{commit}.jsonl"
     path.write_text("".join(json.dumps(x) + "\n" for x in [{"meta": meta}, *rows]))
     print(render(path))
     print(f"record: {path}")

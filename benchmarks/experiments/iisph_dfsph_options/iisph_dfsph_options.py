@@ -3,9 +3,10 @@
 (defaults, 1 s) and the 14k-particle 3D water drop (resolution 0.5, 0.5 s, through the
 impact at about 0.24 s).
 
-    .venv/bin/python benchmarks/iisph_dfsph_options.py run [--cases dam_break,water_drop]
-        [--jobs 2] [--record benchmarks/records/NAME.jsonl]
-    .venv/bin/python benchmarks/iisph_dfsph_options.py page [--check]   # docs/iisph-dfsph.md
+    .venv/bin/python benchmarks/experiments/iisph_dfsph_options/iisph_dfsph_options.py run
+        [--cases dam_break,water_drop] [--jobs 2] [--record benchmarks/records/NAME.jsonl]
+    .venv/bin/python benchmarks/experiments/iisph_dfsph_options/iisph_dfsph_options.py page [--check]
+        (docs/iisph-dfsph.md)
 
 One line per run (JSON): status, steps, iterations per step (density solve; DFSPH's
 divergence solve beside it), the recorded (measured) density error of the steps, its mean
@@ -28,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 RECORDS = ROOT / "benchmarks" / "records"
 PAGE = ROOT / "docs" / "iisph-dfsph.md"
 # the record docs/iisph-dfsph.md shows (its table: ``page``)

@@ -1,6 +1,6 @@
 """The fluid-fluid list query against the designs it was measured against and did not take.
 
-    python benchmarks/query_variants.py [--threads 1] [--record FILE] [--render RECORD]
+    python benchmarks/experiments/query_variants/query_variants.py [--threads 1] [--record FILE] [--render RECORD]
 
 On the state of ``--scene`` (default the 3D dam break, 110,592 fluid particles) after two
 PCISPH steps from rest, the per-cell query of ``lpsph.core.neighbors`` (``query_sorted``:
@@ -41,7 +41,7 @@ from numba import prange
 from lpsph._jit import njit, pjit, set_threads
 from lpsph.core import neighbors as nbm
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 if str(ROOT) not in sys.path:  # the repository root, for benchmarks.harness
     sys.path.insert(0, str(ROOT))
 from benchmarks.harness import fastest_call  # noqa: E402

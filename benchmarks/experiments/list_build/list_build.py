@@ -1,8 +1,9 @@
 """The list build alone, from the tree on PYTHONPATH (run it from two trees alternately, as
-bench_ab.py: a Python environment with lpsph's dependencies and not lpsph, from outside both
+benchmarks/bench_ab.py: a Python environment with lpsph's dependencies and not lpsph, from outside both
 trees):
 
-    PYTHONPATH=TREE python benchmarks/list_build.py --label NAME --threads 1 --threads 2 >> R.jsonl
+    PYTHONPATH=TREE python benchmarks/experiments/list_build/list_build.py --label NAME \
+        --threads 1 --threads 2 >> R.jsonl
 
 The 3D dam break at 110,592 fluid particles (184,160 wall particles), after 5 DFSPH steps
 from rest (dt 1e-3 s): ``State._build`` (the fluid grid, the permutation of the particle
