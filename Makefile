@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv test test-slow lint validate quick readings readings-quick paper publish table1 table2 tables figures report demo bench bench-docs bench-peers bench-scaling pareto pareto-quick clean clean-results
+.PHONY: venv test test-slow lint validate quick readings readings-quick paper publish table1 table2 tables figures report demo bench bench-docs bench-peers bench-scaling bench-ab bench-floors bench-cost bench-stress pareto pareto-quick clean clean-results
 
 $(STAMP): pyproject.toml
 	@command -v $(PY) >/dev/null 2>&1 || { echo "Error: $(PY) not found (set PY=...)"; exit 2; }
@@ -103,8 +103,14 @@ bench: $(STAMP)
 	$(LPSPH) bench dam_break_2d --solver all --threads 1 --threads 2 --steps $(BENCH_STEPS) --results $(RESULTS) --tag standard_2d --record $(RECORDS)
 	$(LPSPH) bench dam_break_3d --solver all --threads 1 --threads 2 --steps 10 --results $(RESULTS) --tag standard_3d --record $(RECORDS)
 
+# the docs' measured tables from the committed records (nothing is measured; tests/test_docs.py
+# checks the same): docs/bench-records.md, the record tables of docs/floors.md and
+# docs/benchmarks.md, and the pages of the finished experiments (benchmarks/experiments/)
 bench-docs: $(STAMP)
 	$(LPSPH) bench-records $(sort $(wildcard $(RECORDS)/bench-*.jsonl)) --out docs/bench-records.md
+	$(BIN)/python benchmarks/doc_tables.py docs/floors.md docs/benchmarks.md
+	$(BIN)/python benchmarks/experiments/robustness/robustness.py page
+	$(BIN)/python benchmarks/experiments/iisph_dfsph_options/iisph_dfsph_options.py page
 
 # cost and memory against particle count, dam_break_3d at about 33k..1M fluid particles
 SCALING_RES := --resolution 0.668 --resolution 0.874 --resolution 1.0066 --resolution 1.312 --resolution 1.654 --resolution 2.083
@@ -129,6 +135,32 @@ pareto-quick: $(STAMP)
 PEERS_ARGS ?=
 bench-peers: $(STAMP)
 	$(BIN)/python benchmarks/peers/run_peers.py --record $(RECORDS) $(PEERS_ARGS)
+
+# two trees' per-step cost side by side (benchmarks/bench_ab.py: run it from each tree in turn,
+# AB_PY a Python without lpsph installed and PYTHONPATH=TREE; docs/floors.md), e.g.
+# AB_ARGS="--label main --threads 1 --threads 2"; the rows go to stdout (append them to a record)
+AB_PY ?= $(BIN)/python
+AB_ARGS ?= --label main
+bench-ab: $(STAMP)
+	$(AB_PY) benchmarks/bench_ab.py $(AB_ARGS)
+
+# this machine's floors for the passes over the neighbour lists and each solver beside them
+# (benchmarks/floor_probe.py, docs/floors.md), e.g. FLOOR_ARGS="--threads 1 --solver dfsph --record FILE"
+FLOOR_ARGS ?= --threads 1 --threads 2
+bench-floors: $(STAMP)
+	$(BIN)/python benchmarks/floor_probe.py $(FLOOR_ARGS)
+
+# the paper's cost from the runs in $(RESULTS): one row per run of make paper's specs -> a record
+# in benchmarks/records/ (benchmarks/paper_cost.py summary; render it with its `render` subcommand)
+COST_ARGS ?=
+bench-cost: $(STAMP)
+	$(BIN)/python benchmarks/paper_cost.py summary --results $(RESULTS) $(COST_ARGS)
+
+# the stress cases of lpsph.studies.stress for every solver as one table; STRESS_ARGS=--fast
+# skips the physics runs (the full table takes a few minutes on 2 cores)
+STRESS_ARGS ?=
+bench-stress: $(STAMP)
+	$(BIN)/python benchmarks/stress_table.py $(STRESS_ARGS)
 
 clean-results:
 	rm -rf runs results/runs results/tables results/figures results/bench results/validation results/REPORT.md
