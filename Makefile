@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv test test-slow lint validate quick readings readings-quick paper publish table1 table2 tables figures report demo bench bench-docs bench-peers bench-scaling bench-ab bench-floors bench-cost bench-stress pareto pareto-quick clean clean-results
+.PHONY: venv test test-slow lint validate quick readings readings-quick paper publish table1 table2 tables figures report demo bench bench-docs bench-peers bench-scaling bench-ab bench-floors bench-cost bench-stress bench-test pareto pareto-quick clean clean-results
 
 $(STAMP): pyproject.toml
 	@command -v $(PY) >/dev/null 2>&1 || { echo "Error: $(PY) not found (set PY=...)"; exit 2; }
@@ -161,6 +161,10 @@ bench-cost: $(STAMP)
 STRESS_ARGS ?=
 bench-stress: $(STAMP)
 	$(BIN)/python benchmarks/stress_table.py $(STRESS_ARGS)
+
+# the tests that load the benchmark scripts and the harness (marked bench, not in make test)
+bench-test: $(STAMP)
+	$(BIN)/python -m pytest -q -m bench
 
 clean-results:
 	rm -rf runs results/runs results/tables results/figures results/bench results/validation results/REPORT.md

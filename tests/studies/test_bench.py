@@ -1,4 +1,8 @@
-"""`lpsph bench`: every field present and sane on a tiny scene; JSON valid; bad input."""
+"""`lpsph bench`: every field present and sane on a tiny scene; JSON valid; bad input.
+
+The tests that load a script under benchmarks/ or its harness (benchmarks/harness.py) are
+marked ``bench`` and run with ``make bench-test`` (``pytest -m bench``), not in the default run;
+those of the command itself and of its records stay in it."""
 
 import json
 import math
@@ -131,6 +135,7 @@ def test_write_rows_writes_every_row_with_the_environment_and_no_temporary_file(
     assert sorted(p.name for p in tmp_path.iterdir()) == ["r.jsonl"]
 
 
+@pytest.mark.bench
 def test_paper_cost_extrapolates_an_interrupted_run_and_measures_a_finished_one(tmp_path):
     """benchmarks/paper_cost.py: a run stopped at a segment is extrapolated to its t_end at
     its own cost per simulated second; a complete one is measured; a missing one is not run."""
@@ -156,6 +161,7 @@ def test_paper_cost_extrapolates_an_interrupted_run_and_measures_a_finished_one(
     assert rc["status"] == "not run"
 
 
+@pytest.mark.bench
 def test_paper_cost_render_sets_each_run_beside_an_older_record(tmp_path):
     """benchmarks/paper_cost.py render --compare: runs matched by run id, the ratio new / old
     per run and over the runs both records cost; the segments paragraph only when a run is
@@ -193,6 +199,7 @@ def test_paper_cost_render_sets_each_run_beside_an_older_record(tmp_path):
     assert pc.SEGMENTS in pc.page([ext])
 
 
+@pytest.mark.bench
 def test_floor_probe_each_pair_once_passes_match_numpy():
     """benchmarks/floor_probe.py --layouts: the density, force and divergence passes that
     visit each pair once give the sums over the full rows, computed in NumPy from the same
@@ -231,6 +238,7 @@ def test_floor_probe_each_pair_once_passes_match_numpy():
     np.testing.assert_allclose(out1, rate, rtol=1e-9, atol=1e-12 * np.abs(rate).max())
 
 
+@pytest.mark.bench
 @pytest.mark.parametrize("dim", [2, 3])
 def test_query_variants_find_the_library_pairs(dim):
     """benchmarks/experiments/query_variants/query_variants.py: every variant it times finds the
@@ -253,6 +261,7 @@ def test_query_variants_find_the_library_pairs(dim):
         assert check().startswith("same"), name
 
 
+@pytest.mark.bench
 def test_fastest_call_keeps_the_fastest_timed_call(monkeypatch):
     """One untimed call, then repeats timed ones; the shortest interval is returned."""
     from benchmarks import harness as bm
@@ -264,6 +273,7 @@ def test_fastest_call_keeps_the_fastest_timed_call(monkeypatch):
     assert len(calls) == 4
 
 
+@pytest.mark.bench
 def test_load_script_kernels_load_from_the_cache_in_a_later_process():
     """A cached kernel of a script loaded with load_script runs in a later process, which
     loads it from numba's disk cache: a script module left out of sys.modules is cached as
