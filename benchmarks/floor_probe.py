@@ -95,6 +95,8 @@ def _gather(idx, cnt, q, out):
         out[i] = s
 
 
+# the floors repeat the solvers' loop skeletons on purpose (the module docstring): the cheapest
+# form of each kind of pass, measured in the floor-probe-*.jsonl records, shares no code with them
 @pjit
 def _density(x, idx, cnt, inv_h, sig, out):
     for i in prange(x.shape[0]):
@@ -243,6 +245,8 @@ def _rate_f(x, u, idx, cnt, off, m, fp, out):
 
 # each pair once (k0: the first entry j > i of each ascending row; slabs: the first particle of
 # each cell layer across the slowest axis; the slabs of one parity at a time, in parallel)
+# each pair once as lpsph.solvers.pairs does it, timed beside the full rows (--layouts,
+# floor-probe-2026-12-22-056181a.jsonl): a copy, so the probe measures the form, not the library
 @pjit
 def _density_once(x, idx, cnt, k0, slabs, inv_h, sig, out):
     out[:] = 0.0

@@ -44,6 +44,8 @@ F32 = np.float32
 
 
 @pjit
+# sph.density_summation in float32 line for line, on purpose: the comparison of
+# pcisph-float32-2026-12-18-255828d.jsonl needs the same arithmetic in both precisions
 def density32(x, nf, xb, nb_start, nb_idx, nb_cnt, psi, m, inv_h, sig, out):
     """sph.density_summation in float32 (x, xb, psi float32; m, inv_h, sig float32)."""
     nf_idx, nf_cnt = nf.idx, nf.cnt
@@ -76,6 +78,8 @@ def density32(x, nf, xb, nb_start, nb_idx, nb_cnt, psi, m, inv_h, sig, out):
 
 
 @pjit
+# sph.pressure_accel in float32 line for line (pcisph-float32-2026-12-18-255828d.jsonl); its
+# loop heads repeat density32's, as the float64 passes repeat each other
 def pressure32(x, rho, p, nf, xb, nb_start, nb_idx, nb_cnt, psi, pw, consts32, out):
     """sph.pressure_accel in float32 (adami walls: bfac 1, consts32 = (m, inv_h, sig,
     1/rho_w^2) as float32)."""

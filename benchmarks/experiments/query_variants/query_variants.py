@@ -47,6 +47,8 @@ if str(ROOT) not in sys.path:  # the repository root, for benchmarks.harness
 from benchmarks.harness import fastest_call  # noqa: E402
 
 
+# lpsph.core.neighbors' cell-range loop, one row of cells at a time: a timed variant of it
+# (query-variants-2026-12-22-ec1dbb4.jsonl), so it stays a copy and the library stays as it is
 @njit(inline="always")
 def _row(t_start, nx, ny, x, y, z, rs, re, nr):
     """Append cells x-1..x+1 (clipped) of the row (y, z) as one range to rs, re."""
@@ -211,6 +213,8 @@ def _half_slabs(xs, g_start, dims, slabs, r2, idx, cnt, k0):
 
 
 @pjit
+# the chunk sizing and cell loop of _x_windows below at a reach of its own: each timed variant
+# keeps its loop inlined (query-variants-2026-12-22-ec1dbb4.jsonl)
 def _fine_cells(xs, q_start, dims, chunks, reach, r2, idx, cnt, count_only):
     """The library's per-cell query on a grid whose cells have edge r / reach: the
     (2 reach + 1)^d cells around each cell (reach 1: the library's loops; ``count_only``:
@@ -505,6 +509,7 @@ def measure(x, radius, capacity, threads, repeats, rounds) -> list[dict]:
     return rows
 
 
+# (a table like lpsph.studies.stress.markdown's, of other columns)
 def markdown(rows: list[dict]) -> str:
     out = ["| variant | threads | ms | / library | lists |", "|---|---|---|---|---|"]
     for r in rows:
@@ -513,6 +518,7 @@ def markdown(rows: list[dict]) -> str:
     return "\n".join(out)
 
 
+# (the --scene/--resolution/--threads options as floor_probe.py's: two scripts, two commands)
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scene", default="dam_break_3d", help="scene (default dam_break_3d)")
