@@ -48,6 +48,8 @@ against, so they share no code with those passes.
 from __future__ import annotations
 
 import argparse
+import sys
+from pathlib import Path
 
 import numba
 import numpy as np
@@ -56,7 +58,11 @@ from numba import prange
 from lpsph._jit import pjit, set_threads
 from lpsph.core.kernels import f_cubic_r2, w_cubic_r2
 from lpsph.solvers.pairs import slab_starts
-from lpsph.studies.bench import fastest_call
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:  # the repository root, for benchmarks.harness
+    sys.path.insert(0, str(ROOT))
+from benchmarks.harness import fastest_call  # noqa: E402
 
 FLOORS = ("memory", "stream", "gather", "density", "force")
 DENSITY_PHASES = ("density", "monitor")
@@ -89,6 +95,8 @@ def _gather(idx, cnt, q, out):
         out[i] = s
 
 
+# the floors repeat the solvers' loop skeletons on purpose (the module docstring): the cheapest
+# form of each kind of pass, measured in the floor-probe-*.jsonl records, shares no code with them
 @pjit
 def _density(x, idx, cnt, inv_h, sig, out):
     for i in prange(x.shape[0]):
@@ -237,6 +245,8 @@ def _rate_f(x, u, idx, cnt, off, m, fp, out):
 
 # each pair once (k0: the first entry j > i of each ascending row; slabs: the first particle of
 # each cell layer across the slowest axis; the slabs of one parity at a time, in parallel)
+# each pair once as lpsph.solvers.pairs does it, timed beside the full rows (--layouts,
+# floor-probe-2026-12-22-056181a.jsonl): a copy, so the probe measures the form, not the library
 @pjit
 def _density_once(x, idx, cnt, k0, slabs, inv_h, sig, out):
     out[:] = 0.0

@@ -2,7 +2,8 @@
 density error (the bar for a ``precision = float32`` option: at least 1.3 times faster at the
 same measured error, to 0.01 %).
 
-    .venv/bin/python benchmarks/pcisph_float32.py [--rounds 3] [--t-end 1.0] [--record FILE]
+    .venv/bin/python benchmarks/experiments/pcisph_float32/pcisph_float32.py [--rounds 3] [--t-end 1.0]
+        [--record FILE]
 
 1. The passes: PCISPH's density pass and pressure-force pass at the predicted positions
    (``sph.density_summation``, ``sph.pressure_accel``, walls included, adami wall pressures),
@@ -25,18 +26,26 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 from numba import prange
 
 from lpsph._jit import pjit, set_threads
-from lpsph.studies.bench import fastest_call
+
+ROOT = Path(__file__).resolve().parents[3]
+if str(ROOT) not in sys.path:  # the repository root, for benchmarks.harness
+    sys.path.insert(0, str(ROOT))
+from benchmarks.harness import fastest_call  # noqa: E402
 
 F32 = np.float32
 
 
 @pjit
+# sph.density_summation in float32 line for line, on purpose: the comparison of
+# pcisph-float32-2026-12-18-255828d.jsonl needs the same arithmetic in both precisions
 def density32(x, nf, xb, nb_start, nb_idx, nb_cnt, psi, m, inv_h, sig, out):
     """sph.density_summation in float32 (x, xb, psi float32; m, inv_h, sig float32)."""
     nf_idx, nf_cnt = nf.idx, nf.cnt
@@ -69,6 +78,8 @@ def density32(x, nf, xb, nb_start, nb_idx, nb_cnt, psi, m, inv_h, sig, out):
 
 
 @pjit
+# sph.pressure_accel in float32 line for line (pcisph-float32-2026-12-18-255828d.jsonl); its
+# loop heads repeat density32's, as the float64 passes repeat each other
 def pressure32(x, rho, p, nf, xb, nb_start, nb_idx, nb_cnt, psi, pw, consts32, out):
     """sph.pressure_accel in float32 (adami walls: bfac 1, consts32 = (m, inv_h, sig,
     1/rho_w^2) as float32)."""
