@@ -62,7 +62,7 @@ from lpsph.solvers.pairs import slab_starts
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:  # the repository root, for benchmarks.harness
     sys.path.insert(0, str(ROOT))
-from benchmarks.harness import fastest_call  # noqa: E402
+from benchmarks.harness import fastest_call, scene_options  # noqa: E402
 
 FLOORS = ("memory", "stream", "gather", "density", "force")
 DENSITY_PHASES = ("density", "monitor")
@@ -480,9 +480,7 @@ def markdown(rows: list[dict]) -> str:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--scene", default="dam_break_3d", help="scene (default dam_break_3d)")
-    ap.add_argument("--resolution", default="1", help="linear resolution factor (default 1)")
-    ap.add_argument("--threads", type=int, action="append", help="repeatable (default 1)")
+    scene_options(ap)
     ap.add_argument("--solver", action="append", default=[], help="repeatable (default none)")
     ap.add_argument("--steps", type=int, default=10, help="timed steps of each solver's bench (default 10)")
     ap.add_argument("--solver-runs", type=int, default=3,

@@ -48,3 +48,11 @@ def load_script(path: Path | str):
         del sys.modules[name]
         raise
     return mod
+
+
+def scene_options(ap) -> None:
+    """The --scene, --resolution and --threads options of the scripts that measure one scene's
+    particle set-up (an argparse parser)."""
+    ap.add_argument("--scene", default="dam_break_3d", help="scene (default dam_break_3d)")
+    ap.add_argument("--resolution", default="1", help="linear resolution factor (default 1)")
+    ap.add_argument("--threads", type=int, action="append", help="repeatable (default 1)")

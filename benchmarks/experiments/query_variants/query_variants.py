@@ -44,7 +44,7 @@ from lpsph.core import neighbors as nbm
 ROOT = Path(__file__).resolve().parents[3]
 if str(ROOT) not in sys.path:  # the repository root, for benchmarks.harness
     sys.path.insert(0, str(ROOT))
-from benchmarks.harness import fastest_call  # noqa: E402
+from benchmarks.harness import fastest_call, scene_options  # noqa: E402
 
 
 # lpsph.core.neighbors' cell-range loop, one row of cells at a time: a timed variant of it
@@ -212,8 +212,26 @@ def _half_slabs(xs, g_start, dims, slabs, r2, idx, cnt, k0):
                 cnt[i] = k
 
 
+@njit(inline="always")
+def _chunk_size(start, c0, c1, nx, ny, nz, reach):
+    """The largest number of points in the (2 reach + 1)^d cells around any cell c0..c1-1 of a
+    grid with cell starts ``start`` (at least 1): the size of a chunk's candidate buffer."""
+    size = 1
+    for c in range(c0, c1):
+        cx = c % nx
+        cy = (c // nx) % ny
+        cz = c // (nx * ny)
+        m = 0
+        for z in range(max(cz - reach, 0), min(cz + reach, nz - 1) + 1):
+            for y in range(max(cy - reach, 0), min(cy + reach, ny - 1) + 1):
+                base = (z * ny + y) * nx
+                m += start[base + min(cx + reach, nx - 1) + 1] - start[base + max(cx - reach, 0)]
+        size = max(size, m)
+    return size
+
+
 @pjit
-# the chunk sizing and cell loop of _x_windows below at a reach of its own: each timed variant
+# the cell loop of _x_windows below at a reach of its own (the sizing is shared: _chunk_size); each
 # keeps its loop inlined (query-variants-2026-12-22-ec1dbb4.jsonl)
 def _fine_cells(xs, q_start, dims, chunks, reach, r2, idx, cnt, count_only):
     """The library's per-cell query on a grid whose cells have edge r / reach: the
@@ -225,18 +243,7 @@ def _fine_cells(xs, q_start, dims, chunks, reach, r2, idx, cnt, count_only):
     for ch in prange(chunks.shape[0] - 1):
         rs = np.empty(nmax, np.int64)
         re = np.empty(nmax, np.int64)
-        size = 1
-        for c in range(chunks[ch], chunks[ch + 1]):
-            cx = c % nx
-            cy = (c // nx) % ny
-            cz = c // (nx * ny)
-            m = 0
-            for z in range(max(cz - reach, 0), min(cz + reach, nz - 1) + 1):
-                for y in range(max(cy - reach, 0), min(cy + reach, ny - 1) + 1):
-                    base = (z * ny + y) * nx
-                    m += (q_start[base + min(cx + reach, nx - 1) + 1]
-                          - q_start[base + max(cx - reach, 0)])
-            size = max(size, m)
+        size = _chunk_size(q_start, chunks[ch], chunks[ch + 1], nx, ny, nz, reach)
         bx = np.empty(size)
         by = np.empty(size)
         bz = np.empty(size)
@@ -325,17 +332,7 @@ def _x_windows(xs, g_start, dims, lo_cell, cell, chunks, r2, idx, cnt):
         yhi = np.empty(9)
         zlo = np.empty(9)
         zhi = np.empty(9)
-        size = 1
-        for c in range(chunks[ch], chunks[ch + 1]):
-            cx = c % nx
-            cy = (c // nx) % ny
-            cz = c // (nx * ny)
-            m = 0
-            for z in range(max(cz - 1, 0), min(cz + 1, nz - 1) + 1):
-                for y in range(max(cy - 1, 0), min(cy + 1, ny - 1) + 1):
-                    base = (z * ny + y) * nx
-                    m += g_start[base + min(cx + 1, nx - 1) + 1] - g_start[base + max(cx - 1, 0)]
-            size = max(size, m)
+        size = _chunk_size(g_start, chunks[ch], chunks[ch + 1], nx, ny, nz, 1)
         bx = np.empty(size)
         by = np.empty(size)
         bz = np.empty(size)
@@ -518,12 +515,9 @@ def markdown(rows: list[dict]) -> str:
     return "\n".join(out)
 
 
-# (the --scene/--resolution/--threads options as floor_probe.py's: two scripts, two commands)
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--scene", default="dam_break_3d", help="scene (default dam_break_3d)")
-    ap.add_argument("--resolution", default="1", help="linear resolution factor (default 1)")
-    ap.add_argument("--threads", type=int, action="append", help="repeatable (default 1)")
+    scene_options(ap)
     ap.add_argument("--repeats", type=int, default=9,
                     help="calls per variant and round, the fastest kept (default 9)")
     ap.add_argument("--rounds", type=int, default=3,
