@@ -573,7 +573,7 @@ def _section_figures(page: _Page, results: Path, log) -> None:
 
 def _section_readings(page: _Page, results: Path, ran: dict, log) -> None:
     from lpsph.pipeline.readings import readings_table
-    from lpsph.pipeline.report import SUPPORTED, _defence, _supported
+    from lpsph.pipeline.report import SUPPORTED, reading_defence, supported_by_text
 
     page.add("## How the verdicts depend on the reading", "")
     try:
@@ -598,9 +598,9 @@ def _section_readings(page: _Page, results: Path, ran: dict, log) -> None:
              "Supported by the text: " + ", ".join(f"`{k}`" for k in sorted(SUPPORTED)) + ".",
              "")
     defence = pd.DataFrame({"reading": df["reading"],
-                            "supported_by_the_text": ["yes" if _supported(x) else "no"
+                            "supported_by_the_text": ["yes" if supported_by_text(x) else "no"
                                                       for x in df["reading"]],
-                            "argument": [_defence(x) for x in df["reading"]]})
+                            "argument": [reading_defence(x) for x in df["reading"]]})
     page.add(*[f"- `{r.reading}` ({'supported' if r.supported_by_the_text == 'yes' else 'not supported'}"
                f" by the text): {r.argument}" for r in defence.itertuples(index=False)], "")
     page.csv("readings_defensible", defence, ["Is each reading defensible from the paper's "

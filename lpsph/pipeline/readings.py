@@ -47,9 +47,9 @@ from lpsph.pipeline.tables import (
     RUN_COLUMNS,
     TABLE2_CASES,
     Run,
-    _green,
     collect,
     flags,
+    run_green,
     run_quality,
     table1,
     table2,
@@ -79,7 +79,7 @@ class Axis:
 
     def value(self, r: Run):
         if self.param == "green":
-            return _green(r)
+            return run_green(r)
         if self.param == "dt":
             return dt_reading(r)
         return r.params.get(self.param, self.default(r))

@@ -142,12 +142,16 @@ SUPPORTED = {"default", "particle_radius=rest", "density=shepard", "error_norm=m
              "h_over_dx=1", "h_over_dx=1.2", "h_over_dx=1.5", "error=abs", "wcsph_dt=paper"}
 
 
-def _supported(label: str) -> bool:
+def supported_by_text(label: str) -> bool:
+    """Whether every reading named in label (a reading's label) is one the paper's text
+    supports (SUPPORTED)."""
     keys = [k for p in label.split(",") for k in p.split()]
     return all(k in SUPPORTED for k in keys)
 
 
-def _defence(label: str) -> str:
+def reading_defence(label: str) -> str:
+    """The argument from the paper's text for the reading label (DEFENSIBLE; a combination
+    joins those of its parts)."""
     parts = [p.strip() for p in label.split(",")]
     keys = [k for p in parts for k in (p.split() if p != "default" else ["default"])]
     if len(keys) > 1:
@@ -254,7 +258,7 @@ def _readings(results: Path, log=None) -> list[str]:
             out.append("- reproduced under no reading" + ("" if no else
                                                           " (not measured under any)"))
         else:
-            sup = [rd.label for rd, _ in yes if _supported(rd.label)]
+            sup = [rd.label for rd, _ in yes if supported_by_text(rd.label)]
             out.append("- of these, readings the paper's text supports: "
                        + (", ".join(f"`{x}`" for x in sup) if sup else "none"))
         if no:
@@ -264,7 +268,7 @@ def _readings(results: Path, log=None) -> list[str]:
     out += ["### Is each reading defensible from the paper's text?", "",
             "Supported by the text (counted above): " + ", ".join(f"`{k}`" for k in
                                                                  sorted(SUPPORTED)) + ".", ""]
-    out += [f"- `{rd.label}`: {_defence(rd.label)}" for rd in st]
+    out += [f"- `{rd.label}`: {reading_defence(rd.label)}" for rd in st]
     out.append("")
     try:
         write_figure("readings", results, log)

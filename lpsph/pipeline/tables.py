@@ -108,7 +108,7 @@ def _variant(runs: list[Run]) -> str:
             + f": t_end = {r.params.get('t_end')} s, resolution = {r.params.get('resolution')}")
 
 
-def _green(r: Run) -> str:
+def run_green(r: Run) -> str:
     """The Green's function a run used (resolved by the solver; older runs: the parameter)."""
     return str(r.attrs.get("green", r.params.get("green", "free")))
 
@@ -226,14 +226,14 @@ def table1(results: Path | str = "results", log=None, *, error: str = "compressi
                     return False
                 if solver == "wcsph":
                     return True
-                if r.params["lmax"] != lmax or (green and _green(r) != green):
+                if r.params["lmax"] != lmax or (green and run_green(r) != green):
                     return False
                 return lmax == "0" or bool(r.params["redistance"]) == (redist == "yes")
 
             r = _pick(runs, pred)
             # the lmax 0 row names the Green's function its run used (free unless a reading
             # chose dirichlet); the other rows are one Green's function each
-            g = green or (_green(r) if r is not None and solver == "lpsph" else
+            g = green or (run_green(r) if r is not None and solver == "lpsph" else
                           "free" if solver == "lpsph" else "-")
             row = {"method": p["method"], "lmax": lmax, "redistance": redist, "green": g,
                    "paper_mean_kgm3": _f(p["mean"])}

@@ -94,7 +94,9 @@ def write_error(path: Path | str, exc: BaseException) -> WriteError:
     return WriteError(f"cannot write {path}: {cause}")
 
 
-def _attr(v):
+def nc_attr(v):
+    """v as a NetCDF attribute value: None as "auto", a bool as 0/1, a dict, list or tuple as
+    JSON, a NumPy scalar as its Python value."""
     if v is None:
         return "auto"
     if isinstance(v, bool | np.bool_):
@@ -169,7 +171,7 @@ def build_dataset(series: dict, attrs: dict, dim: int, convergence=None) -> xr.D
         ds["convergence_max"] = (("step_sel", "iteration"), e_max,
                                  {"units": "1", "long_name": "max density error after each "
                                   "iteration of the traced step"})
-    ds.attrs = {k: _attr(v) for k, v in attrs.items()}
+    ds.attrs = {k: nc_attr(v) for k, v in attrs.items()}
     return ds
 
 

@@ -26,7 +26,7 @@ import numpy as np
 
 from lpsph import LpsphError, WriteError
 from lpsph.run import recorder
-from lpsph.run.recorder import _attr, tmp_path, write_error
+from lpsph.run.recorder import nc_attr, tmp_path, write_error
 
 SUFFIX = ".snapshots.nc"
 RESERVE = 64 << 10  # [bytes] free space kept beyond a frame's room (HDF5 metadata, attributes)
@@ -227,7 +227,7 @@ class Recorder:
         for k, v in attrs.items():
             if k in ("Conventions",):
                 continue
-            self.nc.setncattr(k, _attr(v))
+            self.nc.setncattr(k, nc_attr(v))
 
     def commit(self) -> Path:
         """Rename the finished file into place."""
