@@ -297,8 +297,8 @@ def figure_cmd(obj, name, results):
     from lpsph.pipeline.figures import write_figure
 
     if name in ("pareto", "scaling"):
-        from lpsph.pipeline.figures import _plt
         from lpsph.pipeline.perf_figures import MAKERS, write_table_md
+        from lpsph.pipeline.plotting import pyplot
 
         fig = MAKERS[name](results, log=obj.log)
         d = Path(results) / "figures"
@@ -307,7 +307,7 @@ def figure_cmd(obj, name, results):
         for ext in ("png", "pdf"):
             fig.savefig(d / f"{name}.{ext}", dpi=150)
             obj.log(f"wrote {d / f'{name}.{ext}'}")
-        _plt().close(fig)
+        pyplot().close(fig)
         for p in write_table_md(name, results, log=obj.log):
             obj.log(f"wrote {p}")
         return

@@ -22,7 +22,7 @@ import pandas as pd
 from lpsph import LpsphError
 from lpsph.inputs.registry import label as solver_label
 from lpsph.inputs.registry import style as solver_style
-from lpsph.pipeline.figures import _plt
+from lpsph.pipeline.plotting import pyplot
 from lpsph.pipeline.tables import collect, to_markdown
 
 PARETO_EXPERIMENTS = ("pareto", "pareto_3d")
@@ -99,7 +99,7 @@ def pareto_table(results="results", log=None) -> tuple[pd.DataFrame, list[str]]:
 
 def pareto(results="results", log=None):
     df, notes = pareto_table(results, log)
-    plt = _plt()
+    plt = pyplot()
     scenes = sorted(df.scene.unique())
     fig, axes = plt.subplots(len(scenes), 2, figsize=(11, 4.2 * len(scenes)), squeeze=False)
     for row, scene in zip(axes, scenes, strict=True):
@@ -166,7 +166,7 @@ def scaling_table(results="results") -> tuple[pd.DataFrame, list[str]]:
 
 def scaling(results="results", log=None):
     df, notes = scaling_table(results)
-    plt = _plt()
+    plt = pyplot()
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
     for (s, th), g in df.groupby(["solver", "threads"]):
         g = g.sort_values("n_total")

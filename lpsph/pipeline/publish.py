@@ -181,13 +181,13 @@ def fit_png(data: bytes, name: str, limit: int | None = None) -> bytes:
 
 
 def _figure_bytes(fig, name: str, tight: bool) -> bytes:
-    from lpsph.pipeline.figures import _plt
+    from lpsph.pipeline.plotting import pyplot
 
     if tight:
         fig.tight_layout()
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=FIGURE_DPI)
-    _plt().close(fig)
+    pyplot().close(fig)
     return fit_png(buf.getvalue(), name)
 
 

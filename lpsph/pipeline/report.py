@@ -19,7 +19,8 @@ from lpsph.pipeline.claims import (  # noqa: F401 (LMAX_ORDER re-exported)
     flag_text,
     rests_on_text,
 )
-from lpsph.pipeline.figures import ANIMATED, FIGURES, animation_path, write_figure
+from lpsph.pipeline.figures import ANIMATED, FIGURES, write_figure
+from lpsph.pipeline.frames import animation_path
 from lpsph.pipeline.tables import TABLES, build, collect, to_markdown, write_table
 
 EXPERIMENTS = ("table1", "table2", "table2_3d", "fig2", "fig3", "fig5", "fig5_2d", "fig6",

@@ -42,7 +42,7 @@ import numpy as np
 
 from lpsph import LpsphError
 from lpsph.inputs import registry
-from lpsph.pipeline.figures import _plt, finish_axes, save_figure
+from lpsph.pipeline.plotting import finish_axes, pyplot, save_figure
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "koshizuka_oka_1996_surge_front.csv"
 # the resolution study's solver: the paper's baseline, at its defaults
@@ -253,7 +253,7 @@ def _md(df, floatfmt=".4g") -> str:
 def _front_figure(curves, exp, path: Path, title: str) -> list[Path]:
     """The fronts against the experiment: as run (left) and shifted by their fitted start
     delays (right); each curve ends where the comparison ends (far wall or end of run)."""
-    plt = _plt()
+    plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
     for ax, fitted in zip(axes, (False, True), strict=True):
         ax.plot(exp[:, 0], exp[:, 1], "ko", mfc="none",
@@ -272,7 +272,7 @@ def _front_figure(curves, exp, path: Path, title: str) -> list[Path]:
 
 
 def _study_figure(df, path: Path) -> list[Path]:
-    plt = _plt()
+    plt = pyplot()
     fig, axs = plt.subplots(1, 2, figsize=(9, 3.6))
     axs[0].loglog(df.front_dx_m, df.front_rms_dZ_vs_experiment, "s-", label="vs experiment")
     fin = df.front_rms_dZ_vs_finest.values[:-1]
