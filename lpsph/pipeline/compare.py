@@ -143,18 +143,19 @@ def _read(d: Path, name: str) -> pd.DataFrame:
 
 
 def _provenance(runs: pd.DataFrame) -> tuple[str, str]:
-    from lpsph.pipeline.publish import _count
+    from lpsph.pipeline.markdown import count_runs
 
     runs = runs[runs.status.isin(["complete", "diverged", "interrupted"])]
-    return (_count(str(v) for v in runs.commit.fillna("not recorded")) or "-",
-            _count(str(v) for v in runs.machine.fillna("not recorded")) or "-")
+    return (count_runs(str(v) for v in runs.commit.fillna("not recorded")) or "-",
+            count_runs(str(v) for v in runs.machine.fillna("not recorded")) or "-")
 
 
 def compare(results: Path | str, published: Path | str, specs: Path | str = "experiments",
             log=None) -> dict:
     """Everything the report shows: {"claims": [...], "runs": [...], "published_at",
     "ours_at": (commits, machines) of the runs of TABLES on each side}."""
-    from lpsph.pipeline.publish import _claims_frame, _ran, spec_runs
+    from lpsph.pipeline.publish_catalogue import spec_runs
+    from lpsph.pipeline.publish_tables import claims_frame, ran_table
     from lpsph.pipeline.tables import TABLE2_CASES, table1, table2
 
     results, published = Path(results), Path(published)
@@ -171,7 +172,7 @@ def compare(results: Path | str, published: Path | str, specs: Path | str = "exp
     runs = []
     for name in TABLES:
         runs += compare_table(name, pub[name], ours[name])
-    claims = compare_claims(pub["claims"], _claims_frame(_ran(t1), _ran(t2)))
+    claims = compare_claims(pub["claims"], claims_frame(ran_table(t1), ran_table(t2)))
     mine = pd.DataFrame([r for s in TABLES for r in spec_runs(results, s, Path(specs)).rows])
     if mine.empty:
         mine = pd.DataFrame(columns=["status", "commit", "machine"])
@@ -181,10 +182,10 @@ def compare(results: Path | str, published: Path | str, specs: Path | str = "exp
 
 
 def _table(head: list[str], rows: list[list]) -> list[str]:
-    from lpsph.pipeline.publish import _cell
+    from lpsph.pipeline.markdown import cell
 
     out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    out += ["| " + " | ".join(_cell(v) for v in r) + " |" for r in rows]
+    out += ["| " + " | ".join(cell(v) for v in r) + " |" for r in rows]
     return out
 
 

@@ -1,0 +1,156 @@
+"""The published page's sections of tables: where the runs were made, the paper's claims,
+Tables 1 and 2, the runs spec by spec and what each run cost."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pandas as pd
+
+from lpsph.pipeline.figure_files import FIGURE_DPI, MAX_FIGURE_BYTES
+from lpsph.pipeline.markdown import Page, count_runs, count_statuses, markdown_table, not_run
+from lpsph.pipeline.publish_catalogue import RUN_COLUMNS, VERSION_ATTRS, SpecRuns, variants_text
+from lpsph.pipeline.tables import TABLE2_CASES
+
+CLAIMS_BEGIN, CLAIMS_END = "<!-- claims:begin -->", "<!-- claims:end -->"
+CLAIM_COLUMNS = ("claim", "verdict", "our numbers", "rests on", "runs", "flagged runs",
+                 "not recorded")
+
+
+def claims_frame(t1, t2) -> pd.DataFrame:
+    """claims() as a DataFrame: the claim, its verdict, our numbers with the criterion, and
+    what it rests on (``claims.rests_on_text``: the flags first, then the runs), as the report
+    shows them; and the same in parts (the runs, the flagged runs, what some files do not
+    record), each list joined with "; "."""
+    from lpsph.pipeline.claims import claims, rests_on_text
+
+    return pd.DataFrame([{"claim": c.claim, "verdict": c.verdict, "our numbers": c.numbers,
+                          "rests on": rests_on_text(c), "runs": "; ".join(c.rests_on),
+                          "flagged runs": "; ".join(c.flagged),
+                          "not recorded": "; ".join(c.not_recorded)}
+                         for c in claims(t1, t2)], columns=CLAIM_COLUMNS)
+
+
+def section_provenance(page: Page, used: list[SpecRuns], vrows: list[dict]) -> None:
+    """Where the runs were made: how many files, their commits, machines and versions, how
+    the figures were drawn and encoded, and which variant the runs are."""
+    import matplotlib
+    import PIL
+
+    limit = MAX_FIGURE_BYTES if page.figure_limit is None else page.figure_limit
+    rows = [r for s in used for r in s.rows] + vrows
+    files = [r for r in rows if r["status"] not in ("not run", "failed", "unreadable")]
+    page.add("## Where the runs were made", "")
+    if not files:
+        page.add("No run files in the results folder: every spec below is **not run**.", "")
+    versions = "; ".join(
+        f"{name} " + (" / ".join(sorted({r["_versions"][key] for r in files
+                                          if r["_versions"].get(key)})) or "not recorded")
+        for name, key in VERSION_ATTRS)
+    page.add(f"- run files read: {len(files)}"
+             + (f" ({count_statuses(r['status'] for r in files)})" if files else ""),
+             "- commit the runs were made at (the run files' `lpsph_commit`): "
+             + (count_runs(r["commit"] for r in files) or "-"),
+             "- machine (the run files' `machine`): "
+             + (count_runs(r["machine"] for r in files) or "-"),
+             "- versions (the run files' attributes): " + (versions if files else "-"),
+             f"- figures drawn with matplotlib {matplotlib.__version__} and encoded with Pillow "
+             f"{PIL.__version__} at {FIGURE_DPI} dpi (with 256 colours, and smaller, where a "
+             f"figure would exceed {limit / 1000:g} kB)",
+             "- variant: " + variants_text(used), "")
+
+
+def section_specs(page: Page, used: list[SpecRuns]) -> None:
+    """The runs spec by spec: how many of each spec's runs have a file, how they ended, and
+    the wall time they took (specs.csv)."""
+    page.add("## The runs, spec by spec", "")
+    rows = []
+    for s in used:
+        st: dict[str, int] = {}
+        for r in s.rows:
+            st[r["status"]] = st.get(r["status"], 0) + 1
+        in_spec = [r for r in s.rows if r["in_current_spec"] == "yes"]
+        extra = len(s.rows) - len(in_spec)
+        wall = sum(r["wall_s"] for r in s.rows if not math.isnan(r["wall_s"]))
+        ran = [r for r in s.rows if r["status"] not in ("not run",)]
+        rows.append({
+            "spec": s.spec,
+            "variant": ("-" if not ran else "quick" if s.quick else "full"),
+            "runs_in_spec": len(in_spec) if s.spec_found else math.nan,
+            "not_run": sum(r["status"] == "not run" for r in in_spec),
+            "complete": st.get("complete", 0), "diverged": st.get("diverged", 0),
+            "interrupted": st.get("interrupted", 0), "failed": st.get("failed", 0),
+            "files_not_in_current_spec": extra,
+            "wall_h": wall / 3600.0 if ran else math.nan,
+            "state": ("not run" if not ran else "complete" if not any(
+                r["status"] == "not run" for r in in_spec) else "partly run")})
+    df = pd.DataFrame(rows)
+    page.table("specs", df, [
+        "One row per spec the page draws on: its runs (the full variant when any full run "
+        "is in the results folder, else the quick one), how many of them have a file and "
+        "how each ended; not run: no file. files_not_in_current_spec: run files of the "
+        "spec's folder whose run id the current spec does not produce (another version of "
+        "the spec, or runs made with --set); the tables and figures still read them.",
+        "wall_h: the run files' wall time, summed [h]; each run's cost is in runs.csv "
+        "(section 'What each run cost')."])
+
+
+def section_claims(page: Page, t1, t2, variant: str) -> pd.DataFrame:
+    """The paper's claims with their verdicts between CLAIMS_BEGIN and CLAIMS_END (the block
+    the README copies), and claims.csv; returns claims_frame(t1, t2)."""
+    df = claims_frame(t1, t2)
+    page.add("## The paper's claims", "",
+             "Each claim of the paper we check, its verdict on these runs (reproduced, not "
+             "reproduced, not measured) and what the verdict rests on: our numbers and the "
+             "criterion (`lpsph.pipeline.claims`, read from Tables 1 and 2 below).", "",
+             CLAIMS_BEGIN, f"Runs: {variant}.", "")
+    head = list(CLAIM_COLUMNS[:4])  # (the CSV has the runs and flags apart as well)
+    rows = [[(f"**{v}**" if c == "verdict" else v) for c, v in zip(head, r, strict=True)]
+            for r in df[head].itertuples(index=False)]
+    page.add(*markdown_table(rows, head), CLAIMS_END, "", "CSV: [claims.csv](claims.csv)", "")
+    page.csv("claims", df, ["The paper's claims: verdict and what it rests on "
+                            "(lpsph.pipeline.claims)."])
+    return df
+
+
+def section_tables(page: Page, results: Path, log) -> tuple:
+    """Table 1 and Table 2 per case, the paper's numbers beside ours; returns the two tables
+    as claims() takes them (ran_table)."""
+    from lpsph.pipeline.tables import table1, table2
+
+    t1, n1 = table1(results, log)
+    page.add("## Table 1: density error against lmax (2D dam break)", "")
+    if not (t1.status != "not run").any():
+        page.add(not_run("table1", "the paper's numbers alone below"), "")
+    page.table("table1", t1, n1)
+    t2, n2 = table2(results, log)
+    for case, spec in TABLE2_CASES.items():
+        d = t2[t2.case == case].reset_index(drop=True)
+        page.add(f"## Table 2: {case}", "")
+        if not (d.status != "not run").any():
+            page.add(not_run(spec, "the paper's numbers alone below"), "")
+        page.table(spec, d, n2)
+    return ran_table(t1), ran_table(t2)
+
+
+def ran_table(df: pd.DataFrame) -> pd.DataFrame | None:
+    """The table as claims() takes it: None when none of its rows ran."""
+    return df if (df.status != "not run").any() else None
+
+
+def section_cost(page: Page, used: list[SpecRuns], vrows: list[dict]) -> None:
+    """What each run cost: one row per run of the specs and of `lpsph validate` (runs.csv)."""
+    rows = [r for s in used for r in s.rows] + vrows
+    page.add("## What each run cost", "",
+             "Every run of every spec above and of `lpsph validate`: status, particles, "
+             "simulated time reached, steps, threads and wall time, from the run files' "
+             "attributes (`benchmarks/paper_cost.py summary` writes the same as a record).", "")
+    df = pd.DataFrame(rows, columns=list(RUN_COLUMNS))
+    page.add("<details><summary>" + f"{len(df)} runs" + "</summary>", "")
+    page.table("runs", df, ["One row per run: wall_s is the run's wall time [s] on the "
+                            "machine named in its file, compile_s the part of it spent in "
+                            "numba's compiler (compiling, or loading the cached kernels; - "
+                            "for a file that predates the attribute); threads: the most used "
+                            "count (mode)."])
+    page.add("</details>", "")
