@@ -40,39 +40,39 @@ class Param:
     def parse(self, value, where: str = "") -> object:
         """Convert a string (or TOML value) to this parameter's type, or raise LpsphError."""
         loc = f"{where}: " if where else ""
+        if self._is_missing(value):
+            return self._missing(loc)
+        out = self._convert(value, loc)
+        self._check(out, value, loc)
+        if self.normalize is not None:
+            try:
+                out = self.normalize(out, self.name)
+            except LpsphError as e:
+                raise LpsphError(f"{loc}{e}") from None
+        return out
+
+    def _is_missing(self, value) -> bool:
+        """None, or "auto"/"none" where that is not one of the choices."""
         named = self.choices and isinstance(value, str) and value.lower() in self.choices
-        if value is None or (not named and isinstance(value, str)
-                             and value.lower() in ("auto", "none")):
-            if self.default == "":  # an empty list (e.g. no probes)
-                return ""
-            if self.optional:
-                return None
-            raise LpsphError(f"{loc}{self.name} needs a value")
+        return value is None or (not named and isinstance(value, str)
+                                 and value.lower() in ("auto", "none"))
+
+    def _missing(self, loc: str) -> object:
+        if self.default == "":  # an empty list (e.g. no probes)
+            return ""
+        if self.optional:
+            return None
+        raise LpsphError(f"{loc}{self.name} needs a value")
+
+    def _convert(self, value, loc: str) -> object:
         try:
-            if self.kind is bool:
-                if isinstance(value, bool):
-                    out = value
-                elif str(value).lower() in ("1", "true", "yes", "on"):
-                    out = True
-                elif str(value).lower() in ("0", "false", "no", "off"):
-                    out = False
-                else:
-                    raise ValueError
-            elif self.kind is int:
-                if isinstance(value, bool) or (isinstance(value, float) and not value.is_integer()):
-                    raise ValueError
-                out = int(value)
-            elif self.kind is float:
-                if isinstance(value, bool):
-                    raise ValueError
-                out = float(value)
-            else:
-                if not isinstance(value, str | int | float) or isinstance(value, bool):
-                    raise ValueError
-                out = str(value)
+            return _CONVERT.get(self.kind, _to_str)(value)
         except (TypeError, ValueError):
             raise LpsphError(
                 f"{loc}{self.name} must be {self.kind.__name__}, got {value!r}") from None
+
+    def _check(self, out, value, loc: str) -> None:
+        """The value's range: finite (a float), one of the choices, positive, non-negative."""
         if self.kind is float and not math.isfinite(out):
             raise LpsphError(f"{loc}{self.name} must be finite, got {value!r}")
         if self.choices is not None and out not in self.choices:
@@ -83,12 +83,38 @@ class Param:
             raise LpsphError(f"{loc}{self.name} must be positive, got {value!r}")
         if self.nonneg and not out >= 0:
             raise LpsphError(f"{loc}{self.name} must be non-negative, got {value!r}")
-        if self.normalize is not None:
-            try:
-                out = self.normalize(out, self.name)
-            except LpsphError as e:
-                raise LpsphError(f"{loc}{e}") from None
-        return out
+
+
+# the conversions of Param.parse, by kind (any other kind: a string); ValueError: not that kind
+def _to_bool(value) -> bool:
+    if isinstance(value, bool):
+        return value
+    if str(value).lower() in ("1", "true", "yes", "on"):
+        return True
+    if str(value).lower() in ("0", "false", "no", "off"):
+        return False
+    raise ValueError
+
+
+def _to_int(value) -> int:
+    if isinstance(value, bool) or (isinstance(value, float) and not value.is_integer()):
+        raise ValueError
+    return int(value)
+
+
+def _to_float(value) -> float:
+    if isinstance(value, bool):
+        raise ValueError
+    return float(value)
+
+
+def _to_str(value) -> str:
+    if not isinstance(value, str | int | float) or isinstance(value, bool):
+        raise ValueError
+    return str(value)
+
+
+_CONVERT = {bool: _to_bool, int: _to_int, float: _to_float}
 
 
 def parse_points(text: str, ncoord: int | None, name: str) -> list[tuple[float, ...]]:
