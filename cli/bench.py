@@ -53,8 +53,7 @@ def bench_cmd(obj, scene, solvers, threads, resolutions, lmaxes, eta, dt, sets, 
     """Measure the per-step cost of SOLVERs on SCENE: numba compile excluded (reported as
     compile_seconds), phases, iterations, density error, peak memory. Each configuration runs
     in a fresh process."""
-    from lpsph.inputs.config import resolve
-    from lpsph.studies.bench import markdown, run_isolated, write_csv, write_record
+    from lpsph.studies.bench import markdown, write_csv, write_record
 
     over = parse_sets(sets)
     if eta is not None:
@@ -64,30 +63,8 @@ def bench_cmd(obj, scene, solvers, threads, resolutions, lmaxes, eta, dt, sets, 
     solvers = solvers or ("wcsph",)
     if "all" in solvers:
         solvers = registry.names()
-    threads = threads or (1,)
-    resolutions = resolutions or ("1",)
-    jobs = []
-    for s in solvers:
-        takes = registry.record(s).takes_lmax
-        for lm in (lmaxes or (None,)) if takes else (None,):
-            o = dict(over)
-            if lm is not None:
-                o["lmax"] = lm
-            for r in resolutions:
-                # bad input: now; a --set option of another of the solvers is left out here
-                resolve(scene, {**o, "solver": s, "resolution": r}, where="bench",
-                        foreign="drop")
-                for t in threads:
-                    jobs.append((s, t, r, o))
-    rows = []
-    for s, t, r, o in jobs:
-        obj.log(f"bench {scene} {s} resolution {r} threads {t} ...", 2)
-        row = run_isolated(scene, s, t, r, steps, warmup, o, timeout=timeout)
-        rows.append(row)
-        if fmt == "json":
-            click.echo(json.dumps(row))
-        elif row.get("status") != "complete":
-            obj.log(f"{scene} {s} threads {t}: {row['status']}: {row.get('reason', '')}")
+    jobs = _jobs(scene, solvers, threads or (1,), resolutions or ("1",), lmaxes, over)
+    rows = _measure(obj, scene, jobs, steps, warmup, timeout, fmt)
     if fmt == "table":
         click.echo(markdown(rows))
     if not rows:
@@ -98,6 +75,43 @@ def bench_cmd(obj, scene, solvers, threads, resolutions, lmaxes, eta, dt, sets, 
     obj.log(f"wrote {out} (and .md, .jsonl)")
     if record_dir is not None:
         obj.log(f"wrote {write_record(rows, Path(record_dir), tag)}")
+
+
+def _jobs(scene, solvers, threads, resolutions, lmaxes, over) -> list[tuple]:
+    """(solver, threads, resolution, overrides) of every configuration, each resolved once
+    first so that bad input fails before any measuring (a --set option of another of the
+    solvers is left out of a solver's configuration)."""
+    from lpsph.inputs.config import resolve
+
+    jobs = []
+    for s in solvers:
+        takes = registry.record(s).takes_lmax
+        for lm in (lmaxes or (None,)) if takes else (None,):
+            o = dict(over)
+            if lm is not None:
+                o["lmax"] = lm
+            for r in resolutions:
+                resolve(scene, {**o, "solver": s, "resolution": r}, where="bench",
+                        foreign="drop")
+                jobs.extend((s, t, r, o) for t in threads)
+    return jobs
+
+
+def _measure(obj, scene, jobs, steps, warmup, timeout, fmt) -> list[dict]:
+    """Each configuration in a fresh process; json: each row on stdout as it comes, else a
+    failed one said on stderr."""
+    from lpsph.studies.bench import run_isolated
+
+    rows = []
+    for s, t, r, o in jobs:
+        obj.log(f"bench {scene} {s} resolution {r} threads {t} ...", 2)
+        row = run_isolated(scene, s, t, r, steps, warmup, o, timeout=timeout)
+        rows.append(row)
+        if fmt == "json":
+            click.echo(json.dumps(row))
+        elif row.get("status") != "complete":
+            obj.log(f"{scene} {s} threads {t}: {row['status']}: {row.get('reason', '')}")
+    return rows
 
 
 @click.command("bench-records")
