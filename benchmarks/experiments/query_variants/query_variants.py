@@ -40,6 +40,7 @@ from numba import prange
 
 from lpsph._jit import njit, pjit, set_threads
 from lpsph.core import neighbors as nbm
+from lpsph.pipeline.markdown import markdown_table
 
 ROOT = Path(__file__).resolve().parents[3]
 if str(ROOT) not in sys.path:  # the repository root, for benchmarks.harness
@@ -506,13 +507,10 @@ def measure(x, radius, capacity, threads, repeats, rounds) -> list[dict]:
     return rows
 
 
-# (a table like lpsph.studies.stress.markdown's, of other columns)
 def markdown(rows: list[dict]) -> str:
-    out = ["| variant | threads | ms | / library | lists |", "|---|---|---|---|---|"]
-    for r in rows:
-        out.append(f"| {r['name']} | {r['threads']} | {r['ms']:.1f} | "
-                   f"{r['ratio_to_library']:.2f} | {r['lists']} |")
-    return "\n".join(out)
+    return "\n".join(markdown_table(
+        [[r["name"], r["threads"], f"{r['ms']:.1f}", f"{r['ratio_to_library']:.2f}", r["lists"]]
+         for r in rows], ["variant", "threads", "ms", "/ library", "lists"]))
 
 
 def main() -> int:
