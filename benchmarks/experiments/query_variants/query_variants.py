@@ -103,28 +103,20 @@ def _half_slabs(xs, g_start, dims, slabs, r2, idx, cnt, k0):
             if g_start[c + 1] == g_start[c]:
                 continue
             m = 0
-            cx = c % nx
-            cy = (c // nx) % ny
-            cz = c // (nx * ny)
+            cx, cy, cz = _cell_xyz(c, nx, ny)
             for z in range(max(cz - 1, 0), min(cz + 1, nz - 1) + 1):
                 for y in range(max(cy - 1, 0), min(cy + 1, ny - 1) + 1):
                     base = (z * ny + y) * nx
                     m += g_start[base + min(cx + 1, nx - 1) + 1] - g_start[base + max(cx - 1, 0)]
             size = max(size, m)
-        bx = np.empty(size)
-        by = np.empty(size)
-        bz = np.empty(size)
-        bj = np.empty(size, np.int32)
-        dd = np.empty(size)
+        bx, by, bz, bj, dd = _buffers(size)
         if l0 > 0:  # the first layer's rows begin with the layer before
             for c in range(c0, c0 + lay):
                 qs = g_start[c]
                 qe = g_start[c + 1]
                 if qs == qe:
                     continue
-                cx = c % nx
-                cy = (c // nx) % ny
-                cz = c // (nx * ny)
+                cx, cy, cz = _cell_xyz(c, nx, ny)
                 nr = 0
                 if three:
                     for y in range(max(cy - 1, 0), min(cy + 1, ny - 1) + 1):
@@ -133,14 +125,7 @@ def _half_slabs(xs, g_start, dims, slabs, r2, idx, cnt, k0):
                     nr = _row(g_start, nx, ny, cx, cy - 1, cz, rs, re, nr)
                 m = _fill(xs, rs, re, nr, bx, by, bz, bj)
                 for i in range(qs, qe):
-                    x0 = xs[i, 0]
-                    x1 = xs[i, 1]
-                    x2 = xs[i, 2]
-                    for a in range(m):
-                        d0 = x0 - bx[a]
-                        d1 = x1 - by[a]
-                        d2 = x2 - bz[a]
-                        dd[a] = d0 * d0 + d1 * d1 + d2 * d2
+                    _distances(xs, i, bx, by, bz, m, dd)
                     k = 0
                     for a in range(m):
                         if dd[a] < r2:
@@ -153,9 +138,7 @@ def _half_slabs(xs, g_start, dims, slabs, r2, idx, cnt, k0):
             qe = g_start[c + 1]
             if qs == qe:
                 continue
-            cx = c % nx
-            cy = (c // nx) % ny
-            cz = c // (nx * ny)
+            cx, cy, cz = _cell_xyz(c, nx, ny)
             layer = cz if three else cy
             rs[0] = qs  # the cell itself and the next one in x
             re[0] = g_start[c - cx + min(cx + 1, nx - 1) + 1]
@@ -214,14 +197,37 @@ def _half_slabs(xs, g_start, dims, slabs, r2, idx, cnt, k0):
 
 
 @njit(inline="always")
+def _cell_xyz(c, nx, ny):
+    """The (x, y, z) cell coordinates of the flat cell index c of an nx x ny x nz grid."""
+    return c % nx, (c // nx) % ny, c // (nx * ny)
+
+
+@njit(inline="always")
+def _distances(xs, i, bx, by, bz, m, dd):
+    """dd[a] = |x_i - b_a|^2 for the first m buffer entries (the SIMD loop of every variant)."""
+    x0 = xs[i, 0]
+    x1 = xs[i, 1]
+    x2 = xs[i, 2]
+    for a in range(m):
+        d0 = x0 - bx[a]
+        d1 = x1 - by[a]
+        d2 = x2 - bz[a]
+        dd[a] = d0 * d0 + d1 * d1 + d2 * d2
+
+
+@njit(inline="always")
+def _buffers(size):
+    """A chunk's candidate buffer of ``size`` entries: x, y, z, index, squared distance."""
+    return np.empty(size), np.empty(size), np.empty(size), np.empty(size, np.int32), np.empty(size)
+
+
+@njit(inline="always")
 def _chunk_size(start, c0, c1, nx, ny, nz, reach):
     """The largest number of points in the (2 reach + 1)^d cells around any cell c0..c1-1 of a
     grid with cell starts ``start`` (at least 1): the size of a chunk's candidate buffer."""
     size = 1
     for c in range(c0, c1):
-        cx = c % nx
-        cy = (c // nx) % ny
-        cz = c // (nx * ny)
+        cx, cy, cz = _cell_xyz(c, nx, ny)
         m = 0
         for z in range(max(cz - reach, 0), min(cz + reach, nz - 1) + 1):
             for y in range(max(cy - reach, 0), min(cy + reach, ny - 1) + 1):
@@ -245,19 +251,13 @@ def _fine_cells(xs, q_start, dims, chunks, reach, r2, idx, cnt, count_only):
         rs = np.empty(nmax, np.int64)
         re = np.empty(nmax, np.int64)
         size = _chunk_size(q_start, chunks[ch], chunks[ch + 1], nx, ny, nz, reach)
-        bx = np.empty(size)
-        by = np.empty(size)
-        bz = np.empty(size)
-        bj = np.empty(size, np.int32)
-        dd = np.empty(size)
+        bx, by, bz, bj, dd = _buffers(size)
         for c in range(chunks[ch], chunks[ch + 1]):
             qs = q_start[c]
             qe = q_start[c + 1]
             if qs == qe:
                 continue
-            cx = c % nx
-            cy = (c // nx) % ny
-            cz = c // (nx * ny)
+            cx, cy, cz = _cell_xyz(c, nx, ny)
             nr = 0
             for z in range(max(cz - reach, 0), min(cz + reach, nz - 1) + 1):
                 for y in range(max(cy - reach, 0), min(cy + reach, ny - 1) + 1):
@@ -270,14 +270,7 @@ def _fine_cells(xs, q_start, dims, chunks, reach, r2, idx, cnt, count_only):
                         nr += 1
             m = _fill(xs, rs, re, nr, bx, by, bz, bj)
             for i in range(qs, qe):
-                x0 = xs[i, 0]
-                x1 = xs[i, 1]
-                x2 = xs[i, 2]
-                for a in range(m):
-                    d0 = x0 - bx[a]
-                    d1 = x1 - by[a]
-                    d2 = x2 - bz[a]
-                    dd[a] = d0 * d0 + d1 * d1 + d2 * d2
+                _distances(xs, i, bx, by, bz, m, dd)
                 k = 0
                 if count_only:
                     for a in range(m):
@@ -334,19 +327,13 @@ def _x_windows(xs, g_start, dims, lo_cell, cell, chunks, r2, idx, cnt):
         zlo = np.empty(9)
         zhi = np.empty(9)
         size = _chunk_size(g_start, chunks[ch], chunks[ch + 1], nx, ny, nz, 1)
-        bx = np.empty(size)
-        by = np.empty(size)
-        bz = np.empty(size)
-        bj = np.empty(size, np.int32)
-        dd = np.empty(size)
+        bx, by, bz, bj, dd = _buffers(size)
         for c in range(chunks[ch], chunks[ch + 1]):
             qs = g_start[c]
             qe = g_start[c + 1]
             if qs == qe:
                 continue
-            cx = c % nx
-            cy = (c // nx) % ny
-            cz = c // (nx * ny)
+            cx, cy, cz = _cell_xyz(c, nx, ny)
             nr = 0
             m = 0
             for z in range(max(cz - 1, 0), min(cz + 1, nz - 1) + 1):
