@@ -73,10 +73,10 @@ REFERENCES = {
                                        " > lpsph.core.neighbors.query",
     # sph.py: the shared operators
     "lpsph.core.sph.pair_offset": f"{_SPH} > lpsph.core.sph.density_summation",
-    "lpsph.core.sph._pressure_coef": f"{_SPH} > lpsph.core.sph.pressure_accel",
-    "lpsph.core.sph._over_rho2": f"{_SPH} > lpsph.core.sph.pressure_accel",
+    "lpsph.core.sph.pressure_coef": f"{_SPH} > lpsph.core.sph.pressure_accel",
+    "lpsph.core.sph.over_rho2": f"{_SPH} > lpsph.core.sph.pressure_accel",
     "lpsph.core.sph.over_rho2_into": f"{_PAIR_PASSES} > lpsph.solvers.pairs.pressure_over_rho2",
-    "lpsph.core.sph._artificial_viscosity_coef": f"{_REFS}::test_viscosity_accel_matches_pair_sum"
+    "lpsph.core.sph.artificial_viscosity_coef": f"{_REFS}::test_viscosity_accel_matches_pair_sum"
                                                  " > lpsph.core.sph.viscosity_accel",
     "lpsph.core.sph.density_summation": _SPH,
     "lpsph.core.sph.density_shepard": "tests/core/test_sph.py::"
@@ -85,11 +85,12 @@ REFERENCES = {
     "lpsph.core.sph.viscosity_accel": f"{_REFS}::test_viscosity_accel_matches_pair_sum",
     "lpsph.core.sph.pressure_accel": _WALL_TERM,
     "lpsph.core.sph.pressure_predict": f"{_REFS}::test_pressure_predict_is_the_force_and_the_predictor",
-    "lpsph.core.sph._wall_pressure": f"{_WALL_TERM} > lpsph.core.sph.pressure_accel",
-    "lpsph.core.sph.wall_pressure_adami": "tests/solvers/test_walls.py::test_adami_wall_pressure_matches_numpy",
-    "lpsph.core.sph.transpose_csr": f"{_REFS}::test_transpose_csr_matches_a_dense_transpose",
+    "lpsph.core.sph.wall_pressure_term": f"{_WALL_TERM} > lpsph.core.sph.pressure_accel",
+    "lpsph.solvers.walls.wall_pressure_adami": "tests/solvers/test_walls.py::"
+                                               "test_adami_wall_pressure_matches_numpy",
+    "lpsph.solvers.walls.transpose_csr": f"{_REFS}::test_transpose_csr_matches_a_dense_transpose",
     # (against the two passes, each with its NumPy reference)
-    "lpsph.core.sph.wcsph_accel": "tests/core/test_verlet.py::test_fused_wcsph_forces_equal_the_two_passes",
+    "lpsph.solvers.wcsph.wcsph_accel": "tests/core/test_verlet.py::test_fused_wcsph_forces_equal_the_two_passes",
     "lpsph.core.sph.density_error": f"{_REFS}::test_density_error_and_its_norms_match_numpy",
     "lpsph.core.sph.error_norms": f"{_REFS}::test_density_error_and_its_norms_match_numpy",
     "lpsph.core.sph.abs_error_norms": f"{_REFS}::test_abs_error_norms_match_numpy",
@@ -99,9 +100,9 @@ REFERENCES = {
     "lpsph.core.sph.kinetic_energy": _STEP,
     "lpsph.core.sph.max_norm": _STEP,
     "lpsph.core.sph.max_norm_sum": _STEP,
-    "lpsph.core.sph.all_finite": _STEP,
-    "lpsph.core.sph.inside_domain": f"{_REFS}::test_inside_domain_count_on_many_rows",
-    "lpsph.core.sph.wall_penetrations": "tests/solvers/test_walls.py::"
+    "lpsph.run.guards.all_finite": _STEP,
+    "lpsph.run.guards.inside_domain": f"{_REFS}::test_inside_domain_count_on_many_rows",
+    "lpsph.run.guards.wall_penetrations": "tests/solvers/test_walls.py::"
                                         "test_wall_clamp_acts_past_the_clamp_depth_against_numpy",
     # state.py, surface.py
     "lpsph.core.state.max_displacement2": f"{_REFS}::test_max_displacement_and_in_place_permutation_match_numpy",

@@ -63,7 +63,7 @@ class Constants(NamedTuple):
 
 
 class Viscosity(NamedTuple):
-    """Viscosity parameters of ``sph.viscosity_accel`` and ``sph.wcsph_accel``."""
+    """Viscosity parameters of ``sph.viscosity_accel`` and ``solvers.wcsph.wcsph_accel``."""
 
     alpha: float  # artificial viscosity (Monaghan 1992) [1]
     c_s: float  # sound speed of the artificial viscosity [m/s]

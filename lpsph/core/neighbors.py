@@ -273,8 +273,9 @@ def _position(rs, re, nr, j):
     return -1
 
 
+# one loop nest on purpose: the neighbour search's hot loop keeps its candidate buffer in registers and cache
 @pjit
-def _query_cells(xq, gq, chunks, xt, gt, off, r2, rows, k0):
+def _query_cells(xq, gq, chunks, xt, gt, off, r2, rows, k0):  # noqa: C901
     """Per query cell: copy the candidates of its 3^d neighbour cells once into a contiguous
     buffer (structure of arrays), then test every query point of the cell against it: all
     squared distances first (a SIMD loop), then the compaction (about 1.25x faster than the

@@ -31,9 +31,9 @@ def pair_offset(xi0, xi1, xi2, y, j):
 
 
 @njit(inline="always")
-def _pressure_coef(m, qi, qj):
+def pressure_coef(m, qi, qj):
     """- m (p_i/rho_i^2 + p_j/rho_j^2): the symmetric pressure pair term's factor of
-    grad W_ij = f_cubic x_ij, from q = p / rho^2 of both (``_over_rho2``)."""
+    grad W_ij = f_cubic x_ij, from q = p / rho^2 of both (``over_rho2``)."""
     return -m * (qi + qj)
 
 
@@ -46,7 +46,7 @@ def over_rho2_into(p, rho, q):
 
 
 @njit(inline="always")
-def _over_rho2(p, rho):
+def over_rho2(p, rho):
     """``over_rho2_into`` into a new array: the pressure passes divide once per particle
     instead of once per pair (1.18x faster at 110,592 particles, 1 thread; the same value,
     bit for bit, as the division in the pair term)."""
@@ -56,7 +56,7 @@ def _over_rho2(p, rho):
 
 
 @njit(inline="always")
-def _artificial_viscosity_coef(m, ach, vx, rhoi, rhoj, r2, eps2):
+def artificial_viscosity_coef(m, ach, vx, rhoi, rhoj, r2, eps2):
     """- m Pi_ij (Monaghan 1992), Pi_ij with ach = alpha c_s h and vx = v_ij . x_ij: the
     artificial viscosity pair term's factor of grad W_ij (0 for separating pairs)."""
     return m * ach * min(vx, 0.0) / (0.5 * (rhoi + rhoj) * (r2 + eps2))
@@ -189,7 +189,7 @@ def viscosity_accel(x, v, rho, nf, consts, visc, g, out):
             vx = (vi0 - v[j, 0]) * d0 + (vi1 - v[j, 1]) * d1 + (vi2 - v[j, 2]) * d2
             # - m Pi_ij (0 for separating pairs, and for alpha = 0) plus the Laplacian term
             # (0 for mu = 0): no branch, so the loop vectorises
-            coef = (_artificial_viscosity_coef(m, ach, vx, rhoi, rho[j], r2, eps2)
+            coef = (artificial_viscosity_coef(m, ach, vx, rhoi, rho[j], r2, eps2)
                     + cmu / rho[j] * vx / (r2 + eps2))
             f = f_cubic_r2(r2, inv_h, sig)
             a0 += coef * f * d0
@@ -223,7 +223,7 @@ def pressure_accel(x, rho, p, nf, walls, consts, out):
     nf_idx, nf_cnt = nf.idx, nf.cnt
     m, inv_h, sig = consts.m, consts.inv_h, consts.sig
     bfac, inv_rho_w2 = walls.bfac, walls.inv_rho_w2
-    q = _over_rho2(p, rho)
+    q = over_rho2(p, rho)
     for i in prange(x.shape[0]):
         xi0 = x[i, 0]
         xi1 = x[i, 1]
@@ -235,12 +235,12 @@ def pressure_accel(x, rho, p, nf, walls, consts, out):
         for k in range(nf_cnt[i]):  # no branch: F = 0 from 2h on, the self pair has d = 0
             j = nf_idx[i, k]
             d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j)
-            c = _pressure_coef(m, pi, q[j]) * f_cubic_r2(r2, inv_h, sig)
+            c = pressure_coef(m, pi, q[j]) * f_cubic_r2(r2, inv_h, sig)
             a0 += c * d0
             a1 += c * d1
             a2 += c * d2
         if pi != 0.0 or inv_rho_w2 != 0.0:  # (no wall pressures: the term needs p_i > 0)
-            w0, w1, w2 = _wall_pressure(xi0, xi1, xi2, bfac * pi, i, walls, inv_h, sig)
+            w0, w1, w2 = wall_pressure_term(xi0, xi1, xi2, bfac * pi, i, walls, inv_h, sig)
             a0 += w0
             a1 += w1
             a2 += w2
@@ -267,7 +267,7 @@ def pressure_predict(x, rho, p, nf, walls, consts, pred, a_out, v_out, x_out):
     bfac, inv_rho_w2 = walls.bfac, walls.inv_rho_w2
     x0, v, a_np, dt = pred.x, pred.v, pred.a, pred.dt
     has_a = a_np.shape[0] > 0
-    q = _over_rho2(p, rho)
+    q = over_rho2(p, rho)
     for i in prange(x.shape[0]):
         xi0 = x[i, 0]
         xi1 = x[i, 1]
@@ -279,12 +279,12 @@ def pressure_predict(x, rho, p, nf, walls, consts, pred, a_out, v_out, x_out):
         for k in range(nf_cnt[i]):  # (pressure_accel's loop)
             j = nf_idx[i, k]
             d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j)
-            c = _pressure_coef(m, pi, q[j]) * f_cubic_r2(r2, inv_h, sig)
+            c = pressure_coef(m, pi, q[j]) * f_cubic_r2(r2, inv_h, sig)
             a0 += c * d0
             a1 += c * d1
             a2 += c * d2
         if pi != 0.0 or inv_rho_w2 != 0.0:
-            w0, w1, w2 = _wall_pressure(xi0, xi1, xi2, bfac * pi, i, walls, inv_h, sig)
+            w0, w1, w2 = wall_pressure_term(xi0, xi1, xi2, bfac * pi, i, walls, inv_h, sig)
             a0 += w0
             a1 += w1
             a2 += w2
@@ -308,7 +308,7 @@ def pressure_predict(x, rho, p, nf, walls, consts, pred, a_out, v_out, x_out):
 
 
 @njit(inline="always")
-def _wall_pressure(xi0, xi1, xi2, bpi, i, walls, inv_h, sig):
+def wall_pressure_term(xi0, xi1, xi2, bpi, i, walls, inv_h, sig):
     """Wall term - sum_b Psi_b (bpi + p_b/rho_w^2) grad W_ib over the wall neighbours of
     fluid particle i at (xi0, xi1, xi2) [m/s^2], bpi = bfac p_i/rho_i^2 (see
     ``pressure_accel``)."""
@@ -326,116 +326,6 @@ def _wall_pressure(xi0, xi1, xi2, bpi, i, walls, inv_h, sig):
         a1 += c * d1
         a2 += c * d2
     return a0, a1, a2
-
-
-@pjit
-def wall_pressure_adami(xb, wf, x, rho, p, g, consts, out):
-    """Extrapolated wall pressure of Adami, Hu & Adams 2012 (J. Comput. Phys. 231, 7057,
-    eq. 27) for static walls (wall acceleration a_w = 0), clamped at 0 [Pa]:
-
-        p_w = (sum_f p_f W_wf + g . sum_f rho_f (x_w - x_f) W_wf) / sum_f W_wf
-
-    over the fluid neighbours f of wall particle w (wall-to-fluid lists ``wf``, compressed
-    rows); g = (g0, g1, g2) [m/s^2]. A wall particle below the fluid (x_w - x_f along g)
-    carries the fluid's pressure plus the hydrostatic head between them. No fluid neighbour:
-    p_w = 0.
-    """
-    wf_start, wf_idx, wf_cnt = wf.start, wf.idx, wf.cnt
-    g0, g1, g2 = g
-    inv_h, sig = consts.inv_h, consts.sig
-    s2 = 4.0 / (inv_h * inv_h)
-    for w in prange(xb.shape[0]):
-        sw = 0.0
-        sp = 0.0
-        xw0 = xb[w, 0]
-        xw1 = xb[w, 1]
-        xw2 = xb[w, 2]
-        for k in range(wf_start[w], wf_start[w] + wf_cnt[w]):
-            f = wf_idx[k]
-            d0, d1, d2, r2 = pair_offset(xw0, xw1, xw2, x, f)
-            if r2 < s2:
-                wk = w_cubic(math.sqrt(r2), inv_h, sig)
-                sw += wk
-                sp += (p[f] + rho[f] * (g0 * d0 + g1 * d1 + g2 * d2)) * wk
-        q = sp / sw if sw > 0.0 else 0.0
-        out[w] = q if q > 0.0 else 0.0
-
-
-@njit
-def transpose_csr(rows, n_cols, out):
-    """The transpose of compressed rows ``rows`` (row i -> columns idx[start[i]:start[i] +
-    cnt[i]]): for each column c, the rows that hold it, in increasing row order, into the
-    compressed rows ``out`` (start, cnt (n_cols,) and idx (>= sum cnt), filled in place;
-    serial, O(pairs))."""
-    start, idx, cnt = rows.start, rows.idx, rows.cnt
-    t_start, t_idx, t_cnt = out.start, out.idx, out.cnt
-    for c in range(n_cols):
-        t_cnt[c] = 0
-    for i in range(start.shape[0]):
-        for k in range(start[i], start[i] + cnt[i]):
-            t_cnt[idx[k]] += 1
-    s = 0
-    for c in range(n_cols):
-        t_start[c] = s
-        s += t_cnt[c]
-        t_cnt[c] = 0
-    for i in range(start.shape[0]):
-        for k in range(start[i], start[i] + cnt[i]):
-            c = idx[k]
-            t_idx[t_start[c] + t_cnt[c]] = i
-            t_cnt[c] += 1
-
-
-@pjit
-def wcsph_accel(x, v, rho, p, nf, walls, consts, visc, g, out):
-    """Gravity + Monaghan artificial viscosity + pressure in one pass over the pairs [m/s^2]
-    (WCSPH with alpha > 0 and mu = 0: visc.mu is not read): the sum of ``viscosity_accel`` and
-    ``pressure_accel`` (same formulas, see there), one gather per pair instead of two. The
-    pair terms are the same inline helpers (``pair_offset``, ``_artificial_viscosity_coef``,
-    ``_pressure_coef``, ``_wall_pressure``), which numba inlines before compiling: one loop
-    body, no calls."""
-    nf_idx, nf_cnt = nf.idx, nf.cnt
-    m, h, inv_h, sig = consts.m, consts.h, consts.inv_h, consts.sig
-    bfac, inv_rho_w2 = walls.bfac, walls.inv_rho_w2
-    alpha, c_s = visc.alpha, visc.c_s
-    g0, g1, g2 = g
-    eps2 = 0.01 * h * h
-    ach = alpha * c_s * h
-    # the lines of viscosity_accel's loop and, below, of pressure_accel's wall term, on
-    # purpose: this kernel is those two in one pass over the pairs
-    q = _over_rho2(p, rho)
-    for i in prange(x.shape[0]):
-        xi0 = x[i, 0]
-        xi1 = x[i, 1]
-        xi2 = x[i, 2]
-        vi0 = v[i, 0]
-        vi1 = v[i, 1]
-        vi2 = v[i, 2]
-        rhoi = rho[i]
-        pi = q[i]
-        a0 = g0
-        a1 = g1
-        a2 = g2
-        for k in range(nf_cnt[i]):
-            j = nf_idx[i, k]
-            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j)
-            vx = (vi0 - v[j, 0]) * d0 + (vi1 - v[j, 1]) * d1 + (vi2 - v[j, 2]) * d2  # no branch
-            rj = rho[j]
-            coef = (_artificial_viscosity_coef(m, ach, vx, rhoi, rj, r2, eps2)
-                    + _pressure_coef(m, pi, q[j]))
-            f = f_cubic_r2(r2, inv_h, sig)
-            a0 += coef * f * d0
-            a1 += coef * f * d1
-            a2 += coef * f * d2
-        # (the wall term: pressure_accel's lines)
-        if pi != 0.0 or inv_rho_w2 != 0.0:  # (no wall pressures: the term needs p_i > 0)
-            w0, w1, w2 = _wall_pressure(xi0, xi1, xi2, bfac * pi, i, walls, inv_h, sig)
-            a0 += w0
-            a1 += w1
-            a2 += w2
-        out[i, 0] = a0
-        out[i, 1] = a1
-        out[i, 2] = a2
 
 
 @pjit
@@ -555,98 +445,3 @@ def max_norm_sum(a, b):
                 mx = s
         part[c] = mx
     return math.sqrt(part.max())
-
-
-@pjit
-def inside_domain(x, lo, hi, dim, keep):
-    """keep[i] = x_i finite and lo <= x_i <= hi in the first dim axes [m]; returns the number
-    kept. One parallel pass, no temporaries (the per-step domain check of the time loop)."""
-    n = x.shape[0]
-    k = 0
-    for i in prange(n):
-        ok = math.isfinite(x[i, 0]) and math.isfinite(x[i, 1]) and math.isfinite(x[i, 2])
-        for a in range(dim):
-            if not (x[i, a] >= lo[a] and x[i, a] <= hi[a]):
-                ok = False
-        keep[i] = ok
-        k += 1 if ok else 0
-    return k
-
-
-@njit
-def wall_penetrations(x, v, beyond, face_lo, face_hi, d, d_clamp, dim, wall_top, clamp):
-    """Wall penetrations and the no-penetration clamp of the time loop (docs/physics.md,
-    walls). Distances [m] are measured beyond the wall faces face_lo, face_hi [m]: on a
-    lateral axis a (x; 3D also z) face_lo[a] - x_a or x_a - face_hi[a], on the floor
-    face_lo[1] - y; only below the walls' top wall_top [m].
-
-    Penetration (counted): a particle newly more than d beyond a face (d = dx/2: past the
-    first layer of wall particles) while below wall_top. ``beyond`` (n,) holds each
-    particle's state and is updated: 0 inside; 2 got beyond while below wall_top (in or
-    through a wall: counted once per excursion); 1 got beyond above wall_top (over a wall:
-    not counted). A particle back within d below the top returns to 0.
-
-    Clamp (clamp = 1; the solid wall's kinematic condition, applied as the collision handling
-    of Mueller et al. 2003, SCA, sec. 6): a particle in a wall (beyond 2), below wall_top and
-    more than d_clamp beyond a face (d_clamp >= d: past the outer wall layer, where no wall
-    particle is left behind it to push it back) is put back on that face (x_a = face) and
-    loses its velocity component into that wall (v_a -> max(v_a, 0) at a low face, min(v_a,
-    0) at a high one; the tangential velocity is kept, free slip). Only the axes past d_clamp
-    are clamped; the particle is inside again (beyond 0) unless it is still more than d
-    beyond another face.
-
-    Returns (penetrations, clamps, e): the number of new penetrations, the number of clamped
-    particles, and e = sum over the clamped particles of 1/2 v_a^2 for every velocity
-    component the clamp removed [m^2/s^2] (the kinetic energy removed per unit particle mass;
-    times the mass m it is in J, J/m in 2D). Serial, O(n)."""
-    k = 0
-    c = 0
-    e = 0.0
-    for i in range(x.shape[0]):
-        out = x[i, 0] < face_lo[0] - d or x[i, 0] > face_hi[0] + d or x[i, 1] < face_lo[1] - d
-        if dim == 3:
-            out = out or x[i, 2] < face_lo[2] - d or x[i, 2] > face_hi[2] + d
-        if not out:
-            if x[i, 1] < wall_top:  # back inside, below the top
-                beyond[i] = 0.0
-            continue
-        if beyond[i] == 0.0:
-            if x[i, 1] < wall_top:
-                k += 1
-                beyond[i] = 2.0
-            else:
-                beyond[i] = 1.0
-        if not (clamp and beyond[i] == 2.0 and x[i, 1] < wall_top):
-            continue
-        hit = False
-        for a in range(dim):
-            if x[i, a] < face_lo[a] - d_clamp:
-                hit = True
-                x[i, a] = face_lo[a]
-                if v[i, a] < 0.0:
-                    e += 0.5 * v[i, a] * v[i, a]
-                    v[i, a] = 0.0
-            elif a != 1 and x[i, a] > face_hi[a] + d_clamp:
-                hit = True
-                x[i, a] = face_hi[a]
-                if v[i, a] > 0.0:
-                    e += 0.5 * v[i, a] * v[i, a]
-                    v[i, a] = 0.0
-        if hit:
-            c += 1
-            still = x[i, 0] < face_lo[0] - d or x[i, 0] > face_hi[0] + d or x[i, 1] < face_lo[1] - d
-            if dim == 3:
-                still = still or x[i, 2] < face_lo[2] - d or x[i, 2] > face_hi[2] + d
-            if not still:
-                beyond[i] = 0.0
-    return k, c, e
-
-
-@pjit
-def all_finite(a):
-    """True when every entry of the (n, 3) array is finite."""
-    bad = 0
-    for i in prange(a.shape[0]):
-        if not (math.isfinite(a[i, 0]) and math.isfinite(a[i, 1]) and math.isfinite(a[i, 2])):
-            bad += 1
-    return bad == 0

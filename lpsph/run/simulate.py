@@ -25,6 +25,7 @@ from lpsph.core import sph
 from lpsph.core.state import State, make_fluid
 from lpsph.inputs.config import RunConfig
 from lpsph.inputs.scenes import SCENES, wall_layers
+from lpsph.run import guards
 from lpsph.run.outputs import RunFiles
 from lpsph.run.probes import ObserverSeries, make_observers, warm_observers
 from lpsph.run.provenance import provenance
@@ -202,7 +203,7 @@ class StepLoop:
         # face) below the walls' top: a quality measure of the wall model
         self.penetrations = 0
         # wall_collision = clamp: particles past the outer wall layer (they would leave
-        # through the wall) go back on the face (sph.wall_penetrations), counted with the
+        # through the wall) go back on the face (guards.wall_penetrations), counted with the
         # kinetic energy they lose [J; J/m in 2D]
         self.clamp = int(cfg.get("wall_collision") == "clamp" and scene.n_boundary > 0)
         self.clamps = 0
@@ -337,7 +338,7 @@ class StepLoop:
         else:
             self.cap_streak = self.stall_streak = 0
         # a non-finite position is a blow-up, not a particle leaving the tank
-        finite = not state.n or sph.all_finite(state.x)
+        finite = not state.n or guards.all_finite(state.x)
         if state.n and finite:
             self._walls(state, scene, cfg)
         series["kinetic_energy"].append(sph.kinetic_energy(state.v, run.fluid.mass))
@@ -358,13 +359,13 @@ class StepLoop:
         return None
 
     def _walls(self, state, scene, cfg) -> None:
-        """Count the wall penetrations and apply the clamp (sph.wall_penetrations)."""
+        """Count the wall penetrations and apply the clamp (guards.wall_penetrations)."""
         beyond = state.persistent.get("beyond_wall")
         if beyond is None or beyond.shape[0] != state.n:
             beyond = state.persistent["beyond_wall"] = np.zeros(state.n)
-        k, c, e = sph.wall_penetrations(state.x, state.v, beyond, self.dom_lo, self.dom_hi,
-                                        self.half_dx, self.clamp_depth, scene.dim,
-                                        self.wall_top, self.clamp)
+        k, c, e = guards.wall_penetrations(state.x, state.v, beyond, self.dom_lo, self.dom_hi,
+                                           self.half_dx, self.clamp_depth, scene.dim,
+                                           self.wall_top, self.clamp)
         self.penetrations += k
         if c:
             self.clamps += c
@@ -378,8 +379,8 @@ class StepLoop:
         m = cfg.get("domain_margin")
         if self.keep_buf.shape[0] != state.n:
             self.keep_buf = np.empty(state.n, dtype=np.bool_)
-        if sph.inside_domain(state.x, self.dom_lo - m, self.dom_hi + m, scene.dim,
-                             self.keep_buf) < state.n:
+        if guards.inside_domain(state.x, self.dom_lo - m, self.dom_hi + m, scene.dim,
+                                self.keep_buf) < state.n:
             beyond = state.persistent["beyond_wall"]
             self.lost_through_wall += int(np.count_nonzero(beyond[~self.keep_buf] == 2.0))
             self.lost_total += state.remove(self.keep_buf)
@@ -389,7 +390,7 @@ class StepLoop:
         state, cfg, scene = self.run.state, self.run.cfg, self.run.scene
         if not (math.isfinite(info.density_error_max) and math.isfinite(info.density_error_mean)):
             return "non-finite density"
-        if state.n and not sph.all_finite(state.v):
+        if state.n and not guards.all_finite(state.v):
             return "non-finite velocity"
         if info.density_error_max > cfg.get("max_density_error"):
             return (f"density error {info.density_error_max:.3g} above max_density_error "

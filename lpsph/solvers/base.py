@@ -142,7 +142,6 @@ class Solver:
         # pass adds its lists' pairs: ``count_pass``); lpsph studies read them
         self.pair_terms: dict[str, int] = {}
         self._best: list[np.ndarray] = []  # the step's best iterate (stall exit)
-        self.fused_forces = False  # WCSPH: gravity, viscosity and pressure in one pass
         skin = cfg.get("neighbor_skin")
         self.skin = self.default_skin() if skin is None else float(skin)
 
@@ -402,9 +401,7 @@ class Solver:
         f = self.fluid
         t = self.timer
         t.start("nonpressure")
-        if self.fused_forces:  # the solver adds gravity and viscosity in its force pass
-            self.passes.add("viscosity")
-        elif self.viscous:
+        if self.viscous:
             self.passes.add("viscosity")
             self.count_pass(state, wall=False)
             sph.viscosity_accel(state.x, state.v, state.rho, state.nf, f.consts,
@@ -431,17 +428,6 @@ class Solver:
         self.wall_pressure(state, x, rho, p, gravity)
         self.count_pass(state)
         sph.pressure_accel(x, rho, p, state.nf, self.walls.bundle(state), self.fluid.consts, out)
-
-    def fused_accel(self, state: State, out: np.ndarray) -> None:
-        """Gravity, artificial viscosity and pressure of x, v, rho, p (time t) in one pass
-        over the pairs (``sph.wcsph_accel``; mu = 0), walls included (the wall pressures are
-        extrapolated from p first)."""
-        f = self.fluid
-        self.check_rows(state, out=out)
-        self.wall_pressure(state, state.x, state.rho, state.p)
-        self.count_pass(state)
-        sph.wcsph_accel(state.x, state.v, state.rho, state.p, state.nf, self.walls.bundle(state),
-                        f.consts, self.viscosity(), f.g, out)
 
     def step(self, state: State, dt: float, trace: bool = False) -> StepInfo:
         raise NotImplementedError

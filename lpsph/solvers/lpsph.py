@@ -123,8 +123,9 @@ def _radii(rho, m, dim, mode, rho0, fixed, out):
                 out[i] = math.sqrt(V / math.pi)
 
 
+# one loop body on purpose: the far-field sum is the hot loop of LPSPH (a branchless block, measured faster)
 @njit(inline="always")
-def _ball_sum(q0, q1, q2, skip, li, src, grid, lp, c):
+def _ball_sum(q0, q1, q2, skip, li, src, grid, lp, c):  # noqa: C901
     """sum_j f_j G(q - x_j) over the fluid particles j != skip within l_i of the point q [Pa]
     (module docstring: the near term for |q - x_j| <= eps_j, the far term beyond); src =
     (x, rho, rad) of the sources, sorted by ``grid``; c = 1 / (rho0 dt^2)."""

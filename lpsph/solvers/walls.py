@@ -8,7 +8,7 @@ over the wall neighbours b of fluid particle i (Psi_b [kg] the wall masses, p_b 
 wall pressures, rho_w [kg/m^3] their density). A wall model decides bfac and p_b:
 
 * ``adami`` (Adami, Hu & Adams 2012, J. Comput. Phys. 231, 7057, eq. 27): p_b extrapolated
-  from the fluid with the hydrostatic head (``sph.wall_pressure_adami``), rho_w = rho0,
+  from the fluid with the hydrostatic head (``wall_pressure_adami``), rho_w = rho0,
   bfac = 1: the wall pushes back as fluid would;
 * ``akinci`` (Akinci et al. 2012): p_b = 0, bfac = 1, the fluid particle's own pressure
   counted once (the term derivable from the SPH Lagrangian, energy-conserving);
@@ -26,12 +26,75 @@ wall pressures of their term.
 
 from __future__ import annotations
 
-import numpy as np
+import math
 
-from lpsph.core import sph
+import numpy as np
+from numba import prange
+
+from lpsph._jit import njit, pjit
 from lpsph.core.bundles import Walls
+from lpsph.core.kernels import w_cubic
 from lpsph.core.neighbors import CSRNeighbors
+from lpsph.core.sph import pair_offset
 from lpsph.core.state import Fluid, State
+
+
+@pjit
+def wall_pressure_adami(xb, wf, x, rho, p, g, consts, out):
+    """Extrapolated wall pressure of Adami, Hu & Adams 2012 (J. Comput. Phys. 231, 7057,
+    eq. 27) for static walls (wall acceleration a_w = 0), clamped at 0 [Pa]:
+
+        p_w = (sum_f p_f W_wf + g . sum_f rho_f (x_w - x_f) W_wf) / sum_f W_wf
+
+    over the fluid neighbours f of wall particle w (wall-to-fluid lists ``wf``, compressed
+    rows); g = (g0, g1, g2) [m/s^2]. A wall particle below the fluid (x_w - x_f along g)
+    carries the fluid's pressure plus the hydrostatic head between them. No fluid neighbour:
+    p_w = 0.
+    """
+    wf_start, wf_idx, wf_cnt = wf.start, wf.idx, wf.cnt
+    g0, g1, g2 = g
+    inv_h, sig = consts.inv_h, consts.sig
+    s2 = 4.0 / (inv_h * inv_h)
+    for w in prange(xb.shape[0]):
+        sw = 0.0
+        sp = 0.0
+        xw0 = xb[w, 0]
+        xw1 = xb[w, 1]
+        xw2 = xb[w, 2]
+        for k in range(wf_start[w], wf_start[w] + wf_cnt[w]):
+            f = wf_idx[k]
+            d0, d1, d2, r2 = pair_offset(xw0, xw1, xw2, x, f)
+            if r2 < s2:
+                wk = w_cubic(math.sqrt(r2), inv_h, sig)
+                sw += wk
+                sp += (p[f] + rho[f] * (g0 * d0 + g1 * d1 + g2 * d2)) * wk
+        q = sp / sw if sw > 0.0 else 0.0
+        out[w] = q if q > 0.0 else 0.0
+
+
+@njit
+def transpose_csr(rows, n_cols, out):
+    """The transpose of compressed rows ``rows`` (row i -> columns idx[start[i]:start[i] +
+    cnt[i]]): for each column c, the rows that hold it, in increasing row order, into the
+    compressed rows ``out`` (start, cnt (n_cols,) and idx (>= sum cnt), filled in place;
+    serial, O(pairs))."""
+    start, idx, cnt = rows.start, rows.idx, rows.cnt
+    t_start, t_idx, t_cnt = out.start, out.idx, out.cnt
+    for c in range(n_cols):
+        t_cnt[c] = 0
+    for i in range(start.shape[0]):
+        for k in range(start[i], start[i] + cnt[i]):
+            t_cnt[idx[k]] += 1
+    s = 0
+    for c in range(n_cols):
+        t_start[c] = s
+        s += t_cnt[c]
+        t_cnt[c] = 0
+    for i in range(start.shape[0]):
+        for k in range(start[i], start[i] + cnt[i]):
+            c = idx[k]
+            t_idx[t_start[c] + t_cnt[c]] = i
+            t_cnt[c] += 1
 
 
 class WallModel:
@@ -117,7 +180,7 @@ class Adami(WallModel):
         if wf is None or wf.cnt.shape[0] != nw or wf.idx.shape[0] < nnz:
             wf = CSRNeighbors(np.zeros(nw, np.int64), np.zeros(max(nnz, 1) + nnz // 4, np.int32),
                               np.zeros(nw, np.int32))
-        sph.transpose_csr(state.nb, nw, wf)
+        transpose_csr(state.nb, nw, wf)
         self.wf = wf
         self._version = state.lists_version
 
@@ -129,7 +192,7 @@ class Adami(WallModel):
             return
         f = self.fluid
         g = f.g if gravity else (0.0, 0.0, 0.0)
-        sph.wall_pressure_adami(state.xb, self.wf, x, rho, p, g, f.consts, self.pw)
+        wall_pressure_adami(state.xb, self.wf, x, rho, p, g, f.consts, self.pw)
 
     def nbytes(self) -> int:
         wf = self.wf

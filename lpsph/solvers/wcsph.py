@@ -8,6 +8,14 @@ from numba import prange
 
 from lpsph import LpsphError
 from lpsph._jit import pjit
+from lpsph.core.kernels import f_cubic_r2
+from lpsph.core.sph import (
+    artificial_viscosity_coef,
+    over_rho2,
+    pair_offset,
+    pressure_coef,
+    wall_pressure_term,
+)
 from lpsph.solvers.base import DT_FORCE, DT_MAX, DT_VELOCITY, Solver, StepInfo
 
 # [1] default Verlet skin by dimension, the fastest measured over whole dam-break runs
@@ -41,6 +49,58 @@ def tait(rho, rho0, B, gamma, out):
             out[i] = p if p > 0.0 else 0.0
 
 
+@pjit
+def wcsph_accel(x, v, rho, p, nf, walls, consts, visc, g, out):
+    """Gravity + Monaghan artificial viscosity + pressure in one pass over the pairs [m/s^2]
+    (WCSPH with alpha > 0 and mu = 0: visc.mu is not read): the sum of ``sph.viscosity_accel`` and
+    ``sph.pressure_accel`` (same formulas, see there), one gather per pair instead of two. The
+    pair terms are the same inline helpers (``pair_offset``, ``artificial_viscosity_coef``,
+    ``pressure_coef``, ``wall_pressure_term``), which numba inlines before compiling: one loop
+    body, no calls."""
+    nf_idx, nf_cnt = nf.idx, nf.cnt
+    m, h, inv_h, sig = consts.m, consts.h, consts.inv_h, consts.sig
+    bfac, inv_rho_w2 = walls.bfac, walls.inv_rho_w2
+    alpha, c_s = visc.alpha, visc.c_s
+    g0, g1, g2 = g
+    eps2 = 0.01 * h * h
+    ach = alpha * c_s * h
+    # the lines of viscosity_accel's loop and, below, of pressure_accel's wall term, on
+    # purpose: this kernel is those two in one pass over the pairs
+    q = over_rho2(p, rho)
+    for i in prange(x.shape[0]):
+        xi0 = x[i, 0]
+        xi1 = x[i, 1]
+        xi2 = x[i, 2]
+        vi0 = v[i, 0]
+        vi1 = v[i, 1]
+        vi2 = v[i, 2]
+        rhoi = rho[i]
+        pi = q[i]
+        a0 = g0
+        a1 = g1
+        a2 = g2
+        for k in range(nf_cnt[i]):
+            j = nf_idx[i, k]
+            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j)
+            vx = (vi0 - v[j, 0]) * d0 + (vi1 - v[j, 1]) * d1 + (vi2 - v[j, 2]) * d2  # no branch
+            rj = rho[j]
+            coef = (artificial_viscosity_coef(m, ach, vx, rhoi, rj, r2, eps2)
+                    + pressure_coef(m, pi, q[j]))
+            f = f_cubic_r2(r2, inv_h, sig)
+            a0 += coef * f * d0
+            a1 += coef * f * d1
+            a2 += coef * f * d2
+        # (the wall term: pressure_accel's lines)
+        if pi != 0.0 or inv_rho_w2 != 0.0:  # (no wall pressures: the term needs p_i > 0)
+            w0, w1, w2 = wall_pressure_term(xi0, xi1, xi2, bfac * pi, i, walls, inv_h, sig)
+            a0 += w0
+            a1 += w1
+            a2 += w2
+        out[i, 0] = a0
+        out[i, 1] = a1
+        out[i, 2] = a2
+
+
 class WCSPH(Solver):
     """WCSPH: p from the Tait EOS of the density at time t, one force pass per step.
 
@@ -60,7 +120,7 @@ class WCSPH(Solver):
             raise LpsphError("wcsph needs gravity > 0 (B from the scene height) or an explicit B")
         self.B = B
         self.c_s = math.sqrt(self.gamma * B / fluid.rho0)  # = the base's c_s unless B is given
-        # artificial viscosity alone: fused into the pressure pass (Solver.fused_accel)
+        # artificial viscosity alone: fused into the pressure pass (``fused_accel``)
         self.fused_forces = self.alpha > 0.0 and self.mu == 0.0
 
     def default_wall_model(self):
@@ -88,6 +148,27 @@ class WCSPH(Solver):
 
     def attrs(self):
         return {**super().attrs(), "B": self.B}
+
+    def nonpressure(self, state):
+        """a_np(t) as every solver's, except with ``fused_forces``: gravity and viscosity are
+        then added in the force pass (``fused_accel``), and this pass does nothing."""
+        if not self.fused_forces:
+            super().nonpressure(state)
+            return
+        self.timer.start("nonpressure")
+        self.passes.add("viscosity")
+        self.timer.stop()
+
+    def fused_accel(self, state, out):
+        """Gravity, artificial viscosity and pressure of x, v, rho, p (time t) in one pass
+        over the pairs (``wcsph_accel``; mu = 0), walls included (the wall pressures are
+        extrapolated from p first)."""
+        f = self.fluid
+        self.check_rows(state, out=out)
+        self.wall_pressure(state, state.x, state.rho, state.p)
+        self.count_pass(state)
+        wcsph_accel(state.x, state.v, state.rho, state.p, state.nf, self.walls.bundle(state),
+                    f.consts, self.viscosity(), f.g, out)
 
     def step(self, state, dt, trace=False):
         f = self.fluid

@@ -4,7 +4,7 @@ neighbour row, a dropped term, a wrong constant or a wrong branch shows up as a 
 
 Kernels: Akinci boundary volumes (``sph.boundary_psi``), gravity plus viscosity
 (``sph.viscosity_accel``), the surface volume sum (``surface.volume_sum``), the domain check
-(``sph.inside_domain``), the Local Poisson pressure (``solvers.lpsph.lp_pressure``), the
+(``guards.inside_domain``), the Local Poisson pressure (``solvers.lpsph.lp_pressure``), the
 per-particle kernels of a step (density error and its norms, the Euler and predictor
 updates, norms, energy, finiteness), the transpose of compressed rows, the surface
 distance's Dijkstra, the state's displacement and permutation kernels and the cubic spline.
@@ -22,7 +22,9 @@ from lpsph.core.neighbors import CSRNeighbors, build_grid, neighbor_lists, query
 from lpsph.core.state import State, make_fluid, pad3
 from lpsph.core.surface import volume_sum
 from lpsph.inputs.scenes import build_scene
+from lpsph.run import guards
 from lpsph.solvers.lpsph import local_poisson, lp_pressure
+from lpsph.solvers.walls import transpose_csr
 
 RHO0 = 1000.0
 G = np.array([0.0, -9.81, 0.0])
@@ -209,7 +211,7 @@ def test_inside_domain_edge_rows(dim):
     x = np.array([r for r, _ in rows])
     want = np.array([k for _, k in rows])
     keep = np.ones(len(rows), dtype=np.bool_)
-    k = sph.inside_domain(x, lo, hi, dim, keep)
+    k = guards.inside_domain(x, lo, hi, dim, keep)
     np.testing.assert_array_equal(keep, want)
     assert k == want.sum()
     np.testing.assert_array_equal(keep, _inside_numpy(x, lo, hi, dim))
@@ -228,7 +230,7 @@ def test_inside_domain_count_on_many_rows(dim, rng):
     x[bad[100:200], rng.integers(0, 3, 100)] = np.inf
     x[bad[200:], rng.integers(0, 3, 100)] = -np.inf
     keep = np.zeros(n, dtype=np.bool_)
-    k = sph.inside_domain(x, lo, hi, dim, keep)
+    k = guards.inside_domain(x, lo, hi, dim, keep)
     ref = _inside_numpy(x, lo, hi, dim)
     np.testing.assert_array_equal(keep, ref)
     assert k == ref.sum() and 0 < k < n
@@ -480,12 +482,12 @@ def test_norms_energy_and_finiteness_match_numpy(rng):
     assert sph.max_norm(a) == pytest.approx(np.linalg.norm(a, axis=1).max(), rel=1e-14)
     assert sph.max_norm_sum(a, b) == pytest.approx(np.linalg.norm(a + b, axis=1).max(), rel=1e-14)
     assert sph.max_norm(np.zeros((0, 3))) == 0.0
-    assert sph.all_finite(a)
+    assert guards.all_finite(a)
     for bad in (np.nan, np.inf, -np.inf):
         for k in range(3):
             c = a.copy()
             c[n // 2, k] = bad
-            assert not sph.all_finite(c)
+            assert not guards.all_finite(c)
 
 
 @pytest.mark.parametrize("dim", [2, 3])
@@ -499,7 +501,7 @@ def test_transpose_csr_matches_a_dense_transpose(dim, rng):
     nnz = int(st.nb.cnt.sum())
     out = CSRNeighbors(np.full(nw, -1, np.int64), np.full(nnz + 3, -1, np.int32),
                        np.full(nw, -1, np.int32))
-    sph.transpose_csr(st.nb, nw, out)
+    transpose_csr(st.nb, nw, out)
     dense = np.zeros((st.n, nw), bool)
     for i in range(st.n):
         dense[i, st.nb.idx[st.nb.start[i]: st.nb.start[i] + st.nb.cnt[i]]] = True

@@ -10,6 +10,7 @@ from lpsph.inputs.config import resolve
 from lpsph.inputs.scenes import build_scene
 from lpsph.run.simulate import simulate
 from lpsph.solvers import make_solver
+from lpsph.solvers.wcsph import wcsph_accel
 
 
 def _state(skin, scene="dam_break_2d", res="0.3"):
@@ -84,7 +85,7 @@ def test_skin_is_refused_for_the_far_field():
 
 
 def test_fused_wcsph_forces_equal_the_two_passes():
-    """sph.wcsph_accel (one pass) = viscosity_accel + pressure_accel, walls included."""
+    """wcsph.wcsph_accel (one pass) = viscosity_accel + pressure_accel, walls included."""
     from lpsph.core import sph
     from lpsph.core.bundles import Viscosity
 
@@ -106,6 +107,6 @@ def test_fused_wcsph_forces_equal_the_two_passes():
     both = np.empty((st.n, 3))
     sph.viscosity_accel(st.x, st.v, rho, st.nf, fl.consts, vp, g, visc)
     sph.pressure_accel(st.x, rho, p, st.nf, walls, fl.consts, pres)
-    sph.wcsph_accel(st.x, st.v, rho, p, st.nf, walls, fl.consts, vp, g, both)
+    wcsph_accel(st.x, st.v, rho, p, st.nf, walls, fl.consts, vp, g, both)
     ref = visc + pres
     np.testing.assert_allclose(both, ref, rtol=1e-9, atol=1e-9 * np.abs(ref).max())

@@ -5,8 +5,8 @@ after a clamp with Verlet lists kept, the stall rule, and the run's totals as at
 import numpy as np
 import pytest
 
-from lpsph.core import sph
 from lpsph.inputs.config import resolve
+from lpsph.run import guards
 from lpsph.run.simulate import StepLoop, clamp_depth, setup, simulate
 
 
@@ -59,7 +59,7 @@ def test_clamp_energy_is_the_kinetic_energy_of_the_velocity_into_the_wall():
     i = int(np.argmax(x[:, 0]))
     x[i, 0] = sc.domain_hi[0] + loop.clamp_depth + 0.1 * sc.dx
     v[i, :2] = (3.0, -1.0)
-    k, c, e = sph.wall_penetrations(x, v, beyond, loop.dom_lo, loop.dom_hi, loop.half_dx,
+    k, c, e = guards.wall_penetrations(x, v, beyond, loop.dom_lo, loop.dom_hi, loop.half_dx,
                                     loop.clamp_depth, 2, loop.wall_top, 1)
     assert (k, c) == (1, 1) and e == pytest.approx(4.5)
     assert x[i, 0] == sc.domain_hi[0] and tuple(v[i, :2]) == (0.0, -1.0) and beyond[i] == 0.0

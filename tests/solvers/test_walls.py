@@ -9,10 +9,11 @@ from lpsph.core.kernels import kernel_grad, kernel_w
 from lpsph.core.state import State, make_fluid
 from lpsph.inputs.config import resolve
 from lpsph.inputs.scenes import build_scene
+from lpsph.run import guards
 from lpsph.run.simulate import StepLoop, setup, simulate
 from lpsph.solvers import make_solver
 from lpsph.solvers.base import DT_END, DT_FORCE, DT_MAX, DT_VELOCITY, StopTest
-from lpsph.solvers.walls import Adami
+from lpsph.solvers.walls import Adami, wall_pressure_adami
 
 G = np.array([0.0, -9.81, 0.0])
 
@@ -59,7 +60,7 @@ def test_adami_wall_pressure_matches_numpy(scene, rng):
     rho = rng.uniform(990.0, 1010.0, st.n)
     p = rng.uniform(0.0, 3e3, st.n)
     out = np.full(st.xb.shape[0], -1.0)
-    sph.wall_pressure_adami(st.xb, _wall_lists(st, fl), st.x, rho, p, tuple(G), fl.consts, out)
+    wall_pressure_adami(st.xb, _wall_lists(st, fl), st.x, rho, p, tuple(G), fl.consts, out)
     d = _dist(st.xb, st.x)
     W = kernel_w(d, fl.h, sc.dim)
     W[d >= fl.support] = 0.0
@@ -79,7 +80,7 @@ def test_adami_floor_pressure_extends_the_hydrostatic_profile():
     rho = np.full(st.n, 1000.0)
     p = 1000.0 * 9.81 * (top - st.x[:, 1])
     out = np.empty(st.xb.shape[0])
-    sph.wall_pressure_adami(st.xb, _wall_lists(st, fl), st.x, rho, p, tuple(G), fl.consts, out)
+    wall_pressure_adami(st.xb, _wall_lists(st, fl), st.x, rho, p, tuple(G), fl.consts, out)
     x_mid = 0.5 * (st.x[:, 0].min() + st.x[:, 0].max())
     floor = (np.abs(st.xb[:, 0] - x_mid) < 2 * fl.dx) & (st.xb[:, 1] < 0) & (out > 0)
     exact = 1000.0 * 9.81 * (top - st.xb[floor, 1])
@@ -217,10 +218,10 @@ def test_resting_tank_pressure_is_hydrostatic(solver):
 
 
 def _penetrations(x, beyond, lo, hi, dim, top, v=None, clamp=0):
-    """sph.wall_penetrations with the faces lo, hi, the first wall layer 0.01 m beyond and the
+    """guards.wall_penetrations with the faces lo, hi, the first wall layer 0.01 m beyond and the
     clamp depth 0.03 m; the number of new penetrations."""
     v = np.zeros_like(x) if v is None else v
-    return sph.wall_penetrations(x, v, beyond, lo + 0.01, hi - 0.01, 0.01, 0.03, dim, top,
+    return guards.wall_penetrations(x, v, beyond, lo + 0.01, hi - 0.01, 0.01, 0.03, dim, top,
                                  clamp)[0]
 
 
@@ -243,7 +244,7 @@ def test_wall_penetrations_count_crossings_below_the_wall_top_once():
 
 
 def _walls_reference(x, v, beyond, face_lo, face_hi, d, d_clamp, dim, top):
-    """NumPy form of sph.wall_penetrations with the clamp: the beyond states, then every
+    """NumPy form of guards.wall_penetrations with the clamp: the beyond states, then every
     particle in a wall (beyond 2) below the top and past d_clamp on an axis goes back on that
     face without its velocity into the wall. Returns (x, v, beyond, penetrations, clamps,
     removed 1/2 v^2 summed)."""
@@ -294,7 +295,7 @@ def test_wall_clamp_acts_past_the_clamp_depth_against_numpy(dim):
     xr_, vr, br, kr, cr, er = _walls_reference(x, v, beyond, face_lo, face_hi, d, d_clamp, dim, top)
     assert kr > 50 and cr > 50
     x_in = x.copy()
-    k, c, e = sph.wall_penetrations(x, v, beyond, face_lo, face_hi, d, d_clamp, dim, top, 1)
+    k, c, e = guards.wall_penetrations(x, v, beyond, face_lo, face_hi, d, d_clamp, dim, top, 1)
     assert (k, c) == (kr, cr)
     assert e == pytest.approx(er, rel=1e-12)
     np.testing.assert_array_equal(x, xr_)
@@ -311,7 +312,7 @@ def test_wall_clamp_acts_past_the_clamp_depth_against_numpy(dim):
     np.testing.assert_array_equal(x[between, 0], x_in[between, 0])
     # without the clamp: the same counts of penetrations, nothing moved, nothing clamped
     x2, v2, b2 = x_in.copy(), rng.normal(0.0, 2.0, (n, 3)), np.zeros(n)
-    k2, c2, e2 = sph.wall_penetrations(x2, v2, b2, face_lo, face_hi, d, d_clamp, dim, top, 0)
+    k2, c2, e2 = guards.wall_penetrations(x2, v2, b2, face_lo, face_hi, d, d_clamp, dim, top, 0)
     assert c2 == 0 and e2 == 0.0 and np.array_equal(x2, x_in)
     assert k2 == _walls_reference(x_in, v2, np.zeros(n), face_lo, face_hi, d, d_clamp, dim, top)[3]
 
@@ -548,7 +549,7 @@ def test_adami_keeps_its_pressures_and_lists_and_rebuilds_them_with_the_state_li
     p = rng.uniform(0.0, 3e3, st.n)
     adami.update(st, st.x, rho, p)
     ref = np.empty(st.n_wall)
-    sph.wall_pressure_adami(st.xb, wf, st.x, rho, p, fl.g, fl.consts, ref)
+    wall_pressure_adami(st.xb, wf, st.x, rho, p, fl.g, fl.consts, ref)
     np.testing.assert_array_equal(adami.pw, ref)
     assert (adami.pw > 0).any()
     walls = adami.bundle(st)
