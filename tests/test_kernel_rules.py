@@ -9,8 +9,8 @@
   is part of, a private kernel through its wrapper). A kernel without an entry, an entry for
   a kernel that no longer exists and a link of a chain that does not call the next all fail.
 * The solver modules call the core's kernels only through the wrappers (``solvers/base.py``,
-  the wall models of ``solvers/walls.py``), and no module outside the core spells out the
-  state's neighbour arrays.
+  the predictor's in ``solvers/iterative.py``, the wall models of ``solvers/walls.py``), and
+  no module outside the core spells out the state's neighbour arrays.
 """
 
 from __future__ import annotations
@@ -246,7 +246,7 @@ def test_each_reference_chain_reaches_its_kernel(kernel):
 
 # -- the wrappers are the kernels' only callers in the solvers -----------------------------------
 
-WRAPPER_MODULES = {"base.py", "walls.py", "__init__.py"}
+WRAPPER_MODULES = {"base.py", "iterative.py", "walls.py", "__init__.py"}
 
 
 def _is_kernel_def(fn: ast.FunctionDef) -> bool:

@@ -6,6 +6,7 @@ builds the class of the run's solver record.
 
 from lpsph.inputs.registry import record
 from lpsph.solvers.base import Solver, StepInfo
+from lpsph.solvers.iterative import IterativeSolver
 
 
 def make_solver(cfg, fluid, scene) -> Solver:
@@ -13,4 +14,4 @@ def make_solver(cfg, fluid, scene) -> Solver:
     return record(cfg.get("solver")).make(cfg, fluid, scene)
 
 
-__all__ = ["Solver", "StepInfo", "make_solver"]
+__all__ = ["IterativeSolver", "Solver", "StepInfo", "make_solver"]

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lpsph.core import sph
-from lpsph.core.bundles import Predictor, Viscosity
+from lpsph.core.bundles import Viscosity
 from lpsph.core.state import Fluid, PhaseTimer, State
 from lpsph.inputs import registry
 from lpsph.inputs.config import RunConfig
@@ -38,9 +38,6 @@ from lpsph.solvers.walls import make_wall_model
 DT_MAX, DT_VELOCITY, DT_FORCE, DT_END = 0, 1, 2, 3
 DT_LIMIT_NAMES = ("dt_max", "velocity", "force", "t_end")
 
-# an iteration whose error is not at least this fraction below the best so far has not
-# improved (the stall test of ``Solver.stop``)
-STALL_REL = 1e-3
 
 
 @dataclass
@@ -53,62 +50,6 @@ class StepInfo:
     convergence: list | None = None  # [(mean, max)] after each iteration (0: prediction)
     stalled: bool = False  # the iteration stopped because the error had stopped falling
     iterations_divergence: int = 0  # DFSPH: iterations of the divergence-free solve
-
-
-class StopTest:
-    """When a pressure iteration ends (one per step; ``Solver.stop_test``).
-
-    It ends when the density error meets the tolerance (after at least ``min_it``
-    iterations), or, marked as stalled, when the error has not fallen below the best value
-    seen in this step by at least STALL_REL for ``stall`` consecutive iterations (the error
-    of an iteration that has stopped converging, e.g. at a wall corner, a pairing clump or
-    two free surfaces meeting, otherwise grows while the pressure winds up), or at
-    ``max_it``. ``is_best`` says whether the last iteration has the lowest error of the step
-    so far: a stalled solver goes back to that iterate (``Solver`` subclasses keep it).
-    Norms: max (max_i e_i <= eta), mean (mean_i e_i <= eta), mean_max (mean <= eta and
-    max <= factor eta); for the stall test the norm is that ratio to its bound.
-    """
-
-    def __init__(self, norm: str, eta: float, factor: float, min_it: int, max_it: int,
-                 stall: int):
-        self.norm, self.eta, self.factor = norm, eta, factor
-        self.min_it, self.max_it, self.stall = min_it, max_it, stall
-
-    def measure(self, mean: float, mx: float) -> float:
-        if self.norm == "max":
-            return mx / self.eta
-        if self.norm == "mean":
-            return mean / self.eta
-        return max(mean / self.eta, mx / (self.factor * self.eta))
-
-    def begin(self, mean: float, mx: float) -> None:
-        self.best = self.lowest = self.measure(mean, mx)
-        self.since = 0
-        self.stalled = False
-        self.is_best = True  # the prediction (iteration 0) is the best so far
-
-    def done(self, it: int, mean: float, mx: float) -> bool:
-        """After iteration ``it`` (1-based) with these errors: stop now?"""
-        m = self.measure(mean, mx)
-        self.is_best = m < self.lowest
-        if self.is_best:
-            self.lowest = m
-        if m < self.best * (1.0 - STALL_REL):
-            self.best = m
-            self.since = 0
-        else:
-            self.since += 1
-        if it < self.min_it:
-            return False
-        if m <= 1.0:
-            return True
-        if self.stall and self.since >= self.stall:
-            self.stalled = True
-            return True
-        return it >= self.max_it
-
-    def met(self, mean: float, mx: float) -> bool:
-        return self.measure(mean, mx) <= 1.0
 
 
 @dataclass
@@ -141,7 +82,6 @@ class Solver:
         # pair terms evaluated by the passes over the neighbour lists, per timer phase (one
         # pass adds its lists' pairs: ``count_pass``); lpsph studies read them
         self.pair_terms: dict[str, int] = {}
-        self._best: list[np.ndarray] = []  # the step's best iterate (stall exit)
         skin = cfg.get("neighbor_skin")
         self.skin = self.default_skin() if skin is None else float(skin)
 
@@ -153,72 +93,6 @@ class Solver:
     def default_cfl_velocity(self) -> float:
         """Velocity limit dt <= C h / |v|max used when ``cfl_velocity = auto``."""
         return 0.3
-
-    def stop_test(self, min_it: int, max_it: int) -> StopTest:
-        c = self.cfg
-        return StopTest(c.get("error_norm"), self.eta, c.get("max_error_factor"), min_it, max_it,
-                        c.get("stall_iterations"))
-
-    def predict(self, state: State, dt: float, min_it: int, max_it: int, trace: bool):
-        """The start of an iterative step: v* = v + dt a_np, x* = x + dt v* (symplectic Euler
-        without pressure), rho* = rho(x*), and the stop test begun at rho*'s error. Returns
-        (stop test, convergence trace: [(mean, max)] when trace, else None)."""
-        self.predict_state(state, dt, self.a_np)
-        self.density(state, self.x_star, self.rho_star)
-        mean, mx = self.errors(self.rho_star)
-        stop = self.stop_test(min_it, max_it)
-        stop.begin(mean, mx)
-        return stop, ([(mean, mx)] if trace else None)
-
-    def accept(self, state: State, a_p: np.ndarray) -> None:
-        """The end of an iterative step: the predicted x*, v*, rho* become the state (buffers
-        swapped), and a_max = max |a_np + a_p| [m/s^2] is kept for the next time-step limit."""
-        self.keep_a_max(self.a_np, a_p)
-        state.x, self.x_star = self.x_star, state.x
-        state.v, self.v_star = self.v_star, state.v
-        state.rho, self.rho_star = self.rho_star, state.rho
-        state.density_current = True  # rho of the new x, with these lists
-
-    def iterate(self, stop: StopTest, correct, conv: list | None, best: tuple,
-                errors=None) -> tuple:
-        """The pressure iteration shared by the iterative solvers: ``correct()`` does one
-        correction and leaves the new prediction in rho_star; the errors of rho_star (``errors``,
-        by default ``Solver.errors``) go to the stop test (and to ``conv`` when tracing). The
-        arrays in ``best`` (a tuple, or a callable returning it for a solver that swaps its
-        buffers) are kept at the best iterate; a stalled iteration ends there (``StopTest``).
-        Returns (iterations, mean, max) of the final prediction."""
-        errors = self.errors if errors is None else errors
-        arrays = best if callable(best) else (lambda: best)  # (a solver that swaps buffers)
-        it = 0
-        while True:
-            it += 1
-            correct()
-            mean, mx = errors(self.rho_star)
-            if conv is not None:
-                conv.append((mean, mx))
-            if stop.done(it, mean, mx):
-                break
-            if stop.is_best:
-                self.keep_best(*arrays())
-        if stop.stalled and not stop.is_best:  # back to the step's best iterate
-            self.restore_best(*arrays())
-            mean, mx = errors(self.rho_star)
-            if conv is not None:
-                conv.append((mean, mx))
-        return it, mean, mx
-
-    def keep_best(self, *arrays: np.ndarray) -> None:
-        """Copy the arrays of the step's best iterate so far (``StopTest.is_best``)."""
-        if len(self._best) != len(arrays) or any(b.shape != a.shape
-                                                 for b, a in zip(self._best, arrays, strict=True)):
-            self._best = [np.empty_like(a) for a in arrays]
-        for b, a in zip(self._best, arrays, strict=True):
-            b[:] = a
-
-    def restore_best(self, *arrays: np.ndarray) -> None:
-        """Put the kept best iterate back into the arrays (same order as ``keep_best``)."""
-        for b, a in zip(self._best, arrays, strict=True):
-            a[:] = b
 
     def default_skin(self) -> float:
         """Verlet skin used when the user gives none (state.State.lists_valid): 0 rebuilds the
@@ -235,8 +109,6 @@ class Solver:
         self.err = np.zeros(n)
         self.rho_star = np.full(n, self.fluid.rho0)
         self.rho_sum = np.zeros(n)  # first pass of the Randles-Libersky density
-        self.x_star = np.zeros((n, 3))
-        self.v_star = np.zeros((n, 3))
 
     def default_dt(self) -> float | None:
         """Largest time step [s] used when the user gives none (None: the solver's own rule):
@@ -328,33 +200,6 @@ class Solver:
     def viscosity(self) -> Viscosity:
         """The viscosity bundle of the kernels (alpha [1], c_s [m/s], mu [Pa s])."""
         return Viscosity(float(self.alpha), float(self.c_s), float(self.mu))
-
-    def predict_state(self, state: State, dt: float, a: np.ndarray,
-                      a2: np.ndarray | None = None) -> None:
-        """Symplectic Euler into the predicted x*, v* (``x_star``, ``v_star``):
-        v* = v + dt (a + a2), x* = x + dt v* [m/s, m] (a, a2 [m/s^2]; a2 None: a alone)."""
-        if a2 is None:
-            self.check_rows(state, a=a, x_star=self.x_star, v_star=self.v_star)
-            sph.euler_update(state.x, state.v, a, dt, self.x_star, self.v_star)
-        else:
-            self.check_rows(state, a=a, a2=a2, x_star=self.x_star, v_star=self.v_star)
-            sph.predict_update(state.x, state.v, a, a2, dt, self.x_star, self.v_star)
-
-    def pressure_predict(self, state: State, x: np.ndarray, rho: np.ndarray, p: np.ndarray,
-                         dt: float, a: np.ndarray, x_out: np.ndarray) -> None:
-        """The pressure acceleration at positions x (walls included, their pressures from p
-        first) into a_p, and the predictor from time t after it, v* = v + dt (a + a_p) into
-        v_star and x(t) + dt v* into x_out, in one pass (``sph.pressure_predict``: the
-        arithmetic of ``pressure_accel`` and ``predict_state``). x_out is not x."""
-        self.check_rows(state, x=x, rho=rho, p=p, a=a, x_out=x_out, a_p=self.a_p,
-                        v_star=self.v_star)
-        if x_out is x:
-            raise ValueError("pressure_predict: x_out must not be x")
-        self.wall_pressure(state, x, rho, p)
-        self.count_pass(state)
-        sph.pressure_predict(x, rho, p, state.nf, self.walls.bundle(state), self.fluid.consts,
-                             Predictor(state.x, state.v, a, float(dt)), self.a_p, self.v_star,
-                             x_out)
 
     def integrate(self, state: State, dt: float, a: np.ndarray) -> None:
         """Symplectic Euler of the state in place: v += dt a, x += dt v (a [m/s^2])."""

@@ -6,8 +6,8 @@ import numpy as np
 from numba import prange
 
 from lpsph._jit import pjit
-from lpsph.solvers.base import StopTest
 from lpsph.solvers.iisph import IISPH, clear_unsolved, jacobi_coefficient, jacobi_update
+from lpsph.solvers.iterative import StopTest
 from lpsph.solvers.pcisph import prototype_gradients
 
 # the persistent arrays of the warm starts: the divergence solve's pressure times dt [Pa s]
@@ -207,6 +207,6 @@ class DFSPH(IISPH):
         t.start("divergence")
         it_v = self.divergence_solve(state, dt)
         self.nonpressure(state)
-        info = self.density_solve(state, dt, trace)
+        info = self.pressure_solve(state, dt, trace)
         info.iterations_divergence = it_v
         return info

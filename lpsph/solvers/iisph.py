@@ -39,7 +39,7 @@ from lpsph._jit import pjit
 from lpsph.core.bundles import Predictor
 from lpsph.core.kernels import f_cubic_r2
 from lpsph.core.sph import pair_offset
-from lpsph.solvers.base import Solver, StepInfo
+from lpsph.solvers.iterative import IterativeSolver
 from lpsph.solvers.pairs import (
     DTYPES,
     PairStore,
@@ -192,7 +192,7 @@ def dfsph_alpha(c: np.ndarray, rho: np.ndarray) -> np.ndarray:
 
 
 
-class IISPH(Solver):
+class IISPH(IterativeSolver):
     """IISPH: relaxed Jacobi on the pressure Poisson equation of the predicted density.
 
     One step (neighbour lists, density rho and a_np of time t; d the dimension):
@@ -203,7 +203,7 @@ class IISPH(Solver):
             p_i <- max(p_i + omega (rho*_i - rho0) / (-a_ii), 0),  omega = 0.5
             a_p = pressure acceleration(p) at x(t) (sph.pressure_accel, walls included)
             v* = v + dt (a_np + a_p),  rho* = rho + dt D rho/Dt(v*),  e_k = err(rho*)
-        until the stop test (base.StopTest, as PCISPH: eta, min/max_iterations, stall)
+        until the stop test (iterative.StopTest, as PCISPH: eta, min/max_iterations, stall)
         x(t + dt) = x + dt v*
     rho* - rho0 is the residual of Ihmsen et al.'s system A p = rho0 - rho_adv, (A p)_i =
     dt^2 D_i(a_p), applied through the shared pressure force, so each iteration is their
@@ -223,8 +223,6 @@ class IISPH(Solver):
 
     def __init__(self, cfg, fluid, scene, name="iisph"):
         super().__init__(cfg, fluid, scene, name=name, iterative=True)
-        self.min_it = cfg.get("min_iterations")
-        self.max_it = cfg.get("max_iterations")
         self.omega = OMEGA
         self.warm_start = WARM_START
         self.measured = cfg.get("stop_density") == "measured"
@@ -348,10 +346,10 @@ class IISPH(Solver):
         else:
             self.rate(state, self.v_star, state.rho, dt, self.rho_star)
 
-    def step(self, state, dt, trace=False):
+    def begin_step(self, state, dt):
+        """Lists, rho(t), c_i and the pair data (``open_step``), then a_np(t)."""
         self.open_step(state)
         self.nonpressure(state)
-        return self.density_solve(state, dt, trace)
 
     def start_pressure(self, state, dt, p) -> None:
         """The density solve's first iterate: p^0 = 0.5 p(t - dt) (Ihmsen et al. 2014)."""
@@ -360,38 +358,30 @@ class IISPH(Solver):
     def end_pressure(self, state, dt, p) -> None:
         """After the density solve (DFSPH keeps its warm start here)."""
 
-    def density_solve(self, state, dt, trace) -> StepInfo:
-        """The constant-density solve of the step (class docstring); ends the step."""
-        f = self.fluid
-        t = self.timer
-        t.start("pressure")
-        p = state.p
-        self.start_pressure(state, dt, p)
+    def begin_pressure(self, state, dt):
+        """The warm start (``start_pressure``) and the Jacobi coefficients -1/a_ii."""
+        self.start_pressure(state, dt, state.p)
         jacobi_coefficient(self.c, state.rho, dt * dt, self.count, 0, self.coef)
+
+    def first_prediction(self, state, dt):
+        """Iterate 0 from the warm-started pressure (``_predict``)."""
+        self._predict(state, dt, state.p)
+
+    def correct(self, state, dt):
+        """One relaxed Jacobi update of p (``jacobi_update``), then the new prediction."""
+        p = state.p
+        jacobi_update(p, self.rho_star, self.fluid.rho0, self.coef, self.omega, p)
         self._predict(state, dt, p)
-        mean, mx = self.errors(self.rho_star)
-        conv = [(mean, mx)] if trace else None
-        stop = self.stop_test(self.min_it, self.max_it)
-        stop.begin(mean, mx)
-        best = (p, self.x_star, self.v_star, self.rho_star)
-        self.keep_best(*best)
 
-        def correct():
-            jacobi_update(p, self.rho_star, f.rho0, self.coef, self.omega, p)
-            self._predict(state, dt, p)
-
-        it, mean, mx = self.iterate(stop, correct, conv, best)
-        met = stop.met(mean, mx)
-        self.end_pressure(state, dt, p)
+    def finish_pressure(self, state, dt, mean, mx):
+        """``end_pressure``; with the predicted density, the summation density of the new
+        positions (phase monitor) gives the step's recorded error."""
+        self.end_pressure(state, dt, state.p)
         if not self.measured:
-            t.start("monitor")  # the density of the new positions, the step's recorded error
+            self.timer.start("monitor")
             self.density(state, self.x_star, self.rho_star)
             mean, mx = self.errors(self.rho_star)
-        self.accept(state, self.a_p)
-        t.stop()
-        return StepInfo(dt=dt, iterations=it, density_error_mean=mean, density_error_max=mx,
-                        hit_cap=not met and not stop.stalled, stalled=stop.stalled,
-                        convergence=conv)
+        return mean, mx
 
     def nbytes(self) -> int:
         return self.pairs.nbytes()

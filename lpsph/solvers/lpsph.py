@@ -68,7 +68,7 @@ from lpsph import LpsphError
 from lpsph._jit import njit, pjit
 from lpsph.core.surface import surface_distance
 from lpsph.inputs.params import parse_lmax
-from lpsph.solvers.base import Solver, StepInfo
+from lpsph.solvers.iterative import IterativeSolver
 
 INV_4PI = 1.0 / (4.0 * math.pi)
 INV_2PI = 1.0 / (2.0 * math.pi)
@@ -289,7 +289,7 @@ def _increment(xs, vs, a, dt, p_acc, p_inc):
         p_acc[i] += p_inc[i]
 
 
-class LPSPH(Solver):
+class LPSPH(IterativeSolver):
     """LPSPH (non-iterative, one correction per step) or i-LPSPH (iterative)."""
 
     def __init__(self, cfg, fluid, scene, iterative: bool):
@@ -322,8 +322,6 @@ class LPSPH(Solver):
         self.lp_walls = cfg.get("lp_walls")
         self.planes = wall_planes(scene) if self.lp_walls == "mirror" else NO_PLANES
         self.threshold = cfg.get("surface_threshold")
-        self.min_it = cfg.get("min_iterations") if iterative else 1
-        self.max_it = cfg.get("max_iterations") if iterative else 1
         if self.dirichlet and fluid.dim == 2 and (self.global_domain or
                                                   (math.isinf(self.lmax) and not self.redistance)):
             raise LpsphError("green = dirichlet in 2D needs a finite local radius "
@@ -332,6 +330,8 @@ class LPSPH(Solver):
             raise LpsphError("neighbor_skin > 0 needs lmax = 0 for lpsph/ilpsph (the far-field "
                              "sum scans the grid of the current positions)")
         self._steps = 0
+        self._first = True
+        self._dt = None
         self.a_sum = np.zeros((0, 3))
 
     def default_cfl_velocity(self):
@@ -382,43 +382,44 @@ class LPSPH(Solver):
                            self.printed)
         lp_pressure(state.x, rho, self.rad, lrad, state.grid, lp, out, self.planes)
 
-    def step(self, state, dt, trace=False):
-        """One step; state.p ends as the sum of the step's corrections (the pressure applied)."""
+    def begin_step(self, state, dt):
         self._dt = dt
         self.prepare(state)
         self._update_radius(state)
-        t = self.timer
-        t.start("pressure")
-        stop, conv = self.predict(state, dt, self.min_it, self.max_it, trace)
+
+    def begin_pressure(self, state, dt):
+        """state.p = 0: it ends as the sum of the step's corrections (the pressure applied)."""
         state.p[:] = 0.0
         self.a_p[:] = 0.0
         if self.iterative:  # the corrections' total acceleration, for the time-step limit
             if self.a_sum.shape[0] != state.n:
                 self.a_sum = np.zeros((state.n, 3))
             self.a_sum[:] = 0.0
-            best = (state.p, self.x_star, self.v_star, self.rho_star, self.a_sum)
-            self.keep_best(*best)
+        self._first = True  # the first correction adds the walls' hydrostatic head
+
+    def best_iterate(self, state):
+        if not self.iterative:
+            return ()  # one correction: nothing to go back to
+        return (*super().best_iterate(state), self.a_sum)
+
+    def correct(self, state, dt):
+        """One correction: p_inc from rho* (``pressure``), its acceleration a_p at x*, then
+        v* += dt a_p, x* += dt^2 a_p, p += p_inc (``_increment``) and rho* = rho(x*)."""
+        self.pressure(state, self.rho_star, self.p_inc)
+        # walls: the increment's extrapolation, the hydrostatic head once (first correction)
+        self.pressure_accel(state, self.x_star, self.rho_star, self.p_inc, self.a_p,
+                            gravity=self._first)
+        self._first = False
+        _increment(self.x_star, self.v_star, self.a_p, dt, state.p, self.p_inc)
+        if self.iterative:
+            self.a_sum += self.a_p
         else:
-            best = ()  # one correction: nothing to go back to
-        first = [True]
+            self.timer.start("monitor")
+        self.density(state, self.x_star, self.rho_star)
 
-        def correct():
-            self.pressure(state, self.rho_star, self.p_inc)
-            # walls: the increment's extrapolation, the hydrostatic head once (first correction)
-            self.pressure_accel(state, self.x_star, self.rho_star, self.p_inc, self.a_p,
-                                gravity=first[0])
-            first[0] = False
-            _increment(self.x_star, self.v_star, self.a_p, dt, state.p, self.p_inc)
-            if self.iterative:
-                self.a_sum += self.a_p
-            else:
-                t.start("monitor")
-            self.density(state, self.x_star, self.rho_star)
-
-        it, mean, mx = self.iterate(stop, correct, conv, best)
-        self.accept(state, self.a_sum if self.iterative else self.a_p)
+    def finish_pressure(self, state, dt, mean, mx):
         self._steps += 1
-        t.stop()
-        hit = self.iterative and not stop.met(mean, mx) and not stop.stalled
-        return StepInfo(dt=dt, iterations=it, density_error_mean=mean, density_error_max=mx,
-                        hit_cap=hit, stalled=stop.stalled and self.iterative, convergence=conv)
+        return mean, mx
+
+    def correction_accel(self):
+        return self.a_sum if self.iterative else self.a_p

@@ -23,7 +23,7 @@ the wall model's factor on the particle's own term (akinci 1, mirrored 2; the wa
 no lambda of their own, as Akinci et al.'s boundary in SPlisHSPlasH's PBF).
 
 One step (neighbour lists, density and non-pressure accelerations of time t):
-    v* = v + dt a_np,  x* = x + dt v*,  rho* = rho(x*)          (Solver.predict)
+    v* = v + dt a_np,  x* = x + dt v*,  rho* = rho(x*)          (IterativeSolver)
     repeat: lambda, dx at x* (the lists of time t); x* += dx; rho* = rho(x*)
     until the shared stop test (eta, min/max_iterations, stall; base.StopTest)
     v(t + dt) = (x* - x) / dt,  x(t + dt) = x*                  (first-order velocity update)
@@ -46,7 +46,7 @@ from lpsph import LpsphError
 from lpsph._jit import pjit
 from lpsph.core.kernels import f_cubic_r2
 from lpsph.core.sph import pair_offset
-from lpsph.solvers.base import Solver, StepInfo
+from lpsph.solvers.iterative import IterativeSolver
 
 # the wall models PBF can take: the walls carry no pressure (lambda) of their own
 PBF_WALL_MODELS = ("akinci", "mirrored")
@@ -146,7 +146,7 @@ def pbf_apply(xs, vs, dx, lam, inv_dt, p_scale, acc, p):
         p[i] += p_scale * lam[i]
 
 
-class PBF(Solver):
+class PBF(IterativeSolver):
     """Position Based Fluids (module docstring): the density constraint projected at the
     predicted positions by Jacobi iterations until the shared stop test holds."""
 
@@ -155,8 +155,6 @@ class PBF(Solver):
         if self.wall_model not in PBF_WALL_MODELS:
             raise LpsphError(f"pbf: wall_pressure must be {' or '.join(PBF_WALL_MODELS)} (or "
                              f"auto: akinci); its walls carry no pressure to extrapolate")
-        self.min_it = cfg.get("min_iterations")
-        self.max_it = cfg.get("max_iterations")
         self.eps = cfg.get("pbf_epsilon")
 
     def default_wall_model(self):
@@ -172,7 +170,14 @@ class PBF(Solver):
         self.dx = np.zeros((n, 3))  # its displacement [m]
         self.acc = np.zeros((n, 3))  # the step's total correction x(t + dt) - x* [m]
 
-    def _correct(self, state, dt):
+    def begin_pressure(self, state, dt):
+        state.p[:] = 0.0
+        self.acc[:] = 0.0
+
+    def best_iterate(self, state):
+        return (*super().best_iterate(state), self.acc)
+
+    def correct(self, state, dt):
         """One Jacobi iteration at x*: lambda, dx, x* += dx, v* += dx / dt, rho* = rho(x*)."""
         f = self.fluid
         self.check_rows(state, x_star=self.x_star, rho_star=self.rho_star, lam=self.lam,
@@ -185,19 +190,6 @@ class PBF(Solver):
                   self.acc, state.p)
         self.density(state, self.x_star, self.rho_star)
 
-    def step(self, state, dt, trace=False):
-        self.prepare(state)
-        t = self.timer
-        t.start("pressure")
-        state.p[:] = 0.0
-        self.acc[:] = 0.0
-        stop, conv = self.predict(state, dt, self.min_it, self.max_it, trace)
-        best = (state.p, self.x_star, self.v_star, self.rho_star, self.acc)
-        self.keep_best(*best)
-        it, mean, mx = self.iterate(stop, lambda: self._correct(state, dt), conv, best)
+    def finish_pressure(self, state, dt, mean, mx):
         self.a_p[:] = self.acc / (dt * dt)  # the corrections as an acceleration [m/s^2]
-        self.accept(state, self.a_p)
-        t.stop()
-        return StepInfo(dt=dt, iterations=it, density_error_mean=mean, density_error_max=mx,
-                        hit_cap=not stop.met(mean, mx) and not stop.stalled,
-                        stalled=stop.stalled, convergence=conv)
+        return mean, mx

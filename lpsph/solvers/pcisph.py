@@ -7,7 +7,7 @@ from numba import prange
 
 from lpsph._jit import pjit
 from lpsph.core.kernels import kernel_grad
-from lpsph.solvers.base import Solver, StepInfo
+from lpsph.solvers.iterative import IterativeSolver
 
 
 def prototype_gradients(dx: float, h: float, dim: int) -> np.ndarray:
@@ -44,7 +44,7 @@ def pcisph_update_pressure(p, rho_star, rho0, delta, out_p):
         out_p[i] = q if q > 0.0 else 0.0
 
 
-class PCISPH(Solver):
+class PCISPH(IterativeSolver):
     """PCISPH: predict with non-pressure forces, then correct the pressure until the density
     error of the predicted positions meets eta.
 
@@ -62,14 +62,13 @@ class PCISPH(Solver):
 
     def __init__(self, cfg, fluid, scene):
         super().__init__(cfg, fluid, scene, name="pcisph", iterative=True)
-        self.min_it = cfg.get("min_iterations")
-        self.max_it = cfg.get("max_iterations")
         self.relax = cfg.get("relaxation")
         f = fluid
         self._delta_dt2 = pcisph_delta(f.dx, f.h, f.dim, 1.0, f.mass, f.rho0)  # delta dt^2
         self.delta = None
+        self.step_delta = 0.0  # relaxation * delta of the running step
         self._dt_delta = None
-        self.x_next = np.zeros((0, 3))  # the second buffer of x* (_correct)
+        self.x_next = np.zeros((0, 3))  # the second buffer of x* (correct)
 
     def attrs(self):
         return {**super().attrs(), "delta": float(self.delta or 0.0),
@@ -81,38 +80,21 @@ class PCISPH(Solver):
         self._dt_delta = dt
         return self.delta
 
-    def _correct(self, state, dt, p):
-        """a_p from p at x*, then v* = v + dt (a_np + a_p), x* = x + dt v*, rho* = rho(x*):
-        the force and the predictor in one pass (``Solver.pressure_predict``), the new x* in
-        the second buffer, then the buffers swapped."""
+    def begin_pressure(self, state, dt):
+        """p = 0, a_p = 0, and the step's relaxed delta (it scales with 1/dt^2)."""
+        self.step_delta = self.relax * self._delta(dt)
+        state.p[:] = 0.0
+        self.a_p[:] = 0.0
+
+    def correct(self, state, dt):
+        """p += relaxation delta (rho* - rho0) (p >= 0); a_p from p at x*, then v* = v + dt
+        (a_np + a_p), x* = x + dt v*, rho* = rho(x*): the force and the predictor in one pass
+        (``IterativeSolver.pressure_predict``), the new x* in the second buffer, then the
+        buffers swapped (``best_iterate`` returns the current ones)."""
+        p = state.p
+        pcisph_update_pressure(p, self.rho_star, self.fluid.rho0, self.step_delta, p)
         if self.x_next.shape != self.x_star.shape:
             self.x_next = np.zeros_like(self.x_star)
         self.pressure_predict(state, self.x_star, self.rho_star, p, dt, self.a_np, self.x_next)
         self.x_star, self.x_next = self.x_next, self.x_star
         self.density(state, self.x_star, self.rho_star)
-
-    def step(self, state, dt, trace=False):
-        f = self.fluid
-        delta = self.relax * self._delta(dt)
-        self.prepare(state)
-        t = self.timer
-        t.start("pressure")
-        p = state.p
-        p[:] = 0.0
-        self.a_p[:] = 0.0
-        stop, conv = self.predict(state, dt, self.min_it, self.max_it, trace)
-        def best():  # (the current buffers: _correct swaps x*'s two)
-            return p, self.x_star, self.v_star, self.rho_star
-
-        self.keep_best(*best())
-
-        def correct():
-            pcisph_update_pressure(p, self.rho_star, f.rho0, delta, p)
-            self._correct(state, dt, p)
-
-        it, mean, mx = self.iterate(stop, correct, conv, best)
-        self.accept(state, self.a_p)
-        t.stop()
-        return StepInfo(dt=dt, iterations=it, density_error_mean=mean, density_error_max=mx,
-                        hit_cap=not stop.met(mean, mx) and not stop.stalled,
-                        stalled=stop.stalled, convergence=conv)

@@ -92,7 +92,7 @@ def test_the_iterations_lower_the_compression_until_eta():
     stop, _ = solver.predict(st, 1e-3, 1, 50, False)
     errs = [solver.errors(solver.rho_star)]
     for _ in range(6):
-        solver._correct(st, 1e-3)
+        solver.correct(st, 1e-3)
         errs.append(solver.errors(solver.rho_star))
     means, maxes = np.array(errs).T
     assert maxes[0] > 0.02 and np.all(np.diff(means) < 0) and means[-1] < 0.3 * means[0]

@@ -12,7 +12,8 @@ from lpsph.inputs.scenes import build_scene
 from lpsph.run import guards
 from lpsph.run.simulate import StepLoop, setup, simulate
 from lpsph.solvers import make_solver
-from lpsph.solvers.base import DT_END, DT_FORCE, DT_MAX, DT_VELOCITY, StopTest
+from lpsph.solvers.base import DT_END, DT_FORCE, DT_MAX, DT_VELOCITY
+from lpsph.solvers.iterative import StopTest
 from lpsph.solvers.walls import Adami, wall_pressure_adami
 
 G = np.array([0.0, -9.81, 0.0])
