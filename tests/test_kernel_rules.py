@@ -57,6 +57,8 @@ REFERENCES = {
     "lpsph.core.neighbors._exclusive_scan": _BINNING,
     "lpsph.core.neighbors._max": _BINNING,
     "lpsph.core.neighbors._cell_ranges": "tests/core/test_neighbors.py::test_gather_and_distances_match_numpy",
+    "lpsph.core.neighbors.append_row":
+        "tests/core/test_neighbors.py::test_gather_and_distances_match_numpy > lpsph.core.neighbors._cell_ranges",
     "lpsph.core.neighbors._candidates": "tests/core/test_neighbors.py::test_gather_and_distances_match_numpy",
     "lpsph.core.neighbors._gather": "tests/core/test_neighbors.py::test_gather_and_distances_match_numpy",
     "lpsph.core.neighbors._distances": "tests/core/test_neighbors.py::test_gather_and_distances_match_numpy",

@@ -204,6 +204,20 @@ def build_grid(x: np.ndarray, cell_size: float, max_cells: int | None = None,
 
 
 @njit(inline="always")
+def append_row(t_start, base, xlo, xhi, rs, re, nr):
+    """Append cells xlo..xhi of the row whose first cell is ``base`` (cell starts
+    ``t_start``) as one index range [rs[nr], re[nr]) if it holds any point; returns the new
+    number of ranges."""
+    s = t_start[base + xlo]
+    e = t_start[base + xhi + 1]
+    if e > s:
+        rs[nr] = s
+        re[nr] = e
+        nr += 1
+    return nr
+
+
+@njit(inline="always")
 def _cell_ranges(cx, cy, cz, t_start, tdims, rs, re):
     """The target points of the 3^d cells around target cell (cx, cy, cz) of the target grid
     (cell starts ``t_start``, cells per axis ``tdims``) as index ranges [rs[q], re[q]), one per
@@ -217,13 +231,7 @@ def _cell_ranges(cx, cy, cz, t_start, tdims, rs, re):
         return nr
     for z in range(max(cz - 1, 0), min(cz + 1, tnz - 1) + 1):
         for y in range(max(cy - 1, 0), min(cy + 1, tny - 1) + 1):
-            base = (z * tny + y) * tnx
-            s = t_start[base + xlo]
-            e = t_start[base + xhi + 1]
-            if e > s:
-                rs[nr] = s
-                re[nr] = e
-                nr += 1
+            nr = append_row(t_start, (z * tny + y) * tnx, xlo, xhi, rs, re, nr)
     return nr
 
 

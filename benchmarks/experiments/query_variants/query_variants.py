@@ -48,21 +48,10 @@ if str(ROOT) not in sys.path:  # the repository root, for benchmarks.harness
 from benchmarks.harness import fastest_call, scene_options  # noqa: E402
 
 
-# lpsph.core.neighbors' cell-range loop, one row of cells at a time: a timed variant of it
-# (query-variants-2026-12-22-ec1dbb4.jsonl), so it stays a copy and the library stays as it is
 @njit(inline="always")
 def _row(t_start, nx, ny, x, y, z, rs, re, nr):
     """Append cells x-1..x+1 (clipped) of the row (y, z) as one range to rs, re."""
-    xl = max(x - 1, 0)
-    xh = min(x + 1, nx - 1)
-    base = (z * ny + y) * nx
-    s = t_start[base + xl]
-    e = t_start[base + xh + 1]
-    if e > s:
-        rs[nr] = s
-        re[nr] = e
-        nr += 1
-    return nr
+    return nbm.append_row(t_start, (z * ny + y) * nx, max(x - 1, 0), min(x + 1, nx - 1), rs, re, nr)
 
 
 @njit(inline="always")
