@@ -1,14 +1,15 @@
 """Determinism: the same spec gives identical NetCDF data on repeated runs, with 1 and 2
 threads and with the thread count chosen step by step (auto), for every solver (gather-style
-loops; wall-clock fields and the thread counts excluded)."""
-
-import subprocess
-import sys
+loops; wall-clock fields and the thread counts excluded). The runs go through the command
+line in this process: numba's thread count is set per run (numba.set_num_threads, up to the
+count the process launched with), so one process checks every thread count."""
 
 import numba
 import numpy as np
 import pytest
 import xarray as xr
+from click.testing import CliRunner
+from lpsph.cli.main import cli
 
 from lpsph.inputs import registry
 
@@ -21,11 +22,14 @@ WALL_ATTRS = {"wall_seconds", "compile_seconds", "warmup_seconds", "phase_second
 def cli_run(out, solver, threads):
     takes = registry.record(solver).takes_lmax
     extra = ["--lmax", "h", "--redistance-every", "3"] if takes else []
-    r = subprocess.run([sys.executable, "-m", "lpsph.cli.main", "-q", "run", "dam_break_2d",
-                        "--solver", solver, "--resolution", "0.5", "--t-end", "0.01",
-                        "--convergence-at", "0.005", "--threads", str(threads), "--out", str(out),
-                        *extra], capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stderr
+    try:
+        r = CliRunner().invoke(cli, ["-q", "run", "dam_break_2d", "--solver", solver,
+                                     "--resolution", "0.5", "--t-end", "0.01",
+                                     "--convergence-at", "0.005", "--threads", str(threads),
+                                     "--out", str(out), *extra])
+    finally:
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    assert r.exit_code == 0, r.output
     with xr.open_dataset(out) as ds:
         return ds.load()
 
