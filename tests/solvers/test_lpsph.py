@@ -150,11 +150,40 @@ def test_ilpsph_hydrostatic_error_at_most_eta(norm):
     assert (ds[f"density_error_{norm}"].values[ok] <= 0.01 + 1e-12).all()
 
 
-COMBOS = list(itertools.product(["lpsph", "ilpsph"], ["0", "h", "2h", "3h", "inf", "0.02"],
-                                ["free", "dirichlet"], [True, False], ["local", "global"]))
+OPTIONS = (["lpsph", "ilpsph"], ["0", "h", "2h", "3h", "inf", "0.02"], ["free", "dirichlet"],
+           [True, False], ["local", "global"])
+COMBOS = list(itertools.product(*OPTIONS))
 
 
-@pytest.mark.parametrize("solver,lmax,green,redist,domain", COMBOS)
+def _pairs(row):
+    return {(a, row[a], b, row[b]) for a, b in itertools.combinations(range(len(row)), 2)}
+
+
+def all_pairs(rows):
+    """A subset of ROWS (greedy, in order) in which every pair of values of two options that
+    occurs in ROWS occurs at least once."""
+    left = set().union(*map(_pairs, rows))
+    out = []
+    while left:
+        best = max(rows, key=lambda r: len(_pairs(r) & left))
+        out.append(best)
+        left -= _pairs(best)
+    return out
+
+
+PAIRWISE = all_pairs(COMBOS)
+
+
+def test_the_pairwise_subset_covers_every_pair_of_option_values():
+    assert set().union(*map(_pairs, PAIRWISE)) == set().union(*map(_pairs, COMBOS))
+    assert {(o, v) for r in PAIRWISE for o, v in enumerate(r)} == {
+        (o, v) for o, vals in enumerate(OPTIONS) for v in vals}
+    assert len(PAIRWISE) < len(COMBOS) // 4
+
+
+# every pair of option values in the default run; the rest of the product with -m slow
+@pytest.mark.parametrize("solver,lmax,green,redist,domain", [
+    pytest.param(*c, marks=() if c in PAIRWISE else pytest.mark.slow) for c in COMBOS])
 def test_every_option_combination_runs(solver, lmax, green, redist, domain):
     params = {"solver": solver, "lmax": lmax, "green": green, "redistance": redist,
               "domain": domain, "t_end": 3e-3, "dt": 1e-3, "resolution": "0.3",
