@@ -1,19 +1,14 @@
 """Performance figures (lpsph.pipeline.perf_figures): the Pareto front is the set of
-non-dominated runs, and the quick Pareto sweep cut to a few steps gives the figure and the
-table with every run."""
-
-import subprocess
-import sys
+non-dominated runs, and run files of every run of the quick Pareto spec give the figure and
+the table with every run."""
 
 import pandas as pd
+from click.testing import CliRunner
+from lpsph.cli.main import cli
 
 from lpsph.pipeline.perf_figures import pareto_front
-
-
-def _lpsph(*args, cwd=None):
-    return subprocess.run([sys.executable, "-c", "from lpsph.cli.main import main; main()", *args],
-                          capture_output=True, text=True, cwd=cwd)
-
+from lpsph.pipeline.spec import load_runs
+from tests.pipeline.runfiles import ROOT, write_run
 
 
 def test_pareto_front_non_dominated():
@@ -26,14 +21,19 @@ def test_pareto_front_non_dominated():
 
 
 def test_pareto_sweep_figure_and_table(tmp_path):
-    # the quick pareto spec, cut to a few steps: every run (diverged ones too) is in the
-    # table, the figure and the table files are written
-    res = str(tmp_path)
-    p = _lpsph("sweep", "experiments/pareto.toml", "--quick", "--jobs", "1", "--results", res,
-               "--set", "t_end=0.004")
-    assert p.returncode == 0, p.stderr
-    p = _lpsph("figure", "pareto", "--results", res)
-    assert p.returncode == 0, p.stderr
+    # a run file for every run of the quick pareto spec (synthetic: chosen wall times and
+    # errors, two of them diverged): every run (diverged ones too) is in the table, the
+    # figure and the table files are written
+    runs = load_runs(ROOT / "experiments" / "pareto.toml", quick=True)
+    for k, r in enumerate(runs):
+        params = {p: v for p, v in r.config.to_dict()["params"].items() if v is not None}
+        eta = params.get("eta", 0.01)
+        write_run(tmp_path, "pareto", status="diverged" if k in (5, 20) else "complete",
+                  steps=2 if k in (5, 20) else 4, wall_seconds=10.0 + k, quick=True,
+                  step_dt=params.get("dt", 1e-3), error_mean=0.1 * eta, error_max=0.8 * eta,
+                  iterations=3.0, **params)
+    res = CliRunner().invoke(cli, ["figure", "pareto", "--results", str(tmp_path)])
+    assert res.exit_code == 0, res.output
     for f in ("figures/pareto.png", "figures/pareto.pdf", "tables/pareto.csv", "tables/pareto.md"):
         assert (tmp_path / f).stat().st_size > 0, f
     df = pd.read_csv(tmp_path / "tables" / "pareto.csv")
@@ -41,6 +41,6 @@ def test_pareto_sweep_figure_and_table(tmp_path):
     # 2 eta for wcsph
     assert len(df) == 35 and set(df.solver) == {"wcsph", "pcisph", "ilpsph", "lpsph", "iisph",
                                                 "dfsph", "pbf"}
+    assert (df.status == "diverged").sum() == 2
     assert (df.wall_per_sim_second > 0).all() and df.density_error_max.notna().all()
     assert "cheapest" in (tmp_path / "tables" / "pareto.md").read_text()
-
