@@ -37,8 +37,10 @@ def test_random_points_match_kdtree(dim, rng):
 @pytest.mark.parametrize("dim", [2, 3])
 def test_dense_points_grow_the_candidate_buffers(dim, rng):
     # more than 256 candidates around a cell (more than a small fixed buffer would hold):
-    # the parallel query sizes its buffers per chunk and the lists still match the tree
-    x = rng.uniform(0, 1, (4000 if dim == 2 else 6000, dim))
+    # the parallel query sizes its buffers per chunk and the lists still match the tree.
+    # The points fill a box 3 cells wide, so a cell's 3^dim neighbour cells hold (nearly)
+    # all of them with few pairs to compare
+    x = rng.uniform(0, 0.6, (400 if dim == 2 else 500, dim))
     r = 0.2
     g = build_grid(np.concatenate([x, np.zeros((len(x), 3 - dim))], 1), r)
     assert np.diff(g.cell_start).max() * 3**dim > 256
