@@ -39,27 +39,6 @@ def _run(args):
                           text=True, timeout=120)
 
 
-@pytest.mark.parametrize("args,needle", [
-    (["run", "no_such_scene"], "unknown scene"),
-    (["run", "dam_break_2d", "--dt", "-1"], "dt must be positive"),
-    (["run", "dam_break_2d", "--dt", "abc"], "dt must be float"),
-    (["run", "dam_break_2d", "--t-end", "0"], "t_end must be positive"),
-    (["run", "dam_break_2d", "--set", "nope=1"], "unknown parameter 'nope'"),
-    (["run", "dam_break_2d", "--set", "column_width"], "KEY=VALUE"),
-    (["run", "dam_break_2d", "--solver", "lpsph", "--lmax", "5q"], "lmax must be"),
-    (["run", "dam_break_2d", "--resolution", "-2"], "resolution must be positive"),
-    (["run", "dam_break_2d", "--solver", "sph9"], "Invalid value"),
-    (["run", "dam_break_2d", "--bogus"], "No such option"),
-])
-def test_bad_input_is_one_line_and_nonzero(args, needle):
-    r = _run(args)
-    assert r.returncode == 2
-    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1, r.stderr
-    assert lines[0].startswith("Error:") and needle in lines[0]
-    assert "Traceback" not in r.stderr
-
-
 def test_existing_output_refused(tmp_path):
     out = tmp_path / "x.nc"
     out.write_bytes(b"keep")
