@@ -1,11 +1,10 @@
-"""`lpsph compare`: a results folder against a page written by `lpsph publish` (tiny runs of
-Table 1 and Table 2 specs, made here): the page's own runs compare equal; a changed value,
-flag or verdict on the page is found where it was changed; the run times are not compared;
-bad folders give one line and exit 2."""
+"""`lpsph compare`: a results folder against a page written by `lpsph publish` (the publish
+tests' tiny runs of Table 1 and Table 2 specs among others, tests/pipeline/published.py): the
+page's own runs compare equal; a changed value, flag or verdict on the page is found where it
+was changed; the run times are not compared; bad folders give one line and exit 2."""
 
 import math
 import shutil
-import textwrap
 
 import pandas as pd
 import pytest
@@ -13,35 +12,14 @@ from click.testing import CliRunner
 from lpsph.cli.main import cli, main
 
 from lpsph.pipeline import compare as cmp
-from lpsph.pipeline import publish as pub
-from lpsph.pipeline.runner import run_sweep
-from lpsph.pipeline.spec import load_runs
-
-TINY = 'scene = "dam_break_2d"\n[fixed]\nresolution = "0.3"\nt_end = 0.003\n'
-SPECS = {
-    "table1": TINY + textwrap.dedent("""
-        [[runs]]
-        solver = "wcsph"
-        [[runs]]
-        solver = "lpsph"
-        lmax = "0"
-        """),
-    "table2": TINY + '[sweep]\nsolver = ["wcsph", "pcisph", "ilpsph"]\n',
-}
 
 
-@pytest.fixture(scope="module")
-def world(tmp_path_factory):
-    """results/ with the tiny runs, specs/, and the page published from them (site/)."""
-    base = tmp_path_factory.mktemp("compare")
-    specs, results, records = base / "specs", base / "results", base / "records"
-    specs.mkdir()
-    records.mkdir()
-    for name, body in SPECS.items():
-        (specs / f"{name}.toml").write_text(f'schema_version = 1\nname = "{name}"\n' + body)
-        run_sweep(load_runs(specs / f"{name}.toml"), results, jobs=1)
-    pub.publish(results, base / "site", records=records, specs=specs)
-    return {"base": base, "specs": specs, "results": results, "site": base / "site"}
+@pytest.fixture
+def world(published_world, published_page):
+    """The publish tests' results/ and specs/ (tests.pipeline.published: tiny runs of Table 1
+    and Table 2 specs among others) and the page published from them (site/). Read only."""
+    return {"results": published_world["results"], "specs": published_world["specs"],
+            "site": published_page}
 
 
 def _edit(site, tmp_path, name, edit):

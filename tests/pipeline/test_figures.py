@@ -17,13 +17,14 @@ from lpsph.pipeline.figures import fig2
 from lpsph.pipeline.runner import run_path
 from lpsph.pipeline.spec import load_runs
 from lpsph.run.snapshots import snapshot_path
-from tests.pipeline.runfiles import ROOT, TINY_SETS, every_frame_sweep, frame_sweep, tiny_sweep
+from tests.pipeline.runfiles import ROOT, TINY_SETS, every_frame_sweep, frame_sweep
 
 
-@pytest.fixture(scope="module")
-def swept(tmp_path_factory):
-    """A tiny sweep of the experiment fig5_2d through the CLI (2 runs)."""
-    return tiny_sweep(tmp_path_factory)
+@pytest.fixture
+def swept(tiny_swept_copy):
+    """The session's tiny sweep of the experiment fig5_2d (2 runs), copied: the figures and a
+    foreign file go into it."""
+    return tiny_swept_copy
 
 
 def test_iterations_figure_and_foreign_file(swept):

@@ -6,13 +6,13 @@ import pytest
 from click.testing import CliRunner
 from lpsph.cli.main import cli
 
-from tests.pipeline.runfiles import every_frame_sweep, tiny_sweep, write_run
+from tests.pipeline.runfiles import every_frame_sweep, write_run
 
 
-@pytest.fixture(scope="module")
-def swept(tmp_path_factory):
-    """A tiny sweep through the CLI (2 runs, experiment fig5_2d)."""
-    return tiny_sweep(tmp_path_factory)
+@pytest.fixture
+def swept(tiny_swept_copy):
+    """The session's tiny sweep (2 runs, experiment fig5_2d), copied: the report goes into it."""
+    return tiny_swept_copy
 
 
 def test_report_from_a_sweep(swept):

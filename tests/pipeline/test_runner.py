@@ -13,13 +13,13 @@ from lpsph.cli.main import cli
 from lpsph.pipeline.runner import run_path, run_sweep
 from lpsph.pipeline.spec import load_runs
 from lpsph.run.snapshots import snapshot_path
-from tests.pipeline.runfiles import TINY, frame_spec_text, spec_text, tiny_sweep, write
+from tests.pipeline.runfiles import TINY, frame_spec_text, spec_text, write
 
 
-@pytest.fixture(scope="module")
-def swept(tmp_path_factory):
-    """A tiny sweep run once through the CLI (2 runs)."""
-    return tiny_sweep(tmp_path_factory)
+@pytest.fixture
+def swept(tiny_swept):
+    """The session's tiny sweep, run once through the CLI (2 runs). Read only."""
+    return tiny_swept
 
 
 def test_sweep_cli_then_cache_skip(swept):

@@ -25,16 +25,16 @@ from lpsph.pipeline.tables import (
     to_markdown,
     write_table,
 )
-from tests.pipeline.runfiles import tiny_sweep, write_run
+from tests.pipeline.runfiles import write_run
 
 ATTRS = {"wall_penetrations": 7, "wall_clamps": 54, "clamp_energy_removed": 0.25,
          "particles_lost": 5, "steps_stalled": 3, "steps_at_max_iterations": 2}
 
 
-@pytest.fixture(scope="module")
-def swept(tmp_path_factory):
-    """A tiny sweep through the CLI (2 runs, experiment fig5_2d)."""
-    return tiny_sweep(tmp_path_factory)
+@pytest.fixture
+def swept(tiny_swept_copy):
+    """The session's tiny sweep (2 runs, experiment fig5_2d), copied: the tables go into it."""
+    return tiny_swept_copy
 
 
 def test_table2_cli_writes_every_format(swept):
