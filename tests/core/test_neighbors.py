@@ -205,8 +205,8 @@ def test_gather_and_distances_match_numpy(dim, rng):
             p = xs[17]
             _distances(p[0], p[1], p[2], m, bx, by, bz, dd)
             np.testing.assert_allclose(dd, ((xs[bj] - p) ** 2).sum(1), rtol=1e-14)
-            for a in (0, m // 2, m - 1):
-                assert _position(rs, re, nr, bj[a]) == a
+            for a in (0, m // 2, m - 1):  # an int64 index, as the query passes (not bj's int32)
+                assert _position(rs, re, nr, int(bj[a])) == a
             far = np.flatnonzero(~near)[0]
             assert _position(rs, re, nr, far) == -1
         assert m > 5 or cx in (12, -2)
