@@ -1,6 +1,7 @@
 """What the publish and compare tests share: a small results folder (tiny runs of small
-specs, made once per pytest run by the session fixtures in conftest.py; synthetic validation
-outputs; copies of the committed records), a README copy, and the page published from them."""
+specs, made once per pytest run by the session fixtures in tests/conftest.py; synthetic
+validation outputs; copies of the committed records), a README copy, and the page published
+from them."""
 
 from __future__ import annotations
 
