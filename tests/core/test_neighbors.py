@@ -37,8 +37,10 @@ def test_random_points_match_kdtree(dim, rng):
 @pytest.mark.parametrize("dim", [2, 3])
 def test_dense_points_grow_the_candidate_buffers(dim, rng):
     # more than 256 candidates around a cell (more than a small fixed buffer would hold):
-    # the parallel query sizes its buffers per chunk and the lists still match the tree
-    x = rng.uniform(0, 1, (4000 if dim == 2 else 6000, dim))
+    # the parallel query sizes its buffers per chunk and the lists still match the tree.
+    # The points fill a box 3 cells wide, so a cell's 3^dim neighbour cells hold (nearly)
+    # all of them with few pairs to compare
+    x = rng.uniform(0, 0.6, (400 if dim == 2 else 500, dim))
     r = 0.2
     g = build_grid(np.concatenate([x, np.zeros((len(x), 3 - dim))], 1), r)
     assert np.diff(g.cell_start).max() * 3**dim > 256
@@ -203,8 +205,8 @@ def test_gather_and_distances_match_numpy(dim, rng):
             p = xs[17]
             _distances(p[0], p[1], p[2], m, bx, by, bz, dd)
             np.testing.assert_allclose(dd, ((xs[bj] - p) ** 2).sum(1), rtol=1e-14)
-            for a in (0, m // 2, m - 1):
-                assert _position(rs, re, nr, bj[a]) == a
+            for a in (0, m // 2, m - 1):  # an int64 index, as the query passes (not bj's int32)
+                assert _position(rs, re, nr, int(bj[a])) == a
             far = np.flatnonzero(~near)[0]
             assert _position(rs, re, nr, far) == -1
         assert m > 5 or cx in (12, -2)
