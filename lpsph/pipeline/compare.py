@@ -154,6 +154,7 @@ def compare(results: Path | str, published: Path | str, specs: Path | str = "exp
             log=None) -> dict:
     """Everything the report shows: {"claims": [...], "runs": [...], "published_at",
     "ours_at": (commits, machines) of the runs of TABLES on each side}."""
+    from lpsph.pipeline.publish_article import LEAD_ERROR
     from lpsph.pipeline.publish_catalogue import spec_runs
     from lpsph.pipeline.publish_tables import claims_frame, ran_table
     from lpsph.pipeline.tables import TABLE2_CASES, table1, table2
@@ -172,7 +173,9 @@ def compare(results: Path | str, published: Path | str, specs: Path | str = "exp
     runs = []
     for name in TABLES:
         runs += compare_table(name, pub[name], ours[name])
-    claims = compare_claims(pub["claims"], claims_frame(ran_table(t1), ran_table(t2)))
+    # the claims as the page reads them: Table 1 with the article's density error
+    tl, _ = table1(results, log, error=LEAD_ERROR)
+    claims = compare_claims(pub["claims"], claims_frame(ran_table(tl), ran_table(t2)))
     mine = pd.DataFrame([r for s in TABLES for r in spec_runs(results, s, Path(specs)).rows])
     if mine.empty:
         mine = pd.DataFrame(columns=["status", "commit", "machine"])

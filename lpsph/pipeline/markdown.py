@@ -66,13 +66,26 @@ def markdown_to_frame(text: str) -> pd.DataFrame | None:
 
 @dataclass
 class Page:
-    """The page being assembled: its lines, the CSVs beside it and its figures' PNGs, and the
-    size limit of one figure (figure_limit [B]; None: figure_files.MAX_FIGURE_BYTES)."""
+    """The page being assembled: its lines, the CSVs beside it, its figures' PNGs, the pages
+    beside it (NAME.md: the appendices of an article) and the size limit of one figure
+    (figure_limit [B]; None: figure_files.MAX_FIGURE_BYTES)."""
 
     lines: list = field(default_factory=list)
     csvs: dict = field(default_factory=dict)  # name -> text
     pngs: dict = field(default_factory=dict)  # name -> bytes
     figure_limit: int | None = None
+    pages: dict = field(default_factory=dict)  # name -> text of NAME.md
+
+    def take(self, name: str, other: Page) -> None:
+        """other's lines as the page NAME.md beside this one, its CSVs and PNGs as this
+        page's (a name taken twice is a bug, said plainly)."""
+        for mine, theirs, what in ((self.csvs, other.csvs, "table"),
+                                   (self.pngs, other.pngs, "figure")):
+            both = sorted(set(mine) & set(theirs))
+            if both:
+                raise LpsphError(f"two {what}s named {both[0]} on the page")
+            mine.update(theirs)
+        self.pages[name] = "\n".join(other.lines).rstrip("\n") + "\n"
 
     def add(self, *lines: str) -> None:
         self.lines.extend(lines)

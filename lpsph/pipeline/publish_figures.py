@@ -90,13 +90,16 @@ def section_figures(page: Page, results: Path, log) -> None:
              "this page was published from.", "")
 
 
-def section_readings(page: Page, results: Path, ran: dict, log) -> None:
+def section_readings(page: Page, results: Path, ran: dict, log, st=None) -> None:
+    """The readings study (st: its ``readings.study``, if already made): the verdicts per
+    reading first, the full table (readings.csv) folded below, the figure, and whether each
+    reading is defensible from the paper's text."""
     from lpsph.pipeline.readings import readings_table
     from lpsph.pipeline.report import SUPPORTED, reading_defence, supported_by_text
 
     page.add("## How the verdicts depend on the reading", "")
     try:
-        df, notes = readings_table(results, log)
+        df, notes = readings_table(results, log, st)
     except LpsphError:
         page.add(not_run("readings", "nor of `experiments/readings_3d.toml`"), "")
         return
@@ -107,7 +110,16 @@ def section_readings(page: Page, results: Path, ran: dict, log) -> None:
              "from our defaults and reruns the Table 1 and Table 2 rows under it "
              "(`experiments/readings.toml`, `readings_3d.toml`); one row per reading "
              "(`lpsph.pipeline.readings`).", "")
+    verdicts = [c for c in df.columns if c.startswith("claim_")]
+    short = df[["reading", "runs", "complete", *verdicts]].assign(
+        supported=["yes" if supported_by_text(x) else "no" for x in df["reading"]])
+    page.add("### The verdicts under each reading", "",
+             to_markdown(short, [notes[1], "supported: whether the paper's text supports "
+                                 "the reading (below)."]).rstrip("\n"), "",
+             "### The numbers behind them", "", "<details><summary>the readings table, "
+             f"{len(df.columns)} columns</summary>", "")
     page.table("readings", df, notes)
+    page.add("</details>", "")
     try:
         fig = _makers()["readings"](results, log)
         page.figure("readings", figure_png(fig, "readings", True, page.figure_limit), "readings")

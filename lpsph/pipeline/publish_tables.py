@@ -11,8 +11,11 @@ import pandas as pd
 from lpsph.pipeline.figure_files import FIGURE_DPI, MAX_FIGURE_BYTES
 from lpsph.pipeline.markdown import Page, count_runs, count_statuses, markdown_table, not_run
 from lpsph.pipeline.publish_catalogue import RUN_COLUMNS, VERSION_ATTRS, SpecRuns, variants_text
-from lpsph.pipeline.tables import TABLE2_CASES
+from lpsph.pipeline.tables import TABLE2_CASES, to_markdown
 
+# the columns of the run-cost table on the page (runs.csv has RUN_COLUMNS)
+COST_COLUMNS = ("spec", "run_id", "label", "status", "n_fluid", "t_final_s", "steps", "threads",
+                "wall_s", "compile_s", "commit")
 CLAIMS_BEGIN, CLAIMS_END = "<!-- claims:begin -->", "<!-- claims:end -->"
 CLAIM_COLUMNS = ("claim", "verdict", "our numbers", "rests on", "runs", "flagged runs",
                  "not recorded")
@@ -97,26 +100,33 @@ def section_specs(page: Page, used: list[SpecRuns]) -> None:
 
 
 def section_claims(page: Page, t1, t2, variant: str) -> pd.DataFrame:
-    """The paper's claims with their verdicts between CLAIMS_BEGIN and CLAIMS_END (the block
-    the README copies), and claims.csv; returns claims_frame(t1, t2)."""
+    """The paper's claims in full (the appendix the article's summary links to, one anchor
+    per claim: ``publish_article.claim_anchor``), and claims.csv; t1: Table 1 read with the
+    article's density error (``publish_article.LEAD_ERROR``); returns claims_frame(t1, t2)."""
+    from lpsph.pipeline.publish_article import claim_anchor
+
     df = claims_frame(t1, t2)
-    page.add("## The paper's claims", "",
+    page.add("## The paper's claims in full", "",
              "Each claim of the paper we check, its verdict on these runs (reproduced, not "
              "reproduced, not measured) and what the verdict rests on: our numbers and the "
-             "criterion (`lpsph.pipeline.claims`, read from Tables 1 and 2 below).", "",
-             CLAIMS_BEGIN, f"Runs: {variant}.", "")
+             "criterion (`lpsph.pipeline.claims`, read from Table 1 as the article reads it, "
+             "|rho - rho0| / rho0, and Table 2, below), the flagged runs first.", "",
+             f"Runs: {variant}.", "")
     head = list(CLAIM_COLUMNS[:4])  # (the CSV has the runs and flags apart as well)
     rows = [[(f"**{v}**" if c == "verdict" else v) for c, v in zip(head, r, strict=True)]
             for r in df[head].itertuples(index=False)]
-    page.add(*markdown_table(rows, head), CLAIMS_END, "", "CSV: [claims.csv](claims.csv)", "")
+    for k, r in enumerate(rows):
+        r[0] = f'<a id="{claim_anchor(k)}"></a>{k + 1}. {r[0]}'
+    page.add(*markdown_table(rows, head), "", "CSV: [claims.csv](claims.csv)", "")
     page.csv("claims", df, ["The paper's claims: verdict and what it rests on "
-                            "(lpsph.pipeline.claims)."])
+                            "(lpsph.pipeline.claims; Table 1 read as |rho - rho0|/rho0)."])
     return df
 
 
-def section_tables(page: Page, results: Path, log) -> tuple:
-    """Table 1 and Table 2 per case, the paper's numbers beside ours; returns the two tables
-    as claims() takes them (ran_table)."""
+def section_tables(page: Page, results: Path, log, lead: str = "abs") -> tuple:
+    """Table 1 (read with the compression error, and with the density error ``lead`` the
+    claims read) and Table 2 per case, the paper's numbers beside ours; returns Table 1 read
+    with lead and Table 2 as claims() takes them (ran_table)."""
     from lpsph.pipeline.tables import table1, table2
 
     t1, n1 = table1(results, log)
@@ -124,6 +134,13 @@ def section_tables(page: Page, results: Path, log) -> tuple:
     if not (t1.status != "not run").any():
         page.add(not_run("table1", "the paper's numbers alone below"), "")
     page.table("table1", t1, n1)
+    tl, nl = table1(results, log, error=lead)
+    page.add(f"### Table 1 read with the error the claims read (`--error {lead}`)", "",
+             "The same runs; mean_kgm3 and std_kgm3 of the error the article leads with "
+             "(the claims of Table 1 read these columns).", "")
+    page.table(f"table1_{lead}", tl[["method", "lmax", "redistance", "green",
+                                     "paper_mean_kgm3", "mean_kgm3", "paper_std_kgm3",
+                                     "std_kgm3", "status", "run_id"]], nl[:3])
     t2, n2 = table2(results, log)
     for case, spec in TABLE2_CASES.items():
         d = t2[t2.case == case].reset_index(drop=True)
@@ -131,7 +148,7 @@ def section_tables(page: Page, results: Path, log) -> tuple:
         if not (d.status != "not run").any():
             page.add(not_run(spec, "the paper's numbers alone below"), "")
         page.table(spec, d, n2)
-    return ran_table(t1), ran_table(t2)
+    return ran_table(tl), ran_table(t2)
 
 
 def ran_table(df: pd.DataFrame) -> pd.DataFrame | None:
@@ -147,10 +164,17 @@ def section_cost(page: Page, used: list[SpecRuns], vrows: list[dict]) -> None:
              "simulated time reached, steps, threads and wall time, from the run files' "
              "attributes (`benchmarks/paper_cost.py summary` writes the same as a record).", "")
     df = pd.DataFrame(rows, columns=list(RUN_COLUMNS))
-    page.add("<details><summary>" + f"{len(df)} runs" + "</summary>", "")
-    page.table("runs", df, ["One row per run: wall_s is the run's wall time [s] on the "
-                            "machine named in its file, compile_s the part of it spent in "
-                            "numba's compiler (compiling, or loading the cached kernels; - "
-                            "for a file that predates the attribute); threads: the most used "
-                            "count (mode)."])
-    page.add("</details>", "")
+    notes = ["One row per run: wall_s is the run's wall time [s] on the machine named in its "
+             "file, compile_s the part of it spent in numba's compiler (compiling, or loading "
+             "the cached kernels; - for a file that predates the attribute); threads: the most "
+             "used count (mode)."]
+    page.add(f"{len(df)} runs; on this page {', '.join(COST_COLUMNS)}; runs.csv has every "
+             "column (" + ", ".join(RUN_COLUMNS) + ").", "")
+    page.add(to_markdown(df[list(COST_COLUMNS)], notes).rstrip("\n"), "",
+             "CSV: [runs.csv](runs.csv)", "")
+    page.csv("runs", df, notes)
+    gone = df[df.status.isin(("diverged", "failed", "interrupted"))]
+    if len(gone):
+        page.add("### Runs that did not complete", "",
+                 *[f"- `{r.spec}` {r.label} [{r.run_id}]: {r.status}, {r.reason or '-'}"
+                   for r in gone.itertuples(index=False)], "")

@@ -19,6 +19,7 @@ from lpsph.cli.main import cli, main
 from lpsph import LpsphError
 from lpsph.pipeline import publish as pub
 from lpsph.pipeline.figures import FIGURES
+from lpsph.pipeline.markdown import Page
 from lpsph.pipeline.tables import table1, table2, to_markdown
 from lpsph.sweep.runner import run_sweep
 from lpsph.sweep.spec import load_runs, provenance
@@ -116,6 +117,15 @@ def page(world):
     return out
 
 
+def _text(page: Path, name: str = "README") -> str:
+    """The text of the article (README.md) or of one of its appendix pages (NAME.md)."""
+    return (page / f"{name}.md").read_text()
+
+
+def _all_text(page: Path) -> str:
+    return "\n".join(_text(page, n) for n in ("README", *(a for a, _ in pub.APPENDICES)))
+
+
 def _sections(text: str) -> list[str]:
     return [ln for ln in text.splitlines() if ln.startswith("#")]
 
@@ -133,35 +143,50 @@ def _section(text: str, heading: str) -> str:
     return "\n".join(out)
 
 
+PAGE_HEADINGS = {
+    "README": ("## Abstract", "## Summary", "## Departures from the paper",
+               "## How sure are we", "## Figures", "## Appendices"),
+    "runs": ("## Where the runs were made", "## The runs, spec by spec",
+             "## What each run cost"),
+    "tables": ("## The paper's claims in full",
+               "## Table 1: density error against lmax (2D dam break)",
+               "## Table 2: dam_break_2d", "## Table 2: water_drop_3d"),
+    "figures": ("## Figures 2 to 9",
+                *[f"### Fig. {n[3:]}" for n in FIGURES if n in pub.figure_statements()],
+                "### Further figure `fig5_2d`"),
+    "readings": ("## How the verdicts depend on the reading",
+                 "### Is each reading defensible from the paper's text?"),
+    "validation": ("## Validation", "### Hydrostatic pressure", "### Resolution study"),
+    "performance": ("## Performance", "### Run time against density error (Pareto)",
+                    "### Peers: PySPH and SPlisHSPlasH side by side"),
+}
+
+
 def test_every_section_is_there(page):
-    text = (page / "README.md").read_text()
-    heads = _sections(text)
-    for h in ("## Where the runs were made", "## The paper's claims",
-              "## Table 1: density error against lmax (2D dam break)",
-              "## Table 2: dam_break_2d", "## Table 2: water_drop_3d", "## Figures 2 to 9",
-              *[f"### Fig. {n[3:]}" for n in FIGURES if n in pub.figure_statements()],
-              "### Further figure `fig5_2d`",
-              "## How the verdicts depend on the reading",
-              "### Is each reading defensible from the paper's text?", "## Validation",
-              "### Hydrostatic pressure", "### Resolution study", "## Performance",
-              "### Run time against density error (Pareto)",
-              "### Peers: PySPH and SPlisHSPlasH side by side", "## The runs, spec by spec",
-              "## What each run cost"):
-        assert h in heads, h
-    assert text.startswith(pub.PAGE_MARK)
+    assert set(PAGE_HEADINGS) == {"README", *(a for a, _ in pub.APPENDICES)}
+    for name, heads in PAGE_HEADINGS.items():
+        got = _sections(_text(page, name))
+        for h in heads:
+            assert h in got, (name, h)
+        assert _text(page, name).startswith(pub.PAGE_MARK), name
+    text = _text(page)
+    # the article's order: abstract, summary, departures, how sure, figures, appendices
+    order = [text.index(h + "\n") for h in PAGE_HEADINGS["README"]]
+    assert order == sorted(order)
 
 
 def test_missing_specs_are_marked_not_run(page):
-    text = (page / "README.md").read_text()
+    text = _text(page, "figures")
     for fig, spec in (("3", "fig3"), ("5", "fig5"), ("6", "fig6"), ("7", "fig7"),
                       ("8", "fig8"), ("9", "fig9")):
         assert f"**not run**: no runs of `experiments/{spec}.toml`" in \
             _section(text, f"### Fig. {fig}"), fig
-    assert "**not run**" in _section(text, "## Table 2: water_drop_3d")
-    assert "**not run**" not in _section(text, "## Table 2: dam_break_2d")
-    assert "**not run**" in _section(text, "### Resolution study")
+    tables = _text(page, "tables")
+    assert "**not run**" in _section(tables, "## Table 2: water_drop_3d")
+    assert "**not run**" not in _section(tables, "## Table 2: dam_break_2d")
+    assert "**not run**" in _section(_text(page, "validation"), "### Resolution study")
     assert "`experiments/readings_3d.toml`" in _section(
-        text, "## How the verdicts depend on the reading")
+        _text(page, "readings"), "## How the verdicts depend on the reading")
     specs = pd.read_csv(page / "specs.csv", comment="#").set_index("spec")
     for spec in ("table2_3d", "fig3", "fig5", "readings_3d", "pareto", "pareto_3d"):
         assert specs.loc[spec, "state"] == "not run", spec
@@ -177,7 +202,7 @@ def test_missing_specs_are_marked_not_run(page):
 
 
 def test_csvs_beside_the_page_and_links(page):
-    text = (page / "README.md").read_text()
+    text = _all_text(page)
     csvs = sorted(p.name for p in page.glob("*.csv"))
     linked = sorted(set(re.findall(r"\]\(([\w.-]+\.csv)\)", text)))
     assert csvs == linked
@@ -203,13 +228,17 @@ def test_figures_within_the_limits(page):
         assert 1000 < p.stat().st_size <= pub.MAX_FIGURE_BYTES, p
     assert sum(p.stat().st_size for p in pngs) <= pub.MAX_TOTAL_FIGURE_BYTES
     assert not list(page.rglob("*.gif")) and not list(page.rglob("*.mp4"))
-    assert "Animations of Figs. 8 and 9 stay out of the repository" in \
-        (page / "README.md").read_text()
+    assert "Animations of Figs. 8 and 9 stay out of the repository" in _text(page, "figures")
+    # the article shows at most three figures; every figure is in an appendix page
+    main = set(re.findall(r"\]\((figures/[\w.-]+\.png)\)", _text(page)))
+    assert 0 < len(main) <= pub.MAX_MAIN_FIGURES
+    apx = "\n".join(_text(page, a) for a, _ in pub.APPENDICES)
+    assert main <= set(re.findall(r"\]\((figures/[\w.-]+\.png)\)", apx))
 
 
 def test_the_tables_are_the_pipelines(world, page):
     """The page renders the DataFrames of lpsph.pipeline.tables as they are returned."""
-    text = (page / "README.md").read_text()
+    text = _text(page, "tables")
     res = world["results"]
     t1, n1 = table1(res)
     assert to_markdown(t1, n1).rstrip("\n") in text
@@ -224,20 +253,28 @@ def test_the_tables_are_the_pipelines(world, page):
     from lpsph.pipeline.claims import claims, rests_on_text
 
     got = pd.read_csv(page / "claims.csv", comment="#", keep_default_na=False)
-    cs = claims(t1, t2)
+    tl, nl = table1(res, error=pub.LEAD_ERROR)  # the claims read Table 1 as the article does
+    assert "|rho - rho0|/rho0 (both signs)" in " ".join(nl)
+    cs = claims(tl, t2)
     assert list(got.verdict) == [c.verdict for c in cs]
     assert tuple(got.columns) == pub.CLAIM_COLUMNS
     assert list(got["our numbers"]) == [c.numbers for c in cs]
     assert list(got["rests on"]) == [rests_on_text(c) for c in cs]
     assert list(got["runs"]) == ["; ".join(c.rests_on) for c in cs]
-    block = text.split(pub.CLAIMS_BEGIN)[1].split(pub.CLAIMS_END)[0]
-    assert "| claim | verdict | our numbers | rests on |" in block
+    assert "| claim | verdict | our numbers | rests on |" in text  # the claims in full
+    claims_in_full = _section(text, "## The paper's claims in full")
+    assert "()" not in claims_in_full and "('" not in claims_in_full  # no Python tuples
+    for k in range(len(cs)):
+        assert f'<a id="claim-{k + 1}"></a>' in claims_in_full
+    block = _text(page).split(pub.CLAIMS_BEGIN)[1].split(pub.CLAIMS_END)[0]
+    assert "| claim | paper | ours | verdict | why | every defensible reading | details |" \
+        in block
     assert "()" not in block and "('" not in block  # no Python tuples in the cells
     # the paper's figures in words come from the package's data file, beside ours
     said = pub.figure_statements()
     assert set(said) == set(FIGURES) - {"fig5_2d"}  # fig5_2d: a further figure of ours
     for name in said:
-        assert said[name]["shows"] in _section(text, f"### Fig. {name[3:]}")
+        assert said[name]["shows"] in _section(_text(page, "figures"), f"### Fig. {name[3:]}")
 
 
 def test_each_figure_lists_what_its_runs_rest_on(world, page):
@@ -245,7 +282,7 @@ def test_each_figure_lists_what_its_runs_rest_on(world, page):
     figure_runs.csv with the figure's name."""
     from lpsph.pipeline.tables import collect, run_quality
 
-    text = (page / "README.md").read_text()
+    text = _text(page, "figures")
     runs = collect(world["results"], "fig2")
     df = pub.figure_runs(runs)
     assert len(df) == 2 and set(df.solver) == {"wcsph", "lpsph"}
@@ -285,18 +322,18 @@ def test_figure_runs_states_the_flags(world):
 
 
 def test_records_the_newest_of_each_kind_named(world, page):
-    text = (page / "README.md").read_text()
+    text = _text(page, "performance")
     newest = sorted((ROOT / "benchmarks" / "records").glob("pareto-*.md"))[-1].name
     assert pub.newest_record(world["records"], "pareto", ".md").name == newest
     assert newest in _section(text, "### Run time against density error (Pareto)")
-    assert "pareto-old" not in text
+    assert "pareto-old" not in _all_text(page)
     peers = sorted((ROOT / "benchmarks" / "records").glob("peers-*.jsonl"))[-1].name
     assert peers in (page / "peers.csv").read_text()
     assert len(pd.read_csv(page / "pareto.csv", comment="#")) > 10
 
 
 def test_provenance_from_the_run_files(world, page):
-    text = _section((page / "README.md").read_text(), "## Where the runs were made")
+    text = _section(_text(page, "runs"), "## Where the runs were made")
     prov = provenance()
     assert f"{prov['lpsph_commit']} (10 runs)" in text  # 2 + 3 + 3 + 2 run files
     assert prov["machine"] in text and f"Python {prov['python_version']}" in text
@@ -365,8 +402,8 @@ def small(world, tmp_path):
 def test_a_figure_that_cannot_fit_fails_and_leaves_the_page(small, tmp_path, monkeypatch):
     page = tmp_path / "site"
     _publish(small, page, readme=False)
-    text = (page / "README.md").read_text()
-    assert "No run files in the results folder" in text and "**not run**" in text
+    assert "No run files in the results folder" in _text(page, "runs")
+    assert "**not run**" in _text(page, "tables")
     before = {p: p.read_bytes() for p in page.rglob("*") if p.is_file()}
     monkeypatch.setattr(pub, "MAX_FIGURE_BYTES", 400)
     with pytest.raises(LpsphError, match="does not fit in 0.4 kB") as e:
@@ -445,3 +482,87 @@ def test_the_claims_variant_is_that_of_the_tables_specs():
     assert pub.claims_variant(used) == "the full specs"
     used.append(pub.SpecRuns("table2", quick=True, rows=[{"status": "complete"}]))
     assert "**quick variants**" in pub.claims_variant(used) and "table2" in pub.claims_variant(used)
+
+
+def test_article_and_appendix_sizes_and_links(page):
+    """README.md at most MAX_MAIN_BYTES, each appendix page at most MAX_APPENDIX_BYTES; every
+    link of a page to a file beside it resolves, and so does its anchor."""
+    assert len((page / "README.md").read_bytes()) <= pub.MAX_MAIN_BYTES
+    for name, _ in pub.APPENDICES:
+        assert 0 < len((page / f"{name}.md").read_bytes()) <= pub.MAX_APPENDIX_BYTES, name
+    appendix_links = set()
+    for md in ["README.md", *(f"{a}.md" for a, _ in pub.APPENDICES)]:
+        text = (page / md).read_text()
+        for target in re.findall(r"\]\(([^)\s]+)\)", text):
+            if target.startswith(("http://", "https://")):
+                continue
+            path, _, anchor = target.partition("#")
+            if path.startswith("../"):  # the project's docs, beside docs/reproduction/
+                assert (ROOT / "docs" / path[3:]).is_file(), (md, target)
+                continue
+            assert (page / path).is_file(), (md, target)
+            if anchor and path.endswith(".md"):
+                assert f'id="{anchor}"' in (page / path).read_text(), (md, target)
+            if md == "README.md" and path.endswith(".md"):
+                appendix_links.add(path)
+    assert appendix_links == {f"{a}.md" for a, _ in pub.APPENDICES}
+
+
+def test_abstract_and_summary_are_built_from_the_claims(world, page):
+    """The abstract counts the verdicts of claims(); the summary has one row a claim with its
+    verdict, its link to the claim in full, and density errors in the lead convention only."""
+    from lpsph.pipeline.claims import claims
+
+    res = world["results"]
+    t2, _ = table2(res)
+    cs = claims(table1(res, error=pub.LEAD_ERROR)[0], t2)
+    text = _text(page)
+    abstract = _section(text, "## Abstract")
+    n = {v: sum(c.verdict == v for c in cs) for v in ("reproduced", "not reproduced",
+                                                      "not measured")}
+    assert (f"Of the {len(cs)} claims of the paper we check, {n['reproduced']} reproduce, "
+            f"{n['not reproduced']} do not and {n['not measured']} are not measured") in abstract
+    assert abstract.count("**Question.**") == 1 and "**What it rests on.**" in abstract
+    block = text.split(pub.CLAIMS_BEGIN)[1].split(pub.CLAIMS_END)[0]
+    rows = [ln for ln in block.splitlines() if ln.startswith("| ")][1:]  # after the head
+    assert len(rows) == len(cs)
+    for k, (ln, c) in enumerate(zip(rows, cs, strict=True)):
+        assert ln.startswith(f"| {c.claim} |") and f"| **{c.verdict}** |" in ln
+        assert f"(tables.md#claim-{k + 1})" in ln
+    # one convention leads: % of rho0 on the article, kg/m^3 only in the appendix tables
+    head = text.split("## Departures from the paper")[0]
+    assert "kg/m^3 =" not in head and "compression" not in head.split(pub.CLAIMS_BEGIN)[1]
+    assert "|rho - rho0| / rho0" in abstract
+    wcsph = table1(res, error=pub.LEAD_ERROR)[0].iloc[0]
+    import xarray as xr
+
+    f = res / "runs" / "table1" / f"{wcsph.run_id}.nc"
+    with xr.open_dataset(f) as ds:
+        pct = 100.0 * float(ds.density_error_abs_mean.mean())
+    assert f"WCSPH {pct:.3g} %" in block
+
+
+def test_a_diverged_run_shows_diverged_not_a_number():
+    """A speed-up or an iteration count resting on a diverged run reads "diverged"."""
+    from lpsph.pipeline import publish_article as art
+    from lpsph.pipeline.claims import claims
+
+    def row(method, status, case="dam_break_2d", **kw):
+        return {"case": case, "method": method, "status": status, "avg_iterations": 2.0,
+                "paper_avg_iterations": 3.0, "speedup": 5.0, "paper_speedup": 10.0,
+                "dt_s": 1e-4, "paper_dt_s": 3e-5, "error_max_mean_pct": 1.0,
+                "error_max_peak_pct": 2.0, "run_id": method, **kw}
+
+    t2 = pd.DataFrame([row("WCSPH", "complete"), row("PCISPH", "complete"),
+                       row("i-LPSPH", "diverged")]
+                      + [row(m, "not run", "water_drop_3d") for m in ("WCSPH", "PCISPH",
+                                                                     "i-LPSPH")])
+    a = art.Article(claims=claims(None, t2), t1=None, t2=t2, lead_pct={}, study=[], used=[],
+                    vrows=[], variant="the full specs", rho0_paper=1000.0)
+    nums = art.claim_numbers(a)
+    assert nums[0][1] == "diverged" and nums[3][1] == "diverged"  # iterations, speed-up 2D
+    assert "5" not in nums[3][1]
+    page = Page()
+    art.section_summary(page, a, pub.CLAIMS_BEGIN, pub.CLAIMS_END)
+    speed = next(ln for ln in page.lines if ln.startswith("| Table 2 (dam_break_2d)"))
+    assert "| diverged |" in speed and "| 5 " not in speed and "5.00" not in speed
