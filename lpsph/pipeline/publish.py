@@ -1,6 +1,9 @@
-"""The published reproduction: ``lpsph publish RESULTS DIR`` writes DIR/README.md, a page
+"""The published reproduction: ``lpsph publish RESULTS DIR`` writes DIR/README.md, an article
 that answers "does LPSPH do what the paper says, and how does it compare?" from a results
-folder, with every table beside it as CSV and every figure as PNG under DIR/figures/.
+folder (abstract, summary table, departures, how sure we are, at most three figures), its
+appendix pages beside it (DIR/tables.md, figures.md, readings.md, validation.md,
+performance.md, runs.md: ``publish_article.APPENDICES``), every table as CSV and every
+figure as PNG under DIR/figures/.
 
 The page is generated, never edited: every number on it comes from the run files (through
 the public functions of ``lpsph.pipeline.tables``, ``claims``, ``readings``, ``figures`` and
@@ -21,7 +24,8 @@ left as it was (the page is assembled in a staging folder and moved in when comp
 The README's "What reproduces" section carries the page's claims as a compact block between
 ``README_BEGIN`` and ``README_END`` (``readme_block``), written by ``write_readme``.
 
-This module assembles the page and writes it; the parts sit beside it, one job each:
+This module assembles the pages and writes them; the parts sit beside it, one job each:
+``publish_article`` (the article's sections, from the claims and the readings study),
 ``publish_catalogue`` (the runs of each spec matched to their files, the committed records),
 ``publish_tables`` (the sections of tables: provenance, claims, Tables 1 and 2, the runs
 spec by spec, their cost), ``publish_figures`` (the sections with figures: Figs. 2 to 9,
