@@ -76,13 +76,14 @@ REFERENCES = {
     "lpsph.core.sph.pressure_coef": f"{_SPH} > lpsph.core.sph.pressure_accel",
     "lpsph.core.sph.over_rho2": f"{_SPH} > lpsph.core.sph.pressure_accel",
     "lpsph.core.sph.over_rho2_into": f"{_PAIR_PASSES} > lpsph.solvers.pairs.pressure_over_rho2",
-    "lpsph.core.sph.artificial_viscosity_coef": f"{_REFS}::test_viscosity_accel_matches_pair_sum"
+    "lpsph.core.sph.artificial_viscosity_coef": f"{_REFS}::test_viscosity_accel_forms_match_pair_sum"
                                                  " > lpsph.core.sph.viscosity_accel",
     "lpsph.core.sph.density_summation": _SPH,
     "lpsph.core.sph.density_shepard": "tests/core/test_sph.py::"
                                       "test_shepard_density_smooths_the_free_surface_deficit_without_cancelling_it",
     "lpsph.core.sph.boundary_psi": f"{_REFS}::test_boundary_psi_matches_direct_sum",
-    "lpsph.core.sph.viscosity_accel": f"{_REFS}::test_viscosity_accel_matches_pair_sum",
+    "lpsph.core.sph.viscosity_accel": f"{_REFS}::test_viscosity_accel_forms_match_pair_sum",
+    "lpsph.core.sph.viscosity_accel_morris": f"{_REFS}::test_viscosity_accel_forms_match_pair_sum",
     "lpsph.core.sph.pressure_accel": _WALL_TERM,
     "lpsph.core.sph.pressure_predict": f"{_REFS}::test_pressure_predict_is_the_force_and_the_predictor",
     "lpsph.core.sph.wall_pressure_term": f"{_WALL_TERM} > lpsph.core.sph.pressure_accel",

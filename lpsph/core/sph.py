@@ -151,17 +151,24 @@ def boundary_psi(xb, bb, rho0, consts, out):
 
 @pjit
 def viscosity_accel(x, v, rho, nf, consts, visc, g, out):
-    """Gravity g plus viscosity accelerations [m/s^2] (fluid-fluid pairs; walls are free-slip).
+    """Gravity g plus viscosity accelerations [m/s^2], the Laplacian term in Monaghan's
+    (2005) form (``viscosity_form = monaghan``; fluid-fluid pairs, walls are free-slip).
 
     Artificial viscosity (Monaghan 1992; Becker & Teschner 2007), alpha [1], c_s [m/s]
     (``visc``):
         a_i += - sum_j m Pi_ij grad W_ij,
         Pi_ij = - alpha c_s h (v_ij . x_ij) / (rho_ij (r_ij^2 + 0.01 h^2))  if v_ij . x_ij < 0
         rho_ij = (rho_i + rho_j) / 2.
-    Laplacian viscosity, dynamic viscosity mu [Pa s]: the paper's eq. 6 (Mueller et al. 2003)
-    a_i = (mu / rho_i) lap v_i, with the Laplacian in the Morris et al. (1997) / Monaghan
-    (2005) form, because the cubic spline's own second derivative changes sign:
-        lap v_i = 2 (d + 2) sum_j (m / rho_j) (v_ij . x_ij) / (r_ij^2 + 0.01 h^2) grad W_ij.
+    Viscous term, dynamic viscosity mu [Pa s]:
+        a_i += (mu / rho_i) 2 (d + 2) sum_j (m / rho_j) (v_ij . x_ij) / (r_ij^2 + 0.01 h^2)
+               grad W_ij
+    (J. J. Monaghan, Smoothed particle hydrodynamics, Rep. Prog. Phys. 68, 1703, 2005; the
+    form of Espanol & Revenga 2003). Its continuum limit is not the Laplacian: with
+    x_ij x_ij / r^2 under the sum it gives (mu / rho) (lap v + 2 grad(div v)), which equals
+    (mu / rho) lap v only for a divergence-free field, and on a lattice it gives 79 % of the
+    exact shear force at h = 1.2 dx. ``viscosity_accel_morris`` is the Laplacian form, the
+    default for mu > 0. With mu = 0 this is the pass of every solver's artificial viscosity
+    and gravity.
     """
     nf_idx, nf_cnt = nf.idx, nf.cnt
     m, h, inv_h, sig, dim = consts.m, consts.h, consts.inv_h, consts.sig, consts.dim
@@ -195,6 +202,63 @@ def viscosity_accel(x, v, rho, nf, consts, visc, g, out):
             a0 += coef * f * d0
             a1 += coef * f * d1
             a2 += coef * f * d2
+        out[i, 0] = a0
+        out[i, 1] = a1
+        out[i, 2] = a2
+
+
+@pjit
+def viscosity_accel_morris(x, v, rho, nf, consts, visc, g, out):
+    """Gravity g plus viscosity accelerations [m/s^2], the Laplacian term in the form of
+    Morris, Fox & Zhu (1997, J. Comput. Phys. 136, 214; ``viscosity_form = morris``,
+    the default; fluid-fluid pairs: the walls are free-slip, no-slip walls are not modelled).
+
+    Artificial viscosity as in ``viscosity_accel`` (alpha [1], c_s [m/s]). Viscous term, a
+    uniform dynamic viscosity mu_i = mu_j = mu [Pa s]:
+        a_i += sum_j m_j (mu_i + mu_j) / (rho_i rho_j) (x_ij . grad_i W_ij) / (r_ij^2 + eta^2) v_ij
+             = sum_j 2 mu m / (rho_i rho_j) F_ij r_ij^2 / (r_ij^2 + eta^2) v_ij,
+    eta^2 = 0.01 h^2, grad_i W_ij = F_ij x_ij (F < 0). Its continuum limit is
+    (mu / rho) lap v: Brookshaw's (1985) second derivative,
+    lap A_i = 2 sum_j (m_j / rho_j) A_ij (x_ij . grad_i W_ij) / r_ij^2, is exact for a
+    quadratic field in the integral limit (eta = 0): the odd Taylor term cancels and the
+    even one gives -(tr H / d) int r^2 F dV = tr H, since int r^2 F dV = int r . grad W dV
+    = -d int W dV = -d. On a lattice the sum deviates from it by the lattice sum's error
+    and by eta (tests/core/test_kernel_refs.py measures both). Units: m mu / (rho_i rho_j)
+    F_ij is [1/s] in 2D and 3D alike, times v_ij [m/s]: [m/s^2].
+    """
+    nf_idx, nf_cnt = nf.idx, nf.cnt
+    m, h, inv_h, sig = consts.m, consts.h, consts.inv_h, consts.sig
+    alpha, c_s, mu = visc.alpha, visc.c_s, visc.mu
+    g0, g1, g2 = g
+    eps2 = 0.01 * h * h
+    ach = alpha * c_s * h
+    c2mu = 2.0 * mu * m  # (mu_i + mu_j) m_j
+    for i in prange(x.shape[0]):
+        xi0 = x[i, 0]
+        xi1 = x[i, 1]
+        xi2 = x[i, 2]
+        vi0 = v[i, 0]
+        vi1 = v[i, 1]
+        vi2 = v[i, 2]
+        rhoi = rho[i]
+        cmu = c2mu / rhoi
+        a0 = g0
+        a1 = g1
+        a2 = g2
+        for k in range(nf_cnt[i]):
+            j = nf_idx[i, k]
+            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j)
+            # no branch on the pair: F = 0 from 2h on, and the self pair has d = 0, v_ij = 0
+            u0 = vi0 - v[j, 0]
+            u1 = vi1 - v[j, 1]
+            u2 = vi2 - v[j, 2]
+            vx = u0 * d0 + u1 * d1 + u2 * d2
+            f = f_cubic_r2(r2, inv_h, sig)
+            cav = artificial_viscosity_coef(m, ach, vx, rhoi, rho[j], r2, eps2) * f
+            cl = cmu / rho[j] * f * r2 / (r2 + eps2)
+            a0 += cav * d0 + cl * u0
+            a1 += cav * d1 + cl * u1
+            a2 += cav * d2 + cl * u2
         out[i, 0] = a0
         out[i, 1] = a1
         out[i, 2] = a2

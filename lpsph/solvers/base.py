@@ -35,8 +35,12 @@ from lpsph.inputs.scenes import Scene
 from lpsph.solvers.walls import make_wall_model
 
 # time-step limits, the codes of the ``dt_limited`` series
-DT_MAX, DT_VELOCITY, DT_FORCE, DT_END = 0, 1, 2, 3
-DT_LIMIT_NAMES = ("dt_max", "velocity", "force", "t_end")
+DT_MAX, DT_VELOCITY, DT_FORCE, DT_END, DT_VISCOUS = 0, 1, 2, 3, 4
+DT_LIMIT_NAMES = ("dt_max", "velocity", "force", "t_end", "viscous")
+
+# [1] the viscous time-step factor: dt <= VISCOUS_CFL h^2 / nu, nu = mu / rho0 (Morris, Fox
+# & Zhu 1997; Monaghan 2005 uses the same 0.125)
+VISCOUS_CFL = 0.125
 
 
 
@@ -67,6 +71,7 @@ class Solver:
         self.eta = cfg.get("eta")
         self.alpha = cfg.get("alpha")
         self.mu = cfg.get("mu")
+        self.viscosity_form = cfg.get("viscosity_form")
         self.shepard = cfg.get("density") == "shepard"
         g = float(np.linalg.norm(f.gravity))
         # one sound speed for the artificial viscosity of every solver (fair comparison)
@@ -119,10 +124,11 @@ class Solver:
     def choose_dt(self, state: State, dt_user: float | None) -> tuple[float, int]:
         """Time step [s] for the next step and the limit that set it (DT_* codes):
 
-            dt = min(dt_max, C h / |v|max, cfl_force sqrt(h / |a|max))
+            dt = min(dt_max, C h / |v|max, cfl_force sqrt(h / |a|max), 0.125 h^2 / nu)
 
         dt_max = ``dt`` (or the solver's default), C = ``cfl_velocity``, |a|max the largest
-        total acceleration of the last step; ``fixed_dt`` gives dt = dt_max always.
+        total acceleration of the last step, nu = mu / rho0 (the viscous limit only when
+        mu > 0, ``viscous_limit``); ``fixed_dt`` gives dt = dt_max always.
         """
         dt = dt_user if dt_user is not None else self.default_dt()
         if self.cfg.get("fixed_dt"):
@@ -137,6 +143,16 @@ class Solver:
         dt_f = self.cfg.get("cfl_force") * math.sqrt(h / self.a_max)
         if dt_f < dt:
             dt, code = dt_f, DT_FORCE
+        return self.viscous_limit(dt, code)
+
+    def viscous_limit(self, dt: float, code: int) -> tuple[float, int]:
+        """(dt, code) with the viscous limit dt <= VISCOUS_CFL h^2 / nu, nu = mu / rho0
+        (Morris, Fox & Zhu 1997) applied when mu > 0 (code DT_VISCOUS where it sets dt);
+        unchanged with mu = 0."""
+        if self.mu > 0.0:
+            dt_v = VISCOUS_CFL * self.fluid.h ** 2 * self.fluid.rho0 / self.mu
+            if dt_v < dt:
+                return dt_v, DT_VISCOUS
         return dt, code
 
     def attrs(self) -> dict:
@@ -249,8 +265,14 @@ class Solver:
         if self.viscous:
             self.passes.add("viscosity")
             self.count_pass(state, wall=False)
-            sph.viscosity_accel(state.x, state.v, state.rho, state.nf, f.consts,
-                                self.viscosity(), f.g, self.a_np)
+            # the Laplacian term's form (viscosity_form); with mu = 0 both give the artificial
+            # viscosity and gravity, and the Monaghan kernel is the pass of every such run
+            if self.mu > 0.0 and self.viscosity_form == "morris":
+                sph.viscosity_accel_morris(state.x, state.v, state.rho, state.nf, f.consts,
+                                           self.viscosity(), f.g, self.a_np)
+            else:
+                sph.viscosity_accel(state.x, state.v, state.rho, state.nf, f.consts,
+                                    self.viscosity(), f.g, self.a_np)
         else:
             sph.fill_rows(f.gravity, self.a_np)
         t.stop()

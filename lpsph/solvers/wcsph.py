@@ -108,6 +108,7 @@ class WCSPH(Solver):
     given. Adaptive time step (Monaghan 1992, the paper's section 5.3 with the square root
     the paper's print drops):
         dt = min(cfl_force * min_i sqrt(h / |a_i|), cfl * h / (c_s (1 + 0.6 alpha)))
+    and, when mu > 0, the viscous limit dt <= 0.125 h^2 rho0 / mu (``Solver.viscous_limit``).
     """
 
     def __init__(self, cfg, fluid, scene):
@@ -142,6 +143,7 @@ class WCSPH(Solver):
         dt_f = self.cfg.get("cfl_force") * math.sqrt(h / self.a_max)
         dt_c = self.cfg.get("cfl") * h / (self.c_s * (1.0 + 0.6 * self.alpha))
         dt, code = (dt_f, DT_FORCE) if dt_f < dt_c else (dt_c, DT_VELOCITY)
+        dt, code = self.viscous_limit(dt, code)
         if dt_user is not None and dt_user <= dt:
             return dt_user, DT_MAX
         return dt, code

@@ -3,7 +3,8 @@ the formula in its docstring on a small jittered lattice (or a real wall set), s
 neighbour row, a dropped term, a wrong constant or a wrong branch shows up as a mismatch.
 
 Kernels: Akinci boundary volumes (``sph.boundary_psi``), gravity plus viscosity
-(``sph.viscosity_accel``), the surface volume sum (``surface.volume_sum``), the domain check
+(``sph.viscosity_accel``, ``sph.viscosity_accel_morris``), the surface volume sum
+(``surface.volume_sum``), the domain check
 (``guards.inside_domain``), the Local Poisson pressure (``solvers.lpsph.lp_pressure``), the
 per-particle kernels of a step (density error and its norms, the Euler and predictor
 updates, norms, energy, finiteness), the transpose of compressed rows, the surface
@@ -72,9 +73,10 @@ def test_boundary_psi_matches_direct_sum(scene, res):
 
 # -- gravity plus viscosity ----------------------------------------------------------------------
 
-def _viscosity_numpy(x, v, rho, m, h, alpha, c_s, mu, dim, g):
-    """Gravity + Monaghan artificial viscosity + Morris Laplacian viscosity, summed over all
-    pairs j != i inside the support, one particle i at a time."""
+def _viscosity_numpy(x, v, rho, m, h, alpha, c_s, mu, dim, g, form="monaghan"):
+    """Gravity + Monaghan artificial viscosity + the mu term in Monaghan's (2005) form or in
+    Morris, Fox & Zhu's (1997), summed over all pairs j != i inside the support, one particle
+    i at a time."""
     n = x.shape[0]
     eps2 = 0.01 * h * h
     out = np.tile(g, (n, 1)).astype(float)
@@ -84,23 +86,34 @@ def _viscosity_numpy(x, v, rho, m, h, alpha, c_s, mu, dim, g):
         nb = (r2 < 4 * h * h) & (np.arange(n) != i)
         xij, r2 = xij[nb], r2[nb]
         gw = kernel_grad(xij[:, :dim], h, dim)
-        vx = ((v[i] - v[nb]) * xij).sum(1)
+        vij = v[i] - v[nb]
+        vx = (vij * xij).sum(1)
         if alpha > 0:  # approaching pairs only
             rho_ij = 0.5 * (rho[i] + rho[nb])
             pi_ij = np.where(vx < 0, -alpha * c_s * h * vx / (rho_ij * (r2 + eps2)), 0.0)
             out[i, :dim] -= (m * pi_ij[:, None] * gw).sum(0)
-        if mu > 0:
+        if mu > 0 and form == "monaghan":
             lap = 2 * (dim + 2) * ((m / rho[nb] * vx / (r2 + eps2))[:, None] * gw).sum(0)
             out[i, :dim] += mu / rho[i] * lap
+        if mu > 0 and form == "morris":  # m (mu_i + mu_j) / (rho_i rho_j) (x_ij . grad W) / (...)
+            xgw = (xij[:, :dim] * gw).sum(1)
+            c = m * 2 * mu / (rho[i] * rho[nb]) * xgw / (r2 + eps2)
+            out[i, :dim] += (c[:, None] * vij[:, :dim]).sum(0)
     return out
 
 
+_VISCOSITY_KERNELS = {"monaghan": sph.viscosity_accel, "morris": sph.viscosity_accel_morris}
+
+
+@pytest.mark.parametrize("form", ["monaghan", "morris"])
 @pytest.mark.parametrize("alpha,mu", [(0.5, 0.0), (0.0, 0.8), (0.3, 0.5), (0.0, 0.0)])
 @pytest.mark.parametrize("dim", [2, 3])
-def test_viscosity_accel_matches_pair_sum(dim, alpha, mu, rng):
-    """Both viscosity terms and gravity from ``viscosity_accel`` equal the docstring's pair sums
-    (Pi_ij only for approaching pairs, eps^2 = 0.01 h^2, rho_ij the mean, Laplacian factor
-    2(d + 2)) on a jittered lattice with random velocities and densities."""
+def test_viscosity_accel_forms_match_pair_sum(dim, alpha, mu, form, rng):
+    """Both viscosity terms and gravity from ``viscosity_accel`` (Monaghan 2005 form of the mu
+    term) and ``viscosity_accel_morris`` (Morris et al. 1997 form) equal their docstrings'
+    pair sums (Pi_ij only for approaching pairs, eps^2 = 0.01 h^2, rho_ij the mean; Monaghan's
+    factor 2(d + 2) on (v_ij . x_ij) grad W, Morris's (mu_i + mu_j) / (rho_i rho_j) on
+    (x_ij . grad W) v_ij) on a jittered lattice with random velocities and densities."""
     dx = 0.02
     h = 1.3 * dx
     x = _lattice(dim, 9 if dim == 2 else 5, dx, 0.15, rng)
@@ -112,15 +125,75 @@ def test_viscosity_accel_matches_pair_sum(dim, alpha, mu, rng):
     m = RHO0 * dx**dim
     c_s = 20.0
     out = np.empty((n, 3))
-    sph.viscosity_accel(xs, v, rho, nb, constants(m, h, sigma(h, dim), dim),
-                        Viscosity(alpha, c_s, mu), tuple(G), out)
-    ref = _viscosity_numpy(xs, v, rho, m, h, alpha, c_s, mu, dim, G)
+    args = (xs, v, rho, nb, constants(m, h, sigma(h, dim), dim), Viscosity(alpha, c_s, mu),
+            tuple(G), out)
+    if form == "morris":
+        sph.viscosity_accel_morris(*args)
+    else:
+        sph.viscosity_accel(*args)
+    ref = _viscosity_numpy(xs, v, rho, m, h, alpha, c_s, mu, dim, G, form)
     scale = np.abs(ref - G).max() if alpha or mu else 1.0
     np.testing.assert_allclose(out, ref, rtol=1e-9, atol=1e-10 * scale)
     if alpha or mu:
         assert np.abs(out - G).max() > 1e-3  # the viscosity terms are not negligible here
     if dim == 2:
         assert (out[:, 2] == 0).all()
+    if mu and form == "morris":  # the two forms differ (Monaghan's is not the Laplacian)
+        other = _viscosity_numpy(xs, v, rho, m, h, alpha, c_s, mu, dim, G, "monaghan")
+        assert np.abs(other - ref).max() > 0.01 * scale
+
+
+def _quadratic_laplacian(dim, h_over_dx, form, field):
+    """The mu term's acceleration over mu / rho0 at the centre particle of a resting lattice
+    (rho = rho0) for v = (y^2, 0, 0) (shear, div v = 0) or v = (x^2, 0, 0) (stretch,
+    grad div v = (2, 0, 0)), over the exact Laplacian (2, 0, 0)."""
+    dx = 0.01
+    h = h_over_dx * dx
+    side = 15 if dim == 2 else 11  # the centre's support (2h <= 4 dx) lies inside
+    axis = (np.arange(side) - side // 2) * dx
+    mesh = np.meshgrid(*([axis] * dim), indexing="ij")
+    x = pad3(np.stack([a.ravel() for a in mesh], axis=1))
+    xs, _, nb = neighbor_lists(x, 2 * h)
+    n = xs.shape[0]
+    v = np.zeros((n, 3))
+    v[:, 0] = xs[:, 1] ** 2 if field == "shear" else xs[:, 0] ** 2
+    out = np.empty((n, 3))
+    mu = 1.0
+    _VISCOSITY_KERNELS[form](xs, v, np.full(n, RHO0), nb,
+                             constants(RHO0 * dx**dim, h, sigma(h, dim), dim),
+                             Viscosity(0.0, 0.0, mu), (0.0, 0.0, 0.0), out)
+    centre = np.flatnonzero((np.abs(xs[:, :dim]) < 0.5 * dx).all(1))[0]
+    return out[centre] / (mu / RHO0 * 2.0)
+
+
+@pytest.mark.parametrize("h_over_dx", [1.0, 1.2, 1.3, 1.5, 2.0])
+@pytest.mark.parametrize("dim", [2, 3])
+def test_morris_viscosity_is_the_laplacian_of_a_quadratic_field(dim, h_over_dx):
+    """The Morris form applied to a quadratic velocity on a lattice gives the exact Laplacian
+    at an interior particle, for a shear and a stretching field alike, within its
+    discretisation error: the lattice sum of Brookshaw's operator and the eps^2 = 0.01 h^2
+    softening, measured within 2.7 % at h/dx from 1 to 2 in 2D and 3D (3 % allowed)."""
+    for field in ("shear", "stretch"):
+        r = _quadratic_laplacian(dim, h_over_dx, "morris", field)
+        assert r[0] == pytest.approx(1.0, abs=0.03)
+        np.testing.assert_allclose(r[1:], 0.0, atol=1e-9)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_monaghan_viscosity_is_lap_plus_twice_grad_div(dim):
+    """The Monaghan (2005) form is not the Laplacian: its continuum limit is
+    lap v + 2 grad div v, so a stretching field v = (x^2, 0) gets about 3 times the
+    Laplacian (2 + 2 * 2 over 2), a shear field v = (y^2, 0) about 1 times, and on the
+    lattice at small h/dx much less (2D: 0.79 at h = 1.2 dx, 0.66 at h = dx, the numbers
+    docs/physics.md quotes)."""
+    for h_over_dx in (1.5, 2.0):
+        shear = _quadratic_laplacian(dim, h_over_dx, "monaghan", "shear")[0]
+        stretch = _quadratic_laplacian(dim, h_over_dx, "monaghan", "stretch")[0]
+        assert shear == pytest.approx(1.0, abs=0.07)
+        assert stretch == pytest.approx(3.0, abs=0.1)
+    if dim == 2:
+        assert _quadratic_laplacian(2, 1.2, "monaghan", "shear")[0] == pytest.approx(0.79, abs=0.005)
+        assert _quadratic_laplacian(2, 1.0, "monaghan", "shear")[0] == pytest.approx(0.66, abs=0.005)
 
 
 @pytest.mark.parametrize("dim", [2, 3])

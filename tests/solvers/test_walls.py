@@ -12,7 +12,7 @@ from lpsph.inputs.scenes import build_scene
 from lpsph.run import guards
 from lpsph.run.simulate import StepLoop, setup, simulate
 from lpsph.solvers import make_solver
-from lpsph.solvers.base import DT_END, DT_FORCE, DT_MAX, DT_VELOCITY
+from lpsph.solvers.base import DT_END, DT_FORCE, DT_MAX, DT_VELOCITY, DT_VISCOUS
 from lpsph.solvers.iterative import StopTest
 from lpsph.solvers.walls import Adami, wall_pressure_adami
 
@@ -183,6 +183,28 @@ def test_adaptive_time_step_limits():
     assert code == DT_FORCE and dt == pytest.approx(0.25 * np.sqrt(fl.h / 1e4))
     fixed = make_solver(resolve("hydrostatic_2d", {"solver": "pcisph", "fixed_dt": True}), fl, sc)
     fixed.a_max = 1e4
+    assert fixed.choose_dt(st, 1e-3) == (1e-3, DT_MAX)
+
+
+@pytest.mark.parametrize("solver", ["pcisph", "ilpsph", "iisph", "dfsph", "wcsph"])
+def test_viscous_time_step_limit(solver):
+    """With mu > 0 every solver's adaptive step keeps dt <= 0.125 h^2 rho0 / mu (code
+    DT_VISCOUS where it sets dt); with mu = 0 that limit is absent; fixed_dt keeps dt."""
+    sc = build_scene("hydrostatic_2d", "0.5")
+    fl = make_fluid(sc, 1000.0, 9.81)
+    st = State(sc, fl)
+    mu = 500.0  # 0.125 h^2 rho0 / mu = 1.44e-4 s at h = 0.024 m, below every other limit
+    s = make_solver(resolve("hydrostatic_2d", {"solver": solver, "mu": mu, "dt": 1e-3,
+                                               "resolution": "0.5"}), fl, sc)
+    s.initialize(st)
+    dt, code = s.choose_dt(st, 1e-3)
+    assert code == DT_VISCOUS and dt == pytest.approx(0.125 * fl.h**2 * 1000.0 / mu, rel=1e-12)
+    s0 = make_solver(resolve("hydrostatic_2d", {"solver": solver, "dt": 1e-3,
+                                                "resolution": "0.5"}), fl, sc)
+    s0.initialize(st)
+    assert s0.choose_dt(st, 1e-3)[1] != DT_VISCOUS
+    fixed = make_solver(resolve("hydrostatic_2d", {"solver": solver, "mu": mu, "dt": 1e-3,
+                                                   "fixed_dt": True, "resolution": "0.5"}), fl, sc)
     assert fixed.choose_dt(st, 1e-3) == (1e-3, DT_MAX)
 
 
