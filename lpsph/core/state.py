@@ -381,8 +381,11 @@ class PhaseTimer:
 
 
 def make_fluid(scene: Scene, rho0: float, gravity: float) -> Fluid:
+    """The fluid constants of a scene: gravity [m/s^2] along -y, none in a scene without
+    gravity (``Scene.gravity`` False, whatever the run's value)."""
     g = np.zeros(3)
-    g[1] = -gravity
+    if scene.gravity:
+        g[1] = -gravity
     if not (scene.dx > 0 and scene.h > 0 and math.isfinite(scene.h)):
         raise LpsphError("scene has a non-positive spacing or smoothing length")
     return Fluid(scene.dim, scene.dx, scene.h, rho0, g)

@@ -76,6 +76,8 @@ class Solver:
         g = float(np.linalg.norm(f.gravity))
         # one sound speed for the artificial viscosity of every solver (fair comparison)
         self.c_s = math.sqrt(2.0 * g * self.scene.height / self.eta)
+        if self.scene.sound_speed is not None:  # (a scene that sets its own: no gravity)
+            self.c_s = float(self.scene.sound_speed)
         if cfg.get("B") is not None:
             self.c_s = math.sqrt(cfg.get("gamma") * cfg.get("B") / f.rho0)
         self.viscous = self.alpha > 0.0 or self.mu > 0.0
