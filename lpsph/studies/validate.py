@@ -23,6 +23,10 @@ Outputs go to ``<results>/validation/`` (the runs' NetCDF files to ``validation/
   (``lpsph.pipeline.tables.RUN_COLUMNS``: wall penetrations, clamp events, stalls, the
   measured density error). ``surge_front.csv``/``.md`` (table), ``surge_front_series.csv``,
   ``surge_front.png``/``.pdf`` (raw and delay-fitted fronts).
+* **Elliptical drop** (``--part elliptical_drop``; elliptical_drop_2d, every solver): the
+  semi-major axis at t = 0.0076 s against Monaghan's (1994) exact solution
+  (``lpsph.studies.verify.elliptical_drop``). ``elliptical_drop.csv``/``.md``,
+  ``elliptical_drop.png``/``.pdf``.
 * **Resolution study** (``--study resolution``; WCSPH at three resolution factors): the
   front RMS deviation from the experiment and from the finest run, and the RMS relative
   hydrostatic pressure error (hydrostatic_2d), against dx. ``resolution_study.csv``/``.md``,
@@ -55,6 +59,9 @@ def dam_solvers() -> tuple:
     return tuple((rec.label, {"solver": n}) for n, rec in registry.solvers().items())
 
 HYDRO = {"solver": "wcsph", "alpha": 0.3}
+# the parts of ``run_validation`` (the default runs the first two); the exact-solution cases
+# are modules of ``lpsph.studies.verify``
+PARTS = ("hydrostatic", "surge", "elliptical_drop")
 T_MAX = 3.2  # [1] dimensionless end time of the dam-break runs (experiment up to 3.10)
 N_DEPTHS = 7
 
@@ -72,10 +79,11 @@ def load_experiment(path: Path = DATA) -> np.ndarray:
 def _settings(quick: bool, resolution: str | None, study_resolutions=None) -> dict:
     if quick:
         s = {"resolution": resolution or "0.5", "t_hydro_2d": 1.0, "t_hydro_3d": 0.3,
-             "T_max": 2.0, "study": ("0.25", "0.375", "0.5")}
+             "T_max": 2.0, "study": ("0.25", "0.375", "0.5"),
+             "drop_resolution": resolution or "0.25"}
     else:
         s = {"resolution": resolution or "1", "t_hydro_2d": 2.0, "t_hydro_3d": 0.5,
-             "T_max": T_MAX, "study": ("0.5", "1", "2")}
+             "T_max": T_MAX, "study": ("0.5", "1", "2"), "drop_resolution": resolution or "1"}
     if study_resolutions:
         s["study"] = tuple(study_resolutions)
     return s
@@ -295,9 +303,9 @@ def run_validation(results: Path | str = "results", quick: bool = False,
     """Run the validation cases and write the tables and figures; returns the paths."""
     import pandas as pd
 
-    bad = [p for p in parts if p not in ("hydrostatic", "surge")]
+    bad = [p for p in parts if p not in PARTS]
     if bad:
-        raise LpsphError(f"unknown validation part {bad[0]!r}; choose from hydrostatic, surge")
+        raise LpsphError(f"unknown validation part {bad[0]!r}; choose from {', '.join(PARTS)}")
     s = _settings(quick, resolution, study_resolutions)
     res = s["resolution"]
     vdir = Path(results) / "validation"
@@ -347,6 +355,10 @@ def run_validation(results: Path | str = "results", quick: bool = False,
         written += [vdir / "surge_front.csv", vdir / "surge_front_series.csv", vdir / "surge_front.md"]
         written += _front_figure(curves, exp, vdir / "surge_front",
                                  f"2D dam break surge front, {tag}")
+    if "elliptical_drop" in parts:
+        from lpsph.studies.verify.elliptical_drop import elliptical_drop_part
+
+        written += elliptical_drop_part(vdir, (s["drop_resolution"],), threads, log, md=_md)
     if study:
         written += resolution_study(vdir, s, threads, log, quick)
     return written

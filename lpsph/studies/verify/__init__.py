@@ -1,0 +1,1 @@
+"""Verification against exact solutions (`lpsph validate --part ...`): one module per case."""
