@@ -49,7 +49,23 @@ class Ctx:
             click.echo(msg, err=True)
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+class Interrupted(Exception):
+    """Ctrl-C (SIGINT) or SIGTERM reached the command outside a run's own handling."""
+
+
+class Group(click.Group):
+    """The command group: a KeyboardInterrupt leaves a command as ``Interrupted``, so that
+    click does not print its blank line before main's one-line message."""
+
+    def invoke(self, ctx):
+        try:
+            return super().invoke(ctx)
+        except KeyboardInterrupt:
+            raise Interrupted() from None
+
+
+@click.group(cls=Group,
+             context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
 @click.version_option(__version__, prog_name="lpsph")
 @click.option("-q", "--quiet", count=True, help="less output (repeatable)")
 @click.option("-v", "--verbose", count=True, help="more output (repeatable)")
@@ -254,6 +270,9 @@ def sweep_cmd(obj, spec, jobs, executor, scheduler, dry_run, quick, sets, result
                         progress=progress)
     with __import__("pandas").option_context("display.width", 160, "display.max_colwidth", 60):
         click.echo(summary.to_string(index=False))
+    if summary.attrs.get("interrupted"):
+        click.echo("Error: sweep interrupted: run it again to finish the missing runs", err=True)
+        return EXIT_INTERRUPTED
     if (summary["status"] == "failed").any():
         return 1
 
@@ -458,7 +477,7 @@ def main(argv=None):
     except LpsphError as e:
         click.echo(f"Error: {e}", err=True)
         sys.exit(EXIT_BAD_INPUT)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, Interrupted):
         click.echo("Error: interrupted", err=True)
         sys.exit(EXIT_INTERRUPTED)
     except Exception as e:  # a bug, not bad input: still one line (set LPSPH_TRACEBACK=1 for it)

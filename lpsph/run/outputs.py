@@ -19,11 +19,13 @@ kept.
 from __future__ import annotations
 
 import os
+import signal
 from contextlib import contextmanager
 
 from lpsph import LpsphError, WriteError
 from lpsph.run import checkpoint, snapshots
-from lpsph.run.recorder import check_writable, write_tmp
+from lpsph.run.lock import Lock
+from lpsph.run.recorder import check_place, check_writable, write_tmp
 
 
 class RunFiles:
@@ -33,6 +35,8 @@ class RunFiles:
         self.outs = outs
         self.path = outs.path
         self.solver_name = cfg.get("solver")
+        self.lock = None
+        self.snaps = None
         if outs.snapshot_every is not None:
             if self.path is None:
                 raise LpsphError("snapshots need an output path (--out)")
@@ -40,11 +44,57 @@ class RunFiles:
             if not (every > 0 and every < float("inf")):
                 raise LpsphError(f"snapshot interval must be a positive number of seconds, "
                                  f"got {every}")
-        self.ck = checkpoint.open_checkpoint(self.path, cfg, outs.checkpoint_every,
-                                             convergence_at, outs.resume, outs.overwrite)
+        every = outs.checkpoint_every
+        if every is not None and not (every > 0 and every < float("inf")):
+            raise LpsphError(f"checkpoint interval must be a positive number of seconds, "
+                             f"got {every}")
         if self.path is not None:
-            check_writable(self.path, outs.overwrite or outs.resume)
-        self.snaps = None
+            _check_name(self.path)
+            check_place(self.path)
+            self.lock = Lock(self.path).acquire()
+        try:
+            self.ck = checkpoint.open_checkpoint(self.path, cfg, outs.checkpoint_every,
+                                                 convergence_at, outs.resume, outs.overwrite)
+            if self.path is not None:
+                check_writable(self.path, outs.overwrite or outs.resume)
+        except BaseException:
+            self.release()
+            raise
+        # what was there at the start: the final rename replaces only these (or anything
+        # with overwrite)
+        self.existed = {p for p in self._finals() if p.exists()}
+
+    def _finals(self) -> list:
+        if self.path is None:
+            return []
+        out = [self.path]
+        if self.outs.snapshot_every is not None:
+            out.append(snapshots.snapshot_path(self.path))
+        return out
+
+    def release(self) -> None:
+        """Let the output's lock go (the run's files are in place, or it failed)."""
+        if self.lock is not None:
+            self.lock.release()
+            self.lock = None
+
+    @contextmanager
+    def held(self):
+        """The run's life: the lock is released when it ends, however it ends."""
+        try:
+            yield self
+        finally:
+            self.release()
+
+    def _check_appeared(self) -> None:
+        """Refuse to replace a file that appeared while the run went (module docstring)."""
+        if self.outs.overwrite:
+            return
+        for p in self._finals():
+            if p.exists() and p not in self.existed:
+                raise WriteError(f"cannot write {p}: the file appeared while the run went "
+                                 "(another process wrote it); not replaced (--overwrite "
+                                 "replaces it)")
 
     def start(self, loop) -> None:
         """A resumed run takes the checkpointed loop and continues its snapshot file; a new
@@ -82,8 +132,10 @@ class RunFiles:
         try:
             if self.snaps is not None:
                 self.snaps.finish(loop.run.state, attrs)
+            self._check_appeared()
         except WriteError:
-            series_tmp.unlink(missing_ok=True)
+            if series_tmp is not None:
+                series_tmp.unlink(missing_ok=True)
             raise
         if self.snaps is not None:
             self.snaps.commit()
@@ -118,3 +170,41 @@ class RunFiles:
                 what = ("nothing of the run is kept (no checkpoint yet: --checkpoint-every "
                         "saves one)")
             raise WriteError(f"{e}; {what}") from None
+
+
+NAME_MAX = 255  # [bytes] the longest file name most filesystems take
+LONGEST_SUFFIX = ".snapshots.nc.tmp"  # the longest name a run derives from its output's stem
+
+
+def _check_name(path) -> None:
+    """An output name too long for the filesystem (with the names derived from it) is bad
+    input, refused before anything is written."""
+    name = path.name
+    longest = max(len(name.encode()) + len(".lock"),
+                  len((path.stem + LONGEST_SUFFIX).encode()),
+                  len((path.stem + checkpoint.SUFFIX + ".tmp").encode()))
+    if longest > NAME_MAX:
+        raise LpsphError(f"output name {name[:40]}... is {len(name.encode())} bytes long; the "
+                         f"files named from it need at most {NAME_MAX} bytes (shorten --out)")
+
+
+@contextmanager
+def deferred_signals():
+    """SIGINT and SIGTERM wait while the run's files are written: a second Ctrl-C (or a
+    SIGTERM) arriving then does not break the writes. Yields a list that holds the signals
+    that arrived; the caller decides what they mean once the files are in place. Outside the
+    main thread (no signal handlers there) it does nothing."""
+    got: list[int] = []
+
+    def note(signum, frame):
+        got.append(signum)
+
+    try:
+        old = {s: signal.signal(s, note) for s in (signal.SIGINT, signal.SIGTERM)}
+    except ValueError:  # not in the main thread
+        old = {}
+    try:
+        yield got
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)

@@ -106,11 +106,8 @@ def _attr(v):
     return v
 
 
-def check_writable(path: Path, overwrite: bool) -> None:
-    """Fail early (before simulating) if the output cannot be written."""
-    path = Path(path)
-    if path.exists() and not overwrite:
-        raise LpsphError(f"output {path} exists; pass --overwrite to replace it")
+def check_place(path: Path) -> None:
+    """The output is not a folder and its nearest existing parent is one."""
     if path.is_dir():
         raise LpsphError(f"output {path} is a directory")
     for parent in path.parents:
@@ -118,6 +115,14 @@ def check_writable(path: Path, overwrite: bool) -> None:
             if not parent.is_dir():
                 raise LpsphError(f"cannot write output {path}: {parent} is not a directory")
             break
+
+
+def check_writable(path: Path, overwrite: bool) -> None:
+    """Fail early (before simulating) if the output cannot be written."""
+    path = Path(path)
+    if path.exists() and not overwrite:
+        raise LpsphError(f"output {path} exists; pass --overwrite to replace it")
+    check_place(path)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         probe = path.parent / f".{path.name}.probe"

@@ -25,7 +25,7 @@ from lpsph.core import sph
 from lpsph.core.state import State, make_fluid
 from lpsph.inputs.config import RunConfig
 from lpsph.inputs.scenes import SCENES, wall_layers
-from lpsph.run.outputs import RunFiles
+from lpsph.run.outputs import RunFiles, deferred_signals
 from lpsph.run.probes import ObserverSeries, make_observers, warm_observers
 from lpsph.run.provenance import provenance
 from lpsph.run.recorder import build_dataset
@@ -514,20 +514,25 @@ def simulate(cfg: RunConfig, out: Outputs | Path | str | None = None, *,
     """
     outs = out if isinstance(out, Outputs) else Outputs(out)
     files = RunFiles(outs, cfg, convergence_at)  # refuses unwritable outputs before any work
-    nthreads, tuner = choose_threads(threads)
-    warmup = warm_kernels(cfg) if warm else 0.0
-    run = setup(cfg)
-    probes = ObserverSeries(make_observers(cfg, run.scene, run.fluid))  # probes.py
-    loop = StepLoop(run, probes=probes, tuner=tuner, trace_times=convergence_at)
-    with files.writing(loop):  # a failed write: temporary files removed, checkpoint kept
-        files.start(loop)  # resume: the checkpointed loop; snapshots: the first frame
-        status, reason = loop.run_to_end(files.after_step, stop, Progress(loop.t_end, progress))
-        attrs = {**run_attrs(loop, status, reason, nthreads, tuner), **outs.attrs,
-                 **files.attrs(), "warmup_seconds": warmup}
-        attrs.update(probes.attrs())
-        loop.series["_extra"] = probes.series(len(loop.series["time"]))
-        ds = build_dataset(loop.series, attrs, run.scene.dim, loop.convergence)
-        files.finish(loop, ds, attrs, status)
+    with files.held():  # the output's lock (lpsph.run.lock), released however the run ends
+        nthreads, tuner = choose_threads(threads)
+        warmup = warm_kernels(cfg) if warm else 0.0
+        run = setup(cfg)
+        probes = ObserverSeries(make_observers(cfg, run.scene, run.fluid))  # probes.py
+        loop = StepLoop(run, probes=probes, tuner=tuner, trace_times=convergence_at)
+        with files.writing(loop):  # a failed write: temporary files removed, checkpoint kept
+            files.start(loop)  # resume: the checkpointed loop; snapshots: the first frame
+            status, reason = loop.run_to_end(files.after_step, stop,
+                                             Progress(loop.t_end, progress))
+            with deferred_signals() as late:  # a second Ctrl-C waits for the writes
+                attrs = {**run_attrs(loop, status, reason, nthreads, tuner), **outs.attrs,
+                         **files.attrs(), "warmup_seconds": warmup}
+                attrs.update(probes.attrs())
+                loop.series["_extra"] = probes.series(len(loop.series["time"]))
+                ds = build_dataset(loop.series, attrs, run.scene.dim, loop.convergence)
+                files.finish(loop, ds, attrs, status)
+    if late and status != "interrupted":  # a signal the loop did not see still stops
+        raise KeyboardInterrupt
     if log is not None:
         log(f"{status}: {run.state.step} steps, t = {run.state.t:.4g} s, "
             f"{attrs['wall_seconds']:.1f} s wall" + (f" ({reason})" if reason else ""))
