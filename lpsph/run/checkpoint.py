@@ -223,6 +223,9 @@ class Checkpointer:
         except OSError as e:
             tmp.unlink(missing_ok=True)
             raise write_error(self.path, e) from None
+        except BaseException:  # interrupted half way (a signal): no temporary file left
+            tmp.unlink(missing_ok=True)
+            raise
         os.replace(tmp, self.path)
         self.saved_t = float(state.t)
 

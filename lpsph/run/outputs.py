@@ -188,23 +188,37 @@ def _check_name(path) -> None:
                          f"files named from it need at most {NAME_MAX} bytes (shorten --out)")
 
 
-@contextmanager
-def deferred_signals():
-    """SIGINT and SIGTERM wait while the run's files are written: a second Ctrl-C (or a
-    SIGTERM) arriving then does not break the writes. Yields a list that holds the signals
-    that arrived; the caller decides what they mean once the files are in place. Outside the
-    main thread (no signal handlers there) it does nothing."""
-    got: list[int] = []
+class SignalGuard:
+    """SIGINT and SIGTERM around a run's time loop and its final writes (docs/output.md,
+    signals). While armed (the loop), the first signal raises KeyboardInterrupt, which the
+    loop takes as the end of the run (its own SIGTERM handler, set inside the loop, does
+    the same); every later signal, and every signal once disarmed (the writes), is only
+    noted in ``late``: a second Ctrl-C does not break the writes. Outside the main thread
+    (no signal handlers there) it does nothing."""
 
-    def note(signum, frame):
-        got.append(signum)
+    def __init__(self):
+        self.armed = True
+        self.raised = False
+        self.late: list[int] = []
+        self.old: dict = {}
 
-    try:
-        old = {s: signal.signal(s, note) for s in (signal.SIGINT, signal.SIGTERM)}
-    except ValueError:  # not in the main thread
-        old = {}
-    try:
-        yield got
-    finally:
-        for s, h in old.items():
+    def _on_signal(self, signum, frame):
+        if self.armed and not self.raised:
+            self.raised = True
+            raise KeyboardInterrupt(f"signal {signum}")
+        self.late.append(signum)
+
+    def disarm(self) -> None:
+        self.armed = False
+
+    def __enter__(self) -> SignalGuard:
+        try:
+            self.old = {s: signal.signal(s, self._on_signal)
+                        for s in (signal.SIGINT, signal.SIGTERM)}
+        except ValueError:  # not in the main thread
+            self.old = {}
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for s, h in self.old.items():
             signal.signal(s, h)

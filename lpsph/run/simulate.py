@@ -25,7 +25,7 @@ from lpsph.core import sph
 from lpsph.core.state import State, make_fluid
 from lpsph.inputs.config import RunConfig
 from lpsph.inputs.scenes import SCENES, wall_layers
-from lpsph.run.outputs import RunFiles, deferred_signals
+from lpsph.run.outputs import RunFiles, SignalGuard
 from lpsph.run.probes import ObserverSeries, make_observers, warm_observers
 from lpsph.run.provenance import provenance
 from lpsph.run.recorder import build_dataset
@@ -522,16 +522,17 @@ def simulate(cfg: RunConfig, out: Outputs | Path | str | None = None, *,
         loop = StepLoop(run, probes=probes, tuner=tuner, trace_times=convergence_at)
         with files.writing(loop):  # a failed write: temporary files removed, checkpoint kept
             files.start(loop)  # resume: the checkpointed loop; snapshots: the first frame
-            status, reason = loop.run_to_end(files.after_step, stop,
-                                             Progress(loop.t_end, progress))
-            with deferred_signals() as late:  # a second Ctrl-C waits for the writes
+            with SignalGuard() as guard:  # a second Ctrl-C waits for the writes
+                status, reason = loop.run_to_end(files.after_step, stop,
+                                                 Progress(loop.t_end, progress))
+                guard.disarm()
                 attrs = {**run_attrs(loop, status, reason, nthreads, tuner), **outs.attrs,
                          **files.attrs(), "warmup_seconds": warmup}
                 attrs.update(probes.attrs())
                 loop.series["_extra"] = probes.series(len(loop.series["time"]))
                 ds = build_dataset(loop.series, attrs, run.scene.dim, loop.convergence)
                 files.finish(loop, ds, attrs, status)
-    if late and status != "interrupted":  # a signal the loop did not see still stops
+    if guard.late and status != "interrupted":  # a signal the loop did not see still stops
         raise KeyboardInterrupt
     if log is not None:
         log(f"{status}: {run.state.step} steps, t = {run.state.t:.4g} s, "

@@ -10,24 +10,28 @@ A run whose spec asks for particle snapshots ([output] snapshot_every) writes
 again, and a cached run whose stored ``frames`` attribute differs from the spec's gets the
 attribute rewritten in place (frames only choose what a figure shows).
 
-Executors: ``local`` (a spawn-context process pool with ``jobs`` workers, each limited to
-one numba thread when jobs > 1) or ``dask`` (``dask.distributed.Client(scheduler)``; the
-dask extra: ``pip install 'lpsph[dask]'``).
+Executors (lpsph.sweep.executors): ``local`` (one run after another in this process with
+``jobs`` 1, else a spawn-context process pool with ``jobs`` workers, each limited to one
+numba thread) or ``dask`` (``dask.distributed.Client(scheduler)``; the dask extra:
+``pip install 'lpsph[dask]'``). SIGINT and SIGTERM interrupt the sweep (executors).
+
+One sweep of an experiment at a time: the sweep holds ``<results>/runs/<experiment>.lock``
+(lpsph.run.lock) while it reads the cache and runs; a second sweep of the same experiment is
+refused (exit 2). Each run also holds its own file's lock.
 """
 
 from __future__ import annotations
 
 import json
-import multiprocessing as mp
-import os
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import pandas as pd
 
 from lpsph import LpsphError, WriteError
+from lpsph.run.lock import Lock
 from lpsph.run.snapshots import snapshot_path
+from lpsph.sweep import executors
 from lpsph.sweep.spec import RunSpec
 
 DONE_STATUSES = ("complete", "diverged")
@@ -65,13 +69,6 @@ def same_config(stored: str, rs: RunSpec) -> bool:
         return json.loads(stored) == json.loads(json.dumps(rs.config.to_dict(), default=str))
     except ValueError:
         return False
-
-
-def _worker_init() -> None:
-    os.environ["NUMBA_NUM_THREADS"] = "1"
-    import numba
-
-    numba.set_num_threads(1)
 
 
 def run_one(rs: RunSpec, path: str, threads: int | None = None,
@@ -145,100 +142,100 @@ def _refresh_frames(rs: RunSpec, nc: Path) -> None:
             pass
 
 
-def _dask_client(scheduler):
-    try:
-        from dask.distributed import Client
-    except ImportError:
-        raise LpsphError("executor 'dask' needs dask.distributed; install it with "
-                         "pip install 'lpsph[dask]'") from None
-    if scheduler is None:
-        raise LpsphError("executor 'dask' needs a scheduler address (--scheduler ADDR)")
-    if isinstance(scheduler, Client):
-        return scheduler, False
-    try:
-        return Client(scheduler, timeout=30), True
-    except OSError as e:
-        raise LpsphError(f"cannot connect to dask scheduler {scheduler}: {e}") from None
+def _cached_row(rs: RunSpec, nc: Path, log) -> dict | None:
+    """The summary row of a run already done (complete or diverged, the same config, its
+    snapshots there when asked for), or None when it has to run."""
+    st = read_status(nc)
+    if rs.snapshot_every is not None and not snapshot_path(nc).exists():
+        return None  # the figure needs the snapshots: run it again
+    if st is None or st["status"] not in DONE_STATUSES:
+        return None
+    if not same_config(st["spec"], rs):
+        if log:
+            log(f"{rs.run_id} {rs.label}: the file's stored config differs from the "
+                "resolved one: run again")
+        return None
+    _refresh_frames(rs, nc)
+    st = {k: v for k, v in st.items() if k != "spec"}
+    return {"run_id": rs.run_id, "label": rs.label, **st, "cached": True}
+
+
+class _Progress:
+    """The sweep's rows and its log line after each run: elapsed time and time left."""
+
+    def __init__(self, runs, rows: dict, todo: list, log):
+        self.runs, self.rows, self.todo, self.log = runs, rows, todo, log
+        self.t_start = time.perf_counter()
+        self.ended = 0
+
+    def __call__(self, row: dict) -> None:
+        self.rows[row["run_id"]] = row
+        self.ended += 1
+        if not self.log:
+            return
+        elapsed = time.perf_counter() - self.t_start
+        to_go = len(self.todo) - self.ended
+        eta = (f"; {_clock(elapsed)} elapsed, about {_clock(elapsed * to_go / self.ended)} "
+               f"left for {to_go} run{'s' if to_go != 1 else ''}" if to_go else
+               f"; {_clock(elapsed)} elapsed")
+        self.log(f"[{len(self.rows)}/{len(self.runs)}] {row['run_id']} {row['label']}: "
+                 f"{row['status']} ({row['steps']} steps, {row['wall_seconds']:.1f} s"
+                 + (", resumed" if row.get("resumed") else "") + ")"
+                 + (f" {row['reason']}" if row["reason"] else "") + eta)
+
+
+def sweep_lock(results: Path | str, runs: list[RunSpec]) -> Lock:
+    """The lock of a sweep: ``<results>/runs/<experiment>.lock`` (one sweep of an experiment
+    at a time; each run also locks its own file, lpsph.run.lock)."""
+    exp = runs[0].experiment if runs else "sweep"
+    folder = Path(results) / "runs" / exp
+    return Lock(folder, what=f"sweep folder {folder}")
 
 
 def run_sweep(runs: list[RunSpec], results: Path | str = "results", *, jobs: int = 1,
               executor: str = "local", scheduler=None, threads: int | None = None,
               log=None, checkpoint_every: float | None = None,
               progress: bool | None = False) -> pd.DataFrame:
-    """Run every spec not already done; return the summary (one row per run, in order).
+    """Run every spec not already done; return the summary (one row per run, in order;
+    ``summary.attrs["interrupted"]``: True when SIGINT or SIGTERM stopped the sweep).
 
     checkpoint_every [s of simulated time]: each run saves a checkpoint that often and an
     interrupted run resumes from it (run_one). After each run the log line gives the sweep's
     elapsed time and an estimate of the time left: elapsed x (runs to go / runs ended in
-    this sweep). progress: each run's own progress bar (jobs 1 only)."""
+    this sweep). progress: each run's own progress bar (jobs 1 only). The sweep holds its
+    lock (``sweep_lock``) throughout: a second sweep of the same experiment into the same
+    results folder is refused."""
     if executor not in ("local", "dask"):
         raise LpsphError(f"executor must be local or dask, got {executor!r}")
     if jobs < 1:
         raise LpsphError(f"jobs must be >= 1, got {jobs}")
-    rows: dict[str, dict] = {}
-    todo = []
-    for rs in runs:
-        nc = run_path(results, rs)
-        st = read_status(nc)
-        if rs.snapshot_every is not None and not snapshot_path(nc).exists():
-            st = None  # the figure needs the snapshots: run it again
-        if st is not None and st["status"] in DONE_STATUSES and not same_config(st["spec"], rs):
-            if log:
-                log(f"{rs.run_id} {rs.label}: the file's stored config differs from the "
-                    "resolved one: run again")
-            st = None
-        if st is not None and st["status"] in DONE_STATUSES:
-            _refresh_frames(rs, nc)
-            st = {k: v for k, v in st.items() if k != "spec"}
-            rows[rs.run_id] = {"run_id": rs.run_id, "label": rs.label, **st, "cached": True}
-        else:
-            todo.append((rs, nc))
-    if log:
-        log(f"{len(runs)} runs: {len(runs) - len(todo)} done already, {len(todo)} to run")
-
-    t_start = time.perf_counter()
-    ended = [0]
-
-    def done(row):
-        rows[row["run_id"]] = row
-        ended[0] += 1
+    with sweep_lock(results, runs):
+        rows: dict[str, dict] = {}
+        todo = []
+        for rs in runs:
+            nc = run_path(results, rs)
+            row = _cached_row(rs, nc, log)
+            if row is None:
+                todo.append((rs, nc))
+            else:
+                rows[rs.run_id] = row
         if log:
-            elapsed = time.perf_counter() - t_start
-            to_go = len(todo) - ended[0]
-            eta = (f"; {_clock(elapsed)} elapsed, about {_clock(elapsed * to_go / ended[0])} "
-                   f"left for {to_go} run{'s' if to_go != 1 else ''}" if to_go else
-                   f"; {_clock(elapsed)} elapsed")
-            log(f"[{len(rows)}/{len(runs)}] {row['run_id']} {row['label']}: {row['status']} "
-                f"({row['steps']} steps, {row['wall_seconds']:.1f} s"
-                + (", resumed" if row.get("resumed") else "") + ")"
-                + (f" {row['reason']}" if row["reason"] else "") + eta)
+            log(f"{len(runs)} runs: {len(runs) - len(todo)} done already, {len(todo)} to run")
+        interrupted = _execute(todo, _Progress(runs, rows, todo, log), jobs, executor,
+                               scheduler, threads, checkpoint_every, progress)
+    summary = pd.DataFrame([rows[rs.run_id] for rs in runs if rs.run_id in rows],
+                           columns=SUMMARY_COLUMNS)
+    summary.attrs["interrupted"] = interrupted
+    return summary
 
-    if todo and executor == "dask":
-        client, own = _dask_client(scheduler)
-        try:
-            from dask.distributed import as_completed as dask_completed
 
-            futs = client.map(run_one, [rs for rs, _ in todo], [str(p.resolve()) for _, p in todo],
-                              [threads or 1] * len(todo), [checkpoint_every] * len(todo),
-                              pure=False)
-            for fut in dask_completed(futs):
-                done(fut.result())
-        finally:
-            if own:
-                client.close()
-    elif todo and jobs == 1:
-        for rs, nc in todo:
-            done(run_one(rs, str(nc), threads, checkpoint_every, progress))
-            if rows[rs.run_id]["status"] == "interrupted":  # Ctrl-C/SIGTERM stops the sweep
-                if log:
-                    log("sweep interrupted; run it again to finish the missing runs")
-                break
-    elif todo:
-        ctx = mp.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=min(jobs, len(todo)), mp_context=ctx,
-                                 initializer=_worker_init) as pool:
-            futs = [pool.submit(run_one, rs, str(nc), 1, checkpoint_every) for rs, nc in todo]
-            for fut in as_completed(futs):
-                done(fut.result())
-    return pd.DataFrame([rows[rs.run_id] for rs in runs if rs.run_id in rows],
-                        columns=SUMMARY_COLUMNS)
+def _execute(todo, done, jobs, executor, scheduler, threads, checkpoint_every,
+             progress) -> bool:
+    """Run ``todo`` on the chosen executor (lpsph.sweep.executors); True if interrupted."""
+    if not todo:
+        return False
+    if executor == "dask":
+        return executors.dask(todo, run_one, done, scheduler, threads, checkpoint_every)
+    if jobs == 1:
+        return executors.serial(todo, run_one, done, threads, checkpoint_every, progress)
+    return executors.local_pool(todo, run_one, done, jobs, checkpoint_every)
