@@ -247,15 +247,23 @@ def run_cmd(obj, scene, out, sets, threads, progress, convergence_at, overwrite,
 @click.option("--progress/--no-progress", default=None,
               help="each run's progress bar with its time left (--jobs 1) (default: on a "
                    "terminal)")
+@click.option("--max-runs", type=click.IntRange(min=1), default=None, metavar="N",
+              help="refuse a spec that counts more than N runs (its [sweep] axes x [[runs]] "
+                   "x [[variant]], counted before it is expanded) (default: 10000)")
 @click.pass_obj
 def sweep_cmd(obj, spec, jobs, executor, scheduler, dry_run, quick, sets, results,
-              checkpoint_every, progress):
+              checkpoint_every, progress, max_runs):
     """Expand the experiment SPEC (TOML) and run every run not already done (an interrupted
     run resumes from its checkpoint). After each run: the time elapsed and an estimate of the
     time left."""
-    from lpsph.sweep.spec import load_runs
+    from lpsph.sweep.spec import MAX_RUNS, count_runs, expand, load
 
-    runs = load_runs(spec, quick=quick, sets=parse_sets(sets))
+    loaded = load(spec, quick=quick, sets=parse_sets(sets), max_runs=max_runs or MAX_RUNS,
+                  expand_runs=False)
+    if dry_run:
+        click.echo(f"the spec counts {count_runs(loaded):,} runs before exclusions and "
+                   "duplicates")
+    runs = expand(loaded)
     if dry_run:
         click.echo(f"{len(runs)} runs of {runs[0].experiment}"
                    + (" (quick variant)" if quick else ""))

@@ -285,7 +285,10 @@ def _check_params(c: _Checker, names: dict, d: dict, where: str, lists: bool = F
 def _read_toml(path: Path) -> dict:
     """The spec file's TOML table; a missing, unreadable or malformed file is one line."""
     try:
-        return tomllib.loads(path.read_text())
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError as e:
+        raise LpsphError(f"{path}: not a UTF-8 text file (byte {e.object[e.start]:#04x} at "
+                         f"offset {e.start}); a spec is TOML text") from None
     except FileNotFoundError:
         raise LpsphError(f"{path}: spec file not found") from None
     except OSError as e:
@@ -370,6 +373,10 @@ def _parts(c: _Checker, raw: dict, quick: bool, sets: dict | None) -> dict:
              "scene": raw["scene"],
              "conv": c.times(raw.get("convergence_at", []), "convergence_at"),
              "output": c.output(raw.get("output", {}), "output")}
+    for where, block in (("runs", raw), ("quick.runs", parts["quick"])):
+        if block.get("runs") == []:
+            c.fail(f"{where} is empty: give at least one [[runs]] table, or leave runs out "
+                   "for the [sweep] product alone")
     _check_quick_block(c, parts["quick"])
     if quick:
         _apply_quick(c, parts["quick"], parts)
@@ -405,6 +412,9 @@ def _check_run_entry(c: _Checker, names: dict, r: dict, i: int) -> tuple[dict, s
     label = r.pop("label", None)
     if label is not None and not isinstance(label, str):
         c.fail(f"runs[{i}].label must be a string, got {label!r}")
+    if label is not None and any(ord(ch) < 32 or ord(ch) == 127 for ch in label):
+        c.fail(f"runs[{i}].label must not hold a control character (NUL, newline, tab, ...), "
+               f"got {label!r}")
     return _check_params(c, names, r, f"runs[{i}]"), label
 
 
@@ -432,8 +442,32 @@ def _scene_names(c: _Checker, scene: str, q: dict) -> dict:
     return names
 
 
-def load(path: Path | str, quick: bool = False, sets: dict | None = None) -> Spec:
-    """Read and validate a spec (the quick variant if ``quick``); raise LpsphError."""
+MAX_RUNS = 10_000  # the most runs a spec may count (lpsph sweep --max-runs)
+
+
+def count_runs(spec: Spec) -> int:
+    """The runs a spec counts before it is expanded: the product of its [sweep] axes'
+    lengths x its [[runs]] entries (1 without) x its [[variant]] tables (exclusions and
+    duplicates not taken off: an upper bound of the expanded runs)."""
+    n = math.prod(len(v) for v in spec.sweep.values())
+    return n * max(len(spec.runs), 1) * len(spec.variants)
+
+
+def _check_count(c: _Checker, spec: Spec, max_runs: int) -> None:
+    n = count_runs(spec)
+    if n > max_runs:
+        parts = [f"{len(v)} {k}" for k, v in spec.sweep.items()]
+        parts += [f"{len(spec.runs)} [[runs]]"] if spec.runs else []
+        parts += [f"{len(spec.variants)} [[variant]]"] if len(spec.variants) > 1 else []
+        c.fail(f"the spec counts {n:,} runs ({' x '.join(parts) or 'one run'}), more than "
+               f"--max-runs {max_runs}; narrow it, or raise --max-runs")
+
+
+def load(path: Path | str, quick: bool = False, sets: dict | None = None,
+         max_runs: int = MAX_RUNS, expand_runs: bool = True) -> Spec:
+    """Read and validate a spec (the quick variant if ``quick``); raise LpsphError. A spec
+    that counts more than ``max_runs`` runs (``count_runs``) is refused before it is
+    expanded. ``expand_runs``: expand it here too, so a bad combination fails on load."""
     path = Path(path)
     c = _Checker(path)
     raw = _read_toml(path)
@@ -452,7 +486,9 @@ def load(path: Path | str, quick: bool = False, sets: dict | None = None) -> Spe
     spec = Spec(path, raw["name"], raw.get("description", ""), p["scene"], fixed, sweep, exclude,
                 rules, runs, p["conv"], quick, output.get("snapshot_every"),
                 tuple(output.get("frames", ())), variants)
-    expand(spec)  # resolve every run now, so a bad combination fails on load
+    _check_count(c, spec, max_runs)
+    if expand_runs:
+        expand(spec)  # resolve every run now, so a bad combination fails on load
     return spec
 
 
@@ -478,9 +514,9 @@ def _fmt(v) -> str:
     return "auto" if v is None else str(v)
 
 
-def _combinations(spec: Spec) -> list[tuple[dict, str | None]]:
-    """(values, label) of every run before exclusions and rules: [fixed] x product([sweep])
-    (under each [[runs]] entry, if any), for each [[variant]]."""
+def _combinations(spec: Spec) -> list[tuple[dict, str | None, str | None]]:
+    """(values, label, the entry's own label) of every run before exclusions and rules:
+    [fixed] x product([sweep]) (under each [[runs]] entry, if any), for each [[variant]]."""
     axes = [dict(zip(spec.sweep, vals, strict=True))
             for vals in itertools.product(*spec.sweep.values())]
     combos = []
@@ -488,10 +524,11 @@ def _combinations(spec: Spec) -> list[tuple[dict, str | None]]:
         if spec.runs:
             for entry, label in spec.runs:
                 for ax in axes:
-                    combos.append(({**spec.fixed, **ax, **var, **entry}, _vlabel(label, var)))
+                    combos.append(({**spec.fixed, **ax, **var, **entry}, _vlabel(label, var),
+                                   label))
         else:
             for ax in axes:
-                combos.append(({**spec.fixed, **ax, **var}, None))
+                combos.append(({**spec.fixed, **ax, **var}, None, None))
     return combos
 
 
@@ -541,21 +578,26 @@ def expand(spec: Spec) -> list[RunSpec]:
     exclusions, with the rules applied; duplicates (same run id) are expanded once."""
     c = _Checker(spec.path)
     defaults = {k: p.default for k, p in _param_names(spec.scene).items()}
-    out, seen = [], set()
-    for values, label in _combinations(spec):
+    out, seen = [], {}
+    for values, label, own in _combinations(spec):
         values = _apply_rules(spec, values, defaults)
         if values is None:
             continue
         cfg = _resolve(spec, _paper_values(c, spec.scene, values, defaults))
         rid = run_id(cfg, spec.convergence_at, spec.quick, spec.snapshot_every)
-        if rid in seen:
+        if rid in seen:  # two [[runs]] labels for one run: one would be lost
+            if own is not None and seen[rid] is not None and own != seen[rid]:
+                c.fail(f"runs labelled {seen[rid]!r} and {own!r} are the same run (id {rid}): "
+                       "one of the labels would be lost; make the runs differ or give one "
+                       "label")
             continue
-        seen.add(rid)
+        seen[rid] = own
         out.append((cfg, rid, label))
     if not out:
         c.fail("the spec expands to no runs (check [sweep], [[runs]] and [[exclude]])")
     return _label_runs(spec, out)
 
 
-def load_runs(path, quick: bool = False, sets: dict | None = None) -> list[RunSpec]:
-    return expand(load(path, quick=quick, sets=sets))
+def load_runs(path, quick: bool = False, sets: dict | None = None,
+              max_runs: int = MAX_RUNS) -> list[RunSpec]:
+    return expand(load(path, quick=quick, sets=sets, max_runs=max_runs, expand_runs=False))

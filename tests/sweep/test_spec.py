@@ -228,3 +228,69 @@ def test_paper_value_without_a_number_is_an_error(tmp_path):
     p = write(tmp_path, frame_spec_text('[[runs]]\nsolver = "wcsph"\n'
                                         'error_norm = { paper_table2 = "dt_s" }\n'), "e.toml")
     assert_one_line_spec_error(p, ["error_norm", "number parameter"])
+
+
+def test_a_spec_is_counted_before_it_is_expanded(tmp_path, capsys):
+    """300 x 300 x 5 entries x 10 variants is refused at once with its count (it used to
+    expand for minutes while memory grew); --max-runs raises the limit; --dry-run prints
+    the count first."""
+    import time
+
+    from click.testing import CliRunner
+    from lpsph.cli.main import cli
+
+    from lpsph.sweep.spec import MAX_RUNS, count_runs, load
+
+    alphas = ", ".join(f"{0.001 * k:g}" for k in range(300))
+    gammas = ", ".join(f"{7 + 0.01 * k:g}" for k in range(300))
+    runs = "".join(f'[[runs]]\nsolver = "wcsph"\ncfl = {0.1 + 0.01 * k:g}\n' for k in range(5))
+    variants = "".join(f"[[variant]]\nrho0 = {1000 + k}\n" for k in range(10))
+    p = write(tmp_path, spec_text(f"[sweep]\nalpha = [{alphas}]\ngamma = [{gammas}]\n{runs}"
+                                  f"{variants}"))
+    t0 = time.perf_counter()
+    with pytest.raises(LpsphError) as e:
+        load_runs(p)
+    assert time.perf_counter() - t0 < 5
+    msg = str(e.value)
+    assert "\n" not in msg and "4,500,000 runs" in msg and f"--max-runs {MAX_RUNS}" in msg
+    assert count_runs(load(p, max_runs=10**9, expand_runs=False)) == 4_500_000
+    from lpsph.cli.main import main
+
+    def exit_and_error(argv):
+        with pytest.raises(SystemExit) as e:
+            main(argv)
+        return e.value.code, capsys.readouterr().err.strip()
+
+    code, err = exit_and_error(["sweep", str(p), "--dry-run"])
+    assert code == 2 and "4,500,000 runs" in err and err.startswith("Error:") and "\n" not in err
+    small = write(tmp_path, spec_text("[sweep]\nsolver = [\"wcsph\", \"pcisph\"]\n"), "s2.toml")
+    code, err = exit_and_error(["sweep", str(small), "--dry-run", "--max-runs", "1"])
+    assert code == 2 and "2 runs" in err and "--max-runs 1" in err
+    res = CliRunner().invoke(cli, ["sweep", str(small), "--dry-run"])
+    assert res.exit_code == 0
+    assert res.output.splitlines()[0].startswith("the spec counts 2 runs")
+    res = CliRunner().invoke(cli, ["sweep", "--help"])
+    assert f"(default: {MAX_RUNS})" in " ".join(res.output.split())
+
+
+@pytest.mark.parametrize("body, words", [
+    ("runs = []\n", ["runs is empty"]),
+    ('[[runs]]\nsolver = "wcsph"\nlabel = "A"\n[[runs]]\nsolver = "wcsph"\nlabel = "B"\n',
+     ["'A'", "'B'", "the same run"]),
+    ('[[runs]]\nsolver = "wcsph"\nlabel = "A\\u0000B"\n', ["label", "control character"]),
+])
+def test_empty_runs_duplicate_labels_and_control_characters_are_errors(tmp_path, body, words):
+    assert_one_line_spec_error(write(tmp_path, spec_text(body)), words)
+
+
+@pytest.mark.parametrize("content", [b"\xff\xfe\x00\x01binary\x80", b"name = \"\xe9\"\n"])
+def test_a_binary_or_non_utf8_spec_is_one_line(tmp_path, content):
+    p = tmp_path / "s.toml"
+    p.write_bytes(content)
+    assert_one_line_spec_error(p, ["not a UTF-8 text file"])
+
+
+def test_every_experiment_spec_has_distinct_labels_and_loads():
+    for p in sorted((ROOT / "experiments").glob("*.toml")):
+        for quick in (False, True):
+            load_runs(p, quick=quick)
