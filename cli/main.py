@@ -203,15 +203,28 @@ def run_cmd(obj, scene, out, sets, threads, progress, convergence_at, overwrite,
         except ValueError:
             raise LpsphError(f"--convergence-at expects times in seconds, got "
                              f"{convergence_at!r}") from None
+    late = [t for t in times if t > cfg.get("t_end")]
+    if late:
+        raise LpsphError(f"--convergence-at {late[0]:g} is past t_end {cfg.get('t_end'):g} s: "
+                         "that step is never taken")
     if out is None:
         out = f"runs/{scene}_{cfg.get('solver')}.nc"
     if snapshot_every is not None and not (0 < snapshot_every < float("inf")):
         raise LpsphError(f"--snapshot-every must be a positive number of seconds, got "
                          f"{snapshot_every}")
+    from lpsph.run.estimate import cost_warning
+
+    warning = cost_warning(cfg)
+    if warning:
+        obj.log(f"warning: {warning}", 0)
     outs = Outputs(out, overwrite=overwrite, snapshot_every=snapshot_every,
                    checkpoint_every=checkpoint_every, resume=resume)
     res = simulate(cfg, outs, threads=threads, progress=progress, convergence_at=times,
                    log=obj.log)
+    if times and res.dataset is not None and "convergence_time" not in res.dataset:
+        obj.log(f"warning: --convergence-at {convergence_at} recorded nothing: solver "
+                f"{cfg.get('solver')} records no per-iteration density errors (no pressure "
+                "iterations to trace)", 0)
     obj.log(f"wrote {out}")
     if res.status == "diverged":
         click.echo(f"Error: run diverged: {res.reason}", err=True)

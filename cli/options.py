@@ -58,5 +58,8 @@ def collect_overrides(kwargs: dict, sets) -> dict:
         if isinstance(v, tuple):  # a repeatable option: values joined with ";"
             v = ";".join(v) if v else None
         if v is not None:
+            if p.name in ov:  # --t-end 0.02 --set t_end=0.01: which one was meant?
+                raise LpsphError(f"two values for {p.name}: {_opt_name(p)} {v} and --set "
+                                 f"{p.name}={ov[p.name]}; give one")
             ov[p.name] = v
     return ov

@@ -72,6 +72,13 @@ def resolve(scene: str, overrides: dict, where: str = "", foreign: str = "error"
                 f"{loc}unknown parameter {key!r} for solver {solver} in scene {scene}; "
                 f"allowed: {', '.join(names)}")
     sdef.check_resolution(params["resolution"])
+    try:
+        sdef.check_particles(params["resolution"], sparams)
+    except LpsphError as e:
+        raise LpsphError(f"{loc}{e}") from None
+    if params.get("fixed_dt") and params.get("cfl_velocity") is not None:
+        raise LpsphError(f"{loc}cfl_velocity has no effect with fixed_dt (the step stays at "
+                         "dt): give one of them")
     parse_points(params["probe_pressure"], sdef.dim, "probe_pressure")
     parse_points(params["probe_height"], sdef.dim - 1, "probe_height")
     if "min_iterations" in params and params["min_iterations"] > params["max_iterations"]:

@@ -27,6 +27,8 @@ class Param:
     optional: bool = False  # None allowed (meaning "automatic")
     multi: bool = False  # a repeatable CLI option; the values are joined with ";"
     normalize: object = None  # optional callable (value, name) -> canonical value or LpsphError
+    maximum: float | None = None  # must be <= maximum
+    below: float | None = None  # must be < below
 
     def describe(self) -> str:
         d = "auto" if self.default is None else self.default
@@ -83,6 +85,10 @@ class Param:
             raise LpsphError(f"{loc}{self.name} must be positive, got {value!r}")
         if self.nonneg and not out >= 0:
             raise LpsphError(f"{loc}{self.name} must be non-negative, got {value!r}")
+        if self.maximum is not None and not out <= self.maximum:
+            raise LpsphError(f"{loc}{self.name} must be at most {self.maximum:g}, got {value!r}")
+        if self.below is not None and not out < self.below:
+            raise LpsphError(f"{loc}{self.name} must be below {self.below:g}, got {value!r}")
         if self.normalize is not None:
             try:
                 out = self.normalize(out, self.name)
@@ -164,7 +170,8 @@ COMMON_PARAMS: tuple[Param, ...] = (
     P("max_density_error", float, 0.5, "1", "divergence: stop when the max density error exceeds "
       "this", positive=True),
     P("min_dt_fraction", float, 1e-3, "1", "divergence: stop when an adaptive time step falls below "
-      "this fraction of the run's first step (a collapsing time step)", positive=True),
+      "this fraction of the run's first step (a collapsing time step)", positive=True,
+      below=1.0),
     P("cap_streak", int, 200, "steps", "divergence: stop after this many consecutive steps at "
       "max_iterations (stalled steps leave the count as it is; a converged step resets it)",
       positive=True),

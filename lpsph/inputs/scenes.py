@@ -18,7 +18,9 @@ Conventions (recorded in every run's attributes):
 
 from __future__ import annotations
 
+import functools
 import math
+import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -79,10 +81,68 @@ class SceneDef:
     def check_resolution(self, text) -> None:
         self.resolution_factor(text)
 
+    def estimate(self, resolution, params: dict) -> tuple[float, float]:
+        """(fluid, boundary) particles of the scene at ``resolution`` with ``params`` (the
+        scene parameters), without allocating them: built exactly at a factor up to 1,
+        beyond it the build at 1 scaled by factor^dim (fluid) and factor^(dim-1) (walls)."""
+        f = self.resolution_factor(resolution)
+        kw = {k: p.default for k, p in self.params.items()}
+        kw.update(params)
+        nf, nb = _counts(self.name, min(f, 1.0), tuple(sorted(kw.items())))
+        if f > 1:
+            nf, nb = nf * f**self.dim, nb * f ** (self.dim - 1)
+        return nf, nb
+
+    def check_particles(self, resolution, params: dict) -> None:
+        """Refuse a run with fewer than MIN_FLUID fluid particles, or with more particles
+        than this machine's memory holds at BYTES_PER_PARTICLE each (before any allocation)."""
+        nf, nb = self.estimate(resolution, params)
+        if nf < MIN_FLUID:
+            raise LpsphError(f"resolution {resolution} gives too few fluid particles "
+                             f"({nf:.0f}) in {self.name}; a run needs at least {MIN_FLUID}")
+        need = (nf + nb) * BYTES_PER_PARTICLE
+        mem = _memory_bytes()
+        if mem is not None and need > mem:
+            raise LpsphError(f"resolution {resolution} gives too many particles for "
+                             f"{self.name} (about {nf + nb:.3g}: at least {_size(need)} at "
+                             f"{BYTES_PER_PARTICLE} bytes each; this machine has "
+                             f"{_size(mem)} of memory)")
+
     def make(self, resolution="1", **overrides) -> Scene:
         kw = {k: p.default for k, p in self.params.items()}
         kw.update(overrides)
         return self.build(self.resolution_factor(resolution), **kw)
+
+
+MIN_FLUID = 10  # the fewest fluid particles of a run (fewer is no fluid: no neighbourhood)
+BYTES_PER_PARTICLE = 1024  # [bytes] a low estimate of a run's memory per particle: state,
+# neighbour lists, solver arrays (the 1M-particle 3D runs of docs/benchmarks.md use more)
+
+
+@functools.lru_cache(maxsize=256)
+def _counts(name: str, factor: float, params: tuple) -> tuple[int, int]:
+    """(fluid, boundary) particle counts of scene ``name`` built at ``factor``."""
+    try:
+        sc = SCENES[name].build(factor, **dict(params))
+    except MemoryError:
+        raise LpsphError(f"{name}: the scene is too large to build with these parameters "
+                         "(out of memory)") from None
+    return sc.n_fluid, sc.n_boundary
+
+
+def _memory_bytes() -> int | None:
+    """This machine's physical memory [bytes], or None when it cannot be told."""
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def _size(nbytes: float) -> str:
+    for unit, k in (("EiB", 60), ("PiB", 50), ("TiB", 40), ("GiB", 30), ("MiB", 20)):
+        if nbytes >= 2**k:
+            return f"{nbytes / 2**k:.3g} {unit}"
+    return f"{nbytes / 1024:.3g} KiB"
 
 
 def lattice(lo, counts, dx) -> np.ndarray:
@@ -133,6 +193,15 @@ def box_walls(lo, counts, dx, wall_height_cells, layers=1, lid=False) -> np.ndar
     return np.asarray(lo)[None, :] + (idx + 0.5) * dx
 
 
+def _check_fits(scene: str, **kw):
+    """A tank smaller than its water column would be widened to the column in silence:
+    refuse it (kw: name=(value, the column's value, what it is))."""
+    for k, (v, column, what) in kw.items():
+        if v < column * (1 - 1e-9):
+            raise LpsphError(f"{scene}: {k} {v:g} m is less than the {what} {column:g} m "
+                             "(the water would not fit)")
+
+
 def _check_positive(**kw):
     for k, v in kw.items():
         if not v > 0:
@@ -148,6 +217,8 @@ def dam_break_2d(res: float, column_width: float, column_height: float, tank_wid
     4,608 fluid particles (the paper: 4,639; the aspect ratio 2 admits no closer count)."""
     _check_positive(column_width=column_width, column_height=column_height,
                     tank_width=tank_width, tank_height=tank_height, h_over_dx=h_over_dx)
+    _check_fits("dam_break_2d", tank_width=(tank_width, column_width, "column's width"),
+                tank_height=(tank_height, column_height, "column's height"))
     nx = max(1, int(round(particles_across * res)))
     dx = column_width / nx
     ny = max(1, int(round(column_height / dx)))
@@ -304,6 +375,9 @@ def dam_break_3d(res: float, tank_length: float, tank_height: float, tank_width:
     the wall lattice and centred). Walls 3 m high, no lid unless ``lid``. H = 1 m."""
     _check_positive(tank_length=tank_length, tank_height=tank_height, tank_width=tank_width,
                     column_size=column_size, h_over_dx=h_over_dx)
+    _check_fits("dam_break_3d", **{k: (v, column_size, "column_size") for k, v in
+                                   (("tank_length", tank_length), ("tank_height", tank_height),
+                                    ("tank_width", tank_width))})
     c = max(1, int(round(particles_across * res)))
     d = column_size / c
     nx = max(c, _cells(tank_length, d))

@@ -65,7 +65,8 @@ FIXED_POSITION_OPTIONS = (
 DFSPH_OPTIONS = ITERATION_PARAMS + FIXED_POSITION_OPTIONS + (
     P("dfsph_relaxation", float, 0.5, "1", "dfsph: relaxation omega of the Jacobi updates of both "
       "solves: 0.5 (SPlisHSPlasH from 2.13) or 1 (the full step of Bender & Koschier 2017 and "
-      "SPlisHSPlasH up to 2.11: unstable on our lattices, docs/iisph-dfsph.md)", positive=True),
+      "SPlisHSPlasH up to 2.11: unstable on our lattices, docs/iisph-dfsph.md)", positive=True,
+      maximum=1.0),
     P("eta_divergence", float, 1.0, "1/s", "dfsph: allowed mean divergence error "
       "mean_i max(Drho_i/Dt, 0) / rho0 of the divergence-free solve; SPlisHSPlasH's maxErrorV "
       "[%] at a step dt is maxErrorV / 100 / dt (the default: its 0.1 % at dt = 1e-3 s)",

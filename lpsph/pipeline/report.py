@@ -294,6 +294,9 @@ def _fresh(name: str, results: Path) -> bool:
 
 def write_report(results: Path | str = "results", log=None) -> Path:
     results = Path(results)
+    if not results.is_dir():  # a mistyped folder is bad input, not an empty report
+        raise LpsphError(f"results folder {results} not found" if not results.exists()
+                         else f"results {results} is not a folder")
     md = ["# lpsph reproduction report",
           "",
           "He et al. 2012, *Local Poisson SPH for Viscous Incompressible Fluids*: our runs "

@@ -137,6 +137,46 @@ class Checkpointer:
         """Put the checkpointed run into the time loop ``loop`` (a StepLoop of the same
         config) in place: its state, solver, series, convergence traces, counters, the trace
         times still due and the wall time so far."""
+        self._check_fits(loop)
+        try:
+            self._restore(loop)
+        except (KeyError, TypeError, ValueError, IndexError) as e:
+            raise LpsphError(f"checkpoint {self.path} does not fit this run ({type(e).__name__}"
+                             f" {e}); run without --resume to start over") from None
+
+    _META = ("t", "step", "loop", "trace_times", "every", "next_t", "wall_seconds", "solver",
+             "passes", "phase_seconds")
+    _CONV = ("conv/step", "conv/time", "conv/len", "conv/data")
+
+    def _check_fits(self, loop) -> None:
+        """A hand-edited or foreign checkpoint (a key missing, an array of another shape) is
+        one line, before anything of the run is touched."""
+        m, a = self.meta, self.arrays
+        missing = ([k for k in self._META if k not in m]
+                   + [f"state/{k}" for k in _STATE_ARRAYS if f"state/{k}" not in a]
+                   + [k for k in self._CONV if k not in a])
+        if not missing and isinstance(m["loop"], dict):
+            missing = [f"loop.{k}" for k in loop.COUNTERS if k not in m["loop"]]
+        if missing:
+            raise LpsphError(f"checkpoint {self.path} lacks {', '.join(missing[:3])}"
+                             f"{' ...' if len(missing) > 3 else ''}; run without --resume to "
+                             "start over")
+        state = loop.run.state
+        n = a["state/x"].shape[0] if a["state/x"].ndim else -1
+        for k in _STATE_ARRAYS:
+            arr, fresh = a[f"state/{k}"], getattr(state, k)
+            if (arr.ndim != fresh.ndim or arr.shape[1:] != fresh.shape[1:]
+                    or arr.shape[0] != n or not 0 <= n <= fresh.shape[0]):
+                raise LpsphError(f"checkpoint {self.path}: state/{k} has shape {arr.shape}, "
+                                 f"this run's has {fresh.shape} (at most that many "
+                                 f"particles, as many as state/x); run without --resume to "
+                                 "start over")
+        for k, arr in a.items():
+            if k.startswith("persistent/") and (arr.ndim == 0 or arr.shape[0] != n):
+                raise LpsphError(f"checkpoint {self.path}: {k} has shape {arr.shape}, not one "
+                                 f"row per particle ({n}); run without --resume to start over")
+
+    def _restore(self, loop) -> None:
         m, a = self.meta, self.arrays
         state, solver = loop.run.state, loop.run.solver
         for k in _STATE_ARRAYS:

@@ -40,6 +40,7 @@ import math
 
 import numpy as np
 
+from lpsph import LpsphError
 from lpsph._jit import njit
 from lpsph.core.kernels import w_cubic
 from lpsph.inputs.params import parse_points
@@ -209,13 +210,26 @@ def warm_observers(state, scene, fluid) -> None:
         obs.sample(state)
 
 
+def _check_inside(points, axes, scene, name) -> None:
+    """A probe outside the scene's domain would record NaN at every step: refuse it
+    (``axes``: the domain axes of the point's coordinates)."""
+    lo, hi = scene.domain_lo, scene.domain_hi
+    for pt in points:
+        if not all(lo[a] <= v <= hi[a] for v, a in zip(pt, axes, strict=True)):
+            box = " x ".join(f"[{lo[a]:g}, {hi[a]:g}]" for a in axes)
+            raise LpsphError(f"{name} point {','.join(f'{v:g}' for v in pt)} is outside the "
+                             f"scene's domain ({box} m): it would record nothing but NaN")
+
+
 def make_observers(cfg, scene, fluid) -> list:
     """The observers a run asks for (probe_pressure, probe_height) plus the dam-break front."""
     obs = []
     pp = parse_points(cfg.get("probe_pressure"), scene.dim, "probe_pressure")
+    _check_inside(pp, range(scene.dim), scene, "probe_pressure")
     if pp:
         obs.append(PressureProbes(pp, scene, fluid))
     ph = parse_points(cfg.get("probe_height"), scene.dim - 1, "probe_height")
+    _check_inside(ph, (0, 2)[: scene.dim - 1], scene, "probe_height")
     if ph:
         obs.append(HeightProbes(ph, scene, fluid))
     if scene.name in DAM_BREAK_SCENES:

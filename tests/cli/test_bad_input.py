@@ -143,3 +143,82 @@ def test_a_choice_named_none_or_auto_is_that_choice():
     assert P["wall_collision"].parse("none") == "none"
     assert P["wall_pressure"].parse("auto") == "auto"
     assert P["B"].parse("auto") is None  # optional, no such choice: no value
+
+
+# bad input that used to pass in silence or end in an internal error: one line, exit 2
+SILENT = [
+    (RUN + ["--out", "a" * 300 + ".nc"], "bytes long"),
+    (RUN + ["--resolution", "1e6"], "too many particles"),
+    (RUN + ["--resolution", "1e-6"], "too few fluid particles"),
+    (RUN + ["--set", "tank_width=0.1"], "tank_width 0.1 m is less than the column's"),
+    (["run", "dam_break_2d", "--t-end", "0.02", "--set", "t_end=0.01"],
+     "two values for t_end: --t-end 0.02 and --set t_end=0.01"),
+    (RUN + ["--dt", "1e-3", "--set", "dt=2e-3"], "two values for dt"),
+    (RUN + ["--fixed-dt", "--dt", "1e-4", "--cfl-velocity", "0.2"],
+     "cfl_velocity has no effect with fixed_dt"),
+    (RUN + ["--convergence-at", "0,1"], "--convergence-at 1 is past t_end"),
+    (RUN + ["--min-dt-fraction", "2"], "min_dt_fraction must be below 1"),
+    (RUN + ["--solver", "dfsph", "--dfsph-relaxation", "5"], "dfsph_relaxation must be at most 1"),
+    (RUN + ["--probe-pressure", "5,5"], "outside the scene's domain"),
+    (RUN + ["--probe-height", "-3"], "outside the scene's domain"),
+    (["report", "--results", "doesnotexist"], "results folder doesnotexist not found"),
+]
+
+
+@pytest.mark.parametrize("argv, needle", SILENT, ids=[" ".join(c[0][1:])[:40] for c in SILENT])
+def test_silently_accepted_input_is_refused(argv, needle, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    code, err = run_main(argv, capsys)
+    assert code == 2
+    assert needle in one_line(err)
+    assert list(tmp_path.iterdir()) == []  # nothing written, not even a folder
+
+
+def test_a_run_estimated_to_take_over_a_day_says_so_first(capsys, tmp_path, monkeypatch):
+    import lpsph.run.simulate as sim
+
+    calls = []
+    monkeypatch.setattr(sim, "simulate", lambda *a, **k: calls.append(1) or sim.RunResult(
+        "complete", "", 0, 0.0, 0.0, None))
+    main(["run", "dam_break_2d", "--t-end", "1e300", "--out", str(tmp_path / "x.nc")])
+    err = capsys.readouterr().err
+    assert err.splitlines()[0].startswith("warning: this run is estimated to take at least")
+    assert "days" in err.splitlines()[0] and calls == [1]
+    main(["run", "dam_break_2d", "--t-end", "0.1", "--out", str(tmp_path / "y.nc")])
+    assert "warning" not in capsys.readouterr().err
+
+
+def test_convergence_at_that_records_nothing_is_a_warning(capsys, tmp_path):
+    main(["run", "dam_break_2d", "--resolution", "0.25", "--t-end", "0.002", "--solver",
+          "wcsph", "--convergence-at", "0.001", "--out", str(tmp_path / "x.nc")])
+    err = capsys.readouterr().err
+    assert "warning: --convergence-at 0.001 recorded nothing" in err
+    assert "records no per-iteration density errors" in err
+
+
+@pytest.mark.parametrize("edit", ["missing", "shape"])
+def test_a_hand_edited_checkpoint_is_one_line(edit, capsys, tmp_path):
+    """A checkpoint with a key missing or an array of the wrong shape: one line, exit 2, the
+    checkpoint and the snapshot file kept as they were, no temporary file."""
+    from lpsph.inputs.config import resolve
+    from lpsph.run.simulate import Outputs, Stop, simulate
+
+    out = tmp_path / "r.nc"
+    cfg = resolve("dam_break_2d", {"resolution": "0.25", "t_end": 0.01})
+    simulate(cfg, Outputs(out, checkpoint_every=1e-4, snapshot_every=1e-3), stop=Stop(steps=3))
+    ck = tmp_path / "r.checkpoint.npz"
+    with np.load(ck) as z:
+        arrays = {k: z[k] for k in z.files}
+    if edit == "missing":
+        del arrays["state/rho"]
+    else:
+        arrays["state/x"] = arrays["state/x"][:-5, :2]
+    np.savez(ck, **arrays)
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    code, err = run_main(["run", "dam_break_2d", "--resolution", "0.25", "--t-end", "0.01",
+                          "--out", str(out), "--resume", "--snapshot-every", "1e-3"], capsys)
+    assert code == 2
+    line = one_line(err)
+    assert "checkpoint" in line and ("lacks state/rho" in line if edit == "missing"
+                                     else "state/x has shape" in line)
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
