@@ -31,8 +31,9 @@ from lpsph.run.recorder import check_place, check_writable, write_tmp
 class RunFiles:
     """The outputs of one run (an ``Outputs``: path, snapshots, checkpoints, resume)."""
 
-    def __init__(self, outs, cfg, convergence_at):
+    def __init__(self, outs, cfg, convergence_at, log=None):
         self.outs = outs
+        self.log = log
         self.path = outs.path
         self.solver_name = cfg.get("solver")
         self.lock = None
@@ -102,6 +103,8 @@ class RunFiles:
         o, run = self.outs, loop.run
         if o.resume:
             self.ck.restore(loop)
+            if o.snapshot_every is None:
+                self._supersede_snapshots(run.state.t)
         if o.snapshot_every is not None:
             if o.resume:  # the frames up to the checkpoint are kept
                 self.snaps = snapshots.reopen(self.path, o.snapshot_every, run.scene, run.state,
@@ -110,6 +113,27 @@ class RunFiles:
                 self.snaps = snapshots.start(self.path, o.overwrite, o.snapshot_every,
                                              run.scene, run.state, self.solver_name)
         loop.snaps = self.snaps
+
+    def _supersede_snapshots(self, t: float) -> None:
+        """A run resumed without snapshots keeps the interrupted run's snapshot file as it
+        is (status interrupted: its frames end at the interruption), marks it with the
+        attribute ``superseded`` and says so in a warning line."""
+        sp = snapshots.snapshot_path(self.path)
+        if not sp.exists():
+            return
+        note = (f"{self.path.name} was resumed at t = {t:.6g} s without snapshots: these "
+                "frames end at the interruption")
+        try:
+            import netCDF4
+
+            with netCDF4.Dataset(sp, "a") as nc:
+                nc.setncattr("superseded", note)
+            what = "kept, marked superseded"
+        except Exception:  # noqa: BLE001 - an unreadable file is only reported
+            what = "kept as it is (it could not be marked)"
+        if self.log is not None:
+            self.log(f"warning: {sp} from the interrupted run is {what}: this resumed run "
+                     "writes no snapshots (resume with --snapshot-every S to continue it)")
 
     def after_step(self, loop, now: bool = False) -> None:
         """The periodic checkpoint (``now``: save one at this step)."""

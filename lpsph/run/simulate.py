@@ -513,7 +513,7 @@ def simulate(cfg: RunConfig, out: Outputs | Path | str | None = None, *,
     temporary file left and the last checkpoint kept.
     """
     outs = out if isinstance(out, Outputs) else Outputs(out)
-    files = RunFiles(outs, cfg, convergence_at)  # refuses unwritable outputs before any work
+    files = RunFiles(outs, cfg, convergence_at, log)  # refuses unwritable outputs first
     with files.held():  # the output's lock (lpsph.run.lock), released however the run ends
         nthreads, tuner = choose_threads(threads)
         warmup = warm_kernels(cfg) if warm else 0.0

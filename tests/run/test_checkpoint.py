@@ -246,3 +246,30 @@ def test_a_segment_stops_at_its_time_and_resumes_to_the_same_run(tmp_path):
     assert b2.status == "complete"
     with xr.open_dataset(tmp_path / "a.nc") as da, xr.open_dataset(b_out) as db:
         assert_same_run(da, db)
+
+
+def test_resume_without_snapshots_says_what_becomes_of_the_old_snapshot_file(tmp_path, capsys):
+    """Resumed without --snapshot-every, the interrupted run's snapshot file is kept, marked
+    superseded (its status stays interrupted: its frames end at the interruption), and a
+    warning line says so."""
+    import netCDF4
+    from lpsph.cli.main import main
+
+    cfg = resolve("dam_break_2d", {"solver": "pcisph", "resolution": "0.3", "t_end": 0.01})
+    out = tmp_path / "b.nc"
+    simulate(cfg, Outputs(out, snapshot_every=0.002, checkpoint_every=0.003), threads=1,
+             stop=Stop(steps=8))
+    snaps = tmp_path / "b.snapshots.nc"
+    args = ["run", "dam_break_2d", "--solver", "pcisph", "--resolution", "0.3", "--t-end",
+            "0.01", "--out", str(out), "--resume", "--threads", "1"]
+    try:
+        main(args)
+    except SystemExit as e:
+        assert e.code in (None, 0)
+    err = capsys.readouterr().err
+    warn = [ln for ln in err.splitlines() if ln.startswith("warning:")]
+    assert len(warn) == 1 and "b.snapshots.nc" in warn[0] and "superseded" in warn[0], err
+    with netCDF4.Dataset(out) as ds:
+        assert ds.status == "complete"
+    with netCDF4.Dataset(snaps) as ds:
+        assert ds.status == "interrupted" and "b.nc" in ds.superseded
