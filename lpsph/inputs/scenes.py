@@ -88,16 +88,18 @@ class SceneDef:
         f = self.resolution_factor(resolution)
         kw = {k: p.default for k, p in self.params.items()}
         kw.update(params)
-        nf, nb = _counts(self.name, min(f, 1.0), tuple(sorted(kw.items())))
+        nf, nb = _counts(self.build, min(f, 1.0), tuple(sorted(kw.items())))
         if f > 1:
             nf, nb = nf * f**self.dim, nb * f ** (self.dim - 1)
         return nf, nb
 
     def check_particles(self, resolution, params: dict) -> None:
-        """Refuse a run with fewer than MIN_FLUID fluid particles, or with more particles
-        than this machine's memory holds at BYTES_PER_PARTICLE each (before any allocation)."""
+        """Refuse a resolution that leaves fewer than MIN_FLUID fluid particles (of a scene
+        that has that many at resolution 1: a stress scene of one particle is what it is),
+        or gives more particles than this machine's memory holds at BYTES_PER_PARTICLE each
+        (before any allocation)."""
         nf, nb = self.estimate(resolution, params)
-        if nf < MIN_FLUID:
+        if nf < MIN_FLUID and self.estimate("1", params)[0] >= MIN_FLUID:
             raise LpsphError(f"resolution {resolution} gives too few fluid particles "
                              f"({nf:.0f}) in {self.name}; a run needs at least {MIN_FLUID}")
         need = (nf + nb) * BYTES_PER_PARTICLE
@@ -120,13 +122,13 @@ BYTES_PER_PARTICLE = 1024  # [bytes] a low estimate of a run's memory per partic
 
 
 @functools.lru_cache(maxsize=256)
-def _counts(name: str, factor: float, params: tuple) -> tuple[int, int]:
-    """(fluid, boundary) particle counts of scene ``name`` built at ``factor``."""
+def _counts(build, factor: float, params: tuple) -> tuple[int, int]:
+    """(fluid, boundary) particle counts of the scene ``build`` makes at ``factor``."""
     try:
-        sc = SCENES[name].build(factor, **dict(params))
+        sc = build(factor, **dict(params))
     except MemoryError:
-        raise LpsphError(f"{name}: the scene is too large to build with these parameters "
-                         "(out of memory)") from None
+        raise LpsphError("the scene is too large to build with these parameters (out of "
+                         "memory)") from None
     return sc.n_fluid, sc.n_boundary
 
 
