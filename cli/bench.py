@@ -53,41 +53,15 @@ def bench_cmd(obj, scene, solvers, threads, resolutions, lmaxes, eta, dt, sets, 
     """Measure the per-step cost of SOLVERs on SCENE: numba compile excluded (reported as
     compile_seconds), phases, iterations, density error, peak memory. Each configuration runs
     in a fresh process."""
-    from lpsph.inputs.config import resolve
-    from lpsph.studies.bench import markdown, run_isolated, write_csv, write_record
+    from lpsph.studies.bench import markdown, write_csv, write_record
 
     over = parse_sets(sets)
     if eta is not None:
         over["eta"] = eta
     if dt is not None:
         over["dt"] = dt
-    solvers = solvers or ("wcsph",)
-    if "all" in solvers:
-        solvers = registry.names()
-    threads = threads or (1,)
-    resolutions = resolutions or ("1",)
-    jobs = []
-    for s in solvers:
-        takes = registry.record(s).takes_lmax
-        for lm in (lmaxes or (None,)) if takes else (None,):
-            o = dict(over)
-            if lm is not None:
-                o["lmax"] = lm
-            for r in resolutions:
-                # bad input: now; a --set option of another of the solvers is left out here
-                resolve(scene, {**o, "solver": s, "resolution": r}, where="bench",
-                        foreign="drop")
-                for t in threads:
-                    jobs.append((s, t, r, o))
-    rows = []
-    for s, t, r, o in jobs:
-        obj.log(f"bench {scene} {s} resolution {r} threads {t} ...", 2)
-        row = run_isolated(scene, s, t, r, steps, warmup, o, timeout=timeout)
-        rows.append(row)
-        if fmt == "json":
-            click.echo(json.dumps(row))
-        elif row.get("status") != "complete":
-            obj.log(f"{scene} {s} threads {t}: {row['status']}: {row.get('reason', '')}")
+    jobs = _bench_jobs(scene, over, solvers, lmaxes, resolutions or ("1",), threads or (1,))
+    rows = _run_jobs(obj, scene, jobs, steps, warmup, timeout, fmt)
     if fmt == "table":
         click.echo(markdown(rows))
     if not rows:
@@ -98,6 +72,45 @@ def bench_cmd(obj, scene, solvers, threads, resolutions, lmaxes, eta, dt, sets, 
     obj.log(f"wrote {out} (and .md, .jsonl)")
     if record_dir is not None:
         obj.log(f"wrote {write_record(rows, Path(record_dir), tag)}")
+
+
+def _bench_jobs(scene, over, solvers, lmaxes, resolutions, threads) -> list:
+    """(solver, threads, resolution, overrides) of every configuration, each checked now
+    (bad input: before any measuring; a --set option of another of the solvers is left out
+    here)."""
+    from lpsph.inputs.config import resolve
+
+    solvers = solvers or ("wcsph",)
+    if "all" in solvers:
+        solvers = registry.names()
+    jobs = []
+    for s in solvers:
+        takes = registry.record(s).takes_lmax
+        for lm in (lmaxes or (None,)) if takes else (None,):
+            o = dict(over)
+            if lm is not None:
+                o["lmax"] = lm
+            for r in resolutions:
+                resolve(scene, {**o, "solver": s, "resolution": r}, where="bench",
+                        foreign="drop")
+                jobs.extend((s, t, r, o) for t in threads)
+    return jobs
+
+
+def _run_jobs(obj, scene, jobs, steps, warmup, timeout, fmt) -> list:
+    """Measure each configuration in a fresh process; json: print each row as it ends."""
+    from lpsph.studies.bench import run_isolated
+
+    rows = []
+    for s, t, r, o in jobs:
+        obj.log(f"bench {scene} {s} resolution {r} threads {t} ...", 2)
+        row = run_isolated(scene, s, t, r, steps, warmup, o, timeout=timeout)
+        rows.append(row)
+        if fmt == "json":
+            click.echo(json.dumps(row))
+        elif row.get("status") != "complete":
+            obj.log(f"{scene} {s} threads {t}: {row['status']}: {row.get('reason', '')}")
+    return rows
 
 
 @click.command("bench-records")
