@@ -29,7 +29,7 @@ from pathlib import Path
 import pandas as pd
 
 from lpsph import LpsphError, WriteError
-from lpsph.run.lock import Lock
+from lpsph.run.lock import Lock, Locked
 from lpsph.run.snapshots import snapshot_path
 from lpsph.sweep import executors
 from lpsph.sweep.spec import RunSpec
@@ -95,7 +95,7 @@ def run_one(rs: RunSpec, path: str, threads: int | None = None,
             try:
                 res = simulate(rs.config, Outputs(**outs, resume=True), **kw)
                 resumed = True
-            except WriteError:  # the checkpoint stays for the next attempt
+            except (WriteError, Locked):  # the checkpoint stays for the next attempt
                 raise
             except LpsphError:
                 ck.replace(ck.with_name(ck.name + ".unused"))

@@ -122,3 +122,19 @@ def test_sweep_reruns_a_cached_run_whose_stored_config_differs(tmp_path):
     with xr.open_dataset(nc) as ds:
         assert json.loads(ds.attrs["spec"]) == runs[0].config.to_dict()
     assert run_sweep(runs, res)["cached"].all()
+
+
+def test_a_run_locked_by_another_writer_fails_and_keeps_its_checkpoint(tmp_path):
+    """A sweep's run whose file another process is writing is recorded failed with the
+    lock's message; that process's checkpoint is not set aside."""
+    from lpsph.run.checkpoint import checkpoint_path
+    from lpsph.run.lock import Lock
+
+    runs = load_runs(write(tmp_path, spec_text()))
+    nc = run_path(tmp_path / "res", runs[0])
+    nc.parent.mkdir(parents=True)
+    checkpoint_path(nc).write_bytes(b"the other writer's checkpoint")
+    with Lock(nc):
+        summary = run_sweep(runs, tmp_path / "res", checkpoint_every=0.001)
+    assert list(summary["status"]) == ["failed"] and "is being written by" in summary["reason"][0]
+    assert checkpoint_path(nc).read_bytes() == b"the other writer's checkpoint"
