@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import os
 import signal
+import time
 from contextlib import contextmanager
 
 from lpsph import LpsphError, WriteError
@@ -38,6 +39,7 @@ class RunFiles:
         self.solver_name = cfg.get("solver")
         self.lock = None
         self.snaps = None
+        self.guard = None  # the run's SignalGuard while its loop runs
         if outs.snapshot_every is not None:
             if self.path is None:
                 raise LpsphError("snapshots need an output path (--out)")
@@ -136,13 +138,15 @@ class RunFiles:
                      "writes no snapshots (resume with --snapshot-every S to continue it)")
 
     def after_step(self, loop, now: bool = False) -> None:
-        """The periodic checkpoint (``now``: save one at this step)."""
-        if self.ck is None:
-            return
-        if now:
-            self.ck.save(loop)
-        else:
-            self.ck.maybe(loop)
+        """The periodic checkpoint (``now``: save one at this step), then a signal held by
+        the run's SignalGuard ends the loop."""
+        if self.ck is not None:
+            if now:
+                self.ck.save(loop)
+            else:
+                self.ck.maybe(loop)
+        if self.guard is not None:
+            self.guard.check()
 
     def attrs(self) -> dict:
         if self.snaps is None:
@@ -214,23 +218,36 @@ def _check_name(path) -> None:
 
 class SignalGuard:
     """SIGINT and SIGTERM around a run's time loop and its final writes (docs/output.md,
-    signals). While armed (the loop), the first signal raises KeyboardInterrupt, which the
-    loop takes as the end of the run (its own SIGTERM handler, set inside the loop, does
-    the same); every later signal, and every signal once disarmed (the writes), is only
-    noted in ``late``: a second Ctrl-C does not break the writes. Outside the main thread
-    (no signal handlers there) it does nothing."""
+    signals). While armed (the loop), the first signal is held until the step going on has
+    ended (``check``, called after every step, raises KeyboardInterrupt then), so the series
+    stay whole; a further signal more than PATIENCE seconds later (a step that does not end)
+    raises at once. Signals closer together count as one (a terminal's Ctrl-C reaches a
+    sweep's workers and their parent, which passes it on). Once disarmed (the writes), every
+    signal is only noted in ``late``: a second Ctrl-C does not break the writes. Outside the
+    main thread (no signal handlers there) it does nothing. The loop's own SIGTERM handler,
+    set inside ``StepLoop.run_to_end``, takes SIGTERM during the loop."""
+
+    PATIENCE = 1.0  # [s]
 
     def __init__(self):
         self.armed = True
-        self.raised = False
+        self.pending: int | None = None
+        self.since = 0.0
         self.late: list[int] = []
         self.old: dict = {}
 
     def _on_signal(self, signum, frame):
-        if self.armed and not self.raised:
-            self.raised = True
+        if not self.armed:
+            self.late.append(signum)
+        elif self.pending is None:
+            self.pending, self.since = signum, time.monotonic()
+        elif time.monotonic() - self.since > self.PATIENCE:
             raise KeyboardInterrupt(f"signal {signum}")
-        self.late.append(signum)
+
+    def check(self) -> None:
+        """After a step: end the loop if a signal came during it."""
+        if self.armed and self.pending is not None:
+            raise KeyboardInterrupt(f"signal {self.pending}")
 
     def disarm(self) -> None:
         self.armed = False

@@ -522,7 +522,8 @@ def simulate(cfg: RunConfig, out: Outputs | Path | str | None = None, *,
         loop = StepLoop(run, probes=probes, tuner=tuner, trace_times=convergence_at)
         with files.writing(loop):  # a failed write: temporary files removed, checkpoint kept
             files.start(loop)  # resume: the checkpointed loop; snapshots: the first frame
-            with SignalGuard() as guard:  # a second Ctrl-C waits for the writes
+            with SignalGuard() as files.guard:  # a second Ctrl-C waits for the writes
+                guard = files.guard
                 status, reason = loop.run_to_end(files.after_step, stop,
                                                  Progress(loop.t_end, progress))
                 guard.disarm()
@@ -532,7 +533,7 @@ def simulate(cfg: RunConfig, out: Outputs | Path | str | None = None, *,
                 loop.series["_extra"] = probes.series(len(loop.series["time"]))
                 ds = build_dataset(loop.series, attrs, run.scene.dim, loop.convergence)
                 files.finish(loop, ds, attrs, status)
-    if guard.late and status != "interrupted":  # a signal the loop did not see still stops
+    if (guard.late or guard.pending) and status != "interrupted":  # still stops the caller
         raise KeyboardInterrupt
     if log is not None:
         log(f"{status}: {run.state.step} steps, t = {run.state.t:.4g} s, "

@@ -95,7 +95,11 @@ def _watch_parent(ppid: int) -> None:
     os._exit(130)
 
 
-def _worker_init(ppid: int) -> None:
+_SHARED: list = []  # in a worker: the pool's stop event, set by the parent on a signal
+
+
+def _worker_init(ppid: int, stop) -> None:
+    _SHARED[:] = [stop]
     os.environ["NUMBA_NUM_THREADS"] = "1"
     import numba
 
@@ -107,7 +111,7 @@ def _worker_init(ppid: int) -> None:
 
 def _pool_run(run_one, rs, path: str, checkpoint_every) -> dict:
     """One run in a worker; after a signal, a queued run is returned not run."""
-    if _STOP.is_set():
+    if _STOP.is_set() or (_SHARED and _SHARED[0].is_set()):
         return {"run_id": rs.run_id, "status": CANCELLED}
     _RUNNING.set()
     try:
@@ -144,8 +148,9 @@ def _collect(fut, done) -> None:
 def local_pool(todo, run_one, done, jobs: int, checkpoint_every=None) -> bool:
     """The runs in ``jobs`` spawned worker processes, one numba thread each."""
     ctx = mp.get_context("spawn")
+    stop = ctx.Event()
     pool = ProcessPoolExecutor(max_workers=min(jobs, len(todo)), mp_context=ctx,
-                               initializer=_worker_init, initargs=(os.getpid(),))
+                               initializer=_worker_init, initargs=(os.getpid(), stop))
     futs = [pool.submit(_pool_run, run_one, rs, str(nc), checkpoint_every) for rs, nc in todo]
     interrupted = False
     with sigterm_interrupts():
@@ -156,6 +161,7 @@ def local_pool(todo, run_one, done, jobs: int, checkpoint_every=None) -> bool:
             interrupted = True
     if interrupted:
         with _ignoring_signals():  # the workers' runs are being written: wait for them
+            stop.set()  # no worker starts another run
             for fut in futs:
                 fut.cancel()
             _stop_workers(pool)
