@@ -49,7 +49,23 @@ class Ctx:
             click.echo(msg, err=True)
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+class Interrupted(Exception):
+    """Ctrl-C (SIGINT) or SIGTERM reached the command outside a run's own handling."""
+
+
+class Group(click.Group):
+    """The command group: a KeyboardInterrupt leaves a command as ``Interrupted``, so that
+    click does not print its blank line before main's one-line message."""
+
+    def invoke(self, ctx):
+        try:
+            return super().invoke(ctx)
+        except KeyboardInterrupt:
+            raise Interrupted() from None
+
+
+@click.group(cls=Group,
+             context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
 @click.version_option(__version__, prog_name="lpsph")
 @click.option("-q", "--quiet", count=True, help="less output (repeatable)")
 @click.option("-v", "--verbose", count=True, help="more output (repeatable)")
@@ -187,15 +203,28 @@ def run_cmd(obj, scene, out, sets, threads, progress, convergence_at, overwrite,
         except ValueError:
             raise LpsphError(f"--convergence-at expects times in seconds, got "
                              f"{convergence_at!r}") from None
+    late = [t for t in times if t > cfg.get("t_end")]
+    if late:
+        raise LpsphError(f"--convergence-at {late[0]:g} is past t_end {cfg.get('t_end'):g} s: "
+                         "that step is never taken")
     if out is None:
         out = f"runs/{scene}_{cfg.get('solver')}.nc"
     if snapshot_every is not None and not (0 < snapshot_every < float("inf")):
         raise LpsphError(f"--snapshot-every must be a positive number of seconds, got "
                          f"{snapshot_every}")
+    from lpsph.run.estimate import cost_warning
+
+    warning = cost_warning(cfg)
+    if warning:
+        obj.log(f"warning: {warning}", 0)
     outs = Outputs(out, overwrite=overwrite, snapshot_every=snapshot_every,
                    checkpoint_every=checkpoint_every, resume=resume)
     res = simulate(cfg, outs, threads=threads, progress=progress, convergence_at=times,
                    log=obj.log)
+    if times and res.dataset is not None and "convergence_time" not in res.dataset:
+        obj.log(f"warning: --convergence-at {convergence_at} recorded nothing: solver "
+                f"{cfg.get('solver')} records no per-iteration density errors (no pressure "
+                "iterations to trace)", 0)
     obj.log(f"wrote {out}")
     if res.status == "diverged":
         click.echo(f"Error: run diverged: {res.reason}", err=True)
@@ -231,15 +260,23 @@ def run_cmd(obj, scene, out, sets, threads, progress, convergence_at, overwrite,
 @click.option("--progress/--no-progress", default=None,
               help="each run's progress bar with its time left (--jobs 1) (default: on a "
                    "terminal)")
+@click.option("--max-runs", type=click.IntRange(min=1), default=None, metavar="N",
+              help="refuse a spec that counts more than N runs (its [sweep] axes x [[runs]] "
+                   "x [[variant]], counted before it is expanded) (default: 10000)")
 @click.pass_obj
 def sweep_cmd(obj, spec, jobs, executor, scheduler, dry_run, quick, sets, results,
-              checkpoint_every, progress):
+              checkpoint_every, progress, max_runs):
     """Expand the experiment SPEC (TOML) and run every run not already done (an interrupted
     run resumes from its checkpoint). After each run: the time elapsed and an estimate of the
     time left."""
-    from lpsph.sweep.spec import load_runs
+    from lpsph.sweep.spec import MAX_RUNS, count_runs, expand, load
 
-    runs = load_runs(spec, quick=quick, sets=parse_sets(sets))
+    loaded = load(spec, quick=quick, sets=parse_sets(sets), max_runs=max_runs or MAX_RUNS,
+                  expand_runs=False)
+    if dry_run:
+        click.echo(f"the spec counts {count_runs(loaded):,} runs before exclusions and "
+                   "duplicates")
+    runs = expand(loaded)
     if dry_run:
         click.echo(f"{len(runs)} runs of {runs[0].experiment}"
                    + (" (quick variant)" if quick else ""))
@@ -254,6 +291,9 @@ def sweep_cmd(obj, spec, jobs, executor, scheduler, dry_run, quick, sets, result
                         progress=progress)
     with __import__("pandas").option_context("display.width", 160, "display.max_colwidth", 60):
         click.echo(summary.to_string(index=False))
+    if summary.attrs.get("interrupted"):
+        click.echo("Error: sweep interrupted: run it again to finish the missing runs", err=True)
+        return EXIT_INTERRUPTED
     if (summary["status"] == "failed").any():
         return 1
 
@@ -458,7 +498,7 @@ def main(argv=None):
     except LpsphError as e:
         click.echo(f"Error: {e}", err=True)
         sys.exit(EXIT_BAD_INPUT)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, Interrupted):
         click.echo("Error: interrupted", err=True)
         sys.exit(EXIT_INTERRUPTED)
     except Exception as e:  # a bug, not bad input: still one line (set LPSPH_TRACEBACK=1 for it)

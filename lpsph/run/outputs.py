@@ -19,20 +19,27 @@ kept.
 from __future__ import annotations
 
 import os
+import signal
+import time
 from contextlib import contextmanager
 
 from lpsph import LpsphError, WriteError
 from lpsph.run import checkpoint, snapshots
-from lpsph.run.recorder import check_writable, write_tmp
+from lpsph.run.lock import Lock
+from lpsph.run.recorder import check_place, check_writable, write_tmp
 
 
 class RunFiles:
     """The outputs of one run (an ``Outputs``: path, snapshots, checkpoints, resume)."""
 
-    def __init__(self, outs, cfg, convergence_at):
+    def __init__(self, outs, cfg, convergence_at, log=None):
         self.outs = outs
+        self.log = log
         self.path = outs.path
         self.solver_name = cfg.get("solver")
+        self.lock = None
+        self.snaps = None
+        self.guard = None  # the run's SignalGuard while its loop runs
         if outs.snapshot_every is not None:
             if self.path is None:
                 raise LpsphError("snapshots need an output path (--out)")
@@ -40,11 +47,57 @@ class RunFiles:
             if not (every > 0 and every < float("inf")):
                 raise LpsphError(f"snapshot interval must be a positive number of seconds, "
                                  f"got {every}")
-        self.ck = checkpoint.open_checkpoint(self.path, cfg, outs.checkpoint_every,
-                                             convergence_at, outs.resume, outs.overwrite)
+        every = outs.checkpoint_every
+        if every is not None and not (every > 0 and every < float("inf")):
+            raise LpsphError(f"checkpoint interval must be a positive number of seconds, "
+                             f"got {every}")
         if self.path is not None:
-            check_writable(self.path, outs.overwrite or outs.resume)
-        self.snaps = None
+            _check_name(self.path)
+            check_place(self.path)
+            self.lock = Lock(self.path).acquire()
+        try:
+            self.ck = checkpoint.open_checkpoint(self.path, cfg, outs.checkpoint_every,
+                                                 convergence_at, outs.resume, outs.overwrite)
+            if self.path is not None:
+                check_writable(self.path, outs.overwrite or outs.resume)
+        except BaseException:
+            self.release()
+            raise
+        # what was there at the start: the final rename replaces only these (or anything
+        # with overwrite)
+        self.existed = {p for p in self._finals() if p.exists()}
+
+    def _finals(self) -> list:
+        if self.path is None:
+            return []
+        out = [self.path]
+        if self.outs.snapshot_every is not None:
+            out.append(snapshots.snapshot_path(self.path))
+        return out
+
+    def release(self) -> None:
+        """Let the output's lock go (the run's files are in place, or it failed)."""
+        if self.lock is not None:
+            self.lock.release()
+            self.lock = None
+
+    @contextmanager
+    def held(self):
+        """The run's life: the lock is released when it ends, however it ends."""
+        try:
+            yield self
+        finally:
+            self.release()
+
+    def _check_appeared(self) -> None:
+        """Refuse to replace a file that appeared while the run went (module docstring)."""
+        if self.outs.overwrite:
+            return
+        for p in self._finals():
+            if p.exists() and p not in self.existed:
+                raise WriteError(f"cannot write {p}: the file appeared while the run went "
+                                 "(another process wrote it); not replaced (--overwrite "
+                                 "replaces it)")
 
     def start(self, loop) -> None:
         """A resumed run takes the checkpointed loop and continues its snapshot file; a new
@@ -52,6 +105,8 @@ class RunFiles:
         o, run = self.outs, loop.run
         if o.resume:
             self.ck.restore(loop)
+            if o.snapshot_every is None:
+                self._supersede_snapshots(run.state.t)
         if o.snapshot_every is not None:
             if o.resume:  # the frames up to the checkpoint are kept
                 self.snaps = snapshots.reopen(self.path, o.snapshot_every, run.scene, run.state,
@@ -61,14 +116,37 @@ class RunFiles:
                                              run.scene, run.state, self.solver_name)
         loop.snaps = self.snaps
 
-    def after_step(self, loop, now: bool = False) -> None:
-        """The periodic checkpoint (``now``: save one at this step)."""
-        if self.ck is None:
+    def _supersede_snapshots(self, t: float) -> None:
+        """A run resumed without snapshots keeps the interrupted run's snapshot file as it
+        is (status interrupted: its frames end at the interruption), marks it with the
+        attribute ``superseded`` and says so in a warning line."""
+        sp = snapshots.snapshot_path(self.path)
+        if not sp.exists():
             return
-        if now:
-            self.ck.save(loop)
-        else:
-            self.ck.maybe(loop)
+        note = (f"{self.path.name} was resumed at t = {t:.6g} s without snapshots: these "
+                "frames end at the interruption")
+        try:
+            import netCDF4
+
+            with netCDF4.Dataset(sp, "a") as nc:
+                nc.setncattr("superseded", note)
+            what = "kept, marked superseded"
+        except Exception:  # noqa: BLE001 - an unreadable file is only reported
+            what = "kept as it is (it could not be marked)"
+        if self.log is not None:
+            self.log(f"warning: {sp} from the interrupted run is {what}: this resumed run "
+                     "writes no snapshots (resume with --snapshot-every S to continue it)")
+
+    def after_step(self, loop, now: bool = False) -> None:
+        """The periodic checkpoint (``now``: save one at this step), then a signal held by
+        the run's SignalGuard ends the loop."""
+        if self.ck is not None:
+            if now:
+                self.ck.save(loop)
+            else:
+                self.ck.maybe(loop)
+        if self.guard is not None:
+            self.guard.check()
 
     def attrs(self) -> dict:
         if self.snaps is None:
@@ -82,8 +160,10 @@ class RunFiles:
         try:
             if self.snaps is not None:
                 self.snaps.finish(loop.run.state, attrs)
+            self._check_appeared()
         except WriteError:
-            series_tmp.unlink(missing_ok=True)
+            if series_tmp is not None:
+                series_tmp.unlink(missing_ok=True)
             raise
         if self.snaps is not None:
             self.snaps.commit()
@@ -118,3 +198,68 @@ class RunFiles:
                 what = ("nothing of the run is kept (no checkpoint yet: --checkpoint-every "
                         "saves one)")
             raise WriteError(f"{e}; {what}") from None
+
+
+NAME_MAX = 255  # [bytes] the longest file name most filesystems take
+LONGEST_SUFFIX = ".snapshots.nc.tmp"  # the longest name a run derives from its output's stem
+
+
+def _check_name(path) -> None:
+    """An output name too long for the filesystem (with the names derived from it) is bad
+    input, refused before anything is written."""
+    name = path.name
+    longest = max(len(name.encode()) + len(".lock"),
+                  len((path.stem + LONGEST_SUFFIX).encode()),
+                  len((path.stem + checkpoint.SUFFIX + ".tmp").encode()))
+    if longest > NAME_MAX:
+        raise LpsphError(f"output name {name[:40]}... is {len(name.encode())} bytes long; the "
+                         f"files named from it need at most {NAME_MAX} bytes (shorten --out)")
+
+
+class SignalGuard:
+    """SIGINT and SIGTERM around a run's time loop and its final writes (docs/output.md,
+    signals). While armed (the loop), the first signal is held until the step going on has
+    ended (``check``, called after every step, raises KeyboardInterrupt then), so the series
+    stay whole; a further signal more than PATIENCE seconds later (a step that does not end)
+    raises at once. Signals closer together count as one (a terminal's Ctrl-C reaches a
+    sweep's workers and their parent, which passes it on). Once disarmed (the writes), every
+    signal is only noted in ``late``: a second Ctrl-C does not break the writes. Outside the
+    main thread (no signal handlers there) it does nothing. The loop's own SIGTERM handler,
+    set inside ``StepLoop.run_to_end``, takes SIGTERM during the loop."""
+
+    PATIENCE = 1.0  # [s]
+
+    def __init__(self):
+        self.armed = True
+        self.pending: int | None = None
+        self.since = 0.0
+        self.late: list[int] = []
+        self.old: dict = {}
+
+    def _on_signal(self, signum, frame):
+        if not self.armed:
+            self.late.append(signum)
+        elif self.pending is None:
+            self.pending, self.since = signum, time.monotonic()
+        elif time.monotonic() - self.since > self.PATIENCE:
+            raise KeyboardInterrupt(f"signal {signum}")
+
+    def check(self) -> None:
+        """After a step: end the loop if a signal came during it."""
+        if self.armed and self.pending is not None:
+            raise KeyboardInterrupt(f"signal {self.pending}")
+
+    def disarm(self) -> None:
+        self.armed = False
+
+    def __enter__(self) -> SignalGuard:
+        try:
+            self.old = {s: signal.signal(s, self._on_signal)
+                        for s in (signal.SIGINT, signal.SIGTERM)}
+        except ValueError:  # not in the main thread
+            self.old = {}
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for s, h in self.old.items():
+            signal.signal(s, h)
