@@ -337,7 +337,7 @@ def _rate_f_once(x, u, idx, cnt, off, k0, slabs, m, fp, out):
 
 def _state(scene: str, resolution: str):
     from lpsph.inputs.config import resolve
-    from lpsph.run.simulate import StepLoop, setup
+    from lpsph.run.loop import StepLoop, setup
 
     run = setup(resolve(scene, {"solver": "pcisph", "resolution": resolution}))
     loop = StepLoop(run)

@@ -71,7 +71,8 @@ def _row(spec: str, rs, nc: Path) -> dict:
 
 def segments(spec: str, until: float, results: Path, threads) -> None:
     from lpsph.run.checkpoint import checkpoint_path
-    from lpsph.run.simulate import Outputs, Stop, simulate
+    from lpsph.run.loop import Stop
+    from lpsph.run.simulate import Outputs, simulate
     from lpsph.sweep.runner import DONE_STATUSES, read_status, run_path
     from lpsph.sweep.spec import load_runs
 

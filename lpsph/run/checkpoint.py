@@ -22,8 +22,8 @@ NetCDF data equal the uninterrupted run's bit for bit (wall-clock fields aside),
 both processes run the same compiled kernels (a fresh compile and numba's cached copy can
 differ in the last bits: docs/validation.md).
 
-``save(loop)`` writes and ``restore(loop)`` reads the time loop object (lpsph.run.simulate
-.StepLoop) with its run. The file is written under ``<name>.tmp`` and renamed into place
+``save(loop)`` writes and ``restore(loop)`` reads the time loop object
+(lpsph.run.loop.StepLoop) with its run. The file is written under ``<name>.tmp`` and renamed into place
 (never half-written); a write that fails (no space left) removes the temporary file, keeps
 the last good checkpoint and raises ``WriteError``. The checkpoint is deleted when the run
 ends complete or diverged with all its outputs written, and kept otherwise.

@@ -3,7 +3,7 @@
 Numba kernels over the fluid positions x (n, 3) [m] and velocities v (n, 3) [m/s]: whether
 every value is finite (a diverged step), which particles are still inside the domain (the
 others are removed and counted as lost), and the wall penetrations with the no-penetration
-clamp of the solid walls (docs/physics.md, walls). Only ``lpsph.run.simulate`` calls them.
+clamp of the solid walls (docs/physics.md, walls). Only the time loop (``lpsph.run.loop``) calls them.
 """
 
 import math
@@ -11,6 +11,7 @@ import math
 from numba import prange
 
 from lpsph._jit import njit, pjit
+from lpsph.inputs.scenes import wall_layers
 
 
 @pjit
@@ -107,3 +108,11 @@ def wall_penetrations(x, v, beyond, face_lo, face_hi, d, d_clamp, dim, wall_top,
             if not still:
                 beyond[i] = 0.0
     return k, c, e
+
+
+def clamp_depth(scene) -> float:
+    """Depth [m] beyond a wall face at which the no-penetration clamp acts: the centre of the
+    outer wall layer, (L - 1/2) dx with L = ``wall_layers`` (docs/physics.md, walls: a
+    particle past it has no wall particle behind it and leaves through the wall; one that
+    gets only as far as the inner layers is pushed back by them)."""
+    return (wall_layers(scene.h / scene.dx, scene.boundary_model) - 0.5) * scene.dx

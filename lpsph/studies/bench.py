@@ -4,11 +4,11 @@ Every measured configuration (scene, solver, threads, resolution) runs in its ow
 process, so its peak memory and its numba start-up are its own:
 
 1. a warm-up run of the same solver and options on a tiny scene of the same dimension
-   (``lpsph.run.simulate.warm_kernels``, as every run of a sweep) loads or compiles every
+   (``lpsph.run.warmup.warm_kernels``, as every run of a sweep) loads or compiles every
    kernel: its first step's wall time is ``compile_seconds`` (seconds; a cold numba cache
    compiles, a warm one loads the cached machine code);
 2. the resident set size after that is the baseline for ``bytes_per_particle``;
-3. the scene is built as ``lpsph run`` builds it (``lpsph.run.simulate.setup``) and steps
+3. the scene is built as ``lpsph run`` builds it (``lpsph.run.loop.setup``) and steps
    with the run's own step loop (``StepLoop.advance``: time-step choice, the solver's step,
    the recorded series, lost-particle and divergence checks). ``warmup`` steps run untimed,
    then ``steps`` steps are timed with the solvers' phase timer (phases: neighbors, density,
@@ -97,7 +97,7 @@ def _array_bytes(obj) -> int:
 def _setup(scene_name: str, over: dict):
     """The run as ``simulate`` sets it up, and its step loop (no end time: bench counts steps)."""
     from lpsph.inputs.config import resolve
-    from lpsph.run.simulate import StepLoop, setup
+    from lpsph.run.loop import StepLoop, setup
 
     run = setup(resolve(scene_name, over, where="bench"))
     return run, StepLoop(run, t_end=math.inf)
@@ -116,7 +116,7 @@ def measure(scene: str, solver: str, threads: int = 1, resolution: str = "1", st
     nthreads = set_threads(threads)
     # 1. warm-up on a tiny scene of the same dimension: compile / load every kernel
     from lpsph.inputs.config import resolve
-    from lpsph.run.simulate import warm_kernels
+    from lpsph.run.warmup import warm_kernels
 
     cfg = resolve(scene, over, where="bench")  # bad options fail here, before the warm-up
     dim = SCENES[scene].dim

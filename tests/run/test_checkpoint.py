@@ -13,7 +13,8 @@ from lpsph.cli.main import cli
 from lpsph import LpsphError
 from lpsph.inputs.config import resolve
 from lpsph.run.checkpoint import checkpoint_path
-from lpsph.run.simulate import Outputs, Stop, simulate
+from lpsph.run.loop import Stop
+from lpsph.run.simulate import Outputs, simulate
 
 # wall-clock fields: the only ones allowed to differ between a resumed and an uninterrupted run
 WALL_VARS = {"wall_time"}

@@ -1,4 +1,4 @@
-"""The time loop (lpsph.run.simulate.StepLoop): what it counts across steps and what ends a
+"""The time loop (lpsph.run.loop.StepLoop): what it counts across steps and what ends a
 run: the wall clamp (its events, the energy it removes, its divergence rule), the density
 after a clamp with Verlet lists kept, the stall rule, and the run's totals as attributes."""
 
@@ -7,7 +7,9 @@ import pytest
 
 from lpsph.inputs.config import resolve
 from lpsph.run import guards
-from lpsph.run.simulate import StepLoop, clamp_depth, setup, simulate
+from lpsph.run.guards import clamp_depth
+from lpsph.run.loop import StepLoop, setup
+from lpsph.run.simulate import simulate
 
 
 def _run_droplets(mode: str, **extra):
@@ -166,7 +168,7 @@ def test_compile_timer_counts_a_compile_and_not_a_call():
     compiles (seconds > 0), its next calls do not add to it, and stopped it counts nothing."""
     from numba import njit
 
-    from lpsph.run.simulate import CompileTimer
+    from lpsph.run.loop import CompileTimer
 
     @njit(cache=False)
     def fresh(x):
@@ -231,7 +233,8 @@ EVERY_KERNEL_PROBE = """
 import sys
 from numba.core.dispatcher import Dispatcher
 from lpsph.inputs.config import resolve
-from lpsph.run.simulate import simulate, warm_kernels
+from lpsph.run.simulate import simulate
+from lpsph.run.warmup import warm_kernels
 
 
 def loaded():

@@ -1,6 +1,6 @@
 """The progress display: plain lines with an ETA when stderr is not a terminal."""
 
-from lpsph.run.simulate import Progress
+from lpsph.run.progress import Progress
 
 
 def test_plain_lines_off_a_terminal(capsys, monkeypatch):

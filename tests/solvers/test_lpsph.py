@@ -202,7 +202,7 @@ def test_wall_images_keep_the_pressure_up_at_the_floor(lmax, floor_without):
     """A uniformly compressed resting tank, one LPSPH correction (Dirichlet, l_i = lmax):
     without the walls' images the first row above the floor gets less pressure than the
     bulk (0.91 of it at lmax h, 0.66 at 3h); with them (lp_walls = mirror) the same."""
-    from lpsph.run.simulate import setup
+    from lpsph.run.loop import setup
     from lpsph.solvers.lpsph import NO_PLANES, _radii, wall_planes
 
     run = setup(resolve("hydrostatic_2d", {"solver": "lpsph", "lmax": lmax, "redistance": False,

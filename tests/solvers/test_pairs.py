@@ -226,7 +226,7 @@ def test_rows_ascend_and_the_slabs_hold_each_pair(scene, res):
     row's j <= i), and every pair i < j lies in one slab or two adjacent ones, so the slabs
     of one parity never write to the same particle."""
     if scene.startswith("dam"):
-        from lpsph.run.simulate import setup
+        from lpsph.run.loop import setup
 
         st = setup(resolve(scene, {"solver": "dfsph", "resolution": res})).state
         st.update_neighbors()

@@ -12,7 +12,8 @@ from lpsph.core.kernels import kernel_grad, kernel_w
 from lpsph.core.state import State, make_fluid
 from lpsph.inputs.config import resolve
 from lpsph.inputs.scenes import build_scene
-from lpsph.run.simulate import setup, simulate
+from lpsph.run.loop import setup
+from lpsph.run.simulate import simulate
 from lpsph.solvers import make_solver
 from lpsph.solvers.pbf import pbf_apply, pbf_displacement, pbf_lambda
 

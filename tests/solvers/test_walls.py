@@ -10,7 +10,8 @@ from lpsph.core.state import State, make_fluid
 from lpsph.inputs.config import resolve
 from lpsph.inputs.scenes import build_scene
 from lpsph.run import guards
-from lpsph.run.simulate import StepLoop, setup, simulate
+from lpsph.run.loop import StepLoop, setup
+from lpsph.run.simulate import simulate
 from lpsph.solvers import make_solver
 from lpsph.solvers.base import DT_END, DT_FORCE, DT_MAX, DT_VELOCITY
 from lpsph.solvers.iterative import StopTest
@@ -435,7 +436,7 @@ def test_a_collapsing_time_step_is_a_divergence():
 
 
 def test_kernel_wrappers_refuse_stale_buffers():
-    from lpsph.run.simulate import setup
+    from lpsph.run.loop import setup
 
     run = setup(resolve("hydrostatic_2d", {"solver": "pcisph", "resolution": "0.25"}))
     s, st = run.solver, run.state
@@ -453,7 +454,7 @@ def test_lost_particles_are_told_apart_through_a_wall_or_over_it(mode):
     """Without the clamp a particle out through a wall is lost through a wall; with it the
     particle is put back on the face (counted as a penetration) and only the one over the
     wall is lost."""
-    from lpsph.run.simulate import StepLoop, setup
+    from lpsph.run.loop import StepLoop, setup
 
     run = setup(resolve("hydrostatic_2d", {"solver": "pcisph", "resolution": "0.25",
                                            "max_lost_fraction": 0.5, "max_clamp_fraction": 0.5,
@@ -474,7 +475,7 @@ def test_lost_particles_are_told_apart_through_a_wall_or_over_it(mode):
 
 
 def test_only_losses_through_a_wall_count_as_divergence():
-    from lpsph.run.simulate import StepLoop, setup
+    from lpsph.run.loop import StepLoop, setup
 
     def loop_with(y_of):
         run = setup(resolve("hydrostatic_2d", {"solver": "pcisph", "resolution": "0.25",

@@ -139,7 +139,8 @@ def test_write_rows_writes_every_row_with_the_environment_and_no_temporary_file(
 def test_paper_cost_extrapolates_an_interrupted_run_and_measures_a_finished_one(tmp_path):
     """benchmarks/paper_cost.py: a run stopped at a segment is extrapolated to its t_end at
     its own cost per simulated second; a complete one is measured; a missing one is not run."""
-    from lpsph.run.simulate import Outputs, Stop, simulate
+    from lpsph.run.loop import Stop
+    from lpsph.run.simulate import Outputs, simulate
     from lpsph.sweep.runner import run_path
     from lpsph.sweep.spec import load_runs
 

@@ -155,7 +155,7 @@ def passes(rounds: int, threads: int) -> list[dict]:
     """Part 1 of the module docstring."""
     from lpsph.core import sph
     from lpsph.inputs.config import resolve
-    from lpsph.run.simulate import StepLoop, setup
+    from lpsph.run.loop import StepLoop, setup
 
     set_threads(threads)
     run = setup(resolve("dam_break_3d", {"solver": "pcisph", "resolution": "1"}))

@@ -451,7 +451,7 @@ def variants(x: np.ndarray, radius: float, capacity: int):
 
 def _state(scene: str, resolution: str):
     from lpsph.inputs.config import resolve
-    from lpsph.run.simulate import StepLoop, setup
+    from lpsph.run.loop import StepLoop, setup
 
     run = setup(resolve(scene, {"solver": "pcisph", "resolution": resolution}))
     loop = StepLoop(run)

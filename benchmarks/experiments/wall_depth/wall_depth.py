@@ -118,7 +118,7 @@ def run_case(case: dict) -> dict:
     """One run without the clamp; the excursion counts at every candidate depth."""
     os.environ.setdefault("NUMBA_NUM_THREADS", "1")
     from lpsph.inputs.config import resolve
-    from lpsph.run.simulate import StepLoop, setup
+    from lpsph.run.loop import StepLoop, setup
 
     params = {**case["params"], "wall_collision": "none", "max_lost_fraction": 1.0}
     run = setup(resolve(case["scene"], params))
