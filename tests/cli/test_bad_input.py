@@ -201,7 +201,8 @@ def test_a_hand_edited_checkpoint_is_one_line(edit, capsys, tmp_path):
     """A checkpoint with a key missing or an array of the wrong shape: one line, exit 2, the
     checkpoint and the snapshot file kept as they were, no temporary file."""
     from lpsph.inputs.config import resolve
-    from lpsph.run.simulate import Outputs, Stop, simulate
+    from lpsph.run.loop import Stop
+    from lpsph.run.simulate import Outputs, simulate
 
     out = tmp_path / "r.nc"
     cfg = resolve("dam_break_2d", {"resolution": "0.25", "t_end": 0.01})
