@@ -110,3 +110,38 @@ def _layer(mod: str) -> int:
 def test_imports_go_down_the_layers(mod):
     up = sorted(m for m in GRAPH[mod] if _layer(m) > _layer(mod))
     assert not up, f"{mod} imports higher layers: {', '.join(up)}"
+
+
+def _private_uses(path: Path, mods: dict) -> list[str]:
+    """Where ``path`` imports a private name (one leading underscore) from another lpsph
+    module, or reaches one as an attribute of an imported lpsph module or name."""
+    tree = ast.parse(path.read_text())
+    bound, out = set(), []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and (node.level or (node.module or "").startswith("lpsph")):
+            for a in node.names:
+                if a.name.startswith("_") and not a.name.startswith("__"):
+                    out.append(f"line {node.lineno}: imports {a.name} from {node.module}")
+                bound.add(a.asname or a.name)
+        elif isinstance(node, ast.Import):
+            bound.update((a.asname or a.name).split(".")[0] for a in node.names
+                         if a.name.startswith("lpsph"))
+    for node in ast.walk(tree):
+        if (isinstance(node, ast.Attribute) and node.attr.startswith("_")
+                and not node.attr.startswith("__") and isinstance(node.value, ast.Name)
+                and node.value.id in bound):
+            out.append(f"line {node.lineno}: uses {node.value.id}.{node.attr}")
+    return out
+
+
+@pytest.mark.parametrize("mod", sorted(_modules()))
+def test_no_private_name_crosses_modules(mod):
+    """A helper used by two modules is public in the module where it belongs."""
+    used = _private_uses(_modules()[mod], GRAPH)
+    assert not used, f"{mod}: " + "; ".join(used)
+
+
+def test_the_private_name_check_sees_a_crossing(tmp_path):
+    bad = tmp_path / "m.py"
+    bad.write_text("from lpsph.run.recorder import _x\nfrom lpsph.core import sph\nsph._y\n")
+    assert len(_private_uses(bad, GRAPH)) == 2

@@ -297,6 +297,40 @@ def _fresh(name: str, results: Path) -> bool:
     return png.stat().st_mtime >= max(f.stat().st_mtime for f in runs)
 
 
+def _tables_section(results: Path, log) -> tuple[dict, list[str]]:
+    """The paper's tables that have runs, written to tables/ (None for one without), and their
+    report sections."""
+    tabs, md = {}, []
+    for name in TABLES:
+        df, notes = build(name, results, log)
+        has = (df.status != "not run").any()
+        tabs[name] = df if has else None
+        if has:
+            write_table(name, results, log)
+            md += [f"## {name}", "", to_markdown(df, notes),
+                   f"Files: `tables/{name}.csv`, `.md`, `.tex`.", ""]
+    return tabs, md
+
+
+def _figures_section(results: Path, log) -> list[str]:
+    """Every figure's section: the picture (made unless fresh), or why it is missing."""
+    md = []
+    for name in FIGURES:
+        try:
+            if not _fresh(name, results):
+                write_figure(name, results, log)
+        except LpsphError as e:
+            if log:
+                log(f"{name}: {e}")
+            md += [f"## {name}", "", f"not produced: {e}", ""]
+            continue
+        md += [f"## {name}", "", f"![{name}](figures/{name}.png)", ""]
+        anim = animation_path(name, results) if name in ANIMATED else None
+        if anim is not None:
+            md += [f"Animation: [{anim.name}](figures/{anim.name}).", ""]
+    return md
+
+
 def write_report(results: Path | str = "results", log=None) -> Path:
     results = Path(results)
     if not results.is_dir():  # a mistyped folder is bad input, not an empty report
@@ -318,28 +352,9 @@ def write_report(results: Path | str = "results", log=None) -> Path:
           "",
           *_settings(results, log),
           ""]
-    tabs = {}
-    for name in TABLES:
-        df, notes = build(name, results, log)
-        has = (df.status != "not run").any()
-        tabs[name] = df if has else None
-        if has:
-            write_table(name, results, log)
-            md += [f"## {name}", "", to_markdown(df, notes),
-                   f"Files: `tables/{name}.csv`, `.md`, `.tex`.", ""]
-    for name in FIGURES:  # every figure: the picture, or why it is missing
-        try:
-            if not _fresh(name, results):
-                write_figure(name, results, log)
-        except LpsphError as e:
-            if log:
-                log(f"{name}: {e}")
-            md += [f"## {name}", "", f"not produced: {e}", ""]
-            continue
-        md += [f"## {name}", "", f"![{name}](figures/{name}.png)", ""]
-        anim = animation_path(name, results) if name in ANIMATED else None
-        if anim is not None:
-            md += [f"Animation: [{anim.name}](figures/{anim.name}).", ""]
+    tabs, sections = _tables_section(results, log)
+    md += sections
+    md += _figures_section(results, log)
     md += _performance(results)
     md += _validation(results)
     quick = any(r.quick for e in EXPERIMENTS for r in collect(results, e))

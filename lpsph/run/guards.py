@@ -11,7 +11,7 @@ import math
 from numba import prange
 
 from lpsph._jit import njit, pjit
-from lpsph.inputs.scenes import wall_layers
+from lpsph.inputs.geometry import wall_layers
 
 
 @pjit

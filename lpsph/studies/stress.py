@@ -26,8 +26,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from lpsph.inputs.config import resolve
+from lpsph.inputs.geometry import box_walls, lattice, wall_layers
 from lpsph.inputs.registry import names
-from lpsph.inputs.scenes import SCENES, Scene, SceneDef, box_walls, build_scene, lattice, wall_layers
+from lpsph.inputs.scenes import SCENES, Scene, SceneDef, build_scene
 
 SOLVERS = names()  # every registered solver, for the stress tables
 

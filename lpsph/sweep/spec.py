@@ -40,21 +40,10 @@ the file, the key and the allowed values. A solver's own option (lmax, relaxatio
 to the runs of the solvers that have it and is left out of the others' runs, so one [fixed]
 table or sweep axis can serve runs of several solvers.
 
-A number may instead be read from the paper's Table 2 (``lpsph/data/paper/paper_table2.csv``)::
-
-    dt = { paper_table2 = "dt_s" }   # the column's value in the row of the run's scene and
-                                     # solver (the paper's published time step)
-
-so a spec states which published number it uses without copying it; a run whose scene and
-solver have no such number in the paper's table is a one-line error.
-
-The run id is a 12-hex-digit sha256 of the canonical JSON of the resolved config, every
-parameter at its value (plus the convergence times, the quick flag and ``snapshot_every``
-when set): the same spec gives the same ids, any change of a value, of a default or of the
-parameter set gives new ids. Setting ``snapshot_every`` gives new ids (the run must write
-snapshots). ``frames`` only chooses which snapshots a figure shows:
-it is stored in the run files' ``frames`` attribute, not hashed, and a sweep refreshes the
-attribute of cached runs when it changes.
+A number may instead be read from the paper's Table 2: ``dt = { paper_table2 = "dt_s" }``
+(docs/specs.md). Each run's id hashes its resolved config (``run_id``); ``frames`` only
+chooses which snapshots a figure shows: it is stored in the run files' ``frames`` attribute,
+not hashed, and a sweep refreshes the attribute of cached runs when it changes.
 """
 
 from __future__ import annotations

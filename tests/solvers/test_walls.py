@@ -516,7 +516,7 @@ def test_only_losses_through_a_wall_count_as_divergence():
 
 @pytest.mark.parametrize("h_over_dx,layers", [(1.0, 2), (1.2, 3), (1.5, 3), (2.0, 4)])
 def test_filled_walls_have_a_layer_behind_the_first(h_over_dx, layers):
-    from lpsph.inputs.scenes import wall_layers
+    from lpsph.inputs.geometry import wall_layers
 
     assert wall_layers(h_over_dx, "filled") == layers
     assert wall_layers(h_over_dx, "akinci") == 1

@@ -106,7 +106,7 @@ class DepthTracker:
 
 def thresholds(scene) -> dict:
     """Candidate clamp depths [m]: each wall layer's centre and the back of the wall."""
-    from lpsph.inputs.scenes import wall_layers
+    from lpsph.inputs.geometry import wall_layers
 
     layers = wall_layers(scene.h / scene.dx, scene.boundary_model)
     out = {f"layer{k}": (k - 0.5) * scene.dx for k in range(1, layers + 1)}
