@@ -24,6 +24,7 @@ RESOLUTION = {
     "drop_splash_3d": "0.15",  # 619
     "hydrostatic_3d": "0.4",  # 512
     "dam_break_3d": "0.2",  # 1000
+    "elliptical_drop_2d": "0.5",  # 1264
 }
 DT = 1e-5  # [s] the largest step: below every scene's WCSPH sound-speed limit at these resolutions
 STEPS = 3
