@@ -35,12 +35,14 @@ class Interrupted(Exception):
 
 
 @contextmanager
-def _sigterm_interrupts():
-    """SIGTERM raises Interrupted while the loop steps (SIGINT raises KeyboardInterrupt
-    already); the old handler is put back after. Outside the main thread nothing changes."""
+def sigterm_raises(exc: type[BaseException]):
+    """While inside, SIGTERM raises ``exc`` ("signal 15") in the main thread, as SIGINT
+    raises KeyboardInterrupt; the old handler is put back after. Outside the main thread
+    nothing changes. The time loop raises Interrupted (the run is written as interrupted); a
+    sweep's parent raises KeyboardInterrupt (lpsph.sweep.executors)."""
 
     def on_term(signum, frame):
-        raise Interrupted(f"signal {signum}")
+        raise exc(f"signal {signum}")
 
     try:
         old = signal.signal(signal.SIGTERM, on_term)
@@ -213,7 +215,7 @@ class StepLoop:
         status, reason = "complete", ""
         self._t0 = time.perf_counter()
         try:
-            with _sigterm_interrupts(), self._compiling():
+            with sigterm_raises(Interrupted), self._compiling():
                 while not self.done:
                     why = self.advance()
                     if why is not None:

@@ -25,27 +25,16 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
 
 from lpsph import LpsphError
+from lpsph.run.loop import sigterm_raises
 
 PARENT_POLL = 0.5  # [s] how often a worker checks that its parent is alive
 CANCELLED = "cancelled"  # a queued run a worker did not start after a signal
 
 
-@contextmanager
 def sigterm_interrupts():
     """SIGTERM raises KeyboardInterrupt, as SIGINT does (in the main thread only; a run's
     own time loop sets its handler for the run and puts this one back)."""
-    def on_term(signum, frame):
-        raise KeyboardInterrupt(f"signal {signum}")
-
-    try:
-        old = signal.signal(signal.SIGTERM, on_term)
-    except ValueError:  # not in the main thread
-        old = None
-    try:
-        yield
-    finally:
-        if old is not None:
-            signal.signal(signal.SIGTERM, old)
+    return sigterm_raises(KeyboardInterrupt)
 
 
 def _interrupted_row(rs, why: str) -> dict:
