@@ -88,7 +88,8 @@ from lpsph.pipeline.publish_tables import (
 
 # the specs whose runs the page shows, in the order of `make paper`, then the studies
 PAGE_SPECS = ("table1", "table2", "table2_3d", "fig2", "fig3", "fig5", "fig5_2d", "fig6", "fig7",
-              "fig8", "fig9", "readings", "readings_3d", "pareto", "pareto_3d")
+              "fig8", "fig9", "readings", "readings_3d", "readings_protocols", "pareto",
+              "pareto_3d")
 MAX_TOTAL_FIGURE_BYTES = 6_000_000  # [B] all PNGs of the page
 DATE_PREFIX = "Generated on "
 PAGE = "README.md"

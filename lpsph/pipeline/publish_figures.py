@@ -103,12 +103,13 @@ def section_readings(page: Page, results: Path, ran: dict, log, st=None) -> None
     except LpsphError:
         page.add(not_run("readings", "nor of `experiments/readings_3d.toml`"), "")
         return
-    for spec in ("readings", "readings_3d"):
+    for spec in ("readings", "readings_3d", "readings_protocols"):
         if not ran[spec]:
             page.add(not_run(spec), "")
     page.add("Each reading moves one open choice of the paper (or a named combination) away "
              "from our defaults and reruns the Table 1 and Table 2 rows under it "
-             "(`experiments/readings.toml`, `readings_3d.toml`); one row per reading "
+             "(`experiments/readings.toml`, `readings_3d.toml`; the paper's fixed time steps: "
+             "`readings_protocols.toml`); one row per reading "
              "(`lpsph.pipeline.readings`).", "")
     verdicts = [c for c in df.columns if c.startswith("claim_")]
     short = df[["reading", "runs", "complete", *verdicts]].assign(

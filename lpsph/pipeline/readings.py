@@ -28,6 +28,7 @@ eigenvalue of one correction and the critical particle radius of each reading co
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -56,7 +57,7 @@ from lpsph.pipeline.tables import (
 )
 from lpsph.solvers.stability import reading_summary
 
-EXPERIMENTS = ("readings", "readings_3d")
+EXPERIMENTS = ("readings", "readings_3d", "readings_protocols")
 TABLE1_SCENE = "dam_break_2d"  # Table 1 is the 2D dam break
 # the paper's methods (the readings are of the paper's claims), those with an lmax
 ALL = names(paper=True)
@@ -65,12 +66,14 @@ LP = names(paper=True, takes_lmax=True)
 
 @dataclass(frozen=True)
 class Axis:
-    """One open choice: the parameter, the solvers it enters, and (green) the rows it enters."""
+    """One open choice: the parameter, the solvers it enters, and (green) the rows it enters;
+    read: the value of a run where it is not the run's parameter (a time-step protocol)."""
 
     name: str
     param: str
     solvers: tuple
     lmax0_only: bool = False  # green: the lmax > 0 rows name their Green's function themselves
+    read: object = None  # callable(Run) -> value, with the default DEFAULT_PROTOCOL
 
     def enters(self, r: Run) -> bool:
         if r.params["solver"] not in self.solvers:
@@ -78,32 +81,85 @@ class Axis:
         return not self.lmax0_only or str(r.params.get("lmax", "0")) == "0"
 
     def value(self, r: Run):
+        if self.read is not None:
+            return self.read(r)
         if self.param == "green":
             return run_green(r)
-        if self.param == "dt":
-            return dt_reading(r)
         return r.params.get(self.param, self.default(r))
 
     def default(self, r: Run):
+        if self.read is not None:
+            return "auto" if self.name == "wcsph_dt" else DEFAULT_PROTOCOL
         if self.param == "green":
             return "free"  # what auto resolves to at lmax 0
-        if self.param == "dt":
-            return "auto"
         if self.param in param_index():
             return param_index()[self.param].default
         return SCENES[r.params["scene"]].params[self.param].default
 
 
+# the resolution of each scene that the paper's numbers are for: its Table 2 time steps are
+# scaled with dx to the resolution of a run (dt ~ dx at a fixed sound speed)
+PAPER_RESOLUTION = {"dam_break_2d": "1", "water_drop_3d": "113k"}
+DEFAULT_PROTOCOL = "default"  # a run at its spec's own (adaptive) step
+
+
+@functools.cache
+def _dx(scene: str, resolution: str) -> float:
+    """dx [m] of a scene at a resolution (the scene is built once per pair)."""
+    return float(build_scene(scene, resolution).dx)
+
+
+def paper_step(r: Run) -> float:
+    """The paper's Table 2 time step for a run's scene and solver [s], scaled with dx from
+    the paper's resolution (PAPER_RESOLUTION) to the run's; NaN where the paper gives none."""
+    scene = r.params["scene"]
+    paper = paper_number("table2", "dt_s", scene, r.params["solver"])
+    if not math.isfinite(paper) or scene not in PAPER_RESOLUTION:
+        return paper
+    return paper * _dx(scene, str(r.params.get("resolution", "1"))) / _dx(
+        scene, PAPER_RESOLUTION[scene])
+
+
+def _held_at(r: Run, dt: float) -> bool:
+    """Whether run r was held (fixed_dt) at the time step dt [s]."""
+    v = r.params.get("dt")
+    return (bool(r.params.get("fixed_dt", False)) and v is not None and math.isfinite(dt)
+            and math.isclose(float(v), dt, rel_tol=1e-6))
+
+
+def table1_step() -> float:
+    """The fixed time step of the paper's Table 1 comparison [s] (section 5.1), from its
+    data file (lpsph/data/paper/paper_table1.csv, column dt_s)."""
+    return paper_number("table1", "dt_s", TABLE1_SCENE, "lpsph")
+
+
 def dt_reading(r: Run) -> str:
     """The time step of a run as a reading: auto (the solver's own adaptive step), paper
-    (held fixed at the paper's Table 2 dt for the run's scene and solver), or the number."""
+    (held fixed at the paper's Table 2 dt for the run's scene and solver, scaled with dx to
+    the run's resolution: paper_step), or the number."""
     dt, fixed = r.params.get("dt"), bool(r.params.get("fixed_dt", False))
     if dt is None:
         return "auto" if not fixed else "auto fixed"
-    paper = paper_number("table2", "dt_s", r.params["scene"], r.params["solver"])
-    if fixed and math.isfinite(paper) and math.isclose(float(dt), paper, rel_tol=1e-9):
+    if _held_at(r, paper_step(r)):
         return "paper"
     return f"{float(dt):g}" + (" fixed" if fixed else "")
+
+
+def table1_dt(r: Run) -> str:
+    """A Table 1 row's time step as a reading: paper when held at section 5.1's 5e-4 s."""
+    return "paper" if _held_at(r, table1_step()) else DEFAULT_PROTOCOL
+
+
+def table2_dt(r: Run) -> str:
+    """A PCISPH / i-LPSPH row's time step as a reading: paper when held at the paper's Table 2
+    step (1e-3 s; readings.toml caps them there and lets them adapt below)."""
+    return "paper" if _held_at(r, paper_step(r)) else DEFAULT_PROTOCOL
+
+
+def wcsph_dt(r: Run) -> str:
+    """WCSPH's time step as a reading (dt_reading); a run at the Table 1 protocol is the
+    reading table1_dt instead (auto here)."""
+    return "auto" if table1_dt(r) == "paper" else dt_reading(r)
 
 
 AXES = (
@@ -115,8 +171,13 @@ AXES = (
     Axis("min_iterations", "min_iterations", ("pcisph",)),
     Axis("ilpsph_min_iterations", "min_iterations", ("ilpsph",)),
     Axis("h_over_dx", "h_over_dx", ALL),
-    Axis("wcsph_dt", "dt", ("wcsph",)),
+    Axis("wcsph_dt", "dt", ("wcsph",), read=wcsph_dt),
+    Axis("table1_dt", "dt", ("wcsph", "lpsph"), read=table1_dt),
+    Axis("table2_dt", "dt", ("pcisph", "ilpsph"), read=table2_dt),
 )
+# the readings that concern one table only: the other table of such a reading is built from
+# the runs of the reading without it (section 5.1's step is not Table 2's protocol)
+TABLE1_ONLY, TABLE2_ONLY = ("table1_dt",), ("table2_dt",)
 AXIS_ORDER = {a.name: i for i, a in enumerate(AXES)}
 # the readings read a second time with the two-sided density error
 ABS_READINGS = ({}, {"density": "shepard"})
@@ -199,14 +260,18 @@ def study(results: Path | str = "results", log=None) -> list[Reading]:
     out = []
     for reading in sorted(sigs, key=_key):
         mine = [r for r in runs if belongs(r, reading)]
-        by_case = {s: [r for r in mine if r.params["scene"] == s] for s in scenes
+        t2_reading = {k: v for k, v in reading.items() if k not in TABLE1_ONLY}
+        t2_runs = mine if t2_reading == reading else [r for r in runs if belongs(r, t2_reading)]
+        by_case = {s: [r for r in t2_runs if r.params["scene"] == s] for s in scenes
                    if s in TABLE2_CASES}
         t2, _ = table2(results, log, runs_by_case=by_case)
+        t1_reading = {k: v for k, v in reading.items() if k not in TABLE2_ONLY}
+        t1_runs = mine if t1_reading == reading else [r for r in runs if belongs(r, t1_reading)]
         stab = {dim: _stability(mine, reading, dim) for dim in (2, 3)}
         errors = ["compression"] + (["abs"] if reading in ABS_READINGS else [])
         for error in errors:
             t1, _ = table1(results, log, error=error,
-                           runs=[r for r in mine if r.params["scene"] == TABLE1_SCENE])
+                           runs=[r for r in t1_runs if r.params["scene"] == TABLE1_SCENE])
             out.append(Reading(reading, error, mine, t1, t2, claims(t1, t2), stab))
     return out
 

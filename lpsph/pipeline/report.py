@@ -24,7 +24,7 @@ from lpsph.pipeline.frames import animation_path
 from lpsph.pipeline.tables import TABLES, build, collect, to_markdown, write_table
 
 EXPERIMENTS = ("table1", "table2", "table2_3d", "fig2", "fig3", "fig5", "fig5_2d", "fig6",
-               "fig7", "fig8", "fig9", "readings", "readings_3d")
+               "fig7", "fig8", "fig9", "readings", "readings_3d", "readings_protocols")
 
 
 def _versions() -> str:
@@ -128,11 +128,23 @@ DEFENSIBLE = {
     "h_over_dx=1.2": "The paper does not state h/dx; 1.0 to 1.5 are all common: defensible.",
     "h_over_dx=1.5": "The paper does not state h/dx; 1.0 to 1.5 are all common: defensible.",
     "wcsph_dt=paper": "WCSPH held at the time step the paper's Table 2 publishes for it "
-                      "(lpsph/data/paper/paper_table2.csv) instead of our BT07 adaptive step: "
+                      "(lpsph/data/paper/paper_table2.csv, scaled with dx to the run's resolution: "
+                      "the 3D readings run 33k particles, the paper 113k) instead of our BT07 "
+                      "adaptive step: "
                       "the paper's own number, so defensible, although the paper's step "
                       "formula (section 5.3) gives a larger step at h = 1.2 dx (docs/physics.md). "
                       "Every speed-up is a ratio to WCSPH's run time, so this reading shows how "
                       "much the speed-up claims rest on WCSPH's step.",
+    "table1_dt=paper": "Every Table 1 row at the fixed 5e-4 s that section 5.1 states for "
+                       "this comparison (LPSPH without adapting), WCSPH with the sound speed "
+                       "that the paper's CFL formula (section 5.3) gives at that step: the "
+                       "paper's own protocol, so defensible. Its Table 1 WCSPH (6.36 min) "
+                       "costs per step what its Table 2 WCSPH costs at 2.92e-5 s, so it ran "
+                       "at about this step with a soft equation of state. A row that cannot "
+                       "hold the step is diverged, and its verdicts say so.",
+    "table2_dt=paper": "PCISPH and i-LPSPH held at the 1e-3 s of the paper's Table 2 (its dt "
+                       "column), where our default caps them there and lets them adapt below: "
+                       "the paper's number, so defensible.",
     "error=abs": "Table 1's error read as |rho - rho0| (both signs): the paper's Fig. 3 shows "
                  "under- and over-estimates and it gives no definition; defensible.",
 }
@@ -140,7 +152,8 @@ DEFENSIBLE = {
 
 # the readings the paper's text supports (DEFENSIBLE: defensible, not weakly or not at all)
 SUPPORTED = {"default", "particle_radius=rest", "density=shepard", "error_norm=mean",
-             "h_over_dx=1", "h_over_dx=1.2", "h_over_dx=1.5", "error=abs", "wcsph_dt=paper"}
+             "h_over_dx=1", "h_over_dx=1.2", "h_over_dx=1.5", "error=abs", "wcsph_dt=paper",
+             "table1_dt=paper", "table2_dt=paper"}
 
 
 def supported_by_text(label: str) -> bool:

@@ -206,6 +206,30 @@ def flags(row) -> list[str]:
 ERRORS = {"compression": "density_error_mean", "abs": "density_error_abs_mean"}
 
 
+def mean_dt(r: Run) -> float:
+    """The mean time step of run r [s] (NaN without steps)."""
+    return float(np.mean(r.ds["dt"].values)) if r.ds["dt"].size else math.nan
+
+
+def status_reason(r: Run) -> str:
+    """Why run r did not complete (its status_reason attribute; empty for a complete run)."""
+    if r.attrs.get("status") == "complete":
+        return ""
+    return str(r.attrs.get("status_reason", "") or "not recorded")
+
+
+def failed_text(row) -> str:
+    """How a row of a run that did not complete reads where a result would stand: "diverged
+    at t = 0.812 s (reason)"; empty for a complete run or one not run."""
+    st = str(row.get("status", ""))
+    if st in ("complete", "not run", ""):
+        return ""
+    t = row.get("t_final_s", math.nan)
+    at = f" at t = {float(t):.3g} s" if isinstance(t, numbers.Real) and math.isfinite(t) else ""
+    why = str(row.get("reason", "") or "")
+    return f"{st}{at}" + (f" ({why})" if why else "")
+
+
 def table1(results: Path | str = "results", log=None, *, error: str = "compression",
            runs: list[Run] | None = None) -> tuple[pd.DataFrame, list[str]]:
     """Table 1; error: compression (max(rho - rho0, 0), the default) or abs (|rho - rho0|,
@@ -240,8 +264,9 @@ def table1(results: Path | str = "results", log=None, *, error: str = "compressi
             if r is None:
                 row.update(mean_kgm3=math.nan, paper_std_kgm3=_f(p["std"]), std_kgm3=math.nan,
                            paper_tsim_min=_f(p["tsim_min"]), wall_min=math.nan,
-                           status="not run", t_final_s=math.nan, **no_run_quality(),
-                           run_id="")
+                           paper_dt_s=_f(p.get("dt_s")), dt_s=math.nan,
+                           status="not run", reason="", t_final_s=math.nan,
+                           **no_run_quality(), run_id="")
             else:
                 var = ERRORS[error]
                 e = (float(r.attrs["rho0"]) * r.ds[var].values if var in r.ds
@@ -251,7 +276,9 @@ def table1(results: Path | str = "results", log=None, *, error: str = "compressi
                            std_kgm3=float(np.std(e)) if e.size else math.nan,
                            paper_tsim_min=_f(p["tsim_min"]),
                            wall_min=float(r.attrs["wall_seconds"]) / 60.0,
-                           status=r.attrs["status"], t_final_s=float(r.attrs["t_final"]),
+                           paper_dt_s=_f(p.get("dt_s")), dt_s=mean_dt(r),
+                           status=r.attrs["status"], reason=status_reason(r),
+                           t_final_s=float(r.attrs["t_final"]),
                            **run_quality(r), run_id=r.attrs.get("run_id", r.path.stem))
             rows.append(row)
     notes = [
@@ -312,7 +339,7 @@ def _table2_row(case: str, method: str, p, r: Run | None, dt_w: float, wall_w: f
                    paper_avg_iterations=pv("avg_iterations"),
                    avg_iterations=math.nan, avg_iterations_divergence=math.nan,
                    paper_speedup=pv("speedup"), speedup=math.nan, status="not run",
-                   **no_run_quality(), run_id="")
+                   reason="", t_final_s=math.nan, **no_run_quality(), run_id="")
         return row
     dt = float(np.mean(r.ds["dt"].values)) if r.ds["dt"].size else math.nan
     wall = float(r.attrs["wall_seconds"])
@@ -330,7 +357,8 @@ def _table2_row(case: str, method: str, p, r: Run | None, dt_w: float, wall_w: f
         avg_iterations_divergence=(float(np.mean(itv)) if itv is not None and np.any(itv)
                                    else math.nan),
         paper_speedup=pv("speedup"), speedup=math.nan if wc else wall_w / wall,
-        status=r.attrs["status"], **run_quality(r), run_id=r.attrs.get("run_id", r.path.stem))
+        status=r.attrs["status"], reason=status_reason(r), t_final_s=float(r.attrs["t_final"]),
+        **run_quality(r), run_id=r.attrs.get("run_id", r.path.stem))
     return row
 
 

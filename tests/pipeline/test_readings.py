@@ -55,8 +55,13 @@ def test_readings_spec_expands(tmp_path):
     for quick in (False, True):  # the 3D rows: WCSPH enters density and h/dx only
         runs3 = load_runs(root / "experiments/readings_3d.toml", quick=quick)
         assert sum(r.config.params["solver"] == "wcsph" for r in runs3) == 5
+        # the paper's 113k step scaled with dx to the 33k runs (the quick variant keeps it)
+        from lpsph.inputs.scenes import build_scene
+
+        scale = build_scene("water_drop_3d", "33k").dx / build_scene("water_drop_3d", "113k").dx
         assert [r.config.params["dt"] for r in runs3 if r.config.params["fixed_dt"]] == \
-            [_paper_dt("water_drop_3d")]
+            pytest.approx([_paper_dt("water_drop_3d") * scale])
+        assert scale == pytest.approx(1.5)
         assert len({r.run_id for r in runs3}) == len(runs3)
     spec = tmp_path / "v.toml"
     spec.write_text('schema_version = 1\nname = "v"\nscene = "dam_break_2d"\n'
@@ -212,3 +217,72 @@ def test_readings_rows_show_accuracy_and_flags_and_runs_table(tmp_path):
     w = runs[runs.label == "WCSPH"].iloc[0]
     assert "wcsph_dt=paper" not in w.readings and w["flags"] == "-"
     assert (tmp_path / "tables" / "readings_runs.md").is_file()
+
+
+def test_protocols_spec_holds_the_papers_steps():
+    """readings_protocols.toml: every Table 1 row held at section 5.1's 5e-4 s, WCSPH with the
+    B that the paper's CFL formula gives at that step and the run's h, PCISPH and i-LPSPH
+    held at Table 2's 1e-3 s; the quick variant the same at its own h."""
+    from pathlib import Path
+
+    from lpsph.inputs.scenes import build_scene
+    from lpsph.sweep.spec import load_runs
+
+    root = Path(__file__).resolve().parents[2]
+    for quick in (False, True):
+        runs = load_runs(root / "experiments/readings_protocols.toml", quick=quick)
+        assert all(r.config.params["fixed_dt"] for r in runs)
+        by = {}
+        for r in runs:
+            by.setdefault(r.config.params["solver"], []).append(r.config)
+        assert {c.params["dt"] for s in ("wcsph", "lpsph") for c in by[s]} == {5e-4}
+        assert {c.params["dt"] for s in ("pcisph", "ilpsph") for c in by[s]} == {1e-3}
+        assert len(by["lpsph"]) == 9 and len(by["wcsph"]) == 1
+        (w,) = by["wcsph"]
+        h = build_scene("dam_break_2d", w.params["resolution"]).h
+        c_s = 0.4 * h / (5e-4 * (1.0 + 0.6 * w.params["alpha"]))  # section 5.3's CFL term
+        assert w.params["B"] == pytest.approx(1000.0 * c_s ** 2 / 7.0, rel=1e-4)
+
+
+def test_table1_and_table2_steps_are_readings(tmp_path):
+    """Runs held at section 5.1's 5e-4 s (WCSPH and LPSPH) are the reading table1_dt=paper:
+    its Table 1 takes them (a row that could not hold the step is diverged with its reason),
+    its Table 2 the default runs; PCISPH and i-LPSPH held at 1e-3 s are table2_dt=paper, whose
+    Table 1 is the default one."""
+    from lpsph.pipeline.readings import study, table1_dt, table2_dt, wcsph_dt
+    from lpsph.pipeline.tables import collect
+    from tests.pipeline.runfiles import write_run
+
+    _reading_runs(tmp_path)
+    write_run(tmp_path, "readings", solver="lpsph", lmax="0", redistance=False, dt=5e-4,
+              step_dt=5e-4, error_mean=0.008, label="LPSPH lmax=0")
+    e = "readings_protocols"
+    write_run(tmp_path, e, solver="wcsph", alpha=0.5, dt=5e-4, fixed_dt=True, B=3527.6,
+              step_dt=5e-4, status="diverged", label="WCSPH [table1_dt=paper]",
+              attrs={"status_reason": "max density error 0.6 > 0.5"})
+    write_run(tmp_path, e, solver="lpsph", lmax="0", redistance=False, dt=5e-4,
+              fixed_dt=True, step_dt=5e-4, error_mean=0.005, label="LPSPH lmax=0 [t1]")
+    write_run(tmp_path, e, solver="pcisph", dt=1e-3, fixed_dt=True, iterations=3.0,
+              wall_seconds=80.0, label="PCISPH [t2]")
+    write_run(tmp_path, e, solver="ilpsph", lmax="0", dt=1e-3, fixed_dt=True,
+              iterations=1.5, wall_seconds=50.0, label="i-LPSPH [t2]")
+    runs = {str(r.attrs["label"]): r for x in ("readings", e) for r in collect(tmp_path, x)}
+    assert table1_dt(runs["WCSPH [table1_dt=paper]"]) == "paper"
+    assert wcsph_dt(runs["WCSPH [table1_dt=paper]"]) == "auto"  # not Table 2's protocol
+    assert table1_dt(runs["LPSPH lmax=0"]) == "default"  # 5e-4 s, but adaptive
+    assert table2_dt(runs["PCISPH [t2]"]) == "paper" and table2_dt(runs["PCISPH"]) == "default"
+    by = {rd.label: rd for rd in study(tmp_path)}
+    assert {"table1_dt=paper", "table2_dt=paper", "wcsph_dt=paper"} <= set(by)
+    t1 = by["table1_dt=paper"].t1
+    assert t1.status.iloc[0] == "diverged"
+    assert "max density error" in t1.reason.iloc[0]
+    lp0 = t1[(t1.method == "LPSPH") & (t1.lmax == "0")].iloc[0]
+    assert lp0.mean_kgm3 == pytest.approx(5.0)  # the held run, not the adaptive one (8)
+    t2 = by["table1_dt=paper"].t2[lambda d: d.case == "dam_break_2d"].set_index("method")
+    assert t2.loc["PCISPH", "speedup"] == pytest.approx(10.0)  # the default runs: 600 / 60
+    t2b = by["table2_dt=paper"].t2[lambda d: d.case == "dam_break_2d"].set_index("method")
+    assert t2b.loc["PCISPH", "speedup"] == pytest.approx(600.0 / 80.0)
+    assert t2b.loc["i-LPSPH", "avg_iterations"] == pytest.approx(1.5)
+    t1b = by["table2_dt=paper"].t1
+    assert t1b[(t1b.method == "LPSPH") & (t1b.lmax == "0")].iloc[0].mean_kgm3 == \
+        pytest.approx(8.0)
