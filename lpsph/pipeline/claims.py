@@ -23,8 +23,12 @@ from lpsph.pipeline.tables import MEASURED, NA, NOT_RECORDED, compile_flags, fla
 
 LMAX_ORDER = [("0", "no"), ("h", "yes"), ("2h", "yes"), ("3h", "yes"), ("inf", "yes")]
 # two runs reached the same measured accuracy when the time means of their per-step max
-# errors, and their largest per-step max errors, are each within this factor of each other
+# errors are within this factor of each other (the largest per-step max, one step's spike, is
+# shown beside it but is not the criterion)
 SAME_ACCURACY = 1.2
+ACCURACY_COLUMN = "error_max_mean_pct"  # what same_accuracy compares
+# the protocol of the paper's 3D iteration numbers: "after 4 s of simulation" (section 5.2)
+PROTOCOL_3D_S = 4.0
 
 
 class Claim(NamedTuple):
@@ -84,17 +88,14 @@ def _pct(v) -> str:
 
 
 def same_accuracy(a, b) -> bool | None:
-    """Whether table rows a and b reached the same measured accuracy: their time-mean max
-    errors and their largest max errors each within a factor SAME_ACCURACY; None where a
-    value is missing."""
-    out = True
-    for col in ("error_max_mean_pct", "error_max_peak_pct"):
-        x, y = a.get(col, math.nan), b.get(col, math.nan)
-        if not (_num(x) and _num(y)):
-            return None
-        lo, hi = sorted((x, y))
-        out &= hi <= SAME_ACCURACY * lo if lo > 0 else hi == lo
-    return bool(out)
+    """Whether table rows a and b reached the same measured accuracy: the time means of
+    their per-step max errors (ACCURACY_COLUMN) within a factor SAME_ACCURACY; None where a
+    value is missing. One step's spike (error_max_peak_pct) does not decide it."""
+    x, y = a.get(ACCURACY_COLUMN, math.nan), b.get(ACCURACY_COLUMN, math.nan)
+    if not (_num(x) and _num(y)):
+        return None
+    lo, hi = sorted((x, y))
+    return bool(hi <= SAME_ACCURACY * lo if lo > 0 else hi == lo)
 
 
 def accuracy_text(rows: dict) -> str:
@@ -110,8 +111,10 @@ def accuracy_text(rows: dict) -> str:
         return text + "; whether they reached the same measured accuracy is not known"
     return text + ("; the same measured accuracy" if same else
                    "; NOT the same measured accuracy, so the iteration counts compare "
-                   "different accuracies") + f" (criterion: max errors within a factor " \
-                                             f"{SAME_ACCURACY:g})"
+                   "different accuracies") + (" (criterion: the time means of the per-step "
+                                              f"max errors within a factor {SAME_ACCURACY:g}; "
+                                              "the largest per-step max is one step's spike, "
+                                              "shown, not judged)")
 
 
 def trend_rows(t1, green: str) -> tuple[list, list]:
@@ -170,14 +173,22 @@ def _row(t2, case: str, method: str):
     return sel.iloc[0] if len(sel) else None
 
 
+def _over(rows) -> str:
+    """' over 4 s': the simulated time of the runs a claim reads (the shortest)."""
+    ts = [float(r.get("t_final_s", math.nan)) for r in rows if r is not None]
+    ts = [t for t in ts if math.isfinite(t)]
+    return f" over {min(ts):.3g} s" if ts else ""
+
+
 def _iterations(t2, case: str, paper: str, bounds: tuple[float, float],
-                ratio_paper: float) -> Claim:
+                ratio_paper: float, where: str | None = None) -> Claim:
     """i-LPSPH about half the iterations of PCISPH in one Table 2 case: the ratio of the
     mean iterations per step within bounds (the paper's ratio -30 % / +30 %); the numbers say
-    whether the two runs reached the same measured accuracy."""
+    whether the two runs reached the same measured accuracy; where: the runs it reads, when
+    not Table 2's."""
     c = f"i-LPSPH needs about half the iterations of PCISPH ({paper})"
     if t2 is None:
-        return _claim(c, "not measured", "table2 missing")
+        return _claim(c, "not measured", f"{where or 'table2'} missing")
     d = t2[(t2.case == case)].set_index("method")
     rows = [_row(t2, case, "i-LPSPH"), _row(t2, case, "PCISPH")]
     ip, pc = d.loc["i-LPSPH", "avg_iterations"], d.loc["PCISPH", "avg_iterations"]
@@ -186,11 +197,44 @@ def _iterations(t2, case: str, paper: str, bounds: tuple[float, float],
         ratio = ip / pc
         ok = bounds[0] <= ratio <= bounds[1]
         acc = accuracy_text({"i-LPSPH": rows[0], "PCISPH": rows[1]})
+        src = f" ({where}{_over(rows)})" if where else _over(rows)
         return _claim(c, "reproduced" if ok else "not reproduced",
-                      f"{ip:.2f} vs {pc:.2f} (ratio {ratio:.2f}; criterion {bounds[0]:.2f}-"
+                      f"{ip:.2f} vs {pc:.2f}{src} (ratio {ratio:.2f}; criterion {bounds[0]:.2f}-"
                       f"{bounds[1]:.2f} around the paper's {ratio_paper:.2f}); {acc}", rows)
-    where = "table2" if case == "dam_break_2d" else f"table2 ({case})"
-    return _claim(c, "not measured", f"no complete PCISPH/i-LPSPH runs in {where}", rows)
+    where = where or ("table2" if case == "dam_break_2d" else f"table2 ({case})")
+    return _claim(c, "not measured", f"no complete PCISPH/i-LPSPH runs in {where}"
+                  + _failed(rows), rows)
+
+
+def _failed(rows) -> str:
+    """'; i-LPSPH diverged at t = 0.8 s (reason)' for the rows whose runs did not complete."""
+    from lpsph.pipeline.tables import failed_text
+
+    out = [f"{_name(r)} {failed_text(r)}" for r in rows if r is not None and failed_text(r)]
+    return ("; " + "; ".join(out)) if out else ""
+
+
+FIG5_WHERE = "the Fig. 5 runs, experiments/fig5.toml"
+
+
+def _iterations_3d(t2, t5, where: str = FIG5_WHERE) -> Claim:
+    """Claim 7 on the runs at the paper's protocol (t5: experiments/fig5.toml, 4 s); without
+    them not measured, with the Table 2 3D runs' numbers said to be of another protocol."""
+    paper, bounds = "3D water drop, Table 2 and Fig. 5: 1.47 vs 2.53", (0.41, 0.75)
+    if t5 is not None:
+        return _iterations(t5, "water_drop_3d", paper, bounds, 0.58,
+                           where=where)
+    c = _iterations(t2, "water_drop_3d", paper, bounds, 0.58)
+    other = (f"; the Table 2 runs give {c.numbers.split(' (')[0]}{_over(_rows3(t2))}, which is "
+             "not the paper's protocol" if c.verdict != "not measured" else "")
+    return c._replace(verdict="not measured", numbers=(
+        f"the runs at the paper's protocol ({PROTOCOL_3D_S:g} s of the water drop, "
+        f"experiments/fig5.toml) not run{other}"))
+
+
+def _rows3(t2):
+    return [_row(t2, "water_drop_3d", m) for m in ("i-LPSPH", "PCISPH")] if t2 is not None \
+        else []
 
 
 def _wcsph_above(t1) -> Claim:
@@ -208,6 +252,44 @@ def _wcsph_above(t1) -> Claim:
                   else f"WCSPH {w:.3g}", [t1.iloc[0], *lp_rows])
 
 
+# the factors of a speed-up (Table 2's columns): (name, ours, the paper's, how it enters:
+# +1 the speed-up grows with it, -1 it falls)
+SPEEDUP_FACTORS = (("time-step ratio", "dt_ratio", "paper_dt_ratio", 1),
+                   ("iterations per step", "avg_iterations", "paper_avg_iterations", -1),
+                   ("cost per iteration (WCSPH steps)", "iteration_cost_ratio",
+                    "paper_iteration_cost_ratio", -1))
+
+
+def speedup_factors(row) -> list[tuple[str, float, float, float]]:
+    """A Table 2 row's speed-up against the paper's in factors: (name, ours, the paper's,
+    the factor by which it makes ours smaller than the paper's, > 1 a shortfall); the
+    product of the factors is paper_speedup / speedup. Factors without numbers are left out."""
+    out = []
+    for name, col, pcol, sign in SPEEDUP_FACTORS:
+        x, p = row.get(col, math.nan), row.get(pcol, math.nan)
+        if _num(x) and _num(p) and x > 0 and p > 0:
+            out.append((name, float(x), float(p), (p / x) if sign > 0 else (x / p)))
+    return out
+
+
+def dominating_factor(rows, only_top: bool = False) -> str:
+    """The factor that most separates the speed-ups of these Table 2 rows from the paper's
+    (the largest |log| of speedup_factors, summed over the rows), in words, with each
+    factor's numbers (only_top: that factor's alone); empty without numbers."""
+    total: dict[str, float] = {}
+    parts = []
+    for row in rows:
+        for name, x, p, f in speedup_factors(row):
+            total[name] = total.get(name, 0.0) + abs(math.log(f))
+            parts.append((row["method"], name, x, p, f))
+    if not total:
+        return ""
+    top = max(total, key=lambda k: (total[k], k))
+    detail = "; ".join(f"{m} {n} {x:.3g} vs the paper's {p:.3g} (x{f:.2g})"
+                       for m, n, x, p, f in parts if not only_top or n == top)
+    return f"the {top} dominates the gap to the paper's speed-ups ({detail})"
+
+
 def _speedup(t2, case: str, paper: str) -> Claim:
     c = f"Table 2 ({case}): speed-up over WCSPH {paper}; i-LPSPH faster than PCISPH"
     if t2 is None:
@@ -222,17 +304,18 @@ def _speedup(t2, case: str, paper: str) -> Claim:
         step = (f"; every speed-up is a ratio to our WCSPH run, at a mean dt of {dt_w:.3g} s "
                 f"against the paper's {dt_p:.3g} s (the reading wcsph_dt=paper runs WCSPH at "
                 "the paper's step)" if _num(dt_w) and _num(dt_p) else "")
+        why = dominating_factor([rows[1], rows[2]])
         return _claim(c, "reproduced" if ok else "not reproduced",
                       f"PCISPH {sp:.2f}, i-LPSPH {si:.2f} (criterion: both > 1 and i-LPSPH > "
-                      f"PCISPH; magnitudes depend on machine and run length){step}", rows,
-                      timed=True)
-    return _claim(c, "not measured", f"no complete WCSPH/PCISPH/i-LPSPH runs for {case}", rows,
-                  timed=True)
+                      f"PCISPH){'; ' + why if why else ''}{step}", rows, timed=True)
+    return _claim(c, "not measured", f"no complete WCSPH/PCISPH/i-LPSPH runs for {case}"
+                  + _failed(rows), rows, timed=True)
 
 
-def claims(t1, t2) -> list[Claim]:
+def claims(t1, t2, t5=None, t5_where: str = FIG5_WHERE) -> list[Claim]:
     """The claims of the paper we check, each a Claim (claim, verdict, numbers, rests_on,
-    flagged)."""
+    flagged); t5: the 3D iteration runs at the paper's protocol (``tables.fig5_table``), which
+    the 3D iteration claims read (None: not run); t5_where: what those runs are."""
     return [
         # 1. iterations: i-LPSPH about half of PCISPH (2D)
         _iterations(t2, "dam_break_2d", "2D dam break: 1.70 vs 3.35", (0.36, 0.66), 0.51),
@@ -246,8 +329,7 @@ def claims(t1, t2) -> list[Claim]:
         # 6. the Table 1 trend with our default Green's function (a reading, listed last)
         _trend(t1, "dirichlet"),
         # 7. iterations in 3D (Table 2's water drop, the paper's Fig. 5): 1.47 vs 2.53
-        _iterations(t2, "water_drop_3d", "3D water drop, Table 2 and Fig. 5: 1.47 vs 2.53",
-                    (0.41, 0.75), 0.58),
+        _iterations_3d(t2, t5, t5_where),
     ]
 
 
@@ -260,6 +342,31 @@ def flag_text(c: Claim) -> str:
     if c.not_recorded:
         parts.append("not recorded: " + ", ".join(c.not_recorded))
     return ". ".join(parts)
+
+
+def flag_effects(c: Claim) -> str:
+    """What each flag of a claim does to its verdict, in words: the verdict follows the
+    claim's criterion, so a flag never turns it; it says what the verdict compares (the
+    accuracy flag) or rests on (flagged runs, quantities not recorded, compile time)."""
+    if c.verdict == "not measured":
+        return "no verdict, so no flag acts on one"
+    keep = f"the verdict stays {c.verdict} (its criterion does not read it)"
+    out = []
+    if "NOT the same measured accuracy" in c.numbers:
+        out.append(f"accuracy (the time means of the per-step max errors differ by more than "
+                   f"a factor {SAME_ACCURACY:g}): {keep}, but it compares iteration counts at "
+                   "different accuracies")
+    elif "the same measured accuracy" in c.numbers:
+        out.append("accuracy: the same measured accuracy, nothing to qualify")
+    elif "same measured accuracy is not known" in c.numbers:
+        out.append(f"accuracy not known (errors not recorded): {keep}")
+    if c.flagged:
+        out.append(f"flagged runs ({len(c.flagged)}): {keep}; its numbers include those runs' "
+                   "clamp events, stalled or capped steps or compile time")
+    if c.not_recorded:
+        out.append(f"not recorded ({', '.join(c.not_recorded)}): {keep}; whether its runs "
+                   "carry such events is not known")
+    return "; ".join(out) or "no flags"
 
 
 def rests_on_text(c: Claim) -> str:

@@ -30,7 +30,9 @@ import pandas as pd
 from lpsph import LpsphError
 
 TABLES = ("table1", "table2", "table2_3d")  # the tables the claims read
-TIMING = ("wall_min", "compile_s", "speedup")  # columns that measure the machine: not compared
+# columns that measure the machine: not compared
+TIMING = ("wall_min", "compile_s", "speedup", "step_cost_ratio", "iteration_cost_ratio",
+          "wall_spread_pct")
 FLAGS = ("steps_stalled", "steps_at_max_iterations", "wall_clamps", "wall_penetrations")
 LABEL_COLUMNS = ("case", "method", "lmax", "redistance", "green")
 
@@ -66,7 +68,7 @@ def _label(row: pd.Series) -> str:
 
 def _compared(columns) -> list[str]:
     return [c for c in columns if not c.startswith("paper_") and c not in TIMING
-            and c not in ("run_id", "source", "status", "t_final_s") + LABEL_COLUMNS]
+            and c not in ("run_id", "source", "status", "reason", "t_final_s") + LABEL_COLUMNS]
 
 
 def _fmt(v) -> str:
@@ -157,7 +159,7 @@ def compare(results: Path | str, published: Path | str, specs: Path | str = "exp
     from lpsph.pipeline.publish_article import LEAD_ERROR
     from lpsph.pipeline.publish_catalogue import spec_runs
     from lpsph.pipeline.publish_tables import claims_frame, ran_table
-    from lpsph.pipeline.tables import TABLE2_CASES, table1, table2
+    from lpsph.pipeline.tables import TABLE2_CASES, fig5_table, table1, table2
 
     results, published = Path(results), Path(published)
     if not results.is_dir():
@@ -175,7 +177,8 @@ def compare(results: Path | str, published: Path | str, specs: Path | str = "exp
         runs += compare_table(name, pub[name], ours[name])
     # the claims as the page reads them: Table 1 with the article's density error
     tl, _ = table1(results, log, error=LEAD_ERROR)
-    claims = compare_claims(pub["claims"], claims_frame(ran_table(tl), ran_table(t2)))
+    claims = compare_claims(pub["claims"], claims_frame(ran_table(tl), ran_table(t2),
+                                                        fig5_table(results, log)))
     mine = pd.DataFrame([r for s in TABLES for r in spec_runs(results, s, Path(specs)).rows])
     if mine.empty:
         mine = pd.DataFrame(columns=["status", "commit", "machine"])

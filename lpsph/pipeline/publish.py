@@ -152,8 +152,8 @@ def build_page(results: Path | str, records: Path | str = "benchmarks/records",
     variant = claims_variant(used)
     tabs = apx["tables"]
     t_lines = Page(figure_limit=limit)
-    t1, t2 = section_tables(t_lines, results, log, LEAD_ERROR)
-    df = section_claims(tabs, t1, t2, variant)
+    t1, t2, t5 = section_tables(t_lines, results, log, LEAD_ERROR)
+    df = section_claims(tabs, t1, t2, variant, t5)
     tabs.lines += t_lines.lines
     tabs.csvs.update(t_lines.csvs)
     section_figures(apx["figures"], results, log)
@@ -171,7 +171,7 @@ def build_page(results: Path | str, records: Path | str = "benchmarks/records",
         page.take(name, p)
     from lpsph.pipeline.claims import claims
 
-    art = Article(claims=claims(t1, t2), t1=t1, t2=t2,
+    art = Article(claims=claims(t1, t2, t5), t1=t1, t2=t2, t5=t5,
                   lead_pct=lead_error_pct(collect(results, "table1", log)), study=st,
                   used=used, vrows=vrows, variant=variant,
                   rho0_paper=float(param_index()["rho0"].default),

@@ -61,6 +61,7 @@ class Article:
     variant: str
     rho0_paper: float  # [kg/m^3] the rest density the paper's unitless numbers are read at
     figures: dict = field(default_factory=dict)  # name -> alt text, of figures drawn
+    t5: pd.DataFrame | None = None  # the 3D iteration runs at the paper's protocol (fig5)
 
 
 def claim_anchor(k: int) -> str:
@@ -114,10 +115,16 @@ def _ours_pct(a: Article, row) -> str:
     return f"{_g(v)} %" if _num(v) else "-"
 
 
-def _iterations(a: Article, case: str):
-    rows = [_row(a.t2, case, m) for m in ("i-LPSPH", "PCISPH")]
+def _iterations(a: Article, case: str, table=None):
+    """The iteration claim's numbers on Table 2 (or on table: the 3D runs at the paper's
+    protocol, Article.t5; none there: not run)."""
+    t = a.t2 if table is None else table
+    rows = [_row(t, case, m) for m in ("i-LPSPH", "PCISPH")]
+    if table is None and case == "water_drop_3d":
+        rows = [None, None]
+    paper_rows = [_row(a.t2, case, m) for m in ("i-LPSPH", "PCISPH")]
     paper = " vs ".join(_g(r["paper_avg_iterations"], ".2f") if r is not None else "-"
-                        for r in rows)
+                        for r in paper_rows)
     if any(r is None or r["status"] != "complete" for r in rows):
         bad = [_status(r) for r in rows if r is None or r["status"] != "complete"]
         return paper, (DIVERGED if DIVERGED in bad else bad[0] if bad else "-"), None
@@ -129,7 +136,7 @@ def _iterations(a: Article, case: str):
     note = {None: "whether both runs reached the same measured accuracy is not known",
             True: "both runs reached the same measured accuracy",
             False: "the two runs did NOT reach the same measured accuracy"}[same]
-    pi, pp = (r["paper_avg_iterations"] for r in rows)
+    pi, pp = (r["paper_avg_iterations"] if r is not None else math.nan for r in paper_rows)
     if _num(pi) and _num(pp) and pp > 0:
         paper += f" (ratio {float(pi) / float(pp):.2f})"
     return paper, ours, note
@@ -180,9 +187,13 @@ def _speedup(a: Article, case: str):
     if any(s != "complete" for s in st):
         return paper or "-", next(s for s in st if s != "complete"), None
     ours = ", ".join(f"{m} {_g(rows[m]['speedup'], '.3g')}" for m in ("PCISPH", "i-LPSPH"))
+    from lpsph.pipeline.claims import dominating_factor
+
     w = rows["WCSPH"]
     note = (f"our WCSPH ran at a mean dt of {_g(w['dt_s'])} s, the paper's at "
             f"{_g(w['paper_dt_s'])} s" if _num(w["dt_s"]) and _num(w["paper_dt_s"]) else None)
+    top = dominating_factor([rows["PCISPH"], rows["i-LPSPH"]], only_top=True)
+    note = "; ".join(x for x in (top, note) if x) or None
     return paper or "-", ours, note
 
 
@@ -190,7 +201,7 @@ def claim_numbers(a: Article) -> list[tuple[str, str, str | None]]:
     """(the paper's number, ours, a note) per claim, in the order of claims.claims()."""
     return [_iterations(a, "dam_break_2d"), _trend(a, "free"), _wcsph(a),
             _speedup(a, "dam_break_2d"), _speedup(a, "water_drop_3d"), _trend(a, "dirichlet"),
-            _iterations(a, "water_drop_3d")]
+            _iterations(a, "water_drop_3d", a.t5)]
 
 
 def _why(c, ours: str, note: str | None) -> str:

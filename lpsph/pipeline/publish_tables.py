@@ -17,22 +17,24 @@ from lpsph.pipeline.tables import TABLE2_CASES, to_markdown
 COST_COLUMNS = ("spec", "run_id", "label", "status", "n_fluid", "t_final_s", "steps", "threads",
                 "wall_s", "compile_s", "commit")
 CLAIMS_BEGIN, CLAIMS_END = "<!-- claims:begin -->", "<!-- claims:end -->"
-CLAIM_COLUMNS = ("claim", "verdict", "our numbers", "rests on", "runs", "flagged runs",
-                 "not recorded")
+CLAIM_COLUMNS = ("claim", "verdict", "our numbers", "rests on", "what the flags do", "runs",
+                 "flagged runs", "not recorded")
 
 
-def claims_frame(t1, t2) -> pd.DataFrame:
+def claims_frame(t1, t2, t5=None) -> pd.DataFrame:
     """claims() as a DataFrame: the claim, its verdict, our numbers with the criterion, and
     what it rests on (``claims.rests_on_text``: the flags first, then the runs), as the report
     shows them; and the same in parts (the runs, the flagged runs, what some files do not
-    record), each list joined with "; "."""
-    from lpsph.pipeline.claims import claims, rests_on_text
+    record), each list joined with "; "; t5: the 3D iteration runs at the paper's protocol
+    (``tables.fig5_table``)."""
+    from lpsph.pipeline.claims import claims, flag_effects, rests_on_text
 
     return pd.DataFrame([{"claim": c.claim, "verdict": c.verdict, "our numbers": c.numbers,
-                          "rests on": rests_on_text(c), "runs": "; ".join(c.rests_on),
+                          "rests on": rests_on_text(c), "what the flags do": flag_effects(c),
+                          "runs": "; ".join(c.rests_on),
                           "flagged runs": "; ".join(c.flagged),
                           "not recorded": "; ".join(c.not_recorded)}
-                         for c in claims(t1, t2)], columns=CLAIM_COLUMNS)
+                         for c in claims(t1, t2, t5)], columns=CLAIM_COLUMNS)
 
 
 def section_provenance(page: Page, used: list[SpecRuns], vrows: list[dict]) -> None:
@@ -99,20 +101,20 @@ def section_specs(page: Page, used: list[SpecRuns]) -> None:
         "(section 'What each run cost')."])
 
 
-def section_claims(page: Page, t1, t2, variant: str) -> pd.DataFrame:
+def section_claims(page: Page, t1, t2, variant: str, t5=None) -> pd.DataFrame:
     """The paper's claims in full (the appendix the article's summary links to, one anchor
     per claim: ``publish_article.claim_anchor``), and claims.csv; t1: Table 1 read with the
     article's density error (``publish_article.LEAD_ERROR``); returns claims_frame(t1, t2)."""
     from lpsph.pipeline.publish_article import claim_anchor
 
-    df = claims_frame(t1, t2)
+    df = claims_frame(t1, t2, t5)
     page.add("## The paper's claims in full", "",
              "Each claim of the paper we check, its verdict on these runs (reproduced, not "
              "reproduced, not measured) and what the verdict rests on: our numbers and the "
              "criterion (`lpsph.pipeline.claims`, read from Table 1 as the article reads it, "
              "|rho - rho0| / rho0, and Table 2, below), the flagged runs first.", "",
              f"Runs: {variant}.", "")
-    head = list(CLAIM_COLUMNS[:4])  # (the CSV has the runs and flags apart as well)
+    head = list(CLAIM_COLUMNS[:5])  # (the CSV has the runs and flags apart as well)
     rows = [[(f"**{v}**" if c == "verdict" else v) for c, v in zip(head, r, strict=True)]
             for r in df[head].itertuples(index=False)]
     for k, r in enumerate(rows):
@@ -125,9 +127,10 @@ def section_claims(page: Page, t1, t2, variant: str) -> pd.DataFrame:
 
 def section_tables(page: Page, results: Path, log, lead: str = "abs") -> tuple:
     """Table 1 (read with the compression error, and with the density error ``lead`` the
-    claims read) and Table 2 per case, the paper's numbers beside ours; returns Table 1 read
-    with lead and Table 2 as claims() takes them (ran_table)."""
-    from lpsph.pipeline.tables import table1, table2
+    claims read), Table 2 per case, the paper's numbers beside ours, and the 3D iteration
+    runs at the paper's protocol (Fig. 5's 4 s); returns Table 1 read with lead, Table 2 and
+    those runs as claims() takes them (ran_table; None for runs not made)."""
+    from lpsph.pipeline.tables import fig5_table, table1, table2
 
     t1, n1 = table1(results, log)
     page.add("## Table 1: density error against lmax (2D dam break)", "")
@@ -148,7 +151,16 @@ def section_tables(page: Page, results: Path, log, lead: str = "abs") -> tuple:
         if not (d.status != "not run").any():
             page.add(not_run(spec, "the paper's numbers alone below"), "")
         page.table(spec, d, n2)
-    return ran_table(tl), ran_table(t2)
+    t5 = fig5_table(results, log)
+    page.add("## The 3D iterations at the paper's protocol (Fig. 5: 4 s of the water drop)", "",
+             "The paper's 3D iteration numbers (1.47 and 2.53) are \"after 4 s of simulation\" "
+             "(section 5.2); its Table 2 repeats them. The claims on them read these runs "
+             "(`experiments/fig5.toml`), not the 2 s Table 2 runs above.", "")
+    if t5 is None:
+        page.add(not_run("fig5", "the claims on the 3D iterations are not measured"), "")
+    else:
+        page.table("fig5_iterations", t5, n2[:1] + n2[-3:])
+    return ran_table(tl), ran_table(t2), t5
 
 
 def ran_table(df: pd.DataFrame) -> pd.DataFrame | None:

@@ -272,7 +272,10 @@ def study(results: Path | str = "results", log=None) -> list[Reading]:
         for error in errors:
             t1, _ = table1(results, log, error=error,
                            runs=[r for r in t1_runs if r.params["scene"] == TABLE1_SCENE])
-            out.append(Reading(reading, error, mine, t1, t2, claims(t1, t2), stab))
+            # the 3D iteration claims read the reading's own 3D runs (readings_3d.toml)
+            cl = claims(t1, t2, t2 if (t2.case == "water_drop_3d").any() else None,
+                        "the reading's 3D runs, experiments/readings_3d.toml")
+            out.append(Reading(reading, error, mine, t1, t2, cl, stab))
     return out
 
 

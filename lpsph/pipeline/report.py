@@ -21,7 +21,7 @@ from lpsph.pipeline.claims import (  # noqa: F401 (LMAX_ORDER re-exported)
 )
 from lpsph.pipeline.figures import ANIMATED, FIGURES, write_figure
 from lpsph.pipeline.frames import animation_path
-from lpsph.pipeline.tables import TABLES, build, collect, to_markdown, write_table
+from lpsph.pipeline.tables import TABLES, build, collect, fig5_table, to_markdown, write_table
 
 EXPERIMENTS = ("table1", "table2", "table2_3d", "fig2", "fig3", "fig5", "fig5_2d", "fig6",
                "fig7", "fig8", "fig9", "readings", "readings_3d", "readings_protocols")
@@ -362,7 +362,7 @@ def write_report(results: Path | str = "results", log=None) -> Path:
            "files do not record them). Where a claim compares iterations per step, its numbers "
            "say whether the two solvers reached the same measured accuracy.", "",
            "| claim | verdict | our numbers | rests on |", "|---|---|---|---|"]
-    for c in claims(tabs.get("table1"), tabs.get("table2")):
+    for c in claims(tabs.get("table1"), tabs.get("table2"), fig5_table(results, log)):
         md.append(f"| {c.claim} | **{c.verdict}** | {c.numbers} | {rests_on_text(c)} |")
     md.append("")
     md += _readings(results, log)

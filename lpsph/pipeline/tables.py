@@ -324,9 +324,50 @@ def compile_flags(row) -> list[str]:
     return [f"{v:.3g} s of its {w:.3g} s wall time in the compiler"] if v > COMPILE_SHARE * w else []
 
 
-def _table2_row(case: str, method: str, p, r: Run | None, dt_w: float, wall_w: float) -> dict:
-    """One Table 2 row: the paper's numbers (p, None for a solver beyond the paper) beside
-    run r's (None: not run)."""
+def step_cost(r: Run) -> float:
+    """Run r's wall time per step [s] (NaN without steps)."""
+    n = int(r.ds["dt"].size)
+    return float(r.attrs["wall_seconds"]) / n if n else math.nan
+
+
+def timings(results: Path | str, run_id: str) -> list[float]:
+    """Every wall time [s] recorded for one run id in the results folder: the files of that
+    id in every experiment's folder (the same resolved run, timed by each spec that ran it)."""
+    out = []
+    for f in sorted(Path(results).glob(f"runs/*/{run_id}.nc")):
+        try:
+            with xr.open_dataset(f) as ds:
+                if ds.attrs.get("status") == "complete":
+                    out.append(float(ds.attrs["wall_seconds"]))
+        except Exception:  # an unreadable copy is not a timing (open_run warns elsewhere)
+            continue
+    return out
+
+
+def timing_spread_pct(results: Path | str, run_id: str):
+    """The spread of a run's timings, 100 (max / min - 1) [%], NA with fewer than two."""
+    t = [x for x in timings(results, run_id) if x > 0] if run_id else []
+    return 100.0 * (max(t) / min(t) - 1.0) if len(t) >= 2 else NA
+
+
+def paper_factors(p, pw) -> dict:
+    """The paper's Table 2 speed-up in factors (its rows p and WCSPH's pw, same simulated
+    time): the time-step ratio dt / dt_W, the cost per step against WCSPH's
+    (tsim dt) / (tsim_W dt_W), and the cost of one pressure iteration in WCSPH steps (that
+    over its iterations per step); speedup = dt_ratio / step_cost_ratio."""
+    if p is None or pw is None:
+        return dict.fromkeys(("paper_step_cost_ratio", "paper_iteration_cost_ratio"), math.nan)
+    sc = _f(p["tsim_min"]) * _f(p["dt_s"]) / (_f(pw["tsim_min"]) * _f(pw["dt_s"]))
+    it = _f(p["avg_iterations"])
+    return {"paper_step_cost_ratio": sc,
+            "paper_iteration_cost_ratio": sc / it if it > 0 else math.nan}
+
+
+def _table2_row(case: str, method: str, p, r: Run | None, dt_w: float, wall_w: float,
+                cost_w: float = math.nan, pw=None, results=None) -> dict:
+    """One Table 2 row: the paper's numbers (p, None for a solver beyond the paper; pw: the
+    paper's WCSPH row) beside run r's (None: not run); cost_w: our WCSPH's wall time per
+    step [s]; results: the folder searched for the run's other timings."""
     pv = (lambda k: _f(p[k])) if p is not None else (lambda k: math.nan)
     row = {"case": case, "method": method,
            "source": SOURCE_PAPER if p is not None else SOURCE_BEYOND,
@@ -338,7 +379,9 @@ def _table2_row(case: str, method: str, p, r: Run | None, dt_w: float, wall_w: f
                    paper_tsim_min=pv("tsim_min"), wall_min=math.nan, compile_s=math.nan,
                    paper_avg_iterations=pv("avg_iterations"),
                    avg_iterations=math.nan, avg_iterations_divergence=math.nan,
-                   paper_speedup=pv("speedup"), speedup=math.nan, status="not run",
+                   paper_speedup=pv("speedup"), speedup=math.nan,
+                   **paper_factors(p, pw), step_cost_ratio=math.nan,
+                   iteration_cost_ratio=math.nan, wall_spread_pct=math.nan, status="not run",
                    reason="", t_final_s=math.nan, **no_run_quality(), run_id="")
         return row
     dt = float(np.mean(r.ds["dt"].values)) if r.ds["dt"].size else math.nan
@@ -357,6 +400,13 @@ def _table2_row(case: str, method: str, p, r: Run | None, dt_w: float, wall_w: f
         avg_iterations_divergence=(float(np.mean(itv)) if itv is not None and np.any(itv)
                                    else math.nan),
         paper_speedup=pv("speedup"), speedup=math.nan if wc else wall_w / wall,
+        **paper_factors(p, pw))
+    sc = math.nan if wc else step_cost(r) / cost_w
+    its = row["avg_iterations"]
+    rid = r.attrs.get("run_id", r.path.stem)
+    row.update(
+        step_cost_ratio=sc, iteration_cost_ratio=sc / its if its > 0 else math.nan,
+        wall_spread_pct=timing_spread_pct(results, rid) if results is not None else NA,
         status=r.attrs["status"], reason=status_reason(r), t_final_s=float(r.attrs["t_final"]),
         **run_quality(r), run_id=r.attrs.get("run_id", r.path.stem))
     return row
@@ -382,11 +432,16 @@ def table2(results: Path | str = "results", log=None, *,
         w = picked["WCSPH"]
         dt_w = float(np.mean(w.ds["dt"].values)) if w is not None and w.ds["dt"].size else math.nan
         wall_w = float(w.attrs["wall_seconds"]) if w is not None else math.nan
-        for _, p in paper[paper["case"] == case].iterrows():
-            rows.append(_table2_row(case, p["method"], p, picked[p["method"]], dt_w, wall_w))
+        cost_w = step_cost(w) if w is not None else math.nan
+        pc = paper[paper["case"] == case]
+        pw = pc[pc.method == "WCSPH"].iloc[0] if (pc.method == "WCSPH").any() else None
+        kw = {"cost_w": cost_w, "pw": pw, "results": results}
+        for _, p in pc.iterrows():
+            rows.append(_table2_row(case, p["method"], p, picked[p["method"]], dt_w, wall_w,
+                                    **kw))
         for m in beyond:  # only where the spec ran them
             if picked[m] is not None:
-                rows.append(_table2_row(case, m, None, picked[m], dt_w, wall_w))
+                rows.append(_table2_row(case, m, None, picked[m], dt_w, wall_w, **kw))
     notes = [
         "He et al. 2012 Table 2 (paper_*) beside our runs; eta = 1 %.",
         "dt_s: mean time step (WCSPH adapts it); dt_ratio = dt / dt_WCSPH; speedup = our WCSPH "
@@ -394,6 +449,12 @@ def table2(results: Path | str = "results", log=None, *,
         "[s]: the part of the run's wall time spent in numba's compiler (compiling, or loading "
         f"the cached kernels; {NA}: the file predates it), which a speed-up verdict flags above "
         f"{COMPILE_SHARE:.0%} of the wall time.",
+        "The speed-up in factors: speedup = dt_ratio / step_cost_ratio, step_cost_ratio = "
+        "avg_iterations x iteration_cost_ratio (our wall time per step over WCSPH's, and the "
+        "cost of one pressure iteration in WCSPH steps); the paper's (paper_*) from its dt and "
+        "tsim at one simulated time: (tsim dt) / (tsim_W dt_W). wall_spread_pct: 100 (max / "
+        f"min - 1) of the run's timings, the complete files of its run id in every spec's "
+        f"folder ({NA}: timed once).",
         "source: rows marked 'beyond the paper' ("
         + "; ".join(f"{m}, {registry.record(n).reference}" for m, n in beyond.items())
         + ") are not in He et al.'s Table 2 and have no paper numbers; they run on the same "
@@ -409,6 +470,25 @@ def table2(results: Path | str = "results", log=None, *,
         "`lpsph figure pareto`; docs/benchmarks.md).",
     ]
     return pd.DataFrame(rows), notes
+
+
+# the runs at the protocol of the paper's 3D iteration numbers (1.47 and 2.53 "after 4 s of
+# simulation", section 5.2, Fig. 5; its Table 2 repeats them): experiments/fig5.toml
+ITERATIONS_3D = ("water_drop_3d", "fig5")
+
+
+def fig5_table(results: Path | str = "results", log=None, *,
+               runs: list[Run] | None = None) -> pd.DataFrame | None:
+    """The 3D iteration runs at the paper's protocol (experiments/fig5.toml: 4 s of the
+    water drop, PCISPH and i-LPSPH) as Table 2's water-drop rows (no WCSPH run: no speed-up);
+    runs: these instead of results/runs/fig5; None where there are none."""
+    case, experiment = ITERATIONS_3D
+    runs = collect(results, experiment, log) if runs is None else runs
+    runs = [r for r in runs if r.params["scene"] == case]
+    if not runs:
+        return None
+    t, _ = table2(results, log, runs_by_case={case: runs})
+    return t[t.case == case].reset_index(drop=True)
 
 
 def _cell(v) -> str:

@@ -27,7 +27,9 @@ def tables(tmp_path):
 
 
 def _verdicts(t1, t2):
-    return [c.verdict for c in claims(t1, t2)]
+    """The verdicts, the 3D iteration claim on the 3D rows of t2 standing for the runs at the
+    paper's protocol (Fig. 5's 4 s)."""
+    return [c.verdict for c in claims(t1, t2, t2)]
 
 
 def _lp_rows(t1, lmax, redistance):
@@ -200,7 +202,7 @@ def test_verdicts_name_their_rows_and_flag_clamps_stalls_and_caps(tables):
     _set(t2, "dam_break_2d", "PCISPH", "steps_at_max_iterations", 2)
     t1["steps_stalled"] = t1["steps_stalled"].astype(object)
     t1.loc[_lp_rows(t1, "2h", "yes") & (t1.green == "free"), "steps_stalled"] = "n/a"
-    cs = claims(t1, t2)
+    cs = claims(t1, t2, t2)
     assert [c.verdict for c in cs] == before
     it = cs[ITER]
     assert len(it.rests_on) == 2 and all("dam_break_2d" in r for r in it.rests_on)
@@ -228,7 +230,7 @@ def test_speedup_verdicts_flag_compile_time_and_only_they(tables):
     _set(t2, "dam_break_2d", "PCISPH", "compile_s", 16.7)
     t2["compile_s"] = t2["compile_s"].astype(object)
     _set(t2, "dam_break_2d", "i-LPSPH", "compile_s", "n/a")
-    cs = claims(t1, t2)
+    cs = claims(t1, t2, t2)
     assert [c.verdict for c in cs] == before
     assert cs[SPEED_2D].flagged == (
         "PCISPH (dam_break_2d): 16.7 s of its 60 s wall time in the compiler",)
@@ -236,20 +238,40 @@ def test_speedup_verdicts_flag_compile_time_and_only_they(tables):
     assert not cs[ITER].marked and not cs[SPEED_3D].marked
 
 
-@pytest.mark.parametrize("peak,same", [(1.05, True), (3.5, False)])
-def test_iteration_claims_say_whether_the_accuracy_was_the_same(tables, peak, same):
-    """IISPH-like: the time means of the per-step max alike, the largest per-step max 3.5 %
-    against 1.0 %: not the same measured accuracy, and the claim says so; missing errors:
-    not known."""
+@pytest.mark.parametrize("peak,max_mean,same", [(1.05, 0.95, True), (3.5, 0.95, True),
+                                                (1.0, 1.2, False)])
+def test_iteration_claims_say_whether_the_accuracy_was_the_same(tables, peak, max_mean, same):
+    """The same measured accuracy is the time means of the per-step max errors within a
+    factor 1.2: one step's spike (the largest per-step max, 3.5 % against 1.0 %) does not
+    make it different, time means of 1.2 % against 0.95 % do, and the claim says so; missing
+    errors: not known."""
     t1, t2 = tables
-    for m, p in (("PCISPH", 1.0), ("i-LPSPH", peak)):
+    for m, p, mm in (("PCISPH", 1.0, 0.95), ("i-LPSPH", peak, max_mean)):
         _set(t2, "dam_break_2d", m, "error_mean_pct", 0.3)
-        _set(t2, "dam_break_2d", m, "error_max_mean_pct", 0.95)
+        _set(t2, "dam_break_2d", m, "error_max_mean_pct", mm)
         _set(t2, "dam_break_2d", m, "error_max_peak_pct", p)
     c = claims(t1, t2)[ITER]
     assert ("NOT the same measured accuracy" in c.numbers) is not same
     assert ("; the same measured accuracy" in c.numbers) is same
-    assert "not known" in claims(t1, t2)[ITER_3D].numbers  # no errors in the 3D rows
+    assert f"{peak:.3g}" in c.numbers  # the spike is shown, not judged
+    assert "not known" in claims(t1, t2, t2)[ITER_3D].numbers  # no errors in the 3D rows
+
+
+def test_iterations_3d_read_the_runs_at_the_papers_protocol(tables):
+    """Claim 7 reads the runs at the paper's protocol (Fig. 5's 4 s, t5), not Table 2's 2 s
+    runs; without them it is not measured and names what the Table 2 runs give."""
+    t1, t2 = tables
+    t5 = t2.copy()
+    _set(t5, "water_drop_3d", "i-LPSPH", "avg_iterations", 17.16)
+    _set(t5, "water_drop_3d", "PCISPH", "avg_iterations", 2.79)
+    t5["t_final_s"] = 4.0
+    c = claims(t1, t2, t5)[ITER_3D]
+    assert c.verdict == "not reproduced" and "17.16 vs 2.79" in c.numbers
+    assert "fig5" in c.numbers and "over 4 s" in c.numbers
+    assert claims(t1, t5, t2)[ITER_3D].verdict == "reproduced"  # t2 as the protocol runs
+    c = claims(t1, t2)[ITER_3D]
+    assert c.verdict == "not measured" and "not the paper's protocol" in c.numbers
+    assert "1.47 vs 2.53" in c.numbers
 
 
 def test_flags_count_in_words_one_and_many():
@@ -259,3 +281,45 @@ def test_flags_count_in_words_one_and_many():
     assert flags(row) == ["1 clamp event", "24 stalled steps", "1 step at max_iterations"]
     assert flags({"wall_clamps": 0, "steps_stalled": "n/a", "steps_at_max_iterations": 2}) == [
         "stalled steps not recorded", "2 steps at max_iterations"]
+
+
+def test_flag_effects_say_what_each_flag_does_to_the_verdict(tables):
+    """A flag never turns a verdict: the accuracy flag says the verdict compares different
+    accuracies, a flagged run that the numbers include it, a missing quantity that it is not
+    known; a claim without a verdict has no flag acting on one."""
+    from lpsph.pipeline.claims import flag_effects
+
+    t1, t2 = tables
+    for m, mm in (("PCISPH", 0.9), ("i-LPSPH", 1.5)):
+        _set(t2, "dam_break_2d", m, "error_mean_pct", 0.3)
+        _set(t2, "dam_break_2d", m, "error_max_mean_pct", mm)
+        _set(t2, "dam_break_2d", m, "error_max_peak_pct", mm)
+    t2["wall_clamps"] = 0
+    _set(t2, "dam_break_2d", "i-LPSPH", "wall_clamps", 3)
+    c = claims(t1, t2, t2)[ITER]
+    text = flag_effects(c)
+    assert c.verdict == "reproduced"
+    assert "the verdict stays reproduced" in text and "different accuracies" in text
+    assert "flagged runs (1)" in text
+    assert flag_effects(claims(None, None)[ITER]) == "no verdict, so no flag acts on one"
+
+
+def test_speedup_reason_names_the_dominating_factor(tables):
+    """The speed-up claims say which factor of Table 2 (time-step ratio, iterations per step,
+    cost per iteration) separates our speed-ups from the paper's, from the numbers: our time-
+    step ratio 7.1 against 34.25 dominates; with the paper's step ratio and a tenfold cost
+    per iteration, that cost does."""
+    t1, t2 = tables
+    t2["dt_ratio"] = t2["paper_dt_ratio"]
+    t2["iteration_cost_ratio"] = t2["paper_iteration_cost_ratio"]
+    for m in ("PCISPH", "i-LPSPH"):
+        _set(t2, "dam_break_2d", m, "dt_ratio", 7.1)
+    c = claims(t1, t2, t2)[SPEED_2D]
+    assert "the time-step ratio dominates" in c.numbers and "machine" not in c.numbers
+    assert "7.1 vs the paper's 34.2" in c.numbers
+    t2["dt_ratio"] = t2["paper_dt_ratio"]
+    for m in ("PCISPH", "i-LPSPH"):
+        row = (t2.case == "water_drop_3d") & (t2.method == m)
+        t2.loc[row, "iteration_cost_ratio"] = 10 * t2.loc[row, "paper_iteration_cost_ratio"]
+    c3 = claims(t1, t2, t2)[SPEED_3D]
+    assert "the cost per iteration (WCSPH steps) dominates" in c3.numbers

@@ -168,3 +168,40 @@ def test_lmax0_row_names_the_green_function_of_its_run(tmp_path):
         assert t1[(t1.method == "LPSPH") & (t1.lmax == "0")].green.iloc[0] == green
     t1, _ = table1(tmp_path, runs=[])
     assert t1[(t1.method == "LPSPH") & (t1.lmax == "0")].green.iloc[0] == "free"
+
+
+def test_table2_splits_each_speedup_into_factors_and_the_papers(tmp_path):
+    """Each speed-up is dt_ratio / step_cost_ratio and step_cost_ratio is avg_iterations x
+    iteration_cost_ratio, ours from the runs' steps and wall times, the paper's from its dt
+    and tsim (PCISPH's step costs 3.06 WCSPH steps in its 3D row); a run timed twice (one run
+    id in two specs' folders) has a spread, a run timed once n/a."""
+    import xarray as xr
+
+    write_run(tmp_path, "table2", solver="wcsph", alpha=0.5, steps=40, step_dt=5e-5,
+              wall_seconds=400.0)
+    p = write_run(tmp_path, "table2", solver="pcisph", dt=1e-3, steps=4, step_dt=5e-4,
+                  iterations=4.0, wall_seconds=100.0)
+    write_run(tmp_path, "table2", solver="ilpsph", lmax="0", dt=1e-3, steps=2, step_dt=1e-3,
+              iterations=2.0, wall_seconds=40.0)
+    (tmp_path / "runs" / "readings").mkdir()
+    with xr.open_dataset(p) as ds:
+        twin = ds.load()
+    twin.attrs["wall_seconds"] = 120.0
+    twin.to_netcdf(tmp_path / "runs" / "readings" / p.name)
+    t2, notes = table2(tmp_path)
+    d = t2[t2.case == "dam_break_2d"].set_index("method")
+    pc, il = d.loc["PCISPH"], d.loc["i-LPSPH"]
+    assert pc.dt_ratio == pytest.approx(10.0) and pc.step_cost_ratio == pytest.approx(2.5)
+    assert pc.iteration_cost_ratio == pytest.approx(2.5 / 4.0)
+    assert pc.speedup == pytest.approx(pc.dt_ratio / pc.step_cost_ratio)
+    assert il.speedup == pytest.approx(il.dt_ratio / (il.avg_iterations *
+                                                       il.iteration_cost_ratio))
+    assert pc.wall_spread_pct == pytest.approx(20.0) and il.wall_spread_pct == NA
+    p3 = t2[t2.case == "water_drop_3d"].set_index("method").loc["PCISPH"]
+    assert p3.paper_step_cost_ratio == pytest.approx(369.18 * 1e-3 / (6191.83 * 1.95e-5))
+    assert round(p3.paper_step_cost_ratio, 2) == 3.06
+    assert p3.paper_iteration_cost_ratio == pytest.approx(p3.paper_step_cost_ratio / 2.53)
+    p2 = t2[t2.case == "dam_break_2d"].set_index("method").loc["PCISPH"]  # the paper's 2D row
+    assert p2.paper_dt_ratio / p2.paper_step_cost_ratio == pytest.approx(p2.paper_speedup,
+                                                                         rel=2e-3)
+    assert any("dt_ratio / step_cost_ratio" in n for n in notes)
