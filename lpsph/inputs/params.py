@@ -204,8 +204,9 @@ COMMON_PARAMS: tuple[Param, ...] = (
     P("domain_margin", float, 0.1, "m", "fluid particles farther than this outside the scene "
       "domain are removed (counted in particles_lost)", nonneg=True),
     P("max_lost_fraction", float, 0.01, "1", "divergence: stop when more than this fraction of "
-      "the fluid particles has left the domain through a wall or the floor (a splash over an "
-      "open tank's walls is recorded, not a divergence; without walls every loss counts)",
+      "the fluid particles has left the domain by any route (through a wall or the floor, or "
+      "over a wall's top); a scene that declares an open domain counts only the losses through "
+      "a wall or the floor",
       nonneg=True),
     P("max_clamp_fraction", float, 0.01, "1", "divergence: stop when the wall clamp events so "
       "far (particles that would have left through a wall) exceed this fraction of the fluid "

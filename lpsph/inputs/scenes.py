@@ -46,6 +46,10 @@ class Scene:
     # gravity, c_s = sqrt(2 g H / eta) (a scene without gravity gives its own)
     sound_speed: float | None = None
     gravity: bool = True  # False: the scene has no gravity (g = 0 whatever the run's gravity)
+    # True: fluid may leave over the walls' top (a splash out of an open tank), so only the
+    # losses through a wall or the floor count towards max_lost_fraction; False (every scene
+    # now): a loss by any route counts
+    open_domain: bool = False
 
     @property
     def n_fluid(self) -> int:

@@ -158,10 +158,13 @@ def _trend(t1, green: str) -> Claim:
         return _claim(c, "not measured", "LPSPH rows of table1 missing" + note, rows)
     mono = all(b <= a * 1.05 for (_, a, _), (_, b, _) in zip(vals, vals[1:], strict=False)) and \
         vals[-1][1] < vals[0][1]
-    text = ", ".join(f"{lm}: {v:.3g}" + ("" if st == "complete" else f" ({st})")
-                     for lm, v, st in vals) + " kg/m^3"
+    from lpsph.pipeline.tables import failed_text
+
+    text = ", ".join(f"{lm}: {v:.3g}" if st == "complete" else
+                     f"{lm}: ({failed_text(row) or st})"
+                     for (lm, v, st), row in zip(vals, rows, strict=True)) + " kg/m^3"
     verdict = "reproduced" if mono and ok_all else "not reproduced"
-    if mono and not ok_all:
+    if not ok_all:
         text += "; some runs did not complete, so the trend is not a result"
     return _claim(c, verdict, text + note + " (criterion: each within 5 % of or below the "
                   "previous, last below first, all runs complete)", rows)

@@ -3,6 +3,8 @@
 Each solver has one colour and one marker in every figure (its registry record's style,
 ``lpsph.pipeline.plotting.line_style``).
 fig4: density error [kg/m^3] over time, WCSPH and LPSPH for each lmax (experiment table1).
+  In fig4 and fig5 a run that did not complete is drawn dashed up to where it stopped,
+  labelled with its status and time, and left out of the axis range (no statistic of it).
 fig5: pressure iterations per step over time, PCISPH vs i-LPSPH, the 3D water drop as in the
   paper, with the per-step max density error of the same runs below (experiment fig5);
   fig5_2d: the same on the 2D dam break (experiment fig5_2d).
@@ -38,12 +40,16 @@ from lpsph.inputs.registry import style as solver_style
 from lpsph.pipeline.frames import frame_grid, frame_times, ordered, snap_runs, write_animation
 from lpsph.pipeline.plotting import (
     LINESTYLES,
+    failed,
     finish_axes,
+    limit_to_complete,
     line_style,
     need_runs,
     pyplot,
     run_label,
     save_figure,
+    series_style,
+    status_label,
     subtitle,
 )
 from lpsph.pipeline.tables import collect
@@ -62,11 +68,15 @@ def fig4(results, log=None):
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 4.2))
     order = sorted(runs, key=lambda r: (r.params["solver"] != "wcsph", run_label(r)))
+    done = []
     for k, r in enumerate(order):
         t = r.ds["time"].values
         e = float(r.attrs["rho0"]) * r.ds["density_error_mean"].values
-        lab = run_label(r) + (" (diverged)" if r.attrs["status"] == "diverged" else "")
-        ax.plot(t, e, label=lab, **line_style(r.params["solver"], k, t.size))
+        ax.plot(t, e, label=run_label(r) + status_label(r),
+                **series_style(r, r.params["solver"], k, t.size))
+        if not failed(r):
+            done.append(e)
+    limit_to_complete(ax, done)  # a diverged run: dashed to where it stopped, off the range
     finish_axes(ax, "time [s]", "mean density error [kg/m$^3$]",
                 "Fig. 4: density error over time, " + subtitle(runs), legend=7)
     return fig
@@ -100,18 +110,26 @@ def iterations_figure(name: str, results, log=None):
     plt = pyplot()
     fig, (ax, ax_e) = plt.subplots(2, 1, figsize=(7, 6.4), sharex=True,
                                    gridspec_kw={"height_ratios": (3, 2)})
+    done_it, done_e = [], []
     for k, r in enumerate(sorted(runs, key=lambda r: r.params["solver"])):
         t = r.ds["time"].values
         it = r.ds["iterations"].values
         e = 100.0 * r.ds["density_error_max"].values
         s = r.params["solver"]
         name_s = solver_label(s)
-        st = "" if r.attrs["status"] == "complete" else f", {r.attrs['status']}"
-        ax.plot(t, it, label=(f"{name_s} (mean {np.mean(it):.2f}{st})" if it.size
-                              else name_s), **line_style(s, k, t.size))
+        sty = series_style(r, s, k, t.size)
+        if failed(r):  # no statistic of a failed run: its status where the mean would be
+            ax.plot(t, it, label=name_s + status_label(r), **sty)
+            ax_e.plot(t, e, label=name_s + status_label(r), **sty)
+            continue
+        done_it.append(it)
+        done_e.append(e)
+        ax.plot(t, it, label=(f"{name_s} (mean {np.mean(it):.2f})" if it.size
+                              else name_s), **sty)
         ax_e.plot(t, e, label=(f"{name_s} (time mean {np.mean(e):.3g} %, largest "
-                               f"{np.max(e):.3g} %)" if e.size else name_s),
-                  **line_style(s, k, t.size))
+                               f"{np.max(e):.3g} %)" if e.size else name_s), **sty)
+    limit_to_complete(ax, done_it)
+    limit_to_complete(ax_e, done_e)
     eta = float(runs[0].attrs.get("eta", math.nan))
     if math.isfinite(eta):
         ax_e.axhline(100.0 * eta, color="k", linewidth=0.8, linestyle=":",

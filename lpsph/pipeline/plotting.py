@@ -32,6 +32,45 @@ def line_style(solver: str, k: int = 0, n: int = 1) -> dict:
             "markevery": max(n // 12, 1), "markersize": 4, "linewidth": 1.2}
 
 
+FAILED_LINESTYLE = "--"  # a run that did not complete: dashed, up to where it stopped
+
+
+def failed(r) -> bool:
+    """Whether run r did not complete (diverged, interrupted, ...)."""
+    return str(r.attrs.get("status")) != "complete"
+
+
+def status_label(r) -> str:
+    """' (diverged at t = 0.81 s)' for a run that did not complete, else ''."""
+    if not failed(r):
+        return ""
+    t = r.attrs.get("t_final")
+    at = f" at t = {float(t):.3g} s" if t is not None else ""
+    return f" ({r.attrs.get('status')}{at})"
+
+
+def series_style(r, solver: str, k: int = 0, n: int = 1) -> dict:
+    """line_style, dashed for a run that did not complete."""
+    s = line_style(solver, k, n)
+    if failed(r):
+        s["linestyle"] = FAILED_LINESTYLE
+    return s
+
+
+def limit_to_complete(ax, values_of_complete, axis: str = "y", pad: float = 0.05) -> None:
+    """The axis range of the complete runs' values alone (a diverged run's blow-up is left
+    out of the range, its curve clipped); nothing without finite values."""
+    import numpy as np
+
+    vals = [np.asarray(v, dtype=np.float64) for v in values_of_complete]
+    vals = np.concatenate([v[np.isfinite(v)] for v in vals]) if vals else np.zeros(0)
+    if not vals.size:
+        return
+    lo, hi = float(min(vals.min(), 0.0)), float(vals.max())
+    span = (hi - lo) or 1.0
+    (ax.set_ylim if axis == "y" else ax.set_xlim)(lo, hi + pad * span)
+
+
 def run_label(r) -> str:
     """A run's label (its file's name without the label attribute)."""
     return str(r.attrs.get("label") or r.path.stem)

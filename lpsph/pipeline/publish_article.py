@@ -106,11 +106,23 @@ def _paper_pct(a: Article, v) -> str:
     return f"{_g(v, '.4g')} ({_g(100.0 * float(v) / a.rho0_paper)} %)" if _num(v) else "-"
 
 
+def _failed(rows) -> str:
+    """How the first row whose run did not complete reads in place of a number: "diverged
+    at t = 0.81 s: reason" (tables.failed_text), with its method where rows are several."""
+    from lpsph.pipeline.tables import failed_text
+
+    bad = [r for r in rows if r is not None and failed_text(r)]
+    if not bad:
+        return ""
+    text = failed_text(bad[0])
+    return text if len(rows) == 1 else f"{bad[0]['method']} {text}"
+
+
 def _ours_pct(a: Article, row) -> str:
     if row is None or row["status"] == "not run":
         return "not run"
-    if row["status"] == DIVERGED:
-        return DIVERGED
+    if row["status"] != "complete":
+        return _failed([row])
     v = a.lead_pct.get(str(row.get("run_id", "")), math.nan)
     return f"{_g(v)} %" if _num(v) else "-"
 
@@ -127,7 +139,7 @@ def _iterations(a: Article, case: str, table=None):
                         for r in paper_rows)
     if any(r is None or r["status"] != "complete" for r in rows):
         bad = [_status(r) for r in rows if r is None or r["status"] != "complete"]
-        return paper, (DIVERGED if DIVERGED in bad else bad[0] if bad else "-"), None
+        return paper, (_failed(rows) or (bad[0] if bad else "-")), None
     ip, pc = (float(r["avg_iterations"]) for r in rows)
     from lpsph.pipeline.claims import same_accuracy
 
@@ -182,8 +194,8 @@ def _speedup(a: Article, case: str):
     paper = ", ".join(f"{m} {_g(r['paper_speedup'], '.4g')}" for m, r in rows.items()
                       if r is not None and m != "WCSPH")
     st = [_status(r) for r in rows.values()]
-    if DIVERGED in st:
-        return paper or "-", DIVERGED, None
+    if any(s not in ("complete", "not run") for s in st):
+        return paper or "-", _failed(list(rows.values())), None
     if any(s != "complete" for s in st):
         return paper or "-", next(s for s in st if s != "complete"), None
     ours = ", ".join(f"{m} {_g(rows[m]['speedup'], '.3g')}" for m in ("PCISPH", "i-LPSPH"))

@@ -49,6 +49,7 @@ from lpsph.pipeline.tables import (
     TABLE2_CASES,
     Run,
     collect,
+    failed_text,
     flags,
     run_green,
     run_quality,
@@ -293,14 +294,27 @@ def _numbers(rd: Reading) -> dict:
     and how many of the reading's runs a verdict would have to flag."""
     t1, t2 = rd.t1, rd.t2
     d = t2[t2.case == "dam_break_2d"].set_index("method")
-    ip, pc = _f(d.loc["i-LPSPH", "avg_iterations"]), _f(d.loc["PCISPH", "avg_iterations"])
+
+    def res(dd, method, col, needs=()):
+        """A result of one row: its number, or "diverged at t = ...: reason" where the row
+        (or a row it is a ratio to, needs) did not complete: never a failed run's number."""
+        for m in (method, *needs):
+            text = failed_text(dd.loc[m]) if m in dd.index else ""
+            if text:
+                return f"{m} {text}" if m != method else text
+        return _f(dd.loc[method, col])
+
+    ip, pc = res(d, "i-LPSPH", "avg_iterations"), res(d, "PCISPH", "avg_iterations")
 
     def trend(green):
         used, left = trend_rows(t1, green)
         vals = []
         for _, row in used:
+            if row is not None and row.status not in ("complete", "not run"):
+                vals.append(f"{row.status}*")  # no statistic of a failed run
+                continue
             v = _f(row.mean_kgm3) if row is not None else math.nan
-            mark = "" if row is None or row.status == "complete" else "*"
+            mark = ""
             mark += "+" if row is not None and any(not f.endswith(NOT_RECORDED)
                                                    for f in flags(row)) else ""
             vals.append("-" if math.isnan(v) else f"{v:.3g}{mark}")
@@ -308,9 +322,15 @@ def _numbers(rd: Reading) -> dict:
 
     lp = t1[(t1.method == "LPSPH") & (t1.status == "complete")].mean_kgm3
     d3 = t2[t2.case == "water_drop_3d"].set_index("method")
-    ip3, pc3 = _f(d3.loc["i-LPSPH", "avg_iterations"]), _f(d3.loc["PCISPH", "avg_iterations"])
+    ip3, pc3 = res(d3, "i-LPSPH", "avg_iterations"), res(d3, "PCISPH", "avg_iterations")
+
+    def ratio(a, b):
+        if isinstance(a, str) or isinstance(b, str):
+            return a if isinstance(a, str) else b
+        return a / b if b > 0 else math.nan
+
     out = {"ilpsph_iterations": ip, "pcisph_iterations": pc,
-           "iteration_ratio": ip / pc if pc > 0 else math.nan}
+           "iteration_ratio": ratio(ip, pc)}
     for tag, dd in (("", d), ("_3d", d3)):
         for m, key in (("i-LPSPH", "ilpsph"), ("PCISPH", "pcisph")):
             for col in MEASURED:
@@ -319,18 +339,18 @@ def _numbers(rd: Reading) -> dict:
         same = same_accuracy(dd.loc["i-LPSPH"], dd.loc["PCISPH"])
         out[f"same_accuracy{tag}"] = "-" if same is None else ("yes" if same else "no")
     out.update({
-        "wcsph_mean_kgm3": _f(t1.mean_kgm3.iloc[0]),
+        "wcsph_mean_kgm3": failed_text(t1.iloc[0]) or _f(t1.mean_kgm3.iloc[0]),
         "lpsph_mean_min_kgm3": float(lp.min()) if len(lp) else math.nan,
         "lpsph_mean_max_kgm3": float(lp.max()) if len(lp) else math.nan,
         "trend_free_kgm3": trend("free"), "trend_dirichlet_kgm3": trend("dirichlet"),
-        "wcsph_dt_s_2d": _f(d.loc["WCSPH", "dt_s"]),
-        "speedup_pcisph_2d": _f(d.loc["PCISPH", "speedup"]),
-        "speedup_ilpsph_2d": _f(d.loc["i-LPSPH", "speedup"]),
+        "wcsph_dt_s_2d": res(d, "WCSPH", "dt_s"),
+        "speedup_pcisph_2d": res(d, "PCISPH", "speedup", ("WCSPH",)),
+        "speedup_ilpsph_2d": res(d, "i-LPSPH", "speedup", ("WCSPH",)),
         "ilpsph_iterations_3d": ip3, "pcisph_iterations_3d": pc3,
-        "iteration_ratio_3d": ip3 / pc3 if pc3 > 0 else math.nan,
-        "wcsph_dt_s_3d": _f(d3.loc["WCSPH", "dt_s"]),
-        "speedup_pcisph_3d": _f(d3.loc["PCISPH", "speedup"]),
-        "speedup_ilpsph_3d": _f(d3.loc["i-LPSPH", "speedup"])})
+        "iteration_ratio_3d": ratio(ip3, pc3),
+        "wcsph_dt_s_3d": res(d3, "WCSPH", "dt_s"),
+        "speedup_pcisph_3d": res(d3, "PCISPH", "speedup", ("WCSPH",)),
+        "speedup_ilpsph_3d": res(d3, "i-LPSPH", "speedup", ("WCSPH",))})
     q = [run_quality(r) for r in rd.runs]
     out["runs_flagged"] = sum(any(not f.endswith(NOT_RECORDED) for f in flags(x)) for x in q)
     out["runs_not_recorded"] = sum(any(f.endswith(NOT_RECORDED) for f in flags(x)) for x in q)

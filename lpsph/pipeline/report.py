@@ -179,8 +179,8 @@ def reading_defence(label: str) -> str:
 def _compact(k: int, row) -> str:
     """The numbers behind claim k of one readings-table row, short."""
     if k == 0:
-        return (f"{row.ilpsph_iterations:.2f} vs {row.pcisph_iterations:.2f} "
-                f"(ratio {row.iteration_ratio:.2f}; largest per-step max error "
+        return (f"{_n(row.ilpsph_iterations, '.2f')} vs {_n(row.pcisph_iterations, '.2f')} "
+                f"(ratio {_n(row.iteration_ratio, '.2f')}; largest per-step max error "
                 f"{_pct(row.ilpsph_error_max_peak_pct)} vs {_pct(row.pcisph_error_max_peak_pct)} "
                 f"%, same measured accuracy: {row.same_accuracy})")
     if k in (1, 5):
@@ -188,19 +188,24 @@ def _compact(k: int, row) -> str:
         return f"lmax 0 / h / 2h / 3h / inf: {t} kg/m^3"
     if k == 2:
         lp = ("no complete LPSPH run" if math.isnan(row.lpsph_mean_min_kgm3) else
-              f"LPSPH {row.lpsph_mean_min_kgm3:.3g}-{row.lpsph_mean_max_kgm3:.3g} kg/m^3")
-        return f"WCSPH {row.wcsph_mean_kgm3:.3g}, {lp}"
+              f"LPSPH {_n(row.lpsph_mean_min_kgm3, '.3g')}-{_n(row.lpsph_mean_max_kgm3, '.3g')} kg/m^3")
+        return f"WCSPH {_n(row.wcsph_mean_kgm3, '.3g')}, {lp}"
     if k == 3:
-        return (f"PCISPH {row.speedup_pcisph_2d:.3g}, i-LPSPH {row.speedup_ilpsph_2d:.3g} "
-                f"(WCSPH mean dt {row.wcsph_dt_s_2d:.3g} s)")
+        return (f"PCISPH {_n(row.speedup_pcisph_2d, '.3g')}, i-LPSPH {_n(row.speedup_ilpsph_2d, '.3g')} "
+                f"(WCSPH mean dt {_n(row.wcsph_dt_s_2d, '.3g')} s)")
     if k == 4:
-        return (f"PCISPH {row.speedup_pcisph_3d:.3g}, i-LPSPH {row.speedup_ilpsph_3d:.3g} "
-                f"(WCSPH mean dt {row.wcsph_dt_s_3d:.3g} s)")
-    return (f"{row.ilpsph_iterations_3d:.2f} vs {row.pcisph_iterations_3d:.2f} "
-            f"(ratio {row.iteration_ratio_3d:.2f}; largest per-step max error "
+        return (f"PCISPH {_n(row.speedup_pcisph_3d, '.3g')}, i-LPSPH {_n(row.speedup_ilpsph_3d, '.3g')} "
+                f"(WCSPH mean dt {_n(row.wcsph_dt_s_3d, '.3g')} s)")
+    return (f"{_n(row.ilpsph_iterations_3d, '.2f')} vs {_n(row.pcisph_iterations_3d, '.2f')} "
+            f"(ratio {_n(row.iteration_ratio_3d, '.2f')}; largest per-step max error "
             f"{_pct(row.ilpsph_error_max_peak_pct_3d)} vs "
             f"{_pct(row.pcisph_error_max_peak_pct_3d)} %, same measured accuracy: "
             f"{row.same_accuracy_3d})")
+
+
+def _n(v, fmt: str) -> str:
+    """A readings number, or the text that stands in its place ("diverged at t = ...")."""
+    return v if isinstance(v, str) else format(float(v), fmt)
 
 
 def _pct(v) -> str:
@@ -241,8 +246,10 @@ def _readings(results: Path, log=None) -> list[str]:
         g = row.get
         unrec = f" ({row.runs_not_recorded} not recorded)" if row.runs_not_recorded else ""
         out.append(f"| {rd.label} | {row.complete} of {row.runs} | {row.runs_flagged}{unrec} | "
-                   f"{v} | {row.ilpsph_iterations:.2f} / {row.pcisph_iterations:.2f} | "
-                   f"{row.ilpsph_iterations_3d:.2f} / {row.pcisph_iterations_3d:.2f} | "
+                   f"{v} | {_n(row.ilpsph_iterations, '.2f')} / "
+                   f"{_n(row.pcisph_iterations, '.2f')} | "
+                   f"{_n(row.ilpsph_iterations_3d, '.2f')} / "
+                   f"{_n(row.pcisph_iterations_3d, '.2f')} | "
                    f"{row.same_accuracy} | {row.same_accuracy_3d} | "
                    f"{row.kappa_over_delta:.3g} | {g('kappa_over_delta_3d', math.nan):.3g} | "
                    f"{row.linear_stable} | {g('linear_stable_3d', '-')} | "

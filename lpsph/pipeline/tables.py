@@ -227,7 +227,31 @@ def failed_text(row) -> str:
     t = row.get("t_final_s", math.nan)
     at = f" at t = {float(t):.3g} s" if isinstance(t, numbers.Real) and math.isfinite(t) else ""
     why = str(row.get("reason", "") or "")
-    return f"{st}{at}" + (f" ({why})" if why else "")
+    return f"{st}{at}" + (f": {why}" if why else "")
+
+
+# the columns of a row that are results: a run that did not complete shows failed_text there
+RESULT_COLUMNS = ("mean_kgm3", "std_kgm3", "avg_iterations", "avg_iterations_divergence",
+                  "speedup", "dt_ratio", "step_cost_ratio", "iteration_cost_ratio")
+# the ratios to WCSPH's run: no result when WCSPH did not complete
+WCSPH_RATIOS = ("speedup", "dt_ratio", "step_cost_ratio", "iteration_cost_ratio")
+
+
+def as_results(df: pd.DataFrame) -> pd.DataFrame:
+    """df as a table shows it: in the RESULT_COLUMNS of a row whose run did not complete,
+    "diverged at t = ... : reason" (failed_text) instead of its statistics."""
+    cols = [c for c in RESULT_COLUMNS if c in df.columns]
+    if "status" not in df.columns or not cols:
+        return df
+    out = df.copy()
+    bad = ~out.status.isin(("complete", "not run"))
+    if bad.any():
+        out[cols] = out[cols].astype(object)
+        for i in out.index[bad]:
+            text = failed_text(out.loc[i])
+            for c in cols:
+                out.at[i, c] = text
+    return out
 
 
 def table1(results: Path | str = "results", log=None, *, error: str = "compression",
@@ -291,8 +315,9 @@ def table1(results: Path | str = "results", log=None, *, error: str = "compressi
         "(our default: the free form's correction is indefinite, lpsph.solvers.stability) and with "
         "the paper's free-space one; the paper's numbers are the free form's.",
         "Wall time: ours [min] on this machine vs the paper's tsim [min] on a 2012 dual-core PC.",
-        "Our runs: " + _variant(runs) + ". A diverged run's statistics cover the steps "
-        "before it stopped (t_final_s).",
+        "Our runs: " + _variant(runs) + ". A run that did not complete shows \"diverged at t "
+        "= ...: reason\" in mean_kgm3 and std_kgm3 (the CSV keeps the statistics of the steps "
+        "before it stopped, t_final_s, with its status and reason).",
         RUN_NOTE,
     ]
     return pd.DataFrame(rows), notes
@@ -442,6 +467,10 @@ def table2(results: Path | str = "results", log=None, *,
         for m in beyond:  # only where the spec ran them
             if picked[m] is not None:
                 rows.append(_table2_row(case, m, None, picked[m], dt_w, wall_w, **kw))
+        if w is not None and w.attrs["status"] != "complete":  # ratios to a failed run
+            for row in rows:
+                if row["case"] == case:
+                    row.update(dict.fromkeys(WCSPH_RATIOS, math.nan))
     notes = [
         "He et al. 2012 Table 2 (paper_*) beside our runs; eta = 1 %.",
         "dt_s: mean time step (WCSPH adapts it); dt_ratio = dt / dt_WCSPH; speedup = our WCSPH "
@@ -461,7 +490,9 @@ def table2(results: Path | str = "results", log=None, *,
         "kernel, neighbour search, walls, viscosity, force form and error definition. "
         "avg_iterations_divergence: the iterations of a divergence-free solve, where a solver "
         "has one (avg_iterations is then its constant-density solve).",
-        "Our runs: " + ("; ".join(variants) if variants else "none") + ".",
+        "Our runs: " + ("; ".join(variants) if variants else "none") + ". A run that did not "
+        "complete shows \"diverged at t = ...: reason\" in its result columns; the ratios to "
+        "a WCSPH run that did not complete are no result (empty).",
         RUN_NOTE,
         "The same eta is not the same accuracy: PCISPH and i-LPSPH stop on the summation "
         "density of their predicted positions, IISPH and DFSPH on their linearised density "
@@ -500,6 +531,9 @@ def _cell(v) -> str:
 
 
 def to_markdown(df: pd.DataFrame, notes: list[str]) -> str:
+    """df as a markdown table (a row whose run did not complete shows failed_text in its
+    result columns: as_results) with its notes below."""
+    df = as_results(df)
     lines = ["| " + " | ".join(df.columns) + " |", "|" + "---|" * len(df.columns)]
     for _, row in df.iterrows():
         lines.append("| " + " | ".join(_cell(v) for v in row) + " |")

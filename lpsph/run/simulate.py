@@ -396,9 +396,13 @@ class StepLoop:
             return (f"density error {info.density_error_max:.3g} above max_density_error "
                     f"{cfg.get('max_density_error'):g}")
         n_fluid = max(scene.n_fluid, 1)
-        lost = self.lost_through_wall if scene.n_boundary else scene.n_fluid - state.n
+        # every route counts (over a wall's top too), unless the scene declares its domain
+        # open: then only the particles that got out through a wall or the floor
+        open_domain = bool(scene.n_boundary and getattr(scene, "open_domain", False))
+        lost = self.lost_through_wall if open_domain else scene.n_fluid - state.n
         if lost / n_fluid > cfg.get("max_lost_fraction"):
-            where = "through the walls" if scene.n_boundary else "the domain"
+            where = ("through the walls" if open_domain or lost == self.lost_through_wall
+                     else "the domain")
             return (f"{lost} fluid particles ({100 * lost / n_fluid:.2g} %) left {where}, "
                     f"above max_lost_fraction {cfg.get('max_lost_fraction'):g}")
         if self.clamps / n_fluid > cfg.get("max_clamp_fraction"):

@@ -149,3 +149,31 @@ def test_fig5_leaves_out_runs_of_another_scene(tmp_path):
     low = [t.get_text() for t in bottom.get_legend().get_texts()]
     assert any("largest 0.98 %" in t for t in low) and any("eta = 1 %" in t for t in low)
     assert len(top.get_lines()) == 2
+
+
+def test_fig4_draws_a_diverged_run_dashed_and_off_the_axis_range(tmp_path):
+    """A run that diverged is drawn dashed up to where it stopped, labelled with its status
+    and time, and left out of the y-range (its blow-up would flatten every other curve); the
+    iterations figure gives it no mean."""
+    from lpsph.pipeline import figures
+    from tests.pipeline.runfiles import write_run
+
+    write_run(tmp_path, "table1", solver="wcsph", alpha=0.5, steps=8, error_mean=0.02,
+              label="WCSPH")
+    write_run(tmp_path, "table1", solver="lpsph", lmax="0", steps=4, status="diverged",
+              error_mean=[0.01, 0.02, 0.4, 3.0], label="LPSPH lmax=0")
+    fig = figures.fig4(tmp_path)
+    ax = fig.axes[0]
+    lines = {ln.get_label(): ln for ln in ax.get_lines()}
+    (bad,) = [ln for lab, ln in lines.items() if "diverged at t = " in lab]
+    assert bad.get_linestyle() == "--" and len(bad.get_xdata()) == 4
+    assert ax.get_ylim()[1] < 1000.0 * 0.4  # the complete run's 20 kg/m^3 sets the range
+    assert ax.get_ylim()[1] >= 20.0
+    write_run(tmp_path, "fig5_2d", solver="pcisph", dt=1e-3, iterations=3.0, label="P")
+    write_run(tmp_path, "fig5_2d", solver="ilpsph", lmax="0", dt=1e-3, iterations=40.0,
+              status="diverged", label="I")
+    fig5 = figures.fig5_2d(tmp_path)
+    labels = [ln.get_label() for ln in fig5.axes[0].get_lines()]
+    assert any("diverged at t = " in lab for lab in labels)
+    assert not any("mean 40" in lab for lab in labels)
+    assert fig5.axes[0].get_ylim()[1] < 40.0

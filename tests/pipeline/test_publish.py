@@ -465,7 +465,8 @@ def test_abstract_and_summary_are_built_from_the_claims(world, page):
 
 
 def test_a_diverged_run_shows_diverged_not_a_number():
-    """A speed-up or an iteration count resting on a diverged run reads "diverged"."""
+    """A speed-up or an iteration count resting on a diverged run reads "diverged", with the
+    run, where it stopped and why."""
     from lpsph.pipeline import publish_article as art
     from lpsph.pipeline.claims import claims
 
@@ -476,15 +477,17 @@ def test_a_diverged_run_shows_diverged_not_a_number():
                 "error_max_peak_pct": 2.0, "run_id": method, **kw}
 
     t2 = pd.DataFrame([row("WCSPH", "complete"), row("PCISPH", "complete"),
-                       row("i-LPSPH", "diverged")]
+                       row("i-LPSPH", "diverged", t_final_s=0.25, reason="max density error")]
                       + [row(m, "not run", "water_drop_3d") for m in ("WCSPH", "PCISPH",
                                                                      "i-LPSPH")])
     a = art.Article(claims=claims(None, t2), t1=None, t2=t2, lead_pct={}, study=[], used=[],
                     vrows=[], variant="the full specs", rho0_paper=1000.0)
     nums = art.claim_numbers(a)
-    assert nums[0][1] == "diverged" and nums[3][1] == "diverged"  # iterations, speed-up 2D
-    assert "5" not in nums[3][1]
+    # iterations, speed-up 2D
+    assert nums[0][1] == nums[3][1] == "i-LPSPH diverged at t = 0.25 s: max density error"
+    assert "5" not in nums[3][1].replace("0.25", "")
     page = Page()
     art.section_summary(page, a, pub.CLAIMS_BEGIN, pub.CLAIMS_END)
     speed = next(ln for ln in page.lines if ln.startswith("| Table 2 (dam_break_2d)"))
-    assert "| diverged |" in speed and "| 5 " not in speed and "5.00" not in speed
+    assert "| i-LPSPH diverged at t = 0.25 s: max density error |" in speed
+    assert "| 5 " not in speed and "5.00" not in speed

@@ -283,6 +283,12 @@ def test_table1_and_table2_steps_are_readings(tmp_path):
     t2b = by["table2_dt=paper"].t2[lambda d: d.case == "dam_break_2d"].set_index("method")
     assert t2b.loc["PCISPH", "speedup"] == pytest.approx(600.0 / 80.0)
     assert t2b.loc["i-LPSPH", "avg_iterations"] == pytest.approx(1.5)
+    from lpsph.pipeline.readings import readings_table
+
+    rows = readings_table(tmp_path)[0].set_index("reading")
+    w = rows.loc["table1_dt=paper", "wcsph_mean_kgm3"]  # no statistic of the failed run
+    assert w == "diverged at t = 0.002 s: max density error 0.6 > 0.5"
+    assert rows.loc["table1_dt=paper", "claim_wcsph_above"].startswith("-")  # not measured
     t1b = by["table2_dt=paper"].t1
     assert t1b[(t1b.method == "LPSPH") & (t1b.lmax == "0")].iloc[0].mean_kgm3 == \
         pytest.approx(8.0)

@@ -273,3 +273,26 @@ def test_after_the_warm_up_a_run_loads_no_kernel_of_its_own():
                          capture_output=True, text=True, check=True).stdout.split()
     got = dict(zip(out[::2], out[1::2], strict=True))
     assert got == dict.fromkeys(solvers, "-"), got
+
+
+def test_a_loss_over_the_walls_top_ends_the_run_unless_the_domain_is_open():
+    """More than max_lost_fraction of the fluid lost by any route (here over the walls' top,
+    not through a wall) ends the run as diverged; a scene that declares its domain open
+    counts only the losses through a wall."""
+    from types import SimpleNamespace
+
+    def why(open_domain: bool):
+        scene = SimpleNamespace(n_fluid=100, n_boundary=10, open_domain=open_domain)
+        state = SimpleNamespace(n=95, v=np.zeros((95, 2)))
+        cfg = {"max_density_error": 0.5, "max_lost_fraction": 0.01, "max_clamp_fraction": 0.01,
+               "cap_streak": 200, "stall_streak": 200, "min_dt_fraction": 1e-3}
+        loop = StepLoop.__new__(StepLoop)
+        loop.run = SimpleNamespace(state=state, cfg=SimpleNamespace(get=cfg.get), scene=scene)
+        loop.lost_through_wall, loop.clamps, loop.cap_streak, loop.stall_streak = 0, 0, 0, 0
+        loop.series = {"dt": [1e-3]}
+        info = SimpleNamespace(density_error_max=0.01, density_error_mean=0.001, dt=1e-3)
+        return loop.divergence(info, 0)
+
+    closed = why(False)
+    assert closed is not None and "5 fluid particles" in closed and "left the domain" in closed
+    assert why(True) is None
