@@ -38,6 +38,8 @@ class Claim(NamedTuple):
     rests_on: tuple = ()  # the runs: "label [run id]" per table row used
     flagged: tuple = ()  # "label: 54 clamp events, 3 stalled steps" per flagged run
     not_recorded: tuple = ()  # "clamp events (5 of 5 runs)": what some runs' files lack
+    paper: str = ""  # the paper's number, short (the claims that set it)
+    ours: str = ""  # ours, short
 
     @property
     def marked(self) -> bool:
@@ -315,6 +317,138 @@ def _speedup(t2, case: str, paper: str) -> Claim:
                   + _failed(rows), rows, timed=True)
 
 
+def _between(x: float, p: float, lo: float, hi: float) -> bool:
+    return _num(x) and _num(p) and p > 0 and lo <= x / p <= hi
+
+
+def _pcisph_iterations_3d(t5, where: str = FIG5_WHERE) -> Claim:
+    """PCISPH's mean iterations per step on the 3D water drop at the paper's protocol (t5)
+    within -20 % / +20 % of the paper's 2.53."""
+    c = "PCISPH needs 2.53 iterations per step on the 3D water drop (Fig. 5, after 4 s)"
+    row = _row(t5, "water_drop_3d", "PCISPH") if t5 is not None else None
+    if row is None or row["status"] != "complete" or not _num(row["avg_iterations"]):
+        why = (f"the runs at the paper's protocol ({PROTOCOL_3D_S:g} s, experiments/fig5.toml) "
+               "not run" if t5 is None else f"no complete PCISPH run in {where}")
+        return _claim(c, "not measured", why + _failed([row]), [row])._replace(paper="2.53")
+    x, p = float(row["avg_iterations"]), float(row["paper_avg_iterations"])
+    ok = _between(x, p, 0.8, 1.2)
+    return _claim(c, "reproduced" if ok else "not reproduced",
+                  f"{x:.3g} ({where}{_over([row])}; criterion: within 20 % of the paper's "
+                  f"{p:.3g})", [row])._replace(paper=f"{p:.3g}", ours=f"{x:.3g}")
+
+
+def _step_cost_3d(t2) -> Claim:
+    """PCISPH's cost per step against WCSPH's on Table 2's water drop (the paper's 3.06:
+    (tsim dt) / (tsim_W dt_W)) within -20 % / +25 %."""
+    c = ("Table 2 (water_drop_3d): a PCISPH step costs about 3.06 WCSPH steps (its tsim and "
+         "dt)")
+    rows = [_row(t2, "water_drop_3d", m) for m in ("WCSPH", "PCISPH")] if t2 is not None \
+        else []
+    if len(rows) < 2 or any(r is None or r["status"] != "complete" for r in rows) or \
+            not _num(rows[1].get("step_cost_ratio", math.nan)):
+        return _claim(c, "not measured", "no complete WCSPH/PCISPH runs in table2 "
+                      "(water_drop_3d)" + _failed(rows), rows, timed=True)._replace(paper="3.06")
+    x, p = float(rows[1]["step_cost_ratio"]), float(rows[1]["paper_step_cost_ratio"])
+    ok = _between(x, p, 0.8, 1.25)
+    return _claim(c, "reproduced" if ok else "not reproduced",
+                  f"{x:.3g} WCSPH steps (our wall time per step over WCSPH's; criterion: "
+                  f"0.8-1.25 x the paper's {p:.3g})", rows,
+                  timed=True)._replace(paper=f"{p:.3g}", ours=f"{x:.3g}")
+
+
+def _cost_lmax(t1) -> Claim:
+    """Table 1's wall time rising with lmax on the paper's free-form rows (8.26 to 29.64 min):
+    each at least 0.95 x the previous, the last above the first, all runs complete."""
+    c = "Table 1: the cost of LPSPH rises with lmax (8.26 min at 0 to 29.64 min at inf)"
+    if t1 is None:
+        return _claim(c, "not measured", "table1 missing", timed=True)._replace(
+            paper="8.26 to 29.64 min")
+    used, _ = trend_rows(t1, "free")
+    rows = [r for _, r in used]
+    if any(r is None or r["status"] != "complete" for r in rows) or \
+            not all(_num(r["wall_min"]) for r in rows):
+        return _claim(c, "not measured", "complete LPSPH rows of table1 (free) missing"
+                      + _failed(rows), rows, timed=True)._replace(paper="8.26 to 29.64 min")
+    w = [float(r["wall_min"]) for r in rows]
+    ok = all(b >= 0.95 * a for a, b in zip(w, w[1:], strict=False)) and w[-1] > w[0]
+    text = " / ".join(f"{lm}: {v:.3g}" for (lm, _), v in zip(used, w, strict=True))
+    return _claim(c, "reproduced" if ok else "not reproduced",
+                  f"{text} min, the free form (criterion: each at least 0.95 x the previous, "
+                  "the last above the first)", rows, timed=True)._replace(
+        paper="8.26 to 29.64 min", ours=f"{w[0]:.3g} to {w[-1]:.3g} min")
+
+
+def _t1_row(t1, lmax: str, redistance: str, green: str = "free"):
+    if t1 is None:
+        return None
+    sel = t1[(t1.method == "LPSPH") & (t1.lmax == lmax) & (t1.redistance == redistance)
+             & (t1.green == green)]
+    return sel.iloc[0] if len(sel) else None
+
+
+def _t1_pair(t1, c: str, paper: str, a, b):
+    """The two Table 1 rows a claim compares, or the not-measured Claim."""
+    rows = [a, b]
+    if t1 is None or any(r is None for r in rows):
+        return None, _claim(c, "not measured", "table1 missing" if t1 is None else
+                            "the Table 1 rows it compares are not in table1", rows)._replace(
+            paper=paper)
+    if any(r["status"] != "complete" or not _num(r["mean_kgm3"]) for r in rows):
+        return None, _claim(c, "not measured", "the Table 1 rows it compares did not complete"
+                            + _failed(rows), rows)._replace(paper=paper)
+    return (float(a["mean_kgm3"]), float(b["mean_kgm3"])), None
+
+
+def _redistance_gain(t1) -> Claim:
+    """The small gain from redistancing at lmax = h (6.84 against 7.44: 8 %): the mean error
+    with redistancing below the one without, by at most 25 %."""
+    c = ("Table 1: redistancing at lmax = h gives a minor gain (6.84 with against 7.44 "
+         "without)")
+    pair, nm = _t1_pair(t1, c, "6.84 vs 7.44", _t1_row(t1, "h", "yes"), _t1_row(t1, "h", "no"))
+    if nm is not None:
+        return nm
+    y, n = pair
+    gain = 1.0 - y / n if n > 0 else math.nan
+    ok = _num(gain) and 0.0 < gain <= 0.25
+    return _claim(c, "reproduced" if ok else "not reproduced",
+                  f"{y:.3g} with, {n:.3g} without, a gain of {100 * gain:.3g} % (the paper's "
+                  "8.1 %; criterion: with below without, by at most 25 %)",
+                  [_t1_row(t1, "h", "yes"), _t1_row(t1, "h", "no")])._replace(
+        paper="6.84 vs 7.44", ours=f"{y:.3g} vs {n:.3g}")
+
+
+def _beyond_3h(t1) -> Claim:
+    """No further gain beyond lmax = 3h (4.57 at 3h, 4.58 at inf): the mean error at inf not
+    more than 10 % below the one at 3h."""
+    c = "Table 1: no significant further gain beyond lmax = 3h (4.57 at 3h, 4.58 at inf)"
+    a, b = _t1_row(t1, "3h", "yes"), _t1_row(t1, "inf", "yes")
+    pair, nm = _t1_pair(t1, c, "4.57 vs 4.58", a, b)
+    if nm is not None:
+        return nm
+    x3, xi = pair
+    ok = xi >= 0.9 * x3
+    return _claim(c, "reproduced" if ok else "not reproduced",
+                  f"3h: {x3:.3g}, inf: {xi:.3g} (criterion: inf not more than 10 % below 3h)",
+                  [a, b])._replace(paper="4.57 vs 4.58", ours=f"{x3:.3g} vs {xi:.3g}")
+
+
+def _free_stable(t1) -> Claim:
+    """The paper's LPSPH rows (the free-space Green's function) run stably to the end: every
+    such Table 1 row complete."""
+    c = ("Table 1: every LPSPH row with the paper's free-space Green's function runs stably "
+         "to the end")
+    rows = [] if t1 is None else [r for _, r in t1[(t1.method == "LPSPH") & (t1.green == "free")
+                                                    & (t1.status != "not run")].iterrows()]
+    if not rows:
+        return _claim(c, "not measured", "no LPSPH rows of table1 (free) were run")._replace(
+            paper="all stable")
+    bad = [r for r in rows if r["status"] != "complete"]
+    text = (f"{len(rows) - len(bad)} of {len(rows)} complete" + _failed(bad)
+            + " (criterion: every run complete)")
+    return _claim(c, "not reproduced" if bad else "reproduced", text, rows)._replace(
+        paper="all stable", ours=f"{len(rows) - len(bad)} of {len(rows)} complete")
+
+
 def claims(t1, t2, t5=None, t5_where: str = FIG5_WHERE) -> list[Claim]:
     """The claims of the paper we check, each a Claim (claim, verdict, numbers, rests_on,
     flagged); t5: the 3D iteration runs at the paper's protocol (``tables.fig5_table``), which
@@ -333,6 +467,18 @@ def claims(t1, t2, t5=None, t5_where: str = FIG5_WHERE) -> list[Claim]:
         _trend(t1, "dirichlet"),
         # 7. iterations in 3D (Table 2's water drop, the paper's Fig. 5): 1.47 vs 2.53
         _iterations_3d(t2, t5, t5_where),
+        # 8. PCISPH's 3D iterations (2.53)
+        _pcisph_iterations_3d(t5, t5_where),
+        # 9. PCISPH's cost per step against WCSPH's, 3D (3.06)
+        _step_cost_3d(t2),
+        # 10. Table 1's cost rising with lmax (8.26 to 29.64 min)
+        _cost_lmax(t1),
+        # 11. the small gain from redistancing at lmax = h (6.84 vs 7.44)
+        _redistance_gain(t1),
+        # 12. no further gain beyond 3h (4.57 vs 4.58)
+        _beyond_3h(t1),
+        # 13. the free-space LPSPH rows are stable
+        _free_stable(t1),
     ]
 
 

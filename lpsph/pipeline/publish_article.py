@@ -211,9 +211,19 @@ def _speedup(a: Article, case: str):
 
 def claim_numbers(a: Article) -> list[tuple[str, str, str | None]]:
     """(the paper's number, ours, a note) per claim, in the order of claims.claims()."""
-    return [_iterations(a, "dam_break_2d"), _trend(a, "free"), _wcsph(a),
-            _speedup(a, "dam_break_2d"), _speedup(a, "water_drop_3d"), _trend(a, "dirichlet"),
-            _iterations(a, "water_drop_3d", a.t5)]
+    first = [_iterations(a, "dam_break_2d"), _trend(a, "free"), _wcsph(a),
+             _speedup(a, "dam_break_2d"), _speedup(a, "water_drop_3d"), _trend(a, "dirichlet"),
+             _iterations(a, "water_drop_3d", a.t5)]
+    # the others carry their short numbers (Claim.paper, Claim.ours; a failed run's text)
+    rest = [(c.paper or "-", c.ours or _rest_ours(c), None) for c in a.claims[len(first):]]
+    return first + rest
+
+
+def _rest_ours(c) -> str:
+    """Ours for a claim without a short number: why it has none (a failed run's text)."""
+    if "diverged" in c.numbers or "interrupted" in c.numbers:
+        return DIVERGED
+    return "not run" if c.verdict == "not measured" else c.numbers.split(" (")[0]
 
 
 def _why(c, ours: str, note: str | None) -> str:

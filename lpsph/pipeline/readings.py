@@ -183,7 +183,8 @@ AXIS_ORDER = {a.name: i for i, a in enumerate(AXES)}
 # the readings read a second time with the two-sided density error
 ABS_READINGS = ({}, {"density": "shepard"})
 CLAIM_KEYS = ("iterations", "trend_free", "wcsph_above", "speedup_2d", "speedup_3d",
-              "trend_dirichlet", "iterations_3d")
+              "trend_dirichlet", "iterations_3d", "pcisph_iterations_3d", "step_cost_3d",
+              "cost_lmax", "redistance_gain", "beyond_3h", "free_stable")
 
 
 def signature(r: Run) -> dict:

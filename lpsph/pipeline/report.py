@@ -176,8 +176,11 @@ def reading_defence(label: str) -> str:
     return " ".join(texts) or "A combination of the readings above."
 
 
-def _compact(k: int, row) -> str:
-    """The numbers behind claim k of one readings-table row, short."""
+def _compact(k: int, row, c=None) -> str:
+    """The numbers behind claim k of one readings-table row, short (claims after the seventh:
+    the claim's own numbers, c)."""
+    if k >= 7:
+        return (c.numbers if c is not None else "-").split(" (criterion")[0]
     if k == 0:
         return (f"{_n(row.ilpsph_iterations, '.2f')} vs {_n(row.pcisph_iterations, '.2f')} "
                 f"(ratio {_n(row.iteration_ratio, '.2f')}; largest per-step max error "
@@ -273,7 +276,7 @@ def _readings(results: Path, log=None) -> list[str]:
         for rd, row in yes:
             part = "" if row.complete == row.runs else \
                 f" ({row.complete} of the reading's {row.runs} runs complete)"
-            out.append(f"- reproduced under `{rd.label}`: {_compact(k, row)}{part}"
+            out.append(f"- reproduced under `{rd.label}`: {_compact(k, row, rd.claims[k])}{part}"
                        f"{_rests(rd.claims[k])}")
         if not yes:
             out.append("- reproduced under no reading" + ("" if no else
@@ -284,7 +287,8 @@ def _readings(results: Path, log=None) -> list[str]:
                        + (", ".join(f"`{x}`" for x in sup) if sup else "none"))
         if no:
             out.append("- not reproduced under: " + "; ".join(
-                f"`{rd.label}` {_compact(k, row)}{_rests(rd.claims[k])}" for rd, row in no))
+                f"`{rd.label}` {_compact(k, row, rd.claims[k])}{_rests(rd.claims[k])}"
+                for rd, row in no))
         out.append("")
     out += ["### Is each reading defensible from the paper's text?", "",
             "Supported by the text (counted above): " + ", ".join(f"`{k}`" for k in

@@ -10,7 +10,10 @@ import pytest
 from lpsph.pipeline.report import LMAX_ORDER, claims
 from lpsph.pipeline.tables import table1, table2
 
-ITER, MONO, WCSPH, SPEED_2D, SPEED_3D, MONO_D, ITER_3D = range(7)  # the order claims() returns
+# the order claims() returns
+(ITER, MONO, WCSPH, SPEED_2D, SPEED_3D, MONO_D, ITER_3D, PCISPH_3D, STEP_COST, COST_LMAX,
+ REDIST, BEYOND_3H, FREE_STABLE) = range(13)
+N_CLAIMS = 13
 
 
 @pytest.fixture
@@ -20,8 +23,10 @@ def tables(tmp_path):
     t2, _ = table2(tmp_path)
     t1["mean_kgm3"] = t1["paper_mean_kgm3"]
     t1["status"] = "complete"
+    t1["wall_min"] = t1["paper_tsim_min"]
     t2["avg_iterations"] = t2["paper_avg_iterations"]
     t2["speedup"] = t2["paper_speedup"]
+    t2["step_cost_ratio"] = t2["paper_step_cost_ratio"]
     t2["status"] = "complete"
     return t1, t2
 
@@ -54,13 +59,14 @@ def test_tables_have_the_expected_shape(tables):
 
 
 def test_paper_numbers_reproduce_every_claim(tables):
-    """The paper's own numbers meet every criterion: all seven verdicts read reproduced (the
+    """The paper's own numbers meet every criterion: all verdicts read reproduced (the
     Dirichlet rows carry the same numbers in the fixture)."""
-    assert _verdicts(*tables) == ["reproduced"] * 7
+    assert _verdicts(*tables) == ["reproduced"] * N_CLAIMS
+    assert N_CLAIMS >= 12
 
 
 def test_missing_tables_are_not_measured():
-    assert _verdicts(None, None) == ["not measured"] * 7
+    assert _verdicts(None, None) == ["not measured"] * N_CLAIMS
 
 
 @pytest.mark.parametrize("ratio,verdict", [(0.36, "reproduced"), (0.66, "reproduced"),
@@ -323,3 +329,38 @@ def test_speedup_reason_names_the_dominating_factor(tables):
         t2.loc[row, "iteration_cost_ratio"] = 10 * t2.loc[row, "paper_iteration_cost_ratio"]
     c3 = claims(t1, t2, t2)[SPEED_3D]
     assert "the cost per iteration (WCSPH steps) dominates" in c3.numbers
+
+
+def test_the_claims_beside_the_disagreements(tables):
+    """The agreements are rows too: PCISPH's 3D iterations within 20 % of 2.53 (2.528 is,
+    2.79 is), its step within 0.8-1.25 x the paper's 3.06 WCSPH steps (3.13 is), Table 1's
+    cost rising with lmax, redistancing's minor gain at lmax = h (a loss or a gain above 25 %
+    is not), nothing gained beyond 3h (inf 20 % below 3h is a gain), every free-space row
+    stable (a diverged one is not, and its time and reason are named)."""
+    t1, t2 = tables
+    t5 = t2.copy()
+    _set(t5, "water_drop_3d", "PCISPH", "avg_iterations", 2.528)
+    c = claims(t1, t2, t5)
+    assert c[PCISPH_3D].verdict == "reproduced" and c[PCISPH_3D].paper == "2.53"
+    _set(t5, "water_drop_3d", "PCISPH", "avg_iterations", 3.2)
+    assert claims(t1, t2, t5)[PCISPH_3D].verdict == "not reproduced"
+    assert claims(t1, t2)[PCISPH_3D].verdict == "not measured"  # no runs at the protocol
+    assert c[STEP_COST].paper == "3.06"
+    _set(t2, "water_drop_3d", "PCISPH", "step_cost_ratio", 3.13)
+    assert claims(t1, t2, t2)[STEP_COST].verdict == "reproduced"
+    _set(t2, "water_drop_3d", "PCISPH", "step_cost_ratio", 4.5)
+    assert claims(t1, t2, t2)[STEP_COST].verdict == "not reproduced"
+    free = (t1.method == "LPSPH") & (t1.green == "free")
+    t1.loc[free & (t1.lmax == "inf"), "wall_min"] = 5.0  # cheaper than lmax 0
+    assert claims(t1, t2, t2)[COST_LMAX].verdict == "not reproduced"
+    for yes, verdict in ((6.84, "reproduced"), (7.6, "not reproduced"),
+                         (4.0, "not reproduced")):
+        t1.loc[free & (t1.lmax == "h") & (t1.redistance == "yes"), "mean_kgm3"] = yes
+        assert claims(t1, t2, t2)[REDIST].verdict == verdict, yes
+    t1.loc[free & (t1.lmax == "inf"), "mean_kgm3"] = 0.8 * 4.57
+    assert claims(t1, t2, t2)[BEYOND_3H].verdict == "not reproduced"
+    t1.loc[free & (t1.lmax == "2h"), ["status", "t_final_s", "reason"]] = \
+        ["diverged", 1.25, "max density error 0.6"]
+    st = claims(t1, t2, t2)[FREE_STABLE]
+    assert st.verdict == "not reproduced" and "diverged at t = 1.25 s" in st.numbers
+    assert "5 of 6 complete" in st.numbers
