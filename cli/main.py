@@ -290,7 +290,8 @@ def table_cmd(obj, name, results, error):
 @click.pass_obj
 def figure_cmd(obj, name, results):
     """Plot figure NAME (fig2 to fig9, fig5_2d; pareto, scaling; readings: i-LPSPH iterations against the
-    particle radius, from the readings runs): writes results/figures/NAME.png and
+    particle radius, from the readings runs; iterations_vs_gain: the same against kappa/delta, per
+    reading): writes results/figures/NAME.png and
     .pdf (fig8 and fig9 also an animation, NAME.mp4 with ffmpeg, else NAME.gif; pareto and
     scaling also results/tables/NAME.csv, .md). fig2, fig3, fig7-fig9 need the runs' particle
     snapshots (the spec's [output] snapshot_every)."""

@@ -148,6 +148,42 @@ def fig5_2d(results, log=None):
     return iterations_figure("fig5_2d", results, log)
 
 
+def iterations_vs_gain(results, log=None, st=None):
+    """i-LPSPH's mean iterations per step against the linear gain kappa/delta of its
+    correction (lmax 0), one point per reading and scene (the readings table; a reading whose
+    i-LPSPH run did not complete has no point), the paper's iterations as a horizontal line
+    per scene."""
+    from lpsph.pipeline.readings import gain_points, readings_table
+
+    df, _ = readings_table(results, log, st)
+    pts = gain_points(df)
+    if not pts:
+        raise LpsphError("iterations_vs_gain: no reading with a complete i-LPSPH run and its "
+                         "kappa/delta; run `lpsph sweep experiments/readings.toml` first")
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4.4))
+    for k, scene in enumerate(sorted({p["scene"] for p in pts})):
+        mine = sorted((p for p in pts if p["scene"] == scene),
+                      key=lambda p: (p["kappa_over_delta"], p["reading"]))
+        st_ = solver_style("ilpsph")
+        ax.plot([p["kappa_over_delta"] for p in mine], [p["iterations"] for p in mine],
+                marker="oD"[k % 2], linestyle="none", color=["#2ca02c", "#9467bd"][k % 2],
+                label=f"i-LPSPH, {scene}")
+        for p in mine:
+            ax.annotate(p["reading"], (p["kappa_over_delta"], p["iterations"]), fontsize=5,
+                        xytext=(3, 3), textcoords="offset points")
+        if math.isfinite(mine[0]["paper"]):
+            ax.axhline(mine[0]["paper"], color=["#2ca02c", "#9467bd"][k % 2],
+                       linestyle=LINESTYLES[1 + k], linewidth=1.0,
+                       label=f"the paper's {mine[0]['paper']:.3g} ({scene})")
+        del st_
+    ax.set_xscale("symlog", linthresh=0.1)
+    finish_axes(ax, "kappa / delta (LPSPH's dp/drho over PCISPH's delta, lmax 0)",
+                "mean pressure iterations per step",
+                "i-LPSPH iterations against the gain of its correction, per reading", legend=7)
+    return fig
+
+
 def readings_figure(results, log=None):
     """i-LPSPH iterations per step against r/dx (readings of particle_radius and h_over_dx),
     one panel per scene."""
@@ -294,10 +330,11 @@ def write_figure(name: str, results: Path | str = "results", log=None) -> list[P
     the paths."""
     makers = {"fig2": fig2, "fig3": fig3, "fig4": fig4, "fig5": fig5, "fig5_2d": fig5_2d,
               "fig6": fig6,
-              "fig7": fig7, "fig8": fig8, "fig9": fig9, "readings": readings_figure}
+              "fig7": fig7, "fig8": fig8, "fig9": fig9, "readings": readings_figure,
+              "iterations_vs_gain": iterations_vs_gain}
     if name not in makers:
         raise LpsphError(f"unknown figure {name!r}; choose from "
-                         f"{', '.join(FIGURES + ('readings',))}")
+                         f"{', '.join(FIGURES + ('readings', 'iterations_vs_gain'))}")
     fig = makers[name](results, log)
     d = Path(results) / "figures"
     d.mkdir(parents=True, exist_ok=True)

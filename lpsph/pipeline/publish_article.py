@@ -367,6 +367,12 @@ def section_departures(page: Page, a: Article) -> None:
              "- **WCSPH's time step**: the adaptive BT07 step, not the paper's fixed one" + dt
              + "; every speed-up is a ratio to WCSPH's run time."
              + _reading_line(a, "wcsph_dt=paper"),
+             "- **Table 1's time step**: section 5.1 fixes 5e-4 s for every row; our Table 1 "
+             "runs adapt (LPSPH below 5e-4 s, WCSPH at its own CFL step with the stiff B)"
+             + _t1_dt(a) + "." + _reading_line(a, "table1_dt=paper") + _diverged_in(a,
+                                                                            "table1_dt=paper"),
+             "- **Table 2's time step**: PCISPH and i-LPSPH adapt below the paper's 1e-3 s."
+             + _reading_line(a, "table2_dt=paper") + _diverged_in(a, "table2_dt=paper"),
              "- **h/dx**: 1.2 in 2D and 1 in 3D; the paper does not state it."
              + _reading_line(a, "h_over_dx=1.5"),
              "- **Redistancing** every step, where the paper redistances every 20 steps at "
@@ -375,6 +381,48 @@ def section_departures(page: Page, a: Article) -> None:
              f"page leads with {LEAD_ERROR_TEXT}; the compression-only error and kg/m^3 are in "
              "the appendix tables ([docs/physics.md](../physics.md#density-error))."
              + _reading_line(a, "default, error=abs"), "")
+    reach = reaching_paragraph(a)
+    if reach:
+        page.add(reach, "")
+
+
+def _t1_dt(a: Article) -> str:
+    """': our LPSPH lmax 0 at a mean dt of ... s' from Table 1 (empty without it)."""
+    if a.t1 is None or "dt_s" not in a.t1:
+        return ""
+    sel = a.t1[(a.t1.method == "LPSPH") & (a.t1.lmax == "0")]
+    if not len(sel) or not _num(sel.dt_s.iloc[0]):
+        return ""
+    return f": our LPSPH at lmax 0 ran at a mean dt of {_g(sel.dt_s.iloc[0])} s"
+
+
+def _diverged_in(a: Article, label: str) -> str:
+    """' Under it, 2 runs did not hold the step: WCSPH diverged at t = ...: reason.' (the
+    reading's runs that did not complete; empty where all did or it was not run)."""
+    from lpsph.pipeline.tables import failed_text
+
+    rd = next((x for x in a.study if x.label == label), None)
+    if rd is None:
+        return ""
+    bad = [r for r in rd.runs if r.attrs.get("status") != "complete"]
+    if not bad:
+        return ""
+    texts = [f"{r.attrs.get('label', r.path.stem)} "
+             + failed_text({"status": r.attrs.get("status"), "t_final_s":
+                            float(r.attrs.get("t_final", math.nan)),
+                            "reason": r.attrs.get("status_reason", "")}) for r in bad]
+    return (f" Under it, {len(bad)} run{'s' if len(bad) != 1 else ''} did not hold the step: "
+            + "; ".join(sorted(texts)) + ".")
+
+
+def reaching_paragraph(a: Article) -> str:
+    """Which reading reaches the paper's i-LPSPH iteration counts (readings.reaching_text on
+    the readings study); empty without readings runs."""
+    from lpsph.pipeline.readings import reaching_text, readings_table
+
+    if not a.study:
+        return ""
+    return reaching_text(readings_table("", None, a.study)[0])
 
 
 def _timing_spread(a: Article) -> list[str]:

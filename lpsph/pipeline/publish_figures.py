@@ -126,6 +126,18 @@ def section_readings(page: Page, results: Path, ran: dict, log, st=None) -> None
         page.figure("readings", figure_png(fig, "readings", True, page.figure_limit), "readings")
     except LpsphError as e:
         page.add(f"Figure not produced: {e}", "")
+    page.add('### <a id="iterations-against-the-gain"></a>Iterations against the gain', "",
+             "i-LPSPH's mean iterations per step against the linear gain kappa/delta of its "
+             "correction, one point per reading, the paper's number as a line "
+             "(`lpsph figure iterations_vs_gain`).", "")
+    try:
+        from lpsph.pipeline.figures import iterations_vs_gain
+
+        fig = iterations_vs_gain(results, log, st)
+        page.figure("iterations_vs_gain", figure_png(fig, "iterations_vs_gain", True,
+                                                     page.figure_limit), "iterations_vs_gain")
+    except LpsphError as e:
+        page.add(f"Figure not produced: {e}", "")
     page.add("### Is each reading defensible from the paper's text?", "",
              "Supported by the text: " + ", ".join(f"`{k}`" for k in sorted(SUPPORTED)) + ".",
              "")

@@ -508,3 +508,56 @@ def iteration_points(results: Path | str = "results", log=None) -> tuple[list[di
                             "status": r.attrs["status"], "r_crit_over_dx": s["r_crit_over_dx"],
                             "t_final": float(r.attrs["t_final"])})
     return pts, pcisph
+
+
+# the paper's i-LPSPH iterations per step that the readings are measured against: (the
+# readings-table columns of i-LPSPH's iterations and kappa/delta, the scene)
+GAIN_CASES = (("ilpsph_iterations", "kappa_over_delta", "dam_break_2d"),
+              ("ilpsph_iterations_3d", "kappa_over_delta_3d", "water_drop_3d"))
+REACH = 0.1  # a reading reaches the paper's number within this fraction of it
+
+
+def gain_points(df: pd.DataFrame) -> list[dict]:
+    """i-LPSPH's mean iterations per step against kappa/delta, one point per reading and
+    scene of the readings table df (compression error rows; a reading whose i-LPSPH run did
+    not complete has no number and no point): reading, scene, kappa_over_delta, iterations,
+    and the paper's iterations for the scene."""
+    out = []
+    rows = df[~df.reading.str.endswith(", error=abs")]
+    for it_col, k_col, scene in GAIN_CASES:
+        if it_col not in rows or k_col not in rows:
+            continue
+        paper = paper_number("table2", "avg_iterations", scene, "ilpsph")
+        for _, row in rows.iterrows():
+            it, k = row[it_col], row[k_col]
+            if isinstance(it, str) or isinstance(k, str):
+                continue
+            if math.isfinite(_f(it)) and math.isfinite(_f(k)):
+                out.append({"reading": row.reading, "scene": scene, "kappa_over_delta": _f(k),
+                            "iterations": _f(it), "paper": paper})
+    return out
+
+
+def reaching_text(df: pd.DataFrame) -> str:
+    """Which reading reaches the paper's i-LPSPH iterations (within REACH), per scene, and
+    the closest one: a paragraph of the article; empty without points."""
+    pts = gain_points(df)
+    parts = []
+    for _, _, scene in GAIN_CASES:
+        mine = [p for p in pts if p["scene"] == scene]
+        if not mine or not math.isfinite(mine[0]["paper"]):
+            continue
+        paper = mine[0]["paper"]
+        best = min(mine, key=lambda p: (abs(p["iterations"] - paper), p["reading"]))
+        near = sorted(p["reading"] for p in mine if abs(p["iterations"] / paper - 1) <= REACH)
+        parts.append(
+            f"{scene}: the paper's {paper:.3g} i-LPSPH iterations per step are reached "
+            + (f"within {REACH:.0%} under {', '.join(f'`{x}`' for x in near)}" if near else
+               f"within {REACH:.0%} under no reading")
+            + f"; the closest is `{best['reading']}` with {best['iterations']:.3g} "
+            f"(kappa/delta {best['kappa_over_delta']:.3g})")
+    return ("Which reading reaches the paper's iteration counts ("
+            f"{len({p['reading'] for p in pts})} readings with a complete i-LPSPH run, "
+            "`lpsph.pipeline.readings.reaching_text`; the figure "
+            "[iterations_vs_gain](readings.md#iterations-against-the-gain)): "
+            + "; ".join(parts) + ".") if parts else ""

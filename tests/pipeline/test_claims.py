@@ -364,3 +364,16 @@ def test_the_claims_beside_the_disagreements(tables):
     st = claims(t1, t2, t2)[FREE_STABLE]
     assert st.verdict == "not reproduced" and "diverged at t = 1.25 s" in st.numbers
     assert "5 of 6 complete" in st.numbers
+
+
+def test_a_claim_on_rows_not_run_says_which(tables):
+    """A Table 1 comparison whose rows were not run is not measured and names them; one whose
+    row diverged says so with its time."""
+    t1, t2 = tables
+    no = (t1.method == "LPSPH") & (t1.lmax == "h") & (t1.redistance == "no")
+    t1.loc[no, "status"] = "not run"
+    c = claims(t1, t2, t2)[REDIST]
+    assert c.verdict == "not measured" and "were not run: LPSPH lmax=h, no redistance" in c.numbers
+    t1.loc[no, ["status", "t_final_s"]] = ["diverged", 0.5]
+    c = claims(t1, t2, t2)[REDIST]
+    assert c.verdict == "not measured" and "diverged at t = 0.5 s" in c.numbers

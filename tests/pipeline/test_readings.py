@@ -292,3 +292,30 @@ def test_table1_and_table2_steps_are_readings(tmp_path):
     t1b = by["table2_dt=paper"].t1
     assert t1b[(t1b.method == "LPSPH") & (t1b.lmax == "0")].iloc[0].mean_kgm3 == \
         pytest.approx(8.0)
+
+
+def test_iterations_against_the_gain_and_which_reading_reaches_the_paper(tmp_path):
+    """The figure iterations_vs_gain has one point per reading with a complete i-LPSPH run (at
+    its kappa/delta) and the paper's 1.70 as a line; the article's paragraph names the
+    readings within 10 % of the paper's number and the closest; a failed i-LPSPH run gives
+    no point."""
+    from lpsph.pipeline import figures
+    from lpsph.pipeline.readings import gain_points, reaching_text, readings_table
+    from tests.pipeline.runfiles import write_run
+
+    _reading_runs(tmp_path)  # i-LPSPH 1.7 iterations, shared by both readings
+    write_run(tmp_path, "readings", solver="ilpsph", lmax="0", dt=1e-3, iterations=9.0,
+              particle_radius="h", status="diverged", label="i-LPSPH r=h")
+    df = readings_table(tmp_path)[0]
+    pts = gain_points(df)
+    assert {p["reading"] for p in pts} == {"default", "wcsph_dt=paper"}
+    assert all(p["iterations"] == pytest.approx(1.7) and p["paper"] == pytest.approx(1.70)
+               for p in pts)
+    text = reaching_text(df)
+    assert "reached within 10% under `default`, `wcsph_dt=paper`" in text
+    assert "the closest is `default` with 1.7" in text and "particle_radius=h" not in text
+    fig = figures.iterations_vs_gain(tmp_path)
+    labels = [ln.get_label() for ln in fig.axes[0].get_lines()]
+    assert "the paper's 1.7 (dam_break_2d)" in labels
+    (pt,) = [ln for ln in fig.axes[0].get_lines() if ln.get_label().startswith("i-LPSPH")]
+    assert len(pt.get_xdata()) == 2
