@@ -395,7 +395,7 @@ def _t1_pair(t1, c: str, paper: str, a, b):
             paper=paper)
     if any(r["status"] == "not run" for r in rows):
         return None, _claim(c, "not measured", "the Table 1 rows it compares were not run: "
-                            + ", ".join(_name(r) for r in rows if r["status"] == "not run"),
+                            + "; ".join(_name(r) for r in rows if r["status"] == "not run"),
                             rows)._replace(paper=paper)
     if any(r["status"] != "complete" or not _num(r["mean_kgm3"]) for r in rows):
         return None, _claim(c, "not measured", "the Table 1 rows it compares did not complete"
