@@ -88,7 +88,8 @@ from lpsph.pipeline.publish_tables import (
 
 # the specs whose runs the page shows, in the order of `make paper`, then the studies
 PAGE_SPECS = ("table1", "table2", "table2_3d", "fig2", "fig3", "fig5", "fig5_2d", "fig6", "fig7",
-              "fig8", "fig9", "readings", "readings_3d", "pareto", "pareto_3d")
+              "fig8", "fig9", "readings", "readings_3d", "readings_protocols", "pareto",
+              "pareto_3d")
 MAX_TOTAL_FIGURE_BYTES = 6_000_000  # [B] all PNGs of the page
 DATE_PREFIX = "Generated on "
 PAGE = "README.md"
@@ -151,8 +152,8 @@ def build_page(results: Path | str, records: Path | str = "benchmarks/records",
     variant = claims_variant(used)
     tabs = apx["tables"]
     t_lines = Page(figure_limit=limit)
-    t1, t2 = section_tables(t_lines, results, log, LEAD_ERROR)
-    df = section_claims(tabs, t1, t2, variant)
+    t1, t2, t5 = section_tables(t_lines, results, log, LEAD_ERROR)
+    df = section_claims(tabs, t1, t2, variant, t5)
     tabs.lines += t_lines.lines
     tabs.csvs.update(t_lines.csvs)
     section_figures(apx["figures"], results, log)
@@ -170,7 +171,7 @@ def build_page(results: Path | str, records: Path | str = "benchmarks/records",
         page.take(name, p)
     from lpsph.pipeline.claims import claims
 
-    art = Article(claims=claims(t1, t2), t1=t1, t2=t2,
+    art = Article(claims=claims(t1, t2, t5), t1=t1, t2=t2, t5=t5,
                   lead_pct=lead_error_pct(collect(results, "table1", log)), study=st,
                   used=used, vrows=vrows, variant=variant,
                   rho0_paper=float(param_index()["rho0"].default),

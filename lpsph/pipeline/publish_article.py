@@ -61,6 +61,7 @@ class Article:
     variant: str
     rho0_paper: float  # [kg/m^3] the rest density the paper's unitless numbers are read at
     figures: dict = field(default_factory=dict)  # name -> alt text, of figures drawn
+    t5: pd.DataFrame | None = None  # the 3D iteration runs at the paper's protocol (fig5)
 
 
 def claim_anchor(k: int) -> str:
@@ -105,22 +106,40 @@ def _paper_pct(a: Article, v) -> str:
     return f"{_g(v, '.4g')} ({_g(100.0 * float(v) / a.rho0_paper)} %)" if _num(v) else "-"
 
 
+def _failed(rows) -> str:
+    """How the first row whose run did not complete reads in place of a number: "diverged
+    at t = 0.81 s: reason" (tables.failed_text), with its method where rows are several."""
+    from lpsph.pipeline.tables import failed_text
+
+    bad = [r for r in rows if r is not None and failed_text(r)]
+    if not bad:
+        return ""
+    text = failed_text(bad[0])
+    return text if len(rows) == 1 else f"{bad[0]['method']} {text}"
+
+
 def _ours_pct(a: Article, row) -> str:
     if row is None or row["status"] == "not run":
         return "not run"
-    if row["status"] == DIVERGED:
-        return DIVERGED
+    if row["status"] != "complete":
+        return _failed([row])
     v = a.lead_pct.get(str(row.get("run_id", "")), math.nan)
     return f"{_g(v)} %" if _num(v) else "-"
 
 
-def _iterations(a: Article, case: str):
-    rows = [_row(a.t2, case, m) for m in ("i-LPSPH", "PCISPH")]
+def _iterations(a: Article, case: str, table=None):
+    """The iteration claim's numbers on Table 2 (or on table: the 3D runs at the paper's
+    protocol, Article.t5; none there: not run)."""
+    t = a.t2 if table is None else table
+    rows = [_row(t, case, m) for m in ("i-LPSPH", "PCISPH")]
+    if table is None and case == "water_drop_3d":
+        rows = [None, None]
+    paper_rows = [_row(a.t2, case, m) for m in ("i-LPSPH", "PCISPH")]
     paper = " vs ".join(_g(r["paper_avg_iterations"], ".2f") if r is not None else "-"
-                        for r in rows)
+                        for r in paper_rows)
     if any(r is None or r["status"] != "complete" for r in rows):
         bad = [_status(r) for r in rows if r is None or r["status"] != "complete"]
-        return paper, (DIVERGED if DIVERGED in bad else bad[0] if bad else "-"), None
+        return paper, (_failed(rows) or (bad[0] if bad else "-")), None
     ip, pc = (float(r["avg_iterations"]) for r in rows)
     from lpsph.pipeline.claims import same_accuracy
 
@@ -129,7 +148,7 @@ def _iterations(a: Article, case: str):
     note = {None: "whether both runs reached the same measured accuracy is not known",
             True: "both runs reached the same measured accuracy",
             False: "the two runs did NOT reach the same measured accuracy"}[same]
-    pi, pp = (r["paper_avg_iterations"] for r in rows)
+    pi, pp = (r["paper_avg_iterations"] if r is not None else math.nan for r in paper_rows)
     if _num(pi) and _num(pp) and pp > 0:
         paper += f" (ratio {float(pi) / float(pp):.2f})"
     return paper, ours, note
@@ -175,22 +194,36 @@ def _speedup(a: Article, case: str):
     paper = ", ".join(f"{m} {_g(r['paper_speedup'], '.4g')}" for m, r in rows.items()
                       if r is not None and m != "WCSPH")
     st = [_status(r) for r in rows.values()]
-    if DIVERGED in st:
-        return paper or "-", DIVERGED, None
+    if any(s not in ("complete", "not run") for s in st):
+        return paper or "-", _failed(list(rows.values())), None
     if any(s != "complete" for s in st):
         return paper or "-", next(s for s in st if s != "complete"), None
     ours = ", ".join(f"{m} {_g(rows[m]['speedup'], '.3g')}" for m in ("PCISPH", "i-LPSPH"))
+    from lpsph.pipeline.claims import dominating_factor
+
     w = rows["WCSPH"]
     note = (f"our WCSPH ran at a mean dt of {_g(w['dt_s'])} s, the paper's at "
             f"{_g(w['paper_dt_s'])} s" if _num(w["dt_s"]) and _num(w["paper_dt_s"]) else None)
+    top = dominating_factor([rows["PCISPH"], rows["i-LPSPH"]], only_top=True)
+    note = "; ".join(x for x in (top, note) if x) or None
     return paper or "-", ours, note
 
 
 def claim_numbers(a: Article) -> list[tuple[str, str, str | None]]:
     """(the paper's number, ours, a note) per claim, in the order of claims.claims()."""
-    return [_iterations(a, "dam_break_2d"), _trend(a, "free"), _wcsph(a),
-            _speedup(a, "dam_break_2d"), _speedup(a, "water_drop_3d"), _trend(a, "dirichlet"),
-            _iterations(a, "water_drop_3d")]
+    first = [_iterations(a, "dam_break_2d"), _trend(a, "free"), _wcsph(a),
+             _speedup(a, "dam_break_2d"), _speedup(a, "water_drop_3d"), _trend(a, "dirichlet"),
+             _iterations(a, "water_drop_3d", a.t5)]
+    # the others carry their short numbers (Claim.paper, Claim.ours; a failed run's text)
+    rest = [(c.paper or "-", c.ours or _rest_ours(c), None) for c in a.claims[len(first):]]
+    return first + rest
+
+
+def _rest_ours(c) -> str:
+    """Ours for a claim without a short number: why it has none (a failed run's text)."""
+    if "diverged" in c.numbers or "interrupted" in c.numbers:
+        return DIVERGED
+    return "not run" if c.verdict == "not measured" else c.numbers.split(" (")[0]
 
 
 def _why(c, ours: str, note: str | None) -> str:
@@ -334,6 +367,12 @@ def section_departures(page: Page, a: Article) -> None:
              "- **WCSPH's time step**: the adaptive BT07 step, not the paper's fixed one" + dt
              + "; every speed-up is a ratio to WCSPH's run time."
              + _reading_line(a, "wcsph_dt=paper"),
+             "- **Table 1's time step**: section 5.1 fixes 5e-4 s for every row; our Table 1 "
+             "runs adapt (LPSPH below 5e-4 s, WCSPH at its own CFL step with the stiff B)"
+             + _t1_dt(a) + "." + _reading_line(a, "table1_dt=paper") + _diverged_in(a,
+                                                                            "table1_dt=paper"),
+             "- **Table 2's time step**: PCISPH and i-LPSPH adapt below the paper's 1e-3 s."
+             + _reading_line(a, "table2_dt=paper") + _diverged_in(a, "table2_dt=paper"),
              "- **h/dx**: 1.2 in 2D and 1 in 3D; the paper does not state it."
              + _reading_line(a, "h_over_dx=1.5"),
              "- **Redistancing** every step, where the paper redistances every 20 steps at "
@@ -342,6 +381,48 @@ def section_departures(page: Page, a: Article) -> None:
              f"page leads with {LEAD_ERROR_TEXT}; the compression-only error and kg/m^3 are in "
              "the appendix tables ([docs/physics.md](../physics.md#density-error))."
              + _reading_line(a, "default, error=abs"), "")
+    reach = reaching_paragraph(a)
+    if reach:
+        page.add(reach, "")
+
+
+def _t1_dt(a: Article) -> str:
+    """': our LPSPH lmax 0 at a mean dt of ... s' from Table 1 (empty without it)."""
+    if a.t1 is None or "dt_s" not in a.t1:
+        return ""
+    sel = a.t1[(a.t1.method == "LPSPH") & (a.t1.lmax == "0")]
+    if not len(sel) or not _num(sel.dt_s.iloc[0]):
+        return ""
+    return f": our LPSPH at lmax 0 ran at a mean dt of {_g(sel.dt_s.iloc[0])} s"
+
+
+def _diverged_in(a: Article, label: str) -> str:
+    """' Under it, 2 runs did not hold the step: WCSPH diverged at t = ...: reason.' (the
+    reading's runs that did not complete; empty where all did or it was not run)."""
+    from lpsph.pipeline.tables import failed_text
+
+    rd = next((x for x in a.study if x.label == label), None)
+    if rd is None:
+        return ""
+    bad = [r for r in rd.runs if r.attrs.get("status") != "complete"]
+    if not bad:
+        return ""
+    texts = [f"{r.attrs.get('label', r.path.stem)} "
+             + failed_text({"status": r.attrs.get("status"), "t_final_s":
+                            float(r.attrs.get("t_final", math.nan)),
+                            "reason": r.attrs.get("status_reason", "")}) for r in bad]
+    return (f" Under it, {len(bad)} run{'s' if len(bad) != 1 else ''} did not hold the step: "
+            + "; ".join(sorted(texts)) + ".")
+
+
+def reaching_paragraph(a: Article) -> str:
+    """Which reading reaches the paper's i-LPSPH iteration counts (readings.reaching_text on
+    the readings study); empty without readings runs."""
+    from lpsph.pipeline.readings import reaching_text, readings_table
+
+    if not a.study:
+        return ""
+    return reaching_text(readings_table("", None, a.study)[0])
 
 
 def _timing_spread(a: Article) -> list[str]:

@@ -103,12 +103,13 @@ def section_readings(page: Page, results: Path, ran: dict, log, st=None) -> None
     except LpsphError:
         page.add(not_run("readings", "nor of `experiments/readings_3d.toml`"), "")
         return
-    for spec in ("readings", "readings_3d"):
+    for spec in ("readings", "readings_3d", "readings_protocols"):
         if not ran[spec]:
             page.add(not_run(spec), "")
     page.add("Each reading moves one open choice of the paper (or a named combination) away "
              "from our defaults and reruns the Table 1 and Table 2 rows under it "
-             "(`experiments/readings.toml`, `readings_3d.toml`); one row per reading "
+             "(`experiments/readings.toml`, `readings_3d.toml`; the paper's fixed time steps: "
+             "`readings_protocols.toml`); one row per reading "
              "(`lpsph.pipeline.readings`).", "")
     verdicts = [c for c in df.columns if c.startswith("claim_")]
     short = df[["reading", "runs", "complete", *verdicts]].assign(
@@ -123,6 +124,18 @@ def section_readings(page: Page, results: Path, ran: dict, log, st=None) -> None
     try:
         fig = _makers()["readings"](results, log)
         page.figure("readings", figure_png(fig, "readings", True, page.figure_limit), "readings")
+    except LpsphError as e:
+        page.add(f"Figure not produced: {e}", "")
+    page.add('### <a id="iterations-against-the-gain"></a>Iterations against the gain', "",
+             "i-LPSPH's mean iterations per step against the linear gain kappa/delta of its "
+             "correction, one point per reading, the paper's number as a line "
+             "(`lpsph figure iterations_vs_gain`).", "")
+    try:
+        from lpsph.pipeline.figures import iterations_vs_gain
+
+        fig = iterations_vs_gain(results, log, st)
+        page.figure("iterations_vs_gain", figure_png(fig, "iterations_vs_gain", True,
+                                                     page.figure_limit), "iterations_vs_gain")
     except LpsphError as e:
         page.add(f"Figure not produced: {e}", "")
     page.add("### Is each reading defensible from the paper's text?", "",

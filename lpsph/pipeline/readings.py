@@ -28,6 +28,7 @@ eigenvalue of one correction and the critical particle radius of each reading co
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -48,6 +49,7 @@ from lpsph.pipeline.tables import (
     TABLE2_CASES,
     Run,
     collect,
+    failed_text,
     flags,
     run_green,
     run_quality,
@@ -56,7 +58,7 @@ from lpsph.pipeline.tables import (
 )
 from lpsph.solvers.stability import reading_summary
 
-EXPERIMENTS = ("readings", "readings_3d")
+EXPERIMENTS = ("readings", "readings_3d", "readings_protocols")
 TABLE1_SCENE = "dam_break_2d"  # Table 1 is the 2D dam break
 # the paper's methods (the readings are of the paper's claims), those with an lmax
 ALL = names(paper=True)
@@ -65,12 +67,14 @@ LP = names(paper=True, takes_lmax=True)
 
 @dataclass(frozen=True)
 class Axis:
-    """One open choice: the parameter, the solvers it enters, and (green) the rows it enters."""
+    """One open choice: the parameter, the solvers it enters, and (green) the rows it enters;
+    read: the value of a run where it is not the run's parameter (a time-step protocol)."""
 
     name: str
     param: str
     solvers: tuple
     lmax0_only: bool = False  # green: the lmax > 0 rows name their Green's function themselves
+    read: object = None  # callable(Run) -> value, with the default DEFAULT_PROTOCOL
 
     def enters(self, r: Run) -> bool:
         if r.params["solver"] not in self.solvers:
@@ -78,32 +82,85 @@ class Axis:
         return not self.lmax0_only or str(r.params.get("lmax", "0")) == "0"
 
     def value(self, r: Run):
+        if self.read is not None:
+            return self.read(r)
         if self.param == "green":
             return run_green(r)
-        if self.param == "dt":
-            return dt_reading(r)
         return r.params.get(self.param, self.default(r))
 
     def default(self, r: Run):
+        if self.read is not None:
+            return "auto" if self.name == "wcsph_dt" else DEFAULT_PROTOCOL
         if self.param == "green":
             return "free"  # what auto resolves to at lmax 0
-        if self.param == "dt":
-            return "auto"
         if self.param in param_index():
             return param_index()[self.param].default
         return SCENES[r.params["scene"]].params[self.param].default
 
 
+# the resolution of each scene that the paper's numbers are for: its Table 2 time steps are
+# scaled with dx to the resolution of a run (dt ~ dx at a fixed sound speed)
+PAPER_RESOLUTION = {"dam_break_2d": "1", "water_drop_3d": "113k"}
+DEFAULT_PROTOCOL = "default"  # a run at its spec's own (adaptive) step
+
+
+@functools.cache
+def _dx(scene: str, resolution: str) -> float:
+    """dx [m] of a scene at a resolution (the scene is built once per pair)."""
+    return float(build_scene(scene, resolution).dx)
+
+
+def paper_step(r: Run) -> float:
+    """The paper's Table 2 time step for a run's scene and solver [s], scaled with dx from
+    the paper's resolution (PAPER_RESOLUTION) to the run's; NaN where the paper gives none."""
+    scene = r.params["scene"]
+    paper = paper_number("table2", "dt_s", scene, r.params["solver"])
+    if not math.isfinite(paper) or scene not in PAPER_RESOLUTION:
+        return paper
+    return paper * _dx(scene, str(r.params.get("resolution", "1"))) / _dx(
+        scene, PAPER_RESOLUTION[scene])
+
+
+def _held_at(r: Run, dt: float) -> bool:
+    """Whether run r was held (fixed_dt) at the time step dt [s]."""
+    v = r.params.get("dt")
+    return (bool(r.params.get("fixed_dt", False)) and v is not None and math.isfinite(dt)
+            and math.isclose(float(v), dt, rel_tol=1e-6))
+
+
+def table1_step() -> float:
+    """The fixed time step of the paper's Table 1 comparison [s] (section 5.1), from its
+    data file (lpsph/data/paper/paper_table1.csv, column dt_s)."""
+    return paper_number("table1", "dt_s", TABLE1_SCENE, "lpsph")
+
+
 def dt_reading(r: Run) -> str:
     """The time step of a run as a reading: auto (the solver's own adaptive step), paper
-    (held fixed at the paper's Table 2 dt for the run's scene and solver), or the number."""
+    (held fixed at the paper's Table 2 dt for the run's scene and solver, scaled with dx to
+    the run's resolution: paper_step), or the number."""
     dt, fixed = r.params.get("dt"), bool(r.params.get("fixed_dt", False))
     if dt is None:
         return "auto" if not fixed else "auto fixed"
-    paper = paper_number("table2", "dt_s", r.params["scene"], r.params["solver"])
-    if fixed and math.isfinite(paper) and math.isclose(float(dt), paper, rel_tol=1e-9):
+    if _held_at(r, paper_step(r)):
         return "paper"
     return f"{float(dt):g}" + (" fixed" if fixed else "")
+
+
+def table1_dt(r: Run) -> str:
+    """A Table 1 row's time step as a reading: paper when held at section 5.1's 5e-4 s."""
+    return "paper" if _held_at(r, table1_step()) else DEFAULT_PROTOCOL
+
+
+def table2_dt(r: Run) -> str:
+    """A PCISPH / i-LPSPH row's time step as a reading: paper when held at the paper's Table 2
+    step (1e-3 s; readings.toml caps them there and lets them adapt below)."""
+    return "paper" if _held_at(r, paper_step(r)) else DEFAULT_PROTOCOL
+
+
+def wcsph_dt(r: Run) -> str:
+    """WCSPH's time step as a reading (dt_reading); a run at the Table 1 protocol is the
+    reading table1_dt instead (auto here)."""
+    return "auto" if table1_dt(r) == "paper" else dt_reading(r)
 
 
 AXES = (
@@ -115,13 +172,19 @@ AXES = (
     Axis("min_iterations", "min_iterations", ("pcisph",)),
     Axis("ilpsph_min_iterations", "min_iterations", ("ilpsph",)),
     Axis("h_over_dx", "h_over_dx", ALL),
-    Axis("wcsph_dt", "dt", ("wcsph",)),
+    Axis("wcsph_dt", "dt", ("wcsph",), read=wcsph_dt),
+    Axis("table1_dt", "dt", ("wcsph", "lpsph"), read=table1_dt),
+    Axis("table2_dt", "dt", ("pcisph", "ilpsph"), read=table2_dt),
 )
+# the readings that concern one table only: the other table of such a reading is built from
+# the runs of the reading without it (section 5.1's step is not Table 2's protocol)
+TABLE1_ONLY, TABLE2_ONLY = ("table1_dt",), ("table2_dt",)
 AXIS_ORDER = {a.name: i for i, a in enumerate(AXES)}
 # the readings read a second time with the two-sided density error
 ABS_READINGS = ({}, {"density": "shepard"})
 CLAIM_KEYS = ("iterations", "trend_free", "wcsph_above", "speedup_2d", "speedup_3d",
-              "trend_dirichlet", "iterations_3d")
+              "trend_dirichlet", "iterations_3d", "pcisph_iterations_3d", "step_cost_3d",
+              "cost_lmax", "redistance_gain", "beyond_3h", "free_stable")
 
 
 def signature(r: Run) -> dict:
@@ -199,15 +262,22 @@ def study(results: Path | str = "results", log=None) -> list[Reading]:
     out = []
     for reading in sorted(sigs, key=_key):
         mine = [r for r in runs if belongs(r, reading)]
-        by_case = {s: [r for r in mine if r.params["scene"] == s] for s in scenes
+        t2_reading = {k: v for k, v in reading.items() if k not in TABLE1_ONLY}
+        t2_runs = mine if t2_reading == reading else [r for r in runs if belongs(r, t2_reading)]
+        by_case = {s: [r for r in t2_runs if r.params["scene"] == s] for s in scenes
                    if s in TABLE2_CASES}
         t2, _ = table2(results, log, runs_by_case=by_case)
+        t1_reading = {k: v for k, v in reading.items() if k not in TABLE2_ONLY}
+        t1_runs = mine if t1_reading == reading else [r for r in runs if belongs(r, t1_reading)]
         stab = {dim: _stability(mine, reading, dim) for dim in (2, 3)}
         errors = ["compression"] + (["abs"] if reading in ABS_READINGS else [])
         for error in errors:
             t1, _ = table1(results, log, error=error,
-                           runs=[r for r in mine if r.params["scene"] == TABLE1_SCENE])
-            out.append(Reading(reading, error, mine, t1, t2, claims(t1, t2), stab))
+                           runs=[r for r in t1_runs if r.params["scene"] == TABLE1_SCENE])
+            # the 3D iteration claims read the reading's own 3D runs (readings_3d.toml)
+            cl = claims(t1, t2, t2 if (t2.case == "water_drop_3d").any() else None,
+                        "the reading's 3D runs, experiments/readings_3d.toml")
+            out.append(Reading(reading, error, mine, t1, t2, cl, stab))
     return out
 
 
@@ -219,30 +289,55 @@ def _f(v) -> float:
     return v
 
 
+def _row_result(dd, method, col, needs=()):
+    """A result of one row: its number, or "diverged at t = ...: reason" where the row
+    (or a row it is a ratio to, needs) did not complete: never a failed run's number."""
+    for m in (method, *needs):
+        text = failed_text(dd.loc[m]) if m in dd.index else ""
+        if text:
+            return f"{m} {text}" if m != method else text
+    return _f(dd.loc[method, col])
+
+
+def _trend(t1, green) -> str:
+    """A Table 1 trend of one Green's function: each row's mean error in kg/m^3, "*" after a
+    failed row's status (no statistic of it), "+" after a flagged one."""
+    used, left = trend_rows(t1, green)
+    vals = []
+    for _, row in used:
+        if row is not None and row.status not in ("complete", "not run"):
+            vals.append(f"{row.status}*")  # no statistic of a failed run
+            continue
+        v = _f(row.mean_kgm3) if row is not None else math.nan
+        mark = ""
+        mark += "+" if row is not None and any(not f.endswith(NOT_RECORDED)
+                                               for f in flags(row)) else ""
+        vals.append("-" if math.isnan(v) else f"{v:.3g}{mark}")
+    return " / ".join(["(other green)"] * len(left) + vals)
+
+
+def _ratio(a, b):
+    """a / b, or the text of whichever is a failed row's "diverged at ..." text."""
+    if isinstance(a, str) or isinstance(b, str):
+        return a if isinstance(a, str) else b
+    return a / b if b > 0 else math.nan
+
+
 def _numbers(rd: Reading) -> dict:
     """The numbers behind the verdicts, from the reading's Table 1 and Table 2: iterations
     beside the measured errors of the runs they come from, the Table 1 trends, the speed-ups,
     and how many of the reading's runs a verdict would have to flag."""
     t1, t2 = rd.t1, rd.t2
     d = t2[t2.case == "dam_break_2d"].set_index("method")
-    ip, pc = _f(d.loc["i-LPSPH", "avg_iterations"]), _f(d.loc["PCISPH", "avg_iterations"])
 
-    def trend(green):
-        used, left = trend_rows(t1, green)
-        vals = []
-        for _, row in used:
-            v = _f(row.mean_kgm3) if row is not None else math.nan
-            mark = "" if row is None or row.status == "complete" else "*"
-            mark += "+" if row is not None and any(not f.endswith(NOT_RECORDED)
-                                                   for f in flags(row)) else ""
-            vals.append("-" if math.isnan(v) else f"{v:.3g}{mark}")
-        return " / ".join(["(other green)"] * len(left) + vals)
+    ip, pc = _row_result(d, "i-LPSPH", "avg_iterations"), _row_result(d, "PCISPH", "avg_iterations")
 
     lp = t1[(t1.method == "LPSPH") & (t1.status == "complete")].mean_kgm3
     d3 = t2[t2.case == "water_drop_3d"].set_index("method")
-    ip3, pc3 = _f(d3.loc["i-LPSPH", "avg_iterations"]), _f(d3.loc["PCISPH", "avg_iterations"])
+    ip3, pc3 = _row_result(d3, "i-LPSPH", "avg_iterations"), _row_result(d3, "PCISPH", "avg_iterations")
+
     out = {"ilpsph_iterations": ip, "pcisph_iterations": pc,
-           "iteration_ratio": ip / pc if pc > 0 else math.nan}
+           "iteration_ratio": _ratio(ip, pc)}
     for tag, dd in (("", d), ("_3d", d3)):
         for m, key in (("i-LPSPH", "ilpsph"), ("PCISPH", "pcisph")):
             for col in MEASURED:
@@ -251,18 +346,18 @@ def _numbers(rd: Reading) -> dict:
         same = same_accuracy(dd.loc["i-LPSPH"], dd.loc["PCISPH"])
         out[f"same_accuracy{tag}"] = "-" if same is None else ("yes" if same else "no")
     out.update({
-        "wcsph_mean_kgm3": _f(t1.mean_kgm3.iloc[0]),
+        "wcsph_mean_kgm3": failed_text(t1.iloc[0]) or _f(t1.mean_kgm3.iloc[0]),
         "lpsph_mean_min_kgm3": float(lp.min()) if len(lp) else math.nan,
         "lpsph_mean_max_kgm3": float(lp.max()) if len(lp) else math.nan,
-        "trend_free_kgm3": trend("free"), "trend_dirichlet_kgm3": trend("dirichlet"),
-        "wcsph_dt_s_2d": _f(d.loc["WCSPH", "dt_s"]),
-        "speedup_pcisph_2d": _f(d.loc["PCISPH", "speedup"]),
-        "speedup_ilpsph_2d": _f(d.loc["i-LPSPH", "speedup"]),
+        "trend_free_kgm3": _trend(t1, "free"), "trend_dirichlet_kgm3": _trend(t1, "dirichlet"),
+        "wcsph_dt_s_2d": _row_result(d, "WCSPH", "dt_s"),
+        "speedup_pcisph_2d": _row_result(d, "PCISPH", "speedup", ("WCSPH",)),
+        "speedup_ilpsph_2d": _row_result(d, "i-LPSPH", "speedup", ("WCSPH",)),
         "ilpsph_iterations_3d": ip3, "pcisph_iterations_3d": pc3,
-        "iteration_ratio_3d": ip3 / pc3 if pc3 > 0 else math.nan,
-        "wcsph_dt_s_3d": _f(d3.loc["WCSPH", "dt_s"]),
-        "speedup_pcisph_3d": _f(d3.loc["PCISPH", "speedup"]),
-        "speedup_ilpsph_3d": _f(d3.loc["i-LPSPH", "speedup"])})
+        "iteration_ratio_3d": _ratio(ip3, pc3),
+        "wcsph_dt_s_3d": _row_result(d3, "WCSPH", "dt_s"),
+        "speedup_pcisph_3d": _row_result(d3, "PCISPH", "speedup", ("WCSPH",)),
+        "speedup_ilpsph_3d": _row_result(d3, "i-LPSPH", "speedup", ("WCSPH",))})
     q = [run_quality(r) for r in rd.runs]
     out["runs_flagged"] = sum(any(not f.endswith(NOT_RECORDED) for f in flags(x)) for x in q)
     out["runs_not_recorded"] = sum(any(f.endswith(NOT_RECORDED) for f in flags(x)) for x in q)
@@ -419,3 +514,56 @@ def iteration_points(results: Path | str = "results", log=None) -> tuple[list[di
                             "status": r.attrs["status"], "r_crit_over_dx": s["r_crit_over_dx"],
                             "t_final": float(r.attrs["t_final"])})
     return pts, pcisph
+
+
+# the paper's i-LPSPH iterations per step that the readings are measured against: (the
+# readings-table columns of i-LPSPH's iterations and kappa/delta, the scene)
+GAIN_CASES = (("ilpsph_iterations", "kappa_over_delta", "dam_break_2d"),
+              ("ilpsph_iterations_3d", "kappa_over_delta_3d", "water_drop_3d"))
+REACH = 0.1  # a reading reaches the paper's number within this fraction of it
+
+
+def gain_points(df: pd.DataFrame) -> list[dict]:
+    """i-LPSPH's mean iterations per step against kappa/delta, one point per reading and
+    scene of the readings table df (compression error rows; a reading whose i-LPSPH run did
+    not complete has no number and no point): reading, scene, kappa_over_delta, iterations,
+    and the paper's iterations for the scene."""
+    out = []
+    rows = df[~df.reading.str.endswith(", error=abs")]
+    for it_col, k_col, scene in GAIN_CASES:
+        if it_col not in rows or k_col not in rows:
+            continue
+        paper = paper_number("table2", "avg_iterations", scene, "ilpsph")
+        for _, row in rows.iterrows():
+            it, k = row[it_col], row[k_col]
+            if isinstance(it, str) or isinstance(k, str):
+                continue
+            if math.isfinite(_f(it)) and math.isfinite(_f(k)):
+                out.append({"reading": row.reading, "scene": scene, "kappa_over_delta": _f(k),
+                            "iterations": _f(it), "paper": paper})
+    return out
+
+
+def reaching_text(df: pd.DataFrame) -> str:
+    """Which reading reaches the paper's i-LPSPH iterations (within REACH), per scene, and
+    the closest one: a paragraph of the article; empty without points."""
+    pts = gain_points(df)
+    parts = []
+    for _, _, scene in GAIN_CASES:
+        mine = [p for p in pts if p["scene"] == scene]
+        if not mine or not math.isfinite(mine[0]["paper"]):
+            continue
+        paper = mine[0]["paper"]
+        best = min(mine, key=lambda p: (abs(p["iterations"] - paper), p["reading"]))
+        near = sorted(p["reading"] for p in mine if abs(p["iterations"] / paper - 1) <= REACH)
+        parts.append(
+            f"{scene}: the paper's {paper:.3g} i-LPSPH iterations per step are reached "
+            + (f"within {REACH:.0%} under {', '.join(f'`{x}`' for x in near)}" if near else
+               f"within {REACH:.0%} under no reading")
+            + f"; the closest is `{best['reading']}` with {best['iterations']:.3g} "
+            f"(kappa/delta {best['kappa_over_delta']:.3g})")
+    return ("Which reading reaches the paper's iteration counts ("
+            f"{len({p['reading'] for p in pts})} readings with a complete i-LPSPH run, "
+            "`lpsph.pipeline.readings.reaching_text`; the figure "
+            "[iterations_vs_gain](readings.md#iterations-against-the-gain)): "
+            + "; ".join(parts) + ".") if parts else ""

@@ -21,10 +21,10 @@ from lpsph.pipeline.claims import (  # noqa: F401 (LMAX_ORDER re-exported)
 )
 from lpsph.pipeline.figures import ANIMATED, FIGURES, write_figure
 from lpsph.pipeline.frames import animation_path
-from lpsph.pipeline.tables import TABLES, build, collect, to_markdown, write_table
+from lpsph.pipeline.tables import TABLES, build, collect, fig5_table, to_markdown, write_table
 
 EXPERIMENTS = ("table1", "table2", "table2_3d", "fig2", "fig3", "fig5", "fig5_2d", "fig6",
-               "fig7", "fig8", "fig9", "readings", "readings_3d")
+               "fig7", "fig8", "fig9", "readings", "readings_3d", "readings_protocols")
 
 
 def _versions() -> str:
@@ -128,11 +128,23 @@ DEFENSIBLE = {
     "h_over_dx=1.2": "The paper does not state h/dx; 1.0 to 1.5 are all common: defensible.",
     "h_over_dx=1.5": "The paper does not state h/dx; 1.0 to 1.5 are all common: defensible.",
     "wcsph_dt=paper": "WCSPH held at the time step the paper's Table 2 publishes for it "
-                      "(lpsph/data/paper/paper_table2.csv) instead of our BT07 adaptive step: "
+                      "(lpsph/data/paper/paper_table2.csv, scaled with dx to the run's resolution: "
+                      "the 3D readings run 33k particles, the paper 113k) instead of our BT07 "
+                      "adaptive step: "
                       "the paper's own number, so defensible, although the paper's step "
                       "formula (section 5.3) gives a larger step at h = 1.2 dx (docs/physics.md). "
                       "Every speed-up is a ratio to WCSPH's run time, so this reading shows how "
                       "much the speed-up claims rest on WCSPH's step.",
+    "table1_dt=paper": "Every Table 1 row at the fixed 5e-4 s that section 5.1 states for "
+                       "this comparison (LPSPH without adapting), WCSPH with the sound speed "
+                       "that the paper's CFL formula (section 5.3) gives at that step: the "
+                       "paper's own protocol, so defensible. Its Table 1 WCSPH (6.36 min) "
+                       "costs per step what its Table 2 WCSPH costs at 2.92e-5 s, so it ran "
+                       "at about this step with a soft equation of state. A row that cannot "
+                       "hold the step is diverged, and its verdicts say so.",
+    "table2_dt=paper": "PCISPH and i-LPSPH held at the 1e-3 s of the paper's Table 2 (its dt "
+                       "column), where our default caps them there and lets them adapt below: "
+                       "the paper's number, so defensible.",
     "error=abs": "Table 1's error read as |rho - rho0| (both signs): the paper's Fig. 3 shows "
                  "under- and over-estimates and it gives no definition; defensible.",
 }
@@ -140,7 +152,8 @@ DEFENSIBLE = {
 
 # the readings the paper's text supports (DEFENSIBLE: defensible, not weakly or not at all)
 SUPPORTED = {"default", "particle_radius=rest", "density=shepard", "error_norm=mean",
-             "h_over_dx=1", "h_over_dx=1.2", "h_over_dx=1.5", "error=abs", "wcsph_dt=paper"}
+             "h_over_dx=1", "h_over_dx=1.2", "h_over_dx=1.5", "error=abs", "wcsph_dt=paper",
+             "table1_dt=paper", "table2_dt=paper"}
 
 
 def supported_by_text(label: str) -> bool:
@@ -163,11 +176,14 @@ def reading_defence(label: str) -> str:
     return " ".join(texts) or "A combination of the readings above."
 
 
-def _compact(k: int, row) -> str:
-    """The numbers behind claim k of one readings-table row, short."""
+def _compact(k: int, row, c=None) -> str:
+    """The numbers behind claim k of one readings-table row, short (claims after the seventh:
+    the claim's own numbers, c)."""
+    if k >= 7:
+        return (c.numbers if c is not None else "-").split(" (criterion")[0]
     if k == 0:
-        return (f"{row.ilpsph_iterations:.2f} vs {row.pcisph_iterations:.2f} "
-                f"(ratio {row.iteration_ratio:.2f}; largest per-step max error "
+        return (f"{_n(row.ilpsph_iterations, '.2f')} vs {_n(row.pcisph_iterations, '.2f')} "
+                f"(ratio {_n(row.iteration_ratio, '.2f')}; largest per-step max error "
                 f"{_pct(row.ilpsph_error_max_peak_pct)} vs {_pct(row.pcisph_error_max_peak_pct)} "
                 f"%, same measured accuracy: {row.same_accuracy})")
     if k in (1, 5):
@@ -175,19 +191,24 @@ def _compact(k: int, row) -> str:
         return f"lmax 0 / h / 2h / 3h / inf: {t} kg/m^3"
     if k == 2:
         lp = ("no complete LPSPH run" if math.isnan(row.lpsph_mean_min_kgm3) else
-              f"LPSPH {row.lpsph_mean_min_kgm3:.3g}-{row.lpsph_mean_max_kgm3:.3g} kg/m^3")
-        return f"WCSPH {row.wcsph_mean_kgm3:.3g}, {lp}"
+              f"LPSPH {_n(row.lpsph_mean_min_kgm3, '.3g')}-{_n(row.lpsph_mean_max_kgm3, '.3g')} kg/m^3")
+        return f"WCSPH {_n(row.wcsph_mean_kgm3, '.3g')}, {lp}"
     if k == 3:
-        return (f"PCISPH {row.speedup_pcisph_2d:.3g}, i-LPSPH {row.speedup_ilpsph_2d:.3g} "
-                f"(WCSPH mean dt {row.wcsph_dt_s_2d:.3g} s)")
+        return (f"PCISPH {_n(row.speedup_pcisph_2d, '.3g')}, i-LPSPH {_n(row.speedup_ilpsph_2d, '.3g')} "
+                f"(WCSPH mean dt {_n(row.wcsph_dt_s_2d, '.3g')} s)")
     if k == 4:
-        return (f"PCISPH {row.speedup_pcisph_3d:.3g}, i-LPSPH {row.speedup_ilpsph_3d:.3g} "
-                f"(WCSPH mean dt {row.wcsph_dt_s_3d:.3g} s)")
-    return (f"{row.ilpsph_iterations_3d:.2f} vs {row.pcisph_iterations_3d:.2f} "
-            f"(ratio {row.iteration_ratio_3d:.2f}; largest per-step max error "
+        return (f"PCISPH {_n(row.speedup_pcisph_3d, '.3g')}, i-LPSPH {_n(row.speedup_ilpsph_3d, '.3g')} "
+                f"(WCSPH mean dt {_n(row.wcsph_dt_s_3d, '.3g')} s)")
+    return (f"{_n(row.ilpsph_iterations_3d, '.2f')} vs {_n(row.pcisph_iterations_3d, '.2f')} "
+            f"(ratio {_n(row.iteration_ratio_3d, '.2f')}; largest per-step max error "
             f"{_pct(row.ilpsph_error_max_peak_pct_3d)} vs "
             f"{_pct(row.pcisph_error_max_peak_pct_3d)} %, same measured accuracy: "
             f"{row.same_accuracy_3d})")
+
+
+def _n(v, fmt: str) -> str:
+    """A readings number, or the text that stands in its place ("diverged at t = ...")."""
+    return v if isinstance(v, str) else format(float(v), fmt)
 
 
 def _pct(v) -> str:
@@ -228,8 +249,10 @@ def _readings(results: Path, log=None) -> list[str]:
         g = row.get
         unrec = f" ({row.runs_not_recorded} not recorded)" if row.runs_not_recorded else ""
         out.append(f"| {rd.label} | {row.complete} of {row.runs} | {row.runs_flagged}{unrec} | "
-                   f"{v} | {row.ilpsph_iterations:.2f} / {row.pcisph_iterations:.2f} | "
-                   f"{row.ilpsph_iterations_3d:.2f} / {row.pcisph_iterations_3d:.2f} | "
+                   f"{v} | {_n(row.ilpsph_iterations, '.2f')} / "
+                   f"{_n(row.pcisph_iterations, '.2f')} | "
+                   f"{_n(row.ilpsph_iterations_3d, '.2f')} / "
+                   f"{_n(row.pcisph_iterations_3d, '.2f')} | "
                    f"{row.same_accuracy} | {row.same_accuracy_3d} | "
                    f"{row.kappa_over_delta:.3g} | {g('kappa_over_delta_3d', math.nan):.3g} | "
                    f"{row.linear_stable} | {g('linear_stable_3d', '-')} | "
@@ -253,7 +276,7 @@ def _readings(results: Path, log=None) -> list[str]:
         for rd, row in yes:
             part = "" if row.complete == row.runs else \
                 f" ({row.complete} of the reading's {row.runs} runs complete)"
-            out.append(f"- reproduced under `{rd.label}`: {_compact(k, row)}{part}"
+            out.append(f"- reproduced under `{rd.label}`: {_compact(k, row, rd.claims[k])}{part}"
                        f"{_rests(rd.claims[k])}")
         if not yes:
             out.append("- reproduced under no reading" + ("" if no else
@@ -264,7 +287,8 @@ def _readings(results: Path, log=None) -> list[str]:
                        + (", ".join(f"`{x}`" for x in sup) if sup else "none"))
         if no:
             out.append("- not reproduced under: " + "; ".join(
-                f"`{rd.label}` {_compact(k, row)}{_rests(rd.claims[k])}" for rd, row in no))
+                f"`{rd.label}` {_compact(k, row, rd.claims[k])}{_rests(rd.claims[k])}"
+                for rd, row in no))
         out.append("")
     out += ["### Is each reading defensible from the paper's text?", "",
             "Supported by the text (counted above): " + ", ".join(f"`{k}`" for k in
@@ -367,7 +391,7 @@ def write_report(results: Path | str = "results", log=None) -> Path:
            "files do not record them). Where a claim compares iterations per step, its numbers "
            "say whether the two solvers reached the same measured accuracy.", "",
            "| claim | verdict | our numbers | rests on |", "|---|---|---|---|"]
-    for c in claims(tabs.get("table1"), tabs.get("table2")):
+    for c in claims(tabs.get("table1"), tabs.get("table2"), fig5_table(results, log)):
         md.append(f"| {c.claim} | **{c.verdict}** | {c.numbers} | {rests_on_text(c)} |")
     md.append("")
     md += _readings(results, log)

@@ -206,6 +206,54 @@ def flags(row) -> list[str]:
 ERRORS = {"compression": "density_error_mean", "abs": "density_error_abs_mean"}
 
 
+def mean_dt(r: Run) -> float:
+    """The mean time step of run r [s] (NaN without steps)."""
+    return float(np.mean(r.ds["dt"].values)) if r.ds["dt"].size else math.nan
+
+
+def status_reason(r: Run) -> str:
+    """Why run r did not complete (its status_reason attribute; empty for a complete run)."""
+    if r.attrs.get("status") == "complete":
+        return ""
+    return str(r.attrs.get("status_reason", "") or "not recorded")
+
+
+def failed_text(row) -> str:
+    """How a row of a run that did not complete reads where a result would stand: "diverged
+    at t = 0.812 s (reason)"; empty for a complete run or one not run."""
+    st = str(row.get("status", ""))
+    if st in ("complete", "not run", ""):
+        return ""
+    t = row.get("t_final_s", math.nan)
+    at = f" at t = {float(t):.3g} s" if isinstance(t, numbers.Real) and math.isfinite(t) else ""
+    why = str(row.get("reason", "") or "")
+    return f"{st}{at}" + (f": {why}" if why else "")
+
+
+# the columns of a row that are results: a run that did not complete shows failed_text there
+RESULT_COLUMNS = ("mean_kgm3", "std_kgm3", "avg_iterations", "avg_iterations_divergence",
+                  "speedup", "dt_ratio", "step_cost_ratio", "iteration_cost_ratio")
+# the ratios to WCSPH's run: no result when WCSPH did not complete
+WCSPH_RATIOS = ("speedup", "dt_ratio", "step_cost_ratio", "iteration_cost_ratio")
+
+
+def as_results(df: pd.DataFrame) -> pd.DataFrame:
+    """df as a table shows it: in the RESULT_COLUMNS of a row whose run did not complete,
+    "diverged at t = ... : reason" (failed_text) instead of its statistics."""
+    cols = [c for c in RESULT_COLUMNS if c in df.columns]
+    if "status" not in df.columns or not cols:
+        return df
+    out = df.copy()
+    bad = ~out.status.isin(("complete", "not run"))
+    if bad.any():
+        out[cols] = out[cols].astype(object)
+        for i in out.index[bad]:
+            text = failed_text(out.loc[i])
+            for c in cols:
+                out.at[i, c] = text
+    return out
+
+
 def table1(results: Path | str = "results", log=None, *, error: str = "compression",
            runs: list[Run] | None = None) -> tuple[pd.DataFrame, list[str]]:
     """Table 1; error: compression (max(rho - rho0, 0), the default) or abs (|rho - rho0|,
@@ -240,8 +288,9 @@ def table1(results: Path | str = "results", log=None, *, error: str = "compressi
             if r is None:
                 row.update(mean_kgm3=math.nan, paper_std_kgm3=_f(p["std"]), std_kgm3=math.nan,
                            paper_tsim_min=_f(p["tsim_min"]), wall_min=math.nan,
-                           status="not run", t_final_s=math.nan, **no_run_quality(),
-                           run_id="")
+                           paper_dt_s=_f(p.get("dt_s")), dt_s=math.nan,
+                           status="not run", reason="", t_final_s=math.nan,
+                           **no_run_quality(), run_id="")
             else:
                 var = ERRORS[error]
                 e = (float(r.attrs["rho0"]) * r.ds[var].values if var in r.ds
@@ -251,7 +300,9 @@ def table1(results: Path | str = "results", log=None, *, error: str = "compressi
                            std_kgm3=float(np.std(e)) if e.size else math.nan,
                            paper_tsim_min=_f(p["tsim_min"]),
                            wall_min=float(r.attrs["wall_seconds"]) / 60.0,
-                           status=r.attrs["status"], t_final_s=float(r.attrs["t_final"]),
+                           paper_dt_s=_f(p.get("dt_s")), dt_s=mean_dt(r),
+                           status=r.attrs["status"], reason=status_reason(r),
+                           t_final_s=float(r.attrs["t_final"]),
                            **run_quality(r), run_id=r.attrs.get("run_id", r.path.stem))
             rows.append(row)
     notes = [
@@ -264,8 +315,9 @@ def table1(results: Path | str = "results", log=None, *, error: str = "compressi
         "(our default: the free form's correction is indefinite, lpsph.solvers.stability) and with "
         "the paper's free-space one; the paper's numbers are the free form's.",
         "Wall time: ours [min] on this machine vs the paper's tsim [min] on a 2012 dual-core PC.",
-        "Our runs: " + _variant(runs) + ". A diverged run's statistics cover the steps "
-        "before it stopped (t_final_s).",
+        "Our runs: " + _variant(runs) + ". A run that did not complete shows \"diverged at t "
+        "= ...: reason\" in mean_kgm3 and std_kgm3 (the CSV keeps the statistics of the steps "
+        "before it stopped, t_final_s, with its status and reason).",
         RUN_NOTE,
     ]
     return pd.DataFrame(rows), notes
@@ -297,9 +349,50 @@ def compile_flags(row) -> list[str]:
     return [f"{v:.3g} s of its {w:.3g} s wall time in the compiler"] if v > COMPILE_SHARE * w else []
 
 
-def _table2_row(case: str, method: str, p, r: Run | None, dt_w: float, wall_w: float) -> dict:
-    """One Table 2 row: the paper's numbers (p, None for a solver beyond the paper) beside
-    run r's (None: not run)."""
+def step_cost(r: Run) -> float:
+    """Run r's wall time per step [s] (NaN without steps)."""
+    n = int(r.ds["dt"].size)
+    return float(r.attrs["wall_seconds"]) / n if n else math.nan
+
+
+def timings(results: Path | str, run_id: str) -> list[float]:
+    """Every wall time [s] recorded for one run id in the results folder: the files of that
+    id in every experiment's folder (the same resolved run, timed by each spec that ran it)."""
+    out = []
+    for f in sorted(Path(results).glob(f"runs/*/{run_id}.nc")):
+        try:
+            with xr.open_dataset(f) as ds:
+                if ds.attrs.get("status") == "complete":
+                    out.append(float(ds.attrs["wall_seconds"]))
+        except Exception:  # an unreadable copy is not a timing (open_run warns elsewhere)
+            continue
+    return out
+
+
+def timing_spread_pct(results: Path | str, run_id: str):
+    """The spread of a run's timings, 100 (max / min - 1) [%], NA with fewer than two."""
+    t = [x for x in timings(results, run_id) if x > 0] if run_id else []
+    return 100.0 * (max(t) / min(t) - 1.0) if len(t) >= 2 else NA
+
+
+def paper_factors(p, pw) -> dict:
+    """The paper's Table 2 speed-up in factors (its rows p and WCSPH's pw, same simulated
+    time): the time-step ratio dt / dt_W, the cost per step against WCSPH's
+    (tsim dt) / (tsim_W dt_W), and the cost of one pressure iteration in WCSPH steps (that
+    over its iterations per step); speedup = dt_ratio / step_cost_ratio."""
+    if p is None or pw is None:
+        return dict.fromkeys(("paper_step_cost_ratio", "paper_iteration_cost_ratio"), math.nan)
+    sc = _f(p["tsim_min"]) * _f(p["dt_s"]) / (_f(pw["tsim_min"]) * _f(pw["dt_s"]))
+    it = _f(p["avg_iterations"])
+    return {"paper_step_cost_ratio": sc,
+            "paper_iteration_cost_ratio": sc / it if it > 0 else math.nan}
+
+
+def _table2_row(case: str, method: str, p, r: Run | None, dt_w: float, wall_w: float,
+                cost_w: float = math.nan, pw=None, results=None) -> dict:
+    """One Table 2 row: the paper's numbers (p, None for a solver beyond the paper; pw: the
+    paper's WCSPH row) beside run r's (None: not run); cost_w: our WCSPH's wall time per
+    step [s]; results: the folder searched for the run's other timings."""
     pv = (lambda k: _f(p[k])) if p is not None else (lambda k: math.nan)
     row = {"case": case, "method": method,
            "source": SOURCE_PAPER if p is not None else SOURCE_BEYOND,
@@ -311,8 +404,10 @@ def _table2_row(case: str, method: str, p, r: Run | None, dt_w: float, wall_w: f
                    paper_tsim_min=pv("tsim_min"), wall_min=math.nan, compile_s=math.nan,
                    paper_avg_iterations=pv("avg_iterations"),
                    avg_iterations=math.nan, avg_iterations_divergence=math.nan,
-                   paper_speedup=pv("speedup"), speedup=math.nan, status="not run",
-                   **no_run_quality(), run_id="")
+                   paper_speedup=pv("speedup"), speedup=math.nan,
+                   **paper_factors(p, pw), step_cost_ratio=math.nan,
+                   iteration_cost_ratio=math.nan, wall_spread_pct=math.nan, status="not run",
+                   reason="", t_final_s=math.nan, **no_run_quality(), run_id="")
         return row
     dt = float(np.mean(r.ds["dt"].values)) if r.ds["dt"].size else math.nan
     wall = float(r.attrs["wall_seconds"])
@@ -330,7 +425,15 @@ def _table2_row(case: str, method: str, p, r: Run | None, dt_w: float, wall_w: f
         avg_iterations_divergence=(float(np.mean(itv)) if itv is not None and np.any(itv)
                                    else math.nan),
         paper_speedup=pv("speedup"), speedup=math.nan if wc else wall_w / wall,
-        status=r.attrs["status"], **run_quality(r), run_id=r.attrs.get("run_id", r.path.stem))
+        **paper_factors(p, pw))
+    sc = math.nan if wc else step_cost(r) / cost_w
+    its = row["avg_iterations"]
+    rid = r.attrs.get("run_id", r.path.stem)
+    row.update(
+        step_cost_ratio=sc, iteration_cost_ratio=sc / its if its > 0 else math.nan,
+        wall_spread_pct=timing_spread_pct(results, rid) if results is not None else NA,
+        status=r.attrs["status"], reason=status_reason(r), t_final_s=float(r.attrs["t_final"]),
+        **run_quality(r), run_id=r.attrs.get("run_id", r.path.stem))
     return row
 
 
@@ -354,11 +457,20 @@ def table2(results: Path | str = "results", log=None, *,
         w = picked["WCSPH"]
         dt_w = float(np.mean(w.ds["dt"].values)) if w is not None and w.ds["dt"].size else math.nan
         wall_w = float(w.attrs["wall_seconds"]) if w is not None else math.nan
-        for _, p in paper[paper["case"] == case].iterrows():
-            rows.append(_table2_row(case, p["method"], p, picked[p["method"]], dt_w, wall_w))
+        cost_w = step_cost(w) if w is not None else math.nan
+        pc = paper[paper["case"] == case]
+        pw = pc[pc.method == "WCSPH"].iloc[0] if (pc.method == "WCSPH").any() else None
+        kw = {"cost_w": cost_w, "pw": pw, "results": results}
+        for _, p in pc.iterrows():
+            rows.append(_table2_row(case, p["method"], p, picked[p["method"]], dt_w, wall_w,
+                                    **kw))
         for m in beyond:  # only where the spec ran them
             if picked[m] is not None:
-                rows.append(_table2_row(case, m, None, picked[m], dt_w, wall_w))
+                rows.append(_table2_row(case, m, None, picked[m], dt_w, wall_w, **kw))
+        if w is not None and w.attrs["status"] != "complete":  # ratios to a failed run
+            for row in rows:
+                if row["case"] == case:
+                    row.update(dict.fromkeys(WCSPH_RATIOS, math.nan))
     notes = [
         "He et al. 2012 Table 2 (paper_*) beside our runs; eta = 1 %.",
         "dt_s: mean time step (WCSPH adapts it); dt_ratio = dt / dt_WCSPH; speedup = our WCSPH "
@@ -366,13 +478,21 @@ def table2(results: Path | str = "results", log=None, *,
         "[s]: the part of the run's wall time spent in numba's compiler (compiling, or loading "
         f"the cached kernels; {NA}: the file predates it), which a speed-up verdict flags above "
         f"{COMPILE_SHARE:.0%} of the wall time.",
+        "The speed-up in factors: speedup = dt_ratio / step_cost_ratio, step_cost_ratio = "
+        "avg_iterations x iteration_cost_ratio (our wall time per step over WCSPH's, and the "
+        "cost of one pressure iteration in WCSPH steps); the paper's (paper_*) from its dt and "
+        "tsim at one simulated time: (tsim dt) / (tsim_W dt_W). wall_spread_pct: 100 (max / "
+        f"min - 1) of the run's timings, the complete files of its run id in every spec's "
+        f"folder ({NA}: timed once).",
         "source: rows marked 'beyond the paper' ("
         + "; ".join(f"{m}, {registry.record(n).reference}" for m, n in beyond.items())
         + ") are not in He et al.'s Table 2 and have no paper numbers; they run on the same "
         "kernel, neighbour search, walls, viscosity, force form and error definition. "
         "avg_iterations_divergence: the iterations of a divergence-free solve, where a solver "
         "has one (avg_iterations is then its constant-density solve).",
-        "Our runs: " + ("; ".join(variants) if variants else "none") + ".",
+        "Our runs: " + ("; ".join(variants) if variants else "none") + ". A run that did not "
+        "complete shows \"diverged at t = ...: reason\" in its result columns; the ratios to "
+        "a WCSPH run that did not complete are no result (empty).",
         RUN_NOTE,
         "The same eta is not the same accuracy: PCISPH and i-LPSPH stop on the summation "
         "density of their predicted positions, IISPH and DFSPH on their linearised density "
@@ -381,6 +501,25 @@ def table2(results: Path | str = "results", log=None, *,
         "`lpsph figure pareto`; docs/benchmarks.md).",
     ]
     return pd.DataFrame(rows), notes
+
+
+# the runs at the protocol of the paper's 3D iteration numbers (1.47 and 2.53 "after 4 s of
+# simulation", section 5.2, Fig. 5; its Table 2 repeats them): experiments/fig5.toml
+ITERATIONS_3D = ("water_drop_3d", "fig5")
+
+
+def fig5_table(results: Path | str = "results", log=None, *,
+               runs: list[Run] | None = None) -> pd.DataFrame | None:
+    """The 3D iteration runs at the paper's protocol (experiments/fig5.toml: 4 s of the
+    water drop, PCISPH and i-LPSPH) as Table 2's water-drop rows (no WCSPH run: no speed-up);
+    runs: these instead of results/runs/fig5; None where there are none."""
+    case, experiment = ITERATIONS_3D
+    runs = collect(results, experiment, log) if runs is None else runs
+    runs = [r for r in runs if r.params["scene"] == case]
+    if not runs:
+        return None
+    t, _ = table2(results, log, runs_by_case={case: runs})
+    return t[t.case == case].reset_index(drop=True)
 
 
 def _cell(v) -> str:
@@ -392,6 +531,9 @@ def _cell(v) -> str:
 
 
 def to_markdown(df: pd.DataFrame, notes: list[str]) -> str:
+    """df as a markdown table (a row whose run did not complete shows failed_text in its
+    result columns: as_results) with its notes below."""
+    df = as_results(df)
     lines = ["| " + " | ".join(df.columns) + " |", "|" + "---|" * len(df.columns)]
     for _, row in df.iterrows():
         lines.append("| " + " | ".join(_cell(v) for v in row) + " |")

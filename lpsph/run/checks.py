@@ -13,10 +13,10 @@ def divergence(loop, info, limited: int) -> str | None:
     """Why the run of ``loop`` (a StepLoop) has diverged after the step whose StepInfo is
     ``info`` and whose dt limit code is ``limited`` (docs/physics.md, divergence), or None:
     a non-finite density or velocity, a density error above max_density_error, more fluid
-    lost (through the walls, or out of a wall-less domain) than max_lost_fraction, more clamp
-    events than max_clamp_fraction, cap_streak steps in a row at max_iterations, stall_streak
-    stalled steps in a row, or a step below min_dt_fraction of the first that no dt limit
-    explains."""
+    lost by any route (only through the walls where the scene declares an open domain) than
+    max_lost_fraction, more clamp events than max_clamp_fraction, cap_streak steps in a row
+    at max_iterations, stall_streak stalled steps in a row, or a step below min_dt_fraction
+    of the first that no dt limit explains."""
     state, cfg, scene = loop.run.state, loop.run.cfg, loop.run.scene
     if not (math.isfinite(info.density_error_max) and math.isfinite(info.density_error_mean)):
         return "non-finite density"
@@ -26,9 +26,13 @@ def divergence(loop, info, limited: int) -> str | None:
         return (f"density error {info.density_error_max:.3g} above max_density_error "
                 f"{cfg.get('max_density_error'):g}")
     n_fluid = max(scene.n_fluid, 1)
-    lost = loop.lost_through_wall if scene.n_boundary else scene.n_fluid - state.n
+    # every route counts (over a wall's top too), unless the scene declares its domain
+    # open: then only the particles that got out through a wall or the floor
+    open_domain = bool(scene.n_boundary and getattr(scene, "open_domain", False))
+    lost = loop.lost_through_wall if open_domain else scene.n_fluid - state.n
     if lost / n_fluid > cfg.get("max_lost_fraction"):
-        where = "through the walls" if scene.n_boundary else "the domain"
+        where = ("through the walls" if open_domain or lost == loop.lost_through_wall
+                 else "the domain")
         return (f"{lost} fluid particles ({100 * lost / n_fluid:.2g} %) left {where}, "
                 f"above max_lost_fraction {cfg.get('max_lost_fraction'):g}")
     if loop.clamps / n_fluid > cfg.get("max_clamp_fraction"):
