@@ -37,13 +37,17 @@ class Interrupted(Exception):
 @contextmanager
 def sigterm_raises(exc: type[BaseException]):
     """While inside, SIGTERM raises ``exc`` ("signal 15") in the main thread, as SIGINT
-    raises KeyboardInterrupt; the old handler is put back after. Outside the main thread
+    raises KeyboardInterrupt; the old handler is put back after. Where a Python handler is
+    in place already (lpsph.run.outputs.SignalGuard around a run) or outside the main thread,
     nothing changes. The time loop raises Interrupted (the run is written as interrupted); a
     sweep's parent raises KeyboardInterrupt (lpsph.sweep.executors)."""
 
     def on_term(signum, frame):
         raise exc(f"signal {signum}")
 
+    if callable(signal.getsignal(signal.SIGTERM)):  # a handler of our own already decides
+        yield  # (a run's SignalGuard, which holds SIGTERM, like SIGINT, to the step's end)
+        return
     try:
         old = signal.signal(signal.SIGTERM, on_term)
     except ValueError:  # not in the main thread

@@ -224,8 +224,9 @@ class SignalGuard:
     raises at once. Signals closer together count as one (a terminal's Ctrl-C reaches a
     sweep's workers and their parent, which passes it on). Once disarmed (the writes), every
     signal is only noted in ``late``: a second Ctrl-C does not break the writes. Outside the
-    main thread (no signal handlers there) it does nothing. The loop's own SIGTERM handler,
-    set inside ``StepLoop.run_to_end``, takes SIGTERM during the loop."""
+    main thread (no signal handlers there) it does nothing. The time loop leaves SIGTERM to
+    it (``lpsph.run.loop.sigterm_raises``), so SIGTERM, like SIGINT, never breaks a step or a
+    checkpoint write."""
 
     PATIENCE = 1.0  # [s]
 

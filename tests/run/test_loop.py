@@ -284,6 +284,8 @@ def test_a_loss_over_the_walls_top_ends_the_run_unless_the_domain_is_open():
     counts only the losses through a wall."""
     from types import SimpleNamespace
 
+    from lpsph.run import checks
+
     def why(open_domain: bool):
         scene = SimpleNamespace(n_fluid=100, n_boundary=10, open_domain=open_domain)
         state = SimpleNamespace(n=95, v=np.zeros((95, 2)))
@@ -294,7 +296,7 @@ def test_a_loss_over_the_walls_top_ends_the_run_unless_the_domain_is_open():
         loop.lost_through_wall, loop.clamps, loop.cap_streak, loop.stall_streak = 0, 0, 0, 0
         loop.series = {"dt": [1e-3]}
         info = SimpleNamespace(density_error_max=0.01, density_error_mean=0.001, dt=1e-3)
-        return loop.divergence(info, 0)
+        return checks.divergence(loop, info, 0)
 
     closed = why(False)
     assert closed is not None and "5 fluid particles" in closed and "left the domain" in closed
