@@ -73,6 +73,11 @@ REFERENCES = {
     "lpsph.core.neighbors._query_csr": "tests/core/test_neighbors.py::"
                                        "test_query_points_outside_target_box_and_regrow"
                                        " > lpsph.core.neighbors.query",
+    # periodic.py: the wrap and the periodic search (against NumPy and scipy's cKDTree)
+    "lpsph.core.periodic.wrap_positions": "tests/core/test_periodic.py::test_wrap_positions_matches_numpy",
+    "lpsph.core.periodic._periodic_keys": "tests/core/test_periodic.py::test_periodic_keys_match_numpy",
+    "lpsph.core.periodic._query_periodic": "tests/core/test_periodic.py::test_periodic_search_matches_kdtree"
+                                           " > lpsph.core.periodic.query_periodic",
     # sph.py: the shared operators
     "lpsph.core.sph.pair_offset": f"{_SPH} > lpsph.core.sph.density_summation",
     "lpsph.core.sph.pressure_coef": f"{_SPH} > lpsph.core.sph.pressure_accel",

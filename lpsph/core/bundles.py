@@ -10,7 +10,9 @@ unnoticed and no kernel takes more than 10 arguments. The bundles:
 * ``Walls``: the fluid-wall lists with the wall particles' positions, volumes and pressures
   and the wall model's two coefficients (``State.walls``);
 * ``Constants``: particle mass, smoothing length, 1/h, the kernel normalisation and the
-  dimension (``Fluid.consts``);
+  dimension (``Fluid.consts``); ``PeriodicConstants`` the same with the periodic box of a
+  periodic scene, whose type makes every pair term take the minimum image
+  (``lpsph.core.periodic``);
 * ``Viscosity``: the artificial and Laplacian viscosity parameters;
 * ``PairData``: the kernel gradients of a step's fixed pairs, computed once per step for the
   solvers that iterate at fixed positions (IISPH and DFSPH, ``lpsph.solvers.pairs``).
@@ -62,6 +64,35 @@ class Constants(NamedTuple):
     dim: int  # 2 or 3
 
 
+class PeriodicConstants(NamedTuple):
+    """``Constants`` of a periodic scene: the same fields, then the period per axis. A kernel
+    reads its constants by name, so it takes either; ``sph.pair_offset`` takes the minimum
+    image (``lpsph.core.periodic.min_image``) with this one and compiles to the plain
+    difference with ``Constants`` (chosen by the type when the kernel compiles)."""
+
+    m: float  # particle mass [kg] (2D: kg per metre of depth)
+    h: float  # smoothing length [m]
+    inv_h: float  # 1/h [1/m]
+    sig: float  # cubic spline normalisation sigma_d [m^-d]
+    dim: int  # 2 or 3
+    # box length L_k per axis [m] and 1/L_k [1/m], 0: not periodic (scalars, not tuples:
+    # numba's parallel loops do not take a tuple nested in a bundle, measured with 0.68)
+    period_x: float
+    period_y: float
+    period_z: float
+    inv_period_x: float
+    inv_period_y: float
+    inv_period_z: float
+
+    @property
+    def period(self) -> tuple[float, float, float]:
+        return self.period_x, self.period_y, self.period_z
+
+    @property
+    def inv_period(self) -> tuple[float, float, float]:
+        return self.inv_period_x, self.inv_period_y, self.inv_period_z
+
+
 class Viscosity(NamedTuple):
     """Viscosity parameters of ``sph.viscosity_accel`` and ``solvers.wcsph.wcsph_accel``."""
 
@@ -103,9 +134,15 @@ class Predictor(NamedTuple):
     dt: float  # time step [s]
 
 
-def constants(m: float, h: float, sig: float, dim: int) -> Constants:
-    """``Constants`` with the types every kernel is compiled for (floats and an int)."""
-    return Constants(float(m), float(h), 1.0 / float(h), float(sig), int(dim))
+def constants(m: float, h: float, sig: float, dim: int,
+              period=None) -> Constants | PeriodicConstants:
+    """``Constants`` with the types every kernel is compiled for (floats and an int); with a
+    ``period`` (3,) [m] that has a periodic axis (L_k > 0), ``PeriodicConstants``."""
+    if period is None or not any(float(p) > 0.0 for p in period):
+        return Constants(float(m), float(h), 1.0 / float(h), float(sig), int(dim))
+    box = tuple(float(p) for p in period)
+    inv = tuple(1.0 / p if p > 0.0 else 0.0 for p in box)
+    return PeriodicConstants(float(m), float(h), 1.0 / float(h), float(sig), int(dim), *box, *inv)
 
 
 def no_walls(n: int) -> Walls:

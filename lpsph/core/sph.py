@@ -19,14 +19,16 @@ from numba import prange
 
 from lpsph._jit import njit, pjit
 from lpsph.core.kernels import f_cubic_r2, w_cubic, w_cubic_r2
+from lpsph.core.periodic import min_image
 
 
 @njit(inline="always")
-def pair_offset(xi0, xi1, xi2, y, j):
-    """x_i - y_j [m] and its squared length [m^2]: the first lines of every pair term."""
-    d0 = xi0 - y[j, 0]
-    d1 = xi1 - y[j, 1]
-    d2 = xi2 - y[j, 2]
+def pair_offset(xi0, xi1, xi2, y, j, consts):
+    """x_i - y_j [m] and its squared length [m^2]: the first lines of every pair term. The
+    minimum image with ``bundles.PeriodicConstants`` (a periodic scene), the plain
+    difference with ``bundles.Constants``: chosen by the type of ``consts`` when the kernel
+    compiles, so a non-periodic kernel is the code it was (``periodic.min_image``)."""
+    d0, d1, d2 = min_image(xi0 - y[j, 0], xi1 - y[j, 1], xi2 - y[j, 2], consts)
     return d0, d1, d2, d0 * d0 + d1 * d1 + d2 * d2
 
 
@@ -81,12 +83,12 @@ def density_summation(x, nf, walls, consts, out):
         s = 0.0
         for k in range(nf_cnt[i]):  # no branch: W = 0 from 2h on (pairs of a Verlet skin)
             j = nf_idx[i, k]
-            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j)
+            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j, consts)
             s += w_cubic_r2(r2, inv_h, sig)
         s *= m
         for k in range(nb_start[i], nb_start[i] + nb_cnt[i]):
             j = nb_idx[k]
-            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, xb, j)
+            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, xb, j, consts)
             s += psi[j] * w_cubic_r2(r2, inv_h, sig)
         out[i] = s
 
@@ -124,7 +126,7 @@ def density_shepard(x, rho_sum, nf, consts, out):
         den = 0.0
         for k in range(nf_cnt[i]):
             j = nf_idx[i, k]
-            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j)
+            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j, consts)
             if r2 < s2:
                 w = w_cubic(math.sqrt(r2), inv_h, sig)
                 num += m * w
@@ -142,10 +144,8 @@ def boundary_psi(xb, bb, rho0, consts, out):
         s = 0.0
         for k in range(bb_cnt[i]):
             j = bb_idx[i, k]
-            d0 = xb[i, 0] - xb[j, 0]
-            d1 = xb[i, 1] - xb[j, 1]
-            d2 = xb[i, 2] - xb[j, 2]
-            s += w_cubic(math.sqrt(d0 * d0 + d1 * d1 + d2 * d2), inv_h, sig)
+            d0, d1, d2, r2 = pair_offset(xb[i, 0], xb[i, 1], xb[i, 2], xb, j, consts)
+            s += w_cubic(math.sqrt(r2), inv_h, sig)
         out[i] = rho0 / s
 
 
@@ -191,7 +191,7 @@ def viscosity_accel(x, v, rho, nf, consts, visc, g, out):
         a2 = g2
         for k in range(nf_cnt[i]):
             j = nf_idx[i, k]
-            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j)
+            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j, consts)
             # no branch on the pair: F = 0 from 2h on, and the self pair has d = 0, vx = 0
             vx = (vi0 - v[j, 0]) * d0 + (vi1 - v[j, 1]) * d1 + (vi2 - v[j, 2]) * d2
             # - m Pi_ij (0 for separating pairs, and for alpha = 0) plus the Laplacian term
@@ -247,7 +247,7 @@ def viscosity_accel_morris(x, v, rho, nf, consts, visc, g, out):
         a2 = g2
         for k in range(nf_cnt[i]):
             j = nf_idx[i, k]
-            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j)
+            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j, consts)
             # no branch on the pair: F = 0 from 2h on, and the self pair has d = 0, v_ij = 0
             u0 = vi0 - v[j, 0]
             u1 = vi1 - v[j, 1]
@@ -298,13 +298,13 @@ def pressure_accel(x, rho, p, nf, walls, consts, out):
         a2 = 0.0
         for k in range(nf_cnt[i]):  # no branch: F = 0 from 2h on, the self pair has d = 0
             j = nf_idx[i, k]
-            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j)
+            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j, consts)
             c = pressure_coef(m, pi, q[j]) * f_cubic_r2(r2, inv_h, sig)
             a0 += c * d0
             a1 += c * d1
             a2 += c * d2
         if pi != 0.0 or inv_rho_w2 != 0.0:  # (no wall pressures: the term needs p_i > 0)
-            w0, w1, w2 = wall_pressure_term(xi0, xi1, xi2, bfac * pi, i, walls, inv_h, sig)
+            w0, w1, w2 = wall_pressure_term(xi0, xi1, xi2, bfac * pi, i, walls, consts)
             a0 += w0
             a1 += w1
             a2 += w2
@@ -342,13 +342,13 @@ def pressure_predict(x, rho, p, nf, walls, consts, pred, a_out, v_out, x_out):
         a2 = 0.0
         for k in range(nf_cnt[i]):  # (pressure_accel's loop)
             j = nf_idx[i, k]
-            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j)
+            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j, consts)
             c = pressure_coef(m, pi, q[j]) * f_cubic_r2(r2, inv_h, sig)
             a0 += c * d0
             a1 += c * d1
             a2 += c * d2
         if pi != 0.0 or inv_rho_w2 != 0.0:
-            w0, w1, w2 = wall_pressure_term(xi0, xi1, xi2, bfac * pi, i, walls, inv_h, sig)
+            w0, w1, w2 = wall_pressure_term(xi0, xi1, xi2, bfac * pi, i, walls, consts)
             a0 += w0
             a1 += w1
             a2 += w2
@@ -372,11 +372,12 @@ def pressure_predict(x, rho, p, nf, walls, consts, pred, a_out, v_out, x_out):
 
 
 @njit(inline="always")
-def wall_pressure_term(xi0, xi1, xi2, bpi, i, walls, inv_h, sig):
+def wall_pressure_term(xi0, xi1, xi2, bpi, i, walls, consts):
     """Wall term - sum_b Psi_b (bpi + p_b/rho_w^2) grad W_ib over the wall neighbours of
     fluid particle i at (xi0, xi1, xi2) [m/s^2], bpi = bfac p_i/rho_i^2 (see
-    ``pressure_accel``)."""
+    ``pressure_accel``; consts the constants bundle)."""
     nb_idx, xb, psi, pw, inv_rho_w2 = walls.idx, walls.xb, walls.psi, walls.pw, walls.inv_rho_w2
+    inv_h, sig = consts.inv_h, consts.sig
     s = walls.start[i]
     e = s + walls.cnt[i]
     a0 = 0.0
@@ -384,7 +385,7 @@ def wall_pressure_term(xi0, xi1, xi2, bpi, i, walls, inv_h, sig):
     a2 = 0.0
     for k in range(s, e):
         j = nb_idx[k]
-        d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, xb, j)
+        d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, xb, j, consts)
         c = -psi[j] * (bpi + pw[j] * inv_rho_w2) * f_cubic_r2(r2, inv_h, sig)
         a0 += c * d0
         a1 += c * d1

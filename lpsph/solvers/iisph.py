@@ -83,7 +83,7 @@ def diagonal_sums(x, nf, walls, consts, out, count):
         nn = 0
         for k in range(nf_cnt[i]):
             j = nf_idx[i, k]
-            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j)
+            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j, consts)
             c = m * f_cubic_r2(r2, inv_h, sig)  # (self: d = 0 adds nothing)
             f0 += c * d0
             f1 += c * d1
@@ -95,7 +95,7 @@ def diagonal_sums(x, nf, walls, consts, out, count):
         b2 = 0.0
         for k in range(nb_start[i], nb_start[i] + nb_cnt[i]):
             j = nb_idx[k]
-            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, xb, j)
+            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, xb, j, consts)
             c = psi[j] * f_cubic_r2(r2, inv_h, sig)
             b0 += c * d0
             b1 += c * d1
@@ -151,13 +151,13 @@ def density_rate(x, u, nf, walls, consts, base, s, out):
         acc = 0.0
         for k in range(nf_cnt[i]):
             j = nf_idx[i, k]
-            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j)
+            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j, consts)
             acc += f_cubic_r2(r2, inv_h, sig) * (
                 (ui0 - u[j, 0]) * d0 + (ui1 - u[j, 1]) * d1 + (ui2 - u[j, 2]) * d2)
         acc *= m
         for k in range(nb_start[i], nb_start[i] + nb_cnt[i]):
             j = nb_idx[k]
-            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, xb, j)
+            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, xb, j, consts)
             acc += psi[j] * f_cubic_r2(r2, inv_h, sig) * (
                 ui0 * d0 + ui1 * d1 + ui2 * d2)
         out[i] = base[i] + s * acc

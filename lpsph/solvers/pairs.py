@@ -132,7 +132,7 @@ def density_diagonal(x, nf, walls, consts, pd, v, rho, c, count, div):
         nn = 0
         for k in range(nf_cnt[i]):
             j = nf_idx[i, k]
-            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j)
+            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j, consts)
             s += w_cubic_r2(r2, inv_h, sig)
             f = f_cubic_r2(r2, inv_h, sig)  # (self: d = 0 adds nothing)
             fp[o + k] = f
@@ -150,7 +150,7 @@ def density_diagonal(x, nf, walls, consts, pd, v, rho, c, count, div):
         b2 = 0.0
         for k in range(nb_start[i], nb_start[i] + nb_cnt[i]):
             j = nb_idx[k]
-            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, xb, j)
+            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, xb, j, consts)
             s += psi[j] * w_cubic_r2(r2, inv_h, sig)
             cf = psi[j] * f_cubic_r2(r2, inv_h, sig)
             fw[k] = cf
@@ -210,9 +210,10 @@ def pressure_pairs(q, nf, pd, walls, consts, pred, a_out, v_out, x_out):
         for k in range(nf_cnt[i]):
             j = nf_idx[i, k]
             cq = -m * (qi + q[j]) * fp[o + k]
-            a0 += cq * (xi0 - x[j, 0])
-            a1 += cq * (xi1 - x[j, 1])
-            a2 += cq * (xi2 - x[j, 2])
+            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j, consts)
+            a0 += cq * d0
+            a1 += cq * d1
+            a2 += cq * d2
         bq = bfac * qi
         a0 -= bq * gb[i, 0]
         a1 -= bq * gb[i, 1]
@@ -224,9 +225,10 @@ def pressure_pairs(q, nf, pd, walls, consts, pred, a_out, v_out, x_out):
             for k in range(nb_start[i], nb_start[i] + nb_cnt[i]):
                 j = nb_idx[k]
                 cw = pw[j] * fw[k]
-                w0 += cw * (xi0 - xb[j, 0])
-                w1 += cw * (xi1 - xb[j, 1])
-                w2 += cw * (xi2 - xb[j, 2])
+                d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, xb, j, consts)
+                w0 += cw * d0
+                w1 += cw * d1
+                w2 += cw * d2
             a0 -= inv_rho_w2 * w0
             a1 -= inv_rho_w2 * w1
             a2 -= inv_rho_w2 * w2
@@ -279,9 +281,9 @@ def rate_pairs(x, u, nf, pd, consts, base, s, out):
                 acc = 0.0
                 for k in range(k0[i], nf_cnt[i]):
                     j = nf_idx[i, k]
-                    t = fp[o + k] * ((ui0 - u[j, 0]) * (xi0 - x[j, 0])
-                                     + (ui1 - u[j, 1]) * (xi1 - x[j, 1])
-                                     + (ui2 - u[j, 2]) * (xi2 - x[j, 2]))
+                    d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j, consts)
+                    t = fp[o + k] * ((ui0 - u[j, 0]) * d0 + (ui1 - u[j, 1]) * d1
+                                     + (ui2 - u[j, 2]) * d2)
                     acc += t
                     out[j] += t
                 out[i] += acc
@@ -295,9 +297,16 @@ def slab_starts(grid) -> np.ndarray:
     it), then n: the slabs are the cell layers across the slowest axis of the cell order
     (z in 3D, y in 2D, where the grid is one cell deep in z), one cell thick. A neighbour j
     > i of i (within one cell on every axis, later in the cell order) is in i's slab or the
-    next, so the slabs of one parity touch disjoint particles."""
+    next, so the slabs of one parity touch disjoint particles.
+
+    A grid periodic across that axis (``periodic.PeriodicGrid``) gives one slab, all
+    particles in one task: across the seam, a j > i of the first slab lies in the last one,
+    and the first and the second-to-last slab would both write to it in one parity."""
     dims = [int(d) for d in grid.dims]
     axis = 2 if dims[2] > 1 else 1 if dims[1] > 1 else 0
+    period = getattr(grid, "period", None)
+    if period is not None and period[axis] > 0.0:
+        return np.array([0, int(grid.cell_start[-1])], dtype=np.int64)
     stride = int(np.prod(dims[:axis]))
     return np.ascontiguousarray(grid.cell_start[np.arange(dims[axis] + 1) * stride],
                                 dtype=np.int64)

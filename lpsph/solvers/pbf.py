@@ -78,7 +78,7 @@ def pbf_lambda(x, rho, nf, walls, consts, rho0, eps, out):
         sq = 0.0
         for k in range(nf_cnt[i]):  # no branch: F = 0 from 2h on, the self pair adds 0
             j = nf_idx[i, k]
-            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j)
+            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j, consts)
             f = m * inv_rho0 * f_cubic_r2(r2, inv_h, sig)  # |grad_j C_i| = |f d|
             g0 += f * d0
             g1 += f * d1
@@ -86,7 +86,7 @@ def pbf_lambda(x, rho, nf, walls, consts, rho0, eps, out):
             sq += f * f * r2
         for k in range(nb_start[i], nb_start[i] + nb_cnt[i]):
             j = nb_idx[k]
-            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, xb, j)
+            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, xb, j, consts)
             f = psi[j] * inv_rho0 * f_cubic_r2(r2, inv_h, sig)
             g0 += f * d0
             g1 += f * d1
@@ -113,7 +113,7 @@ def pbf_displacement(x, lam, nf, walls, consts, rho0, out):
         a2 = 0.0
         for k in range(nf_cnt[i]):
             j = nf_idx[i, k]
-            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j)
+            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j, consts)
             f = (li + lam[j]) * f_cubic_r2(r2, inv_h, sig)
             a0 += f * d0
             a1 += f * d1
@@ -123,7 +123,7 @@ def pbf_displacement(x, lam, nf, walls, consts, rho0, out):
         a2 *= m
         for k in range(nb_start[i], nb_start[i] + nb_cnt[i]):
             j = nb_idx[k]
-            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, xb, j)
+            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, xb, j, consts)
             f = bfac * li * psi[j] * f_cubic_r2(r2, inv_h, sig)
             a0 += f * d0
             a1 += f * d1

@@ -63,7 +63,7 @@ def wall_pressure_adami(xb, wf, x, rho, p, g, consts, out):
         xw2 = xb[w, 2]
         for k in range(wf_start[w], wf_start[w] + wf_cnt[w]):
             f = wf_idx[k]
-            d0, d1, d2, r2 = pair_offset(xw0, xw1, xw2, x, f)
+            d0, d1, d2, r2 = pair_offset(xw0, xw1, xw2, x, f, consts)
             if r2 < s2:
                 wk = w_cubic(math.sqrt(r2), inv_h, sig)
                 sw += wk

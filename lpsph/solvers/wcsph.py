@@ -81,7 +81,7 @@ def wcsph_accel(x, v, rho, p, nf, walls, consts, visc, g, out):
         a2 = g2
         for k in range(nf_cnt[i]):
             j = nf_idx[i, k]
-            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j)
+            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j, consts)
             vx = (vi0 - v[j, 0]) * d0 + (vi1 - v[j, 1]) * d1 + (vi2 - v[j, 2]) * d2  # no branch
             rj = rho[j]
             coef = (artificial_viscosity_coef(m, ach, vx, rhoi, rj, r2, eps2)
@@ -92,7 +92,7 @@ def wcsph_accel(x, v, rho, p, nf, walls, consts, visc, g, out):
             a2 += coef * f * d2
         # (the wall term: pressure_accel's lines)
         if pi != 0.0 or inv_rho_w2 != 0.0:  # (no wall pressures: the term needs p_i > 0)
-            w0, w1, w2 = wall_pressure_term(xi0, xi1, xi2, bfac * pi, i, walls, inv_h, sig)
+            w0, w1, w2 = wall_pressure_term(xi0, xi1, xi2, bfac * pi, i, walls, consts)
             a0 += w0
             a1 += w1
             a2 += w2
