@@ -24,6 +24,13 @@ from lpsph.core.neighbors import (
     query_sorted,
     query_sorted_csr,
 )
+from lpsph.core.periodic import (
+    PeriodicGrid,
+    build_periodic_grid,
+    query_periodic,
+    query_periodic_csr,
+    wrap_positions,
+)
 from lpsph.core.sph import boundary_psi
 from lpsph.inputs.scenes import Scene
 
@@ -75,6 +82,10 @@ class Fluid:
     h: float  # smoothing length [m]
     rho0: float  # [kg/m^3]
     gravity: np.ndarray  # (3,) [m/s^2]
+    # (3,) [m] periodic box length per axis (0: not periodic) and (3,) [m] its lower
+    # corner; None: no periodic axis (lpsph.core.periodic)
+    period: np.ndarray | None = None
+    period_lo: np.ndarray | None = None
 
     @property
     def mass(self) -> float:
@@ -93,11 +104,17 @@ class Fluid:
     def sig(self) -> float:
         return sigma(self.h, self.dim)
 
+    @property
+    def consts_inv_period(self) -> np.ndarray:
+        """(3,) 1 / period [1/m], 0 on the non-periodic axes (periodic fluids only)."""
+        return np.asarray(self.consts.inv_period)
+
     # (computed once: the fields of a Fluid do not change after it is made)
     @cached_property
     def consts(self) -> Constants:
-        """The kernel constants bundle (m, h, 1/h, sigma_d, dim) of ``lpsph.core.bundles``."""
-        return constants(self.mass, self.h, self.sig, self.dim)
+        """The kernel constants bundle (m, h, 1/h, sigma_d, dim) of ``lpsph.core.bundles``;
+        ``PeriodicConstants`` (with the period) for a periodic fluid."""
+        return constants(self.mass, self.h, self.sig, self.dim, self.period)
 
     @cached_property
     def g(self) -> tuple[float, float, float]:
@@ -152,20 +169,43 @@ class State:
         self.nb: CSRNeighbors | None = None
         # static boundary: sorted once, Akinci volumes once
         xb = pad3(scene.x_boundary)
+        self.periodic = fluid.period is not None
+        if self.periodic:  # (walls of a periodic scene wrap too: Poiseuille's plates)
+            wrap_positions(self.x, fluid.period_lo, fluid.period)
+            wrap_positions(xb, fluid.period_lo, fluid.period)
         # the wall grid may cover a box with more cells than walls: allow as many cells as the
         # fluid grid would, so both keep the same cell size (aligned per-cell queries)
         nb_cells = max(4 * (xb.shape[0] + scene.n_fluid), 1 << 16)
-        self.grid_b = build_grid(xb, fluid.support, max_cells=nb_cells) if xb.shape[0] else None
+        self.grid_b = self._wall_grid(xb, fluid.support, nb_cells) if xb.shape[0] else None
         if self.grid_b is not None:
             xb = np.ascontiguousarray(xb[self.grid_b.order])
         self.xb = xb
         self.psi = np.full(xb.shape[0], fluid.mass)  # filled layers: Psi_b = rho0 dx^d
         if xb.shape[0] and scene.boundary_model == "akinci":
-            bb = query(xb, xb, self.grid_b, fluid.support, capacity=32)
+            if self.periodic:
+                bb = query_periodic(xb, xb, self.grid_b, fluid.support, capacity=32)
+            else:
+                bb = query(xb, xb, self.grid_b, fluid.support, capacity=32)
             boundary_psi(xb, bb, fluid.rho0, fluid.consts, self.psi)
         self._no_pw = np.zeros(xb.shape[0])  # the wall pressures of ``walls()`` without any
         self._scratch = np.empty((0, 3))
         self._grid_work = GridWork()
+
+    def _wall_grid(self, xb: np.ndarray, r: float, nb_cells: int) -> Grid | PeriodicGrid:
+        if self.periodic:
+            return build_periodic_grid(xb, r, self.fluid.period, self.fluid.period_lo)
+        return build_grid(xb, r, max_cells=nb_cells)
+
+    def _fluid_grid(self, x: np.ndarray, r: float, work: GridWork | None = None) -> Grid | PeriodicGrid:
+        if self.periodic:
+            return build_periodic_grid(x, r, self.fluid.period, self.fluid.period_lo, work=work)
+        return build_grid(x, r, work=work)
+
+    def wrap(self) -> None:
+        """Wrap the fluid positions into the periodic box (``periodic.wrap_positions``; no
+        periodic axis: nothing)."""
+        if self.periodic:
+            wrap_positions(self.x, self.fluid.period_lo, self.fluid.period)
 
     @property
     def n(self) -> int:
@@ -226,6 +266,10 @@ class State:
         if self.x_ref.shape != self.x.shape or self.nf.cnt.shape[0] != self.n:
             return False
         half = 0.5 * self.skin * self.fluid.support
+        if self.periodic:  # (a wrapped particle moved by the minimum image, not by L)
+            d = self.x - self.x_ref
+            d -= self.fluid.period * np.rint(d * self.fluid.consts_inv_period)
+            return float((d * d).sum(axis=1).max(initial=0.0)) < half * half
         return max_displacement2(self.x, self.x_ref) < half * half
 
     def list_reference(self) -> np.ndarray | None:
@@ -242,7 +286,7 @@ class State:
         if self.skin <= 0.0 or x_ref.shape != self.x.shape:
             return
         x_ref = np.ascontiguousarray(x_ref, dtype=np.float64)
-        g = build_grid(x_ref, self.fluid.support * (1.0 + self.skin))
+        g = self._fluid_grid(x_ref, self.fluid.support * (1.0 + self.skin))
         if not np.array_equal(g.order, np.arange(self.n)):
             return  # not a list reference of these particles: the next step rebuilds
         saved = self.x
@@ -259,7 +303,11 @@ class State:
         with a Verlet skin, keep the lists while ``lists_valid`` (no reorder then).
 
         The fluid grid and the (static) wall grid share the global cell lattice, so both
-        lists come from the per-cell candidate search (``neighbors.query_sorted``)."""
+        lists come from the per-cell candidate search (``neighbors.query_sorted``). In a
+        periodic scene the positions are wrapped into the box first (once per step: the
+        solvers call this at the start of every step) and the lists come from the periodic
+        search (``periodic.query_periodic``)."""
+        self.wrap()
         if self.lists_valid():
             self.reuses += 1
             return
@@ -270,7 +318,7 @@ class State:
         r = f.support * (1.0 + self.skin)
         if self.grid_b is not None and self.grid_b.cell < r:
             self._regrid_walls(r)
-        g = build_grid(self.x, r, work=self._grid_work)
+        g = self._fluid_grid(self.x, r, work=self._grid_work)
         o = g.order
         for arr in (self.x, self.v, self.ids, self.rho, self.p, *self.persistent.values()):
             self._permute(arr, o)
@@ -280,10 +328,16 @@ class State:
             cap0 = max(8, -(-int(1.3 * full) // 8) * 8)
         else:
             cap0 = self.nf.capacity
-        self.nf = query_sorted(self.x, g, self.x, g, r, capacity=cap0, out=self.nf,
-                               mark_self=self.mark_self)
+        if self.periodic:
+            self.nf = query_periodic(self.x, self.x, g, r, capacity=cap0, out=self.nf,
+                                     mark_self=self.mark_self)
+        else:
+            self.nf = query_sorted(self.x, g, self.x, g, r, capacity=cap0, out=self.nf,
+                                   mark_self=self.mark_self)
         self.lists_marked = self.mark_self
-        if self.grid_b is not None:
+        if self.grid_b is not None and self.periodic:
+            self.nb = query_periodic_csr(self.x, self.xb, self.grid_b, r, out=self.nb)
+        elif self.grid_b is not None:
             self.nb = query_sorted_csr(self.x, g, self.xb, self.grid_b, r, out=self.nb)
         elif self.nb is None or self.nb.cnt.shape[0] != self.n:
             self.nb = CSRNeighbors(np.zeros(self.n, np.int64), np.zeros(1, np.int32),
@@ -302,7 +356,7 @@ class State:
         the wall arrays (positions, Psi) are reordered together. (A wall model's per-wall
         arrays follow: they are derived from the lists, rebuilt at the next list version.)"""
         nb_cells = max(4 * (self.xb.shape[0] + self.scene.n_fluid), 1 << 16)
-        gb = build_grid(self.xb, r, max_cells=nb_cells)
+        gb = self._wall_grid(self.xb, r, nb_cells)
         self.xb = np.ascontiguousarray(self.xb[gb.order])
         self.psi = np.ascontiguousarray(self.psi[gb.order])
         self.grid_b = gb
@@ -388,4 +442,11 @@ def make_fluid(scene: Scene, rho0: float, gravity: float) -> Fluid:
         g[1] = -gravity
     if not (scene.dx > 0 and scene.h > 0 and math.isfinite(scene.h)):
         raise LpsphError("scene has a non-positive spacing or smoothing length")
-    return Fluid(scene.dim, scene.dx, scene.h, rho0, g)
+    if scene.period is None:
+        return Fluid(scene.dim, scene.dx, scene.h, rho0, g)
+    period = np.zeros(3)
+    period[: scene.dim] = scene.period
+    lo = np.zeros(3)
+    if scene.period_lo is not None:
+        lo[: scene.dim] = scene.period_lo
+    return Fluid(scene.dim, scene.dx, scene.h, rho0, g, period, lo)

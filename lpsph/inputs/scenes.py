@@ -46,6 +46,10 @@ class Scene:
     # gravity, c_s = sqrt(2 g H / eta) (a scene without gravity gives its own)
     sound_speed: float | None = None
     gravity: bool = True  # False: the scene has no gravity (g = 0 whatever the run's gravity)
+    # (dim,) [m] periodic box length per axis, 0: not periodic; None: no periodic axis. A
+    # periodic axis k wraps the box [period_lo_k, period_lo_k + period_k) (lpsph.core.periodic)
+    period: np.ndarray | None = None
+    period_lo: np.ndarray | None = None  # (dim,) [m] lower corner of the periodic box
 
     @property
     def n_fluid(self) -> int:
@@ -557,6 +561,79 @@ register(SceneDef(
                              positive=True, optional=True),
     },
     "2D elliptical drop (Monaghan 1994): a stretching circle, no walls or gravity, exact solution",
+))
+
+
+PERIODIC_2D = ("none", "x", "y", "xy")
+PERIODIC_3D = ("none", "x", "y", "z", "xy", "xz", "yz", "xyz")
+
+
+def periodic_axes(text: str, dim: int) -> np.ndarray:
+    """The periodic axes of a ``periodic`` parameter ("none", "x", "xy", ...) as (dim,)
+    flags; LpsphError for an axis the dimension does not have."""
+    s = str(text).strip().lower()
+    flags = np.zeros(dim, bool)
+    if s == "none":
+        return flags
+    for a in s:
+        k = "xyz".find(a)
+        if k < 0 or k >= dim:
+            raise LpsphError(f"periodic axes must be letters of {'xyz'[:dim]!r} or none, got {text!r}")
+        flags[k] = True
+    return flags
+
+
+def _periodic_box(name: str, dim: int, res: float, length: float, dx: float,
+                  h_over_dx: float, periodic: str) -> Scene:
+    """A box of resting fluid, ``length`` on every side, on the cell-centred lattice of
+    spacing dx / res, without walls and without gravity, periodic on the axes named by
+    ``periodic``. Along a periodic axis the lattice continues across the seam unchanged (the
+    box holds a whole number of spacings), so every particle has the lattice's full
+    neighbourhood and the fluid stays at rest at the lattice density; along the other axes
+    it has a free surface. The sound speed of the Tait stiffness and artificial viscosity
+    is 10 m/s (no gravity to size it)."""
+    _check_positive(length=length, dx=dx, h_over_dx=h_over_dx)
+    flags = periodic_axes(periodic, dim)
+    n = max(1, int(round(length * res / dx)))
+    d = length / n
+    xf = lattice((0.0,) * dim, (n,) * dim, d)
+    period = np.where(flags, n * d, 0.0)
+    return Scene(name, dim, d, h_over_dx * d, xf, np.zeros((0, dim)), height=length,
+                 domain_lo=np.zeros(dim), domain_hi=np.full(dim, n * d), sound_speed=10.0,
+                 gravity=False, period=period if flags.any() else None,
+                 period_lo=np.zeros(dim) if flags.any() else None,
+                 attrs=dict(box_length=n * d, periodic=str(periodic)))
+
+
+def periodic_box_2d(res: float, length: float, dx: float, h_over_dx: float,
+                    periodic: str) -> Scene:
+    """``_periodic_box`` in 2D (a square)."""
+    return _periodic_box("periodic_box_2d", 2, res, length, dx, h_over_dx, periodic)
+
+
+def periodic_box_3d(res: float, length: float, dx: float, h_over_dx: float,
+                    periodic: str) -> Scene:
+    """``_periodic_box`` in 3D (a cube)."""
+    return _periodic_box("periodic_box_3d", 3, res, length, dx, h_over_dx, periodic)
+
+
+def _periodic_params(dx: float, choices: tuple, default: str) -> dict:
+    return {
+        "length": Param("length", float, 0.3, "m", "box side length", positive=True),
+        "dx": Param("dx", float, dx, "m", "particle spacing at resolution 1", positive=True),
+        "h_over_dx": _h(),
+        "periodic": Param("periodic", str, default, "", "periodic axes: none or the axis "
+                          f"letters ({', '.join(choices)})", choices=choices),
+    }
+
+
+register(SceneDef(
+    "periodic_box_2d", 2, periodic_box_2d, _periodic_params(0.01, PERIODIC_2D, "xy"),
+    "2D box of fluid at rest, no walls or gravity, periodic on the chosen axes",
+))
+register(SceneDef(
+    "periodic_box_3d", 3, periodic_box_3d, _periodic_params(0.02, PERIODIC_3D, "xyz"),
+    "3D box of fluid at rest, no walls or gravity, periodic on the chosen axes",
 ))
 
 

@@ -329,6 +329,9 @@ class LPSPH(IterativeSolver):
         if self.skin > 0 and (self.lmax > 0 or self.global_domain):
             raise LpsphError("neighbor_skin > 0 needs lmax = 0 for lpsph/ilpsph (the far-field "
                              "sum scans the grid of the current positions)")
+        if scene.period is not None:
+            raise LpsphError("lpsph/ilpsph do not run periodic scenes: the ball sums over l_i and "
+                             "the surface distance scan the grid without periodic images")
         self._steps = 0
         self._first = True
         self._dt = None
