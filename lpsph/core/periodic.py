@@ -36,15 +36,7 @@ from numba.extending import overload
 from lpsph import LpsphError
 from lpsph._jit import pjit
 from lpsph.core.bundles import PeriodicConstants
-from lpsph.core.neighbors import (
-    CSRNeighbors,
-    GridWork,
-    Neighbors,
-    _counting_sort,
-    _exclusive_scan,
-    _regrow,
-    _rows,
-)
+from lpsph.core.neighbors import MAX_CAPACITY, CSRNeighbors, GridWork, Neighbors
 
 
 def min_image(d0, d1, d2, consts):
@@ -73,6 +65,32 @@ def _min_image_compiled(d0, d1, d2, consts):
 
     def plain(d0, d1, d2, consts):
         return d0, d1, d2
+    return plain
+
+
+def image(d, k, consts):
+    """One component d = (x_i - x_j)_k [m] of a pair vector, axis k (0, 1 or 2), reduced as
+    in ``min_image``; for the passes that use each component once in an expression of its
+    own (``lpsph.solvers.pairs``), where it keeps their non-periodic code as it was."""
+    if not isinstance(consts, PeriodicConstants):
+        return d
+    return d - consts.period[k] * np.rint(d * consts.inv_period[k])
+
+
+@overload(image, inline="always")
+def _image_compiled(d, k, consts):
+    """The compiled ``image``, chosen by the type of ``consts`` (``_min_image_compiled``)."""
+    if getattr(consts, "instance_class", None) is PeriodicConstants:
+        def periodic(d, k, consts):
+            if k == 0:
+                return d - consts.period_x * np.rint(d * consts.inv_period_x)
+            if k == 1:
+                return d - consts.period_y * np.rint(d * consts.inv_period_y)
+            return d - consts.period_z * np.rint(d * consts.inv_period_z)
+        return periodic
+
+    def plain(d, k, consts):
+        return d
     return plain
 
 
@@ -171,7 +189,10 @@ def build_periodic_grid(x: np.ndarray, radius: float, period: np.ndarray, lo: np
     g = PeriodicGrid(glo, inv, dims, period, inv_period, start, order, cell)
     if n:
         _periodic_keys(x, g, keys)
-    _counting_sort(keys, ncells, start, order)
+    # the stable sort by cell and the cells' starts (neighbors.build_grid's counting sort)
+    order[:] = np.argsort(keys, kind="stable")
+    start[0] = 0
+    np.cumsum(np.bincount(keys, minlength=ncells), out=start[1:])
     return g
 
 
@@ -247,6 +268,28 @@ def _query_periodic(xq, xt, grid, r2, rows, fill, cap, k0):  # noqa: C901
                 k0[i] = low
 
 
+def _fixed_rows(n: int, capacity: int, out: Neighbors | None) -> Neighbors:
+    """``out`` when it has n rows, else new fixed rows of at least its capacity."""
+    if out is not None and out.idx.shape[0] == n:
+        return out
+    cap = max(capacity, out.capacity if out is not None else 0)
+    return Neighbors(np.empty((n, cap), np.int32), np.zeros(n, np.int32), np.zeros(n, np.int32))
+
+
+def _grown(nb: Neighbors, n: int) -> Neighbors | None:
+    """None when every row fits, else rows 25 % wider than the longest (up to
+    ``neighbors.MAX_CAPACITY``: beyond it an error, the particles are collapsing)."""
+    need = int(nb.cnt.max(initial=0))
+    if need <= nb.capacity:
+        return None
+    if need > MAX_CAPACITY:
+        raise LpsphError(
+            f"neighbour count {need} exceeds the list capacity limit {MAX_CAPACITY}: "
+            "particles are collapsing onto each other (the run is unstable)")
+    cap = min(-(-int(need * 1.25) // 8) * 8, MAX_CAPACITY)
+    return Neighbors(np.empty((n, cap), np.int32), nb.cnt, nb.k0)
+
+
 def query_periodic(xq: np.ndarray, xt_sorted: np.ndarray, grid: PeriodicGrid, radius: float,
                    capacity: int = 32, out: Neighbors | None = None,
                    mark_self: bool = False) -> Neighbors:
@@ -259,7 +302,7 @@ def query_periodic(xq: np.ndarray, xt_sorted: np.ndarray, grid: PeriodicGrid, ra
     if mark_self and xq is not xt_sorted:
         raise LpsphError("mark_self needs the lists of a point set against itself")
     n = xq.shape[0]
-    nb = _rows(n, capacity, out)
+    nb = _fixed_rows(n, capacity, out)
     nb.k0[:] = 0
     if n == 0 or xt_sorted.shape[0] == 0:
         nb.cnt[:] = 0
@@ -269,7 +312,7 @@ def query_periodic(xq: np.ndarray, xt_sorted: np.ndarray, grid: PeriodicGrid, ra
         cap = nb.capacity
         rows = CSRNeighbors(np.arange(n, dtype=np.int64) * cap, nb.idx.reshape(-1), nb.cnt)
         _query_periodic(xq, xt_sorted, grid, r2, rows, True, cap, nb.k0 if mark_self else None)
-        bigger = _regrow(nb, n)
+        bigger = _grown(nb, n)
         if bigger is None:
             return nb
         nb = bigger
@@ -294,7 +337,9 @@ def query_periodic_csr(xq: np.ndarray, xt_sorted: np.ndarray, grid: PeriodicGrid
     r2 = float(radius) ** 2
     unlimited = np.iinfo(np.int64).max
     _query_periodic(xq, xt_sorted, grid, r2, nb, False, unlimited, None)
-    nnz = _exclusive_scan(nb.cnt, nb.start)
+    nb.start[1:] = np.cumsum(nb.cnt[:-1])
+    nb.start[0] = 0
+    nnz = int(nb.cnt.sum())
     if nnz > nb.idx.shape[0]:
         nb = nb._replace(idx=np.empty(int(nnz * 1.25) + 16, np.int32))
     _query_periodic(xq, xt_sorted, grid, r2, nb, True, unlimited, None)

@@ -28,7 +28,10 @@ def pair_offset(xi0, xi1, xi2, y, j, consts):
     minimum image with ``bundles.PeriodicConstants`` (a periodic scene), the plain
     difference with ``bundles.Constants``: chosen by the type of ``consts`` when the kernel
     compiles, so a non-periodic kernel is the code it was (``periodic.min_image``)."""
-    d0, d1, d2 = min_image(xi0 - y[j, 0], xi1 - y[j, 1], xi2 - y[j, 2], consts)
+    d0 = xi0 - y[j, 0]
+    d1 = xi1 - y[j, 1]
+    d2 = xi2 - y[j, 2]
+    d0, d1, d2 = min_image(d0, d1, d2, consts)
     return d0, d1, d2, d0 * d0 + d1 * d1 + d2 * d2
 
 
@@ -304,7 +307,7 @@ def pressure_accel(x, rho, p, nf, walls, consts, out):
             a1 += c * d1
             a2 += c * d2
         if pi != 0.0 or inv_rho_w2 != 0.0:  # (no wall pressures: the term needs p_i > 0)
-            w0, w1, w2 = wall_pressure_term(xi0, xi1, xi2, bfac * pi, i, walls, consts)
+            w0, w1, w2 = wall_pressure_term(xi0, xi1, xi2, bfac * pi, i, walls, inv_h, sig, consts)
             a0 += w0
             a1 += w1
             a2 += w2
@@ -348,7 +351,7 @@ def pressure_predict(x, rho, p, nf, walls, consts, pred, a_out, v_out, x_out):
             a1 += c * d1
             a2 += c * d2
         if pi != 0.0 or inv_rho_w2 != 0.0:
-            w0, w1, w2 = wall_pressure_term(xi0, xi1, xi2, bfac * pi, i, walls, consts)
+            w0, w1, w2 = wall_pressure_term(xi0, xi1, xi2, bfac * pi, i, walls, inv_h, sig, consts)
             a0 += w0
             a1 += w1
             a2 += w2
@@ -372,12 +375,11 @@ def pressure_predict(x, rho, p, nf, walls, consts, pred, a_out, v_out, x_out):
 
 
 @njit(inline="always")
-def wall_pressure_term(xi0, xi1, xi2, bpi, i, walls, consts):
+def wall_pressure_term(xi0, xi1, xi2, bpi, i, walls, inv_h, sig, consts):
     """Wall term - sum_b Psi_b (bpi + p_b/rho_w^2) grad W_ib over the wall neighbours of
     fluid particle i at (xi0, xi1, xi2) [m/s^2], bpi = bfac p_i/rho_i^2 (see
-    ``pressure_accel``; consts the constants bundle)."""
+    ``pressure_accel``; consts the constants bundle, for ``pair_offset``)."""
     nb_idx, xb, psi, pw, inv_rho_w2 = walls.idx, walls.xb, walls.psi, walls.pw, walls.inv_rho_w2
-    inv_h, sig = consts.inv_h, consts.sig
     s = walls.start[i]
     e = s + walls.cnt[i]
     a0 = 0.0

@@ -1,4 +1,7 @@
 """The inputs of a run, read by every layer above: the parameter table (``params``), the
-scene definitions (``scenes``) and their resolution into a validated run configuration
-(``config``). Nothing here imports the numba core, the solvers or the time loop.
+scene definitions (``scenes``; the periodic ones in ``periodic_scenes``, registered here)
+and their resolution into a validated run configuration (``config``). Nothing here
+imports the numba core, the solvers or the time loop.
 """
+
+from lpsph.inputs import periodic_scenes  # noqa: F401  (registers the periodic scenes)

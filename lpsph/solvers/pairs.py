@@ -55,6 +55,7 @@ from numba import prange
 from lpsph._jit import njit, pjit
 from lpsph.core.bundles import PairData
 from lpsph.core.kernels import f_cubic_r2, w_cubic_r2
+from lpsph.core.periodic import image
 from lpsph.core.sph import over_rho2_into, pair_offset
 
 # the ``pair_data`` option's storage types
@@ -210,10 +211,9 @@ def pressure_pairs(q, nf, pd, walls, consts, pred, a_out, v_out, x_out):
         for k in range(nf_cnt[i]):
             j = nf_idx[i, k]
             cq = -m * (qi + q[j]) * fp[o + k]
-            d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j, consts)
-            a0 += cq * d0
-            a1 += cq * d1
-            a2 += cq * d2
+            a0 += cq * image(xi0 - x[j, 0], 0, consts)
+            a1 += cq * image(xi1 - x[j, 1], 1, consts)
+            a2 += cq * image(xi2 - x[j, 2], 2, consts)
         bq = bfac * qi
         a0 -= bq * gb[i, 0]
         a1 -= bq * gb[i, 1]
@@ -225,10 +225,9 @@ def pressure_pairs(q, nf, pd, walls, consts, pred, a_out, v_out, x_out):
             for k in range(nb_start[i], nb_start[i] + nb_cnt[i]):
                 j = nb_idx[k]
                 cw = pw[j] * fw[k]
-                d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, xb, j, consts)
-                w0 += cw * d0
-                w1 += cw * d1
-                w2 += cw * d2
+                w0 += cw * image(xi0 - xb[j, 0], 0, consts)
+                w1 += cw * image(xi1 - xb[j, 1], 1, consts)
+                w2 += cw * image(xi2 - xb[j, 2], 2, consts)
             a0 -= inv_rho_w2 * w0
             a1 -= inv_rho_w2 * w1
             a2 -= inv_rho_w2 * w2
@@ -281,9 +280,9 @@ def rate_pairs(x, u, nf, pd, consts, base, s, out):
                 acc = 0.0
                 for k in range(k0[i], nf_cnt[i]):
                     j = nf_idx[i, k]
-                    d0, d1, d2, r2 = pair_offset(xi0, xi1, xi2, x, j, consts)
-                    t = fp[o + k] * ((ui0 - u[j, 0]) * d0 + (ui1 - u[j, 1]) * d1
-                                     + (ui2 - u[j, 2]) * d2)
+                    t = fp[o + k] * ((ui0 - u[j, 0]) * image(xi0 - x[j, 0], 0, consts)
+                                     + (ui1 - u[j, 1]) * image(xi1 - x[j, 1], 1, consts)
+                                     + (ui2 - u[j, 2]) * image(xi2 - x[j, 2], 2, consts))
                     acc += t
                     out[j] += t
                 out[i] += acc

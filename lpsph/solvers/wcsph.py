@@ -92,7 +92,7 @@ def wcsph_accel(x, v, rho, p, nf, walls, consts, visc, g, out):
             a2 += coef * f * d2
         # (the wall term: pressure_accel's lines)
         if pi != 0.0 or inv_rho_w2 != 0.0:  # (no wall pressures: the term needs p_i > 0)
-            w0, w1, w2 = wall_pressure_term(xi0, xi1, xi2, bfac * pi, i, walls, consts)
+            w0, w1, w2 = wall_pressure_term(xi0, xi1, xi2, bfac * pi, i, walls, inv_h, sig, consts)
             a0 += w0
             a1 += w1
             a2 += w2

@@ -12,6 +12,7 @@ from lpsph.core.bundles import Constants, PeriodicConstants, constants
 from lpsph.core.periodic import (
     _periodic_keys,
     build_periodic_grid,
+    image,
     min_image,
     query_periodic,
     query_periodic_csr,
@@ -33,6 +34,16 @@ def _offsets(x, y, consts, out):
             out[i, j, 1] = d1
             out[i, j, 2] = d2
             out[i, j, 3] = r2
+
+
+@njit
+def _components(x, y, consts, out):
+    """image of each component of every pair (i, j): the per-axis compiled form."""
+    for i in range(x.shape[0]):
+        for j in range(y.shape[0]):
+            out[i, j, 0] = image(x[i, 0] - y[j, 0], 0, consts)
+            out[i, j, 1] = image(x[i, 1] - y[j, 1], 1, consts)
+            out[i, j, 2] = image(x[i, 2] - y[j, 2], 2, consts)
 
 
 def _numpy_image(d, period):
@@ -58,13 +69,19 @@ def test_min_image_matches_numpy(axes):
     np.testing.assert_allclose(out[..., :3], ref, rtol=0, atol=1e-12)
     np.testing.assert_allclose(out[..., 3], (ref * ref).sum(-1), rtol=1e-12, atol=1e-14)
     assert (np.abs(out[..., :3]) <= 0.5 * np.where(period > 0, period, np.inf) + 1e-12).all()
+    comp = np.zeros((30, 20, 3))
+    _components(x, y, pc, comp)
+    np.testing.assert_array_equal(comp, out[..., :3])
     d = x[3] - y[4]
     np.testing.assert_allclose(min_image(*d, pc), ref[3, 4], rtol=0, atol=1e-12)
+    np.testing.assert_allclose([image(d[k], k, pc) for k in range(3)], ref[3, 4], rtol=0, atol=1e-12)
     plain = constants(1.0, 0.1, 1.0, 3)
     assert isinstance(plain, Constants) and constants(1.0, 0.1, 1.0, 3, np.zeros(3)) == plain
     _offsets(x, y, plain, out)
     np.testing.assert_array_equal(out[..., :3], x[:, None, :] - y[None, :, :])
-    assert min_image(*d, plain) == tuple(d)
+    _components(x, y, plain, comp)
+    np.testing.assert_array_equal(comp, x[:, None, :] - y[None, :, :])
+    assert min_image(*d, plain) == tuple(d) and image(d[1], 1, plain) == d[1]
 
 
 def test_wrap_positions_matches_numpy():

@@ -7,6 +7,7 @@ on a busy 2-core machine)."""
 import numpy as np
 import pytest
 
+from lpsph import LpsphError
 from lpsph.inputs.config import resolve
 from lpsph.inputs.registry import names
 from lpsph.inputs.scenes import SCENES, build_scene
@@ -24,6 +25,8 @@ RESOLUTION = {
     "drop_splash_3d": "0.15",  # 619
     "hydrostatic_3d": "0.4",  # 512
     "dam_break_3d": "0.2",  # 1000
+    "periodic_box_2d": "1",  # 900
+    "periodic_box_3d": "0.75",  # 1331
 }
 DT = 1e-5  # [s] the largest step: below every scene's WCSPH sound-speed limit at these resolutions
 STEPS = 3
@@ -42,6 +45,10 @@ def test_three_steps(scene, solver):
     """Three steps of dt = 1e-5 s (the cap: no solver's own limit is smaller here), status
     complete, every recorded series finite, density errors finite and small, nobody lost."""
     over = {"solver": solver, "resolution": RESOLUTION[scene], "dt": DT, "t_end": STEPS * DT}
+    if solver in ("lpsph", "ilpsph") and scene.startswith("periodic"):
+        with pytest.raises(LpsphError, match="periodic"):  # (docs/periodic.md)
+            simulate(resolve(scene, over), None)
+        return
     if solver in ("lpsph", "ilpsph"):
         over["lmax"] = "h"  # the far-field sum and the redistancing run too
     res = simulate(resolve(scene, over), None)

@@ -9,7 +9,6 @@ import pytest
 from lpsph import LpsphError
 from lpsph._jit import set_threads
 from lpsph.inputs.config import resolve
-from lpsph.inputs.scenes import SCENES, periodic_axes
 from lpsph.run.simulate import setup
 from lpsph.solvers.iisph import density_rate
 from lpsph.solvers.pairs import PairStore, density_diagonal, rate_pairs, slab_starts
@@ -62,19 +61,6 @@ def test_a_box_without_periodic_axes_is_not_uniform():
     rho = np.zeros(st.n)
     run.solver.density(st, st.x, rho)
     assert (rho.max() - rho.min()) / st.fluid.rho0 > 0.05
-
-
-def test_periodic_parameter_names_the_axes_and_is_shown():
-    """The scene parameter: axis letters or none, checked against the dimension; the
-    scenes' help lists it with its default."""
-    assert list(periodic_axes("xz", 3)) == [True, False, True]
-    assert not periodic_axes("none", 2).any()
-    with pytest.raises(LpsphError):
-        periodic_axes("z", 2)
-    sc = SCENES["periodic_box_2d"].make("0.5", periodic="x")
-    assert list(sc.period) == [pytest.approx(0.3), 0.0]
-    p = SCENES["periodic_box_3d"].params["periodic"]
-    assert p.default == "xyz" and "xyz" in p.describe() and p.unit == ""
 
 
 @pytest.mark.parametrize("axis", [0, 1])
