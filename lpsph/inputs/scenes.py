@@ -53,6 +53,10 @@ class Scene:
     # losses through a wall or the floor count towards max_lost_fraction; False (every scene
     # now): a loss by any route counts
     open_domain: bool = False
+    # (dim,) [m] periodic box length per axis, 0: not periodic; None: no periodic axis. A
+    # periodic axis k wraps the box [period_lo_k, period_lo_k + period_k) (lpsph.core.periodic)
+    period: np.ndarray | None = None
+    period_lo: np.ndarray | None = None  # (dim,) [m] lower corner of the periodic box
 
     @property
     def n_fluid(self) -> int:
@@ -165,7 +169,7 @@ def _check_fits(scene: str, **kw):
                              "(the water would not fit)")
 
 
-def _check_positive(**kw):
+def check_positive(**kw):
     for k, v in kw.items():
         if not v > 0:
             raise LpsphError(f"scene parameter {k} must be positive, got {v}")
@@ -178,7 +182,7 @@ def dam_break_2d(res: float, column_width: float, column_height: float, tank_wid
     Oka 1996) against the left wall x = 0 of a tank 4a wide. Defaults a = 0.323 m so that the
     scene height H = 2a = 0.646 m reproduces the paper's B = 1.81e5 Pa at eta = 1 %; 48 x 96 =
     4,608 fluid particles (the paper: 4,639; the aspect ratio 2 admits no closer count)."""
-    _check_positive(column_width=column_width, column_height=column_height,
+    check_positive(column_width=column_width, column_height=column_height,
                     tank_width=tank_width, tank_height=tank_height, h_over_dx=h_over_dx)
     _check_fits("dam_break_2d", tank_width=(tank_width, column_width, "column's width"),
                 tank_height=(tank_height, column_height, "column's height"))
@@ -201,7 +205,7 @@ def hydrostatic_2d(res: float, width: float, depth: float, tank_height: float, d
                    h_over_dx: float, boundary: str) -> Scene:
     """2D resting tank: fluid of the given depth filling a tank of the given width.
     The pressure at depth z must approach rho0 g z."""
-    _check_positive(width=width, depth=depth, tank_height=tank_height, dx=dx)
+    check_positive(width=width, depth=depth, tank_height=tank_height, dx=dx)
     d = dx / res
     nx = max(1, int(round(width / d)))
     ny = max(1, int(round(depth / d)))
@@ -252,7 +256,7 @@ def _pool_tank(name, res, dx0, width, depth, wall_height, h_over_dx, boundary):
 
 def _drop_scene(name, res, dx0, tank_width, pool_depth, wall_height, drop_radius, drop_top,
                 h_over_dx, boundary) -> Scene:
-    _check_positive(tank_width=tank_width, pool_depth=pool_depth, wall_height=wall_height,
+    check_positive(tank_width=tank_width, pool_depth=pool_depth, wall_height=wall_height,
                     drop_radius=drop_radius, drop_top=drop_top, dx=dx0, h_over_dx=h_over_dx)
     dx, n, nd, nh, lo, xpool, xb = _pool_tank(name, res, dx0, tank_width, pool_depth,
                                               wall_height, h_over_dx, boundary)
@@ -305,7 +309,7 @@ def double_dam_break_3d(res: float, tank_width: float, column_width: float,
     """3D double dam break: two columns 0.3 x 0.48 x 0.3 m (x, y, z) in opposite corners
     (-x, -z) and (+x, +z) of a tank 1 x 1 m (walls 0.96 m high, no lid). dx = 0.01 m:
     2 x 30 x 48 x 30 = 86,400 fluid particles; H = 0.48 m."""
-    _check_positive(tank_width=tank_width, column_width=column_width,
+    check_positive(tank_width=tank_width, column_width=column_width,
                     column_height=column_height, wall_height=wall_height, dx=dx,
                     h_over_dx=h_over_dx)
     d = dx / res
@@ -336,7 +340,7 @@ def dam_break_3d(res: float, tank_length: float, tank_height: float, tank_width:
     48^3 = 110,592 fluid particles at resolution 1 (dx = 1/48 m); "small" is 31^3 = 29,791
     (dx = 1/31 m; the tank is then 47 cells = 1.516 m across z so that the cube stays on
     the wall lattice and centred). Walls 3 m high, no lid unless ``lid``. H = 1 m."""
-    _check_positive(tank_length=tank_length, tank_height=tank_height, tank_width=tank_width,
+    check_positive(tank_length=tank_length, tank_height=tank_height, tank_width=tank_width,
                     column_size=column_size, h_over_dx=h_over_dx)
     _check_fits("dam_break_3d", **{k: (v, column_size, "column_size") for k, v in
                                    (("tank_length", tank_length), ("tank_height", tank_height),
@@ -362,7 +366,7 @@ def hydrostatic_3d(res: float, width: float, depth: float, tank_height: float, d
     """3D resting tank: water ``depth`` deep filling a square tank ``width`` across
     (default 0.2 x 0.2 x 0.2 m at dx = 0.01 m: 8,000 fluid particles). The pressure at
     depth z must approach rho0 g z."""
-    _check_positive(width=width, depth=depth, tank_height=tank_height, dx=dx,
+    check_positive(width=width, depth=depth, tank_height=tank_height, dx=dx,
                     h_over_dx=h_over_dx)
     d, n, nd, nh, lo, xf, xb = _pool_tank("hydrostatic_3d", res, dx, width, depth, tank_height,
                                           h_over_dx, boundary)
@@ -372,7 +376,7 @@ def hydrostatic_3d(res: float, width: float, depth: float, tank_height: float, d
                  attrs=dict(tank_width=n * d, fluid_depth=nd * d, tank_height=nh * d))
 
 
-def _h(default=1.2):
+def h_param(default=1.2):
     return Param("h_over_dx", float, default, "1", "smoothing length over particle spacing "
                  "(kernel support 2h)", positive=True)
 
@@ -418,14 +422,14 @@ register(SceneDef(
                              positive=True),
         "particles_across": Param("particles_across", int, 48, "1",
                                   "particles across the column at resolution 1", positive=True),
-        "h_over_dx": _h(),
+        "h_over_dx": h_param(),
         "boundary": _bnd(),
     },
     "2D dam break, column a x 2a in a tank 4a wide (paper Table 1, Table 2)",
 ))
 register(SceneDef(
     "hydrostatic_2d", 2, hydrostatic_2d,
-    _resting_tank(0.6, "tank width", _h()),
+    _resting_tank(0.6, "tank width", h_param()),
     "2D resting tank (hydrostatic pressure check)",
 ))
 
@@ -441,7 +445,7 @@ def jet_2d(res: float, jet_width: float, jet_height: float, speed: float, gap: f
     of a tank, moving at ``speed`` [m/s] in +x towards the right wall ``gap`` away. The scene
     height for the Tait stiffness is H = max(jet_height, speed^2 / (2 g0)), g0 = 9.81 m/s^2,
     so c_s = sqrt(2 g0 H / eta) >= speed / sqrt(eta) (10 x speed at eta = 1 %)."""
-    _check_positive(jet_width=jet_width, jet_height=jet_height, speed=speed, gap=gap, dx=dx)
+    check_positive(jet_width=jet_width, jet_height=jet_height, speed=speed, gap=gap, dx=dx)
     d = dx / res
     nx, ny, ng = _cells(jet_width, d), _cells(jet_height, d), _cells(gap, d)
     nt, nh = nx + ng, max(4 * ny, _cells(2 * jet_height, d))
@@ -466,7 +470,7 @@ register(SceneDef(
         "gap": Param("gap", float, 0.15, "m", "distance from the jet front to the wall",
                      positive=True),
         "dx": Param("dx", float, 0.005, "m", "particle spacing at resolution 1", positive=True),
-        "h_over_dx": _h(),
+        "h_over_dx": h_param(),
         "boundary": _bnd(),
     },
     "2D fast jet (block at 5 m/s) hitting a wall (stress test)",
@@ -484,7 +488,7 @@ def _drop_params(width, depth, wall, radius, top):
                           "height of the top of the drop (also the scene height H)",
                           positive=True),
         "dx": Param("dx", float, 0.01, "m", "particle spacing at resolution 1", positive=True),
-        "h_over_dx": _h(1.0),
+        "h_over_dx": h_param(1.0),
         "boundary": _bnd(),
     }
 
@@ -506,7 +510,7 @@ register(SceneDef(
                                positive=True),
         "wall_height": Param("wall_height", float, 0.96, "m", "side-wall height", positive=True),
         "dx": Param("dx", float, 0.01, "m", "particle spacing at resolution 1", positive=True),
-        "h_over_dx": _h(1.0),
+        "h_over_dx": h_param(1.0),
         "boundary": _bnd(),
     },
     "3D double dam break: two columns 0.3 x 0.48 x 0.3 m in opposite corners of a 1 x 1 m tank",
@@ -517,7 +521,7 @@ register(SceneDef(
 ))
 register(SceneDef(
     "hydrostatic_3d", 3, hydrostatic_3d,
-    _resting_tank(0.2, "tank width in x and z", _h(1.0)),
+    _resting_tank(0.2, "tank width in x and z", h_param(1.0)),
     "3D resting tank 0.2 x 0.2 x 0.2 m (hydrostatic pressure check)",
 ))
 register(SceneDef(
@@ -530,66 +534,12 @@ register(SceneDef(
                              positive=True),
         "particles_across": Param("particles_across", int, 48, "1",
                                   "particles along the cube edge at resolution 1", positive=True),
-        "h_over_dx": _h(1.0),
+        "h_over_dx": h_param(1.0),
         "boundary": _bnd(),
         "lid": Param("lid", bool, False, "", "close the tank with a lid at tank_height"),
     },
     "3D dam break: 1 m cube against the wall x = -2 m of a 4 x 3 x 1.5 m tank",
     named_resolutions={"small": 31 / 48},
-))
-
-
-def elliptical_drop_2d(res: float, radius: float, strain_rate: float, dx: float,
-                       h_over_dx: float, sound_speed: float | None) -> Scene:
-    """2D elliptical drop (Monaghan 1994, J. Comput. Phys. 110, 399; Colagrossi 2005): a
-    circle of water of radius R0 = ``radius`` (1 m) at the origin, no walls, no gravity, a
-    free surface all round, with the initial velocity u = -A0 x, v = A0 y (A0 =
-    ``strain_rate``, 100 1/s), and p = 0 at the start (not the exact pressure). Particles on
-    the cell-centred square lattice of spacing dx (0.025 m at resolution 1: 5,024 particles;
-    dx/2: 20,108) inside the circle, h = ``h_over_dx`` dx (1.3).
-
-    Exact solution (inviscid, incompressible): the velocity stays linear, u = -A(t) x,
-    v = A(t) y, the drop an ellipse with semi-axes a(t) along x and b(t) = R0^2 / a(t) along
-    y, and p = p0(t) (1 - x^2/a^2 - y^2/b^2) with p = 0 on the ellipse; Euler's equation
-    gives
-        da/dt = -A a,   dA/dt = A^2 (a^4 - R0^4) / (a^4 + R0^4),   a(0) = R0, A(0) = A0,
-        p0 = rho0 A^2 a^2 b^2 / (a^2 + b^2)
-    (from -dA/dt + A^2 = 2 p0 / (rho0 a^2) and dA/dt + A^2 = 2 p0 / (rho0 b^2)). At
-    t = 0.0076 s: a = 0.514266 m, b = 1.944517 m (``lpsph.studies.verify.elliptical_drop``
-    integrates it).
-
-    The Tait stiffness and artificial viscosity need a sound speed that gravity cannot give
-    here: c_s = ``sound_speed`` [m/s], auto 10 max|v0| = 10 A0 R0 (1000 m/s, a Mach number of
-    0.1 for the fastest particle; density variations of about p0 / (rho0 c_s^2) = 0.5 %)."""
-    _check_positive(radius=radius, strain_rate=strain_rate, dx=dx, h_over_dx=h_over_dx)
-    d = dx / res
-    n = max(1, int(round(radius / d)))
-    box = lattice((-n * d, -n * d), (2 * n, 2 * n), d)
-    xf = box[(box**2).sum(axis=1) <= radius**2 * (1 + 1e-12)]
-    v = np.zeros_like(xf)
-    v[:, 0] = -strain_rate * xf[:, 0]
-    v[:, 1] = strain_rate * xf[:, 1]
-    c_s = 10.0 * strain_rate * radius if sound_speed is None else float(sound_speed)
-    ext = 4.0 * radius  # b(t) = 2.3 R0 at 0.01 s: the domain holds the drop well past that
-    return Scene("elliptical_drop_2d", 2, d, h_over_dx * d, xf, np.zeros((0, 2)),
-                 height=2 * radius, domain_lo=np.array([-ext, -ext]),
-                 domain_hi=np.array([ext, ext]), v_fluid=v, sound_speed=c_s, gravity=False,
-                 attrs=dict(drop_radius=radius, strain_rate=strain_rate, sound_speed=c_s))
-
-
-register(SceneDef(
-    "elliptical_drop_2d", 2, elliptical_drop_2d,
-    {
-        "radius": Param("radius", float, 1.0, "m", "initial drop radius R0", positive=True),
-        "strain_rate": Param("strain_rate", float, 100.0, "1/s", "initial strain rate A0: "
-                             "u = -A0 x, v = A0 y", positive=True),
-        "dx": Param("dx", float, 0.025, "m", "particle spacing at resolution 1", positive=True),
-        "h_over_dx": _h(1.3),
-        "sound_speed": Param("sound_speed", float, None, "m/s", "sound speed of the Tait "
-                             "stiffness and the artificial viscosity; auto: 10 A0 R0",
-                             positive=True, optional=True),
-    },
-    "2D elliptical drop (Monaghan 1994): a stretching circle, no walls or gravity, exact solution",
 ))
 
 
