@@ -145,3 +145,12 @@ def test_the_private_name_check_sees_a_crossing(tmp_path):
     bad = tmp_path / "m.py"
     bad.write_text("from lpsph.run.recorder import _x\nfrom lpsph.core import sph\nsph._y\n")
     assert len(_private_uses(bad, GRAPH)) == 2
+
+
+def test_test_files_have_unique_basenames():
+    """pytest imports a test file by its basename (tests/ has no __init__.py): two files of
+    one name in two folders stop the collection of the whole suite."""
+    seen: dict[str, Path] = {}
+    for path in sorted((ROOT / "tests").rglob("test_*.py")):
+        assert path.name not in seen, f"{path} and {seen[path.name]} share a basename"
+        seen[path.name] = path
