@@ -496,12 +496,19 @@ def test_lost_particles_are_told_apart_through_a_wall_or_over_it(mode):
         assert st.x[:, 0].max() <= sc.domain_hi[0]
 
 
-def test_only_losses_through_a_wall_count_as_divergence():
+def test_losses_over_the_top_count_unless_the_domain_is_open():
+    """Particles leaving a tank: through a wall always ends the run above max_lost_fraction;
+    over the walls' top too, unless the scene declares an open domain (a splash out of an
+    open tank is then recorded, not a divergence)."""
+    import dataclasses
+
     from lpsph.run.loop import StepLoop, setup
 
-    def loop_with(y_of):
+    def loop_with(y_of, open_domain=False):
         run = setup(resolve("hydrostatic_2d", {"solver": "pcisph", "resolution": "0.25",
                                                "wall_collision": "none"}))
+        if open_domain:
+            run = dataclasses.replace(run, scene=dataclasses.replace(run.scene, open_domain=True))
         st, sc = run.state, run.scene
         top = float(sc.x_boundary[:, 1].max())
         far = sc.domain_hi[0] + 10 * sc.dx
@@ -509,9 +516,12 @@ def test_only_losses_through_a_wall_count_as_divergence():
             st.x[i, :2] = (far, y_of(top, sc.dx))
         return StepLoop(run).advance()
 
-    assert loop_with(lambda top, dx: top + 5 * dx) is None  # splashed over the wall: recorded
-    why = loop_with(lambda top, dx: 0.5 * top)  # through the wall
-    assert why is not None and "3 fluid particles" in why and "through the walls" in why
+    over = loop_with(lambda top, dx: top + 5 * dx)  # splashed over the wall
+    assert over is not None and "3 fluid particles" in over and "left the domain" in over
+    assert loop_with(lambda top, dx: top + 5 * dx, open_domain=True) is None  # recorded only
+    for open_domain in (False, True):
+        why = loop_with(lambda top, dx: 0.5 * top, open_domain)  # through the wall
+        assert why is not None and "3 fluid particles" in why and "through the walls" in why
 
 
 @pytest.mark.parametrize("h_over_dx,layers", [(1.0, 2), (1.2, 3), (1.5, 3), (2.0, 4)])
