@@ -25,7 +25,6 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
 
 from lpsph import LpsphError
-from lpsph.run.loop import sigterm_raises
 
 PARENT_POLL = 0.5  # [s] how often a worker checks that its parent is alive
 CANCELLED = "cancelled"  # a queued run a worker did not start after a signal
@@ -34,6 +33,12 @@ CANCELLED = "cancelled"  # a queued run a worker did not start after a signal
 def sigterm_interrupts():
     """SIGTERM raises KeyboardInterrupt, as SIGINT does (in the main thread only; a run's
     own time loop sets its handler for the run and puts this one back)."""
+    # imported here: this module is what a spawned worker unpickles first, before
+    # _worker_init sets NUMBA_NUM_THREADS = 1, so it must not import numba (through the
+    # time loop) at the top; numba read at import with the machine's core count refuses
+    # the worker's first compile ("Cannot set NUMBA_NUM_THREADS ...")
+    from lpsph.run.loop import sigterm_raises
+
     return sigterm_raises(KeyboardInterrupt)
 
 

@@ -3,6 +3,9 @@ is skipped, a missing snapshot file reruns it, changed frames refresh the attrib
 run, stacking a sweep's files with xarray, a failed run recorded, the dask executor."""
 
 import json
+import os
+import subprocess
+import sys
 
 import netCDF4
 import pytest
@@ -138,3 +141,29 @@ def test_a_run_locked_by_another_writer_fails_and_keeps_its_checkpoint(tmp_path)
         summary = run_sweep(runs, tmp_path / "res", checkpoint_every=0.001)
     assert list(summary["status"]) == ["failed"] and "is being written by" in summary["reason"][0]
     assert checkpoint_path(nc).read_bytes() == b"the other writer's checkpoint"
+
+
+def test_a_pool_worker_loads_no_numba_before_its_set_up():
+    """A spawned worker unpickles lpsph.sweep.executors before its initializer sets
+    NUMBA_NUM_THREADS = 1: if that import loaded numba, numba would keep the machine's core
+    count and refuse the worker's first compile ("Cannot set NUMBA_NUM_THREADS ...", every
+    run of `make quick` failed on a cold cache)."""
+    code = "import sys, lpsph.sweep.executors; print('numba' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, env={k: v for k, v in os.environ.items()
+                                          if k != "NUMBA_NUM_THREADS"})
+    assert out.stdout.strip() == "False"
+
+
+@pytest.mark.slow
+def test_a_pool_sweep_compiles_in_its_workers(tmp_path):
+    """Two workers on an empty numba cache (each compiles its kernels), the machine's
+    NUMBA_NUM_THREADS left as it is: every run completes."""
+    spec = write(tmp_path, spec_text('[sweep]\nsolver = ["wcsph", "pcisph"]\n'))
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_NUM_THREADS"}
+    env["NUMBA_CACHE_DIR"] = str(tmp_path / "numba")
+    res = subprocess.run([sys.executable, "-m", "cli.main", "sweep", str(spec), "-j", "2",
+                          "--results", str(tmp_path / "res")], capture_output=True, text=True,
+                         env=env, timeout=900)
+    assert res.returncode == 0, res.stderr
+    assert "failed" not in res.stderr and res.stderr.count(": complete") == 2, res.stderr
