@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv test test-slow lint validate quick readings readings-quick paper publish table1 table2 tables figures report demo bench bench-docs bench-peers bench-scaling bench-ab bench-floors bench-cost bench-stress bench-test pareto pareto-quick clean clean-results
+.PHONY: venv test test-slow lint validate quick readings readings-quick paper publish table1 table2 tables figures report demo bench bench-docs bench-peers bench-scaling bench-ab bench-floors bench-cost bench-stress bench-compare bench-test pareto pareto-quick clean clean-results
 
 $(STAMP): pyproject.toml
 	@command -v $(PY) >/dev/null 2>&1 || { echo "Error: $(PY) not found (set PY=...)"; exit 2; }
@@ -166,6 +166,13 @@ bench-cost: $(STAMP)
 STRESS_ARGS ?=
 bench-stress: $(STAMP)
 	$(BIN)/python benchmarks/stress_table.py $(STRESS_ARGS)
+
+# two results folders' run files compared run by run (bit-identical after a change?):
+# make bench-compare A=results_before B=results_after
+A ?= results_a
+B ?= results_b
+bench-compare: $(STAMP)
+	$(BIN)/python benchmarks/compare_runs.py $(A) $(B)
 
 # the tests that load the benchmark scripts and the harness (marked bench, not in make test)
 bench-test: $(STAMP)

@@ -294,3 +294,23 @@ def test_load_script_kernels_load_from_the_cache_in_a_later_process():
     assert outs[0].stdout == outs[1].stdout
     a, b = map(float, outs[0].stdout.split())
     assert a == b > 0  # w(0) + w(0.5) at each end of the pair
+
+
+@pytest.mark.bench
+def test_compare_runs_finds_a_changed_run_and_one_stopped_earlier(tmp_path):
+    """benchmarks/compare_runs.py: equal run files are equal; a changed value is named; a run
+    stopped earlier with the same steps up to there is reported as such."""
+    from tests.pipeline.runfiles import write_run
+
+    cr = load_script(BENCHMARKS / "compare_runs.py")
+    for res, err, steps in (("a", 0.002, 6), ("b", [0.002] * 3 + [0.003] * 3, 6)):
+        write_run(tmp_path / res, "e", solver="wcsph", label="W", error_mean=err, steps=steps)
+        write_run(tmp_path / res, "e", solver="pcisph", label="P", steps=6 if res == "a" else 4,
+                  status="complete" if res == "a" else "diverged")
+    fa = cr.runs_by_label(tmp_path / "a" / "runs" / "e")
+    fb = cr.runs_by_label(tmp_path / "b" / "runs" / "e")
+    assert cr.compare(fa[("W", False)], fa[("W", False)]) == []
+    assert any("density_error_mean differs" in w for w in cr.compare(fa[("W", False)], fb[("W", False)]))
+    stopped = cr.compare(fa[("P", False)], fb[("P", False)])
+    assert any("every series equal for its 4 steps" in w for w in stopped)
+    assert any(w.startswith("status: complete -> diverged") for w in stopped)
