@@ -531,6 +531,23 @@ def query_sorted(xq_sorted: np.ndarray, gq: Grid, xt_sorted: np.ndarray, gt: Gri
         nb = bigger
 
 
+def csr_rows(n: int, n_targets: int, radius: float, cell: float,
+             out: CSRNeighbors | None = None) -> CSRNeighbors:
+    """The compressed rows a CSR search of n query points fills (``out`` when it has n rows,
+    else new ones; all empty without query or target points); radius [m] <= cell [m]."""
+    if radius > cell:
+        raise LpsphError(f"search radius {radius} exceeds grid cell {cell}")
+    if out is not None and out.cnt.shape[0] == n:
+        nb = out
+    else:
+        nb = CSRNeighbors(np.zeros(n, np.int64), np.empty(max(n, 16), np.int32),
+                          np.zeros(n, np.int32))
+    if n == 0 or n_targets == 0:
+        nb.cnt[:] = 0
+        nb.start[:] = 0
+    return nb
+
+
 def query_sorted_csr(xq: np.ndarray, gq: Grid, xt_sorted: np.ndarray, gt: Grid,
                      radius: float, out: CSRNeighbors | None = None) -> CSRNeighbors:
     """Target points (sorted by ``gt``) within ``radius`` [m] of each query point, into
@@ -538,17 +555,9 @@ def query_sorted_csr(xq: np.ndarray, gq: Grid, xt_sorted: np.ndarray, gt: Grid,
     ``gq`` on the lattice of ``gt`` (equal cells, as the fluid and wall grids of a state) the
     search goes per query cell (``_query_cells_csr``), otherwise per point (``_query_csr``;
     ``gq`` may then be any grid: it is not read). ``out`` is reused when large enough."""
-    if radius > gt.cell:
-        raise LpsphError(f"search radius {radius} exceeds grid cell {gt.cell}")
+    nb = csr_rows(xq.shape[0], xt_sorted.shape[0], radius, gt.cell, out)
     n = xq.shape[0]
-    if out is not None and out.cnt.shape[0] == n:
-        nb = out
-    else:
-        nb = CSRNeighbors(np.zeros(n, np.int64), np.empty(max(n, 16), np.int32),
-                          np.zeros(n, np.int32))
     if n == 0 or xt_sorted.shape[0] == 0:
-        nb.cnt[:] = 0
-        nb.start[:] = 0
         return nb
     r2 = float(radius) ** 2
     unlimited = np.iinfo(np.int64).max

@@ -36,7 +36,7 @@ from numba.extending import overload
 from lpsph import LpsphError
 from lpsph._jit import pjit
 from lpsph.core.bundles import PeriodicConstants
-from lpsph.core.neighbors import MAX_CAPACITY, CSRNeighbors, GridWork, Neighbors
+from lpsph.core.neighbors import MAX_CAPACITY, CSRNeighbors, GridWork, Neighbors, csr_rows
 
 
 def min_image(d0, d1, d2, consts):
@@ -221,6 +221,7 @@ def _query_periodic(xq, xt, grid, r2, rows, fill, cap, k0):  # noqa: C901
         cz = int(np.floor((xi2 - lo[2]) * inv[2]))
         s0 = start[i]
         c = 0
+        # the three axes' wrap or clip written out alike on purpose: the search's hot loop
         for oz in range(-1, 2):
             z = cz + oz
             if pz:
@@ -322,17 +323,8 @@ def query_periodic_csr(xq: np.ndarray, xt_sorted: np.ndarray, grid: PeriodicGrid
                        radius: float, out: CSRNeighbors | None = None) -> CSRNeighbors:
     """``neighbors.query_sorted_csr`` for a periodic scene (the fluid-wall lists): compressed
     rows, each in ascending index order (count pass, prefix sum, fill pass)."""
-    if radius > grid.cell:
-        raise LpsphError(f"search radius {radius} exceeds grid cell {grid.cell}")
-    n = xq.shape[0]
-    if out is not None and out.cnt.shape[0] == n:
-        nb = out
-    else:
-        nb = CSRNeighbors(np.zeros(n, np.int64), np.empty(max(n, 16), np.int32),
-                          np.zeros(n, np.int32))
-    if n == 0 or xt_sorted.shape[0] == 0:
-        nb.cnt[:] = 0
-        nb.start[:] = 0
+    nb = csr_rows(xq.shape[0], xt_sorted.shape[0], radius, grid.cell, out)
+    if xq.shape[0] == 0 or xt_sorted.shape[0] == 0:
         return nb
     r2 = float(radius) ** 2
     unlimited = np.iinfo(np.int64).max

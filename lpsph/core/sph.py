@@ -236,6 +236,8 @@ def viscosity_accel_morris(x, v, rho, nf, consts, visc, g, out):
     eps2 = 0.01 * h * h
     ach = alpha * c_s * h
     c2mu = 2.0 * mu * m  # (mu_i + mu_j) m_j
+    # the loop of viscosity_accel with Morris's pair term, on purpose: one kernel per form,
+    # no branch on the form inside the pair loop
     for i in prange(x.shape[0]):
         xi0 = x[i, 0]
         xi1 = x[i, 1]
