@@ -130,13 +130,16 @@ def _stop_workers(pool) -> None:
             pass
 
 
-def _collect(fut, done) -> None:
+def _collect(fut, done) -> str | None:
+    """Hand a worker's row to ``done`` (a queued run it did not start is not handed on);
+    returns the row's status (None: the worker died)."""
     try:
         row = fut.result()
     except Exception:  # noqa: BLE001 - a worker that died: its run is counted as not done
-        return
+        return None
     if row.get("status") != CANCELLED:
         done(row)
+    return row.get("status")
 
 
 def local_pool(todo, run_one, done, jobs: int, checkpoint_every=None) -> bool:
@@ -146,11 +149,16 @@ def local_pool(todo, run_one, done, jobs: int, checkpoint_every=None) -> bool:
     pool = ProcessPoolExecutor(max_workers=min(jobs, len(todo)), mp_context=ctx,
                                initializer=_worker_init, initargs=(os.getpid(), stop))
     futs = [pool.submit(_pool_run, run_one, rs, str(nc), checkpoint_every) for rs, nc in todo]
-    interrupted = False
+    interrupted, collected = False, set()
     with sigterm_interrupts():
         try:
             for fut in as_completed(futs):
-                _collect(fut, done)
+                collected.add(fut)
+                # a worker that a signal reached ends its run interrupted and starts no
+                # other: the sweep stops, whether or not the parent saw the signal too
+                if _collect(fut, done) in ("interrupted", CANCELLED):
+                    interrupted = True
+                    break
         except KeyboardInterrupt:
             interrupted = True
     if interrupted:
@@ -160,7 +168,7 @@ def local_pool(todo, run_one, done, jobs: int, checkpoint_every=None) -> bool:
                 fut.cancel()
             _stop_workers(pool)
             for fut in futs:
-                if not fut.cancelled():
+                if not fut.cancelled() and fut not in collected:
                     _collect(fut, done)
             pool.shutdown(wait=True, cancel_futures=True)
     else:

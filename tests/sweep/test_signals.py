@@ -130,6 +130,28 @@ def test_pool_sweep_interrupted_ends_its_workers(tmp_path, sig):
     assert len(_checkpoints(results)) == 2  # so that the next sweep resumes them
 
 
+def test_a_signal_that_reaches_only_the_workers_stops_the_sweep(tmp_path):
+    """SIGINT to the workers alone (the parent never sees it): their runs end interrupted,
+    the queued ones never start, and the sweep still exits 130 (it exited 0 when a group's
+    Ctrl-C reached the workers before the parent)."""
+    results = tmp_path / "res"
+    p = _start(_spec(tmp_path, 4), results, 2)
+    try:
+        assert _wait_for(lambda: len(_checkpoints(results)) >= 2)
+        workers = [w for w in _children(p.pid) if _alive(w)]
+        assert workers
+        for w in workers:
+            os.kill(w, signal.SIGINT)
+        _, err = p.communicate(timeout=60)
+    finally:
+        p.kill()
+    assert p.returncode == 130, err
+    assert "Error: sweep interrupted" in err and "Traceback" not in err
+    files = [f for f in (results / "runs" / "sig").glob("*.nc")
+             if not f.name.endswith(".snapshots.nc")]
+    assert len(files) == 2  # the queued runs never started
+
+
 def test_a_killed_sweep_leaves_no_worker_running(tmp_path):
     results = tmp_path / "res"
     p = _start(_spec(tmp_path, 4), results, 2)
