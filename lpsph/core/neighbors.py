@@ -466,6 +466,34 @@ def _regrow(nb: Neighbors, n: int) -> Neighbors | None:
     return Neighbors(np.empty((n, min(cap, MAX_CAPACITY)), np.int32), nb.cnt, nb.k0)
 
 
+def csr_view(nb: Neighbors) -> CSRNeighbors:
+    """Fixed rows seen as compressed rows (row i starts at i * capacity), for a CSR kernel."""
+    n = nb.cnt.shape[0]
+    return CSRNeighbors(np.arange(n, dtype=np.int64) * nb.capacity, nb.idx.reshape(-1), nb.cnt)
+
+
+def fixed_rows_search(n: int, n_targets: int, radius: float, cell: float, capacity: int,
+                      out: Neighbors | None, fill, zero_k0: bool) -> Neighbors:
+    """Fixed rows of at least ``capacity`` for n query points (``out`` reused when it has n
+    rows), filled by ``fill(rows)`` and regrown until none overflows; empty without points,
+    k0 zeroed first if ``zero_k0``; radius [m] <= cell [m]. Every fixed-row search uses it."""
+    if radius > cell:
+        raise LpsphError(f"search radius {radius} exceeds grid cell {cell}")
+    nb = _rows(n, capacity, out)
+    if n == 0 or n_targets == 0:
+        nb.cnt[:] = 0
+        nb.k0[:] = 0
+        return nb
+    if zero_k0:
+        nb.k0[:] = 0
+    while True:
+        fill(nb)
+        bigger = _regrow(nb, n)
+        if bigger is None:
+            return nb
+        nb = bigger
+
+
 def query(xq: np.ndarray, xt_sorted: np.ndarray, grid: Grid, radius: float,
           capacity: int = 32, out: Neighbors | None = None) -> Neighbors:
     """Target points (already sorted by ``grid``) within ``radius`` [m] of each query point
@@ -475,23 +503,10 @@ def query(xq: np.ndarray, xt_sorted: np.ndarray, grid: Grid, radius: float,
     ``radius`` must not exceed ``grid.cell``. ``out`` is reused when its shape fits (no
     allocation in the time loop); rows regrow on overflow.
     """
-    if radius > grid.cell:
-        raise LpsphError(f"search radius {radius} exceeds grid cell {grid.cell}")
-    n = xq.shape[0]
-    nb = _rows(n, capacity, out)
-    nb.k0[:] = 0
-    if n == 0 or xt_sorted.shape[0] == 0:
-        nb.cnt[:] = 0
-        return nb
     r2 = float(radius) ** 2
-    while True:
-        cap = nb.capacity
-        rows = CSRNeighbors(np.arange(n, dtype=np.int64) * cap, nb.idx.reshape(-1), nb.cnt)
-        _query_csr(xq, xt_sorted, grid, r2, rows, True, cap)
-        bigger = _regrow(nb, n)
-        if bigger is None:
-            return nb
-        nb = bigger
+    return fixed_rows_search(xq.shape[0], xt_sorted.shape[0], radius, grid.cell, capacity, out,
+                             lambda nb: _query_csr(xq, xt_sorted, grid, r2, csr_view(nb), True,
+                                                   nb.capacity), zero_k0=True)
 
 
 def query_sorted(xq_sorted: np.ndarray, gq: Grid, xt_sorted: np.ndarray, gt: Grid,
@@ -507,28 +522,13 @@ def query_sorted(xq_sorted: np.ndarray, gq: Grid, xt_sorted: np.ndarray, gt: Gri
         raise LpsphError("mark_self needs the lists of a point set against itself")
     if gq.cell != gt.cell:
         return query(xq_sorted, xt_sorted, gt, radius, capacity, out)
-    # the checks, the empty case and the regrow loop below are query's, by design: the two
-    # searches differ only in the kernel they call
-    if radius > gt.cell:
-        raise LpsphError(f"search radius {radius} exceeds grid cell {gt.cell}")
-    n = xq_sorted.shape[0]
-    nb = _rows(n, capacity, out)
-    if n == 0 or xt_sorted.shape[0] == 0:
-        nb.cnt[:] = 0
-        nb.k0[:] = 0
-        return nb
     r2 = float(radius) ** 2
     off = (gq.lo_cell - gt.lo_cell).astype(np.int64)
-    chunks = _chunks(gq.cell_start)
-    if not mark_self:
-        nb.k0[:] = 0
-    while True:
-        _query_cells(xq_sorted, gq, chunks, xt_sorted, gt, off, r2, nb,
-                     nb.k0 if mark_self else None)
-        bigger = _regrow(nb, n)
-        if bigger is None:
-            return nb
-        nb = bigger
+    chunks = _chunks(gq.cell_start) if xq_sorted.shape[0] and xt_sorted.shape[0] else None
+    return fixed_rows_search(xq_sorted.shape[0], xt_sorted.shape[0], radius, gt.cell, capacity,
+                             out, lambda nb: _query_cells(xq_sorted, gq, chunks, xt_sorted, gt,
+                                                          off, r2, nb, nb.k0 if mark_self else None),
+                             zero_k0=not mark_self)
 
 
 def csr_rows(n: int, n_targets: int, radius: float, cell: float,

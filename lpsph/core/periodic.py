@@ -36,7 +36,14 @@ from numba.extending import overload
 from lpsph import LpsphError
 from lpsph._jit import pjit
 from lpsph.core.bundles import PeriodicConstants
-from lpsph.core.neighbors import MAX_CAPACITY, CSRNeighbors, GridWork, Neighbors, csr_rows
+from lpsph.core.neighbors import (
+    CSRNeighbors,
+    GridWork,
+    Neighbors,
+    csr_rows,
+    csr_view,
+    fixed_rows_search,
+)
 
 
 def min_image(d0, d1, d2, consts):
@@ -269,28 +276,6 @@ def _query_periodic(xq, xt, grid, r2, rows, fill, cap, k0):  # noqa: C901
                 k0[i] = low
 
 
-def _fixed_rows(n: int, capacity: int, out: Neighbors | None) -> Neighbors:
-    """``out`` when it has n rows, else new fixed rows of at least its capacity."""
-    if out is not None and out.idx.shape[0] == n:
-        return out
-    cap = max(capacity, out.capacity if out is not None else 0)
-    return Neighbors(np.empty((n, cap), np.int32), np.zeros(n, np.int32), np.zeros(n, np.int32))
-
-
-def _grown(nb: Neighbors, n: int) -> Neighbors | None:
-    """None when every row fits, else rows 25 % wider than the longest (up to
-    ``neighbors.MAX_CAPACITY``: beyond it an error, the particles are collapsing)."""
-    need = int(nb.cnt.max(initial=0))
-    if need <= nb.capacity:
-        return None
-    if need > MAX_CAPACITY:
-        raise LpsphError(
-            f"neighbour count {need} exceeds the list capacity limit {MAX_CAPACITY}: "
-            "particles are collapsing onto each other (the run is unstable)")
-    cap = min(-(-int(need * 1.25) // 8) * 8, MAX_CAPACITY)
-    return Neighbors(np.empty((n, cap), np.int32), nb.cnt, nb.k0)
-
-
 def query_periodic(xq: np.ndarray, xt_sorted: np.ndarray, grid: PeriodicGrid, radius: float,
                    capacity: int = 32, out: Neighbors | None = None,
                    mark_self: bool = False) -> Neighbors:
@@ -298,25 +283,13 @@ def query_periodic(xq: np.ndarray, xt_sorted: np.ndarray, grid: PeriodicGrid, ra
     ``grid``) within minimum-image distance ``radius`` [m] of each query point, in fixed
     rows (ascending index order, regrown on overflow). ``mark_self``: xq is xt_sorted, and
     each row's first entry j > i goes into ``k0``; otherwise k0 is 0."""
-    if radius > grid.cell:
-        raise LpsphError(f"search radius {radius} exceeds grid cell {grid.cell}")
     if mark_self and xq is not xt_sorted:
         raise LpsphError("mark_self needs the lists of a point set against itself")
-    n = xq.shape[0]
-    nb = _fixed_rows(n, capacity, out)
-    nb.k0[:] = 0
-    if n == 0 or xt_sorted.shape[0] == 0:
-        nb.cnt[:] = 0
-        return nb
     r2 = float(radius) ** 2
-    while True:
-        cap = nb.capacity
-        rows = CSRNeighbors(np.arange(n, dtype=np.int64) * cap, nb.idx.reshape(-1), nb.cnt)
-        _query_periodic(xq, xt_sorted, grid, r2, rows, True, cap, nb.k0 if mark_self else None)
-        bigger = _grown(nb, n)
-        if bigger is None:
-            return nb
-        nb = bigger
+    return fixed_rows_search(
+        xq.shape[0], xt_sorted.shape[0], radius, grid.cell, capacity, out,
+        lambda nb: _query_periodic(xq, xt_sorted, grid, r2, csr_view(nb), True, nb.capacity,
+                                   nb.k0 if mark_self else None), zero_k0=True)
 
 
 def query_periodic_csr(xq: np.ndarray, xt_sorted: np.ndarray, grid: PeriodicGrid,
