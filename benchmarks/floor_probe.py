@@ -3,7 +3,7 @@ pair term beside them.
 
     .venv/bin/python benchmarks/floor_probe.py [--scene dam_break_3d] [--resolution 1]
         [--threads 1 --threads 2] [--solver wcsph --solver iisph ...] [--steps 10]
-        [--layouts] [--record benchmarks/records/floors-DATE-COMMIT.jsonl]
+        [--record benchmarks/records/floors-DATE-COMMIT.jsonl]
     .venv/bin/python benchmarks/floor_probe.py --render RECORD    (its tables, nothing measured)
 
 The floors are measured on the scene's state after two steps (its lists, particles sorted by
@@ -24,13 +24,8 @@ outlasts one round's calls):
   kernel (-m sum_j (q_i + q_j) F(r_ij) x_ij, no walls) [ns per pair]: the arithmetic floor of
   a force pass.
 
-With ``--layouts`` also the two forms of IISPH's and DFSPH's pair data (lpsph.solvers.pairs):
-F(r) per pair (what is stored) and the gradient vector per pair (three float32 arrays): the
-opening pass that stores them, and the pressure and divergence passes that read them; and the
-density, force and divergence passes that visit each pair once (the neighbours j > i of each
-row), add its term to both ends and run the cell layers of one parity at a time in parallel
-(the form of ``pairs.rate_pairs``). Their ns per pair is per listed pair, as for the others,
-so a pass that halves its work at no extra cost per term shows half its full-row figure.
+The two forms of IISPH's and DFSPH's pair data and the passes that visit each pair once are
+timed by benchmarks/experiments/pair_layouts/ on the same state (``probe_state``, ``floors``).
 
 With ``--solver``, ``lpsph bench`` of each solver on the same scene (a fresh process each,
 lpsph.studies.bench.run_isolated) at each thread count, ``--solver-runs`` times, and per solver
@@ -57,7 +52,6 @@ from numba import prange
 
 from lpsph._jit import pjit, set_threads
 from lpsph.core.kernels import f_cubic_r2, w_cubic_r2
-from lpsph.solvers.pairs import slab_starts
 
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:  # the repository root, for benchmarks.harness
@@ -138,25 +132,7 @@ def _force(x, q, idx, cnt, m, inv_h, sig, out):
 
 
 @pjit
-def _store_vector(x, idx, cnt, off, inv_h, sig, g0, g1, g2):
-    for i in prange(x.shape[0]):
-        xi0 = x[i, 0]
-        xi1 = x[i, 1]
-        xi2 = x[i, 2]
-        o = off[i]
-        for k in range(cnt[i]):
-            j = idx[i, k]
-            d0 = xi0 - x[j, 0]
-            d1 = xi1 - x[j, 1]
-            d2 = xi2 - x[j, 2]
-            f = f_cubic_r2(d0 * d0 + d1 * d1 + d2 * d2, inv_h, sig)
-            g0[o + k] = f * d0
-            g1[o + k] = f * d1
-            g2[o + k] = f * d2
-
-
-@pjit
-def _store_f(x, idx, cnt, off, inv_h, sig, fp):
+def store_f(x, idx, cnt, off, inv_h, sig, fp):
     for i in prange(x.shape[0]):
         xi0 = x[i, 0]
         xi1 = x[i, 1]
@@ -170,172 +146,7 @@ def _store_f(x, idx, cnt, off, inv_h, sig, fp):
             fp[o + k] = f_cubic_r2(d0 * d0 + d1 * d1 + d2 * d2, inv_h, sig)
 
 
-@pjit
-def _force_vector(q, idx, cnt, off, m, g0, g1, g2, out):
-    for i in prange(q.shape[0]):
-        qi = q[i]
-        o = off[i]
-        a0 = 0.0
-        a1 = 0.0
-        a2 = 0.0
-        for k in range(cnt[i]):
-            c = -m * (qi + q[idx[i, k]])
-            a0 += c * g0[o + k]
-            a1 += c * g1[o + k]
-            a2 += c * g2[o + k]
-        out[i, 0] = a0
-        out[i, 1] = a1
-        out[i, 2] = a2
-
-
-@pjit
-def _force_f(x, q, idx, cnt, off, m, fp, out):
-    for i in prange(q.shape[0]):
-        xi0 = x[i, 0]
-        xi1 = x[i, 1]
-        xi2 = x[i, 2]
-        qi = q[i]
-        o = off[i]
-        a0 = 0.0
-        a1 = 0.0
-        a2 = 0.0
-        for k in range(cnt[i]):
-            j = idx[i, k]
-            c = -m * (qi + q[j]) * fp[o + k]
-            a0 += c * (xi0 - x[j, 0])
-            a1 += c * (xi1 - x[j, 1])
-            a2 += c * (xi2 - x[j, 2])
-        out[i, 0] = a0
-        out[i, 1] = a1
-        out[i, 2] = a2
-
-
-@pjit
-def _rate_vector(u, idx, cnt, off, m, g0, g1, g2, out):
-    for i in prange(u.shape[0]):
-        ui0 = u[i, 0]
-        ui1 = u[i, 1]
-        ui2 = u[i, 2]
-        o = off[i]
-        acc = 0.0
-        for k in range(cnt[i]):
-            j = idx[i, k]
-            acc += ((ui0 - u[j, 0]) * g0[o + k] + (ui1 - u[j, 1]) * g1[o + k]
-                    + (ui2 - u[j, 2]) * g2[o + k])
-        out[i] = m * acc
-
-
-@pjit
-def _rate_f(x, u, idx, cnt, off, m, fp, out):
-    for i in prange(u.shape[0]):
-        xi0 = x[i, 0]
-        xi1 = x[i, 1]
-        xi2 = x[i, 2]
-        ui0 = u[i, 0]
-        ui1 = u[i, 1]
-        ui2 = u[i, 2]
-        o = off[i]
-        acc = 0.0
-        for k in range(cnt[i]):
-            j = idx[i, k]
-            acc += fp[o + k] * ((ui0 - u[j, 0]) * (xi0 - x[j, 0]) + (ui1 - u[j, 1]) * (xi1 - x[j, 1])
-                                + (ui2 - u[j, 2]) * (xi2 - x[j, 2]))
-        out[i] = m * acc
-
-
-# each pair once (k0: the first entry j > i of each ascending row; slabs: the first particle of
-# each cell layer across the slowest axis; the slabs of one parity at a time, in parallel)
-# each pair once as lpsph.solvers.pairs does it, timed beside the full rows (--layouts,
-# floor-probe-2026-12-22-056181a.jsonl): a copy, so the probe measures the form, not the library
-@pjit
-def _density_once(x, idx, cnt, k0, slabs, inv_h, sig, out):
-    out[:] = 0.0
-    w0 = w_cubic_r2(0.0, inv_h, sig)  # the row's own entry i, before k0[i]
-    ns = slabs.shape[0] - 1
-    for parity in range(2):
-        for h in prange((ns - parity + 1) // 2):
-            z = 2 * h + parity
-            buf = np.empty(idx.shape[1])
-            for i in range(slabs[z], slabs[z + 1]):
-                xi0 = x[i, 0]
-                xi1 = x[i, 1]
-                xi2 = x[i, 2]
-                a = k0[i]
-                s = 0.0
-                for k in range(a, cnt[i]):  # the terms (a SIMD loop), then their scatter
-                    j = idx[i, k]
-                    d0 = xi0 - x[j, 0]
-                    d1 = xi1 - x[j, 1]
-                    d2 = xi2 - x[j, 2]
-                    w = w_cubic_r2(d0 * d0 + d1 * d1 + d2 * d2, inv_h, sig)
-                    buf[k - a] = w
-                    s += w
-                for k in range(a, cnt[i]):
-                    out[idx[i, k]] += buf[k - a]
-                out[i] += s + w0
-
-
-@pjit
-def _force_f_once(x, q, idx, cnt, off, k0, slabs, m, fp, out):
-    out[:] = 0.0
-    ns = slabs.shape[0] - 1
-    for parity in range(2):
-        for h in prange((ns - parity + 1) // 2):
-            z = 2 * h + parity
-            for i in range(slabs[z], slabs[z + 1]):
-                xi0 = x[i, 0]
-                xi1 = x[i, 1]
-                xi2 = x[i, 2]
-                qi = q[i]
-                o = off[i]
-                a0 = 0.0
-                a1 = 0.0
-                a2 = 0.0
-                for k in range(k0[i], cnt[i]):
-                    j = idx[i, k]
-                    c = -m * (qi + q[j]) * fp[o + k]
-                    t0 = c * (xi0 - x[j, 0])
-                    t1 = c * (xi1 - x[j, 1])
-                    t2 = c * (xi2 - x[j, 2])
-                    a0 += t0
-                    a1 += t1
-                    a2 += t2
-                    out[j, 0] -= t0
-                    out[j, 1] -= t1
-                    out[j, 2] -= t2
-                out[i, 0] += a0
-                out[i, 1] += a1
-                out[i, 2] += a2
-
-
-@pjit
-def _rate_f_once(x, u, idx, cnt, off, k0, slabs, m, fp, out):
-    out[:] = 0.0
-    ns = slabs.shape[0] - 1
-    for parity in range(2):
-        for h in prange((ns - parity + 1) // 2):
-            z = 2 * h + parity
-            for i in range(slabs[z], slabs[z + 1]):
-                xi0 = x[i, 0]
-                xi1 = x[i, 1]
-                xi2 = x[i, 2]
-                ui0 = u[i, 0]
-                ui1 = u[i, 1]
-                ui2 = u[i, 2]
-                o = off[i]
-                acc = 0.0
-                for k in range(k0[i], cnt[i]):
-                    j = idx[i, k]
-                    t = fp[o + k] * ((ui0 - u[j, 0]) * (xi0 - x[j, 0]) + (ui1 - u[j, 1]) * (xi1 - x[j, 1])
-                                     + (ui2 - u[j, 2]) * (xi2 - x[j, 2]))
-                    acc += t
-                    out[j] += t
-                out[i] += acc
-    for i in prange(out.shape[0]):
-        out[i] *= m
-
-
-def _state(scene: str, resolution: str):
+def probe_state(scene: str, resolution: str):
     from lpsph.inputs.config import resolve
     from lpsph.run.loop import StepLoop, setup
 
@@ -347,7 +158,7 @@ def _state(scene: str, resolution: str):
     return run
 
 
-def floors(run, threads: int, repeats: int, layouts: bool) -> list[dict]:
+def floors(run, threads: int, repeats: int) -> list[dict]:
     """The floors of the module docstring on the run's state with ``threads`` threads."""
     set_threads(threads)
     st, c = run.state, run.fluid.consts
@@ -358,9 +169,8 @@ def floors(run, threads: int, repeats: int, layouts: bool) -> list[dict]:
     off[1:] = np.cumsum(cnt)[:-1]
     rng = np.random.default_rng(0)
     q = rng.uniform(1e-4, 2e-3, n)
-    u = rng.normal(size=(n, 3))
     f32 = np.zeros(pairs, np.float32)
-    _store_f(x, idx, cnt, off, c.inv_h, c.sig, f32)
+    store_f(x, idx, cnt, off, c.inv_h, c.sig, f32)
     out1, out3 = np.zeros(n), np.zeros((n, 3))
     big = np.ones(max(64 * 2**20 // 8, 4 * pairs))
     rows = []
@@ -382,28 +192,6 @@ def floors(run, threads: int, repeats: int, layouts: bool) -> list[dict]:
     add("density", fastest_call(lambda: _density(x, idx, cnt, c.inv_h, c.sig, out1), repeats), pairs)
     add("force", fastest_call(lambda: _force(x, q, idx, cnt, c.m, c.inv_h, c.sig, out3), repeats),
         pairs)
-    if layouts:
-        g = [np.zeros(pairs, np.float32) for _ in range(3)]
-        cases = {
-            "store F": lambda: _store_f(x, idx, cnt, off, c.inv_h, c.sig, f32),
-            "store vector": lambda: _store_vector(x, idx, cnt, off, c.inv_h, c.sig, *g),
-            "force from F": lambda: _force_f(x, q, idx, cnt, off, c.m, f32, out3),
-            "force from vector": lambda: _force_vector(q, idx, cnt, off, c.m, *g, out3),
-            "divergence from F": lambda: _rate_f(x, u, idx, cnt, off, c.m, f32, out1),
-            "divergence from vector": lambda: _rate_vector(u, idx, cnt, off, c.m, *g, out1),
-        }
-        st.mark_lists()  # (k0 of the state's lists, as the solvers that read it have)
-        k0, slabs = st.nf.k0, slab_starts(st.grid)
-        cases.update({
-            "density, each pair once": lambda: _density_once(x, idx, cnt, k0, slabs, c.inv_h,
-                                                             c.sig, out1),
-            "force from F, each pair once": lambda: _force_f_once(x, q, idx, cnt, off, k0, slabs,
-                                                                  c.m, f32, out3),
-            "divergence from F, each pair once": lambda: _rate_f_once(x, u, idx, cnt, off, k0,
-                                                                      slabs, c.m, f32, out1),
-        })
-        for name, call in cases.items():
-            add(f"layout: {name}", fastest_call(call, repeats), pairs)
     return rows
 
 
@@ -488,7 +276,6 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=15, help="calls per floor, the fastest kept (default 15)")
     ap.add_argument("--rounds", type=int, default=3,
                     help="rounds of every floor at every thread count in turn, the fastest kept (default 3)")
-    ap.add_argument("--layouts", action="store_true", help="also the two pair-data layouts")
     ap.add_argument("--record", default="", help="also write the rows (JSON lines) here")
     ap.add_argument("--render", default="", metavar="RECORD",
                     help="print the tables of a record written by --record, measure nothing")
@@ -503,9 +290,9 @@ def main() -> None:
     if max(threads) > numba.config.NUMBA_NUM_THREADS:
         raise SystemExit(f"Error: {max(threads)} threads asked, NUMBA_NUM_THREADS is "
                          f"{numba.config.NUMBA_NUM_THREADS}")
-    run = _state(a.scene, a.resolution)
+    run = probe_state(a.scene, a.resolution)
     rows = fastest([r for _ in range(max(1, a.rounds)) for t in threads
-                    for r in floors(run, t, a.repeats, a.layouts)])
+                    for r in floors(run, t, a.repeats)])
     for s in a.solver:
         for t in threads:
             rows += solver_rows(a.scene, a.resolution, s, t, a.steps, rows, a.solver_runs)

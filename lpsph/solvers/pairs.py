@@ -20,7 +20,7 @@ pair), float64, or off (the recomputing kernels ``sph.pressure_accel`` and
 Why F and not the gradient vector: storing grad W itself would spare the passes the gather of
 the neighbour's position, but its three stores per pair make the opening pass much
 slower, which a step of 6 to 10 passes does not win back, at three times the memory
-(``benchmarks/floor_probe.py --layouts`` measures both forms).
+(``benchmarks/experiments/pair_layouts/`` measures both forms).
 
 Each pair once, in the divergence pass: ``rate_pairs`` evaluates the term F_if (u_i - u_f) .
 x_if of a pair i < f once and adds it to both ends (it is symmetric), reading row i from its
@@ -32,7 +32,7 @@ ones, each layer one task in a fixed order, so no two tasks write to one particl
 particle's sum comes in the same order at any thread count (results identical across thread
 counts). The pass costs about 0.65 of its full-row form; the pressure and density passes gain
 too little the same way to be worth it (their terms cost more than the scatter saves:
-``benchmarks/floor_probe.py --layouts``, docs/floors.md).
+``benchmarks/experiments/pair_layouts/``, docs/floors.md).
 
 Rounding against the recomputing form: the terms are the same, but a stored F is rounded to
 float32 (relative 6e-8) or float64 before it is used, the compiler orders each loop's sums as

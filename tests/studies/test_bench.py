@@ -201,15 +201,15 @@ def test_paper_cost_render_sets_each_run_beside_an_older_record(tmp_path):
 
 
 @pytest.mark.bench
-def test_floor_probe_each_pair_once_passes_match_numpy():
-    """benchmarks/floor_probe.py --layouts: the density, force and divergence passes that
+def test_pair_layouts_each_pair_once_passes_match_numpy():
+    """benchmarks/experiments/pair_layouts/: the density, force and divergence passes that
     visit each pair once give the sums over the full rows, computed in NumPy from the same
     lists and stored F (3D tank, slabs of both parities)."""
     from lpsph.core.kernels import f_cubic_r2, w_cubic_r2
     from lpsph.solvers.pairs import slab_starts
 
-    fp_mod = load_script(BENCHMARKS / "floor_probe.py")
-    run = fp_mod._state("hydrostatic_3d", "0.3")
+    fp_mod = load_script(BENCHMARKS / "experiments" / "pair_layouts" / "pair_layouts.py")
+    run = load_script(BENCHMARKS / "floor_probe.py").probe_state("hydrostatic_3d", "0.3")
     st, c = run.state, run.fluid.consts
     st.mark_lists()
     x, n, idx, cnt, k0 = st.x, st.n, st.nf.idx, st.nf.cnt, st.nf.k0
@@ -231,11 +231,11 @@ def test_floor_probe_each_pair_once_passes_match_numpy():
                       for a in range(3)], 1)
     rate = c.m * np.bincount(i_of, f * ((u[i_of] - u[j_of]) * d).sum(1), n)
     out1, out3 = np.zeros(n), np.zeros((n, 3))
-    fp_mod._density_once(x, idx, cnt, k0, slabs, c.inv_h, c.sig, out1)
+    fp_mod.density_once(x, idx, cnt, k0, slabs, c.inv_h, c.sig, out1)
     np.testing.assert_allclose(out1, rho, rtol=1e-12)
-    fp_mod._force_f_once(x, q, idx, cnt, off, k0, slabs, c.m, f, out3)
+    fp_mod.force_f_once(x, q, idx, cnt, off, k0, slabs, c.m, f, out3)
     np.testing.assert_allclose(out3, force, rtol=1e-9, atol=1e-12 * np.abs(force).max())
-    fp_mod._rate_f_once(x, u, idx, cnt, off, k0, slabs, c.m, f, out1)
+    fp_mod.rate_f_once(x, u, idx, cnt, off, k0, slabs, c.m, f, out1)
     np.testing.assert_allclose(out1, rate, rtol=1e-9, atol=1e-12 * np.abs(rate).max())
 
 
@@ -279,13 +279,13 @@ def test_load_script_kernels_load_from_the_cache_in_a_later_process():
     """A cached kernel of a script loaded with load_script runs in a later process, which
     loads it from numba's disk cache: a script module left out of sys.modules is cached as
     "<dynamic>" (or by a name the later process cannot import), and there that load fails
-    (floor_probe's each-pair-once density on a two-particle row)."""
+    (pair_layouts' each-pair-once density on a two-particle row, which imports floor_probe)."""
     code = (f"import sys; sys.path.insert(0, {str(ROOT)!r}); import numpy as np; "
             "from benchmarks.harness import load_script; "
-            f"m = load_script({str(BENCHMARKS / 'floor_probe.py')!r}); "
+            f"m = load_script({str(BENCHMARKS / 'experiments' / 'pair_layouts' / 'pair_layouts.py')!r}); "
             "x = np.zeros((2, 3)); x[1, 0] = 0.5; o = np.zeros(2); "
             "i1 = lambda *v: np.array(v, np.int64); "
-            "m._density_once(x, np.array([[1], [0]], np.int64), i1(1, 1), i1(0, 1), i1(0, 1, 2), "
+            "m.density_once(x, np.array([[1], [0]], np.int64), i1(1, 1), i1(0, 1), i1(0, 1, 2), "
             "1.0, 1.0, o); print(o[0], o[1])")
     outs = [subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                            timeout=300) for _ in range(2)]
