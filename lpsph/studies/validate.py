@@ -26,7 +26,11 @@ Outputs go to ``<results>/validation/`` (the runs' NetCDF files to ``validation/
 * **Elliptical drop** (``--part elliptical_drop``; elliptical_drop_2d, every solver): the
   semi-major axis at t = 0.0076 s against Monaghan's (1994) exact solution
   (``lpsph.studies.verify.elliptical_drop``). ``elliptical_drop.csv``/``.md``,
-  ``elliptical_drop.png``/``.pdf``.
+  ``elliptical_drop.png``/``.pdf``. With ``--study resolution`` it runs at the study's
+  resolutions and writes the observed order of convergence per solver
+  (``elliptical_drop_convergence.csv``/``.md``/``.png``; ``lpsph.studies.verify.convergence``).
+* **Work–precision** (with any exact-solution part): every run's wall time against its true
+  error, ``work_precision.csv``/``.md``/``.png``.
 * **Resolution study** (``--study resolution``; WCSPH at three resolution factors): the
   front RMS deviation from the experiment and from the finest run, and the RMS relative
   hydrostatic pressure error (hydrostatic_2d), against dx. ``resolution_study.csv``/``.md``,
@@ -47,6 +51,7 @@ import numpy as np
 from lpsph import LpsphError
 from lpsph.inputs import registry
 from lpsph.pipeline.plotting import finish_axes, pyplot, save_figure
+from lpsph.studies.verify.convergence import write_convergence, write_work_precision
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "koshizuka_oka_1996_surge_front.csv"
 # the resolution study's solver: the paper's baseline, at its defaults
@@ -62,6 +67,8 @@ HYDRO = {"solver": "wcsph", "alpha": 0.3}
 # the parts of ``run_validation`` (the default runs the first two); the exact-solution cases
 # are modules of ``lpsph.studies.verify``
 PARTS = ("hydrostatic", "surge", "elliptical_drop")
+# the parts with an exact solution, whose tables give the work–precision figure
+EXACT_PARTS = ("elliptical_drop",)
 T_MAX = 3.2  # [1] dimensionless end time of the dam-break runs (experiment up to 3.10)
 N_DEPTHS = 7
 
@@ -358,9 +365,13 @@ def run_validation(results: Path | str = "results", quick: bool = False,
     if "elliptical_drop" in parts:
         from lpsph.studies.verify.elliptical_drop import elliptical_drop_part
 
-        written += elliptical_drop_part(vdir, (s["drop_resolution"],), threads, log, md=_md)
+        drop_res = s["study"] if study else (s["drop_resolution"],)
+        written += elliptical_drop_part(vdir, drop_res, threads, log, md=_md)
+        if study:
+            written += write_convergence(vdir, "elliptical_drop", md=_md)
     if study:
         written += resolution_study(vdir, s, threads, log, quick)
+    written += write_work_precision(vdir, [p for p in EXACT_PARTS if p in parts], md=_md)
     return written
 
 

@@ -65,3 +65,5 @@ def test_part_runs_and_dfsph_tracks_the_exact_axis(tmp_path, monkeypatch):
     assert row.t == pytest.approx(ed.T_END)
     assert abs(row.b_error_pct) < 2.0
     assert row.b == pytest.approx(row.b_exact * (1 + row.b_error_pct / 100))
+    # the columns the convergence and work-precision tables read
+    assert row.error_pct == row.b_error_pct and row.wall_s > 0

@@ -22,7 +22,8 @@ alike (LPSPH's is the sum of its corrections).
 Every registered solver runs the case at its defaults (the Dirichlet p = 0 at l_i of LPSPH
 and i-LPSPH is a free-surface condition, so they run it too); no parameter is tuned to it.
 Outputs in ``<results>/validation/``: ``elliptical_drop.csv``/``.md`` (solver, dx, b,
-exact, error %, ...) and ``elliptical_drop.png``/``.pdf`` (the particles over the exact
+exact, error %, wall time, ...; ``error_pct`` = ``b_error_pct`` and ``wall_s`` for
+``lpsph.studies.verify.convergence``) and ``elliptical_drop.png``/``.pdf`` (the particles over the exact
 ellipse, one panel per solver).
 """
 
@@ -116,6 +117,8 @@ def run_drop(label: str, params: dict, resolution: str, outdir: Path, t_end: flo
                 cfg.scene_params["strain_rate"])
     row = {"method": label, "solver": params["solver"], "dx": scene.dx, "n": scene.n_fluid,
            "status": r.status, "t": r.t, "steps": r.steps, **m,
+           "error_pct": m["b_error_pct"],
+           "wall_s": float(r.dataset.attrs.get("wall_seconds", math.nan)),
            "iterations_mean": float(np.mean(r.dataset["iterations"].values)),
            "density_error_max_pct": 100.0 * float(r.dataset["density_error_max"].values.max())}
     return row, x
@@ -166,7 +169,7 @@ def elliptical_drop_part(vdir: Path, resolutions, threads=None, log=None, md=Non
             f"the exact b = {B_EXACT} m; outside_2dx: particles more than 2 dx outside the "
             "exact ellipse; iterations_mean: pressure iterations per step; "
             "density_error_max_pct: the largest per-step max compression error.\n\n")
-    show = df[["method", "dx", "n", "status", "steps", "b", "b_exact", "b_error_pct",
+    show = df[["method", "dx", "n", "status", "steps", "wall_s", "b", "b_exact", "b_error_pct",
                "outside_2dx", "iterations_mean",
                "density_error_max_pct"]]
     text += md(show) if md is not None else show.to_string(index=False) + "\n"
