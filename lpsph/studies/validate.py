@@ -2,8 +2,9 @@
 
 Outputs go to ``<results>/validation/`` (the runs' NetCDF files to ``validation/runs/``):
 
-* **Hydrostatics** (hydrostatic_2d, hydrostatic_3d; WCSPH, artificial viscosity alpha = 0.3
-  to damp the start-up sound waves). Pressure probes (``probes.py``) in the middle of the
+* **Hydrostatics** (hydrostatic_2d, hydrostatic_3d; WCSPH with artificial viscosity
+  alpha = 0.3 to damp the start-up sound waves, and every other solver at its defaults; the
+  quick variant runs WCSPH alone). Pressure probes (``probes.py``) in the middle of the
   tank at 7 depths z_k = k D / 8 and a height probe there; each probe is averaged over the
   last quarter of the run. Exact: p = rho0 g z with z measured from the measured free
   surface (its level differs from the initial depth D by the compression, O(eta) D).
@@ -109,8 +110,19 @@ def _run(scene, params, out: Path, threads, log):
 # -- hydrostatics -------------------------------------------------------------------------
 
 
-def hydrostatic(scene: str, resolution: str, t_end: float, outdir: Path, threads=None, log=None):
-    """One settled-tank run; returns (rows per depth, summary dict)."""
+def hydro_solvers(every: bool = True) -> tuple:
+    """(label, run parameters) of the hydrostatic runs: WCSPH with alpha = 0.3 (the start-up
+    sound waves damped) and, with ``every``, each other registered solver at its defaults."""
+    first = (("WCSPH (alpha 0.3)", HYDRO),)
+    if not every:
+        return first
+    return first + tuple((rec.label, {"solver": n}) for n, rec in registry.solvers().items()
+                         if n != HYDRO["solver"])
+
+
+def hydrostatic(scene: str, resolution: str, t_end: float, outdir: Path, threads=None, log=None,
+                label: str = "WCSPH (alpha 0.3)", solver_params: dict = HYDRO):
+    """One settled-tank run of one solver; returns (rows per depth, summary dict)."""
     from lpsph.inputs.scenes import SCENES
 
     sc = SCENES[scene].make(resolution)
@@ -123,9 +135,10 @@ def hydrostatic(scene: str, resolution: str, t_end: float, outdir: Path, threads
     ys = [D - k * D / (N_DEPTHS + 1) for k in range(1, N_DEPTHS + 1)]
     pts = ";".join(",".join(f"{v:.9g}" for v in [*xc, y, *zc]) for y in ys)
     hpt = ",".join(f"{v:.9g}" for v in [*xc, *zc])
-    params = {**HYDRO, "t_end": t_end, "resolution": resolution, "probe_pressure": pts,
+    params = {**solver_params, "t_end": t_end, "resolution": resolution, "probe_pressure": pts,
               "probe_height": hpt}
-    r = _run(scene, params, outdir / f"{scene}_r{resolution}.nc", threads, log)
+    slug = "" if solver_params is HYDRO else f"_{solver_params['solver']}"
+    r = _run(scene, params, outdir / f"{scene}{slug}_r{resolution}.nc", threads, log)
     ds = r.dataset
     t = ds.time.values
     late = t >= 0.75 * t[-1] if t.size else np.zeros(0, bool)
@@ -136,12 +149,12 @@ def hydrostatic(scene: str, resolution: str, t_end: float, outdir: Path, threads
         p = float(np.nanmean(ds[f"probe_pressure_{k}"].values[late]))
         z = surf - y
         exact = rho0 * g * z
-        rows.append({"scene": scene, "resolution": resolution, "dx_m": r.attrs["dx"],
-                     "depth_m": z, "p_sim_Pa": p, "p_exact_Pa": exact,
+        rows.append({"scene": scene, "solver": label, "resolution": resolution,
+                     "dx_m": r.attrs["dx"], "depth_m": z, "p_sim_Pa": p, "p_exact_Pa": exact,
                      "rel_error": (p - exact) / exact})
     vmax = float(np.sqrt((r.state.v**2).sum(axis=1)).max()) if r.state.n else math.nan
     err = np.array([row["rel_error"] for row in rows])
-    summary = {"scene": scene, "solver": "wcsph (alpha 0.3)", "resolution": resolution,
+    summary = {"scene": scene, "solver": label, "resolution": resolution,
                "dx_m": r.attrs["dx"], "n_fluid": r.attrs["n_fluid"], "t_end_s": t_end,
                "status": r.status, "surface_m": surf, "initial_depth_m": D,
                "max_abs_rel_error": float(np.max(np.abs(err))),
@@ -322,19 +335,24 @@ def run_validation(results: Path | str = "results", quick: bool = False,
     tag = f"resolution {res}" + (" (quick)" if quick else "")
     if "hydrostatic" in parts:
         rows, summ = [], []
-        for scene, t_end in (("hydrostatic_2d", s["t_hydro_2d"]), ("hydrostatic_3d", s["t_hydro_3d"])):
-            r, sm = hydrostatic(scene, res, t_end, rdir, threads, log)
-            rows += r
-            summ.append(sm)
+        for label, params in hydro_solvers(every=not quick):
+            for scene, t_end in (("hydrostatic_2d", s["t_hydro_2d"]),
+                                 ("hydrostatic_3d", s["t_hydro_3d"])):
+                r, sm = hydrostatic(scene, res, t_end, rdir, threads, log, label, params)
+                rows += r
+                summ.append(sm)
         per = pd.DataFrame(rows)
         sm = pd.DataFrame(summ)
         per.to_csv(vdir / "hydrostatic.csv", index=False)
         sm.to_csv(vdir / "hydrostatic_summary.csv", index=False)
         show = per.assign(rel_error_pct=100 * per.rel_error).drop(columns=["rel_error"])
-        text = (f"Hydrostatic tanks, WCSPH alpha = 0.3, {tag}: pressure probes in the middle of "
-                "the tank, averaged over the last quarter of the run, against rho0 g z (z below "
-                "the measured free surface).\n\n" + _md(show) + "\nSummary (v_max: largest "
-                "particle speed at the end):\n\n" + _md(sm))
+        text = (f"Hydrostatic tanks, {tag}: WCSPH with alpha = 0.3"
+                + (" (the quick variant runs it alone)" if quick else
+                   " and every other solver at its defaults")
+                + ": pressure probes in the middle of the tank, averaged over the last quarter "
+                "of the run, against rho0 g z (z below the measured free surface).\n\n"
+                + _md(show) + "\nSummary (v_max: largest particle speed at the end):\n\n"
+                + _md(sm))
         (vdir / "hydrostatic.md").write_text(text)
         written += [vdir / "hydrostatic.csv", vdir / "hydrostatic_summary.csv", vdir / "hydrostatic.md"]
     if "surge" in parts:

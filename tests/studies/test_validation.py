@@ -153,6 +153,21 @@ def test_cli_probe_repeatable_and_bad_input(tmp_path, capsys):
     assert len(err) == 1 and err[0].startswith("Error:")
 
 
+def test_hydrostatic_runs_every_solver_and_names_it(tmp_path):
+    """The full part runs WCSPH (alpha 0.3) first, then every other registered solver at its
+    defaults; a row names its solver and its run file (a short PBF run: the tank stays put)."""
+    from lpsph.studies.validate import HYDRO, hydro_solvers, hydrostatic
+
+    every = hydro_solvers()
+    assert every[0] == ("WCSPH (alpha 0.3)", HYDRO) and hydro_solvers(every=False) == every[:1]
+    assert sorted(p["solver"] for _, p in every) == sorted(registry.solvers())
+    rows, sm = hydrostatic("hydrostatic_2d", "0.5", 0.05, tmp_path, 1, None, "PBF",
+                           {"solver": "pbf"})
+    assert (tmp_path / "hydrostatic_2d_pbf_r0.5.nc").is_file()
+    assert sm["solver"] == "PBF" and {r["solver"] for r in rows} == {"PBF"}
+    assert sm["status"] == "complete" and sm["v_max_over_sqrt_2gD"] < 0.2
+
+
 def test_validation_outputs_produced(quick_validation):
     import pandas as pd
 
