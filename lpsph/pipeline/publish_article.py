@@ -34,7 +34,8 @@ MAIN_FIGURES = ("fig5", "fig5_2d", "pareto", "readings", "fig4", "fig2")
 APPENDICES = (("tables", "Tables 1 and 2, and each claim in full"),
               ("figures", "Figures 2 to 9, each with what its runs rest on"),
               ("readings", "The readings study: the verdicts under each reading of the paper"),
-              ("validation", "Validation: hydrostatics, surge front, resolution study"),
+              ("validation", "Verification and validation: each case against its goal, "
+               "work–precision, hydrostatics, surge front, convergence"),
               ("performance", "Performance: run time against density error, peers"),
               ("runs", "The runs: where they were made, spec by spec, and what each cost"))
 MAX_MAIN_BYTES = 20_000  # [B] README.md, the article

@@ -20,7 +20,9 @@ from lpsph.pipeline.publish_catalogue import newest_record
 from lpsph.pipeline.tables import collect, to_markdown
 
 FIGURE_STATEMENTS = PAPER_DIR / "figures.toml"
-VALIDATION = (("hydrostatic", "Hydrostatic pressure"),
+VALIDATION = (("verification_goals", "Each verification case's error against its goal"),
+              ("work_precision", "Work–precision: run time against the true error"),
+              ("hydrostatic", "Hydrostatic pressure"),
               ("surge_front", "Dam-break surge front against Koshizuka & Oka (1996)"),
               ("resolution_study", "Resolution study"))
 

@@ -32,6 +32,9 @@ Outputs go to ``<results>/validation/`` (the runs' NetCDF files to ``validation/
   (``elliptical_drop_convergence.csv``/``.md``/``.png``; ``lpsph.studies.verify.convergence``).
 * **Work–precision** (with any exact-solution part): every run's wall time against its true
   error, ``work_precision.csv``/``.md``/``.png``.
+* **Goals** (``lpsph.studies.verify.goals``): each case's error against its goal, per solver
+  and resolution, from the tables in the folder (also those of earlier calls):
+  ``verification_goals.csv``/``.md``.
 * **Resolution study** (``--study resolution``; WCSPH at three resolution factors): the
   front RMS deviation from the experiment and from the finest run, and the RMS relative
   hydrostatic pressure error (hydrostatic_2d), against dx. ``resolution_study.csv``/``.md``,
@@ -53,6 +56,7 @@ from lpsph import LpsphError
 from lpsph.inputs import registry
 from lpsph.pipeline.plotting import finish_axes, pyplot, save_figure
 from lpsph.studies.verify.convergence import write_convergence, write_work_precision
+from lpsph.studies.verify.goals import write_goals
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "koshizuka_oka_1996_surge_front.csv"
 # the resolution study's solver: the paper's baseline, at its defaults
@@ -390,6 +394,7 @@ def run_validation(results: Path | str = "results", quick: bool = False,
     if study:
         written += resolution_study(vdir, s, threads, log, quick)
     written += write_work_precision(vdir, [p for p in EXACT_PARTS if p in parts], md=_md)
+    written += write_goals(vdir, md=_md)
     return written
 
 
