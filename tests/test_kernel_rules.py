@@ -96,6 +96,12 @@ REFERENCES = {
     "lpsph.core.sph.wall_pressure_term": f"{_WALL_TERM} > lpsph.core.sph.pressure_accel",
     "lpsph.solvers.walls.wall_pressure_adami": "tests/solvers/test_walls.py::"
                                                "test_adami_wall_pressure_matches_numpy",
+    "lpsph.core.wall_velocity.wall_ghost_velocity":
+        "tests/core/test_wall_velocity.py::test_wall_ghost_velocity_matches_numpy",
+    "lpsph.core.wall_velocity.viscosity_wall_morris":
+        "tests/core/test_wall_velocity.py::test_viscosity_wall_morris_matches_numpy",
+    "lpsph.core.wall_velocity.wall_velocity_divergence":
+        "tests/core/test_wall_velocity.py::test_wall_velocity_divergence_matches_numpy",
     "lpsph.solvers.walls.transpose_csr": f"{_REFS}::test_transpose_csr_matches_a_dense_transpose",
     # (against the two passes, each with its NumPy reference)
     "lpsph.solvers.wcsph.wcsph_accel": "tests/core/test_verlet.py::test_fused_wcsph_forces_equal_the_two_passes",

@@ -166,9 +166,10 @@ def viscosity_accel(x, v, rho, nf, consts, visc, g, out):
         a_i += (mu / rho_i) 2 (d + 2) sum_j (m / rho_j) (v_ij . x_ij) / (r_ij^2 + 0.01 h^2)
                grad W_ij
     (J. J. Monaghan, Smoothed particle hydrodynamics, Rep. Prog. Phys. 68, 1703, 2005; the
-    form of Espanol & Revenga 2003). Its continuum limit is not the Laplacian: with
-    x_ij x_ij / r^2 under the sum it gives (mu / rho) (lap v + 2 grad(div v)), which equals
-    (mu / rho) lap v only for a divergence-free field, and on a lattice it gives 79 % of the
+    form of Espanol & Revenga 2003; no wall term: no-slip walls need the Morris form). Its
+    continuum limit is not the Laplacian: with x_ij x_ij / r^2 under the sum it gives
+    (mu / rho) (lap v + 2 grad(div v)), which equals (mu / rho) lap v only for a
+    divergence-free field, and on a lattice it gives 79 % of the
     exact shear force at h = 1.2 dx. ``viscosity_accel_morris`` is the Laplacian form, the
     default for mu > 0. With mu = 0 this is the pass of every solver's artificial viscosity
     and gravity.
@@ -214,7 +215,8 @@ def viscosity_accel(x, v, rho, nf, consts, visc, g, out):
 def viscosity_accel_morris(x, v, rho, nf, consts, visc, g, out):
     """Gravity g plus viscosity accelerations [m/s^2], the Laplacian term in the form of
     Morris, Fox & Zhu (1997, J. Comput. Phys. 136, 214; ``viscosity_form = morris``,
-    the default; fluid-fluid pairs: the walls are free-slip, no-slip walls are not modelled).
+    the default; fluid-fluid pairs: the no-slip walls' term is
+    ``wall_velocity.viscosity_wall_morris``, a pass of its own, docs/walls.md).
 
     Artificial viscosity as in ``viscosity_accel`` (alpha [1], c_s [m/s]). Viscous term, a
     uniform dynamic viscosity mu_i = mu_j = mu [Pa s]:

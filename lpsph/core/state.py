@@ -181,6 +181,19 @@ class State:
             xb = np.ascontiguousarray(xb[self.grid_b.order])
         self.xb = xb
         self.psi = np.full(xb.shape[0], fluid.mass)  # filled layers: Psi_b = rho0 dx^d
+        # the walls' prescribed velocities (n_wall, 3) [m/s] and types (n_wall,) [1]: 1.0
+        # no-slip, 0.0 free-slip (lpsph.core.wall_velocity), in the walls' sorted order
+        self.vb = np.zeros((xb.shape[0], 3))
+        self.wall_no_slip = np.zeros(xb.shape[0])
+        if scene.v_boundary is not None:
+            self.vb[:] = pad3(scene.v_boundary)
+        if scene.boundary_no_slip is not None:
+            self.wall_no_slip[:] = np.asarray(scene.boundary_no_slip, dtype=bool)
+        if self.grid_b is not None:
+            self.vb = np.ascontiguousarray(self.vb[self.grid_b.order])
+            self.wall_no_slip = np.ascontiguousarray(self.wall_no_slip[self.grid_b.order])
+        self.walls_move = bool(np.any(self.vb != 0.0))  # a wall with u_b != 0
+        self.has_no_slip = bool(np.any(self.wall_no_slip != 0.0))
         if xb.shape[0] and scene.boundary_model == "akinci":
             if self.periodic:
                 bb = query_periodic(xb, xb, self.grid_b, fluid.support, capacity=32)
@@ -353,12 +366,14 @@ class State:
 
     def _regrid_walls(self, r: float) -> None:
         """Re-bin the static walls into cells of edge r (a skin widened the search radius);
-        the wall arrays (positions, Psi) are reordered together. (A wall model's per-wall
+        the wall arrays (positions, Psi, velocities, types) are reordered together. (A wall model's per-wall
         arrays follow: they are derived from the lists, rebuilt at the next list version.)"""
         nb_cells = max(4 * (self.xb.shape[0] + self.scene.n_fluid), 1 << 16)
         gb = self._wall_grid(self.xb, r, nb_cells)
         self.xb = np.ascontiguousarray(self.xb[gb.order])
         self.psi = np.ascontiguousarray(self.psi[gb.order])
+        self.vb = np.ascontiguousarray(self.vb[gb.order])
+        self.wall_no_slip = np.ascontiguousarray(self.wall_no_slip[gb.order])
         self.grid_b = gb
         self.nb = None
 
@@ -394,7 +409,8 @@ class State:
 
     def nbytes(self) -> int:
         total = 0
-        for a in (self.x, self.v, self.ids, self.rho, self.p, self.xb, self.psi, self.x_ref):
+        for a in (self.x, self.v, self.ids, self.rho, self.p, self.xb, self.psi, self.vb,
+                  self.wall_no_slip, self.x_ref):
             total += a.nbytes
         for a in self.persistent.values():
             total += a.nbytes

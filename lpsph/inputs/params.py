@@ -171,8 +171,8 @@ COMMON_PARAMS: tuple[Param, ...] = (
     P("gravity", float, 9.81, "m/s^2", "gravitational acceleration (along -y)", nonneg=True),
     P("alpha", float, 0.0, "1", "Monaghan artificial viscosity coefficient (0: off)",
       nonneg=True),
-    P("mu", float, 0.0, "Pa s", "dynamic viscosity of the Laplacian term, paper eq. 6 (0: off; "
-      "fluid-fluid pairs only, the walls are free-slip); mu > 0 adds the time-step limit "
+    P("mu", float, 0.0, "Pa s", "dynamic viscosity of the Laplacian term, paper eq. 6 (0: off, or "
+      "the scene's own; walls free-slip unless the scene's walls are no_slip); mu > 0 adds the time-step limit "
       "dt <= 0.125 h^2 rho0 / mu", nonneg=True),
     P("viscosity_form", str, "morris", "", "SPH form of the mu term: morris (Morris, Fox & Zhu "
       "1997, the Laplacian) or monaghan (Monaghan 2005, 2 (d + 2) sum (v_ij . x_ij) grad W / r^2, "

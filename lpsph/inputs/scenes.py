@@ -57,6 +57,15 @@ class Scene:
     # periodic axis k wraps the box [period_lo_k, period_lo_k + period_k) (lpsph.core.periodic)
     period: np.ndarray | None = None
     period_lo: np.ndarray | None = None  # (dim,) [m] lower corner of the periodic box
+    # (nb, dim) [m/s] the prescribed velocity of each wall particle (a wall sliding along
+    # itself, the particles stay where they are); None: every wall at rest (docs/walls.md)
+    v_boundary: np.ndarray | None = None
+    # (nb,) bool: True where a wall particle is no-slip (the viscous term sees its ghost
+    # velocity), False free-slip (no viscous wall term); None: every wall free-slip
+    boundary_no_slip: np.ndarray | None = None
+    # [m^2/s] the scene's own kinematic viscosity nu (the cavity's U L / Re): a run with
+    # mu = 0 takes mu = rho0 nu; None: the run's mu alone
+    kinematic_viscosity: float | None = None
 
     @property
     def n_fluid(self) -> int:
@@ -202,9 +211,10 @@ def dam_break_2d(res: float, column_width: float, column_height: float, tank_wid
 
 
 def hydrostatic_2d(res: float, width: float, depth: float, tank_height: float, dx: float,
-                   h_over_dx: float, boundary: str) -> Scene:
+                   h_over_dx: float, boundary: str, walls: str = "free_slip") -> Scene:
     """2D resting tank: fluid of the given depth filling a tank of the given width.
-    The pressure at depth z must approach rho0 g z."""
+    The pressure at depth z must approach rho0 g z. ``walls``: the wall type of the whole
+    tank (``WALL_TYPES``)."""
     check_positive(width=width, depth=depth, tank_height=tank_height, dx=dx)
     d = dx / res
     nx = max(1, int(round(width / d)))
@@ -214,7 +224,8 @@ def hydrostatic_2d(res: float, width: float, depth: float, tank_height: float, d
     xb = box_walls((0.0, 0.0), (nx, nh), d, nh, wall_layers(h_over_dx, boundary))
     return Scene("hydrostatic_2d", 2, d, h_over_dx * d, xf, xb, height=ny * d,
                  domain_lo=np.array([0.0, 0.0]), domain_hi=np.array([nx * d, 2 * nh * d]),
-                 boundary_model=boundary, attrs=dict(tank_width=nx * d, fluid_depth=ny * d, tank_height=nh * d))
+                 boundary_model=boundary, attrs=dict(tank_width=nx * d, fluid_depth=ny * d, tank_height=nh * d),
+                 boundary_no_slip=no_slip_flags(xb, walls))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -362,10 +373,10 @@ def dam_break_3d(res: float, tank_length: float, tank_height: float, tank_width:
 
 
 def hydrostatic_3d(res: float, width: float, depth: float, tank_height: float, dx: float,
-                   h_over_dx: float, boundary: str) -> Scene:
+                   h_over_dx: float, boundary: str, walls: str = "free_slip") -> Scene:
     """3D resting tank: water ``depth`` deep filling a square tank ``width`` across
     (default 0.2 x 0.2 x 0.2 m at dx = 0.01 m: 8,000 fluid particles). The pressure at
-    depth z must approach rho0 g z."""
+    depth z must approach rho0 g z. ``walls``: the wall type of the whole tank."""
     check_positive(width=width, depth=depth, tank_height=tank_height, dx=dx,
                     h_over_dx=h_over_dx)
     d, n, nd, nh, lo, xf, xb = _pool_tank("hydrostatic_3d", res, dx, width, depth, tank_height,
@@ -373,7 +384,27 @@ def hydrostatic_3d(res: float, width: float, depth: float, tank_height: float, d
     return Scene("hydrostatic_3d", 3, d, h_over_dx * d, xf, xb, height=nd * d,
                  domain_lo=np.array([lo[0], 0.0, lo[2]]),
                  domain_hi=np.array([-lo[0], 2 * nh * d, -lo[2]]), boundary_model=boundary,
-                 attrs=dict(tank_width=n * d, fluid_depth=nd * d, tank_height=nh * d))
+                 attrs=dict(tank_width=n * d, fluid_depth=nd * d, tank_height=nh * d),
+                 boundary_no_slip=no_slip_flags(xb, walls))
+
+
+# the wall types of the viscous term (docs/walls.md): free_slip adds no viscous wall term
+# (every wall before wall types existed), no_slip the ghost velocity of Adami et al. 2012
+WALL_TYPES = ("free_slip", "no_slip")
+
+
+def no_slip_flags(xb: np.ndarray, walls: str) -> np.ndarray | None:
+    """``Scene.boundary_no_slip`` for walls of one type: True for every wall particle of xb
+    with walls = no_slip; None (every wall free-slip) with free_slip."""
+    if walls not in WALL_TYPES:
+        raise LpsphError(f"walls must be one of {', '.join(WALL_TYPES)}, got {walls!r}")
+    return np.ones(xb.shape[0], bool) if walls == "no_slip" else None
+
+
+def walls_param(default="free_slip"):
+    return Param("walls", str, default, "", "wall type of the viscous term: free_slip (no "
+                 "viscous wall term) or no_slip (Adami et al. 2012 ghost velocity; needs mu > 0 "
+                 "to act, viscosity_form = morris)", choices=WALL_TYPES)
 
 
 def h_param(default=1.2):
@@ -397,6 +428,7 @@ def _resting_tank(width: float, width_help: str, h_over_dx: Param) -> dict:
         "dx": Param("dx", float, 0.01, "m", "particle spacing at resolution 1", positive=True),
         "h_over_dx": h_over_dx,
         "boundary": _bnd(),
+        "walls": walls_param(),
     }
 
 

@@ -26,13 +26,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from lpsph import LpsphError
 from lpsph.core import sph
 from lpsph.core.bundles import Viscosity
 from lpsph.core.state import Fluid, PhaseTimer, State
 from lpsph.inputs import registry
 from lpsph.inputs.config import RunConfig
 from lpsph.inputs.scenes import Scene
-from lpsph.solvers.walls import make_wall_model
+from lpsph.solvers.walls import WallVelocity, make_wall_model
 
 # time-step limits, the codes of the ``dt_limited`` series
 DT_MAX, DT_VELOCITY, DT_FORCE, DT_END, DT_VISCOUS = 0, 1, 2, 3, 4
@@ -71,6 +72,8 @@ class Solver:
         self.eta = cfg.get("eta")
         self.alpha = cfg.get("alpha")
         self.mu = cfg.get("mu")
+        if self.mu == 0.0 and self.scene.kinematic_viscosity is not None:  # (the scene's Re)
+            self.mu = f.rho0 * float(self.scene.kinematic_viscosity)
         self.viscosity_form = cfg.get("viscosity_form")
         self.shepard = cfg.get("density") == "shepard"
         g = float(np.linalg.norm(f.gravity))
@@ -84,6 +87,12 @@ class Solver:
         wm = cfg.get("wall_pressure")
         self.wall_model = self.default_wall_model() if wm == "auto" else wm
         self.walls = make_wall_model(self.wall_model, f)  # its wall pressures and lists
+        # the walls' velocities in the viscous and continuity terms (docs/walls.md)
+        self.wall_velocity = WallVelocity(f)
+        if self.mu > 0.0 and self.viscosity_form != "morris" \
+                and self.scene.boundary_no_slip is not None and np.any(self.scene.boundary_no_slip):
+            raise LpsphError("no-slip walls need viscosity_form = morris (the Monaghan form "
+                             "has no wall term: docs/walls.md)")
         self.a_max = float(max(np.abs(f.gravity).max(), 1e-12))  # |a|max of the last step
         self.passes: set[str] = set()
         # pair terms evaluated by the passes over the neighbour lists, per timer phase (one
@@ -272,6 +281,11 @@ class Solver:
             if self.mu > 0.0 and self.viscosity_form == "morris":
                 sph.viscosity_accel_morris(state.x, state.v, state.rho, state.nf, f.consts,
                                            self.viscosity(), f.g, self.a_np)
+                if state.has_no_slip:  # the no-slip walls' term, passes of its own
+                    self.count_pass(state, fluid=False)  # (the ghost velocities' pass)
+                    self.count_pass(state, fluid=False)
+                    self.wall_velocity.add_viscosity(state, self.walls.bundle(state),
+                                                     self.viscosity(), self.a_np)
             else:
                 sph.viscosity_accel(state.x, state.v, state.rho, state.nf, f.consts,
                                     self.viscosity(), f.g, self.a_np)

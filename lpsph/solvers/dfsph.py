@@ -191,7 +191,7 @@ class DFSPH(IISPH):
         """p^0 from the last step's p dt^2 where rho_adv > rho0 (class docstring, step 3)."""
         f = self.fluid
         if self.viscous or not self.pairs.stored:  # D(a_np): one pass
-            self.rate(state, self.a_np, np.zeros(state.n), 1.0, self.div)
+            self.rate(state, self.a_np, np.zeros(state.n), 1.0, self.div, moving=False)
         else:  # a_np = g: only the walls' term is left
             wall_gravity_rate(self.pd.gb, f.g, self.div)
         advected_excess(state.rho, self.rho_star, self.div, f.rho0, dt, self.excess)

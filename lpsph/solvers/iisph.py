@@ -7,7 +7,8 @@ chosen wall model) and the SPH velocity divergence
 
     D rho_i / Dt = sum_f m (u_i - u_f) . grad W_if + sum_b Psi_b u_i . grad W_ib   [kg/(m^3 s)]
 
-(static walls, u_b = 0), by relaxed Jacobi. The diagonal of the system is the same quantity
+(static walls, u_b = 0; a moving wall's part, sum_b Psi_b u_b . grad W_ib, comes off in
+``IISPH.rate``: docs/walls.md), by relaxed Jacobi. The diagonal of the system is the same quantity
 for both methods: with
 
     G_f = sum_f m grad W_if,   G_b = sum_b Psi_b grad W_ib          [kg m^-(d+1)]
@@ -242,6 +243,7 @@ class IISPH(IterativeSolver):
         self.coef = np.zeros(n)  # -1/a_ii [Pa per kg/m^3]
         self.count = np.zeros(n, dtype=np.int64)  # neighbours within 2h, walls included
         self.q = np.zeros(n)  # p / rho^2 of the pressure pass
+        self.wall_rate = np.zeros(n if state.walls_move else 0)  # moving walls' part of D
         if self.visits_pairs_once:
             state.mark_lists()
 
@@ -274,11 +276,18 @@ class IISPH(IterativeSolver):
         walls = self.walls.bundle(state)
         v, div = self.divergence_input(state)
         current = state.density_current or not density
+        if state.walls_move:  # the moving walls' part of D rho/Dt at x(t) (docs/walls.md)
+            if self.wall_rate.shape[0] != state.n:
+                self.wall_rate = np.zeros(state.n)
+            self.count_pass(state, fluid=False)
+            self.wall_velocity.divergence(state, walls, self.wall_rate)
         if self.pairs.stored:
             self.pd = self.pairs.bundle(state)
             self.count_pass(state)
             density_diagonal(state.x, state.nf, walls, self.fluid.consts, self.pd, v,
                              self.rho_sum, self.c, self.count, div)
+            if v is not None and state.walls_move:
+                div -= self.wall_rate
             if not current:
                 if self.shepard:
                     self.shepard_density(state, state.x, self.rho_sum, state.rho)
@@ -298,9 +307,11 @@ class IISPH(IterativeSolver):
         for IISPH: None, and an array without rows)."""
         return None, self.c[:0]
 
-    def rate(self, state, u, base, s, out) -> None:
+    def rate(self, state, u, base, s, out, moving: bool = True) -> None:
         """out = base + s D(u) at x(t) (``pairs.rate_pairs``, or ``density_rate`` with
-        pair_data off)."""
+        pair_data off); u a velocity (moving True: the moving walls' part of D, the step's
+        ``wall_rate``, comes off where walls move) or an acceleration (moving False: the
+        walls' acceleration is 0)."""
         self.check_rows(state, u=u, base=base, out=out)
         self.count_pass(state, wall=not self.pairs.stored)
         if self.pairs.stored:
@@ -312,6 +323,8 @@ class IISPH(IterativeSolver):
         else:
             density_rate(state.x, u, state.nf, self.walls.bundle(state), self.fluid.consts, base,
                          s, out)
+        if moving and state.walls_move:  # D_i(u) - sum_b Psi_b u_b . grad W_ib
+            out -= s * self.wall_rate
 
     def pressure_step(self, state, dt, p, a, gravity=True) -> None:
         """a_p(p) at x(t) (walls included; gravity False: no hydrostatic wall term), then

@@ -32,11 +32,16 @@ import numpy as np
 from numba import prange
 
 from lpsph._jit import njit, pjit
-from lpsph.core.bundles import Walls
+from lpsph.core.bundles import Viscosity, Walls
 from lpsph.core.kernels import w_cubic
 from lpsph.core.neighbors import CSRNeighbors
 from lpsph.core.sph import pair_offset
 from lpsph.core.state import Fluid, State
+from lpsph.core.wall_velocity import (
+    viscosity_wall_morris,
+    wall_ghost_velocity,
+    wall_velocity_divergence,
+)
 
 
 @pjit
@@ -95,6 +100,19 @@ def transpose_csr(rows, n_cols, out):
             c = idx[k]
             t_idx[t_start[c] + t_cnt[c]] = i
             t_cnt[c] += 1
+
+
+def wall_fluid_lists(state: State, wf: CSRNeighbors | None) -> CSRNeighbors:
+    """For each wall particle its fluid neighbours (compressed rows: the transpose of the
+    state's fluid-to-wall lists ``state.nb``, same pairs), into wf where it is large enough
+    (else new arrays)."""
+    nw = state.n_wall
+    nnz = int(state.nb.cnt.sum())
+    if wf is None or wf.cnt.shape[0] != nw or wf.idx.shape[0] < nnz:
+        wf = CSRNeighbors(np.zeros(nw, np.int64), np.zeros(max(nnz, 1) + nnz // 4, np.int32),
+                          np.zeros(nw, np.int32))
+    transpose_csr(state.nb, nw, wf)
+    return wf
 
 
 class WallModel:
@@ -174,14 +192,7 @@ class Adami(WallModel):
         """The wall-to-fluid lists of the current fluid-to-wall lists (when those changed)."""
         if self._version == state.lists_version or state.nb is None:
             return
-        nw = state.n_wall
-        nnz = int(state.nb.cnt.sum())
-        wf = self.wf
-        if wf is None or wf.cnt.shape[0] != nw or wf.idx.shape[0] < nnz:
-            wf = CSRNeighbors(np.zeros(nw, np.int64), np.zeros(max(nnz, 1) + nnz // 4, np.int32),
-                              np.zeros(nw, np.int32))
-        transpose_csr(state.nb, nw, wf)
-        self.wf = wf
+        self.wf = wall_fluid_lists(state, self.wf)
         self._version = state.lists_version
 
     def update(self, state, x, rho, p, gravity=True):
@@ -207,3 +218,49 @@ WALL_MODELS: dict[str, type[WallModel]] = {"adami": Adami, "akinci": Akinci, "mi
 def make_wall_model(name: str, fluid: Fluid) -> WallModel:
     """The wall model ``name`` (a key of WALL_MODELS) for this fluid."""
     return WALL_MODELS[name](fluid)
+
+
+class WallVelocity:
+    """The walls' velocities in the viscous and continuity terms (``lpsph.core.wall_velocity``,
+    docs/walls.md): for the no-slip walls the ghost velocities v_b = 2 u_b - v~_b
+    (Adami, Hu & Adams 2012, eq. 22-23) and the fluid-wall viscous term in Morris's form;
+    for the moving walls (u_b != 0) their part of the velocity divergence. Its cache: the
+    ghost velocities ``vg`` (n_wall, 3) [m/s] and the wall-to-fluid lists ``wf`` (rebuilt
+    when the state's lists change). A state without no-slip or moving walls never gets here
+    (``Solver.nonpressure`` and the IISPH/DFSPH divergence ask ``state.has_no_slip`` and
+    ``state.walls_move`` first)."""
+
+    def __init__(self, fluid: Fluid):
+        self.fluid = fluid
+        self.vg = np.zeros((0, 3))
+        self.wf: CSRNeighbors | None = None
+        self._version = -1
+
+    def ghost_velocities(self, state: State) -> np.ndarray:
+        """The ghost velocities [m/s] of the state's walls from the fluid velocities v(t)."""
+        if self._version != state.lists_version or self.wf is None:
+            self.wf = wall_fluid_lists(state, self.wf)
+            self._version = state.lists_version
+        if self.vg.shape[0] != state.n_wall:
+            self.vg = np.zeros((state.n_wall, 3))
+        wall_ghost_velocity(state.xb, self.wf, state.x, state.v, state.vb, state.wall_no_slip,
+                            self.fluid.consts, self.vg)
+        return self.vg
+
+    def add_viscosity(self, state: State, walls: Walls, visc: Viscosity, out: np.ndarray) -> None:
+        """out += the no-slip walls' viscous term of x, v, rho (time t) [m/s^2]
+        (``viscosity_wall_morris``; visc the solver's viscosity bundle)."""
+        vg = self.ghost_velocities(state)
+        f = self.fluid
+        viscosity_wall_morris(state.x, state.v, state.rho, walls, vg, state.wall_no_slip,
+                              f.consts, visc, float(f.rho0), out)
+
+    def divergence(self, state: State, walls: Walls, out: np.ndarray) -> None:
+        """out_i = sum_b Psi_b u_b . grad W_ib at x(t) [kg/(m^3 s)]
+        (``wall_velocity_divergence``): what the moving walls take off D rho_i / Dt."""
+        wall_velocity_divergence(state.x, walls, state.vb, self.fluid.consts, out)
+
+    def nbytes(self) -> int:
+        wf = self.wf
+        lists = 0 if wf is None else wf.start.nbytes + wf.idx.nbytes + wf.cnt.nbytes
+        return self.vg.nbytes + lists
