@@ -1,11 +1,13 @@
 """The inputs of a run, read by every layer above: the parameter table (``params``), the
-scene definitions (``scenes``; the periodic ones in ``periodic_scenes`` and those with an
-exact solution in ``verification_scenes``, registered here)
+scene definitions (``scenes``; the periodic ones in ``periodic_scenes``, those with an
+exact solution in ``verification_scenes`` and the lid-driven cavity in ``cavity_scene``,
+registered here)
 and their resolution into a validated run configuration (``config``). Nothing here
 imports the numba core, the solvers or the time loop.
 """
 
 from lpsph.inputs import (
+    cavity_scene,  # noqa: F401  (registers the lid-driven cavity)
     periodic_scenes,  # noqa: F401  (registers the periodic scenes)
     verification_scenes,  # noqa: F401  (registers the exact-solution scenes)
 )

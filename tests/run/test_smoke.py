@@ -28,6 +28,7 @@ RESOLUTION = {
     "elliptical_drop_2d": "0.5",  # 1264
     "periodic_box_2d": "1",  # 900
     "periodic_box_3d": "0.75",  # 1331
+    "cavity_2d": "0.8",  # 1600
 }
 DT = 1e-5  # [s] the largest step: below every scene's WCSPH sound-speed limit at these resolutions
 STEPS = 3
