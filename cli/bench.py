@@ -13,7 +13,7 @@ from lpsph.inputs import registry
 
 
 @click.command("bench")
-@click.argument("scene")
+@click.argument("scene", required=False)
 @click.option("--solver", "solvers", multiple=True,
               type=click.Choice(("all",) + registry.names()),
               help="solver to measure (repeatable; all: every registered solver; default: "
@@ -47,15 +47,52 @@ from lpsph.inputs import registry
 @click.option("--record", "record_dir", type=click.Path(file_okay=False), default=None,
               help="also write a record, RECORD/bench-TAG-<date>-<commit>.jsonl, with the machine "
                    "and versions (default: none; benchmarks/records is the committed place)")
+@click.option("--to-solution", is_flag=True,
+              help="time to solution: SCENE (dam_break_3d or dam_break_2d; default dam_break_3d) "
+                   "run to its end by lpsph and by SPlisHSPlasH, each at its own adaptive step "
+                   "and tolerance, the density error measured the same way for both "
+                   "(docs/time-to-solution.md); CSV to RESULTS/bench/time_to_solution.csv")
+@click.option("--t-end", type=click.FloatRange(min=0, min_open=True), default=None,
+              help="[s] --to-solution: simulated end time (default: dam_break_3d 1, "
+                   "dam_break_2d 4, --quick 0.05)")
+@click.option("--quick", is_flag=True,
+              help="--to-solution: tiny smoke run (dam_break_3d at 8^3 fluid particles, 0.05 s)")
+@click.option("--samples", type=click.IntRange(min=1), default=50, show_default=True,
+              help="--to-solution: density samples per run, one per t_end/SAMPLES of "
+                   "simulated time")
+@click.option("--match-error", is_flag=True,
+              help="--to-solution: rerun ours with eta from a secant on log(error) against "
+                   "log(eta) until its measured mean error is SPlisHSPlasH's (at the first "
+                   "thread count; the others at the eta found)")
+@click.option("--match-runs", type=click.IntRange(min=1), default=4, show_default=True,
+              help="--to-solution --match-error: at most this many runs of ours per solver")
+@click.option("--peer-max-error", type=click.FloatRange(min=0, min_open=True), default=0.1,
+              show_default=True,
+              help="[%] --to-solution: SPlisHSPlasH's maxError (a mean density error)")
+@click.option("--peer-cfl-factor", type=click.FloatRange(min=0, min_open=True), default=None,
+              help="[1] --to-solution: SPlisHSPlasH's cflFactor (default: theirs)")
+@click.option("--peer-max-dt", type=click.FloatRange(min=0, min_open=True), default=None,
+              help="[s] --to-solution: SPlisHSPlasH's cflMaxTimeStepSize (default: theirs)")
+@click.option("--peer-venv", type=click.Path(file_okay=False), default=None,
+              help="--to-solution: the peers' environment (default $LPSPH_PEER_VENV or "
+                   "benchmarks/peers/.venv)")
 @click.pass_obj
 def bench_cmd(obj, scene, solvers, threads, resolutions, lmaxes, eta, dt, sets, steps, warmup,
-              fmt, results, tag, timeout, record_dir):
+              fmt, results, tag, timeout, record_dir, to_solution, t_end, quick, samples,
+              match_error, match_runs, peer_max_error, peer_cfl_factor, peer_max_dt, peer_venv):
     """Measure the per-step cost of SOLVERs on SCENE: numba compile excluded (reported as
     compile_seconds), phases, iterations, density error, peak memory. Each configuration runs
-    in a fresh process."""
+    in a fresh process. With --to-solution: the time to solution against SPlisHSPlasH."""
     from lpsph.studies.bench import markdown, write_csv, write_record
 
     over = parse_sets(sets)
+    if to_solution:
+        _to_solution(obj, scene, solvers, threads, resolutions, eta, dt, over, results,
+                     timeout, record_dir, t_end, quick, samples, match_error, match_runs,
+                     peer_max_error, peer_cfl_factor, peer_max_dt, peer_venv)
+        return
+    if scene is None:
+        raise click.UsageError("missing argument SCENE (optional only with --to-solution)")
     if eta is not None:
         over["eta"] = eta
     if dt is not None:
@@ -75,6 +112,37 @@ def bench_cmd(obj, scene, solvers, threads, resolutions, lmaxes, eta, dt, sets, 
     obj.log(f"wrote {out} (and .md, .jsonl)")
     if record_dir is not None:
         obj.log(f"wrote {write_record(rows, Path(record_dir), tag)}")
+
+
+def _to_solution(obj, scene, solvers, threads, resolutions, eta, dt, over, results, timeout,
+                 record_dir, t_end, quick, samples, match_error, match_runs, peer_max_error,
+                 peer_cfl_factor, peer_max_dt, peer_venv) -> None:
+    """``lpsph bench --to-solution``: lpsph.studies.solution runs both codes; the CSV goes to
+    RESULTS/bench/time_to_solution.csv (a record: RECORD/time_to_solution-<date>-<commit>.csv)."""
+    from lpsph.studies.solution import markdown, record_path, time_to_solution, write_csv
+
+    if len(resolutions) > 1:
+        raise LpsphError("--to-solution takes one --resolution")
+    if dt is not None:
+        over["dt"] = dt
+    solvers = solvers or ("dfsph",)
+    if "all" in solvers:
+        solvers = tuple(n for n in registry.names()
+                        if registry.record(n).peers.get("splishsplash"))
+    rows, settings = time_to_solution(
+        case=scene or "dam_break_3d", solvers=solvers, threads=threads or (1, 2), t_end=t_end,
+        eta=None if eta is None else float(eta), quick=quick,
+        resolution=resolutions[0] if resolutions else None, overrides=over, samples=samples,
+        max_error_percent=peer_max_error, cfl_factor=peer_cfl_factor, cfl_max_dt=peer_max_dt,
+        match_error=match_error, match_runs=match_runs, peer_venv=peer_venv, timeout=timeout,
+        log=obj.log)
+    click.echo(markdown(rows))
+    stem = "time_to_solution-quick" if quick else "time_to_solution"
+    out = write_csv(rows, Path(results) / "bench" / f"{stem}.csv", settings)
+    out.with_suffix(".md").write_text(markdown(rows) + "\n")
+    obj.log(f"wrote {out} (and .md)")
+    if record_dir is not None:
+        obj.log(f"wrote {write_csv(rows, record_path(record_dir), settings)}")
 
 
 def _jobs(scene, solvers, threads, resolutions, lmaxes, over) -> list[tuple]:

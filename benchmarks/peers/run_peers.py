@@ -149,23 +149,16 @@ def run_worker(python: Path | str, script: str, job: dict, threads: int, timeout
 
 
 def geometry_3d(particles_across: int) -> dict:
-    """Fluid lattice and tank of our dam_break_3d, for the SPlisHSPlasH scene file."""
+    """Fluid lattice and tank of our dam_break_3d, for the SPlisHSPlasH scene file: their walls
+    are particles ON the tank faces; ours sit in layers from half a spacing outside the faces.
+    Putting their faces on our first wall layer keeps the fluid-wall particle distance dx of
+    ours (their faces through our faces would put the first fluid row dx/2 from the wall
+    particles: 45 % over-dense at 8^3, measured). The same as ``lpsph bench --to-solution``'s
+    (lpsph.studies.solution.splash_geometry)."""
     from lpsph.inputs.scenes import build_scene
+    from lpsph.studies.solution import splash_geometry
 
-    sc = build_scene("dam_break_3d", "1", particles_across=particles_across)
-    d = sc.dx
-    c = int(round(sc.n_fluid ** (1 / 3)))
-    lo = sc.x_fluid.min(axis=0) - 0.5 * d
-    a = sc.attrs
-    # their walls are particles ON the tank faces; ours sit in layers from half a spacing
-    # outside the faces. Putting their faces on our first wall layer keeps the fluid-wall
-    # particle distance dx of ours (their faces through our faces would put the first fluid
-    # row dx/2 from the wall particles: 45 % over-dense at 8^3, measured).
-    e = 0.5 * d
-    return {"c": c, "d": d, "lo": lo.tolist(),
-            "tank_lo": [a["wall_x"] - e, -e, -0.5 * a["tank_width"] - e],
-            "tank_hi": [-a["wall_x"] + e, a["tank_height"], 0.5 * a["tank_width"] + e],
-            "n_fluid": sc.n_fluid, "n_boundary": sc.n_boundary}
+    return splash_geometry(build_scene("dam_break_3d", "1", particles_across=particles_across))
 
 
 def particles_2d(particles_across: int, path: Path) -> None:
@@ -393,6 +386,9 @@ def main(argv=None) -> int:
     ap.add_argument("--cases", default="2d,3d", help="which cases: 2d, 3d or 2d,3d")
     ap.add_argument("--quick", action="store_true",
                     help="smoke test: tiny scenes (2D 12 x 24, 3D 8^3), 3 steps, 1 warm-up")
+    ap.add_argument("--install-only", action="store_true",
+                    help="create the peer environment and install the peers of --cases, then "
+                         "stop (lpsph bench --to-solution uses pysplishsplash from it)")
     ap.add_argument("--no-install", action="store_true",
                     help="do not create or install the peer environment; use what is there")
     ap.add_argument("--peer-venv", default=str(PEER_VENV),
@@ -442,6 +438,8 @@ def main(argv=None) -> int:
             why = ensure_peer(peer, not a.no_install)
             status[peer] = None if why is None else f"not installed: {why}"
             log(f"{peer}: {'ready' if why is None else status[peer]}")
+    if a.install_only:
+        return 1 if any(status.values()) else 0
 
     rows: list[dict] = []
     t_all = time.perf_counter()
