@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv test test-slow lint validate quick readings readings-quick paper publish table1 table2 tables figures report demo bench bench-docs bench-peers bench-scaling bench-ab bench-floors bench-cost bench-stress bench-compare bench-test pareto pareto-quick clean clean-results
+.PHONY: venv test test-slow lint validate quick readings readings-quick paper publish table1 table2 tables figures report demo bench bench-docs bench-peers bench-scaling bench-ab bench-floors bench-cost bench-stress bench-compare bench-solution bench-test pareto pareto-quick clean clean-results
 
 $(STAMP): pyproject.toml
 	@command -v $(PY) >/dev/null 2>&1 || { echo "Error: $(PY) not found (set PY=...)"; exit 2; }
@@ -140,6 +140,15 @@ pareto-quick: $(STAMP)
 PEERS_ARGS ?=
 bench-peers: $(STAMP)
 	$(BIN)/python benchmarks/peers/run_peers.py --record $(RECORDS) $(PEERS_ARGS)
+
+# time to solution: dam_break_3d (110,592 fluid particles) to 1 s by ours and SPlisHSPlasH, each
+# at its own adaptive step, ours' eta matched to SPlisHSPlasH's measured mean error, 1 and 2
+# threads; a record in $(RECORDS)/time_to_solution-DATE-COMMIT.csv (docs/time-to-solution.md).
+# The peers' environment first (pysplishsplash only). SOLUTION_ARGS="--quick" for a smoke test
+SOLUTION_ARGS ?= --match-error
+bench-solution: $(STAMP)
+	$(BIN)/python benchmarks/peers/run_peers.py --cases 3d --install-only
+	$(LPSPH) bench --to-solution --threads 1 --threads 2 --results $(RESULTS) --record $(RECORDS) $(SOLUTION_ARGS)
 
 # two trees' per-step cost side by side (benchmarks/bench_ab.py: run it from each tree in turn,
 # AB_PY a Python without lpsph installed and PYTHONPATH=TREE; docs/floors.md), e.g.

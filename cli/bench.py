@@ -64,6 +64,11 @@ from lpsph.inputs import registry
               help="--to-solution: rerun ours with eta from a secant on log(error) against "
                    "log(eta) until its measured mean error is SPlisHSPlasH's (at the first "
                    "thread count; the others at the eta found)")
+@click.option("--match-on", "match_param", type=click.Choice(["eta", "dt"]), default="eta",
+              show_default=True,
+              help="--to-solution --match-error: the parameter of ours to vary: eta, or dt (our "
+                   "largest step; our CFL rule still applies), where eta cannot reach "
+                   "SPlisHSPlasH's error (every step at its minimum iterations)")
 @click.option("--match-runs", type=click.IntRange(min=1), default=4, show_default=True,
               help="--to-solution --match-error: at most this many runs of ours per solver")
 @click.option("--peer-max-error", type=click.FloatRange(min=0, min_open=True), default=0.1,
@@ -79,7 +84,8 @@ from lpsph.inputs import registry
 @click.pass_obj
 def bench_cmd(obj, scene, solvers, threads, resolutions, lmaxes, eta, dt, sets, steps, warmup,
               fmt, results, tag, timeout, record_dir, to_solution, t_end, quick, samples,
-              match_error, match_runs, peer_max_error, peer_cfl_factor, peer_max_dt, peer_venv):
+              match_error, match_param, match_runs, peer_max_error, peer_cfl_factor, peer_max_dt,
+              peer_venv):
     """Measure the per-step cost of SOLVERs on SCENE: numba compile excluded (reported as
     compile_seconds), phases, iterations, density error, peak memory. Each configuration runs
     in a fresh process. With --to-solution: the time to solution against SPlisHSPlasH."""
@@ -88,8 +94,8 @@ def bench_cmd(obj, scene, solvers, threads, resolutions, lmaxes, eta, dt, sets, 
     over = parse_sets(sets)
     if to_solution:
         _to_solution(obj, scene, solvers, threads, resolutions, eta, dt, over, results,
-                     timeout, record_dir, t_end, quick, samples, match_error, match_runs,
-                     peer_max_error, peer_cfl_factor, peer_max_dt, peer_venv)
+                     timeout, record_dir, t_end, quick, samples, match_error, match_param,
+                     match_runs, peer_max_error, peer_cfl_factor, peer_max_dt, peer_venv)
         return
     if scene is None:
         raise click.UsageError("missing argument SCENE (optional only with --to-solution)")
@@ -115,8 +121,8 @@ def bench_cmd(obj, scene, solvers, threads, resolutions, lmaxes, eta, dt, sets, 
 
 
 def _to_solution(obj, scene, solvers, threads, resolutions, eta, dt, over, results, timeout,
-                 record_dir, t_end, quick, samples, match_error, match_runs, peer_max_error,
-                 peer_cfl_factor, peer_max_dt, peer_venv) -> None:
+                 record_dir, t_end, quick, samples, match_error, match_param, match_runs,
+                 peer_max_error, peer_cfl_factor, peer_max_dt, peer_venv) -> None:
     """``lpsph bench --to-solution``: lpsph.studies.solution runs both codes; the CSV goes to
     RESULTS/bench/time_to_solution.csv (a record: RECORD/time_to_solution-<date>-<commit>.csv)."""
     from lpsph.studies.solution import markdown, record_path, time_to_solution, write_csv
@@ -134,14 +140,16 @@ def _to_solution(obj, scene, solvers, threads, resolutions, eta, dt, over, resul
         eta=None if eta is None else float(eta), quick=quick,
         resolution=resolutions[0] if resolutions else None, overrides=over, samples=samples,
         max_error_percent=peer_max_error, cfl_factor=peer_cfl_factor, cfl_max_dt=peer_max_dt,
-        match_error=match_error, match_runs=match_runs, peer_venv=peer_venv, timeout=timeout,
-        log=obj.log)
+        match_error=match_error, match_param=match_param, match_runs=match_runs,
+        peer_venv=peer_venv, timeout=timeout, log=obj.log)
     click.echo(markdown(rows))
     stem = "time_to_solution-quick" if quick else "time_to_solution"
     out = write_csv(rows, Path(results) / "bench" / f"{stem}.csv", settings)
     out.with_suffix(".md").write_text(markdown(rows) + "\n")
     obj.log(f"wrote {out} (and .md)")
-    if record_dir is not None:
+    if record_dir is not None and quick:
+        obj.log("--quick: no record written (a smoke run, not a measurement)")
+    elif record_dir is not None:
         obj.log(f"wrote {write_csv(rows, record_path(record_dir), settings)}")
 
 

@@ -114,12 +114,13 @@ def main(path: str) -> None:
     def positions() -> np.ndarray:
         m = fluid.numActiveParticles()
         try:  # a view of their position field (the first m entries are the active ones)
-            x = np.array(np.asarray(fluid.getFieldBuffer("position"))[:m], dtype=float)
+            # their Real: float32 (kept so: half the memory, nothing lost)
+            x = np.array(np.asarray(fluid.getFieldBuffer("position"))[:m], dtype=np.float32)
             if x.shape == (m, 3):
                 return x
         except Exception:  # noqa: BLE001 - fall back to one call per particle
             pass
-        return np.array([fluid.getPosition(i) for i in range(m)], dtype=float)
+        return np.array([fluid.getPosition(i) for i in range(m)], dtype=np.float32)
 
     rho0 = fluid.getDensity0()
 

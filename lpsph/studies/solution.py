@@ -50,7 +50,7 @@ SPLASH_METHODS = {"PCISPH": 1, "PBF": 2, "IISPH": 3, "DFSPH": 4}
 SPLASH_MAX_ERROR_PERCENT = 0.1  # their default maxError [%] (a mean density error)
 PEERS = Path(__file__).resolve().parents[2] / "benchmarks" / "peers"  # in a source checkout
 COLUMNS = ("case", "solver", "threads", "code", "role", "status", "reason", "eta",
-           "max_error_pct", "t_end_s", "t_final_s", "wall_s", "steps", "dt_mean_s", "dt_min_s",
+           "max_error_pct", "dt_max_s", "t_end_s", "t_final_s", "wall_s", "steps", "dt_mean_s", "dt_min_s",
            "dt_limits", "iterations_mean", "iterations_divergence_mean", "error_mean_pct",
            "error_max_mean_pct", "error_max_pct", "own_error_mean_pct", "own_error_max_mean_pct",
            "samples", "n_fluid", "n_boundary", "init_s", "version")
@@ -198,6 +198,7 @@ def run_ours(job: dict) -> dict:
     return {
         "status": status, "reason": reason, "threads": threads, "eta": cfg.get("eta"),
         "n_fluid": run.scene.n_fluid, "n_boundary": run.scene.n_boundary,
+        "dt_max": cfg.get("dt") if cfg.get("dt") is not None else run.solver.default_dt(),
         "t_final": run.state.t, "steps": len(s["dt"]),
         "wall_seconds": max(wall - compile_timer.seconds, 0.0),
         "compile_seconds_in_run": compile_timer.seconds, "init_seconds": init_s,
@@ -332,15 +333,19 @@ def run_splash(job: dict, python: Path, timeout: float | None = None) -> dict:
     return out
 
 
-def match_eta(measure, target: float, eta0: float, runs: int = 4, rtol: float = 0.05):
-    """Our eta whose measured mean error is ``target``: a secant on log(error) against
-    log(eta) from eta0, the first step assuming error proportional to eta. ``measure(eta)``
-    runs ours and returns its result (``error_mean``); at most ``runs`` runs, stopping when
-    one is within rtol of the target. Returns (the result nearest the target, every result)."""
+def match_parameter(measure, target: float, x0: float, key: str = "eta", runs: int = 4,
+                    rtol: float = 0.05):
+    """The value of our parameter ``key`` (eta, or dt: our largest step) whose measured mean
+    error is ``target``: a secant on log(error) against log(value) from x0, the first step
+    assuming error proportional to the value, each step at most a factor 10. ``measure(x)``
+    runs ours and returns its result (``key`` and ``error_mean`` in it); at most ``runs``
+    runs, stopping when one is within rtol of the target, or when two runs gave the same
+    error (the parameter does not move it there). Returns (the result nearest the target,
+    every result)."""
     tries = []
-    eta = eta0
+    x = x0
     for _ in range(max(runs, 1)):
-        r = measure(eta)
+        r = measure(x)
         e = r.get("error_mean")
         tries.append(r)
         if r.get("status") != "complete" or not e or e <= 0:
@@ -348,17 +353,16 @@ def match_eta(measure, target: float, eta0: float, runs: int = 4, rtol: float = 
         if abs(e / target - 1) <= rtol:
             break
         if len(tries) >= 2 and tries[-2].get("error_mean") == e:
-            break  # eta does not move the error here (every step at its minimum iterations)
-        ok = [(math.log(t["eta"]), math.log(t["error_mean"])) for t in tries
+            break  # the value does not move the error here (e.g. every step at its minimum)
+        ok = [(math.log(t[key]), math.log(t["error_mean"])) for t in tries
               if t.get("status") == "complete" and t.get("error_mean")]
         slope = 1.0
         if len(ok) >= 2:
             (a0, b0), (a1, b1) = ok[-2], ok[-1]
             if a1 != a0 and (b1 - b0) / (a1 - a0) > 0.1:
                 slope = (b1 - b0) / (a1 - a0)
-        # a step of at most a factor 10 either way
         step = max(min((math.log(target) - ok[-1][1]) / slope, math.log(10)), -math.log(10))
-        eta = math.exp(ok[-1][0] + step)
+        x = math.exp(ok[-1][0] + step)
     done = [t for t in tries if t.get("status") == "complete" and t.get("error_mean")]
     best = min(done, key=lambda t: abs(math.log(t["error_mean"] / target))) if done else tries[-1]
     return best, tries
@@ -375,6 +379,7 @@ def to_row(case: str, solver: str, threads: int, code: str, role: str, r: dict,
         "case": case, "solver": solver, "threads": threads, "code": code, "role": role,
         "status": r.get("status", ""), "reason": r.get("reason", ""),
         "eta": r.get("eta", ""), "max_error_pct": "" if max_error_pct is None else max_error_pct,
+        "dt_max_s": r.get("dt_max", (r.get("read_back") or {}).get("cfl_max_timestepsize", "")),
         "t_end_s": t_end, "t_final_s": r.get("t_final", ""), "wall_s": r.get("wall_seconds", ""),
         "steps": r.get("steps", ""),
         "dt_mean_s": r.get("dt_mean", ""), "dt_min_s": r.get("dt_min", ""),
@@ -397,80 +402,112 @@ def time_to_solution(case: str = "dam_break_3d", solvers=("dfsph",), threads=(1,
                      resolution: str | None = None, overrides: dict | None = None,
                      samples: int = SAMPLES, max_error_percent: float = SPLASH_MAX_ERROR_PERCENT,
                      cfl_factor: float | None = None, cfl_max_dt: float | None = None,
-                     match_error: bool = False, match_runs: int = 4, peer_venv: str | None = None,
+                     match_error: bool = False, match_param: str = "eta", match_runs: int = 4,
+                     peer_venv: str | None = None,
                      timeout: float | None = None, log=None) -> tuple[list[dict], dict]:
     """Every (solver, thread count): SPlisHSPlasH's counterpart first (the solver registry's
     ``peers["splishsplash"]``), then ours. ``match_error``: at the first thread count, ours is
-    rerun with eta from ``match_eta`` until its measured mean error is SPlisHSPlasH's (the
-    error does not depend on the thread count: results are bit-identical across threads);
-    the other thread counts then run at the matched eta. Returns (rows, settings)."""
-    log = log or (lambda m: print(m, file=sys.stderr, flush=True))
+    rerun with ``match_param`` (eta, or dt: our largest step) from ``match_parameter`` until
+    its measured mean error is SPlisHSPlasH's (the error does not depend on the thread count:
+    results are bit-identical across threads); the other thread counts then run at the value
+    found. Returns (rows, settings)."""
+    if match_param not in ("eta", "dt"):
+        raise LpsphError(f"match_param must be eta or dt, got {match_param!r}")
     c = case_setup(case, quick, resolution)
     t_end = float(c["t_end"] if t_end is None else t_end)
-    base = {"scene": c["scene"], "params": c["params"], "resolution": c.get("resolution"),
-            "t_end": t_end, "sample_dt": t_end / max(samples, 1),
-            "overrides": dict(overrides or {})}
     label = c["scene"] + ("" if c["params"] == CASES.get(c["scene"], {}).get("params")
                           else "(" + ",".join(f"{k}={v}" for k, v in c["params"].items()) + ")")
     py = peer_python(peer_venv)
-    why = splash_ready(py)
-    settings = {"case": label, "t_end_s": t_end, "sample_dt_s": base["sample_dt"],
+    ctx = {"base": {"scene": c["scene"], "params": c["params"], "resolution": c.get("resolution"),
+                    "t_end": t_end, "sample_dt": t_end / max(samples, 1),
+                    "overrides": dict(overrides or {})},
+           "label": label, "eta": eta, "python": py, "why": splash_ready(py),
+           "peer": {"max_error_percent": max_error_percent, "cfl_factor": cfl_factor,
+                    "cfl_max_dt": cfl_max_dt},
+           "match": match_param if match_error else None, "match_runs": match_runs,
+           "timeout": timeout, "log": log or (lambda m: print(m, file=sys.stderr, flush=True))}
+    settings = {"case": label, "t_end_s": t_end, "sample_dt_s": ctx["base"]["sample_dt"],
                 "splishsplash": {"cflMethod": 1, "maxError_pct": max_error_percent,
                                  "cflFactor": cfl_factor or "default",
                                  "cflMaxTimeStepSize": cfl_max_dt or "default",
                                  "boundaryHandlingMethod": "0 (Akinci 2012 particles)"},
                 "lpsph": {"eta": eta if eta is not None else "default",
-                          "overrides": base["overrides"], "match_error": match_error},
-                "splishsplash_status": why or "ready"}
+                          "overrides": ctx["base"]["overrides"],
+                          "match_error": match_param if match_error else "no"},
+                "splishsplash_status": ctx["why"] or "ready"}
     rows = []
     for solver in solvers:
-        peer = registry.record(solver).peers.get("splishsplash")
-        matched_eta = eta
-        for k, th in enumerate(threads):
-            job = dict(base, solver=solver, threads=th)
-            if peer not in SPLASH_METHODS:
-                p = {"status": "not run", "reason": f"no SPlisHSPlasH counterpart with a density "
-                     f"tolerance ({peer or 'none'})"}
-            elif why:
-                p = {"status": "not installed", "reason": why}
-            else:
-                log(f"[{th} thread(s)] {label}: SPlisHSPlasH {peer} to t = {t_end:g} s")
-                p = run_splash(dict(job, method=SPLASH_METHODS[peer],
-                                    max_error_percent=max_error_percent, cfl_factor=cfl_factor,
-                                    cfl_max_dt=cfl_max_dt), py, timeout)
-            settings["splishsplash"]["read_back"] = p.get("read_back",
-                                                          settings["splishsplash"].get("read_back"))
-            rows.append(to_row(label, solver, th, "splishsplash", "run", p, t_end,
-                               max_error_percent))
-
-            def ours(e, job=job, th=th, solver=solver):
-                log(f"[{th} thread(s)] {label}: lpsph {solver}, eta {e if e is not None else 'default'}"
-                    f", to t = {t_end:g} s")
-                return run_ours_isolated(dict(job, eta=e), timeout)
-
-            target = p.get("error_mean") if p.get("status") == "complete" else None
-            if match_error and k == 0 and target:
-                start = eta if eta is not None else resolve_eta(c["scene"], solver)
-                best, tries = match_eta(ours, target, start, match_runs)
-                for t in tries:
-                    if t is not best:
-                        rows.append(to_row(label, solver, th, "lpsph", "match_try", t, t_end))
-                matched_eta = best.get("eta", eta)
-                if best.get("error_mean"):
-                    best = dict(best, reason=f"measured mean error {100 * best['error_mean']:.3g} "
-                                f"% against SPlisHSPlasH's {100 * target:.3g} % after "
-                                f"{len(tries)} run(s)")
-                rows.append(to_row(label, solver, th, "lpsph", "matched", best, t_end))
-                continue
-            o = ours(matched_eta)
-            rows.append(to_row(label, solver, th, "lpsph",
-                               "matched" if match_error and target else "run", o, t_end))
+        rows += _solver_rows(ctx, solver, threads, settings)
     return rows, settings
 
 
-def resolve_eta(scene: str, solver: str) -> float:
+def _splash(ctx: dict, solver: str, th: int) -> dict:
+    peer = registry.record(solver).peers.get("splishsplash")
+    if peer not in SPLASH_METHODS:
+        return {"status": "not run",
+                "reason": f"no SPlisHSPlasH counterpart with a density tolerance ({peer or 'none'})"}
+    if ctx["why"]:
+        return {"status": "not installed", "reason": ctx["why"]}
+    ctx["log"](f"[{th} thread(s)] {ctx['label']}: SPlisHSPlasH {peer} to t = "
+               f"{ctx['base']['t_end']:g} s")
+    job = dict(ctx["base"], solver=solver, threads=th, method=SPLASH_METHODS[peer], **ctx["peer"])
+    return run_splash(job, ctx["python"], ctx["timeout"])
+
+
+def _ours(ctx: dict, solver: str, th: int, value) -> dict:
+    """Our run at ``value`` of the matched parameter (eta, or dt; None: the default)."""
+    param = ctx["match"] or "eta"
+    ctx["log"](f"[{th} thread(s)] {ctx['label']}: lpsph {solver}, {param} "
+               f"{value if value is not None else 'default'}, to t = {ctx['base']['t_end']:g} s")
+    job = dict(ctx["base"], solver=solver, threads=th, eta=ctx["eta"])
+    if param == "eta":
+        job["eta"] = value
+    elif value is not None:
+        job["overrides"] = dict(job["overrides"], dt=value)
+    return run_ours_isolated(job, ctx["timeout"])
+
+
+def _solver_rows(ctx: dict, solver: str, threads, settings: dict) -> list[dict]:
+    """SPlisHSPlasH's and our rows of one solver at every thread count (module docstring)."""
+    label, t_end, param = ctx["label"], ctx["base"]["t_end"], ctx["match"]
+    key = "dt_max" if param == "dt" else "eta"  # where a result holds the matched value
+    value = ctx["eta"] if param != "dt" else ctx["base"]["overrides"].get("dt")
+    rows = []
+    for k, th in enumerate(threads):
+        p = _splash(ctx, solver, th)
+        if p.get("read_back"):
+            settings["splishsplash"]["read_back"] = p["read_back"]
+        rows.append(to_row(label, solver, th, "splishsplash", "run", p, t_end,
+                           ctx["peer"]["max_error_percent"]))
+        target = p.get("error_mean") if p.get("status") == "complete" else None
+        if param is None or not target:
+            rows.append(to_row(label, solver, th, "lpsph", "run", _ours(ctx, solver, th, value),
+                               t_end))
+            continue
+        if k > 0:
+            rows.append(to_row(label, solver, th, "lpsph", "matched",
+                               _ours(ctx, solver, th, value), t_end))
+            continue
+        start = value if value is not None else default_value(ctx["base"]["scene"], solver, param)
+        best, tries = match_parameter(lambda v, th=th: _ours(ctx, solver, th, v), target, float(start),
+                                      key, ctx["match_runs"])
+        rows += [to_row(label, solver, th, "lpsph", "match_try", t, t_end)
+                 for t in tries if t is not best]
+        value = best.get(key, value)
+        if best.get("error_mean"):
+            best = dict(best, reason=f"{param} matched: measured mean error "
+                        f"{100 * best['error_mean']:.3g} % against SPlisHSPlasH's "
+                        f"{100 * target:.3g} % after {len(tries)} run(s)")
+        rows.append(to_row(label, solver, th, "lpsph", "matched", best, t_end))
+    return rows
+
+
+def default_value(scene: str, solver: str, param: str) -> float:
+    """Our default eta [1], or dt (the largest step [s]: the solver record's default_dt)."""
     from lpsph.inputs.config import resolve
 
+    if param == "dt":
+        return registry.record(solver).default_dt or 1e-3
     return float(resolve(scene, {"solver": solver}, where="bench --to-solution").get("eta"))
 
 
@@ -523,16 +560,17 @@ def _f(v, spec=".3g"):
 
 
 def markdown(rows: list[dict]) -> str:
-    head = ("| case | solver | threads | code | role | status | eta / maxError [%] | wall [s] | "
-            "steps | dt mean [s] | dt min [s] | dt limits | iterations | error mean [%] | "
-            "error max, time mean [%] | error max [%] | own error mean / max [%] |")
-    lines = [head, "|" + "---|" * 17]
+    head = ("| case | solver | threads | code | role | status | eta / maxError [%] | "
+            "dt max [s] | wall [s] | steps | dt mean [s] | dt min [s] | dt limits | iterations | "
+            "error mean [%] | error max, time mean [%] | error max [%] | "
+            "own error mean / max [%] |")
+    lines = [head, "|" + "---|" * 18]
     for r in rows:
         tol = _f(r["eta"]) if r["code"] == "lpsph" else _f(r["max_error_pct"])
         st = r["status"] + (f": {r['reason']}" if r["reason"] else "")
         lines.append(
             f"| {r['case']} | {r['solver']} | {r['threads']} | {r['code']} | {r['role']} | {st} | "
-            f"{tol} | {_f(r['wall_s'])} | {r['steps'] or '-'} | {_f(r['dt_mean_s'])} | "
+            f"{tol} | {_f(r['dt_max_s'])} | {_f(r['wall_s'])} | {r['steps'] or '-'} | {_f(r['dt_mean_s'])} | "
             f"{_f(r['dt_min_s'])} | {r['dt_limits'] or '-'} | {_f(r['iterations_mean'])} | "
             f"{_f(r['error_mean_pct'])} | {_f(r['error_max_mean_pct'])} | "
             f"{_f(r['error_max_pct'])} | {_f(r['own_error_mean_pct'])} / "

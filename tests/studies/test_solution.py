@@ -87,20 +87,21 @@ def test_error_summary_and_sampling_rule():
     assert tts.sample_due(1.0, 2.0, 1.0)  # the last step always
 
 
-def test_match_eta_finds_the_target_and_stops_where_eta_does_not_move_the_error():
+def test_match_parameter_finds_the_target_and_stops_where_eta_does_not_move_the_error():
     runs = []
 
     def measure(eta):  # error = 0.05 eta^0.6
         runs.append(eta)
         return {"status": "complete", "eta": eta, "error_mean": 0.05 * eta**0.6}
 
-    best, tries = tts.match_eta(measure, target=1e-3, eta0=0.01, runs=6)
+    best, tries = tts.match_parameter(measure, target=1e-3, x0=0.01, runs=6)
     assert abs(best["error_mean"] / 1e-3 - 1) <= 0.05 and len(tries) <= 4
     assert best["eta"] == pytest.approx((1e-3 / 0.05) ** (1 / 0.6), rel=0.1)
-    best, tries = tts.match_eta(lambda e: {"status": "complete", "eta": e, "error_mean": 2e-4},
-                                target=1e-3, eta0=0.01, runs=6)
-    assert len(tries) == 2 and best["eta"] == 0.01
-    best, tries = tts.match_eta(lambda e: {"status": "failed", "reason": "x"}, 1e-3, 0.01)
+    best, tries = tts.match_parameter(
+        lambda e: {"status": "complete", "dt_max": e, "error_mean": 2e-4}, target=1e-3, x0=0.01,
+        key="dt_max", runs=6)
+    assert len(tries) == 2 and best["dt_max"] == 0.01
+    best, tries = tts.match_parameter(lambda e: {"status": "failed", "reason": "x"}, 1e-3, 0.01)
     assert len(tries) == 1 and best["status"] == "failed"
 
 
@@ -134,15 +135,14 @@ def test_quick_time_to_solution_end_to_end(tmp_path):
     """`lpsph bench --to-solution --quick --threads 1 --record DIR`: our row complete to t_end
     with its measured and own errors equal (DFSPH's final density is the summation of the
     probe); SPlisHSPlasH's row complete and measured where pysplishsplash is installed in the
-    peers' environment, said why not otherwise; the record named and headed."""
+    peers' environment, said why not otherwise; a quick run writes no record."""
     p = subprocess.run([sys.executable, "-c", "from lpsph.cli.main import main; main()",
                         "bench", "--to-solution", "--quick", "--threads", "1",
                         "--results", str(tmp_path), "--record", str(tmp_path / "rec")],
                        capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr
-    recs = list((tmp_path / "rec").glob("time_to_solution-*.csv"))
-    assert len(recs) == 1
-    rows = {r["code"]: r for r in tts.read_csv(recs[0])}
+    assert not (tmp_path / "rec").exists() and "no record written" in p.stderr
+    rows = {r["code"]: r for r in tts.read_csv(tmp_path / "bench" / "time_to_solution-quick.csv")}
     o, s = rows["lpsph"], rows["splishsplash"]
     assert o["status"] == "complete" and float(o["t_final_s"]) == pytest.approx(0.05)
     assert int(o["steps"]) > 0 and float(o["wall_s"]) > 0 and int(o["samples"]) > 1
