@@ -154,3 +154,14 @@ def test_quick_time_to_solution_end_to_end(tmp_path):
         assert "2.19" in s["version"]
     else:
         assert s["status"] == "not installed" and s["reason"]
+
+
+def test_bench_needs_a_scene_without_to_solution_and_a_known_case_with_it():
+    from click.testing import CliRunner
+    from lpsph.cli.main import cli
+
+    r = CliRunner().invoke(cli, ["bench"])
+    assert r.exit_code == 2 and "missing argument SCENE" in r.output
+    r = CliRunner().invoke(cli, ["bench", "--to-solution", "water_drop_3d", "--threads", "1",
+                                 "--peer-venv", "/nonexistent"])
+    assert r.exit_code != 0 and "unknown case 'water_drop_3d'" in r.output + str(r.exception)
