@@ -296,7 +296,10 @@ def run_splash(job: dict, python: Path, timeout: float | None = None) -> dict:
 
     scene = build_scene(job["scene"], job.get("resolution") or "1", **job["params"])
     if scene.dim != 3:
-        return {"status": "not run", "reason": "the SPlisHSPlasH scene of this benchmark is 3D"}
+        # their support is 4 r for particles 2 r apart (twice the spacing); our 2D dam break
+        # has h = 1.2 dx (support 2.4 dx): no set-up has both the same particles and support
+        return {"status": "not run", "reason": "3D only (their support is twice their particle "
+                "spacing, our 2D dam break's 2.4 spacings)"}
     cfg = resolve(job["scene"], {**job["params"], "solver": job["solver"]},
                   where="bench --to-solution")
     wjob = {"t_end": job["t_end"], "sample_dt": job["sample_dt"], "method": job["method"],
