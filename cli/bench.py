@@ -61,16 +61,17 @@ from lpsph.inputs import registry
               help="--to-solution: density samples per run, one per t_end/SAMPLES of "
                    "simulated time")
 @click.option("--match-error", is_flag=True,
-              help="--to-solution: rerun ours with eta from a secant on log(error) against "
-                   "log(eta) until its measured mean error is SPlisHSPlasH's (at the first "
-                   "thread count; the others at the eta found)")
+              help="--to-solution: rerun ours with eta (see --match-on) from a secant on "
+                   "log(error) against log(eta) until its measured mean error is SPlisHSPlasH's "
+                   "(at the first thread count; the others at the values found)")
 @click.option("--match-on", "match_param", type=click.Choice(["eta", "dt"]), default="eta",
               show_default=True,
-              help="--to-solution --match-error: the parameter of ours to vary: eta, or dt (our "
-                   "largest step; our CFL rule still applies), where eta cannot reach "
-                   "SPlisHSPlasH's error (every step at its minimum iterations)")
-@click.option("--match-runs", type=click.IntRange(min=1), default=4, show_default=True,
-              help="--to-solution --match-error: at most this many runs of ours per solver")
+              help="--to-solution --match-error: the parameter of ours to vary: eta (then dt "
+                   "where eta does not move the error, every step at its minimum iterations), "
+                   "or dt alone (our largest step; our CFL rule still applies)")
+@click.option("--match-runs", type=click.IntRange(min=1), default=5, show_default=True,
+              help="--to-solution --match-error: at most this many runs of ours per solver "
+                   "(eta and dt together)")
 @click.option("--peer-max-error", type=click.FloatRange(min=0, min_open=True), default=0.1,
               show_default=True,
               help="[%] --to-solution: SPlisHSPlasH's maxError (a mean density error)")

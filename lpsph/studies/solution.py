@@ -127,6 +127,26 @@ def case_setup(case: str, quick: bool, resolution: str | None = None) -> dict:
     return c
 
 
+def scene_overrides(c: dict, overrides: dict | None) -> dict:
+    """The run overrides less the scene's own parameters, which go into the case's scene
+    parameters ``c["params"]`` (typed), so that SPlisHSPlasH's scene is built from them too.
+    Returns the run overrides left."""
+    from lpsph.inputs.scenes import SCENES
+
+    over = dict(overrides or {})
+    names = set(SCENES[c["scene"]].params)
+    scene_keys = [k for k in over if k in names]
+    if scene_keys:
+        from lpsph.inputs.config import resolve
+
+        cfg = resolve(c["scene"], {**c["params"], **{k: over[k] for k in scene_keys}},
+                      where="bench --to-solution")
+        for k in scene_keys:
+            c["params"][k] = cfg.scene_params[k]
+            del over[k]
+    return over
+
+
 def splash_geometry(scene) -> dict:
     """Fluid lattice and tank of our dam_break_3d for SPlisHSPlasH's scene file (their walls
     are particles on the tank faces: the faces go on our first wall layer, dx/2 outside ours,
@@ -337,18 +357,19 @@ def run_splash(job: dict, python: Path, timeout: float | None = None) -> dict:
 
 
 def match_parameter(measure, target: float, x0: float, key: str = "eta", runs: int = 4,
-                    rtol: float = 0.05):
+                    rtol: float = 0.05, first: dict | None = None):
     """The value of our parameter ``key`` (eta, or dt: our largest step) whose measured mean
     error is ``target``: a secant on log(error) against log(value) from x0, the first step
     assuming error proportional to the value, each step at most a factor 10. ``measure(x)``
     runs ours and returns its result (``key`` and ``error_mean`` in it); at most ``runs``
     runs, stopping when one is within rtol of the target, or when two runs gave the same
-    error (the parameter does not move it there). Returns (the result nearest the target,
-    every result)."""
+    error (the parameter does not move it there). ``first``: the result at x0 when it is
+    already measured (counted among the runs, not returned again). Returns (the result
+    nearest the target, every result measured here)."""
     tries = []
     x = x0
-    for _ in range(max(runs, 1)):
-        r = measure(x)
+    for i in range(max(runs, 1)):
+        r = first if (i == 0 and first is not None) else measure(x)
         e = r.get("error_mean")
         tries.append(r)
         if r.get("status") != "complete" or not e or e <= 0:
@@ -368,7 +389,7 @@ def match_parameter(measure, target: float, x0: float, key: str = "eta", runs: i
         x = math.exp(ok[-1][0] + step)
     done = [t for t in tries if t.get("status") == "complete" and t.get("error_mean")]
     best = min(done, key=lambda t: abs(math.log(t["error_mean"] / target))) if done else tries[-1]
-    return best, tries
+    return best, [t for t in tries if t is not first]
 
 
 def _pct(v):
@@ -405,18 +426,19 @@ def time_to_solution(case: str = "dam_break_3d", solvers=("dfsph",), threads=(1,
                      resolution: str | None = None, overrides: dict | None = None,
                      samples: int = SAMPLES, max_error_percent: float = SPLASH_MAX_ERROR_PERCENT,
                      cfl_factor: float | None = None, cfl_max_dt: float | None = None,
-                     match_error: bool = False, match_param: str = "eta", match_runs: int = 4,
+                     match_error: bool = False, match_param: str = "eta", match_runs: int = 5,
                      peer_venv: str | None = None,
                      timeout: float | None = None, log=None) -> tuple[list[dict], dict]:
     """Every (solver, thread count): SPlisHSPlasH's counterpart first (the solver registry's
     ``peers["splishsplash"]``), then ours. ``match_error``: at the first thread count, ours is
-    rerun with ``match_param`` (eta, or dt: our largest step) from ``match_parameter`` until
-    its measured mean error is SPlisHSPlasH's (the error does not depend on the thread count:
-    results are bit-identical across threads); the other thread counts then run at the value
-    found. Returns (rows, settings)."""
+    rerun with ``match_param`` (eta, then dt where eta does not move the error; or dt alone)
+    from ``match_parameter`` until its measured mean error is SPlisHSPlasH's (``_match``; the
+    error does not depend on the thread count: results are bit-identical across threads); the
+    other thread counts then run at the values found. Returns (rows, settings)."""
     if match_param not in ("eta", "dt"):
         raise LpsphError(f"match_param must be eta or dt, got {match_param!r}")
     c = case_setup(case, quick, resolution)
+    overrides = scene_overrides(c, overrides)
     t_end = float(c["t_end"] if t_end is None else t_end)
     label = c["scene"] + ("" if c["params"] == CASES.get(c["scene"], {}).get("params")
                           else "(" + ",".join(f"{k}={v}" for k, v in c["params"].items()) + ")")
@@ -457,24 +479,54 @@ def _splash(ctx: dict, solver: str, th: int) -> dict:
     return run_splash(job, ctx["python"], ctx["timeout"])
 
 
-def _ours(ctx: dict, solver: str, th: int, value) -> dict:
-    """Our run at ``value`` of the matched parameter (eta, or dt; None: the default)."""
-    param = ctx["match"] or "eta"
-    ctx["log"](f"[{th} thread(s)] {ctx['label']}: lpsph {solver}, {param} "
-               f"{value if value is not None else 'default'}, to t = {ctx['base']['t_end']:g} s")
-    job = dict(ctx["base"], solver=solver, threads=th, eta=ctx["eta"])
-    if param == "eta":
-        job["eta"] = value
-    elif value is not None:
-        job["overrides"] = dict(job["overrides"], dt=value)
+def _ours(ctx: dict, solver: str, th: int, eta, dt) -> dict:
+    """Our run at eta [1] and largest step dt [s] (None: the defaults, or --eta / --set dt)."""
+    ctx["log"](f"[{th} thread(s)] {ctx['label']}: lpsph {solver}, eta "
+               f"{eta if eta is not None else 'default'}, dt {dt if dt is not None else 'default'}"
+               f", to t = {ctx['base']['t_end']:g} s")
+    job = dict(ctx["base"], solver=solver, threads=th, eta=eta)
+    if dt is not None:
+        job["overrides"] = dict(job["overrides"], dt=dt)
     return run_ours_isolated(job, ctx["timeout"])
+
+
+def _stuck(tries: list[dict]) -> bool:
+    """Whether the last two runs gave the same error (the parameter does not move it)."""
+    return len(tries) >= 2 and tries[-1].get("error_mean") == tries[-2].get("error_mean")
+
+
+def _match(ctx: dict, solver: str, th: int, target: float):
+    """``match_parameter`` on eta (then, where eta does not move the error, as where every
+    step is at its minimum iterations, on dt at the eta found) or on dt alone (``--match-on
+    dt``). Returns (the result nearest the target, every result, eta, dt)."""
+    scene, runs = ctx["base"]["scene"], ctx["match_runs"]
+    eta, dt = ctx["eta"], ctx["base"]["overrides"].get("dt")
+    tries: list[dict] = []
+    if ctx["match"] == "eta":
+        start = eta if eta is not None else default_value(scene, solver, "eta")
+        best, tries = match_parameter(lambda v: _ours(ctx, solver, th, v, dt), target,
+                                      float(start), "eta", runs)
+        eta = best.get("eta", eta)
+        if not (_stuck(tries) and best.get("error_mean")):
+            return best, tries, eta, dt
+        if abs(math.log(best["error_mean"] / target)) <= math.log(1.05):
+            return best, tries, eta, dt
+    seed = best if tries else None  # the eta search's nearest run: already at (eta, dt)
+    start = seed["dt_max"] if seed else (dt if dt is not None else
+                                         default_value(scene, solver, "dt"))
+    left = max(runs - len(tries), 1) + (1 if seed else 0)  # --match-runs in all, the seed one
+    best_dt, more = match_parameter(lambda v: _ours(ctx, solver, th, eta, v), target,
+                                    float(start), "dt_max", left, first=seed)
+    tries += more
+    done = [t for t in tries if t.get("status") == "complete" and t.get("error_mean")]
+    best = min(done, key=lambda t: abs(math.log(t["error_mean"] / target))) if done else best_dt
+    return best, tries, best.get("eta", eta), best.get("dt_max", dt)
 
 
 def _solver_rows(ctx: dict, solver: str, threads, settings: dict) -> list[dict]:
     """SPlisHSPlasH's and our rows of one solver at every thread count (module docstring)."""
-    label, t_end, param = ctx["label"], ctx["base"]["t_end"], ctx["match"]
-    key = "dt_max" if param == "dt" else "eta"  # where a result holds the matched value
-    value = ctx["eta"] if param != "dt" else ctx["base"]["overrides"].get("dt")
+    label, t_end = ctx["label"], ctx["base"]["t_end"]
+    eta, dt = ctx["eta"], ctx["base"]["overrides"].get("dt")
     rows = []
     for k, th in enumerate(threads):
         p = _splash(ctx, solver, th)
@@ -483,22 +535,19 @@ def _solver_rows(ctx: dict, solver: str, threads, settings: dict) -> list[dict]:
         rows.append(to_row(label, solver, th, "splishsplash", "run", p, t_end,
                            ctx["peer"]["max_error_percent"]))
         target = p.get("error_mean") if p.get("status") == "complete" else None
-        if param is None or not target:
-            rows.append(to_row(label, solver, th, "lpsph", "run", _ours(ctx, solver, th, value),
-                               t_end))
+        if ctx["match"] is None or not target:
+            rows.append(to_row(label, solver, th, "lpsph", "run",
+                               _ours(ctx, solver, th, eta, dt), t_end))
             continue
         if k > 0:
             rows.append(to_row(label, solver, th, "lpsph", "matched",
-                               _ours(ctx, solver, th, value), t_end))
+                               _ours(ctx, solver, th, eta, dt), t_end))
             continue
-        start = value if value is not None else default_value(ctx["base"]["scene"], solver, param)
-        best, tries = match_parameter(lambda v, th=th: _ours(ctx, solver, th, v), target, float(start),
-                                      key, ctx["match_runs"])
+        best, tries, eta, dt = _match(ctx, solver, th, target)
         rows += [to_row(label, solver, th, "lpsph", "match_try", t, t_end)
                  for t in tries if t is not best]
-        value = best.get(key, value)
         if best.get("error_mean"):
-            best = dict(best, reason=f"{param} matched: measured mean error "
+            best = dict(best, reason=f"matched: measured mean error "
                         f"{100 * best['error_mean']:.3g} % against SPlisHSPlasH's "
                         f"{100 * target:.3g} % after {len(tries)} run(s)")
         rows.append(to_row(label, solver, th, "lpsph", "matched", best, t_end))

@@ -165,3 +165,47 @@ def test_bench_needs_a_scene_without_to_solution_and_a_known_case_with_it():
     r = CliRunner().invoke(cli, ["bench", "--to-solution", "water_drop_3d", "--threads", "1",
                                  "--peer-venv", "/nonexistent"])
     assert r.exit_code != 0 and "unknown case 'water_drop_3d'" in r.output + str(r.exception)
+
+
+def test_scene_parameters_set_on_the_command_line_build_both_codes_scenes():
+    c = tts.case_setup("dam_break_3d", quick=True)
+    left = tts.scene_overrides(c, {"particles_across": "6", "eta": "0.02"})
+    assert c["params"] == {"particles_across": 6} and left == {"eta": "0.02"}
+
+
+def test_match_parameter_starts_from_a_result_already_measured():
+    runs = []
+
+    def measure(dt):
+        runs.append(dt)
+        return {"status": "complete", "dt_max": dt, "error_mean": 0.5 * dt}
+
+    first = {"status": "complete", "dt_max": 1e-3, "error_mean": 5e-4}
+    best, tries = tts.match_parameter(measure, 2e-3, 1e-3, "dt_max", runs=4, first=first)
+    assert runs[0] == pytest.approx(4e-3) and first not in tries
+    assert best["dt_max"] == pytest.approx(4e-3)
+
+
+def test_match_goes_on_over_dt_where_eta_does_not_move_the_error(monkeypatch):
+    """A solver at its minimum iterations: the error follows dt alone. The eta secant stops
+    after two runs, the dt secant starts from the nearest of them and meets the target; no
+    more runs than --match-runs in all; --match-on dt skips eta."""
+    jobs = []
+
+    def fake(job, timeout=None):
+        jobs.append(job)
+        dt = job["overrides"].get("dt", 1e-3)
+        return {"status": "complete", "eta": job["eta"] or 0.01, "dt_max": dt,
+                "error_mean": 0.1 * dt**1.5}
+
+    monkeypatch.setattr(tts, "run_ours_isolated", fake)
+    ctx = {"base": {"scene": "dam_break_3d", "overrides": {}, "t_end": 1.0}, "label": "x",
+           "eta": None, "match": "eta", "match_runs": 5, "timeout": None, "log": lambda m: None}
+    target = 0.1 * 4e-3**1.5
+    best, tries, eta, dt = tts._match(ctx, "dfsph", 1, target)
+    assert abs(best["error_mean"] / target - 1) <= 0.05 and dt == pytest.approx(4e-3, rel=0.04)
+    assert len(jobs) == len(tries) <= 5 and "dt" not in jobs[0]["overrides"]
+    assert jobs[1]["eta"] != jobs[0]["eta"] and "dt" in jobs[2]["overrides"]
+    jobs.clear()
+    best, tries, eta, dt = tts._match(dict(ctx, match="dt"), "dfsph", 1, target)
+    assert all(j["eta"] is None for j in jobs) and dt == pytest.approx(4e-3, rel=0.04)
