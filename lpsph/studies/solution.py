@@ -576,8 +576,8 @@ def write_csv(rows: list[dict], path: Path | str, settings: dict) -> Path:
             "date": time.strftime("%Y-%m-%dT%H:%M:%S"), "host": platform.node(),
             "cpu_count": os.cpu_count(), "python": platform.python_version(),
             "numba": numba.__version__, "numpy": np.__version__,
-            "lpsph": _lpsph_version(),
-            "splishsplash": next((r["version"] for r in rows
+            "lpsph_version": _lpsph_version(),
+            "splishsplash_version": next((r["version"] for r in rows
                                   if r["code"] == "splishsplash" and r["version"]), "not run")}
     tmp = path.with_name(path.name + ".tmp")
     with open(tmp, "w", newline="") as fh:

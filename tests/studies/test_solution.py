@@ -115,6 +115,7 @@ def test_record_csv_has_the_columns_and_the_settings_in_its_header(tmp_path):
     path = tts.write_csv(rows, tmp_path / "t.csv", {"splishsplash": {"cflMethod": 1}})
     text = path.read_text()
     assert "# splishsplash: {\"cflMethod\": 1}" in text and "# commit: " in text
+    assert "# lpsph_version: " in text and "# splishsplash_version: not run" in text
     back = tts.read_csv(path)
     need = {"case", "solver", "threads", "code", "wall_s", "steps", "dt_mean_s",
             "iterations_mean", "error_mean_pct", "error_max_mean_pct"}
