@@ -1,11 +1,13 @@
 """The inputs of a run, read by every layer above: the parameter table (``params``), the
-scene definitions (``scenes``; the periodic ones in ``periodic_scenes`` and those with an
-exact solution in ``verification_scenes``, registered here)
+scene definitions (``scenes``; the periodic ones in ``periodic_scenes``, those with an
+exact solution in ``verification_scenes`` and those built to an experiment's geometry in
+``experiment_scenes``, registered here)
 and their resolution into a validated run configuration (``config``). Nothing here
 imports the numba core, the solvers or the time loop.
 """
 
 from lpsph.inputs import (
+    experiment_scenes,  # noqa: F401  (registers the scenes of the experiments)
     periodic_scenes,  # noqa: F401  (registers the periodic scenes)
     verification_scenes,  # noqa: F401  (registers the exact-solution scenes)
 )

@@ -57,6 +57,11 @@ class Scene:
     # periodic axis k wraps the box [period_lo_k, period_lo_k + period_k) (lpsph.core.periodic)
     period: np.ndarray | None = None
     period_lo: np.ndarray | None = None  # (dim,) [m] lower corner of the periodic box
+    # (k, dim) [m] pressure sensors on a wall face, recorded by every run of the scene as
+    # sensor_pressure_<k> (lpsph.run.probes.WallSensors); None: no sensors
+    wall_sensors: np.ndarray | None = None
+    wall_sensor_normal: np.ndarray | None = None  # (dim,) unit normal of that wall, into the fluid
+    sensor_offset: float = 0.5  # [dx] the sensors' probe points lie this far into the fluid
 
     @property
     def n_fluid(self) -> int:

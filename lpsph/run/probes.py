@@ -21,6 +21,17 @@ builds the observers a run asks for:
   centre sits half a spacing below the surface it represents, so a resting column of n
   particles reads n dx), NaN when the column is empty. A drop or spray particle above the
   bulk inside the column counts as surface.
+* ``sensor_pressure_<k>`` [Pa], automatically for a scene with wall sensors
+  (``Scene.wall_sensors``: the experiment scenes, ``lpsph.inputs.experiment_scenes``): a
+  sensor sits on a wall face, where the fluid fills only half of a kernel support, and the
+  wall particles carry a pressure only with the Adami wall model (the others give p_b = 0).
+  So the sensor reads the fluid: the Shepard-normalised pressure above at the sensor moved
+  ``Scene.sensor_offset`` dx (0.5) along the wall's normal into the fluid, onto the centre
+  line of the first fluid row. The normalisation makes the half-empty support a weighted
+  mean of the fluid particles within 2h of that point (for every solver and wall model
+  alike); a mean taken up to 2h from the wall reads a little less than the face's pressure
+  while the pressure falls away from the wall (at an impact), which is part of what the
+  probe's radius 2h does to a peak (docs/validation.md).
 * ``front_position`` [m], automatically for the dam-break scenes (dam_break_2d,
   dam_break_3d): the distance of the surge front from the wall the column starts against
   (x = ``wall_x``, the fluid flows towards +x). The particles in the floor band
@@ -45,7 +56,8 @@ from lpsph._jit import njit
 from lpsph.core.kernels import w_cubic
 from lpsph.inputs.params import parse_points
 
-DAM_BREAK_SCENES = ("dam_break_2d", "dam_break_3d")
+DAM_BREAK_SCENES = ("dam_break_2d", "dam_break_3d", "dam_break_buchner_2d",
+                    "dam_break_lobovsky_3d")
 
 
 # -- numba kernels ------------------------------------------------------------------------
@@ -148,6 +160,34 @@ class PressureProbes:
                 for name, pt in zip(self.variables, self.points2, strict=True)}
 
 
+class WallSensors(PressureProbes):
+    """The scene's wall sensors (module docstring): the Shepard pressure at each sensor moved
+    ``scene.sensor_offset`` dx into the fluid along ``scene.wall_sensor_normal``."""
+
+    def __init__(self, scene, fluid):
+        self.sensors = [tuple(float(v) for v in pt) for pt in scene.wall_sensors]
+        normal = np.asarray(scene.wall_sensor_normal, dtype=np.float64)
+        shift = float(scene.sensor_offset) * scene.dx * normal
+        points = [tuple(float(v) for v in np.asarray(pt) + shift) for pt in self.sensors]
+        super().__init__(points, scene, fluid)
+        self.offset = float(scene.sensor_offset)
+        self.variables = {
+            f"sensor_pressure_{k}": ("Pa", f"pressure sensor on the wall at {_fmt(pt)} m: "
+                                     "Shepard-normalised SPH pressure of the fluid particles at "
+                                     f"{_fmt(q)} m, {self.offset:g} dx into the fluid (NaN: no "
+                                     "fluid within 2h)")
+            for k, (pt, q) in enumerate(zip(self.sensors, points, strict=True))}
+
+    def attrs(self) -> dict:
+        out = {}
+        for name, pt, q in zip(self.variables, self.sensors, self.points2, strict=True):
+            out[f"{name}_position"] = ",".join(f"{v:g}" for v in pt)
+            out[f"{name}_probe_point"] = ",".join(f"{v:.9g}" for v in q)
+        out["sensor_method"] = (f"Shepard-normalised fluid pressure within 2h of the sensor "
+                                f"moved {self.offset:g} dx into the fluid")
+        return out
+
+
 class HeightProbes:
     def __init__(self, points, scene, fluid):
         self.points2 = points
@@ -222,7 +262,8 @@ def _check_inside(points, axes, scene, name) -> None:
 
 
 def make_observers(cfg, scene, fluid) -> list:
-    """The observers a run asks for (probe_pressure, probe_height) plus the dam-break front."""
+    """The observers a run asks for (probe_pressure, probe_height) plus the scene's wall
+    sensors and the dam-break front."""
     obs = []
     pp = parse_points(cfg.get("probe_pressure"), scene.dim, "probe_pressure")
     _check_inside(pp, range(scene.dim), scene, "probe_pressure")
@@ -232,6 +273,8 @@ def make_observers(cfg, scene, fluid) -> list:
     _check_inside(ph, (0, 2)[: scene.dim - 1], scene, "probe_height")
     if ph:
         obs.append(HeightProbes(ph, scene, fluid))
+    if getattr(scene, "wall_sensors", None) is not None and len(scene.wall_sensors):
+        obs.append(WallSensors(scene, fluid))
     if scene.name in DAM_BREAK_SCENES:
         obs.append(FrontPosition(scene, fluid))
     return obs

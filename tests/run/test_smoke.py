@@ -28,6 +28,8 @@ RESOLUTION = {
     "elliptical_drop_2d": "0.5",  # 1264
     "periodic_box_2d": "1",  # 900
     "periodic_box_3d": "0.75",  # 1331
+    "dam_break_buchner_2d": "0.5",  # 450
+    "dam_break_lobovsky_3d": "0.5",  # 1000
 }
 DT = 1e-5  # [s] the largest step: below every scene's WCSPH sound-speed limit at these resolutions
 STEPS = 3
@@ -58,6 +60,8 @@ def test_three_steps(scene, solver):
     assert res.steps == STEPS and ds.sizes["step"] == STEPS
     np.testing.assert_allclose(ds["dt"].values, DT, rtol=1e-9)
     for v in ds.data_vars:
+        if v.startswith("sensor_pressure_"):  # a far wall's sensor: NaN until the fluid is there
+            continue
         assert np.isfinite(ds[v].values).all(), v
     err = ds["density_error_max"].values
     assert (ds["density_error_mean"].values >= 0).all() and (err >= 0).all()
