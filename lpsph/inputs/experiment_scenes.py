@@ -17,7 +17,7 @@ import numpy as np
 from lpsph import LpsphError
 from lpsph.inputs.geometry import box_walls, lattice, wall_layers
 from lpsph.inputs.params import Param, parse_points
-from lpsph.inputs.scenes import Scene, SceneDef, _bnd, _cells, check_positive, h_param, register
+from lpsph.inputs.scenes import Scene, SceneDef, boundary_param, cell_count, check_positive, h_param, register
 
 
 def parse_heights(text: str, name: str, wall_height: float) -> list[float]:
@@ -59,9 +59,9 @@ def dam_break_buchner_2d(res: float, column_height: float, column_width: float,
     _fits("dam_break_buchner_2d", column_width, column_height, tank_length, tank_height)
     ny = max(1, int(round(particles_high * res)))
     dx = column_height / ny
-    nx = _cells(column_width, dx)
-    nt = max(nx, _cells(tank_length, dx))
-    nh = max(ny, _cells(tank_height, dx))
+    nx = cell_count(column_width, dx)
+    nt = max(nx, cell_count(tank_length, dx))
+    nh = max(ny, cell_count(tank_height, dx))
     W = nt * dx
     ys = parse_heights(sensor_heights, "dam_break_buchner_2d", nh * dx)
     xf = lattice((0.0, 0.0), (nx, ny), dx)
@@ -99,10 +99,10 @@ def dam_break_lobovsky_3d(res: float, column_height: float, column_length: float
     _fits("dam_break_lobovsky_3d", column_length, column_height, tank_length, tank_height)
     ny = max(1, int(round(particles_high * res)))
     dx = column_height / ny
-    nx = _cells(column_length, dx)
-    nt = max(nx, _cells(tank_length, dx))
-    nz = _cells(tank_width, dx)
-    nh = max(ny, _cells(tank_height, dx))
+    nx = cell_count(column_length, dx)
+    nt = max(nx, cell_count(tank_length, dx))
+    nz = cell_count(tank_width, dx)
+    nh = max(ny, cell_count(tank_height, dx))
     L, B = nt * dx, nz * dx
     lo = (0.0, 0.0, -0.5 * B)
     ys = parse_heights(sensor_heights, "dam_break_lobovsky_3d", nh * dx)
@@ -144,7 +144,7 @@ register(SceneDef(
                                 positive=True),
         **_sensor_params("0.12", "the right wall (default 0.2H)"),
         "h_over_dx": h_param(),
-        "boundary": _bnd(),
+        "boundary": boundary_param(),
     },
     "2D dam break of Buchner (2002): column 2H x H, H = 0.6 m, tank 5.366H; pressure at 0.2H "
     "on the far wall",
@@ -166,7 +166,7 @@ register(SceneDef(
                                 positive=True),
         **_sensor_params("0.003;0.015;0.03;0.08", "the downstream wall's centre line"),
         "h_over_dx": h_param(1.0),
-        "boundary": _bnd(),
+        "boundary": boundary_param(),
     },
     "3D dam break of Lobovsky et al. (2014): column 0.6 x 0.3 m across a 0.15 m wide tank "
     "1.61 m long; sensors at 3, 15, 30, 80 mm on the downstream wall",

@@ -236,7 +236,7 @@ def _ball(centre, radius, dx) -> np.ndarray:
     return np.asarray(centre, dtype=np.float64)[None, :] + off
 
 
-def _cells(length: float, dx: float) -> int:
+def cell_count(length: float, dx: float) -> int:
     return max(1, int(round(length / dx)))
 
 
@@ -250,9 +250,9 @@ def _pool_tank(name, res, dx0, width, depth, wall_height, h_over_dx, boundary):
     """A square tank width x width centred at x = z = 0, filled to ``depth``: returns
     (dx, n cells across, fluid cells deep, wall cells high, lo, pool particles, walls)."""
     dx = dx0 / res
-    n = _cells(width, dx)
-    nd = _cells(depth, dx)
-    nh = max(nd, _cells(wall_height, dx))
+    n = cell_count(width, dx)
+    nd = cell_count(depth, dx)
+    nh = max(nd, cell_count(wall_height, dx))
     lo = (-0.5 * n * dx, 0.0, -0.5 * n * dx)
     xf = lattice(lo, (n, nd, n), dx)
     xb = box_walls(lo, (n, nh, n), dx, nh, wall_layers(h_over_dx, boundary))
@@ -318,12 +318,12 @@ def double_dam_break_3d(res: float, tank_width: float, column_width: float,
                     column_height=column_height, wall_height=wall_height, dx=dx,
                     h_over_dx=h_over_dx)
     d = dx / res
-    n = _cells(tank_width, d)
-    c = _cells(column_width, d)
-    ch = _cells(column_height, d)
+    n = cell_count(tank_width, d)
+    c = cell_count(column_width, d)
+    ch = cell_count(column_height, d)
     if 2 * c > n:
         raise LpsphError("double_dam_break_3d: two columns do not fit across the tank")
-    nh = max(ch, _cells(wall_height, d))
+    nh = max(ch, cell_count(wall_height, d))
     lo = (-0.5 * n * d, 0.0, -0.5 * n * d)
     a = lattice(lo, (c, ch, c), d)
     b = lattice((lo[0] + (n - c) * d, 0.0, lo[2] + (n - c) * d), (c, ch, c), d)
@@ -352,8 +352,8 @@ def dam_break_3d(res: float, tank_length: float, tank_height: float, tank_width:
                                     ("tank_width", tank_width))})
     c = max(1, int(round(particles_across * res)))
     d = column_size / c
-    nx = max(c, _cells(tank_length, d))
-    ny = max(c, _cells(tank_height, d))
+    nx = max(c, cell_count(tank_length, d))
+    ny = max(c, cell_count(tank_height, d))
     nz = max(c, _centred_cells(tank_width, d, c))
     lo = (-0.5 * nx * d, 0.0, -0.5 * nz * d)
     xf = lattice((lo[0], 0.0, -0.5 * c * d), (c, c, c), d)
@@ -386,7 +386,7 @@ def h_param(default=1.2):
                  "(kernel support 2h)", positive=True)
 
 
-def _bnd():
+def boundary_param():
     return Param("boundary", str, "filled", "", "wall model: filled (layers filling the "
                  "support, V_b = dx^d) or akinci (one layer, V_b = 1/sum W)",
                  choices=("filled", "akinci"))
@@ -401,7 +401,7 @@ def _resting_tank(width: float, width_help: str, h_over_dx: Param) -> dict:
         "tank_height": Param("tank_height", float, 0.3, "m", "side-wall height", positive=True),
         "dx": Param("dx", float, 0.01, "m", "particle spacing at resolution 1", positive=True),
         "h_over_dx": h_over_dx,
-        "boundary": _bnd(),
+        "boundary": boundary_param(),
     }
 
 
@@ -428,7 +428,7 @@ register(SceneDef(
         "particles_across": Param("particles_across", int, 48, "1",
                                   "particles across the column at resolution 1", positive=True),
         "h_over_dx": h_param(),
-        "boundary": _bnd(),
+        "boundary": boundary_param(),
     },
     "2D dam break, column a x 2a in a tank 4a wide (paper Table 1, Table 2)",
 ))
@@ -452,8 +452,8 @@ def jet_2d(res: float, jet_width: float, jet_height: float, speed: float, gap: f
     so c_s = sqrt(2 g0 H / eta) >= speed / sqrt(eta) (10 x speed at eta = 1 %)."""
     check_positive(jet_width=jet_width, jet_height=jet_height, speed=speed, gap=gap, dx=dx)
     d = dx / res
-    nx, ny, ng = _cells(jet_width, d), _cells(jet_height, d), _cells(gap, d)
-    nt, nh = nx + ng, max(4 * ny, _cells(2 * jet_height, d))
+    nx, ny, ng = cell_count(jet_width, d), cell_count(jet_height, d), cell_count(gap, d)
+    nt, nh = nx + ng, max(4 * ny, cell_count(2 * jet_height, d))
     xf = lattice((0.0, 0.0), (nx, ny), d)
     v = np.zeros_like(xf)
     v[:, 0] = speed
@@ -476,7 +476,7 @@ register(SceneDef(
                      positive=True),
         "dx": Param("dx", float, 0.005, "m", "particle spacing at resolution 1", positive=True),
         "h_over_dx": h_param(),
-        "boundary": _bnd(),
+        "boundary": boundary_param(),
     },
     "2D fast jet (block at 5 m/s) hitting a wall (stress test)",
 ))
@@ -494,7 +494,7 @@ def _drop_params(width, depth, wall, radius, top):
                           positive=True),
         "dx": Param("dx", float, 0.01, "m", "particle spacing at resolution 1", positive=True),
         "h_over_dx": h_param(1.0),
-        "boundary": _bnd(),
+        "boundary": boundary_param(),
     }
 
 
@@ -516,7 +516,7 @@ register(SceneDef(
         "wall_height": Param("wall_height", float, 0.96, "m", "side-wall height", positive=True),
         "dx": Param("dx", float, 0.01, "m", "particle spacing at resolution 1", positive=True),
         "h_over_dx": h_param(1.0),
-        "boundary": _bnd(),
+        "boundary": boundary_param(),
     },
     "3D double dam break: two columns 0.3 x 0.48 x 0.3 m in opposite corners of a 1 x 1 m tank",
 ))
@@ -540,7 +540,7 @@ register(SceneDef(
         "particles_across": Param("particles_across", int, 48, "1",
                                   "particles along the cube edge at resolution 1", positive=True),
         "h_over_dx": h_param(1.0),
-        "boundary": _bnd(),
+        "boundary": boundary_param(),
         "lid": Param("lid", bool, False, "", "close the tank with a lid at tank_height"),
     },
     "3D dam break: 1 m cube against the wall x = -2 m of a 4 x 3 x 1.5 m tank",
