@@ -87,3 +87,13 @@ def test_part_writes_its_files(tmp_path):
     assert df.solver.tolist() == ["wcsph"] and df.status[0] == "complete"
     assert math.isnan(df.T_impact[0]) and df.T_end[0] == pytest.approx(0.4)
     assert df.probe_radius_m[0] == pytest.approx(2 * 1.2 * 0.04)
+
+
+def test_the_command_line_offers_every_validation_part():
+    from lpsph.cli.validate import validate_cmd
+
+    from lpsph.studies.validate import PARTS
+
+    part = next(p for p in validate_cmd.params if p.name == "parts")
+    assert tuple(part.type.choices) == PARTS
+    assert {"wall_pressure", "wall_pressure_3d"} <= set(PARTS)
