@@ -59,8 +59,10 @@ class Case:
 CASES = {
     "buchner_2d": Case("buchner_2d", "dam_break_buchner_2d", "buchner_2002_wall_pressure_2d.csv",
                        "Buchner 2002 (experiment, 0.2H)", 7.4, None),
-    # the 3D case runs WCSPH (the baseline) and DFSPH (the cheapest incompressible solver
-    # per simulated second in 3D, docs/iisph-dfsph.md) by default, to fit its time
+    # the 3D case runs two solvers by default, one weakly compressible (WCSPH, the paper's
+    # baseline) and one incompressible (DFSPH), to keep the slower part to two runs
+    # (measured at resolution 1, one thread: 77 s and 44 s); wall_pressure_part(solvers=)
+    # runs any others
     "lobovsky_3d": Case("lobovsky_3d", "dam_break_lobovsky_3d",
                         "lobovsky_2014_wall_pressure_3mm.csv",
                         "Lobovsky et al. 2014 (experiment, 3 mm)", 7.0, ("wcsph", "dfsph")),
