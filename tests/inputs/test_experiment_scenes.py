@@ -45,7 +45,6 @@ def test_a_run_records_the_sensors_with_their_probe_points():
     beside them, the probe points dx/2 into the fluid; the sensor reads what a probe at its
     probe point reads."""
     sc = build_scene("dam_break_buchner_2d", "0.5", sensor_heights="0.12;0.3")
-    # the left wall, where the water is at the start: sensors there read its pressure
     over = {"solver": "wcsph", "resolution": "0.5", "t_end": 3e-4, "dt": 1e-4,
             "sensor_heights": "0.12;0.3", "probe_pressure": f"{sc.attrs['tank_length'] - sc.dx / 2},0.12"}
     ds = simulate(resolve("dam_break_buchner_2d", over), None).dataset
