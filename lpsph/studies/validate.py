@@ -35,6 +35,11 @@ Outputs go to ``<results>/validation/`` (the runs' NetCDF files to ``validation/
 * **Goals** (``lpsph.studies.verify.goals``): each case's error against its goal, per solver
   and resolution, from the tables in the folder (also those of earlier calls):
   ``verification_goals.csv``/``.md``.
+* **Wall pressure** (``--part wall_pressure``: dam_break_buchner_2d, every solver;
+  ``--part wall_pressure_3d``: dam_break_lobovsky_3d, WCSPH and DFSPH): the pressure on the
+  downstream wall against Buchner (2002) and Lobovsky et al. (2014): impact time, peak and
+  plateau (``lpsph.studies.verify.wall_pressure``). ``wall_pressure_<case>.csv``/``.md``,
+  ``wall_pressure_<case>_series.csv``, ``wall_pressure_<case>.png``/``.pdf``.
 * **Resolution study** (``--study resolution``; WCSPH at three resolution factors): the
   front RMS deviation from the experiment and from the finest run, and the RMS relative
   hydrostatic pressure error (hydrostatic_2d), against dx. ``resolution_study.csv``/``.md``,
@@ -48,6 +53,7 @@ experiment.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -71,7 +77,7 @@ def dam_solvers() -> tuple:
 HYDRO = {"solver": "wcsph", "alpha": 0.3}
 # the parts of ``run_validation`` (the default runs the first two); the exact-solution cases
 # are modules of ``lpsph.studies.verify``
-PARTS = ("hydrostatic", "surge", "elliptical_drop")
+PARTS = ("hydrostatic", "surge", "elliptical_drop", "wall_pressure", "wall_pressure_3d")
 # the parts with an exact solution, whose tables give the work–precision figure
 EXACT_PARTS = ("elliptical_drop",)
 T_MAX = 3.2  # [1] dimensionless end time of the dam-break runs (experiment up to 3.10)
@@ -92,10 +98,11 @@ def _settings(quick: bool, resolution: str | None, study_resolutions=None) -> di
     if quick:
         s = {"resolution": resolution or "0.5", "t_hydro_2d": 1.0, "t_hydro_3d": 0.3,
              "T_max": 2.0, "study": ("0.25", "0.375", "0.5"),
-             "drop_resolution": resolution or "0.25"}
+             "drop_resolution": resolution or "0.25", "wall_resolution": resolution or "0.5"}
     else:
         s = {"resolution": resolution or "1", "t_hydro_2d": 2.0, "t_hydro_3d": 0.5,
-             "T_max": T_MAX, "study": ("0.5", "1", "2"), "drop_resolution": resolution or "1"}
+             "T_max": T_MAX, "study": ("0.5", "1", "2"), "drop_resolution": resolution or "1",
+             "wall_resolution": resolution or "1"}
     if study_resolutions:
         s["study"] = tuple(study_resolutions)
     return s
@@ -321,76 +328,120 @@ def _study_figure(df, path: Path) -> list[Path]:
     return save_figure(fig, path)
 
 
+@dataclass
+class Part:
+    """What a part of ``run_validation`` is given: the folder, the settings, the flags."""
+
+    vdir: Path
+    s: dict
+    quick: bool
+    study: bool
+    tag: str
+    threads: int | None
+    log: object
+
+    @property
+    def rdir(self) -> Path:
+        return self.vdir / "runs"
+
+
+def hydrostatic_part(c: Part) -> list[Path]:
+    import pandas as pd
+
+    vdir, s, quick, res = c.vdir, c.s, c.quick, c.s["resolution"]
+    rows, summ = [], []
+    for label, params in hydro_solvers(every=not quick):
+        for scene, t_end in (("hydrostatic_2d", s["t_hydro_2d"]),
+                             ("hydrostatic_3d", s["t_hydro_3d"])):
+            r, sm = hydrostatic(scene, res, t_end, c.rdir, c.threads, c.log, label, params)
+            rows += r
+            summ.append(sm)
+    per = pd.DataFrame(rows)
+    sm = pd.DataFrame(summ)
+    per.to_csv(vdir / "hydrostatic.csv", index=False)
+    sm.to_csv(vdir / "hydrostatic_summary.csv", index=False)
+    show = per.assign(rel_error_pct=100 * per.rel_error).drop(columns=["rel_error"])
+    text = (f"Hydrostatic tanks, {c.tag}: WCSPH with alpha = 0.3"
+            + (" (the quick variant runs it alone)" if quick else
+               " and every other solver at its defaults")
+            + ": pressure probes in the middle of the tank, averaged over the last quarter "
+            "of the run, against rho0 g z (z below the measured free surface).\n\n"
+            + _md(show) + "\nSummary (v_max: largest particle speed at the end):\n\n"
+            + _md(sm))
+    (vdir / "hydrostatic.md").write_text(text)
+    return [vdir / "hydrostatic.csv", vdir / "hydrostatic_summary.csv", vdir / "hydrostatic.md"]
+
+
+def surge_part(c: Part) -> list[Path]:
+    import pandas as pd
+
+    vdir = c.vdir
+    exp = load_experiment()
+    rows, curves, series = [], [], []
+    for label, params in dam_solvers():
+        row, T, Z = surge_front(label, params, c.s["resolution"], c.s["T_max"], c.rdir,
+                                c.threads, c.log)
+        rows.append(row)
+        curves.append((label, params["solver"], T, Z, row["delay_T"]))
+        series.append(pd.DataFrame({"method": label, "T": T, "Z": Z}))
+    df = pd.DataFrame(rows)
+    df.to_csv(vdir / "surge_front.csv", index=False)
+    pd.concat(series).to_csv(vdir / "surge_front_series.csv", index=False)
+    (vdir / "surge_front.md").write_text(
+        f"Dam-break surge front Z = x/a against T = t sqrt(2g/a), {c.tag}, against Koshizuka "
+        "& Oka (1996) at their T in (0, T_end], T_end the end of the run or T_far_wall, "
+        "when the simulated front reaches the far wall (x >= W - dx/2), whichever is "
+        "first. rms_dZ, max_abs_dZ: RMS and max |Z_sim - Z_exp| as run; delay_T (delay_s "
+        "in seconds): the start delay T0 that minimises the RMS of Z_sim(T - T0) - "
+        f"Z_exp(T) (T0 in {DELAY_RANGE[0]:g}-{DELAY_RANGE[1]:g}; the experiment's gate "
+        "took time to lift), with rms_dZ_fitted, max_abs_dZ_fitted over points_fitted "
+        "points. The other columns: what each run rests on, as in Table 1 and 2 "
+        "(wall penetrations, clamp events and the energy they removed, stalled steps, "
+        "steps at max_iterations, measured density error in %).\n\n" + _md(df))
+    return [vdir / "surge_front.csv", vdir / "surge_front_series.csv", vdir / "surge_front.md",
+            *_front_figure(curves, exp, vdir / "surge_front", f"2D dam break surge front, {c.tag}")]
+
+
+def elliptical_drop_runs(c: Part) -> list[Path]:
+    from lpsph.studies.verify.elliptical_drop import elliptical_drop_part
+
+    drop_res = c.s["study"] if c.study else (c.s["drop_resolution"],)
+    out = elliptical_drop_part(c.vdir, drop_res, c.threads, c.log, md=_md)
+    return out + (write_convergence(c.vdir, "elliptical_drop", md=_md) if c.study else [])
+
+
+def wall_pressure_runs(case: str):
+    def run(c: Part) -> list[Path]:
+        from lpsph.studies.verify.wall_pressure import wall_pressure_part
+
+        return wall_pressure_part(c.vdir, case, c.s["wall_resolution"], threads=c.threads,
+                                  log=c.log, md=_md, tag=c.tag)
+    return run
+
+
+# what each part runs, in the order of PARTS
+PART_RUNS = {"hydrostatic": hydrostatic_part, "surge": surge_part,
+             "elliptical_drop": elliptical_drop_runs,
+             "wall_pressure": wall_pressure_runs("buchner_2d"),
+             "wall_pressure_3d": wall_pressure_runs("lobovsky_3d")}
+
+
 def run_validation(results: Path | str = "results", quick: bool = False,
                    resolution: str | None = None, study: bool = False, parts=("hydrostatic", "surge"),
                    threads: int | None = None, log=None, study_resolutions=None) -> list[Path]:
     """Run the validation cases and write the tables and figures; returns the paths."""
-    import pandas as pd
-
     bad = [p for p in parts if p not in PARTS]
     if bad:
         raise LpsphError(f"unknown validation part {bad[0]!r}; choose from {', '.join(PARTS)}")
     s = _settings(quick, resolution, study_resolutions)
-    res = s["resolution"]
     vdir = Path(results) / "validation"
-    rdir = vdir / "runs"
-    rdir.mkdir(parents=True, exist_ok=True)
+    (vdir / "runs").mkdir(parents=True, exist_ok=True)
+    tag = f"resolution {s['resolution']}" + (" (quick)" if quick else "")
+    c = Part(vdir, s, quick, study, tag, threads, log)
     written = []
-    tag = f"resolution {res}" + (" (quick)" if quick else "")
-    if "hydrostatic" in parts:
-        rows, summ = [], []
-        for label, params in hydro_solvers(every=not quick):
-            for scene, t_end in (("hydrostatic_2d", s["t_hydro_2d"]),
-                                 ("hydrostatic_3d", s["t_hydro_3d"])):
-                r, sm = hydrostatic(scene, res, t_end, rdir, threads, log, label, params)
-                rows += r
-                summ.append(sm)
-        per = pd.DataFrame(rows)
-        sm = pd.DataFrame(summ)
-        per.to_csv(vdir / "hydrostatic.csv", index=False)
-        sm.to_csv(vdir / "hydrostatic_summary.csv", index=False)
-        show = per.assign(rel_error_pct=100 * per.rel_error).drop(columns=["rel_error"])
-        text = (f"Hydrostatic tanks, {tag}: WCSPH with alpha = 0.3"
-                + (" (the quick variant runs it alone)" if quick else
-                   " and every other solver at its defaults")
-                + ": pressure probes in the middle of the tank, averaged over the last quarter "
-                "of the run, against rho0 g z (z below the measured free surface).\n\n"
-                + _md(show) + "\nSummary (v_max: largest particle speed at the end):\n\n"
-                + _md(sm))
-        (vdir / "hydrostatic.md").write_text(text)
-        written += [vdir / "hydrostatic.csv", vdir / "hydrostatic_summary.csv", vdir / "hydrostatic.md"]
-    if "surge" in parts:
-        exp = load_experiment()
-        rows, curves, series = [], [], []
-        for label, params in dam_solvers():
-            row, T, Z = surge_front(label, params, res, s["T_max"], rdir, threads, log)
-            rows.append(row)
-            curves.append((label, params["solver"], T, Z, row["delay_T"]))
-            series.append(pd.DataFrame({"method": label, "T": T, "Z": Z}))
-        df = pd.DataFrame(rows)
-        df.to_csv(vdir / "surge_front.csv", index=False)
-        pd.concat(series).to_csv(vdir / "surge_front_series.csv", index=False)
-        (vdir / "surge_front.md").write_text(
-            f"Dam-break surge front Z = x/a against T = t sqrt(2g/a), {tag}, against Koshizuka "
-            "& Oka (1996) at their T in (0, T_end], T_end the end of the run or T_far_wall, "
-            "when the simulated front reaches the far wall (x >= W - dx/2), whichever is "
-            "first. rms_dZ, max_abs_dZ: RMS and max |Z_sim - Z_exp| as run; delay_T (delay_s "
-            "in seconds): the start delay T0 that minimises the RMS of Z_sim(T - T0) - "
-            f"Z_exp(T) (T0 in {DELAY_RANGE[0]:g}-{DELAY_RANGE[1]:g}; the experiment's gate "
-            "took time to lift), with rms_dZ_fitted, max_abs_dZ_fitted over points_fitted "
-            "points. The other columns: what each run rests on, as in Table 1 and 2 "
-            "(wall penetrations, clamp events and the energy they removed, stalled steps, "
-            "steps at max_iterations, measured density error in %).\n\n" + _md(df))
-        written += [vdir / "surge_front.csv", vdir / "surge_front_series.csv", vdir / "surge_front.md"]
-        written += _front_figure(curves, exp, vdir / "surge_front",
-                                 f"2D dam break surge front, {tag}")
-    if "elliptical_drop" in parts:
-        from lpsph.studies.verify.elliptical_drop import elliptical_drop_part
-
-        drop_res = s["study"] if study else (s["drop_resolution"],)
-        written += elliptical_drop_part(vdir, drop_res, threads, log, md=_md)
-        if study:
-            written += write_convergence(vdir, "elliptical_drop", md=_md)
+    for name in PARTS:
+        if name in parts:
+            written += PART_RUNS[name](c)
     if study:
         written += resolution_study(vdir, s, threads, log, quick)
     written += write_work_precision(vdir, [p for p in EXACT_PARTS if p in parts], md=_md)

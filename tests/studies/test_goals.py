@@ -28,9 +28,9 @@ def test_verdicts_by_solver_status_and_limit(tmp_path):
 
 def test_a_goal_without_its_column_is_not_measured_and_no_table_writes_nothing(tmp_path):
     assert vg.write_goals(tmp_path) == []
-    pd.DataFrame({"method": ["DFSPH"], "solver": ["dfsph"], "dx": [0.02], "status": ["complete"],
-                  "impact_time_error_pct": [3.0]}).to_csv(tmp_path / "wall_pressure.csv",
-                                                          index=False)
+    pd.DataFrame({"method": ["DFSPH"], "solver": ["dfsph"], "dx_m": [0.02],
+                  "status": ["complete"], "T_impact_error_pct": [3.0]}
+                 ).to_csv(tmp_path / "wall_pressure_buchner_2d.csv", index=False)
     t = vg.goal_table(tmp_path)
-    wp = t[t.case == "wall_pressure"].set_index("measure")["verdict"]
-    assert sorted(wp) == ["met", "not measured"]
+    wp = t[t.case == "wall_pressure_buchner_2d"]
+    assert sorted(wp.verdict) == ["met", "not measured"] and (wp.dx == 0.02).all()

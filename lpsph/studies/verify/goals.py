@@ -34,11 +34,12 @@ GOALS = (
          ("dfsph", "pcisph")),
     Goal("poiseuille", "L2 error of v_x(y) at steady state, % of v_max", "error_pct", 2.0),
     Goal("cavity", "RMS of u and v over Ghia's centre-line points, % of U", "error_pct", 5.0),
-    Goal("wall_pressure", "first impact's time against the experiment's", "impact_time_error_pct",
-         5.0),
-    Goal("wall_pressure", "mean plateau pressure against the experiment's",
-         "plateau_error_pct", 10.0),
-)
+) + tuple(
+    g for case in ("wall_pressure_buchner_2d", "wall_pressure_lobovsky_3d") for g in (
+        Goal(case, "first impact's time at sensor 0 against the experiment's",
+             "T_impact_error_pct", 5.0),
+        Goal(case, "mean plateau pressure (T 3 to 5) against the experiment's",
+             "plateau_error_pct", 10.0)))
 
 
 def _verdict(goal: Goal, row) -> str:
@@ -71,7 +72,7 @@ def goal_table(vdir: Path):
             r = r.to_dict()
             v = r.get(goal.column, math.nan)
             rows.append({**base, "method": r.get("method", r.get("solver", "")),
-                         "solver": r.get("solver", ""), "dx": r.get("dx", math.nan),
+                         "solver": r.get("solver", ""), "dx": r.get("dx", r.get("dx_m", math.nan)),
                          "error_pct": v, "verdict": _verdict(goal, r)})
     return pd.DataFrame(rows)
 
