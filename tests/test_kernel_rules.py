@@ -118,6 +118,7 @@ REFERENCES = {
     "lpsph.core.surface._dijkstra": f"{_REFS}::test_surface_distance_dijkstra_matches_scipy",
     # the solvers' own kernels
     "lpsph.solvers.wcsph.tait": "tests/solvers/test_solver_kernel_refs.py::test_tait_matches_numpy",
+    "lpsph.solvers.wcsph.tait_signed": "tests/solvers/test_solver_kernel_refs.py::test_tait_matches_numpy",
     "lpsph.solvers.pcisph.pcisph_update_pressure": "tests/solvers/test_solver_kernel_refs.py::"
                                                    "test_pcisph_pressure_update_matches_numpy",
     "lpsph.solvers.iisph.diagonal_sums": "tests/solvers/test_iisph_dfsph.py::test_aii_and_alpha_match_numpy"

@@ -144,7 +144,8 @@ class State:
         self.v = np.zeros((n, 3)) if scene.v_fluid is None else pad3(scene.v_fluid)
         self.ids = np.arange(n, dtype=np.int64)
         self.rho = np.full(n, fluid.rho0)
-        self.p = np.zeros(n)
+        self.p = (np.zeros(n) if scene.p_over_rho0 is None
+                  else fluid.rho0 * np.asarray(scene.p_over_rho0, dtype=np.float64))
         self.t = 0.0
         self.step = 0
         self.persistent: dict[str, np.ndarray] = {}
@@ -434,12 +435,17 @@ class PhaseTimer:
         return self._name or "other"
 
 
-def make_fluid(scene: Scene, rho0: float, gravity: float) -> Fluid:
+def make_fluid(scene: Scene, rho0: float, gravity: float,
+               body_force: tuple[float, ...] | None = None) -> Fluid:
     """The fluid constants of a scene: gravity [m/s^2] along -y, none in a scene without
-    gravity (``Scene.gravity`` False, whatever the run's value)."""
+    gravity (``Scene.gravity`` False, whatever the run's value), plus the body force per
+    unit mass ``body_force`` [m/s^2] (dim components; None or zero: none, the gravity
+    vector exactly as without it)."""
     g = np.zeros(3)
     if scene.gravity:
         g[1] = -gravity
+    if body_force is not None and any(body_force):
+        g[: len(body_force)] += np.asarray(body_force, dtype=np.float64)
     if not (scene.dx > 0 and scene.h > 0 and math.isfinite(scene.h)):
         raise LpsphError("scene has a non-positive spacing or smoothing length")
     if scene.period is None:

@@ -71,6 +71,16 @@ def resolve(scene: str, overrides: dict, where: str = "", foreign: str = "error"
             raise LpsphError(
                 f"{loc}unknown parameter {key!r} for solver {solver} in scene {scene}; "
                 f"allowed: {', '.join(names)}")
+    if sdef.run_defaults is not None:
+        for key, value in sdef.run_defaults(dict(sparams), dict(params)).items():
+            if key in allowed and key not in overrides:
+                params[key] = allowed[key].parse(value, where)
+    _check(sdef, params, sparams, loc)
+    return RunConfig(scene, params, sparams)
+
+
+def _check(sdef, params: dict, sparams: dict, loc: str) -> None:
+    """The checks of a resolved run that join several parameters (LpsphError)."""
     sdef.check_resolution(params["resolution"])
     try:
         sdef.check_particles(params["resolution"], sparams)
@@ -81,6 +91,8 @@ def resolve(scene: str, overrides: dict, where: str = "", foreign: str = "error"
                          "dt): give one of them")
     parse_points(params["probe_pressure"], sdef.dim, "probe_pressure")
     parse_points(params["probe_height"], sdef.dim - 1, "probe_height")
+    if len(parse_points(params["body_force"], sdef.dim, "body_force")) > 1:
+        raise LpsphError(f"{loc}body_force is one vector FX,FY{',FZ' if sdef.dim == 3 else ''} "
+                         f"[m/s^2], got {params['body_force']!r}")
     if "min_iterations" in params and params["min_iterations"] > params["max_iterations"]:
         raise LpsphError("min_iterations must not exceed max_iterations")
-    return RunConfig(scene, params, sparams)

@@ -169,6 +169,13 @@ COMMON_PARAMS: tuple[Param, ...] = (
       "linear resolution factor (dx = dx_default / factor) or a named resolution of the scene"),
     P("rho0", float, 1000.0, "kg/m^3", "rest density", positive=True),
     P("gravity", float, 9.81, "m/s^2", "gravitational acceleration (along -y)", nonneg=True),
+    P("body_force", str, "", "m/s^2", "uniform body force per unit mass FX,FY (3D: FX,FY,FZ) "
+      "added to the gravity in every fluid particle's acceleration, also in scenes without "
+      "gravity (none: 0)", normalize=normalize_points),
+    P("pressure_clamp", str, "on", "", "on: negative pressures set to 0 and the stop tests "
+      "and density errors count compression only (a free surface cannot pull); off: signed "
+      "pressure, two-sided stop tests |rho/rho0 - 1|, for closed and periodic domains without "
+      "a free surface (docs/periodic.md)", choices=("on", "off")),
     P("alpha", float, 0.0, "1", "Monaghan artificial viscosity coefficient (0: off)",
       nonneg=True),
     P("mu", float, 0.0, "Pa s", "dynamic viscosity of the Laplacian term, paper eq. 6 (0: off; "
@@ -231,7 +238,8 @@ COMMON_PARAMS: tuple[Param, ...] = (
 # solver's own options (its registry record)
 ITERATION_PARAMS: tuple[Param, ...] = (
     P("error_norm", str, "max", "", "density-error norm that stops the iteration (compression "
-      "only): max, mean, or mean_max (mean <= eta and max <= max_error_factor eta)",
+      "only; two-sided with pressure_clamp off): max, mean, or mean_max (mean <= eta and "
+      "max <= max_error_factor eta)",
       choices=("max", "mean", "mean_max")),
     P("max_error_factor", float, 10.0, "1", "error_norm mean_max: the max error bound in units of "
       "eta", positive=True),

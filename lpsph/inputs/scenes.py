@@ -43,6 +43,9 @@ class Scene:
     domain_lo: np.ndarray  # (dim,) fluid must stay inside [lo, hi] (+ margin) [m]
     domain_hi: np.ndarray
     v_fluid: np.ndarray | None = None  # (n, dim) [m/s]
+    # (n,) [m^2/s^2] initial pressure over the rest density (the state's p is rho0 times
+    # it, rho0 the run's); None: p = 0
+    p_over_rho0: np.ndarray | None = None
     boundary_model: str = "filled"  # "filled" (V_b = dx^d) or "akinci" (V_b = 1/sum W)
     attrs: dict = field(default_factory=dict)  # geometry in metres, for the NetCDF
     # [m/s] the sound speed of the artificial viscosity and the Tait stiffness; None: from the
@@ -75,6 +78,10 @@ class SceneDef:
     params: dict[str, Param]
     description: str
     named_resolutions: dict[str, float] = field(default_factory=dict)
+    # the scene's own defaults of run parameters: (scene parameters, run parameters) ->
+    # {name: value}, applied by ``config.resolve`` to the parameters a run does not set
+    # (a verification case's viscosity from its Reynolds number, its signed pressure)
+    run_defaults: Callable[[dict, dict], dict] | None = None
 
     def resolution_factor(self, text) -> float:
         s = str(text).strip()

@@ -34,7 +34,7 @@ LPSPH_OPTIONS = (
       positive=True),
     P("domain", str, "local", "", "LPSPH integration domain: local ball or global (whole fluid)",
       choices=("local", "global")),
-    P("clamp_negative", bool, True, "", "LPSPH: clamp negative pressures at 0"),
+    P("clamp_negative", bool, True, "", "LPSPH: clamp negative pressures at 0 (not with pressure_clamp off)"),
     P("particle_radius", str, "ball", "", "LPSPH particle radius r_j: ball (the ball or disc of "
       "volume m/rho*_j, as the paper's eps = 2r/3 assumes), rest (volume m/rho0), half_dx "
       "(dx/2), h (the smoothing length) or support (the kernel support 2h)",

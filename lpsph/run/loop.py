@@ -22,6 +22,7 @@ from lpsph import LpsphError
 from lpsph.core import sph
 from lpsph.core.state import State, make_fluid
 from lpsph.inputs.config import RunConfig
+from lpsph.inputs.params import parse_points
 from lpsph.inputs.scenes import SCENES
 from lpsph.run import checks, guards
 from lpsph.run.progress import Progress
@@ -84,7 +85,8 @@ class Run:
 def setup(cfg: RunConfig) -> Run:
     """Build the scene, the fluid constants, the solver and the initial particle state."""
     scene = SCENES[cfg.scene].make(cfg.get("resolution"), **cfg.scene_params)
-    fluid = make_fluid(scene, cfg.get("rho0"), cfg.get("gravity"))
+    bf = parse_points(cfg.get("body_force"), scene.dim, "body_force")
+    fluid = make_fluid(scene, cfg.get("rho0"), cfg.get("gravity"), bf[0] if bf else None)
     solver = make_solver(cfg, fluid, scene)
     state = State(scene, fluid)
     solver.initialize(state)

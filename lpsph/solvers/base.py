@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from lpsph import LpsphError
 from lpsph.core import sph
 from lpsph.core.bundles import Viscosity
 from lpsph.core.state import Fluid, PhaseTimer, State
@@ -80,7 +81,20 @@ class Solver:
             self.c_s = float(self.scene.sound_speed)
         if cfg.get("B") is not None:
             self.c_s = math.sqrt(cfg.get("gamma") * cfg.get("B") / f.rho0)
+        if not self.c_s > 0.0 and self.alpha > 0.0:
+            raise LpsphError("the artificial viscosity (alpha > 0) needs a sound speed: "
+                             "gravity > 0 (c_s from the scene height), a scene's own sound "
+                             "speed, or B")
         self.viscous = self.alpha > 0.0 or self.mu > 0.0
+        # pressure_clamp (docs/periodic.md): on, p >= 0 and the stop tests count compression
+        # only; off, signed pressure and two-sided errors |rho/rho0 - 1|
+        self.signed = cfg.get("pressure_clamp") == "off"
+        self.p_min = -math.inf if self.signed else 0.0  # [Pa] the pressure kernels' floor
+        # a signed pressure in a domain without a free surface or walls (periodic on every
+        # axis) is fixed only up to a constant: the Jacobi solves take the mean out
+        per = self.scene.period
+        self.null_mode = bool(self.signed and per is not None and self.scene.n_boundary == 0
+                              and np.all(np.asarray(per)[: f.dim] > 0.0))
         wm = cfg.get("wall_pressure")
         self.wall_model = self.default_wall_model() if wm == "auto" else wm
         self.walls = make_wall_model(self.wall_model, f)  # its wall pressures and lists
@@ -206,9 +220,21 @@ class Solver:
         sph.density_shepard(x, rho_sum, state.nf, self.fluid.consts, out)
 
     def errors(self, rho: np.ndarray) -> tuple[float, float]:
-        """(mean, max) over particles of the compression error max(rho - rho0, 0) / rho0."""
+        """(mean, max) over particles of the compression error max(rho - rho0, 0) / rho0, or
+        with ``pressure_clamp`` off of the two-sided error |rho - rho0| / rho0."""
+        if self.signed:
+            return sph.abs_error_norms(rho, self.fluid.rho0)
         sph.density_error(rho, self.fluid.rho0, self.err)
         return sph.error_norms(self.err)
+
+    def remove_null_mode(self, p: np.ndarray) -> None:
+        """p -= mean(p) [Pa] where the pressure equation has a constant null mode (``null_mode``:
+        signed pressure, periodic on every axis, no walls): a uniform pressure exerts no
+        force on a uniform particle distribution, so the Jacobi iterations of IISPH and DFSPH
+        leave the mean free to drift; nothing otherwise. The mean is a serial NumPy sum (the
+        same for any thread count)."""
+        if self.null_mode and p.shape[0]:
+            p -= p.mean()
 
     @staticmethod
     def error_norms(err: np.ndarray) -> tuple[float, float]:

@@ -67,11 +67,13 @@ def wall_gravity_rate(gb, g, out):
 
 
 @pjit
-def masked_density_error(rho, rho0, coef, out):
-    """e_i = max(rho_i - rho0, 0) / rho0 [1] where coef_i != 0, 0 where coef_i = 0 (the
-    particles a solve leaves out)."""
+def masked_density_error(rho, rho0, coef, two_sided, out):
+    """e_i = max(rho_i - rho0, 0) / rho0 [1] (``two_sided``: |rho_i - rho0| / rho0, for signed
+    pressure) where coef_i != 0, 0 where coef_i = 0 (the particles a solve leaves out)."""
     for i in prange(rho.shape[0]):
         e = (rho[i] - rho0) / rho0
+        if two_sided:
+            e = abs(e)
         out[i] = e if e > 0.0 and coef[i] != 0.0 else 0.0
 
 
@@ -98,6 +100,10 @@ class DFSPH(IISPH):
             dt a_np) is above rest (``warm_start``, ``advected_excess``), with
             p_i <- max(p_i + omega (rho*_i - rho0) rho_i alpha_i / dt^2, 0),
          until the density stop test (eta, error_norm, stop_density); x(t + dt) = x + dt v*.
+    With ``pressure_clamp`` off both Jacobi updates are signed, both stop tests two-sided
+    (|D rho/Dt| and |rho* - rho0|), the warm starts everywhere; in a domain periodic on every
+    axis without walls each update of either solve takes the mean pressure out (the
+    constant null mode of its Poisson equation, ``Solver.remove_null_mode``).
     The paper's stiffness kappa_i is p_i / rho_i (its force -sum m (kappa_i/rho_i +
     kappa_j/rho_j) grad W_ij is sph.pressure_accel with p = kappa rho). omega is the
     ``dfsph_relaxation`` option. The paper's Algorithms 2 and 3 take the full step, omega =
@@ -119,6 +125,7 @@ class DFSPH(IISPH):
         self.eta_div = cfg.get("eta_divergence")
         self.omega = cfg.get("dfsph_relaxation")
         self.warm_start = WARM_START
+        self._ones = np.zeros(0)  # (warm_condition)
         self.n_min = int(np.ceil(DEFICIENT_FRACTION
                                  * len(prototype_gradients(fluid.dx, fluid.h, fluid.dim))))
 
@@ -150,9 +157,10 @@ class DFSPH(IISPH):
         return state.v, self.div
 
     def divergence_errors(self, rho):
-        """(mean, max) of max(D rho/Dt, 0) / rho0 [1/s] over the solved particles (rho = rho0
-        + D rho/Dt; those the solve leaves out count as 0)."""
-        masked_density_error(rho, self.fluid.rho0, self.coef_v, self.err)
+        """(mean, max) of max(D rho/Dt, 0) / rho0 [1/s] (with signed pressure |D rho/Dt| /
+        rho0) over the solved particles (rho = rho0 + D rho/Dt; those the solve leaves out
+        count as 0)."""
+        masked_density_error(rho, self.fluid.rho0, self.coef_v, self.signed, self.err)
         return self.error_norms(self.err)
 
     def _predict_divergence(self, state, dt, pv):
@@ -166,7 +174,7 @@ class DFSPH(IISPH):
         f = self.fluid
         pv = self.p_v
         warm_start(state.persistent[PV_KEY], WARM_LIMIT_DIVERGENCE, state.rho, f.rho0,
-                   self.div, 1.0 / dt, pv)
+                   self.warm_condition(self.div), 1.0 / dt, pv)
         jacobi_coefficient(self.c, state.rho, dt, self.count, self.n_min, self.coef_v)
         clear_unsolved(self.coef_v, 0.0, pv)
         self._predict_divergence(state, dt, pv)
@@ -179,13 +187,24 @@ class DFSPH(IISPH):
         self.keep_best(*best)
 
         def correct():
-            jacobi_update(pv, self.rho_star, f.rho0, self.coef_v, self.omega, pv)
+            jacobi_update(pv, self.rho_star, f.rho0, self.coef_v, self.omega, self.p_min, pv)
+            self.remove_null_mode(pv)
             self._predict_divergence(state, dt, pv)
 
         it, _, _ = self.iterate(stop, correct, None, best, self.divergence_errors)
         state.v, self.v_star = self.v_star, state.v
         np.multiply(pv, dt, out=state.persistent[PV_KEY])
         return it
+
+    def warm_condition(self, cond):
+        """Where a solve warm-starts (``warm_start``'s cond > 0): where it has something to
+        correct under the clamp (cond, a compressing particle); with signed pressure
+        everywhere (the stored negative pressures too, without the clamp's lower limit)."""
+        if not self.signed:
+            return cond
+        if self._ones.shape != cond.shape:
+            self._ones = np.ones_like(cond)
+        return self._ones
 
     def start_pressure(self, state, dt, p):
         """p^0 from the last step's p dt^2 where rho_adv > rho0 (class docstring, step 3)."""
@@ -195,8 +214,8 @@ class DFSPH(IISPH):
         else:  # a_np = g: only the walls' term is left
             wall_gravity_rate(self.pd.gb, f.g, self.div)
         advected_excess(state.rho, self.rho_star, self.div, f.rho0, dt, self.excess)
-        warm_start(state.persistent[P_KEY], WARM_LIMIT_DENSITY, state.rho, f.rho0, self.excess,
-                   1.0 / (dt * dt), p)
+        warm_start(state.persistent[P_KEY], WARM_LIMIT_DENSITY, state.rho, f.rho0,
+                   self.warm_condition(self.excess), 1.0 / (dt * dt), p)
 
     def end_pressure(self, state, dt, p):
         np.multiply(p, dt * dt, out=state.persistent[P_KEY])

@@ -164,18 +164,18 @@ def density_rate(x, u, nf, walls, consts, base, s, out):
 
 
 @pjit
-def jacobi_update(p, pred, rho0, coef, omega, out):
-    """Relaxed Jacobi step, clamped at 0 (IISPH eq. 9 with the residual of the density the
-    solve is driven by; no suction):
+def jacobi_update(p, pred, rho0, coef, omega, p_min, out):
+    """Relaxed Jacobi step, clamped at p_min (IISPH eq. 9 with the residual of the density the
+    solve is driven by; p_min = 0: no suction, -inf: signed pressure, ``pressure_clamp``):
 
-        p_i <- max(p_i + omega (pred_i - rho0) coef_i, 0)   [Pa]
+        p_i <- max(p_i + omega (pred_i - rho0) coef_i, p_min)   [Pa]
 
     pred [kg/m^3] the linearised predicted density, or the summation density at the predicted
     positions (``stop_density``), or rho0 + D rho/Dt for the divergence solve; coef from
     ``jacobi_coefficient``."""
     for i in prange(p.shape[0]):
         q = p[i] + omega * (pred[i] - rho0) * coef[i]
-        out[i] = q if q > 0.0 else 0.0
+        out[i] = q if q > p_min else p_min
 
 
 def iisph_aii(c: np.ndarray, rho: np.ndarray, dt: float) -> np.ndarray:
@@ -208,6 +208,12 @@ class IISPH(IterativeSolver):
     rho* - rho0 is the residual of Ihmsen et al.'s system A p = rho0 - rho_adv, (A p)_i =
     dt^2 D_i(a_p), applied through the shared pressure force, so each iteration is their
     eq. 9 (two pair loops, reading the pair data of the step: ``lpsph.solvers.pairs``).
+
+    With ``pressure_clamp`` off the update is signed (no max(., 0)) and the stop test
+    two-sided. In a domain periodic on every axis without walls the system has a null mode,
+    the constant pressure (no force on a uniform distribution), that Jacobi leaves free to
+    drift: each update is followed by p -= mean(p) (``Solver.remove_null_mode``). A free
+    surface or the clamp fixes the level (p = 0 there), so nothing is removed otherwise.
 
     ``stop_density`` chooses the density the iteration is driven by and stops on:
     * predicted (Ihmsen et al.): the linearised rho* above. The convergence trace holds its
@@ -370,7 +376,8 @@ class IISPH(IterativeSolver):
     def correct(self, state, dt):
         """One relaxed Jacobi update of p (``jacobi_update``), then the new prediction."""
         p = state.p
-        jacobi_update(p, self.rho_star, self.fluid.rho0, self.coef, self.omega, p)
+        jacobi_update(p, self.rho_star, self.fluid.rho0, self.coef, self.omega, self.p_min, p)
+        self.remove_null_mode(p)
         self._predict(state, dt, p)
 
     def finish_pressure(self, state, dt, mean, mx):

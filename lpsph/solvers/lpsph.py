@@ -314,7 +314,8 @@ class LPSPH(IterativeSolver):
         self.green = green
         self.dirichlet = green == "dirichlet"
         self.every = cfg.get("redistance_every")
-        self.clamp = bool(cfg.get("clamp_negative"))
+        # (pressure_clamp off: signed pressure whatever clamp_negative says, as every solver)
+        self.clamp = bool(cfg.get("clamp_negative")) and not self.signed
         self.radius_reading = cfg.get("particle_radius")
         self.radius_mode = RADIUS_MODES[self.radius_reading]
         self.radius_fixed = fixed_radius(self.radius_reading, scene.dx, fluid.h)

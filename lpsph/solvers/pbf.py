@@ -1,7 +1,8 @@
 """Position Based Fluids (Macklin & Mueller 2013, ACM TOG 32(4), 104), on the shared blocks.
 
 The density constraint of each particle (compression only, so free surfaces do not clump;
-SPlisHSPlasH's TimeStepPBF does the same):
+SPlisHSPlasH's TimeStepPBF does the same; with ``pressure_clamp`` off it is bilateral,
+C_i = rho_i / rho0 - 1, for domains without a free surface):
 
     C_i = max(rho_i / rho0 - 1, 0),   rho_i = sum_f m W_if + sum_b Psi_b W_ib       [1]
 
@@ -53,10 +54,11 @@ PBF_WALL_MODELS = ("akinci", "mirrored")
 
 
 @pjit
-def pbf_lambda(x, rho, nf, walls, consts, rho0, eps, out):
+def pbf_lambda(x, rho, nf, walls, consts, rho0, eps, bilateral, out):
     """lambda_i = -C_i / (sum_j |grad_j C_i|^2 + |grad_i C_i|^2 + eps) [m^2] (module
-    docstring), C_i = max(rho_i / rho0 - 1, 0); 0 where C_i = 0. x (n, 3) [m], rho (n,)
-    [kg/m^3] the density of x, eps [1/m^2]. The gradient sums repeat those of
+    docstring), C_i = max(rho_i / rho0 - 1, 0), or with ``bilateral`` (``pressure_clamp``
+    off) C_i = rho_i / rho0 - 1; 0 where C_i = 0. x (n, 3) [m], rho (n,) [kg/m^3] the
+    density of x, eps [1/m^2]. The gradient sums repeat those of
     ``iisph.diagonal_sums`` on purpose: this loop skips every particle with C_i = 0 (most of
     a splashing flow), which the shared pass cannot (measured: PBF's 3D step 1.15-1.27x slower
     on the shared pass)."""
@@ -66,7 +68,7 @@ def pbf_lambda(x, rho, nf, walls, consts, rho0, eps, out):
     inv_rho0 = 1.0 / rho0
     for i in prange(x.shape[0]):
         c = rho[i] * inv_rho0 - 1.0
-        if c <= 0.0:
+        if c <= 0.0 and not bilateral:
             out[i] = 0.0
             continue
         xi0 = x[i, 0]
@@ -184,7 +186,7 @@ class PBF(IterativeSolver):
                         dx=self.dx, acc=self.acc)
         walls = self.walls.bundle(state)
         pbf_lambda(self.x_star, self.rho_star, state.nf, walls, f.consts, f.rho0, self.eps,
-                   self.lam)
+                   self.signed, self.lam)
         pbf_displacement(self.x_star, self.lam, state.nf, walls, f.consts, f.rho0, self.dx)
         pbf_apply(self.x_star, self.v_star, self.dx, self.lam, 1.0 / dt, -f.rho0 / (dt * dt),
                   self.acc, state.p)

@@ -37,11 +37,11 @@ def pcisph_delta(dx: float, h: float, dim: int, dt: float, mass: float, rho0: fl
 
 
 @pjit
-def pcisph_update_pressure(p, rho_star, rho0, delta, out_p):
-    """p_i += delta (rho*_i - rho0), clamped at 0 [Pa]."""
+def pcisph_update_pressure(p, rho_star, rho0, delta, p_min, out_p):
+    """p_i += delta (rho*_i - rho0), clamped at p_min [Pa] (0, or -inf for signed pressure)."""
     for i in prange(p.shape[0]):
         q = p[i] + delta * (rho_star[i] - rho0)
-        out_p[i] = q if q > 0.0 else 0.0
+        out_p[i] = q if q > p_min else p_min
 
 
 class PCISPH(IterativeSolver):
@@ -57,7 +57,10 @@ class PCISPH(IterativeSolver):
             v* = v + dt (a_np + a_p),  x* = x + dt v*,  rho* = rho(x*),  e_k = err(rho*)
         until k >= min_iterations and e_k <= eta, or k = max_iterations, or the error has
         stopped falling (base.StopTest: the step then goes back to its best iterate).
-    The recorded error is that of the state the step ends in.
+    The recorded error is that of the state the step ends in. With ``pressure_clamp`` off
+    the update is signed and the stop test two-sided; there is no null mode to remove: the
+    pressure is the accumulated density deviation itself, whose mean in a periodic box is
+    fixed by the particle count (the lattice's summation density; 0.9998 rho0 at h = 1.2 dx).
     """
 
     def __init__(self, cfg, fluid, scene):
@@ -92,7 +95,7 @@ class PCISPH(IterativeSolver):
         (``IterativeSolver.pressure_predict``), the new x* in the second buffer, then the
         buffers swapped (``best_iterate`` returns the current ones)."""
         p = state.p
-        pcisph_update_pressure(p, self.rho_star, self.fluid.rho0, self.step_delta, p)
+        pcisph_update_pressure(p, self.rho_star, self.fluid.rho0, self.step_delta, self.p_min, p)
         if self.x_next.shape != self.x_star.shape:
             self.x_next = np.zeros_like(self.x_star)
         self.pressure_predict(state, self.x_star, self.rho_star, p, dt, self.a_np, self.x_next)

@@ -50,6 +50,25 @@ def tait(rho, rho0, B, gamma, out):
 
 
 @pjit
+def tait_signed(rho, rho0, B, gamma, out):
+    """The Tait equation of state without the clamp [Pa], p = B ((rho/rho0)^gamma - 1),
+    negative where the fluid is expanded (``pressure_clamp`` off); the powers as ``tait``'s.
+    A kernel of its own: a clamp floor passed to ``tait`` as an argument changed how LLVM
+    reassociates the repeated product, and so the last bits of the clamped pressures."""
+    ig = int(gamma)
+    if ig == gamma and 1 <= ig <= TAIT_INTEGRAL_MAX:
+        for i in prange(rho.shape[0]):
+            r = rho[i] / rho0
+            y = r
+            for _ in range(ig - 1):
+                y *= r
+            out[i] = B * (y - 1.0)
+    else:
+        for i in prange(rho.shape[0]):
+            out[i] = B * ((rho[i] / rho0) ** gamma - 1.0)
+
+
+@pjit
 def wcsph_accel(x, v, rho, p, nf, walls, consts, visc, g, out):
     """Gravity + Monaghan artificial viscosity + pressure in one pass over the pairs [m/s^2]
     (WCSPH with alpha > 0 and mu = 0: visc.mu is not read): the sum of ``sph.viscosity_accel`` and
@@ -109,6 +128,8 @@ class WCSPH(Solver):
     the paper's print drops):
         dt = min(cfl_force * min_i sqrt(h / |a_i|), cfl * h / (c_s (1 + 0.6 alpha)))
     and, when mu > 0, the viscous limit dt <= 0.125 h^2 rho0 / mu (``Solver.viscous_limit``).
+    With ``pressure_clamp`` off the EOS is signed (``tait_signed``); the pressure is
+    a function of the density, so there is no null mode to remove.
     """
 
     def __init__(self, cfg, fluid, scene):
@@ -177,7 +198,8 @@ class WCSPH(Solver):
         self.prepare(state)
         t = self.timer
         t.start("pressure")
-        tait(state.rho, f.rho0, self.B, self.gamma, state.p)
+        eos = tait_signed if self.signed else tait
+        eos(state.rho, f.rho0, self.B, self.gamma, state.p)
         if self.fused_forces:  # one pass over the pairs: gravity + viscosity + pressure
             self.fused_accel(state, self.a_p)
         else:

@@ -58,7 +58,10 @@ def test_pbf_lambda_and_displacement_match_numpy(bfac):
     lam_ref = -C / (sq + eps)
     walls = st.walls(np.zeros(st.n_wall), 0.0, bfac)
     lam = np.full(st.n, 7.0)
-    pbf_lambda(st.x, rho, st.nf, walls, fl.consts, RHO0, eps, lam)
+    pbf_lambda(st.x, rho, st.nf, walls, fl.consts, RHO0, eps, True, lam)  # bilateral
+    np.testing.assert_allclose(lam, -(rho / RHO0 - 1.0) / (sq + eps), rtol=1e-9, atol=1e-14)
+    assert (lam > 0).any()  # an expanded particle pulled in (signed pressure)
+    pbf_lambda(st.x, rho, st.nf, walls, fl.consts, RHO0, eps, False, lam)
     np.testing.assert_allclose(lam, lam_ref, rtol=1e-9, atol=1e-14)
     dx_ref = (fl.mass * ((lam[:, None] + lam[None, :])[:, :, None] * gf).sum(1)
               + bfac * lam[:, None] * np.einsum("b,ibk->ik", st.psi, gb)) / RHO0

@@ -13,7 +13,7 @@ from lpsph.solvers.dfsph import (
 from lpsph.solvers.iisph import clear_unsolved, jacobi_coefficient, jacobi_update
 from lpsph.solvers.lpsph import _increment
 from lpsph.solvers.pcisph import pcisph_update_pressure
-from lpsph.solvers.wcsph import tait
+from lpsph.solvers.wcsph import tait, tait_signed
 
 RHO0 = 1000.0
 N = 600
@@ -30,6 +30,10 @@ def test_tait_matches_numpy(gamma, rng):
     ref = np.maximum(B * ((rho / RHO0) ** gamma - 1.0), 0.0)
     np.testing.assert_allclose(p, ref, rtol=1e-12, atol=1e-9)
     assert (p == 0).any() and (p > 0).any()
+    # pressure_clamp off: the signed EOS, negative where expanded
+    tait_signed(rho, RHO0, B, gamma, p)
+    np.testing.assert_allclose(p, B * ((rho / RHO0) ** gamma - 1.0), rtol=1e-12, atol=1e-9)
+    assert (p < 0).any() and (p > 0).any()
 
 
 def test_pcisph_pressure_update_matches_numpy(rng):
@@ -39,9 +43,12 @@ def test_pcisph_pressure_update_matches_numpy(rng):
     delta = 3.7e3
     ref = np.maximum(p + delta * (rho_star - RHO0), 0.0)
     out = np.empty(N)
-    pcisph_update_pressure(p, rho_star, RHO0, delta, out)
+    pcisph_update_pressure(p, rho_star, RHO0, delta, -np.inf, out)
+    np.testing.assert_allclose(out, p + delta * (rho_star - RHO0), rtol=1e-13, atol=1e-10)
+    assert (out < 0).any()  # signed (p_min = -inf)
+    pcisph_update_pressure(p, rho_star, RHO0, delta, 0.0, out)
     np.testing.assert_allclose(out, ref, rtol=1e-13, atol=1e-10)
-    pcisph_update_pressure(p, rho_star, RHO0, delta, p)
+    pcisph_update_pressure(p, rho_star, RHO0, delta, 0.0, p)
     np.testing.assert_array_equal(p, out)
     assert (out == 0).any() and (out > 0).any()
 
@@ -66,10 +73,13 @@ def test_jacobi_coefficient_update_and_unsolved_match_numpy(rng):
     pred = RHO0 * (1.0 + rng.uniform(-0.01, 0.01, N))
     omega = 0.5
     out = np.empty(N)
-    jacobi_update(p, pred, RHO0, coef, omega, out)
+    jacobi_update(p, pred, RHO0, coef, omega, 0.0, out)
     np.testing.assert_allclose(out, np.maximum(p + omega * (pred - RHO0) * coef, 0.0), rtol=1e-12,
                                atol=1e-9)
     assert (out == 0).any() and (out > 0).any()
+    jacobi_update(p, pred, RHO0, coef, omega, -np.inf, out)  # signed pressure
+    np.testing.assert_allclose(out, p + omega * (pred - RHO0) * coef, rtol=1e-12, atol=1e-9)
+    assert (out < 0).any()
 
     vals = rng.normal(size=N)
     before = vals.copy()
@@ -92,7 +102,8 @@ def test_lpsph_increment_matches_numpy(rng):
 def test_dfsph_warm_start_kernels_match_numpy(rng):
     """warm_start: 0.5 min(stored, limit rho^2 / rho0) scale where cond > 0, else 0;
     advected_excess: rho + dt (rate_v - rho0 + dt rate_a) - rho0; wall_gravity_rate: g . G_b;
-    masked_density_error: the compression error, 0 where coef = 0."""
+    masked_density_error: the compression error (two-sided: |rho - rho0| / rho0), 0 where
+    coef = 0."""
     rho = RHO0 * (1.0 + rng.uniform(-0.02, 0.02, N))
     stored = rng.uniform(0.0, 0.5, N)
     cond = rng.normal(size=N)
@@ -117,7 +128,11 @@ def test_dfsph_warm_start_kernels_match_numpy(rng):
     np.testing.assert_allclose(out, gb @ np.array(g), rtol=1e-13, atol=1e-13)
 
     coef = np.where(rng.uniform(size=N) < 0.2, 0.0, 1.0)
-    masked_density_error(rho, RHO0, coef, out)
+    masked_density_error(rho, RHO0, coef, False, out)
     np.testing.assert_allclose(out, np.where(coef != 0, np.maximum(rho - RHO0, 0) / RHO0, 0.0),
                                rtol=1e-13, atol=0)
     assert ((coef == 0) & (rho > RHO0)).any()  # a cleared compression
+    masked_density_error(rho, RHO0, coef, True, out)  # two-sided (signed pressure)
+    np.testing.assert_allclose(out, np.where(coef != 0, np.abs(rho - RHO0) / RHO0, 0.0),
+                               rtol=1e-13, atol=0)
+    assert ((coef != 0) & (rho < RHO0) & (out > 0)).any()
