@@ -21,10 +21,13 @@ from lpsph import LpsphError
 @click.option("--study-resolutions", default=None, metavar="R1,R2,R3",
               help="[1] resolution factors of the study (default: 0.5,1,2; quick: 0.25,0.375,0.5)")
 @click.option("--part", "parts", multiple=True,
-              type=click.Choice(["hydrostatic", "surge", "elliptical_drop"]),
+              type=click.Choice(["hydrostatic", "surge", "elliptical_drop", "taylor_green"]),
               help="run only these parts (repeatable); elliptical_drop: every solver against "
                    "Monaghan's (1994) exact drop at t = 0.0076 s, at --resolution (quick: "
-                   "0.25, dx = 0.1 m) (default: hydrostatic and surge)")
+                   "0.25, dx = 0.1 m); taylor_green: every solver's kinetic-energy decay "
+                   "against the exact Taylor-Green vortex (Re = 100) to t = 0.5 s, at "
+                   "--resolution (quick: 0.5, 25 x 25 particles) (default: hydrostatic and "
+                   "surge)")
 @click.option("--threads", type=click.IntRange(min=1), default=None,
               help="[1] numba threads (default: auto, chosen step by step from measured step times)")
 @click.pass_obj

@@ -27,6 +27,10 @@ Outputs go to ``<results>/validation/`` (the runs' NetCDF files to ``validation/
   semi-major axis at t = 0.0076 s against Monaghan's (1994) exact solution
   (``lpsph.studies.verify.elliptical_drop``). ``elliptical_drop.csv``/``.md``,
   ``elliptical_drop.png``/``.pdf``.
+* **Taylor-Green vortex** (``--part taylor_green``; taylor_green_2d, every solver that runs
+  periodic scenes): E(t)/E(0), the fitted decay rate and the L1 velocity error at t = 0.5 s
+  against the exact decaying vortex (``lpsph.studies.verify.taylor_green``).
+  ``taylor_green.csv``/``.md``, ``taylor_green_series.csv``, ``taylor_green.png``/``.pdf``.
 * **Resolution study** (``--study resolution``; WCSPH at three resolution factors): the
   front RMS deviation from the experiment and from the finest run, and the RMS relative
   hydrostatic pressure error (hydrostatic_2d), against dx. ``resolution_study.csv``/``.md``,
@@ -61,7 +65,7 @@ def dam_solvers() -> tuple:
 HYDRO = {"solver": "wcsph", "alpha": 0.3}
 # the parts of ``run_validation`` (the default runs the first two); the exact-solution cases
 # are modules of ``lpsph.studies.verify``
-PARTS = ("hydrostatic", "surge", "elliptical_drop")
+PARTS = ("hydrostatic", "surge", "elliptical_drop", "taylor_green")
 T_MAX = 3.2  # [1] dimensionless end time of the dam-break runs (experiment up to 3.10)
 N_DEPTHS = 7
 
@@ -80,10 +84,11 @@ def _settings(quick: bool, resolution: str | None, study_resolutions=None) -> di
     if quick:
         s = {"resolution": resolution or "0.5", "t_hydro_2d": 1.0, "t_hydro_3d": 0.3,
              "T_max": 2.0, "study": ("0.25", "0.375", "0.5"),
-             "drop_resolution": resolution or "0.25"}
+             "drop_resolution": resolution or "0.25", "tg_resolution": resolution or "0.5"}
     else:
         s = {"resolution": resolution or "1", "t_hydro_2d": 2.0, "t_hydro_3d": 0.5,
-             "T_max": T_MAX, "study": ("0.5", "1", "2"), "drop_resolution": resolution or "1"}
+             "T_max": T_MAX, "study": ("0.5", "1", "2"), "drop_resolution": resolution or "1",
+             "tg_resolution": resolution or "1"}
     if study_resolutions:
         s["study"] = tuple(study_resolutions)
     return s
@@ -359,6 +364,10 @@ def run_validation(results: Path | str = "results", quick: bool = False,
         from lpsph.studies.verify.elliptical_drop import elliptical_drop_part
 
         written += elliptical_drop_part(vdir, (s["drop_resolution"],), threads, log, md=_md)
+    if "taylor_green" in parts:
+        from lpsph.studies.verify.taylor_green import taylor_green_part
+
+        written += taylor_green_part(vdir, (s["tg_resolution"],), threads, log, md=_md)
     if study:
         written += resolution_study(vdir, s, threads, log, quick)
     return written

@@ -28,6 +28,7 @@ RESOLUTION = {
     "elliptical_drop_2d": "0.5",  # 1264
     "periodic_box_2d": "1",  # 900
     "periodic_box_3d": "0.75",  # 1331
+    "taylor_green_2d": "0.8",  # 1600
 }
 DT = 1e-5  # [s] the largest step: below every scene's WCSPH sound-speed limit at these resolutions
 STEPS = 3
@@ -46,7 +47,7 @@ def test_three_steps(scene, solver):
     """Three steps of dt = 1e-5 s (the cap: no solver's own limit is smaller here), status
     complete, every recorded series finite, density errors finite and small, nobody lost."""
     over = {"solver": solver, "resolution": RESOLUTION[scene], "dt": DT, "t_end": STEPS * DT}
-    if solver in ("lpsph", "ilpsph") and scene.startswith("periodic"):
+    if solver in ("lpsph", "ilpsph") and build_scene(scene, RESOLUTION[scene]).period is not None:
         with pytest.raises(LpsphError, match="periodic"):  # (docs/periodic.md)
             simulate(resolve(scene, over), None)
         return
