@@ -30,7 +30,8 @@ Outputs go to ``<results>/validation/`` (the runs' NetCDF files to ``validation/
 * **Taylor-Green vortex** (``--part taylor_green``; taylor_green_2d, every solver that runs
   periodic scenes): E(t)/E(0), the fitted decay rate and the L1 velocity error at t = 0.5 s
   against the exact decaying vortex (``lpsph.studies.verify.taylor_green``).
-  ``taylor_green.csv``/``.md``, ``taylor_green_series.csv``, ``taylor_green.png``/``.pdf``.
+  ``taylor_green.csv``/``.md``, ``taylor_green_series.csv``, ``taylor_green.png``/``.pdf``;
+  with ``--study resolution`` at the study's resolution factors.
 * **Resolution study** (``--study resolution``; WCSPH at three resolution factors): the
   front RMS deviation from the experiment and from the finest run, and the RMS relative
   hydrostatic pressure error (hydrostatic_2d), against dx. ``resolution_study.csv``/``.md``,
@@ -365,9 +366,14 @@ def run_validation(results: Path | str = "results", quick: bool = False,
 
         written += elliptical_drop_part(vdir, (s["drop_resolution"],), threads, log, md=_md)
     if "taylor_green" in parts:
+        from lpsph.inputs.scenes import SCENES
         from lpsph.studies.verify.taylor_green import taylor_green_part
 
-        written += taylor_green_part(vdir, (s["tg_resolution"],), threads, log, md=_md)
+        # with the resolution study: at the study's factors (rows per factor, the figure of
+        # the finest)
+        factor = SCENES["taylor_green_2d"].resolution_factor
+        tg_res = tuple(sorted(s["study"], key=factor)) if study else (s["tg_resolution"],)
+        written += taylor_green_part(vdir, tg_res, threads, log, md=_md)
     if study:
         written += resolution_study(vdir, s, threads, log, quick)
     return written

@@ -106,5 +106,5 @@ def test_part_writes_its_table_and_figure(tmp_path, monkeypatch):
     df = pd.read_csv(tmp_path / "taylor_green.csv")
     d, lp = df.iloc[0], df.iloc[1]
     assert d.status == "complete" and d.t == pytest.approx(0.02)
-    assert abs(d.E_error_pct) < 1.0 and bool(d.goal_met)
+    assert abs(d.E_error_pct) < 1.0 and bool(d.goal_met) and bool(d.followed_exact)
     assert lp.status == "refused" and "periodic" in lp.reason

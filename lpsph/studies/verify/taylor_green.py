@@ -19,7 +19,8 @@ of every step; equal masses) over E(0) of the initial velocities:
   sum_i |v_exact(x_i, t)| (vector norms, the particles' own positions).
 
 Goal (docs/validation.md): E(0.5 s) / E(0) within 5 % of the exact value for DFSPH and
-PCISPH at the default resolution. Every registered solver runs at its defaults with the
+PCISPH at the default resolution (``goal_met``; ``followed_exact`` says whether the run also
+kept the RMS deviation over its steps within 5 %). Every registered solver runs at its defaults with the
 scene's run defaults; LPSPH and i-LPSPH refuse periodic scenes (a row says so). No parameter
 is tuned to the case. Outputs in ``<results>/validation/``: ``taylor_green.csv``/``.md``,
 ``taylor_green_series.csv`` (E / E0 against t per solver) and ``taylor_green.png``/``.pdf``
@@ -124,6 +125,8 @@ def run_vortex(label: str, params: dict, resolution: str, outdir: Path, t_end: f
                if t.size else 0.0, wall_s=r.wall_seconds)
     row["goal_met"] = (str(r.status == "complete" and abs(m["E_error_pct"]) <= GOAL_PCT)
                        if params["solver"] in GOAL_SOLVERS else "")
+    # the goal reads the end alone: whether the run followed the exact decay on its way
+    row["followed_exact"] = bool(r.status == "complete" and m["E_rms_error_pct"] <= GOAL_PCT)
     return row, np.asarray(t), np.asarray(ke) / e0
 
 
@@ -176,12 +179,13 @@ def taylor_green_part(vdir: Path, resolutions, threads=None, log=None, md=None,
             "E/E_exact - 1 over the steps (an energy that rose and fell can end near the exact "
             "value); l1_velocity_error: sum |v - v_exact| / sum |v_exact| at the end. "
             f"Goal: |E_error_pct| <= {GOAL_PCT:g} for {' and '.join(GOAL_SOLVERS)} "
-            "(goal_met).\n\n")
+            f"(goal_met); followed_exact: complete with E_rms_error_pct <= {GOAL_PCT:g} (the "
+            "goal reads the end alone).\n\n")
     cols = [c for c in ("method", "dx", "n", "status", "steps", "E_ratio", "E_ratio_exact",
                         "E_error_pct", "E_ratio_max", "E_rms_error_pct", "decay_rate",
                         "decay_rate_exact", "decay_rate_error_pct",
                         "l1_velocity_error", "iterations_mean", "density_error_abs_max_pct",
-                        "goal_met", "reason") if c in df.columns]
+                        "goal_met", "followed_exact", "reason") if c in df.columns]
     show = df[cols]
     text += md(show) if md is not None else show.to_string(index=False) + "\n"
     mdp = Path(vdir) / "taylor_green.md"
