@@ -53,8 +53,8 @@ def tait(rho, rho0, B, gamma, out):
 def tait_signed(rho, rho0, B, gamma, out):
     """The Tait equation of state without the clamp [Pa], p = B ((rho/rho0)^gamma - 1),
     negative where the fluid is expanded (``pressure_clamp`` off); the powers as ``tait``'s.
-    A kernel of its own: a clamp floor passed to ``tait`` as an argument changed how LLVM
-    reassociates the repeated product, and so the last bits of the clamped pressures."""
+    A kernel of its own, so that ``tait``, which every clamped run calls, keeps its source
+    and its machine code (a floor argument would change the loop LLVM optimises)."""
     ig = int(gamma)
     if ig == gamma and 1 <= ig <= TAIT_INTEGRAL_MAX:
         for i in prange(rho.shape[0]):
