@@ -32,12 +32,15 @@ def cavity_2d(res: float, length: float, lid_velocity: float, reynolds: float,
     without a viscous wall term, so the lid drags nothing). The lid, the wall particles above y = L (corners
     included), moves at U = ``lid_velocity`` (1 m/s) in +x; the others rest. No gravity.
 
-    Re = U L / nu (``reynolds``, 100): the scene's kinematic viscosity nu = U L / Re, which a
-    run with mu = 0 takes as mu = rho0 nu (``Scene.kinematic_viscosity``); Ghia et al.
-    tabulate Re = 100 and 1000. The sound speed of the Tait stiffness and the artificial
-    viscosity is ``sound_speed``, auto 10 U (Mach 0.1). The cavity has no free surface: its
-    pressure falls below the reference in the vortex, which a solver that clamps p at 0
-    cannot follow (the scene runs, the comparison with Ghia needs a signed pressure)."""
+    Re = U L / nu (``reynolds``, 100): the scene's run defaults (``cavity_run_defaults``,
+    applied to what a run does not set) give mu = rho0 U L / Re; Ghia et al. tabulate
+    Re = 100 and 1000. The sound speed of the Tait stiffness and the artificial viscosity is
+    ``sound_speed``, auto 10 U (Mach 0.1). The cavity has no free surface: its pressure falls
+    below the reference in the vortex, so the run defaults also sign the pressure
+    (``pressure_clamp = off``). A closed box's pressure is defined up to a constant only
+    where the solver's pressure is the solution of a Poisson equation (IISPH, DFSPH); their
+    null mode is removed only in fully periodic boxes (docs/periodic.md), so here it is left
+    to the walls' pressure terms."""
     check_positive(length=length, lid_velocity=lid_velocity, reynolds=reynolds,
                    particles_across=particles_across, h_over_dx=h_over_dx)
     n = max(1, int(round(particles_across * res)))
@@ -53,9 +56,15 @@ def cavity_2d(res: float, length: float, lid_velocity: float, reynolds: float,
                  domain_lo=np.array([0.0, 0.0]), domain_hi=np.array([n * d, n * d]),
                  boundary_model=boundary, sound_speed=c_s, gravity=False,
                  v_boundary=vb, boundary_no_slip=no_slip_flags(xb, walls),
-                 kinematic_viscosity=nu,
                  attrs=dict(cavity_length=n * d, lid_velocity=lid_velocity, reynolds=reynolds,
                             kinematic_viscosity=nu, sound_speed=c_s, n_lid=int(lid.sum())))
+
+
+def cavity_run_defaults(sparams: dict, params: dict) -> dict:
+    """The run parameters the cavity sets unless the run gives them: mu = rho0 U L / Re
+    [Pa s] (rho0 the run's) and pressure_clamp off."""
+    mu = params["rho0"] * sparams["lid_velocity"] * sparams["length"] / sparams["reynolds"]
+    return {"mu": mu, "pressure_clamp": "off"}
 
 
 register(SceneDef(
@@ -64,8 +73,8 @@ register(SceneDef(
         "length": Param("length", float, 1.0, "m", "cavity side length L", positive=True),
         "lid_velocity": Param("lid_velocity", float, 1.0, "m/s", "lid velocity U along +x",
                               positive=True),
-        "reynolds": Param("reynolds", float, 100.0, "1", "Reynolds number U L / nu (the "
-                          "viscosity of a run with mu = 0: mu = rho0 U L / Re)", positive=True),
+        "reynolds": Param("reynolds", float, 100.0, "1", "Reynolds number U L / nu: the run's "
+                          "mu = rho0 U L / Re unless given", positive=True),
         "particles_across": Param("particles_across", int, 50, "1",
                                   "particles across the cavity at resolution 1", positive=True),
         "h_over_dx": h_param(),
@@ -77,5 +86,7 @@ register(SceneDef(
                              "stiffness and the artificial viscosity; auto: 10 U",
                              positive=True, optional=True),
     },
-    "2D lid-driven cavity (Ghia et al. 1982): no-slip walls, lid at U in +x, no gravity",
+    "2D lid-driven cavity (Ghia et al. 1982): no-slip walls, lid at U in +x, no gravity "
+    "(sets mu from Re, pressure_clamp off)",
+    run_defaults=cavity_run_defaults,
 ))

@@ -40,6 +40,11 @@ Outputs go to ``<results>/validation/`` (the runs' NetCDF files to ``validation/
   downstream wall against Buchner (2002) and Lobovsky et al. (2014): impact time, peak and
   plateau (``lpsph.studies.verify.wall_pressure``). ``wall_pressure_<case>.csv``/``.md``,
   ``wall_pressure_<case>_series.csv``, ``wall_pressure_<case>.png``/``.pdf``.
+* **Taylor-Green vortex** (``--part taylor_green``; taylor_green_2d, every solver that runs
+  periodic scenes): E(t)/E(0), the fitted decay rate and the L1 velocity error at t = 0.5 s
+  against the exact decaying vortex (``lpsph.studies.verify.taylor_green``).
+  ``taylor_green.csv``/``.md``, ``taylor_green_series.csv``, ``taylor_green.png``/``.pdf``;
+  with ``--study resolution`` at the study's resolution factors.
 * **Resolution study** (``--study resolution``; WCSPH at three resolution factors): the
   front RMS deviation from the experiment and from the finest run, and the RMS relative
   hydrostatic pressure error (hydrostatic_2d), against dx. ``resolution_study.csv``/``.md``,
@@ -77,9 +82,10 @@ def dam_solvers() -> tuple:
 HYDRO = {"solver": "wcsph", "alpha": 0.3}
 # the parts of ``run_validation`` (the default runs the first two); the exact-solution cases
 # are modules of ``lpsph.studies.verify``
-PARTS = ("hydrostatic", "surge", "elliptical_drop", "wall_pressure", "wall_pressure_3d")
+PARTS = ("hydrostatic", "surge", "elliptical_drop", "taylor_green", "wall_pressure",
+         "wall_pressure_3d")
 # the parts with an exact solution, whose tables give the work–precision figure
-EXACT_PARTS = ("elliptical_drop",)
+EXACT_PARTS = ("elliptical_drop", "taylor_green")
 T_MAX = 3.2  # [1] dimensionless end time of the dam-break runs (experiment up to 3.10)
 N_DEPTHS = 7
 
@@ -98,11 +104,12 @@ def _settings(quick: bool, resolution: str | None, study_resolutions=None) -> di
     if quick:
         s = {"resolution": resolution or "0.5", "t_hydro_2d": 1.0, "t_hydro_3d": 0.3,
              "T_max": 2.0, "study": ("0.25", "0.375", "0.5"),
-             "drop_resolution": resolution or "0.25", "wall_resolution": resolution or "0.5"}
+             "drop_resolution": resolution or "0.25", "wall_resolution": resolution or "0.5",
+             "tg_resolution": resolution or "0.5"}
     else:
         s = {"resolution": resolution or "1", "t_hydro_2d": 2.0, "t_hydro_3d": 0.5,
              "T_max": T_MAX, "study": ("0.5", "1", "2"), "drop_resolution": resolution or "1",
-             "wall_resolution": resolution or "1"}
+             "wall_resolution": resolution or "1", "tg_resolution": resolution or "1"}
     if study_resolutions:
         s["study"] = tuple(study_resolutions)
     return s
@@ -410,6 +417,18 @@ def elliptical_drop_runs(c: Part) -> list[Path]:
     return out + (write_convergence(c.vdir, "elliptical_drop", md=_md) if c.study else [])
 
 
+def taylor_green_runs(c: Part) -> list[Path]:
+    """At the study's factors with the resolution study (rows per factor, the figure of the
+    finest), and the observed orders."""
+    from lpsph.inputs.scenes import SCENES
+    from lpsph.studies.verify.taylor_green import taylor_green_part
+
+    factor = SCENES["taylor_green_2d"].resolution_factor
+    tg_res = tuple(sorted(c.s["study"], key=factor)) if c.study else (c.s["tg_resolution"],)
+    out = taylor_green_part(c.vdir, tg_res, c.threads, c.log, md=_md)
+    return out + (write_convergence(c.vdir, "taylor_green", md=_md) if c.study else [])
+
+
 def wall_pressure_runs(case: str):
     def run(c: Part) -> list[Path]:
         from lpsph.studies.verify.wall_pressure import wall_pressure_part
@@ -421,7 +440,7 @@ def wall_pressure_runs(case: str):
 
 # what each part runs, in the order of PARTS
 PART_RUNS = {"hydrostatic": hydrostatic_part, "surge": surge_part,
-             "elliptical_drop": elliptical_drop_runs,
+             "elliptical_drop": elliptical_drop_runs, "taylor_green": taylor_green_runs,
              "wall_pressure": wall_pressure_runs("buchner_2d"),
              "wall_pressure_3d": wall_pressure_runs("lobovsky_3d")}
 

@@ -50,8 +50,10 @@ def test_a_shear_flow_along_a_resting_wall_slows_only_at_a_no_slip_wall(walls):
 def test_a_moving_lid_drags_the_fluid_only_when_no_slip(walls):
     """The lid-driven cavity at rest: after a few WCSPH steps the top row moves along +x
     (the lid's direction) with a no-slip lid and not at all with a free-slip one; the floor
-    row is still at rest (the shear has not reached it)."""
-    r = _run("cavity_2d", resolution="0.4", walls=walls)
+    row is still at rest (the shear has not reached it). The pressure clamped (the scene's
+    default is signed): at rest the clamped pressure exerts no force, so any motion is the
+    lid's viscous drag."""
+    r = _run("cavity_2d", resolution="0.4", walls=walls, pressure_clamp="on")
     st = r.state
     assert st.walls_move and r.solver.mu == pytest.approx(1000.0 * 1.0 * 1.0 / 100.0)
     for _ in range(5):

@@ -5,7 +5,8 @@ fixed here, never tuned to a result, and a goal that is not met is reported with
 Each goal names the column of its case's table (``<results>/validation/<case>.csv``) that
 holds the measured error, the limit on its magnitude, and the solvers it is set for (every
 other solver's row is reported as ``no goal``). A run that did not complete is ``diverged``
-(its status), a case without a table ``not run``.
+(its status; ``refused`` where the solver does not run the case), a case without a table
+``not run``.
 
 ``goal_table`` gives one row per goal, solver and resolution; ``write_goals`` writes
 ``verification_goals.csv``/``.md``, which the published validation page shows first.
@@ -32,6 +33,9 @@ GOALS = (
          1.0, ("pcisph", "iisph", "dfsph")),
     Goal("taylor_green", "E(0.5 s) / E(0) against exp(-16 pi^2 nu t)", "error_pct", 5.0,
          ("dfsph", "pcisph")),
+    # the goal above reads the end alone; a run may leave the exact decay and come back
+    Goal("taylor_green", "E(t) / E(0) over the whole run, RMS against the exact decay",
+         "E_rms_error_pct", 5.0, ("dfsph", "pcisph")),
     Goal("poiseuille", "L2 error of v_x(y) at steady state, % of v_max", "error_pct", 2.0),
     Goal("cavity", "RMS of u and v over Ghia's centre-line points, % of U", "error_pct", 5.0),
 ) + tuple(
@@ -46,7 +50,7 @@ def _verdict(goal: Goal, row) -> str:
     if goal.solvers and row["solver"] not in goal.solvers:
         return "no goal"
     if "status" in row and row["status"] != "complete":
-        return "diverged"
+        return "refused" if row["status"] == "refused" else "diverged"
     v = row.get(goal.column, math.nan)
     if v is None or not math.isfinite(float(v)):
         return "not measured"
