@@ -57,6 +57,18 @@ def geometry(job):
             np.array(g["tank_hi"]))
 
 
+def start_simulator(sph, scene_file: str, outdir: str, stop_at: float):
+    """SPlisHSPlasH's simulator on a scene file, without GUI or cache, to stop at
+    ``stop_at`` [s]; returns (the SimulatorBase, the seconds its set-up took)."""
+    base = sph.Exec.SimulatorBase()
+    t0 = time.perf_counter()
+    base.init(useGui=False, outputDir=outdir, sceneFile=scene_file, useCache=False,
+              stopAt=stop_at, initialPause=False)
+    base.setValueFloat(base.STOP_AT, stop_at)
+    base.initSimulation()
+    return base, time.perf_counter() - t0
+
+
 def main(path: str) -> None:
     job = json.loads(open(path).read())
     import pysplishsplash as sph
@@ -101,13 +113,7 @@ def main(path: str) -> None:
         json.dump(scene, fh, indent=1)
 
     stop_at = conf["stopAt"]  # they step while t <= stopAt
-    base = sph.Exec.SimulatorBase()
-    t0 = time.perf_counter()
-    base.init(useGui=False, outputDir=os.path.join(tmp, "out"), sceneFile=sf, useCache=False,
-              stopAt=stop_at, initialPause=False)
-    base.setValueFloat(base.STOP_AT, stop_at)
-    base.initSimulation()
-    init_s = time.perf_counter() - t0
+    base, init_s = start_simulator(sph, sf, os.path.join(tmp, "out"), stop_at)
     sim = sph.Simulation.getCurrent()
     # the solver's own parameters in the scene file are not applied by 2.19 (measured: the
     # WCSPH stiffness stayed at its default 50); set them on the solver object instead and

@@ -29,7 +29,7 @@ import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-from worker_splash import BOX_OBJ, geometry  # noqa: E402  (the same scene as the peers')
+from worker_splash import BOX_OBJ, geometry, start_simulator  # noqa: E402  (the same scene as the peers')
 
 # SPlisHSPlasH's own parameters read back after the run (Simulation / the solver's TimeStep)
 SIM_FLOATS = ("CFL_FACTOR", "CFL_MIN_TIMESTEPSIZE", "CFL_MAX_TIMESTEPSIZE")
@@ -82,13 +82,7 @@ def main(path: str) -> None:
     tmp = job["tmpdir"]
     sf = scene_file(job, tmp)
     t_end = float(job["t_end"])
-    base = sph.Exec.SimulatorBase()
-    t0 = time.perf_counter()
-    base.init(useGui=False, outputDir=os.path.join(tmp, "out"), sceneFile=sf, useCache=False,
-              stopAt=t_end, initialPause=False)
-    base.setValueFloat(base.STOP_AT, t_end)
-    base.initSimulation()
-    init_s = time.perf_counter() - t0
+    base, init_s = start_simulator(sph, sf, os.path.join(tmp, "out"), t_end)
     sim = sph.Simulation.getCurrent()
     # the scene file's solver parameters are not all applied by 2.19 (worker_splash.py): set
     # them on the objects, read them back after the run
