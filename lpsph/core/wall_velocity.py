@@ -45,6 +45,8 @@ def wall_ghost_velocity(xb, wf, x, v, ub, no_slip, consts, out):
     wf_start, wf_idx, wf_cnt = wf.start, wf.idx, wf.cnt
     inv_h, sig = consts.inv_h, consts.sig
     s2 = 4.0 / (inv_h * inv_h)
+    # the Shepard loop of walls.wall_pressure_adami over the same lists, written out: one
+    # kernel per wall quantity, no callback in a numba pair loop
     for w in prange(xb.shape[0]):
         sw = 0.0
         s0 = 0.0
