@@ -100,8 +100,10 @@ def drop_solvers() -> tuple:
 
 
 def run_drop(label: str, params: dict, resolution: str, outdir: Path, t_end: float = T_END,
-             threads=None, log=None) -> tuple[dict, np.ndarray]:
-    """One run of the drop; returns (its table row, the final positions (n, 2))."""
+             threads=None, log=None, warm: bool = False) -> tuple[dict, np.ndarray]:
+    """One run of the drop; returns (its table row, the final positions (n, 2)). warm: compile
+    or load the kernels before the run (``simulate``'s ``warm``), so that ``wall_s`` leaves
+    them out (``warmup_s``: that time)."""
     from lpsph.inputs.config import resolve
     from lpsph.inputs.scenes import SCENES
     from lpsph.run.simulate import Outputs, simulate
@@ -111,14 +113,16 @@ def run_drop(label: str, params: dict, resolution: str, outdir: Path, t_end: flo
     if log:
         log(f"validate: {SCENE} {params} resolution {resolution}")
     out = Path(outdir) / f"elliptical_drop_{params['solver']}_r{resolution}.nc"
-    r = simulate(cfg, Outputs(out, overwrite=True), threads=threads, log=log)
+    r = simulate(cfg, Outputs(out, overwrite=True), threads=threads, log=log, warm=warm)
     x = np.asarray(r.state.x)[:, :2]
     m = measure(scene.x_fluid, x, scene.dx, cfg.scene_params["radius"], r.t,
                 cfg.scene_params["strain_rate"])
-    row = {"method": label, "solver": params["solver"], "dx": scene.dx, "n": scene.n_fluid,
+    row = {"method": label, "solver": params["solver"], "dx": scene.dx, "h": scene.h,
+           "n": scene.n_fluid,
            "status": r.status, "t": r.t, "steps": r.steps, **m,
            "error_pct": m["b_error_pct"],
            "wall_s": float(r.dataset.attrs.get("wall_seconds", math.nan)),
+           "warmup_s": float(r.dataset.attrs.get("warmup_seconds", math.nan)),
            "iterations_mean": float(np.mean(r.dataset["iterations"].values)),
            "density_error_max_pct": 100.0 * float(r.dataset["density_error_max"].values.max())}
     return row, x
