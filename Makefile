@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv test test-slow lint validate quick readings readings-quick paper publish table1 table2 tables figures report demo bench bench-docs bench-peers bench-scaling bench-ab bench-floors bench-cost bench-stress bench-compare bench-solution bench-test pareto pareto-quick clean clean-results
+.PHONY: venv test test-slow lint validate quick readings readings-quick paper publish table1 table2 tables figures report demo bench bench-docs bench-peers bench-peers-verify bench-scaling bench-ab bench-floors bench-cost bench-stress bench-compare bench-solution bench-test pareto pareto-quick clean clean-results
 
 $(STAMP): pyproject.toml
 	@command -v $(PY) >/dev/null 2>&1 || { echo "Error: $(PY) not found (set PY=...)"; exit 2; }
@@ -140,6 +140,11 @@ pareto-quick: $(STAMP)
 PEERS_ARGS ?=
 bench-peers: $(STAMP)
 	$(BIN)/python benchmarks/peers/run_peers.py --record $(RECORDS) $(PEERS_ARGS)
+
+# the verification cases beside PySPH's own examples (elliptical drop, Taylor-Green vortex), 1
+# thread; a record in $(RECORDS)/peers-verification-DATE-COMMIT.csv (docs/peers-verification.md)
+bench-peers-verify: $(STAMP)
+	$(BIN)/python benchmarks/peers/run_peers.py --cases drop,tg --threads 1 --record $(RECORDS) $(PEERS_VERIFY_ARGS)
 
 # time to solution: dam_break_3d (110,592 fluid particles) to 1 s by ours and SPlisHSPlasH, each
 # at its own adaptive step, ours' eta matched to SPlisHSPlasH's measured mean error, 1 and 2

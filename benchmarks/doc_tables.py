@@ -9,7 +9,8 @@ A page holds each table between two markers that name its renderer and its recor
     <!-- /table -->
 
 Renderers: ``bench_ab`` (``benchmarks/bench_ab.py --render``: the fastest pass per tree),
-``peers`` (``benchmarks/peers/run_peers.py --render``), ``floors`` (``benchmarks/floor_probe.py
+``peers`` (``benchmarks/peers/run_peers.py --render``), ``peers_verification`` (the same
+``--render`` of a verification record, a CSV), ``floors`` (``benchmarks/floor_probe.py
 --render``). Without ``--check`` the blocks are rewritten in place from their records; with it
 nothing is written and the exit status is 1 when a block differs from what its record renders
 (tests/test_docs.py runs the check), 2 for a block whose renderer or record does not exist.
@@ -30,6 +31,7 @@ from benchmarks.harness import load_script  # noqa: E402
 
 BLOCK = re.compile(r"(<!-- table: (\S+) (\S+) -->\n)(.*?)(<!-- /table -->)", re.S)
 MODULES = {"bench_ab": "benchmarks/bench_ab.py", "peers": "benchmarks/peers/run_peers.py",
+           "peers_verification": "benchmarks/peers/run_peers.py",
            "floors": "benchmarks/floor_probe.py"}
 
 
@@ -46,6 +48,8 @@ def render(kind: str, record: Path) -> str:
     mod = _module(kind)
     if kind == "bench_ab":
         return mod.render(record)
+    if kind == "peers_verification":
+        return mod.render_verification(record) + "\n"
     rows = [json.loads(ln) for ln in record.read_text().splitlines() if ln.strip()]
     if kind == "peers":
         return mod.markdown(rows[1:], rows[0]["meta"]) + "\n"

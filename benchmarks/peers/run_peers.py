@@ -366,6 +366,131 @@ def run_3d(a, th: int, n3d: int, status: dict) -> list[dict]:
     return rows
 
 
+# The verification cases beside PySPH's own examples (docs/peers-verification.md): the
+# example module, its extra arguments (full size: its defaults; --quick: a coarse lattice)
+# and the array holding the fluid. Ours at the matching resolution factor of our scene.
+VERIFY = {
+    "drop": {"case": "elliptical_drop", "example": "elliptical_drop", "args": [],
+             "quick_args": ["--nx", "10"], "resolution": "1", "quick_resolution": "0.25"},
+    "tg": {"case": "taylor_green", "example": "taylor_green", "args": ["--tf", "0.5"],
+           "quick_args": ["--nx", "10", "--tf", "0.05"], "resolution": "1",
+           "quick_resolution": "0.2"},
+}
+
+
+def pysph_verify_row(key: str, a, th: int, status: dict) -> tuple[dict, dict]:
+    """PySPH's example of a verification case, at its defaults: a build-only process first
+    (code generation and compilation, cached in ~/.pysph), then the timed run; its first and
+    last output files measured by lpsph.studies.verify.peers. (row, the worker's result)."""
+    from lpsph.studies.verify import peers
+
+    v = VERIFY[key]
+    row = {"code": "pysph", "case": v["case"], "solver": "", "threads": th}
+    if status.get("pysph"):
+        return {**row, "status": "not run", "reason": status["pysph"]}, {}
+    args = v["quick_args"] if a.quick else v["args"]
+    with tempfile.TemporaryDirectory(prefix="lpsph-peers-verify-") as keep:
+        job = {"example": v["example"], "args": args, "keep": keep}
+        log(f"[{th} thread(s)] {v['case']}: PySPH example, build")
+        b = run_worker(PEER_PY, "worker_pysph_verify.py", dict(job, build_only=True), th,
+                       a.timeout)
+        if b.get("status") != "ok":
+            return {**row, "status": "failed", "reason": b.get("status")}, b
+        log(f"[{th} thread(s)] {v['case']}: PySPH example, timed run")
+        p = run_worker(PEER_PY, "worker_pysph_verify.py", job, th, a.timeout)
+        if p.get("status") != "ok":
+            return {**row, "status": "failed", "reason": p.get("status")}, p
+        first, last = peers.read_pysph_npz(p["first"]), peers.read_pysph_npz(p["last"])
+    if v["case"] == "elliptical_drop":
+        m = peers.drop_measure(first, last, p["dx"])
+        measured, exact, err = m["b"], m["b_exact"], m["b_error_pct"]
+    else:
+        m = peers.taylor_green_measure(peers.velocities(first["arrays"]),
+                                       peers.velocities(last["arrays"]), last["t"])
+        measured, exact, err = m["energy_ratio"], m["energy_ratio_exact"], m["error_pct"]
+    n = len(peers.positions(last["arrays"]))  # real particles (the files hold no ghosts)
+    row.update(solver=p.get("scheme") or "", status="complete", dx_m=p["dx"], h_m=p["h"],
+               n_particles=n, steps=p["steps"], t_s=last["t"],
+               wall_s=p["cpu_time"], compile_s=b.get("setup_seconds"), measured=measured,
+               exact=exact, error_pct=err, version=p.get("version"))
+    return row, p
+
+
+def ours_verify_rows(key: str, a, th: int) -> list[dict]:
+    """Every registered solver of ours at its defaults on the case (each in its own
+    process): lpsph.studies.verify.peers.ours_drop / ours_taylor_green."""
+    from lpsph.inputs import registry
+    from lpsph.inputs.scenes import SCENES
+    from lpsph.studies.verify import peers
+
+    v = VERIFY[key]
+    rows = []
+    for solver in registry.solvers():
+        if v["case"] == "taylor_green" and peers.TG_SCENE not in SCENES:  # a "not run" row
+            rows.append({**peers.ours_taylor_green(solver), "threads": th})
+            continue
+        log(f"[{th} thread(s)] {v['case']}: ours {solver}")
+        job = {"case": v["case"], "solver": solver, "threads": th,
+               "resolution": v["quick_resolution"] if a.quick else v["resolution"]}
+        o = run_worker(sys.executable, "worker_ours_verify.py", job, th, a.timeout)
+        r = o.get("row") or {"code": "lpsph", "case": v["case"], "solver": solver,
+                             "status": "failed", "reason": o.get("status")}
+        rows.append({**r, "threads": th})
+    return rows
+
+
+def render_verification(record: Path | str) -> str:
+    """The markdown table of a verification record (a CSV written by run_verify), with the
+    PySPH version and the settings of its examples from the record's header."""
+    from lpsph.studies.verify import peers
+
+    head = {}
+    for ln in Path(record).read_text().splitlines():
+        if ln.startswith("# ") and ": " in ln:
+            k, v = ln[2:].split(": ", 1)
+            head[k] = v
+    notes = [f"PySPH {head.get('pysph_version', '?')}, lpsph {head.get('lpsph_version', '?')}; "
+             f"{head.get('cpu_count', '?')} CPUs; threads {head.get('threads', '?')}; "
+             f"{head.get('date', '?')}."]
+    for k, v in head.items():
+        if k.startswith("pysph_") and k != "pysph_version":
+            notes.append(f"{k[len('pysph_'):]}: {v}")
+    return peers.markdown(peers.read_csv(record)) + "\n" + "\n".join(notes) + "\n"
+
+
+def run_verify(a, threads: list[int], keys: list[str], status: dict) -> int:
+    """The verification rows (PySPH's example, then ours) per case and thread count; the
+    table in --out and, with --record, benchmarks/records/peers-verification-DATE-COMMIT.csv."""
+    from lpsph.studies.verify import peers
+
+    rows, settings = [], {}
+    t_all = time.perf_counter()
+    for th in threads:
+        for key in keys:
+            prow, p = pysph_verify_row(key, a, th, status)
+            rows.append(prow)
+            if p.get("argv"):
+                settings[f"pysph_{VERIFY[key]['example']}"] = {
+                    k: p.get(k) for k in ("argv", "scheme", "kernel", "integrator",
+                                          "adaptive_timestep", "n_files")}
+            rows += ours_verify_rows(key, a, th)
+    pver = next((r["version"] for r in rows if r.get("version")), "not run")
+    settings = {"pysph_version": pver, "lpsph_version": peers.lpsph_version(),
+                "threads": threads, "quick": a.quick, **settings,
+                "method": "docs/peers-verification.md",
+                "seconds_in_all": round(time.perf_counter() - t_all)}
+    out = Path(a.out)
+    stem = "peers-verification-quick" if a.quick else "peers-verification"
+    peers.write_csv(rows, out / f"{stem}.csv", settings)
+    md = peers.markdown(rows)
+    (out / f"{stem}.md").write_text(md)
+    print(md)
+    log(f"wrote {out / (stem + '.csv')} and {out / (stem + '.md')}")
+    if a.record and not a.quick:
+        log(f"wrote {peers.write_csv(rows, peers.record_path(a.record), settings)}")
+    return 0
+
+
 def main(argv=None) -> int:
     global PEER_VENV, PEER_PY
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -383,7 +508,10 @@ def main(argv=None) -> int:
     ap.add_argument("--alpha", type=float, default=0.1,
                     help="artificial viscosity of both 2D WCSPH codes (default 0.1: without it "
                          "PySPH's run breaks down within 2000 steps, measured)")
-    ap.add_argument("--cases", default="2d,3d", help="which cases: 2d, 3d or 2d,3d")
+    ap.add_argument("--cases", default="2d,3d",
+                    help="which cases, comma-separated: 2d, 3d (per-step tables) or the "
+                         "verification cases drop (elliptical drop) and tg (Taylor-Green "
+                         "vortex) against PySPH's own examples (default 2d,3d)")
     ap.add_argument("--quick", action="store_true",
                     help="smoke test: tiny scenes (2D 12 x 24, 3D 8^3), 3 steps, 1 warm-up")
     ap.add_argument("--install-only", action="store_true",
@@ -397,13 +525,21 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=str(ROOT / "results" / "bench"),
                     help="output folder for peers.csv and peers.md (default results/bench)")
     ap.add_argument("--render", default="", metavar="RECORD",
-                    help="print the markdown table of a record written by --record, run nothing")
+                    help="print the markdown table of a record written by --record (.jsonl; "
+                         "a verification record: .csv), run nothing")
     ap.add_argument("--record", default="",
                     help="also write the rows as JSON lines to DIR/peers-DATE-COMMIT.jsonl "
                     "(make bench-peers: benchmarks/records; default: none)")
     ap.add_argument("--timeout", type=float, default=900.0,
                     help="per-case process time limit [s] (default 900)")
     a = ap.parse_args(argv)
+    if a.render.endswith(".csv"):
+        try:
+            print(render_verification(a.render))
+        except (OSError, ValueError, KeyError) as e:
+            print(f"Error: {a.render} is not a verification record ({type(e).__name__})")
+            return 2
+        return 0
     if a.render:
         try:
             recs = [json.loads(ln) for ln in open(a.render) if ln.strip()]
@@ -422,8 +558,8 @@ def main(argv=None) -> int:
         print("Error: --threads, --steps, --steps-2d and --warmup must be positive")
         return 2
     cases = {c.strip() for c in a.cases.split(",") if c.strip()}
-    if not cases or cases - {"2d", "3d"}:
-        print(f"Error: --cases must list 2d and/or 3d, got {a.cases!r}")
+    if not cases or cases - {"2d", "3d", *VERIFY}:
+        print(f"Error: --cases must list 2d, 3d, drop or tg, got {a.cases!r}")
         return 2
     if a.quick:
         a.steps, a.steps_2d, a.warmup = 3, 3, 1
@@ -433,14 +569,19 @@ def main(argv=None) -> int:
     n3d = 8 if a.quick else 48
 
     status = {}
-    for peer, needed in (("pysph", "2d"), ("pysplishsplash", "3d")):
-        if needed in cases:
+    for peer, needed in (("pysph", {"2d", *VERIFY}), ("pysplishsplash", {"3d"})):
+        if needed & cases:
             why = ensure_peer(peer, not a.no_install)
             status[peer] = None if why is None else f"not installed: {why}"
             log(f"{peer}: {'ready' if why is None else status[peer]}")
     if a.install_only:
         return 1 if any(status.values()) else 0
 
+    verify = [k for k in VERIFY if k in cases]
+    if verify:
+        run_verify(a, threads, verify, status)
+        if not cases & {"2d", "3d"}:
+            return 0
     rows: list[dict] = []
     t_all = time.perf_counter()
     for th in threads:
