@@ -28,6 +28,10 @@ Cases
   whose registry record names a SPlisHSPlasH counterpart, at our default walls and with
   Akinci walls as theirs, on the same lattice. See docs/benchmarks.md (peers) for the
   matching of tolerances (their maxError is a mean error in percent) and minimum iterations.
+* Verification (``--cases drop,tg``; ``make bench-peers-verify``): PySPH's own examples
+  elliptical_drop and taylor_green at their defaults beside every solver of ours, the true
+  error of each measured the same way (lpsph.studies.verify.peers) and each code's run time
+  without compilation; a CSV record (docs/peers-verification.md).
 """
 
 from __future__ import annotations
