@@ -76,3 +76,39 @@ def published_page(published_world):
     out = published_world["base"] / "site"
     publish_world(published_world, out)
     return out
+
+
+# -- LPSPH_JIT_REPORT=DIR: at the end of a pytest process, one file per process in DIR with
+# every numba kernel of lpsph and its signatures (compiled here or loaded from the cache), to
+# find kernels that the tests make compile for more types than the runs need
+
+def _lpsph_dispatchers():
+    import gc
+
+    from numba.core.dispatcher import Dispatcher
+
+    for obj in gc.get_objects():
+        try:
+            if isinstance(obj, Dispatcher) and obj.py_func.__module__.startswith("lpsph"):
+                yield obj
+        except ReferenceError:  # a weak proxy whose object is gone
+            continue
+
+
+def pytest_sessionfinish(session):
+    import json
+    import os
+
+    out = os.environ.get("LPSPH_JIT_REPORT")
+    if not out:
+        return
+    rows = {f"{d.py_func.__module__}.{d.py_func.__qualname__}":
+            {"signatures": [str(s) for s in d.signatures],
+             "cache_hits": sum(d._cache_hits.values()),
+             "cache_misses": sum(d._cache_misses.values())}
+            for d in _lpsph_dispatchers()}
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "main")
+    os.makedirs(out, exist_ok=True)
+    with open(os.path.join(out, f"jit-{worker}.json"), "w") as f:
+        json.dump(rows, f, indent=1, sort_keys=True)
+
