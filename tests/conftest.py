@@ -112,3 +112,10 @@ def pytest_sessionfinish(session):
     with open(os.path.join(out, f"jit-{worker}.json"), "w") as f:
         json.dump(rows, f, indent=1, sort_keys=True)
 
+
+def pytest_collection_modifyitems(config, items):
+    """The tests marked fresh_process last: their processes load the kernels from numba's
+    cache, which the tests in this one fill first (on a cold cache they compiled them
+    again, each process for itself). The order is stable otherwise, the same in every
+    pytest-xdist worker."""
+    items.sort(key=lambda item: item.get_closest_marker("fresh_process") is not None)

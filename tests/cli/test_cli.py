@@ -39,6 +39,7 @@ def _run(args):
                           text=True, timeout=120)
 
 
+@pytest.mark.fresh_process
 def test_existing_output_refused(tmp_path):
     out = tmp_path / "x.nc"
     out.write_bytes(b"keep")

@@ -9,8 +9,10 @@ import sys
 import time
 
 import netCDF4
+import pytest
 
 
+@pytest.mark.fresh_process
 def test_two_quick_sigints_leave_the_series_and_snapshots_written(tmp_path):
     out = tmp_path / "x.nc"
     env = {**os.environ, "NUMBA_NUM_THREADS": "1"}

@@ -212,6 +212,7 @@ print(a["compile_seconds"], a["warmup_seconds"])
 """
 
 
+@pytest.mark.fresh_process
 def test_a_warm_up_moves_the_kernels_compile_out_of_the_run():
     """In a fresh process the first run loads (or compiles) its kernels inside its wall
     time; with warm=True (as a sweep runs) warm_kernels does it first, outside the run."""
@@ -260,6 +261,7 @@ for solver in sys.argv[1:]:
 """
 
 
+@pytest.mark.fresh_process
 def test_after_the_warm_up_a_run_loads_no_kernel_of_its_own():
     """After warm_kernels, a run of the dam break (its surge front, a pressure and a height
     probe, WCSPH's Verlet skin checked on kept lists from the second step on) compiles or

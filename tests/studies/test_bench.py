@@ -34,6 +34,7 @@ def _lpsph(*args, cwd=None):
                           capture_output=True, text=True, cwd=cwd)
 
 
+@pytest.mark.fresh_process
 def test_bench_json_fields_and_csv(tmp_path):
     """Every field present, finite and positive; the phases fit inside the timed wall time
     and the main ones were timed; the wall, compile and setup times of both configurations

@@ -16,6 +16,8 @@ from lpsph.cli.main import main
 from lpsph.sweep.spec import load_runs
 from tests.pipeline.runfiles import spec_text, write
 
+pytestmark = pytest.mark.fresh_process  # sweeps in new processes
+
 # runs long enough to be signalled in their time loop (several seconds each, one thread)
 LONG = 'resolution = "0.25"\nt_end = 10.0\nsolver = "wcsph"\n'
 
