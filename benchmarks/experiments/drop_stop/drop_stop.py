@@ -160,6 +160,89 @@ def run_one(solver: str, res: str, variant: str) -> dict:
             "ke_err_sign_at_end": float(np.sign(err[-1]))}
 
 
+CLASSES = {"pcisph": "lpsph.solvers.pcisph:PCISPH", "iisph": "lpsph.solvers.iisph:IISPH",
+           "ilpsph": "lpsph.solvers.lpsph:LPSPH", "dfsph": "lpsph.solvers.dfsph:DFSPH"}
+
+
+def trace_one(solver: str, res: str, variant: str) -> list[dict]:
+    """Every step of one run: t, dt, iterations, stalled, the compression error (max) of each
+    iterate (0: the prediction) and the signed density error mean over the interior
+    particles (those inside the ellipse of the step's second-moment axes shrunk by 4 h) of
+    each iterate, and of the accepted state; KE error as in ``run_one``."""
+    import importlib
+
+    from lpsph._jit import set_threads
+    from lpsph.inputs.config import resolve
+    from lpsph.run.simulate import simulate
+    from lpsph.solvers.base import Solver
+    from lpsph.studies.verify.elliptical_drop import SCENE, T_END
+
+    set_threads(1)
+    if variant in WARM:
+        patch_warm(WARM[variant])
+    mod, name = CLASSES[solver].split(":")
+    cls = getattr(importlib.import_module(mod), name)
+    rows, cur = [], {}
+    plain_errors, plain_step = Solver.errors, cls.step
+
+    def interior(x, h):
+        c = x[:, :2] - x[:, :2].mean(axis=0)
+        a, b = (math.sqrt(4.0 * (c[:, k] ** 2).mean()) for k in (0, 1))
+        shrink = 1.0 - 4.0 * h / min(a, b)
+        return (c[:, 0] / a) ** 2 + (c[:, 1] / b) ** 2 < shrink * shrink
+
+    def signed(self, rho):
+        mask = cur.get("mask")
+        if mask is None or rho.shape[0] < mask.shape[0]:
+            return math.nan
+        return float(((rho[: mask.shape[0]][mask] - self.fluid.rho0) / self.fluid.rho0).mean())
+
+    def errors(self, rho):
+        if "iter_signed" in cur:
+            cur["iter_signed"].append(signed(self, rho))
+        return plain_errors(self, rho)
+
+    def step(self, state, dt, trace=False):
+        cur.clear()
+        cur["mask"] = interior(np.asarray(state.x)[: state.n], self.fluid.h)
+        cur["iter_signed"] = []
+        info = plain_step(self, state, dt, trace=True)
+        v = np.asarray(state.v)[: state.n]
+        rows.append({"dt": float(dt), "iterations": int(info.iterations),
+                     "stalled": bool(info.stalled),
+                     "iter_max": [float(m) for _, m in (info.convergence or [])],
+                     "iter_signed_interior": cur["iter_signed"],
+                     "accepted_signed_interior": signed(self, np.asarray(state.rho)),
+                     "ke": 0.5 * self.fluid.mass * float((v * v).sum())})
+        cur.pop("iter_signed")
+        return info
+
+    Solver.errors = errors
+    cls.step = step
+    cfg = resolve(SCENE, {"solver": solver, "resolution": res, "t_end": T_END,
+                          **VARIANTS[variant]})
+    simulate(cfg, None, threads=1)
+    t = np.cumsum([r["dt"] for r in rows])
+    ke0 = rows[0]["ke"]  # normalised at the end of the first step (its error is ~1e-7)
+    ex = exact_series(t)
+    for r, tk, e in zip(rows, t, ex, strict=True):
+        r["t"] = float(tk)
+        r["ke_err"] = r["ke"] / ke0 - e / ex[0]
+        r.update(solver=solver, resolution=res, variant=variant)
+    return rows
+
+
+def _rounded(obj):
+    """Floats to 6 significant digits (a trace's record stays small)."""
+    if isinstance(obj, float):
+        return float(f"{obj:.6g}")
+    if isinstance(obj, list):
+        return [_rounded(v) for v in obj]
+    if isinstance(obj, dict):
+        return {k: _rounded(v) for k, v in obj.items()}
+    return obj
+
+
 def commit() -> str:
     return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT,
                           capture_output=True, text=True).stdout.strip()
@@ -230,6 +313,11 @@ def main(argv=None) -> None:
     o.add_argument("solver")
     o.add_argument("resolution")
     o.add_argument("variant")
+    tr = sub.add_parser("trace")
+    tr.add_argument("solver")
+    tr.add_argument("resolution")
+    tr.add_argument("variant")
+    tr.add_argument("--record", required=True)
     t = sub.add_parser("table")
     t.add_argument("record")
     sub.add_parser("check-ke")
@@ -238,6 +326,10 @@ def main(argv=None) -> None:
         cmd_run(args)
     elif args.cmd == "one":
         print(json.dumps(run_one(args.solver, args.resolution, args.variant)))
+    elif args.cmd == "trace":
+        with Path(args.record).open("a") as f:
+            for row in trace_one(args.solver, args.resolution, args.variant):
+                f.write(json.dumps(_rounded(row)) + "\n")
     elif args.cmd == "table":
         cmd_table(args)
     else:
