@@ -31,7 +31,8 @@ Variants: ``default`` (eta 1 %, min_iterations 1, error_norm max); ``min2``, ``m
 and max <= 10 eta); ``dt_half`` (largest dt 1e-5 s: the adaptive step is capped well below
 the velocity limit's ~2e-5 s); ``warm1``, ``warm05`` (PCISPH only: the first pressure of a
 step is 1 or 0.5 times the last step's, instead of 0; a patch of ``PCISPH.begin_pressure`` in
-this process, not an option of the solver). There is no two-sided norm: the error is
+this process, not an option of the solver); ``dt2e-5``, ``dt3e-5`` (PCISPH only: largest dt
+2e-5 s, 3e-5 s). There is no two-sided norm: the error is
 max(rho - rho0, 0)/rho0, because a free surface's particles lack neighbours and sit below
 rho0 whatever the pressure.
 """
@@ -61,9 +62,11 @@ VARIANTS = {
     "mean_max": {"error_norm": "mean_max"},
     "dt_half": {"dt": 1e-5},
     "warm05": {},  # PCISPH: p^0 = 0.5 p(t - dt)
+    "dt2e-5": {"dt": 2e-5},  # PCISPH: either side of the dt at which e_req = eta (README)
+    "dt3e-5": {"dt": 3e-5},
 }
 WARM = {"warm1": 1.0, "warm05": 0.5}
-PCISPH_ONLY = ("warm1", "warm05")
+PCISPH_ONLY = ("warm1", "warm05", "dt2e-5", "dt3e-5")
 
 
 def exact_series(t: np.ndarray, radius=1.0, strain_rate=100.0, rho0=1000.0) -> np.ndarray:
@@ -251,12 +254,17 @@ def commit() -> str:
 def cmd_run(args) -> None:
     rec = Path(args.record) if args.record else RECORDS / (
         f"drop-stop-{time.strftime('%Y-%m-%d')}-{commit()}.jsonl")
-    done = set()
+    done, last = set(), None
     if rec.exists():
         for line in rec.read_text().splitlines():
             d = json.loads(line)
             if "solver" in d:
                 done.add((d["solver"], d["resolution"], d["variant"]))
+            else:
+                last = d.get("commit")
+        if last != commit():  # the runs below come from another commit of the script
+            with rec.open("a") as f:
+                f.write(json.dumps({"header": True, "commit": commit(), "threads": 1}) + "\n")
     else:
         rec.write_text(json.dumps({"header": True, "commit": commit(), "ke_check": check_ke(),
                                    "threads": 1}) + "\n")
