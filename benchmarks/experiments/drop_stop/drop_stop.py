@@ -294,17 +294,18 @@ def cmd_run(args) -> None:
 
 def cmd_table(args) -> None:
     rows = [json.loads(s) for s in Path(args.record).read_text().splitlines()]
-    print("| solver | res | variant | b error % | outside 2dx | iterations mean | steps | "
-          "stalled | max density error % | KE err first | KE err end | max |KE err| (t) | "
-          "wall s |")
-    print("|" + "---|" * 14)
+    print("| solver | res | variant | status | b error % | outside 2dx | iterations mean | steps | "
+          "stalled | max density error % | KE err end | max \\|KE err\\| (t) | wall s |")
+    print("|" + "---|" * 13)
     for d in rows:
         if "solver" not in d or d.get("status") == "error":
             continue
-        print(f"| {d['solver']} | {d['resolution']} | {d['variant']} | {d['b_error_pct']:+.2f} | "
+        status = d["status"] if d["status"] == "complete" else f"{d['status']} at {1000 * d['t']:.1f} ms"
+        print(f"| {d['solver']} | {d['resolution']} | {d['variant']} | {status} | "
+              f"{d['b_error_pct']:+.2f} | "
               f"{d['outside_2dx']} | {d['iterations_mean']:.2f} | {d['steps']} | "
               f"{d['stalled_steps']} | {d['density_error_max_pct']:.2f} | "
-              f"{d['ke_err_first']:+.1e} | {d['ke_err_at']['1']:+.4f} | "
+              f"{d['ke_err_at']['1']:+.4f} | "
               f"{d['ke_err_absmax']:.4f} ({1000 * d['ke_err_absmax_t']:.1f} ms) | "
               f"{d['wall_s']:.0f} |")
 
