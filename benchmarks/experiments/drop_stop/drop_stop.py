@@ -32,7 +32,9 @@ and max <= 10 eta); ``dt_half`` (largest dt 1e-5 s: the adaptive step is capped 
 the velocity limit's ~2e-5 s); ``warm1``, ``warm05`` (PCISPH only: the first pressure of a
 step is 1 or 0.5 times the last step's, instead of 0; a patch of ``PCISPH.begin_pressure`` in
 this process, not an option of the solver); ``dt2e-5``, ``dt3e-5`` (PCISPH only: largest dt
-2e-5 s, 3e-5 s). There is no two-sided norm: the error is
+2e-5 s, 3e-5 s); ``cfl01`` (cfl_velocity 0.1 instead of 0.3: the compression that carries
+a pressure rho0 v_max^2 / 2 in one PCISPH iteration, v_max^2 dt^2 / (2 delta_1), is then
+0.5 % at every resolution, delta_1 = delta dt^2 growing as h^2). There is no two-sided norm: the error is
 max(rho - rho0, 0)/rho0, because a free surface's particles lack neighbours and sit below
 rho0 whatever the pressure.
 """
@@ -64,6 +66,7 @@ VARIANTS = {
     "warm05": {},  # PCISPH: p^0 = 0.5 p(t - dt)
     "dt2e-5": {"dt": 2e-5},  # PCISPH: either side of the dt at which e_req = eta (README)
     "dt3e-5": {"dt": 3e-5},
+    "cfl01": {"cfl_velocity": 0.1},  # the velocity limit at which v_max^2 dt^2 / (2 delta_1) < eta
 }
 WARM = {"warm1": 1.0, "warm05": 0.5}
 PCISPH_ONLY = ("warm1", "warm05", "dt2e-5", "dt3e-5")
