@@ -6,6 +6,8 @@ converge with dx, and what goes wrong with the default one.
         [--resolutions 1,2] [--solvers pcisph,iisph,ilpsph,dfsph] [--variants default,...]
         [--record benchmarks/records/NAME.jsonl]
     .venv/bin/python benchmarks/experiments/drop_stop/drop_stop.py table RECORD
+    .venv/bin/python benchmarks/experiments/drop_stop/drop_stop.py e-req
+        (the compression PCISPH needs for the drop's pressure in one iteration, ``e_req``)
 
 One line per run (JSON): solver, resolution, variant and its options, status, steps, the
 error of the semi-major axis b at t = 0.0076 s [%], the particles more than 2 dx outside the
@@ -249,6 +251,31 @@ def _rounded(obj):
     return obj
 
 
+def e_req(resolutions=("1", "2", "4"), dts=(1e-5, 2e-5, 3e-5), eta=0.01) -> list[dict]:
+    """The compression one PCISPH iteration from p = 0 needs to carry the exact drop's centre
+    pressure p0 (t = 0), e_req = p0 dt^2 / (rho0 delta_1), delta_1 = delta dt^2
+    (``pcisph_delta`` on the scene's dx and h): at the adaptive first step (cfl_velocity 0.3,
+    |v|max = A0 R0), at cfl_velocity 0.1 and at the fixed largest steps dts; and the step
+    dt* = sqrt(eta rho0 delta_1 / p0) at which e_req = eta."""
+    from lpsph.inputs.scenes import SCENES
+    from lpsph.solvers.pcisph import pcisph_delta
+    from lpsph.studies.verify.elliptical_drop import exact
+
+    rho0, vmax = 1000.0, 100.0
+    p0 = exact(0.0)["p0"]
+    out = []
+    for res in resolutions:
+        sc = SCENES["elliptical_drop_2d"].make(res)
+        d1 = pcisph_delta(sc.dx, sc.h, 2, 1.0, rho0 * sc.dx**2, rho0)
+        steps = {"cfl0.3": 0.3 * sc.h / vmax, "cfl0.1": 0.1 * sc.h / vmax,
+                 **{f"{dt:g}": dt for dt in dts}}
+        out.append({"resolution": res, "dx": sc.dx, "h": sc.h, "delta_1": d1, "p0": p0,
+                    "dt_star": math.sqrt(eta * rho0 * d1 / p0),
+                    "e_req_pct": {k: 100.0 * p0 * dt * dt / (rho0 * d1)
+                                  for k, dt in steps.items()}})
+    return out
+
+
 def commit() -> str:
     return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT,
                           capture_output=True, text=True).stdout.strip()
@@ -333,6 +360,7 @@ def main(argv=None) -> None:
     t = sub.add_parser("table")
     t.add_argument("record")
     sub.add_parser("check-ke")
+    sub.add_parser("e-req")
     args = ap.parse_args(argv)
     if args.cmd == "run":
         cmd_run(args)
@@ -344,6 +372,9 @@ def main(argv=None) -> None:
                 f.write(json.dumps(_rounded(row)) + "\n")
     elif args.cmd == "table":
         cmd_table(args)
+    elif args.cmd == "e-req":
+        for row in e_req():
+            print(json.dumps(_rounded(row)))
     else:
         print(json.dumps(check_ke()))
 
