@@ -324,6 +324,9 @@ def cmd_run(args) -> None:
 
 def cmd_table(args) -> None:
     rows = [json.loads(s) for s in Path(args.record).read_text().splitlines()]
+    order = list(VARIANTS)
+    rows = sorted((d for d in rows if "solver" in d), key=lambda d: (
+        SOLVERS.index(d["solver"]), float(d["resolution"]), order.index(d["variant"])))
     print("| solver | res | variant | status | b error % | outside 2dx | iterations mean | steps | "
           "stalled | max density error % | KE err end | max \\|KE err\\| (t) | wall s |")
     print("|" + "---|" * 13)
