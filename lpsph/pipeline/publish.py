@@ -175,7 +175,7 @@ def build_page(results: Path | str, records: Path | str = "benchmarks/records",
                   lead_pct=lead_error_pct(collect(results, "table1", log)), study=st,
                   used=used, vrows=vrows, variant=variant,
                   rho0_paper=float(param_index()["rho0"].default),
-                  figures=_figure_titles(page.pngs))
+                  figures=_figure_titles(page.pngs), goals=_goals(results))
     assert list(df.verdict) == [c.verdict for c in art.claims]
     page.add(PAGE_MARK, "",
              "# Reproduction: He et al. 2012, Local Poisson SPH for Viscous Incompressible "
@@ -201,6 +201,14 @@ def build_page(results: Path | str, records: Path | str = "benchmarks/records",
 def page_text(page: Page) -> str:
     """The page's README.md text (one final newline)."""
     return "\n".join(page.lines).rstrip("\n") + "\n"
+
+
+def _goals(results: Path):
+    """The verification goals table `lpsph validate` wrote, or None."""
+    import pandas as pd
+
+    path = Path(results) / "validation" / "verification_goals.csv"
+    return pd.read_csv(path) if path.is_file() else None
 
 
 def publish(results: Path | str, outdir: Path | str, records: Path | str = "benchmarks/records",

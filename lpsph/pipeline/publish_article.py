@@ -63,6 +63,7 @@ class Article:
     rho0_paper: float  # [kg/m^3] the rest density the paper's unitless numbers are read at
     figures: dict = field(default_factory=dict)  # name -> alt text, of figures drawn
     t5: pd.DataFrame | None = None  # the 3D iteration runs at the paper's protocol (fig5)
+    goals: pd.DataFrame | None = None  # validation/verification_goals.csv (None: not run)
 
 
 def claim_anchor(k: int) -> str:
@@ -477,7 +478,26 @@ def section_how_sure(page: Page, a: Article) -> None:
              f"- **Flagged runs**: {sum(c.marked for c in a.claims)} of {len(a.claims)} "
              "verdicts rest on runs with clamp events, stalled steps or steps at "
              "max_iterations, or whose files do not record them (each named in "
-             "[tables.md](tables.md)).", "")
+             "[tables.md](tables.md)).", true_error_line(a.goals), "")
+
+
+def true_error_line(goals) -> str:
+    """How far the solvers come from the true flow, beside the density error the claims use:
+    the count of verification goals met (``validation/verification_goals.csv``), and that
+    the iteration claims rest on the paper's stop, which the elliptical drop shows to be
+    blind to a flow gone wrong."""
+    text = ("- **True error**: the density error above is against each solver's own target, "
+            "not the true flow. At the paper's stop (eta = 1 %, one iteration allowed), on "
+            "Monaghan's elliptical drop, PCISPH's, IISPH's and i-LPSPH's flow leaves the exact "
+            "one as dx shrinks while their density error stays within eta "
+            "(docs/validation.md, the drop's stop study); the iteration claims rest on that "
+            "stop.")
+    if goals is None or not len(goals):
+        return text + " The verification cases were not run for this page."
+    g = goals[goals["verdict"] != "no goal"]
+    n = g["verdict"].value_counts()
+    return (text + f" Verification goals: {n.get('met', 0)} met, {n.get('missed', 0)} missed, "
+            f"{n.get('diverged', 0)} diverged of {len(g)} ([validation.md](validation.md)).")
 
 
 def section_main_figures(page: Page, a: Article, pngs: dict) -> None:

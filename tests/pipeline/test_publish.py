@@ -491,3 +491,16 @@ def test_a_diverged_run_shows_diverged_not_a_number():
     speed = next(ln for ln in page.lines if ln.startswith("| Table 2 (dam_break_2d)"))
     assert "| i-LPSPH diverged at t = 0.25 s: max density error |" in speed
     assert "| 5 " not in speed and "5.00" not in speed
+
+
+def test_the_true_error_line_counts_the_verification_goals():
+    """The article's 'how sure' section says that the density error is against the solvers'
+    own target and counts the verification goals (those without a goal left out)."""
+    import pandas as pd
+
+    from lpsph.pipeline.publish_article import true_error_line
+
+    assert "were not run" in true_error_line(None)
+    goals = pd.DataFrame({"verdict": ["met", "missed", "no goal", "diverged", "met"]})
+    line = true_error_line(goals)
+    assert "own target" in line and "2 met, 1 missed, 1 diverged of 4" in line
