@@ -44,6 +44,8 @@ def test_convergence_table_fits_completed_runs_only():
     assert t.loc["pcisph", "order"] == pytest.approx(1.0)  # the diverged run left out
     assert t.loc["pcisph", "diverged"] == 1
     assert t.loc["pcisph", "error_fine_pct"] == 50.0  # reported, not fitted
+    refused = _table("lpsph", ("refused",) * 3)
+    assert cv.convergence_table(refused, "vortex")["diverged"].iloc[0] == 0
 
 
 def test_work_precision_joins_the_cases_and_refuses_a_table_without_its_columns():

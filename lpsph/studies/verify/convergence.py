@@ -65,7 +65,9 @@ def convergence_table(df, case: str):
         u = _usable(g)
         fit = observed_order(u["dx"], u["error_pct"])
         rows.append({"case": case, "method": method, "solver": solver, "runs": len(g),
-                     "diverged": int((g["status"] != "complete").sum()) if "status" in g else 0,
+                     # runs that did not complete; a solver that refuses the case is not one
+                     "diverged": int((~g["status"].isin(["complete", "refused"])).sum())
+                     if "status" in g else 0,
                      "dx_coarse": float(g["dx"].iloc[0]), "dx_fine": float(g["dx"].iloc[-1]),
                      "error_coarse_pct": float(g["error_pct"].iloc[0]),
                      "error_fine_pct": float(g["error_pct"].iloc[-1]), **fit})
