@@ -41,6 +41,7 @@ _FRONT = "tests/studies/test_validation.py::test_height_and_front_kernels"
 _PAIRS = "tests/solvers/test_pairs.py"
 _PAIR_PASSES = f"{_PAIRS}::test_pair_passes_match_the_recomputing_passes"
 _DFSPH_WARM = "tests/solvers/test_solver_kernel_refs.py::test_dfsph_warm_start_kernels_match_numpy"
+_SHIFT = "tests/solvers/test_shifting.py::test_shifting_kernels_match_numpy"
 
 REFERENCES = {
     # kernels.py: the cubic spline
@@ -152,6 +153,10 @@ REFERENCES = {
     "lpsph.solvers.pbf.pbf_displacement": "tests/solvers/test_pbf.py::"
                                           "test_pbf_lambda_and_displacement_match_numpy",
     "lpsph.solvers.pbf.pbf_apply": "tests/solvers/test_pbf.py::test_pbf_apply_matches_numpy",
+    # solvers/shifting.py: particle shifting (against a brute-force NumPy sum)
+    "lpsph.solvers.shifting.concentration": _SHIFT,
+    "lpsph.solvers.shifting.shift_positions": _SHIFT,
+    "lpsph.solvers.shifting.tensile": f"{_SHIFT} > lpsph.solvers.shifting.shift_positions",
     # run/probes.py (against exact fields and hand-counted columns)
     "lpsph.run.probes.shepard_pressure": "tests/studies/test_validation.py::"
                                          "test_shepard_pressure_reads_linear_field_and_nan_outside",

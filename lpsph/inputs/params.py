@@ -176,6 +176,14 @@ COMMON_PARAMS: tuple[Param, ...] = (
       "and density errors count compression only (a free surface cannot pull); off: signed "
       "pressure, two-sided stop tests |rho/rho0 - 1|, for closed and periodic domains without "
       "a free surface (docs/periodic.md)", choices=("on", "off")),
+    P("shifting", str, "off", "", "particle shifting after each step: off, or lind (Lind et "
+      "al. 2012: x -= A h |v| dt grad C, C the particle concentration, off within 2h of a "
+      "free surface; docs/periodic.md)", choices=("off", "lind")),
+    P("shifting_velocity", str, "taylor", "", "shifting = lind: the velocities at the shifted "
+      "positions, taylor (v + (dr . grad) v, first order, as Lind et al.) or none (v kept)",
+      choices=("taylor", "none")),
+    P("shifting_coef", float, 2.0, "1", "shifting = lind: the coefficient A of the shift "
+      "A h |v| dt grad C (Lind et al. 2012: 2)", positive=True),
     P("alpha", float, 0.0, "1", "Monaghan artificial viscosity coefficient (0: off)",
       nonneg=True),
     P("mu", float, 0.0, "Pa s", "dynamic viscosity of the Laplacian term, paper eq. 6 (0: off, or "

@@ -135,7 +135,8 @@ class StepLoop:
     """The time loop of one run, shared by ``simulate`` and ``lpsph bench``.
 
     ``advance`` takes one step: it chooses dt (the solver's rule, cut so that the last step
-    ends at t_end), takes the solver's step, advances time, appends one value to each of
+    ends at t_end), takes the solver's step (and the particle shift after it, ``shifting``),
+    advances time, appends one value to each of
     ``series`` (SERIES), counts wall penetrations and applies the wall clamp, removes
     particles that left the domain, samples probes and snapshots, and runs the divergence
     checks; it returns the divergence reason or None. ``run_to_end`` steps until the run is
@@ -292,6 +293,8 @@ class StepLoop:
         nthreads = self.tuner.next() if self.tuner is not None else numba.get_num_threads()
         tw = time.perf_counter()
         info = self.run.solver.step(state, dt, trace=trace)
+        if self.run.solver.shifter is not None:  # particle shifting (``shifting``; off: none)
+            self.run.solver.shift(state, dt)
         step_seconds = time.perf_counter() - tw
         if self.tuner is not None:
             self.tuner.record(step_seconds, info.iterations)

@@ -33,6 +33,7 @@ from lpsph.core.state import Fluid, PhaseTimer, State
 from lpsph.inputs import registry
 from lpsph.inputs.config import RunConfig
 from lpsph.inputs.scenes import Scene
+from lpsph.solvers.shifting import Shifting
 from lpsph.solvers.walls import WallVelocity, make_wall_model
 
 # time-step limits, the codes of the ``dt_limited`` series
@@ -111,6 +112,10 @@ class Solver:
         self.pair_terms: dict[str, int] = {}
         skin = cfg.get("neighbor_skin")
         self.skin = self.default_skin() if skin is None else float(skin)
+        # particle shifting after each step (``shift``; None: off, the time loop calls nothing)
+        self.shifter = (Shifting(cfg.get("shifting_coef"), f.dx, f.h, f.dim,
+                                 cfg.get("shifting_velocity") == "taylor")
+                        if cfg.get("shifting") == "lind" else None)
 
     def default_wall_model(self) -> str:
         """Wall model used when ``wall_pressure = auto``: the extrapolated pressure of Adami
@@ -334,6 +339,24 @@ class Solver:
         self.wall_pressure(state, x, rho, p, gravity)
         self.count_pass(state)
         sph.pressure_accel(x, rho, p, state.nf, self.walls.bundle(state), self.fluid.consts, out)
+
+    def shift(self, state: State, dt: float) -> None:
+        """Particle shifting of the step's end positions (``shifting = lind``,
+        ``lpsph.solvers.shifting``): x -= A h |v| dt grad C away from a free surface, with the
+        step's lists and the walls' volumes, and v corrected to the shifted x
+        (``shifting_velocity``; phase integrate). The time loop calls it after
+        ``step`` when ``shifter`` is set; rho is then no longer that of x (density_current
+        cleared, the next step's density pass recomputes it)."""
+        t = self.timer
+        t.start("integrate")
+        self.count_pass(state)
+        self.count_pass(state)
+        x, v = self.shifter.apply(state.x, state.v, state.nf, state.walls(), self.fluid.consts,
+                                  self.fluid.rho0, dt)
+        self.shifter.swap(state.x, state.v)
+        state.x, state.v = x, v
+        state.density_current = False
+        t.stop()
 
     def step(self, state: State, dt: float, trace: bool = False) -> StepInfo:
         raise NotImplementedError
