@@ -11,6 +11,7 @@ from lpsph.inputs.periodic_scenes import taylor_green_energy_ratio, taylor_green
 from lpsph.inputs.scenes import SCENES
 from lpsph.run.simulate import setup
 from lpsph.studies.verify import taylor_green as tg
+from lpsph.studies.verify.goals import goal_table
 
 NU = 0.01
 
@@ -104,7 +105,17 @@ def test_part_writes_its_table_and_figure(tmp_path, monkeypatch):
     import pandas as pd
 
     df = pd.read_csv(tmp_path / "taylor_green.csv")
-    d, lp = df.iloc[0], df.iloc[1]
+    # each solver's row, then its variant with shifting (same solver, its own method); a
+    # solver that refuses the scene gets one row, without its variants
+    assert list(df["method"]) == ["DFSPH", "DFSPH + shifting", "LPSPH"]
+    d, ds, lp = (df.set_index("method").loc[m] for m in df["method"])
     assert d.status == "complete" and d.t == pytest.approx(0.02)
     assert abs(d.E_error_pct) < 1.0 and bool(d.goal_met) and bool(d.followed_exact)
     assert lp.status == "refused" and "periodic" in lp.reason
+    assert (d.shifting, ds.shifting) == ("off", "lind") and ds.solver == "dfsph"
+    assert ds.status == "complete" and abs(ds.E_error_pct) < 1.0 and bool(ds.goal_met)
+    assert ds.E_ratio != d.E_ratio  # (the shift acted)
+    goals = goal_table(tmp_path)
+    rows = goals[(goals["case"] == "taylor_green") & (goals["solver"] == "dfsph")]
+    assert sorted(rows["method"].unique()) == ["DFSPH", "DFSPH + shifting"]
+    assert set(rows["verdict"]) == {"met"}

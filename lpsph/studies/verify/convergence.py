@@ -77,7 +77,9 @@ def convergence_figure(df, table, path: Path, title: str) -> list[Path]:
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(5.0, 3.8))
     for _, t in table.iterrows():
-        g = _usable(df[df["solver"] == t["solver"]]).sort_values("dx")
+        # (by method too: a solver's variant rows, e.g. with shifting, are lines of their own)
+        g = _usable(df[(df["solver"] == t["solver"]) & (df["method"] == t["method"])])
+        g = g.sort_values("dx")
         g = g[np.isfinite(g["error_pct"]) & (g["error_pct"] != 0)]
         if g.empty:
             continue

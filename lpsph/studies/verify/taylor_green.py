@@ -21,7 +21,9 @@ of every step; equal masses) over E(0) of the initial velocities:
 Goal (docs/validation.md): E(0.5 s) / E(0) within 5 % of the exact value for DFSPH and
 PCISPH at the default resolution (``goal_met``; ``followed_exact`` says whether the run also
 kept the RMS deviation over its steps within 5 %). Every registered solver runs at its defaults with the
-scene's run defaults; LPSPH and i-LPSPH refuse periodic scenes (a row says so). No parameter
+scene's run defaults, and again with particle shifting (``VARIANTS``: ``shifting = lind``,
+rows labelled "<solver> + shifting" with the same ``solver``, so the goals give a verdict
+for each); LPSPH and i-LPSPH refuse periodic scenes (a row says so). No parameter
 is tuned to the case. Outputs in ``<results>/validation/``: ``taylor_green.csv``/``.md``,
 ``taylor_green_series.csv`` (E / E0 against t per solver) and ``taylor_green.png``/``.pdf``
 (E / E0 against t with the exact curve).
@@ -91,6 +93,18 @@ def tg_solvers() -> tuple:
     return tuple((rec.label, {"solver": n}) for n, rec in registry.solvers().items())
 
 
+# each solver that runs the vortex runs it again with this variant: (label suffix, the
+# parameters it adds); its rows keep the solver's ``solver`` value (the goals read it) with
+# the label in ``method``
+VARIANTS = ((" + shifting", {"shifting": "lind"}),)
+
+
+def _run_name(params: dict) -> str:
+    """The run file's stem part of the parameters: the solver, and each variant parameter."""
+    extra = "".join(f"_{k}-{v}" for k, v in params.items() if k != "solver")
+    return f"{params['solver']}{extra}"
+
+
 def run_vortex(label: str, params: dict, resolution: str, outdir: Path, t_end: float = T_END,
                threads=None, log=None) -> tuple[dict, np.ndarray, np.ndarray]:
     """One run of the vortex; returns (its table row, times [s], E / E0 per step). A solver
@@ -104,10 +118,10 @@ def run_vortex(label: str, params: dict, resolution: str, outdir: Path, t_end: f
     scene = SCENES[SCENE].make(resolution, **sp)
     nu = scene.attrs["kinematic_viscosity"]
     row = {"method": label, "solver": params["solver"], "dx": scene.dx, "n": scene.n_fluid,
-           "nu": cfg.params["mu"] / cfg.params["rho0"]}
+           "nu": cfg.params["mu"] / cfg.params["rho0"], "shifting": cfg.params["shifting"]}
     if log:
         log(f"validate: {SCENE} {params} resolution {resolution}")
-    out = Path(outdir) / f"taylor_green_{params['solver']}_r{resolution}.nc"
+    out = Path(outdir) / f"taylor_green_{_run_name(params)}_r{resolution}.nc"
     try:
         r = simulate(cfg, Outputs(out, overwrite=True), threads=threads, log=log)
     except LpsphError as e:
@@ -157,13 +171,18 @@ def taylor_green_part(vdir: Path, resolutions, threads=None, log=None, md=None,
     rows, series, last = [], [], []
     for res in resolutions:
         last = []
-        for label, params in tg_solvers():
-            row, t, ratio = run_vortex(label, params, res, rdir, t_end, threads, log)
-            rows.append(row)
-            if t.size:
-                last.append((label, params["solver"], t, ratio))
-                series.append(pd.DataFrame({"method": label, "resolution": res, "t": t,
-                                            "E_ratio": ratio}))
+        for base_label, base in tg_solvers():
+            runs = [(base_label, base)] + [(base_label + suffix, {**base, **extra})
+                                           for suffix, extra in VARIANTS]
+            for label, params in runs:
+                row, t, ratio = run_vortex(label, params, res, rdir, t_end, threads, log)
+                rows.append(row)
+                if row["status"] == "refused":  # (the variants would be refused too)
+                    break
+                if t.size:
+                    last.append((label, params["solver"], t, ratio))
+                    series.append(pd.DataFrame({"method": label, "resolution": res, "t": t,
+                                                "E_ratio": ratio}))
     df = pd.DataFrame(rows)
     csv = Path(vdir) / "taylor_green.csv"
     df.to_csv(csv, index=False)
@@ -180,8 +199,9 @@ def taylor_green_part(vdir: Path, resolutions, threads=None, log=None, md=None,
             "value); l1_velocity_error: sum |v - v_exact| / sum |v_exact| at the end. "
             f"Goal: |E_error_pct| <= {GOAL_PCT:g} for {' and '.join(GOAL_SOLVERS)} "
             f"(goal_met); followed_exact: complete with E_rms_error_pct <= {GOAL_PCT:g} (the "
-            "goal reads the end alone).\n\n")
-    cols = [c for c in ("method", "dx", "n", "status", "steps", "E_ratio", "E_ratio_exact",
+            "goal reads the end alone). Each solver runs at its defaults and again with "
+            "particle shifting (shifting = lind, the rows '+ shifting').\n\n")
+    cols = [c for c in ("method", "shifting", "dx", "n", "status", "steps", "E_ratio", "E_ratio_exact",
                         "E_error_pct", "E_ratio_max", "E_rms_error_pct", "decay_rate",
                         "decay_rate_exact", "decay_rate_error_pct",
                         "l1_velocity_error", "iterations_mean", "density_error_abs_max_pct",
