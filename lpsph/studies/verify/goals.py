@@ -95,7 +95,8 @@ def write_goals(vdir: Path, md=None) -> list[Path]:
     text = ("Each verification case's error against its goal (docs/validation.md, Goals), per "
             "solver and resolution: met, missed (the number is the measured error), diverged "
             f"(the run did not complete), no goal (reported only), not run. {summary}.\n\n")
-    show = t[t["verdict"] != "no goal"]
+    show = t[t["verdict"] != "no goal"][["case", "measure", "goal", "method", "dx", "error_pct",
+                                           "verdict"]]
     text += md(show) if md is not None else show.to_string(index=False) + "\n"
     mdp = vdir / "verification_goals.md"
     mdp.write_text(text)
