@@ -172,9 +172,14 @@ def build_periodic_grid(x: np.ndarray, radius: float, period: np.ndarray, lo: np
     glo = np.zeros(3)
     inv = np.zeros(3)
     dims = np.ones(3, np.int64)
+    # the smallest cell edge, as the searches check it against the radius: the edges
+    # themselves (L_k / n_k >= radius, radius), not 1 / inv, which can round below radius
+    cell = radius
     for k in range(3):
         if period[k] > 0.0:
             cells = int(np.floor(period[k] / radius))
+            if cells > 0 and period[k] / cells < radius:  # L / r rounded up to a whole number
+                cells -= 1
             if cells < 3:
                 raise LpsphError(
                     f"periodic box length {period[k]:g} m along axis {'xyz'[k]} is shorter than "
@@ -182,6 +187,7 @@ def build_periodic_grid(x: np.ndarray, radius: float, period: np.ndarray, lo: np
             glo[k] = float(lo[k])
             inv[k] = cells / period[k]
             dims[k] = cells
+            cell = min(cell, period[k] / cells)
         else:
             glo[k] = pmin[k]
             inv[k] = 1.0 / radius
@@ -192,7 +198,6 @@ def build_periodic_grid(x: np.ndarray, radius: float, period: np.ndarray, lo: np
         keys, order, start = np.empty(n, np.int64), np.empty(n, np.int64), np.empty(ncells + 1, np.int64)
     else:
         keys, order, start = work.get(n, ncells)
-    cell = float(1.0 / inv.max())
     g = PeriodicGrid(glo, inv, dims, period, inv_period, start, order, cell)
     if n:
         _periodic_keys(x, g, keys)

@@ -173,3 +173,20 @@ def test_periodic_search_matches_kdtree(dim, axes):
 def test_a_box_shorter_than_three_radii_is_refused():
     with pytest.raises(LpsphError, match="shorter than 3 search radii"):
         build_periodic_grid(np.zeros((1, 3)), 0.4, np.array([1.0, 0.0, 0.0]), np.zeros(3))
+
+
+def test_a_radius_equal_to_the_cell_edge_is_searched():
+    """The grid's cell edge is checked against the radius as the edges themselves: 1 / (1 / r)
+    rounds below r = 1.2e-4 m (the Poiseuille channel's 2h at dx = 5e-5 m), which the search
+    refused on its non-periodic axis; and a period that is a whole number of radii up to
+    rounding keeps its cells at least one radius long."""
+    r = 2 * 1.2 * 5e-5
+    assert 1.0 / (1.0 / r) < r
+    x = np.stack([np.linspace(0.0, 9.9e-4, 40), np.linspace(0.0, 4e-4, 40), np.zeros(40)], 1)
+    g = build_periodic_grid(x, r, np.array([1e-3, 0.0, 0.0]), np.zeros(3))
+    assert g.cell >= r
+    nb = query_periodic_csr(x, np.ascontiguousarray(x[g.order]), g, r)
+    assert nb.cnt.sum() > x.shape[0]
+    for length in (0.3, 0.7, 1e-3, 3 * 0.1):
+        g = build_periodic_grid(x, 0.1 * length, np.array([length, 0.0, 0.0]), np.zeros(3))
+        assert length / g.dims[0] >= 0.1 * length and g.cell >= 0.1 * length
