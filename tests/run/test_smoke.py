@@ -32,6 +32,7 @@ RESOLUTION = {
     "dam_break_buchner_2d": "0.5",  # 450
     "dam_break_lobovsky_3d": "0.5",  # 1000
     "taylor_green_2d": "0.8",  # 1600
+    "poiseuille_2d": "1",  # 800
 }
 DT = 1e-5  # [s] the largest step: below every scene's WCSPH sound-speed limit at these resolutions
 STEPS = 3
