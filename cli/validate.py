@@ -22,12 +22,16 @@ from lpsph import LpsphError
               help="[1] resolution factors of the study (default: 0.5,1,2; quick: 0.25,0.375,0.5)")
 @click.option("--part", "parts", multiple=True,
               type=click.Choice(["hydrostatic", "surge", "elliptical_drop", "taylor_green",
-                                 "wall_pressure", "wall_pressure_3d"]),
+                                 "poiseuille", "cavity", "wall_pressure", "wall_pressure_3d"]),
               help="run only these parts (repeatable); elliptical_drop: every solver against "
                    "Monaghan's (1994) exact drop at t = 0.0076 s, at --resolution (quick: "
                    "0.25, dx = 0.1 m); taylor_green: every solver's kinetic-energy decay "
                    "against the exact Taylor-Green vortex (Re = 100) to t = 0.5 s (quick: 0.5, "
-                   "25 x 25 particles); wall_pressure: every solver's pressure on the far wall "
+                   "25 x 25 particles); poiseuille: every solver's v_x(y) against the exact "
+                   "series of Morris et al. (1997) at 0.01 s, 0.1 s and 1 s (quick: 0.5, 10 "
+                   "particles across); cavity: every solver but LPSPH and i-LPSPH on the "
+                   "centre lines of the Re = 100 lid-driven cavity at t = 10 s against Ghia et "
+                   "al. (1982) (quick: 0.5, to 2 s); wall_pressure: every solver's pressure on the far wall "
                    "of Buchner's (2002) 2D dam break; wall_pressure_3d: WCSPH and DFSPH against "
                    "Lobovsky et al. (2014), slower (quick: resolution 0.5) (default: "
                    "hydrostatic and surge)")

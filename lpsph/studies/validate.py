@@ -45,6 +45,16 @@ Outputs go to ``<results>/validation/`` (the runs' NetCDF files to ``validation/
   against the exact decaying vortex (``lpsph.studies.verify.taylor_green``).
   ``taylor_green.csv``/``.md``, ``taylor_green_series.csv``, ``taylor_green.png``/``.pdf``;
   with ``--study resolution`` at the study's resolution factors.
+* **Poiseuille flow** (``--part poiseuille``; poiseuille_2d, every solver that runs periodic
+  scenes): v_x(y) binned in y against the exact series of Morris et al. (1997) at t = 0.01 s,
+  0.1 s and 1 s (steady), the L2 error in % of v_max (``lpsph.studies.verify.poiseuille``).
+  ``poiseuille.csv``/``.md``, ``poiseuille_profiles.csv``, ``poiseuille.png``/``.pdf``.
+* **Lid-driven cavity** (``--part cavity``; cavity_2d at Re = 100, every solver but LPSPH and
+  i-LPSPH, whose Dirichlet p = 0 is a free-surface condition): u and v on the centre lines
+  by Shepard-normalised SPH interpolation at the end of a run to steady state, against Ghia
+  et al. (1982), the RMS over their interior points in % of U
+  (``lpsph.studies.verify.cavity``). ``cavity.csv``/``.md``, ``cavity_profiles.csv``,
+  ``cavity.png``/``.pdf``.
 * **Resolution study** (``--study resolution``; WCSPH at three resolution factors): the
   front RMS deviation from the experiment and from the finest run, and the RMS relative
   hydrostatic pressure error (hydrostatic_2d), against dx. ``resolution_study.csv``/``.md``,
@@ -82,10 +92,11 @@ def dam_solvers() -> tuple:
 HYDRO = {"solver": "wcsph", "alpha": 0.3}
 # the parts of ``run_validation`` (the default runs the first two); the exact-solution cases
 # are modules of ``lpsph.studies.verify``
-PARTS = ("hydrostatic", "surge", "elliptical_drop", "taylor_green", "wall_pressure",
-         "wall_pressure_3d")
-# the parts with an exact solution, whose tables give the work–precision figure
-EXACT_PARTS = ("elliptical_drop", "taylor_green")
+PARTS = ("hydrostatic", "surge", "elliptical_drop", "taylor_green", "poiseuille", "cavity",
+         "wall_pressure", "wall_pressure_3d")
+# the parts with an exact solution, whose tables give the work–precision figure (the
+# cavity's reference is Ghia et al.'s multigrid solution, read the same way)
+EXACT_PARTS = ("elliptical_drop", "taylor_green", "poiseuille", "cavity")
 T_MAX = 3.2  # [1] dimensionless end time of the dam-break runs (experiment up to 3.10)
 N_DEPTHS = 7
 
@@ -105,11 +116,12 @@ def _settings(quick: bool, resolution: str | None, study_resolutions=None) -> di
         s = {"resolution": resolution or "0.5", "t_hydro_2d": 1.0, "t_hydro_3d": 0.3,
              "T_max": 2.0, "study": ("0.25", "0.375", "0.5"),
              "drop_resolution": resolution or "0.25", "wall_resolution": resolution or "0.5",
-             "tg_resolution": resolution or "0.5"}
+             "tg_resolution": resolution or "0.5", "flow_resolution": resolution or "0.5"}
     else:
         s = {"resolution": resolution or "1", "t_hydro_2d": 2.0, "t_hydro_3d": 0.5,
              "T_max": T_MAX, "study": ("0.5", "1", "2"), "drop_resolution": resolution or "1",
-             "wall_resolution": resolution or "1", "tg_resolution": resolution or "1"}
+             "wall_resolution": resolution or "1", "tg_resolution": resolution or "1",
+             "flow_resolution": resolution or "1"}
     if study_resolutions:
         s["study"] = tuple(study_resolutions)
     return s
@@ -429,6 +441,25 @@ def taylor_green_runs(c: Part) -> list[Path]:
     return out + (write_convergence(c.vdir, "taylor_green", md=_md) if c.study else [])
 
 
+def poiseuille_runs(c: Part) -> list[Path]:
+    """At the study's factors with the resolution study, and the observed orders."""
+    from lpsph.inputs.scenes import SCENES
+    from lpsph.studies.verify.poiseuille import poiseuille_part
+
+    factor = SCENES["poiseuille_2d"].resolution_factor
+    res = tuple(sorted(c.s["study"], key=factor)) if c.study else (c.s["flow_resolution"],)
+    out = poiseuille_part(c.vdir, res, c.threads, c.log, md=_md)
+    return out + (write_convergence(c.vdir, "poiseuille", md=_md) if c.study else [])
+
+
+def cavity_runs(c: Part) -> list[Path]:
+    """At --resolution alone (a run to steady state is long; no resolution study)."""
+    from lpsph.studies.verify.cavity import cavity_part
+
+    return cavity_part(c.vdir, (c.s["flow_resolution"],), c.threads, c.log, md=_md,
+                       quick=c.quick)
+
+
 def wall_pressure_runs(case: str):
     def run(c: Part) -> list[Path]:
         from lpsph.studies.verify.wall_pressure import wall_pressure_part
@@ -441,6 +472,7 @@ def wall_pressure_runs(case: str):
 # what each part runs, in the order of PARTS
 PART_RUNS = {"hydrostatic": hydrostatic_part, "surge": surge_part,
              "elliptical_drop": elliptical_drop_runs, "taylor_green": taylor_green_runs,
+             "poiseuille": poiseuille_runs, "cavity": cavity_runs,
              "wall_pressure": wall_pressure_runs("buchner_2d"),
              "wall_pressure_3d": wall_pressure_runs("lobovsky_3d")}
 
