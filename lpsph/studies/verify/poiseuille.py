@@ -149,7 +149,8 @@ def run_channel(label: str, params: dict, resolution: str, outdir: Path, t_end: 
 def _figure(runs, force: float, gap: float, nu: float, vmax: float, path: Path,
             title: str) -> list[Path]:
     """v_x / v_max against y / L, one panel per compared time (the first run's frame time):
-    the exact series and each solver's binned profile."""
+    the exact series and each solver's binned profile (a run's end before the panel's time,
+    a diverged one, with its own time in the legend)."""
     plt = pyplot()
     names = [name for name, *_ in runs[0][2]] if runs else []
     ncol = max(1, len(names))
@@ -162,11 +163,12 @@ def _figure(runs, force: float, gap: float, nu: float, vmax: float, path: Path,
         ax.plot(poiseuille_velocity(yy, ti, force, gap, nu) / vmax, yy / gap, "k-", lw=1.4,
                 label="exact")
         for k, (label, solver, profs) in enumerate(runs):
-            for name, _, y, vx in profs:
-                if name == names[i]:
+            for name, t, y, vx in profs:
+                if name == names[i]:  # a run that ended early says when
+                    off = abs(t - ti) > 0.05 * ti
                     ax.plot(vx / vmax, y / gap, linestyle="none", marker="osd^v<>"[k % 7],
                             mfc="none", color=registry.style(solver)["color"], ms=4,
-                            label=label)
+                            label=f"{label} (t = {t:.3g} s)" if off else label)
         finish_axes(ax, "v_x / v_max", "y / L" if i == 0 else "", f"t = {ti:.3g} s",
                     legend=7 if i == ncol - 1 else None)
     fig.suptitle(title, fontsize=10)
