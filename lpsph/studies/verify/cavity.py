@@ -169,16 +169,19 @@ def run_cavity(label: str, params: dict, resolution: str, outdir: Path, t_end: f
 
 def _figure(runs, ghia: dict, path: Path, title: str) -> list[Path]:
     """u / U along the vertical centre line and v / U along the horizontal one, each solver's
-    interpolation against Ghia's points."""
+    interpolation against Ghia's points (a run that ended early with its time)."""
     plt = pyplot()
     fig, (au, av) = plt.subplots(1, 2, figsize=(10, 4.2))
     su, u = ghia["u_vertical"]
     sv, v = ghia["v_horizontal"]
     au.plot(u, su, "ko", mfc="none", label="Ghia et al. 1982")
     av.plot(sv, v, "ko", mfc="none", label="Ghia et al. 1982")
-    for k, (label, solver, lines) in enumerate(runs):
+    t_end = max((t for *_, t in runs), default=0.0)
+    for k, (label, solver, lines, t) in enumerate(runs):
         st = registry.style(solver)
         ls = ["-", "--", "-.", ":"][k % 4]
+        if t < 0.95 * t_end:  # a run that ended early (diverged) says when
+            label = f"{label} (t = {t:.3g} s)"
         s, sim, _ = lines["u_vertical"]
         au.plot(sim, s, color=st["color"], linestyle=ls, marker=".", label=label)
         s, sim, _ = lines["v_horizontal"]
@@ -206,7 +209,7 @@ def cavity_part(vdir: Path, resolutions, threads=None, log=None, md=None,
             row, lines = run_cavity(label, params, res, rdir, t_end, threads, log, not_run)
             rows.append(row)
             if lines:
-                last.append((label, params["solver"], lines))
+                last.append((label, params["solver"], lines, row["t"]))
             for name, (s, sim, ref) in lines.items():
                 prof_rows.append(pd.DataFrame({"method": label, "resolution": res,
                                                "line": name, "s": s, "value": sim,
