@@ -60,3 +60,15 @@ def test_part_writes_its_table_and_figure(tmp_path, monkeypatch):
     assert lp.status == "refused" and "periodic" in lp.reason
     prof = pd.read_csv(tmp_path / "poiseuille_profiles.csv")
     assert set(prof.time) == {"0.01s", "0.1s", "end"} and len(prof) == 3 * 10
+
+
+def test_validate_runs_the_flow_parts_and_reads_their_tables():
+    """Both flow parts are parts of lpsph validate with a function each, their tables feed
+    work-precision and the goals read their error_pct."""
+    from lpsph.studies.validate import EXACT_PARTS, PART_RUNS, PARTS
+    from lpsph.studies.verify.goals import GOALS
+
+    assert tuple(PART_RUNS) == PARTS
+    assert {"poiseuille", "cavity"} <= set(EXACT_PARTS) <= set(PARTS)
+    assert {(g.case, g.column) for g in GOALS} >= {("poiseuille", "error_pct"),
+                                                  ("cavity", "error_pct")}
