@@ -30,7 +30,7 @@ from lpsph import LpsphError
                    "25 x 25 particles); poiseuille: every solver's v_x(y) against the exact "
                    "series of Morris et al. (1997) at 0.01 s, 0.1 s and 1 s (quick: 0.5, 10 "
                    "particles across); cavity: every solver but LPSPH and i-LPSPH on the "
-                   "centre lines of the Re = 100 lid-driven cavity at t = 10 s against Ghia et "
+                   "centre lines of the Re = 100 lid-driven cavity at t = 20 s against Ghia et "
                    "al. (1982) (quick: 0.5, to 2 s); wall_pressure: every solver's pressure on the far wall "
                    "of Buchner's (2002) 2D dam break; wall_pressure_3d: WCSPH and DFSPH against "
                    "Lobovsky et al. (2014), slower (quick: resolution 0.5) (default: "

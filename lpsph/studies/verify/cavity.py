@@ -39,7 +39,7 @@ from lpsph.pipeline.plotting import finish_axes, pyplot, save_figure
 
 SCENE = "cavity_2d"
 DATA = Path(__file__).resolve().parents[2] / "data" / "ghia_1982_cavity_re100_re1000.csv"
-T_END = 10.0  # [s] = 10 L / U at the scene's defaults
+T_END = 20.0  # [s] = 20 L / U (measured: the kinetic energy still drifts at 10)
 T_QUICK = 2.0  # [s] the quick variant's end (not steady: a smoke run)
 STEADY_WINDOW = 1.0  # [s] the kinetic energy's change over this much before the end
 GOAL_PCT = 5.0  # [%] the goal's bound on the larger RMS, of U

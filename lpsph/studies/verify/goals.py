@@ -39,7 +39,7 @@ GOALS = (
     Goal("poiseuille", "L2 error of v_x(y) at steady state (t = 1 s), % of v_max", "error_pct",
          2.0),
     Goal("cavity", "the larger RMS of u (vertical) and v (horizontal centre line) over "
-         "Ghia's interior points at t = 10 s, % of U", "error_pct", 5.0),
+         "Ghia's interior points at t = 20 s, % of U", "error_pct", 5.0),
 ) + tuple(
     g for case in ("wall_pressure_buchner_2d", "wall_pressure_lobovsky_3d") for g in (
         Goal(case, "first impact's time at sensor 0 against the experiment's",
