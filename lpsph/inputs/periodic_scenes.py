@@ -1,5 +1,5 @@
 """Periodic scenes: a box of fluid at rest, periodic on the axes its ``periodic`` parameter
-names (docs/periodic.md), and the Taylor-Green vortex (docs/validation.md). Registered in
+names (docs/periodic.md), and the Taylor-Green vortex (docs/verification.md). Registered in
 ``scenes.SCENES`` when ``lpsph.inputs`` is imported.
 """
 
@@ -116,7 +116,7 @@ def taylor_green_energy_ratio(t: float, length: float, nu: float) -> float:
 
 def taylor_green_2d(res: float, length: float, speed: float, reynolds: float, dx: float,
                     h_over_dx: float, sound_speed: float | None) -> Scene:
-    """2D Taylor-Green vortex (docs/validation.md): the square [0, L)^2, L = ``length`` (1 m),
+    """2D Taylor-Green vortex (docs/verification.md): the square [0, L)^2, L = ``length`` (1 m),
     periodic in x and y, no walls, no gravity, no free surface, on the cell-centred lattice
     of spacing about dx / res (dx = 0.02 m: 50 x 50 = 2,500 particles), h = ``h_over_dx`` dx
     (1.2), with the exact velocity and pressure of ``taylor_green_field`` at t = 0 (U =

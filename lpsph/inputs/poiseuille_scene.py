@@ -1,6 +1,6 @@
 """Plane Poiseuille flow started from rest (Morris, Fox & Zhu 1997, J. Comput. Phys. 136,
 214): fluid between two no-slip plates, periodic along the plates, driven by a uniform body
-force (docs/validation.md). Registered in ``scenes.SCENES`` when ``lpsph.inputs`` is
+force (docs/verification.md). Registered in ``scenes.SCENES`` when ``lpsph.inputs`` is
 imported; the exact series is ``poiseuille_velocity``.
 """
 

@@ -1,4 +1,4 @@
-"""Scenes with an exact solution, for verification (docs/validation.md): Monaghan's
+"""Scenes with an exact solution, for verification (docs/verification.md): Monaghan's
 elliptical drop. Registered in ``scenes.SCENES`` when ``lpsph.inputs`` is imported.
 """
 

@@ -490,7 +490,7 @@ def true_error_line(goals) -> str:
             "not the true flow. At the paper's stop (eta = 1 %, one iteration allowed), on "
             "Monaghan's elliptical drop, PCISPH's, IISPH's and i-LPSPH's flow leaves the exact "
             "one as dx shrinks while their density error stays within eta "
-            "(docs/validation.md, the drop's stop study); the iteration claims rest on that "
+            "(docs/verification.md, the drop's stop study); the iteration claims rest on that "
             "stop.")
     if goals is None or not len(goals):
         return text + " The verification cases were not run for this page."

@@ -154,7 +154,7 @@ def write_work_precision(vdir: Path, cases, md=None) -> list[Path]:
     csv = vdir / "work_precision.csv"
     wp.to_csv(csv, index=False)
     text = ("Work–precision: each verification run's wall time (compilation excluded) against "
-            "its true error, |error| in % (each case's measure, docs/validation.md).\n\n")
+            "its true error, |error| in % (each case's measure, docs/verification.md).\n\n")
     text += md(wp) if md is not None else wp.to_string(index=False) + "\n"
     mdp = vdir / "work_precision.md"
     mdp.write_text(text)

@@ -1,6 +1,6 @@
 """Each verification case's error against its goal, from the parts' tables.
 
-The goals are those of the project's verification plan (docs/validation.md, Goals); they are
+The goals are those of the project's verification plan (docs/verification.md, Goals); they are
 fixed here, never tuned to a result, and a goal that is not met is reported with its number.
 Each goal names the column of its case's table (``<results>/validation/<case>.csv``) that
 holds the measured error, the limit on its magnitude, and the solvers it is set for (every
@@ -94,7 +94,7 @@ def write_goals(vdir: Path, md=None) -> list[Path]:
     counts = t["verdict"].value_counts()
     summary = ", ".join(f"{counts.get(k, 0)} {k}" for k in ("met", "missed", "diverged",
                                                            "not measured", "not run"))
-    text = ("Each verification case's error against its goal (docs/validation.md, Goals), per "
+    text = ("Each verification case's error against its goal (docs/verification.md, Goals), per "
             "solver and resolution: met, missed (the number is the measured error), diverged "
             f"(the run did not complete), no goal (reported only), not run. {summary}.\n\n")
     show = t[t["verdict"] != "no goal"][["case", "measure", "goal", "method", "dx", "error_pct",

@@ -35,7 +35,7 @@ import numpy as np
 
 from lpsph.studies.verify import elliptical_drop as ed
 
-TG_T_END = 0.5  # [s] the Taylor–Green vortex's verification time (docs/validation.md, Goals)
+TG_T_END = 0.5  # [s] the Taylor–Green vortex's verification time (docs/verification.md, Goals)
 TG_NU = 0.01  # [m^2/s] Re = U L / nu = 100 at U = 1 m/s, L = 1 m
 TG_SCENE = "taylor_green_2d"  # our scene of the case: its rows run once it is registered
 

@@ -18,7 +18,7 @@ of every step; equal masses) over E(0) of the initial velocities:
 * the relative L1 error of the velocity at the end, sum_i |v_i - v_exact(x_i, t)| /
   sum_i |v_exact(x_i, t)| (vector norms, the particles' own positions).
 
-Goal (docs/validation.md): E(0.5 s) / E(0) within 5 % of the exact value for DFSPH and
+Goal (docs/verification.md): E(0.5 s) / E(0) within 5 % of the exact value for DFSPH and
 PCISPH at the default resolution (``goal_met``; ``followed_exact`` says whether the run also
 kept the RMS deviation over its steps within 5 %). Every registered solver runs at its defaults with the
 scene's run defaults, and again with particle shifting (``VARIANTS``: ``shifting = lind``,
