@@ -160,8 +160,23 @@ COMMON_PARAMS: tuple[Param, ...] = (
       "largest time step (with fixed_dt: the time step)", positive=True, optional=True),
     P("fixed_dt", bool, False, "", "keep dt fixed at the dt option instead of adapting it"),
     P("cfl_velocity", float, None, "1", "velocity time-step limit of the solvers other than "
-      "wcsph: dt <= cfl_velocity h / |v|max; auto: 0.1 for lpsph, 0.3 for the others",
+      "wcsph: dt <= cfl_velocity h / |v|max; auto: 0.1 for lpsph, 0.3 for the others (with "
+      "cfl_rule splishsplash: the factor of that rule, auto 0.5)",
       positive=True, optional=True),
+    P("cfl_rule", str, "lpsph", "", "time-step rule of the solvers other than wcsph: lpsph "
+      "(the velocity limit cfl_velocity h / |v|max and the force limit) or splishsplash "
+      "(SPlisHSPlasH's cflMethod 1 in place of both: dt <= cfl_velocity 0.4 dx / "
+      "max|v + dt_prev a_np|, dx the particle diameter, dt_prev the last step's dt, a_np its "
+      "non-pressure acceleration); dt_max and the viscous limit apply to both "
+      "(docs/step-limiter.md)", choices=("lpsph", "splishsplash")),
+    P("cfl_force_on", str, "total", "", "acceleration of the force time-step limit (cfl_rule "
+      "lpsph): total (|a|max of the last step's non-pressure plus pressure acceleration) or "
+      "non_pressure (of its non-pressure part alone, gravity and viscosity)",
+      choices=("total", "non_pressure")),
+    P("cfl_iterations", str, "off", "", "on: SPlisHSPlasH's cflMethod 2 on top of the time-step "
+      "rule, dt <= f dt_prev with f = 0.9 after more than 10 pressure iterations in the last "
+      "step, 1.1 after fewer than 5, 1 otherwise (it can only lower dt; dt_limited code 5); "
+      "solvers other than wcsph", choices=("off", "on")),
     P("eta", float, 0.01, "1",
       "allowed density error (fraction); sets the Tait B of wcsph and the iteration stop",
       positive=True),

@@ -37,7 +37,7 @@ SERIES_VARS = {
     "hit_max_iterations": ("1", "1 if the step stopped at max_iterations without meeting eta"),
     "dt_limited": ("1", "the limit that set dt: 0 dt_max (the dt option), 1 velocity (C h / |v|max; "
                    "wcsph: the sound speed), 2 force (cfl_force sqrt(h / |a|max)), 3 t_end, "
-                   "4 viscous (0.125 h^2 rho0 / mu)"),
+                   "4 viscous (0.125 h^2 rho0 / mu), 5 iterations (cfl_iterations)"),
     "stalled": ("1", "1 if the pressure iteration stopped because the density error had stopped "
                 "falling (stall_iterations)"),
     "iterations_divergence": ("1", "iterations of the divergence-free solve in the step (dfsph; "
@@ -147,8 +147,8 @@ def build_dataset(series: dict, attrs: dict, dim: int, convergence=None) -> xr.D
             units = "J m-1"
         meta = {"units": units, "long_name": long_name}
         if name == "dt_limited":  # CF flags: the limit that set dt
-            meta.update(flag_values=np.arange(5, dtype=np.int32),
-                        flag_meanings="dt_max velocity force t_end viscous")
+            meta.update(flag_values=np.arange(6, dtype=np.int32),
+                        flag_meanings="dt_max velocity force t_end viscous iterations")
         data[name] = ("step", vals, meta)
     for name, (arr, units, long_name) in series.get("_extra", {}).items():
         data[name] = ("step", np.asarray(arr), {"units": units, "long_name": long_name})

@@ -36,13 +36,23 @@ from lpsph.inputs.scenes import Scene
 from lpsph.solvers.walls import WallVelocity, make_wall_model
 
 # time-step limits, the codes of the ``dt_limited`` series
-DT_MAX, DT_VELOCITY, DT_FORCE, DT_END, DT_VISCOUS = 0, 1, 2, 3, 4
-DT_LIMIT_NAMES = ("dt_max", "velocity", "force", "t_end", "viscous")
+DT_MAX, DT_VELOCITY, DT_FORCE, DT_END, DT_VISCOUS, DT_ITERATIONS = 0, 1, 2, 3, 4, 5
+DT_LIMIT_NAMES = ("dt_max", "velocity", "force", "t_end", "viscous", "iterations")
 
 # [1] the viscous time-step factor: dt <= VISCOUS_CFL h^2 / nu, nu = mu / rho0 (Morris, Fox
 # & Zhu 1997; Monaghan 2005 uses the same 0.125)
 VISCOUS_CFL = 0.125
 
+# [1] SPlisHSPlasH's CFL rule (Simulation::updateTimeStepSizeCFL, cflMethod 1; Bender &
+# Koschier 2017): dt = cflFactor SPH_CFL_LENGTH d / max_i |v_i + dt_prev a_i|, d the particle
+# diameter; SPH_CFL_FACTOR is their default cflFactor (cfl_velocity auto under that rule)
+SPH_CFL_LENGTH = 0.4
+SPH_CFL_FACTOR = 0.5
+# [1], [iterations] their cflMethod 2 (Simulation::updateTimeStepSize): the last step's dt
+# times ITER_SHRINK after more than ITER_HIGH pressure iterations, times ITER_GROW after fewer
+# than ITER_LOW, unchanged in between, never above the other limits
+ITER_SHRINK, ITER_GROW = 0.9, 1.1
+ITER_HIGH, ITER_LOW = 10, 5
 
 
 @dataclass
@@ -105,6 +115,13 @@ class Solver:
             raise LpsphError("no-slip walls need viscosity_form = morris (the Monaghan form "
                              "has no wall term: docs/walls.md)")
         self.a_max = float(max(np.abs(f.gravity).max(), 1e-12))  # |a|max of the last step
+        # the last step's dt [s] and pressure iterations (IterativeSolver.pressure_solve), read
+        # by cfl_iterations and cfl_rule = splishsplash; None before the first step
+        self.dt_last: float | None = None
+        self.iterations_last: int | None = None
+        # (step, n) of the a_np rows (``nonpressure``): a tuple, not one of the scalars a
+        # checkpoint keeps, since a_np itself is not kept (``last_nonpressure``)
+        self._a_np_of: tuple = ()
         self.passes: set[str] = set()
         # pair terms evaluated by the passes over the neighbour lists, per timer phase (one
         # pass adds its lists' pairs: ``count_pass``); lpsph studies read them
@@ -149,8 +166,12 @@ class Solver:
             dt = min(dt_max, C h / |v|max, cfl_force sqrt(h / |a|max), 0.125 h^2 / nu)
 
         dt_max = ``dt`` (or the solver's default), C = ``cfl_velocity``, |a|max the largest
-        total acceleration of the last step, nu = mu / rho0 (the viscous limit only when
-        mu > 0, ``viscous_limit``); ``fixed_dt`` gives dt = dt_max always.
+        total acceleration of the last step (``cfl_force_on = non_pressure``: of its
+        non-pressure part a_np alone), nu = mu / rho0 (the viscous limit only when mu > 0,
+        ``viscous_limit``); ``fixed_dt`` gives dt = dt_max always. ``cfl_rule = splishsplash``
+        replaces the velocity and force terms by SPlisHSPlasH's one (``splishsplash_limit``);
+        ``cfl_iterations = on`` then bounds dt by the last step's iterations
+        (``iterations_limit``). docs/step-limiter.md.
         """
         dt = dt_user if dt_user is not None else self.default_dt()
         if self.cfg.get("fixed_dt"):
@@ -158,14 +179,72 @@ class Solver:
         h = self.fluid.h
         code = DT_MAX
         c = self.cfg.get("cfl_velocity")
-        c = self.default_cfl_velocity() if c is None else c
-        vmax = sph.max_norm(state.v) if state.n else 0.0
-        if vmax > 0.0 and c * h / vmax < dt:
-            dt, code = c * h / vmax, DT_VELOCITY
-        dt_f = self.cfg.get("cfl_force") * math.sqrt(h / self.a_max)
-        if dt_f < dt:
-            dt, code = dt_f, DT_FORCE
-        return self.viscous_limit(dt, code)
+        if self.cfg.get("cfl_rule") == "splishsplash":
+            dt, code = self.splishsplash_limit(state, dt, SPH_CFL_FACTOR if c is None else c)
+        else:
+            c = self.default_cfl_velocity() if c is None else c
+            vmax = sph.max_norm(state.v) if state.n else 0.0
+            if vmax > 0.0 and c * h / vmax < dt:
+                dt, code = c * h / vmax, DT_VELOCITY
+            a_max = self.a_max
+            if self.cfg.get("cfl_force_on") == "non_pressure":
+                a_np = self.last_nonpressure(state)
+                a_max = max(sph.max_norm(a_np) if a_np.ndim == 2 and a_np.shape[0]
+                            else float(np.linalg.norm(a_np)), 1e-12)
+            dt_f = self.cfg.get("cfl_force") * math.sqrt(h / a_max)
+            if dt_f < dt:
+                dt, code = dt_f, DT_FORCE
+        dt, code = self.viscous_limit(dt, code)
+        if self.cfg.get("cfl_iterations") == "on":
+            dt, code = self.iterations_limit(dt, code)
+        return dt, code
+
+    def last_nonpressure(self, state: State) -> np.ndarray:
+        """The last step's non-pressure accelerations a_np [m/s^2], (n, 3), where they are
+        those of the state's particles (computed in the last step, none removed since);
+        otherwise (the first step, after particles were lost, the first step of a resumed
+        run) the uniform gravity and body force, (3,): a_np itself in a flow without
+        viscosity."""
+        if self._a_np_of == (state.step - 1, state.n) and self.a_np.shape[0] == state.n:
+            return self.a_np
+        return np.asarray(self.fluid.gravity, dtype=float)
+
+    def splishsplash_limit(self, state: State, dt: float, factor: float) -> tuple[float, int]:
+        """(dt, code) with SPlisHSPlasH's CFL rule (Simulation::updateTimeStepSizeCFL,
+        cflMethod 1):
+
+            dt <= factor 0.4 d / max_i |v_i + dt_prev a_i|
+
+        d = dx the particle diameter [m] (their 2 r), factor their cflFactor (``cfl_velocity``,
+        auto 0.5), dt_prev the last step's dt (the first step: dt_max, as their initial step),
+        a_i the last step's non-pressure acceleration (``last_nonpressure``; theirs is that of
+        the step being chosen, computed before it: lpsph chooses dt before the step's passes).
+        Code DT_VELOCITY where it sets dt; it has no force term of its own (the a dt term is
+        one)."""
+        if not state.n:
+            return dt, DT_MAX
+        dt_prev = self.dt_last if self.dt_last is not None else dt
+        w = state.v + dt_prev * self.last_nonpressure(state)
+        vmax = float(np.sqrt(np.max(np.einsum("ij,ij->i", w, w))))
+        if vmax > 0.0:
+            dt_v = factor * SPH_CFL_LENGTH * self.fluid.dx / vmax
+            if dt_v < dt:
+                return dt_v, DT_VELOCITY
+        return dt, DT_MAX
+
+    def iterations_limit(self, dt: float, code: int) -> tuple[float, int]:
+        """(dt, code) with SPlisHSPlasH's iteration rule (cflMethod 2,
+        Simulation::updateTimeStepSize): dt <= f dt_last, f = ITER_SHRINK (0.9) after more
+        than ITER_HIGH (10) pressure iterations in the last step, ITER_GROW (1.1) after fewer
+        than ITER_LOW (5), 1 otherwise (code DT_ITERATIONS where it sets dt); unchanged before
+        the first step. It can only lower dt below the other limits, never raise it."""
+        if self.dt_last is None or self.iterations_last is None:
+            return dt, code
+        it = self.iterations_last
+        f = ITER_SHRINK if it > ITER_HIGH else ITER_GROW if it < ITER_LOW else 1.0
+        if f * self.dt_last < dt:
+            return f * self.dt_last, DT_ITERATIONS
+        return dt, code
 
     def viscous_limit(self, dt: float, code: int) -> tuple[float, int]:
         """(dt, code) with the viscous limit dt <= VISCOUS_CFL h^2 / nu, nu = mu / rho0
@@ -314,6 +393,7 @@ class Solver:
                                     self.viscosity(), f.g, self.a_np)
         else:
             sph.fill_rows(f.gravity, self.a_np)
+        self._a_np_of = (state.step, state.n)
         t.stop()
 
     def wall_pressure(self, state: State, x: np.ndarray, rho: np.ndarray, p: np.ndarray,

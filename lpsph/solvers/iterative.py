@@ -159,6 +159,7 @@ class IterativeSolver(Solver):
         met = stop.met(mean, mx)
         mean, mx = self.finish_pressure(state, dt, mean, mx)
         self.accept(state, self.correction_accel())
+        self.dt_last, self.iterations_last = dt, it  # (Solver.choose_dt's next step)
         t.stop()
         return StepInfo(dt=dt, iterations=it, density_error_mean=mean, density_error_max=mx,
                         hit_cap=self.iterative and not met and not stop.stalled,
