@@ -13,8 +13,11 @@ One line per run (JSON), each run at 1 thread: status, steps, mean and smallest 
 histogram of the ``dt_limited`` codes, iterations per step (mean) and in all (the
 machine-independent cost), the recorded (measured) density error of the steps (the time
 means of its per-step mean and max over the particles, and the largest max), the wall clamp
-events and the particles lost (the robustness criteria) and the wall time (a rough figure on
-a shared machine).
+events, the wall penetrations and the particles lost (in all, and of those through a wall or
+the floor: the robustness criteria; the dam break's tank is open, a splash over its walls'
+top leaves the domain), the pair terms of every pass (``Solver.count_pass``: the whole
+step's machine-independent work, the list build aside) and the wall time (a rough figure on
+a shared machine; the first run of each worker process includes numba's compiling).
 """
 
 from __future__ import annotations
@@ -87,7 +90,10 @@ def run_one(job: tuple) -> dict:
         "steps_stalled": int(ds["stalled"].values.sum()),
         "steps_at_max_iterations": int(ds["hit_max_iterations"].values.sum()),
         "wall_clamps": int(ds["wall_clamps"].values[-1]),
+        "wall_penetrations": int(ds["wall_penetrations"].values[-1]),
         "particles_lost": int(ds["particles_lost"].values[-1]),
+        "particles_lost_through_wall": int(ds["particles_lost_through_wall"].values[-1]),
+        "pair_terms": int(sum(r.solver.pair_terms.values())) if r.solver is not None else 0,
         "wall_seconds": wall,
     }
 
@@ -101,9 +107,9 @@ def render_table(record: Path) -> str:
     rows = [json.loads(ln) for ln in record.read_text().splitlines() if ln.strip()]
     head = ("| case | solver | variant | status | steps | dt mean [s] | dt min [s] | "
             "dt_limited (steps) | it/step | it total | mean err | max err | max err, largest "
-            "| clamps | lost | wall [s] |")
+            "| clamps | lost (through wall) | pair terms | wall [s] |")
     out = [f"Record: `{record.name}` (commit {rows[0]['environment']['commit']})", "", head,
-           "|" + "---|" * 16]
+           "|" + "---|" * 17]
     for r in rows:
         status = r["status"] if r["status"] == "complete" else f"{r['status']} at {r['t']:.3g} s"
         out.append(
@@ -112,7 +118,8 @@ def render_table(record: Path) -> str:
             f"{r['iterations_mean']:.2f} | {r['iterations_total']} | "
             f"{100 * r['error_mean_time_mean']:.3f} % | {100 * r['error_max_time_mean']:.3f} % | "
             f"{100 * r['error_max_largest']:.2f} % | {r['wall_clamps']} | "
-            f"{r['particles_lost']} | {r.get('wall_seconds', float('nan')):.0f} |")
+            f"{r['particles_lost']} ({r['particles_lost_through_wall']}) | "
+            f"{r['pair_terms'] / 1e9:.2f} G | {r.get('wall_seconds', float('nan')):.0f} |")
     return "\n".join(out)
 
 
