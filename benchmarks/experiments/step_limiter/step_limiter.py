@@ -7,7 +7,7 @@ IISPH and DFSPH at their defaults (docs/step-limiter.md).
         [--case dam_break] [--solvers pcisph,iisph,dfsph] [--variants c0.3,ssph,...]
         [--t-end 4] [--jobs 1] [--record benchmarks/records/NAME.jsonl]
     .venv/bin/python benchmarks/experiments/step_limiter/step_limiter.py page [--check]
-        (the table on docs/step-limiter.md)
+        (the tables on docs/step-limiter.md, from the records named in TABLES)
 
 One line per run (JSON), each run at 1 thread: status, steps, mean and smallest dt, the
 histogram of the ``dt_limited`` codes, iterations per step (mean) and in all (the
@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -35,8 +34,6 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[3]
 RECORDS = ROOT / "benchmarks" / "records"
 PAGE = ROOT / "docs" / "step-limiter.md"
-# the record docs/step-limiter.md shows (its table: ``page``)
-PAGE_RECORD = "step-limiter.jsonl"
 
 # the 2D dam break at the paper's resolution and eta; the robustness specs' two scenes
 CASES = {
@@ -123,19 +120,25 @@ def render_table(record: Path) -> str:
     return "\n".join(out)
 
 
-_BEGIN = re.compile(r"^<!-- table step-limiter -->$")
+# the page's tables: the marker line and the record it shows
+TABLES = {
+    "<!-- table step-limiter -->": "step-limiter-2026-12-25-1993d76.jsonl",
+    "<!-- table step-limiter-ilpsph -->": "step-limiter-ilpsph-2026-12-25-1993d76.jsonl",
+    "<!-- table step-limiter-water-drop -->": "step-limiter-water-drop-2026-12-25-1993d76.jsonl",
+}
 
 
-def render_page(text: str, record: Path) -> str:
-    """The page with its table (between ``<!-- table step-limiter -->`` and
-    ``<!-- end table -->``) rendered from the record."""
+def render_page(text: str, records: dict[str, Path] | None = None) -> str:
+    """The page with each table (between its marker line of ``TABLES`` and
+    ``<!-- end table -->``) rendered from its record."""
+    records = {m: RECORDS / n for m, n in TABLES.items()} if records is None else records
     lines = text.splitlines()
     out, i = [], 0
     while i < len(lines):
         out.append(lines[i])
-        if _BEGIN.match(lines[i]):
+        if lines[i] in records:
             j = lines.index("<!-- end table -->", i)
-            out += render_table(record).splitlines()
+            out += render_table(records[lines[i]]).splitlines()
             i = j
             out.append(lines[i])
         i += 1
@@ -154,13 +157,12 @@ def main() -> int:
                    help="a further option of every run (e.g. resolution=0.5)")
     r.add_argument("--jobs", type=int, default=1)
     r.add_argument("--record", default="", help="also write the lines to this file")
-    pg = sub.add_parser("page", help="render the record's table into docs/step-limiter.md")
-    pg.add_argument("--record", default=str(RECORDS / PAGE_RECORD))
+    pg = sub.add_parser("page", help="render the records' tables into docs/step-limiter.md")
     pg.add_argument("--check", action="store_true", help="only check that the page is current")
     a = ap.parse_args()
     if a.cmd == "page":
         text = PAGE.read_text()
-        new = render_page(text, Path(a.record))
+        new = render_page(text)
         if a.check:
             return 0 if new == text else 1
         PAGE.write_text(new)
