@@ -123,8 +123,8 @@ def render_table(record: Path) -> str:
 # the page's tables: the marker line and the record it shows
 TABLES = {
     "<!-- table step-limiter -->": "step-limiter-2026-12-25-1993d76.jsonl",
-    "<!-- table step-limiter-ilpsph -->": "step-limiter-ilpsph-2026-12-25-1993d76.jsonl",
-    "<!-- table step-limiter-water-drop -->": "step-limiter-water-drop-2026-12-25-1993d76.jsonl",
+    "<!-- table step-limiter-ilpsph -->": "step-limiter-ilpsph-2026-12-25-7106085.jsonl",
+    "<!-- table step-limiter-water-drop -->": "step-limiter-water-drop-2026-12-25-7106085.jsonl",
 }
 
 
