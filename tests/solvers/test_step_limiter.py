@@ -111,3 +111,25 @@ def test_defaults_keep_the_dt_sequence(tmp_path):
     assert (a["dt_limited"].values == DT_VELOCITY).any()
     c = simulate(resolve("dam_break_2d", {**base, "cfl_rule": "splishsplash"}), None).dataset
     assert c.sizes["step"] != a.sizes["step"]
+
+
+def test_resumed_run_keeps_the_iteration_rule(tmp_path):
+    """The last step's dt and iterations are checkpointed with the solver's scalars: a run
+    with SPlisHSPlasH's rule and its iteration rule (binding: eta so tight that every step
+    takes more than 10 iterations) resumes to the uninterrupted run's dt series bit for bit."""
+    from lpsph.run.loop import Stop
+    from lpsph.run.simulate import Outputs
+
+    cfg = resolve("dam_break_2d", {"solver": "pcisph", "resolution": "0.3", "t_end": 0.01,
+                                   "eta": 1e-5, "cfl_rule": "splishsplash",
+                                   "cfl_iterations": "on"})
+    a = simulate(cfg, tmp_path / "a.nc", threads=1).dataset
+    assert (a["dt_limited"].values == DT_ITERATIONS).sum() >= 3
+    n = a.sizes["step"]
+    out = tmp_path / "b.nc"
+    b1 = simulate(cfg, Outputs(out, checkpoint_every=0.003), threads=1,
+                  stop=Stop(steps=int(0.8 * n)))
+    assert b1.status == "interrupted"
+    b = simulate(cfg, Outputs(out, resume=True), threads=1).dataset
+    for v in ("dt", "dt_limited", "iterations", "density_error_max"):
+        np.testing.assert_array_equal(a[v].values, b[v].values, err_msg=v)
