@@ -11,7 +11,8 @@ A page holds each table between two markers that name its renderer and its recor
 Renderers: ``bench_ab`` (``benchmarks/bench_ab.py --render``: the fastest pass per tree),
 ``peers`` (``benchmarks/peers/run_peers.py --render``), ``peers_verification`` (the same
 ``--render`` of a verification record, a CSV), ``floors`` (``benchmarks/floor_probe.py
---render``). Without ``--check`` the blocks are rewritten in place from their records; with it
+--render``), ``time_to_solution`` (``lpsph.studies.solution.summary_markdown`` of a
+``time_to_solution`` record, a CSV). Without ``--check`` the blocks are rewritten in place from their records; with it
 nothing is written and the exit status is 1 when a block differs from what its record renders
 (tests/test_docs.py runs the check), 2 for a block whose renderer or record does not exist.
 """
@@ -32,7 +33,8 @@ from benchmarks.harness import load_script  # noqa: E402
 BLOCK = re.compile(r"(<!-- table: (\S+) (\S+) -->\n)(.*?)(<!-- /table -->)", re.S)
 MODULES = {"bench_ab": "benchmarks/bench_ab.py", "peers": "benchmarks/peers/run_peers.py",
            "peers_verification": "benchmarks/peers/run_peers.py",
-           "floors": "benchmarks/floor_probe.py"}
+           "floors": "benchmarks/floor_probe.py",
+           "time_to_solution": "lpsph/studies/solution.py"}
 
 
 def _module(name: str):
@@ -45,6 +47,10 @@ def render(kind: str, record: Path) -> str:
         raise KeyError(f"unknown renderer {kind!r} (one of {', '.join(MODULES)})")
     if not record.is_file():
         raise FileNotFoundError(f"no record {record}")
+    if kind == "time_to_solution":
+        from lpsph.studies.solution import read_csv, summary_markdown
+
+        return summary_markdown(read_csv(record)) + "\n"
     mod = _module(kind)
     if kind == "bench_ab":
         return mod.render(record)

@@ -216,6 +216,7 @@ def section_performance(page: Page, results: Path, ran: dict, records: Path,
             if df is not None:
                 page.csv("pareto", df, [f"The table of {records_name}/{rec.name}."])
                 page.add("CSV: [pareto.csv](pareto.csv)", "")
+    section_time_to_solution(page, records, records_name)
     page.add("### Peers: PySPH and SPlisHSPlasH side by side", "")
     local = results / "bench" / "peers.csv"
     if local.is_file():
@@ -236,3 +237,23 @@ def section_performance(page: Page, results: Path, ran: dict, records: Path,
         f"The newest committed peers record, {records_name}/{rec.name} (`make bench-peers`; "
         "columns as the record holds them: ms per step, error max and mean [1], iterations).",
         "Record: " + "; ".join(f"{k} {meta[k]}" for k in sorted(meta)) + "."])
+
+
+def section_time_to_solution(page: Page, records: Path, records_name: str) -> None:
+    """The newest committed time-to-solution record (``lpsph bench --to-solution``): per case,
+    solver and thread count, SPlisHSPlasH's run beside ours at the matched eta."""
+    from lpsph.studies.solution import read_csv, summary
+
+    page.add("### Time to solution against SPlisHSPlasH", "")
+    rec = newest_record(records, "time_to_solution", ".csv")
+    if rec is None:
+        page.add(f"**not run**: no time_to_solution record in {records_name} "
+                 "(`make bench-solution`).", "")
+        return
+    df = pd.DataFrame(summary(read_csv(rec)), dtype=str)
+    page.table("time_to_solution", df, [
+        f"The newest committed record, {records_name}/{rec.name} (`make bench-solution`): one "
+        "scene run to its end by each code at its own adaptive step; ours at the eta whose "
+        "measured mean density error matches SPlisHSPlasH's (both measured from the particle "
+        "positions with one kernel; docs/time-to-solution.md). Every run of the record, "
+        "the tries of the match included, is in the record itself."])

@@ -630,6 +630,56 @@ def markdown(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+SUMMARY_COLUMNS = ("case", "solver", "threads", "SPlisHSPlasH wall [s]", "lpsph wall [s]",
+                   "wall ratio (lpsph / SPlisHSPlasH)", "steps (SPlisHSPlasH / lpsph)",
+                   "dt mean [s] (SPlisHSPlasH / lpsph)",
+                   "iterations (SPlisHSPlasH / lpsph)",
+                   "measured error mean [%] (SPlisHSPlasH / lpsph, lpsph's eta)")
+
+
+def summary(rows: list[dict]) -> list[dict]:
+    """One row per (case, solver, thread count): SPlisHSPlasH's run beside ours at the matched
+    eta (role ``matched``, else ``run``), the wall ratio lpsph / SPlisHSPlasH where both
+    completed (otherwise each status, never a ratio of a failed run)."""
+    keys = []
+    for r in rows:
+        k = (r["case"], r["solver"], str(r["threads"]))
+        if k not in keys:
+            keys.append(k)
+    out = []
+    for k in keys:
+        grp = [r for r in rows if (r["case"], r["solver"], str(r["threads"])) == k]
+        them = next((r for r in grp if r["code"] == "splishsplash"), None)
+        us = next((r for r in grp if r["code"] == "lpsph" and r["role"] == "matched"),
+                  next((r for r in grp if r["code"] == "lpsph" and r["role"] == "run"), None))
+
+        def wall(r):
+            if r is None:
+                return "not run"
+            return _f(r["wall_s"]) if r["status"] == "complete" else r["status"]
+
+        def pair(key, spec=".3g"):
+            return " / ".join(_f(r[key], spec) if r is not None and r["status"] == "complete"
+                              else "-" for r in (them, us))
+
+        both = all(r is not None and r["status"] == "complete" for r in (them, us))
+        ratio = _f(float(us["wall_s"]) / float(them["wall_s"]), ".2f") if both else "-"
+        err = pair("error_mean_pct")
+        if us is not None and us["status"] == "complete":
+            err += f" (eta {_f(us['eta'])})"
+        out.append(dict(zip(SUMMARY_COLUMNS, (
+            *k, wall(them), wall(us), ratio, pair("steps", ".0f"), pair("dt_mean_s"),
+            pair("iterations_mean"), err))))
+    return out
+
+
+def summary_markdown(rows: list[dict]) -> str:
+    """``summary`` as a markdown table."""
+    lines = ["| " + " | ".join(SUMMARY_COLUMNS) + " |", "|" + "---|" * len(SUMMARY_COLUMNS)]
+    lines += ["| " + " | ".join(str(v) for v in r.values()) + " |" for r in summary(rows)]
+    return "\n".join(lines)
+
+
 def _worker(path: str) -> int:
     job = json.loads(Path(path).read_text())
     try:

@@ -504,3 +504,23 @@ def test_the_true_error_line_counts_the_verification_goals():
     goals = pd.DataFrame({"verdict": ["met", "missed", "no goal", "diverged", "met"]})
     line = true_error_line(goals)
     assert "own target" in line and "2 met, 1 missed, 1 diverged of 4" in line
+
+
+def test_time_to_solution_section_from_the_newest_record_or_not_run(tmp_path):
+    from lpsph.pipeline.markdown import Page
+    from lpsph.pipeline.publish_figures import section_time_to_solution
+    from lpsph.studies import solution as tts
+
+    empty = Page()
+    section_time_to_solution(empty, tmp_path, "records")
+    assert "**not run**: no time_to_solution record in records" in "\n".join(empty.lines)
+    done = {"status": "complete", "wall_seconds": 8.0, "steps": 10, "dt_mean": 1e-3,
+            "iterations_mean": 2.0, "error_mean": 1e-3}
+    rows = [tts.to_row("c", "dfsph", 1, "splishsplash", "run", done, 1.0, 0.1),
+            tts.to_row("c", "dfsph", 1, "lpsph", "matched", dict(done, wall_seconds=2.0), 1.0)]
+    tts.write_csv(rows, tmp_path / "time_to_solution-2026-01-01-abc1234.csv", {})
+    page = Page()
+    section_time_to_solution(page, tmp_path, "records")
+    text = "\n".join(page.lines)
+    assert "time_to_solution-2026-01-01-abc1234.csv" in page.csvs["time_to_solution"]
+    assert "| 0.25 |" in text and "| 8 | 2 |" in text

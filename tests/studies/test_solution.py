@@ -126,6 +126,29 @@ def test_record_csv_has_the_columns_and_the_settings_in_its_header(tmp_path):
     assert "| dfsph |" in tts.markdown(back)
 
 
+def test_summary_sets_the_matched_run_beside_theirs_and_no_ratio_of_a_failed_run(tmp_path):
+    done = {"status": "complete", "steps": 10, "dt_mean": 1e-3, "iterations_mean": 2.0,
+            "error_mean": 1e-3, "error_max_mean": 1e-2, "error_max": 2e-2}
+    rows = [tts.to_row("c", "dfsph", 1, "splishsplash", "run", dict(done, wall_seconds=10.0), 1.0,
+                       0.1),
+            tts.to_row("c", "dfsph", 1, "lpsph", "match_try", dict(done, wall_seconds=2.0,
+                                                                   eta=0.01), 1.0),
+            tts.to_row("c", "dfsph", 1, "lpsph", "matched", dict(done, wall_seconds=4.0,
+                                                                 eta=0.005, steps=12), 1.0),
+            tts.to_row("c", "dfsph", 2, "splishsplash", "run",
+                       {"status": "diverged", "reason": "nan"}, 1.0, 0.1),
+            tts.to_row("c", "dfsph", 2, "lpsph", "matched", dict(done, wall_seconds=3.0,
+                                                                 eta=0.005), 1.0)]
+    back = tts.read_csv(tts.write_csv(rows, tmp_path / "t.csv", {}))
+    one, two = tts.summary(back)
+    cols = tts.SUMMARY_COLUMNS
+    assert one[cols[3]] == "10" and one[cols[4]] == "4" and one[cols[5]] == "0.40"
+    assert one[cols[6]] == "10 / 12" and "(eta 0.005)" in one[cols[9]]
+    assert two[cols[3]] == "diverged" and two[cols[5]] == "-" and two[cols[4]] == "3"
+    table = tts.summary_markdown(back).splitlines()
+    assert len(table) == 4 and len(table[0].split(" | ")) == len(cols) <= 10
+
+
 def test_to_solution_refuses_an_unknown_case():
     with pytest.raises(Exception, match="unknown case"):
         tts.case_setup("nope", quick=False)
