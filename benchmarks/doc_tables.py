@@ -12,9 +12,10 @@ Renderers: ``bench_ab`` (``benchmarks/bench_ab.py --render``: the fastest pass p
 ``peers`` (``benchmarks/peers/run_peers.py --render``), ``peers_verification`` (the same
 ``--render`` of a verification record, a CSV), ``floors`` (``benchmarks/floor_probe.py
 --render``), ``time_to_solution`` (``lpsph.studies.solution.summary_markdown`` of a
-``time_to_solution`` record, a CSV). Without ``--check`` the blocks are rewritten in place from their records; with it
-nothing is written and the exit status is 1 when a block differs from what its record renders
-(tests/test_docs.py runs the check), 2 for a block whose renderer or record does not exist.
+``time_to_solution`` record, a CSV). Without ``--check`` the blocks are rewritten in place
+from their records; with it nothing is written and the exit status is 1 when a block differs
+from what its record renders (tests/test_docs.py runs the check), 2 for a block whose renderer
+or record does not exist.
 """
 
 from __future__ import annotations

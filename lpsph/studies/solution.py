@@ -637,6 +637,20 @@ SUMMARY_COLUMNS = ("case", "solver", "threads", "SPlisHSPlasH wall [s]", "lpsph 
                    "measured error mean [%] (SPlisHSPlasH / lpsph, lpsph's eta)")
 
 
+def _done(r: dict | None) -> bool:
+    return r is not None and r["status"] == "complete"
+
+
+def _wall(r: dict | None) -> str:
+    if r is None:
+        return "not run"
+    return _f(r["wall_s"]) if _done(r) else r["status"]
+
+
+def _pair(them: dict | None, us: dict | None, key: str, spec: str = ".3g") -> str:
+    return " / ".join(_f(r[key], spec) if _done(r) else "-" for r in (them, us))
+
+
 def summary(rows: list[dict]) -> list[dict]:
     """One row per (case, solver, thread count): SPlisHSPlasH's run beside ours at the matched
     eta (role ``matched``, else ``run``), the wall ratio lpsph / SPlisHSPlasH where both
@@ -653,23 +667,14 @@ def summary(rows: list[dict]) -> list[dict]:
         us = next((r for r in grp if r["code"] == "lpsph" and r["role"] == "matched"),
                   next((r for r in grp if r["code"] == "lpsph" and r["role"] == "run"), None))
 
-        def wall(r):
-            if r is None:
-                return "not run"
-            return _f(r["wall_s"]) if r["status"] == "complete" else r["status"]
-
-        def pair(key, spec=".3g"):
-            return " / ".join(_f(r[key], spec) if r is not None and r["status"] == "complete"
-                              else "-" for r in (them, us))
-
-        both = all(r is not None and r["status"] == "complete" for r in (them, us))
+        both = _done(them) and _done(us)
         ratio = _f(float(us["wall_s"]) / float(them["wall_s"]), ".2f") if both else "-"
-        err = pair("error_mean_pct")
-        if us is not None and us["status"] == "complete":
+        err = _pair(them, us, "error_mean_pct")
+        if _done(us):
             err += f" (eta {_f(us['eta'])})"
         out.append(dict(zip(SUMMARY_COLUMNS, (
-            *k, wall(them), wall(us), ratio, pair("steps", ".0f"), pair("dt_mean_s"),
-            pair("iterations_mean"), err))))
+            *k, _wall(them), _wall(us), ratio, _pair(them, us, "steps", ".0f"),
+            _pair(them, us, "dt_mean_s"), _pair(them, us, "iterations_mean"), err), strict=True)))
     return out
 
 
