@@ -113,7 +113,7 @@ bench: $(STAMP)
 # docs/benchmarks.md, and the pages of the finished experiments (benchmarks/experiments/)
 bench-docs: $(STAMP)
 	$(LPSPH) bench-records $(sort $(wildcard $(RECORDS)/bench-*.jsonl)) --out docs/bench-records.md
-	$(BIN)/python benchmarks/doc_tables.py docs/floors.md docs/benchmarks.md docs/peers-verification.md
+	$(BIN)/python benchmarks/doc_tables.py docs/floors.md docs/benchmarks.md docs/peers-verification.md docs/time-to-solution.md
 	$(BIN)/python benchmarks/experiments/robustness/robustness.py page
 	$(BIN)/python benchmarks/experiments/iisph_dfsph_options/iisph_dfsph_options.py page
 

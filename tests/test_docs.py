@@ -118,7 +118,8 @@ def _doc_tables():
     return load_script(ROOT / "benchmarks" / "doc_tables.py")
 
 
-@pytest.mark.parametrize("page", ["floors.md", "benchmarks.md", "peers-verification.md"])
+@pytest.mark.parametrize("page", ["floors.md", "benchmarks.md", "peers-verification.md",
+                                  "time-to-solution.md"])
 def test_record_tables_equal_their_records(page):
     """Every table block of the page is what `benchmarks/doc_tables.py` renders from the
     record its marker names (each page holds at least one)."""
