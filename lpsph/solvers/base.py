@@ -317,6 +317,29 @@ class Solver:
         sph.density_error(rho, self.fluid.rho0, self.err)
         return sph.error_norms(self.err)
 
+    def density_target(self, rho: np.ndarray) -> float:
+        """The density [kg/m^3] a pressure solve drives its predicted density rho to: rho0, or
+        where the pressure equation has a constant null mode (``null_mode``) the mean of rho.
+        A box periodic on every axis has a fixed volume and mass, so no pressure changes its
+        mean density; what the mean summation density departs from rho0 by is the kernel sum's
+        error on the particles' arrangement (a lattice stretched by a shear flow sums above
+        rho0 at the same number density). That part of rho - rho0 is constant, the null mode
+        of the solve's operator, and a Jacobi update driven by it (p += omega (rho - rho0)
+        coef_i, coef_i varying with the neighbourhood) turns it into a non-uniform pressure
+        that does work on the flow; driven by rho - mean(rho), the residual is compatible
+        (zero mean) and the solve corrects only what a pressure can (docs/periodic.md)."""
+        if self.null_mode and rho.shape[0]:
+            return float(rho.mean())
+        return self.fluid.rho0
+
+    def solve_errors(self, rho: np.ndarray) -> tuple[float, float]:
+        """(mean, max) of the error a pressure solve's stop test reads: ``errors``, or with a
+        null mode the two-sided error against ``density_target``, |rho_i - mean rho| / mean
+        rho (the part of the error a pressure can correct). The step records ``errors``."""
+        if self.null_mode and rho.shape[0]:
+            return sph.abs_error_norms(rho, self.density_target(rho))
+        return self.errors(rho)
+
     def remove_null_mode(self, p: np.ndarray) -> None:
         """p -= mean(p) [Pa] where the pressure equation has a constant null mode (``null_mode``:
         signed pressure, periodic on every axis, no walls): a uniform pressure exerts no

@@ -213,8 +213,11 @@ class IISPH(IterativeSolver):
     With ``pressure_clamp`` off the update is signed (no max(., 0)) and the stop test
     two-sided. In a domain periodic on every axis without walls the system has a null mode,
     the constant pressure (no force on a uniform distribution), that Jacobi leaves free to
-    drift: each update is followed by p -= mean(p) (``Solver.remove_null_mode``). A free
-    surface or the clamp fixes the level (p = 0 there), so nothing is removed otherwise.
+    drift: each update is followed by p -= mean(p) (``Solver.remove_null_mode``), and the
+    update and stop test read rho* against its mean (``Solver.density_target``: the mean
+    density of such a box is fixed, the constant part of rho* - rho0 is in the null mode).
+    A free surface or the clamp fixes the level (p = 0 there), so nothing is removed
+    otherwise.
 
     ``stop_density`` chooses the density the iteration is driven by and stops on:
     * predicted (Ihmsen et al.): the linearised rho* above. The convergence trace holds its
@@ -389,7 +392,8 @@ class IISPH(IterativeSolver):
     def correct(self, state, dt):
         """One relaxed Jacobi update of p (``jacobi_update``), then the new prediction."""
         p = state.p
-        jacobi_update(p, self.rho_star, self.fluid.rho0, self.coef, self.omega, self.p_min, p)
+        jacobi_update(p, self.rho_star, self.density_target(self.rho_star), self.coef, self.omega,
+                      self.p_min, p)
         self.remove_null_mode(p)
         self._predict(state, dt, p)
 
@@ -400,6 +404,8 @@ class IISPH(IterativeSolver):
         if not self.measured:
             self.timer.start("monitor")
             self.density(state, self.x_star, self.rho_star)
+            mean, mx = self.errors(self.rho_star)
+        elif self.null_mode:  # the stop test read solve_errors
             mean, mx = self.errors(self.rho_star)
         return mean, mx
 

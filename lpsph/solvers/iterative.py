@@ -135,8 +135,9 @@ class IterativeSolver(Solver):
         raise NotImplementedError
 
     def finish_pressure(self, state: State, dt: float, mean: float, mx: float) -> tuple:
-        """After the iteration (its final errors mean, mx): returns the errors the step records."""
-        return mean, mx
+        """After the iteration (its final errors mean, mx): returns the errors the step records
+        (with a null mode those against rho0, ``errors``: the stop test read ``solve_errors``)."""
+        return self.errors(self.rho_star) if self.null_mode else (mean, mx)
 
     def correction_accel(self) -> np.ndarray:
         """The step's pressure (correction) acceleration [m/s^2], for the time-step limit."""
@@ -175,7 +176,7 @@ class IterativeSolver(Solver):
         and the stop test begun at its error. Returns
         (stop test, convergence trace: [(mean, max)] when trace, else None)."""
         self.first_prediction(state, dt)
-        mean, mx = self.errors(self.rho_star)
+        mean, mx = self.solve_errors(self.rho_star)
         stop = self.stop_test(min_it, max_it)
         stop.begin(mean, mx)
         return stop, ([(mean, mx)] if trace else None)
@@ -193,11 +194,11 @@ class IterativeSolver(Solver):
                 errors=None) -> tuple:
         """The pressure iteration shared by the iterative solvers: ``correct()`` does one
         correction and leaves the new prediction in rho_star; the errors of rho_star (``errors``,
-        by default ``Solver.errors``) go to the stop test (and to ``conv`` when tracing). The
+        by default ``Solver.solve_errors``) go to the stop test (and to ``conv`` when tracing). The
         arrays in ``best`` (a tuple, or a callable returning it for a solver that swaps its
         buffers) are kept at the best iterate; a stalled iteration ends there (``StopTest``).
         Returns (iterations, mean, max) of the final prediction."""
-        errors = self.errors if errors is None else errors
+        errors = self.solve_errors if errors is None else errors
         arrays = best if callable(best) else (lambda: best)  # (a solver that swaps buffers)
         it = 0
         while True:

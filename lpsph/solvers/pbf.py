@@ -2,7 +2,9 @@
 
 The density constraint of each particle (compression only, so free surfaces do not clump;
 SPlisHSPlasH's TimeStepPBF does the same; with ``pressure_clamp`` off it is bilateral,
-C_i = rho_i / rho0 - 1, for domains without a free surface):
+C_i = rho_i / rho0 - 1, for domains without a free surface, and rho0 the mean of rho* in
+a box periodic on every axis, whose mean density no constraint can move:
+``Solver.density_target``):
 
     C_i = max(rho_i / rho0 - 1, 0),   rho_i = sum_f m W_if + sum_b Psi_b W_ib       [1]
 
@@ -185,7 +187,8 @@ class PBF(IterativeSolver):
         self.check_rows(state, x_star=self.x_star, rho_star=self.rho_star, lam=self.lam,
                         dx=self.dx, acc=self.acc)
         walls = self.walls.bundle(state)
-        pbf_lambda(self.x_star, self.rho_star, state.nf, walls, f.consts, f.rho0, self.eps,
+        rho0 = self.density_target(self.rho_star)  # rho0, or with a null mode the mean
+        pbf_lambda(self.x_star, self.rho_star, state.nf, walls, f.consts, rho0, self.eps,
                    self.signed, self.lam)
         pbf_displacement(self.x_star, self.lam, state.nf, walls, f.consts, f.rho0, self.dx)
         pbf_apply(self.x_star, self.v_star, self.dx, self.lam, 1.0 / dt, -f.rho0 / (dt * dt),
@@ -194,4 +197,4 @@ class PBF(IterativeSolver):
 
     def finish_pressure(self, state, dt, mean, mx):
         self.a_p[:] = self.acc / (dt * dt)  # the corrections as an acceleration [m/s^2]
-        return mean, mx
+        return super().finish_pressure(state, dt, mean, mx)

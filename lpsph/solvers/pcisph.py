@@ -58,9 +58,11 @@ class PCISPH(IterativeSolver):
         until k >= min_iterations and e_k <= eta, or k = max_iterations, or the error has
         stopped falling (base.StopTest: the step then goes back to its best iterate).
     The recorded error is that of the state the step ends in. With ``pressure_clamp`` off
-    the update is signed and the stop test two-sided; there is no null mode to remove: the
-    pressure is the accumulated density deviation itself, whose mean in a periodic box is
-    fixed by the particle count (the lattice's summation density; 0.9998 rho0 at h = 1.2 dx).
+    the update is signed and the stop test two-sided. In a box periodic on every axis
+    without walls (``null_mode``) the update reads rho* - mean(rho*) and the stop test
+    |rho* - mean rho*| (``Solver.density_target``, ``solve_errors``): the box's mean density
+    is fixed by its mass and volume, and a residual against rho0 would add a growing uniform
+    pressure step after step; the step still records its error against rho0.
     """
 
     def __init__(self, cfg, fluid, scene):
@@ -95,7 +97,8 @@ class PCISPH(IterativeSolver):
         (``IterativeSolver.pressure_predict``), the new x* in the second buffer, then the
         buffers swapped (``best_iterate`` returns the current ones)."""
         p = state.p
-        pcisph_update_pressure(p, self.rho_star, self.fluid.rho0, self.step_delta, self.p_min, p)
+        pcisph_update_pressure(p, self.rho_star, self.density_target(self.rho_star),
+                               self.step_delta, self.p_min, p)
         if self.x_next.shape != self.x_star.shape:
             self.x_next = np.zeros_like(self.x_star)
         self.pressure_predict(state, self.x_star, self.rho_star, p, dt, self.a_np, self.x_next)

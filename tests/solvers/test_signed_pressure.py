@@ -90,3 +90,27 @@ def test_body_force_adds_to_the_gravity():
 def test_artificial_viscosity_needs_a_sound_speed():
     with pytest.raises(LpsphError, match="sound speed"):
         _run("pcisph", scene="hydrostatic_2d", gravity=0.0, alpha=0.1)
+
+
+@pytest.mark.parametrize("solver", ["pcisph", "iisph", "dfsph"])
+def test_a_periodic_solve_drives_the_density_to_its_mean_not_to_rho0(solver):
+    """A box periodic on every axis has a fixed mass and volume: no pressure moves its mean
+    density, and a jittered lattice's kernel sum lies off rho0 by more than eta. The solve's
+    residual is taken against the mean (``Solver.density_target``), so it meets the stop test
+    without stalling, its pressure has no part driven by the mean offset, and the step records
+    the error against rho0. Driven by rho* - rho0, the iteration stalls at the offset."""
+    run = _run(solver, pressure_clamp="off", eta=1e-3, max_iterations=100, h_over_dx=1.0)
+    st, f = run.state, run.solver.fluid
+    n = st.n
+    rng = np.random.default_rng(3)
+    st.x[:n, :2] += rng.uniform(-0.05, 0.05, (n, 2)) * f.dx
+    lo, size = f.period_lo[:2], f.period[:2]
+    st.x[:n, :2] = lo + np.mod(st.x[:n, :2] - lo, size)
+    dt, _ = run.solver.choose_dt(st, None)
+    info = run.solver.step(st, dt)
+    offset = abs(st.rho.mean() / f.rho0 - 1.0)
+    assert offset > 1.2e-3  # above eta: unreachable against rho0
+    assert not info.stalled and not info.hit_cap and info.iterations < 100
+    assert run.solver.solve_errors(st.rho)[0] <= 1e-3
+    assert info.density_error_mean == pytest.approx(run.solver.errors(st.rho)[0])
+    assert info.density_error_mean > 0.5 * offset  # the offset is recorded, not hidden
