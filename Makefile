@@ -116,6 +116,7 @@ bench-docs: $(STAMP)
 	$(BIN)/python benchmarks/doc_tables.py docs/floors.md docs/benchmarks.md docs/peers-verification.md
 	$(BIN)/python benchmarks/experiments/robustness/robustness.py page
 	$(BIN)/python benchmarks/experiments/iisph_dfsph_options/iisph_dfsph_options.py page
+	$(BIN)/python benchmarks/experiments/periodic_cost/periodic_cost.py page
 
 # cost and memory against particle count, dam_break_3d at about 33k..1M fluid particles
 SCALING_RES := --resolution 0.668 --resolution 0.874 --resolution 1.0066 --resolution 1.312 --resolution 1.654 --resolution 2.083

@@ -155,3 +155,19 @@ def test_readme_stays_a_short_user_guide():
     """README.md, the user guide, at most 15 KB (the claims block `lpsph publish` writes
     included); methods and references live in docs/."""
     assert len((ROOT / "README.md").read_bytes()) <= 15_000
+
+
+def test_periodic_cost_table_gives_the_ratio_per_pair_term_and_no_ratio_of_a_failed_run():
+    mod = load_script(EXPERIMENTS / "periodic_cost" / "periodic_cost.py")
+    base = {"solver": "dfsph", "threads": 1, "n_fluid": 1000, "status": "complete",
+            "ns_per_pair_term_pressure": 2.0}
+    rows = [dict(base, periodic="xyz", ms_per_step=11.9, pair_terms_per_step=1.2e6),
+            dict(base, periodic="none", ms_per_step=10.0, pair_terms_per_step=1.1e6),
+            dict(base, threads=2, periodic="xyz", status="failed", reason="timed out"),
+            dict(base, threads=2, periodic="none", ms_per_step=6.0, pair_terms_per_step=1.1e6)]
+    lines = mod.markdown(rows).splitlines()
+    assert "| 9.92 / 9.09 |" in lines[2] and "1.091 (met)" in lines[2]
+    assert "xyz: failed timed out" in lines[3] and "(met)" not in lines[3]
+    text = (ROOT / "docs" / "periodic.md").read_text()
+    assert mod.render_page(text) == text, \
+        "run: python benchmarks/experiments/periodic_cost/periodic_cost.py page"
