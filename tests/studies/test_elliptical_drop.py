@@ -67,3 +67,11 @@ def test_part_runs_and_dfsph_tracks_the_exact_axis(tmp_path, monkeypatch):
     assert row.b == pytest.approx(row.b_exact * (1 + row.b_error_pct / 100))
     # the columns the convergence and work-precision tables read
     assert row.error_pct == row.b_error_pct and row.wall_s > 0
+
+
+def test_a_diverged_drop_row_carries_its_reason(tmp_path):
+    from lpsph.studies.verify.elliptical_drop import run_drop
+
+    row, _ = run_drop("DFSPH", {"solver": "dfsph", "max_density_error": 1e-9}, "0.25",
+                      tmp_path, t_end=1e-4)
+    assert row["status"] == "diverged" and "max_density_error" in row["reason"]

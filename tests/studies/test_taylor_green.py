@@ -119,3 +119,10 @@ def test_part_writes_its_table_and_figure(tmp_path, monkeypatch):
     rows = goals[(goals["case"] == "taylor_green") & (goals["solver"] == "dfsph")]
     assert sorted(rows["method"].unique()) == ["DFSPH", "DFSPH + shifting"]
     assert set(rows["verdict"]) == {"met"}
+
+
+def test_a_diverged_vortex_row_carries_its_reason(tmp_path):
+    row, t, e = tg.run_vortex("DFSPH", {"solver": "dfsph", "max_density_error": 1e-6}, "0.3",
+                              tmp_path, t_end=0.01)
+    assert row["status"] == "diverged" and "max_density_error" in row["reason"]
+    assert row["goal_met"] == "False"

@@ -119,7 +119,7 @@ def run_drop(label: str, params: dict, resolution: str, outdir: Path, t_end: flo
                 cfg.scene_params["strain_rate"])
     row = {"method": label, "solver": params["solver"], "dx": scene.dx, "h": scene.h,
            "n": scene.n_fluid,
-           "status": r.status, "t": r.t, "steps": r.steps, **m,
+           "status": r.status, "reason": r.reason or "", "t": r.t, "steps": r.steps, **m,
            "error_pct": m["b_error_pct"],
            "wall_s": float(r.dataset.attrs.get("wall_seconds", math.nan)),
            "warmup_s": float(r.dataset.attrs.get("warmup_seconds", math.nan)),
@@ -175,7 +175,7 @@ def elliptical_drop_part(vdir: Path, resolutions, threads=None, log=None, md=Non
             "density_error_max_pct: the largest per-step max compression error.\n\n")
     show = df[["method", "dx", "n", "status", "steps", "wall_s", "b", "b_exact", "b_error_pct",
                "outside_2dx", "iterations_mean",
-               "density_error_max_pct"]]
+               "density_error_max_pct", "reason"]]
     text += md(show) if md is not None else show.to_string(index=False) + "\n"
     mdp = Path(vdir) / "elliptical_drop.md"
     mdp.write_text(text)

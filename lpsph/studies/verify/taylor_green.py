@@ -133,7 +133,7 @@ def run_vortex(label: str, params: dict, resolution: str, outdir: Path, t_end: f
     t, ke = ds.time.values, ds["kinetic_energy"].values
     m = measure(t, ke, e0, np.asarray(r.state.x), np.asarray(r.state.v), sp["speed"],
                 scene.attrs["box_length"], nu)
-    row.update(status=r.status, reason="", steps=r.steps, **m, error_pct=m["E_error_pct"],
+    row.update(status=r.status, reason=r.reason or "", steps=r.steps, **m, error_pct=m["E_error_pct"],
                iterations_mean=float(np.mean(ds["iterations"].values)) if t.size else 0.0,
                density_error_abs_max_pct=100.0 * float(ds["density_error_abs_max"].values.max())
                if t.size else 0.0, wall_s=r.wall_seconds)
