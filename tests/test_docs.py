@@ -160,7 +160,7 @@ def test_readme_stays_a_short_user_guide():
 def test_periodic_cost_table_gives_the_ratio_per_pair_term_and_no_ratio_of_a_failed_run():
     mod = load_script(EXPERIMENTS / "periodic_cost" / "periodic_cost.py")
     base = {"solver": "dfsph", "threads": 1, "n_fluid": 1000, "status": "complete",
-            "ns_per_pair_term_pressure": 2.0}
+            "ns_per_pair_term_pressure": 2.0, "steps": 10, "phase_seconds": {"neighbors": 0.05}}
     rows = [dict(base, periodic="xyz", ms_per_step=11.9, pair_terms_per_step=1.2e6),
             dict(base, periodic="none", ms_per_step=10.0, pair_terms_per_step=1.1e6),
             dict(base, threads=2, periodic="xyz", status="failed", reason="timed out"),

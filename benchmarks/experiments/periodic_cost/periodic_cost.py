@@ -61,13 +61,19 @@ def ns_per_pair(r: dict) -> float:
     return r["ms_per_step"] * 1e6 / terms if terms else float("nan")
 
 
+def _search_ms(r: dict) -> float:
+    """The neighbour-search phase per step [ms]."""
+    return r.get("phase_seconds", {}).get("neighbors", float("nan")) * 1e3 / max(r["steps"], 1)
+
+
 def markdown(rows: list[dict]) -> str:
     """One line per solver and thread count: both boxes' particles, pair terms per step, ms
     per step and ns per pair term (the step's and the pressure phase's), and the ratio."""
     head = ("| solver | threads | fluid particles | pair terms per step, xyz / none | "
-            "ms per step, xyz / none | ns per pair term, xyz / none | "
+            "ms per step, xyz / none | neighbour search ms per step, xyz / none | "
+            "ns per pair term, xyz / none | "
             "pressure phase ns per pair term, xyz / none | ratio (goal <= 1.1) |")
-    lines = [head, "|" + "---|" * 8]
+    lines = [head, "|" + "---|" * 9]
     keys = []
     for r in rows:
         if (r["solver"], r["threads"]) not in keys:
@@ -78,12 +84,13 @@ def markdown(rows: list[dict]) -> str:
         if not (a and b and a["status"] == b["status"] == "complete"):
             st = " / ".join(f"{k}: {v['status']} {v.get('reason', '')}".strip()
                             for k, v in grp.items())
-            lines.append(f"| {solver} | {th} | - | - | - | - | - | {st} |")
+            lines.append(f"| {solver} | {th} | - | - | - | - | - | - | {st} |")
             continue
         ratio = ns_per_pair(a) / ns_per_pair(b)
         lines.append(
             f"| {solver} | {th} | {a['n_fluid']} | {a['pair_terms_per_step']:.4g} / "
             f"{b['pair_terms_per_step']:.4g} | {a['ms_per_step']:.2f} / {b['ms_per_step']:.2f} | "
+            f"{_search_ms(a):.2f} / {_search_ms(b):.2f} | "
             f"{ns_per_pair(a):.2f} / {ns_per_pair(b):.2f} | "
             f"{a['ns_per_pair_term_pressure']:.2f} / {b['ns_per_pair_term_pressure']:.2f} | "
             f"{ratio:.3f} ({'met' if ratio <= GOAL else 'missed'}) |")
