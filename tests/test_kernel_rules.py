@@ -42,6 +42,8 @@ _PAIRS = "tests/solvers/test_pairs.py"
 _PAIR_PASSES = f"{_PAIRS}::test_pair_passes_match_the_recomputing_passes"
 _DFSPH_WARM = "tests/solvers/test_solver_kernel_refs.py::test_dfsph_warm_start_kernels_match_numpy"
 _SHIFT = "tests/solvers/test_shifting.py::test_shifting_kernels_match_numpy"
+_PERIODIC_CELLS = ("tests/core/test_periodic.py::test_periodic_search_matches_kdtree"
+                   " > lpsph.core.periodic.query_periodic")
 
 REFERENCES = {
     # kernels.py: the cubic spline
@@ -79,6 +81,11 @@ REFERENCES = {
     "lpsph.core.periodic._periodic_keys": "tests/core/test_periodic.py::test_periodic_keys_match_numpy",
     "lpsph.core.periodic._query_periodic": "tests/core/test_periodic.py::test_periodic_search_matches_kdtree"
                                            " > lpsph.core.periodic.query_periodic",
+    # the per-cell search of a point set against itself, and its inlined helpers
+    "lpsph.core.periodic._query_periodic_cells": _PERIODIC_CELLS,
+    "lpsph.core.periodic._periodic_ranges": f"{_PERIODIC_CELLS} > lpsph.core.periodic._query_periodic_cells",
+    "lpsph.core.periodic._neighbour_cell": f"{_PERIODIC_CELLS} > lpsph.core.periodic._query_periodic_cells"
+                                           " > lpsph.core.periodic._periodic_ranges",
     # sph.py: the shared operators
     "lpsph.core.sph.pair_offset": f"{_SPH} > lpsph.core.sph.density_summation",
     "lpsph.core.sph.pressure_coef": f"{_SPH} > lpsph.core.sph.pressure_accel",

@@ -439,7 +439,7 @@ def _max(a):
 CHUNK_POINTS = 512  # query points per prange chunk of the per-cell query
 
 
-def _chunks(cell_start: np.ndarray) -> np.ndarray:
+def cell_chunks(cell_start: np.ndarray) -> np.ndarray:
     n = int(cell_start[-1])
     ncell = cell_start.shape[0] - 1
     k = max(1, -(-n // CHUNK_POINTS))
@@ -524,7 +524,7 @@ def query_sorted(xq_sorted: np.ndarray, gq: Grid, xt_sorted: np.ndarray, gt: Gri
         return query(xq_sorted, xt_sorted, gt, radius, capacity, out)
     r2 = float(radius) ** 2
     off = (gq.lo_cell - gt.lo_cell).astype(np.int64)
-    chunks = _chunks(gq.cell_start) if xq_sorted.shape[0] and xt_sorted.shape[0] else None
+    chunks = cell_chunks(gq.cell_start) if xq_sorted.shape[0] and xt_sorted.shape[0] else None
     return fixed_rows_search(xq_sorted.shape[0], xt_sorted.shape[0], radius, gt.cell, capacity,
                              out, lambda nb: _query_cells(xq_sorted, gq, chunks, xt_sorted, gt,
                                                           off, r2, nb, nb.k0 if mark_self else None),
@@ -565,7 +565,7 @@ def query_sorted_csr(xq: np.ndarray, gq: Grid, xt_sorted: np.ndarray, gt: Grid,
         and int(gq.cell_start[-1]) == n
     if per_cell:
         off = (gq.lo_cell - gt.lo_cell).astype(np.int64)
-        chunks = _chunks(gq.cell_start)
+        chunks = cell_chunks(gq.cell_start)
 
     def search(rows, fill):
         if per_cell:

@@ -19,10 +19,14 @@ A periodic axis k has a box [lo_k, lo_k + L_k) (L_k [m] the period, 0 on the oth
   search of a periodic scene. On a periodic axis the grid covers the box with n_k =
   floor(L_k / r) >= 3 cells of edge L_k / n_k >= r (r the search radius), and the 3 cells
   around a cell wrap (cell -1 is cell n_k - 1); on the other axes it covers the points'
-  bounding box with cells of edge r, as ``neighbors.build_grid``. The search goes per query
-  point and measures distances by the minimum image; each row is sorted into ascending index
-  order (the order of ``neighbors.query_sorted``'s rows, which ``Neighbors.k0`` relies on).
-  It is a search of its own, not a branch in the non-periodic one, so that one is unchanged.
+  bounding box with cells of edge r, as ``neighbors.build_grid``. A point set against
+  itself (the fluid lists, the walls' volumes) is searched per cell, as
+  ``neighbors.query_sorted``: the points of the 27 cells around a cell go once into a
+  candidate buffer, a wrapped cell's points shifted by L_k (its image next to the cell), so
+  the distances are plain differences (``_query_periodic_cells``); another query set goes per
+  point with the minimum image (``_query_periodic``). The rows are in ascending index order
+  (that of ``neighbors.query_sorted``'s rows, which ``Neighbors.k0`` relies on). It is a
+  search of its own, not a branch in the non-periodic one, so that one is unchanged.
 """
 
 from __future__ import annotations
@@ -34,12 +38,13 @@ from numba import prange
 from numba.extending import overload
 
 from lpsph import LpsphError
-from lpsph._jit import pjit
+from lpsph._jit import njit, pjit
 from lpsph.core.bundles import PeriodicConstants
 from lpsph.core.neighbors import (
     CSRNeighbors,
     GridWork,
     Neighbors,
+    cell_chunks,
     csr_rows,
     csr_view,
     fixed_rows_search,
@@ -139,16 +144,18 @@ class PeriodicGrid(NamedTuple):
 @pjit
 def _periodic_keys(x, grid, keys):
     """The cell key (z ny + y) nx + x of every point of x (n, 3) in ``grid``
-    (``PeriodicGrid``; its cell_start and order are not read)."""
-    lo, inv, dims, period = grid.lo, grid.inv_cell, grid.dims, grid.period
+    (``PeriodicGrid``; its cell_start and order are not read): cell floor((x_k - lo_k)
+    inv_cell_k) clamped to [0, n_k - 1] on every axis (the positions are wrapped into the
+    box first, ``wrap_positions``)."""
+    lo, inv, dims = grid.lo, grid.inv_cell, grid.dims
     for i in prange(x.shape[0]):
         key = 0
         for k in range(2, -1, -1):
             c = int(np.floor((x[i, k] - lo[k]) * inv[k]))
-            if period[k] > 0.0:
-                c = c % dims[k]
-            else:
-                c = min(max(c, 0), dims[k] - 1)
+            # clamped on every axis: a wrapped position (lo_k <= x_k < lo_k + L_k) rounds at
+            # most to cell -1 or n_k, and clamped it stays in the cell whose frame its
+            # coordinate is in (``_query_periodic_cells`` shifts whole cells by L_k)
+            c = min(max(c, 0), dims[k] - 1)
             key = key * dims[k] + c
         keys[i] = key
 
@@ -281,6 +288,141 @@ def _query_periodic(xq, xt, grid, r2, rows, fill, cap, k0):  # noqa: C901
                 k0[i] = low
 
 
+@njit(inline="always")
+def _neighbour_cell(c, o, n, period):
+    """(index, image shift [m]) of the neighbour cell c + o (o in -1, 0, 1) on one axis of n
+    cells: on a periodic axis (period L > 0) cell -1 is cell n - 1 seen L below, cell n is
+    cell 0 seen L above (shift -L, +L); on the other axes a cell off the grid is (-1, 0)."""
+    z = c + o
+    if period > 0.0:
+        if z < 0:
+            return z + n, -period
+        if z >= n:
+            return z - n, period
+        return z, 0.0
+    if z < 0 or z >= n:
+        return -1, 0.0
+    return z, 0.0
+
+
+@njit(inline="always")
+def _periodic_ranges(cx, cy, cz, grid, rs, re, sh):
+    """The points of the 3^d cells around cell (cx, cy, cz) of ``grid`` as index ranges
+    [rs[q], re[q]), one per non-empty cell, with the image shift sh[q] (3,) [m] that puts the
+    cell's points next to (cx, cy, cz) (``_neighbour_cell``), in ascending order of rs (the
+    cells are disjoint blocks of the sorted points, so their points then come in ascending
+    index order); rs, re hold 27, sh (27, 3). Returns the number of ranges."""
+    dims, period, cell_start = grid.dims, grid.period, grid.cell_start
+    nx, ny, nz = dims[0], dims[1], dims[2]
+    nr = 0
+    for oz in range(-1, 2):
+        z, sz = _neighbour_cell(cz, oz, nz, period[2])
+        if z < 0:
+            continue
+        for oy in range(-1, 2):
+            y, sy = _neighbour_cell(cy, oy, ny, period[1])
+            if y < 0:
+                continue
+            for ox in range(-1, 2):
+                xc, sx = _neighbour_cell(cx, ox, nx, period[0])
+                if xc < 0:
+                    continue
+                cell = (z * ny + y) * nx + xc
+                a = cell_start[cell]
+                b = cell_start[cell + 1]
+                if b == a:
+                    continue
+                q = nr  # insertion by rs
+                while q > 0 and rs[q - 1] > a:
+                    rs[q] = rs[q - 1]
+                    re[q] = re[q - 1]
+                    sh[q, 0] = sh[q - 1, 0]
+                    sh[q, 1] = sh[q - 1, 1]
+                    sh[q, 2] = sh[q - 1, 2]
+                    q -= 1
+                rs[q] = a
+                re[q] = b
+                sh[q, 0] = sx
+                sh[q, 1] = sy
+                sh[q, 2] = sz
+                nr += 1
+    return nr
+
+
+# one loop nest on purpose, as neighbors._query_cells: the candidate buffer stays in cache
+@pjit
+def _query_periodic_cells(x, grid, chunks, r2, rows, k0):  # noqa: C901
+    """The lists of points x (n, 3) [m] against themselves, x sorted by ``grid`` (a
+    ``PeriodicGrid``) and wrapped into the box: per cell, the points of its 3^d neighbour
+    cells are copied once into a candidate buffer, each shifted by its cell's image shift
+    (``_periodic_ranges``: a wrapped cell is the image L_k away), so the distances are plain
+    differences, without a minimum image per candidate; then every point of the cell is
+    tested against the buffer (all squared distances first, then the compaction), as
+    ``neighbors._query_cells``. The buffer is in ascending index order, so the rows are too.
+    Fills the fixed rows (``Neighbors``); ``k0`` None, or the array that gets each row's
+    count of entries j <= i. ``chunks``: runs of cells with about equal numbers of points
+    (``neighbors.cell_chunks``), the prange's tasks."""
+    cell_start, dims = grid.cell_start, grid.dims
+    nx, ny = dims[0], dims[1]
+    idx, cnt = rows.idx, rows.cnt  # bound to names: a write through a tuple in prange is lost
+    cap = idx.shape[1]
+    for ch in prange(chunks.shape[0] - 1):
+        rs = np.empty(27, np.int64)
+        re = np.empty(27, np.int64)
+        sh = np.empty((27, 3))
+        size = 1  # the chunk's largest candidate count: buffers that never grow
+        for c in range(chunks[ch], chunks[ch + 1]):
+            if cell_start[c + 1] > cell_start[c]:
+                nr = _periodic_ranges(c % nx, (c // nx) % ny, c // (nx * ny), grid, rs, re, sh)
+                m = 0
+                for q in range(nr):
+                    m += re[q] - rs[q]
+                size = max(size, m)
+        bx = np.empty(size)
+        by = np.empty(size)
+        bz = np.empty(size)
+        bj = np.empty(size, np.int32)
+        dd = np.empty(size)
+        for c in range(chunks[ch], chunks[ch + 1]):
+            qs = cell_start[c]
+            qe = cell_start[c + 1]
+            if qs == qe:
+                continue
+            nr = _periodic_ranges(c % nx, (c // nx) % ny, c // (nx * ny), grid, rs, re, sh)
+            m = 0
+            for q in range(nr):
+                s0 = sh[q, 0]
+                s1 = sh[q, 1]
+                s2 = sh[q, 2]
+                for j in range(rs[q], re[q]):
+                    bx[m] = x[j, 0] + s0
+                    by[m] = x[j, 1] + s1
+                    bz[m] = x[j, 2] + s2
+                    bj[m] = j
+                    m += 1
+            for i in range(qs, qe):
+                xi0 = x[i, 0]
+                xi1 = x[i, 1]
+                xi2 = x[i, 2]
+                for a in range(m):  # all squared distances first: a loop the compiler vectorises
+                    d0 = xi0 - bx[a]
+                    d1 = xi1 - by[a]
+                    d2 = xi2 - bz[a]
+                    dd[a] = d0 * d0 + d1 * d1 + d2 * d2
+                k = 0
+                low = 0
+                for a in range(m):
+                    if dd[a] < r2:
+                        if k < cap:
+                            idx[i, k] = bj[a]
+                        k += 1
+                        if k0 is not None:
+                            low += bj[a] <= i
+                cnt[i] = k
+                if k0 is not None:
+                    k0[i] = low
+
+
 def query_periodic(xq: np.ndarray, xt_sorted: np.ndarray, grid: PeriodicGrid, radius: float,
                    capacity: int = 32, out: Neighbors | None = None,
                    mark_self: bool = False) -> Neighbors:
@@ -291,6 +433,12 @@ def query_periodic(xq: np.ndarray, xt_sorted: np.ndarray, grid: PeriodicGrid, ra
     if mark_self and xq is not xt_sorted:
         raise LpsphError("mark_self needs the lists of a point set against itself")
     r2 = float(radius) ** 2
+    if xq is xt_sorted and xq.shape[0]:  # the per-cell search (``_query_periodic_cells``)
+        chunks = cell_chunks(grid.cell_start)
+        return fixed_rows_search(
+            xq.shape[0], xq.shape[0], radius, grid.cell, capacity, out,
+            lambda nb: _query_periodic_cells(xq, grid, chunks, r2, nb,
+                                             nb.k0 if mark_self else None), zero_k0=True)
     return fixed_rows_search(
         xq.shape[0], xt_sorted.shape[0], radius, grid.cell, capacity, out,
         lambda nb: _query_periodic(xq, xt_sorted, grid, r2, csr_view(nb), True, nb.capacity,

@@ -102,17 +102,20 @@ def test_wrap_positions_matches_numpy():
 
 
 def test_periodic_keys_match_numpy():
-    """The binning kernel: floor((x - lo) inv_cell) modulo the cells on a periodic axis,
-    clamped to the grid on the others, keys (z ny + y) nx + x; the counting sort orders the
-    points by key."""
+    """The binning kernel: floor((x - lo) inv_cell) clamped to the grid on every axis, keys
+    (z ny + y) nx + x; the counting sort orders the points by key. A wrapped position just
+    below lo + L whose cell rounds to n stays in cell n - 1, the cell whose frame its
+    coordinate is in (the per-cell search shifts whole cells by L)."""
     rng = np.random.default_rng(3)
     period = np.array([L[0], L[1], 0.0])
     x = rng.uniform(0.0, 1.0, (300, 3)) * [L[0], L[1], 0.5] + LO
+    x[:20, :2] = np.nextafter(LO[:2] + L[:2], -np.inf)  # just inside the upper faces
     g = build_periodic_grid(x, 0.1, period, LO)
     keys = np.zeros(300, np.int64)
     _periodic_keys(x, g, keys)
     c = np.floor((x - g.lo) * g.inv_cell).astype(np.int64)
-    c = np.where(period > 0, c % g.dims, np.clip(c, 0, g.dims - 1))
+    c = np.clip(c, 0, g.dims - 1)
+    assert (c[:20, :2] == g.dims[:2] - 1).all()
     ref = (c[:, 2] * g.dims[1] + c[:, 1]) * g.dims[0] + c[:, 0]
     np.testing.assert_array_equal(keys, ref)
     assert (np.diff(ref[g.order]) >= 0).all()
