@@ -240,20 +240,22 @@ def section_performance(page: Page, results: Path, ran: dict, records: Path,
 
 
 def section_time_to_solution(page: Page, records: Path, records_name: str) -> None:
-    """The newest committed time-to-solution record (``lpsph bench --to-solution``): per case,
-    solver and thread count, SPlisHSPlasH's run beside ours at the matched eta."""
-    from lpsph.studies.solution import read_csv, summary
+    """The newest committed time-to-solution rows of each case and solver (``lpsph bench
+    --to-solution``; ``solution.newest_rows``): SPlisHSPlasH's run beside ours at the matched
+    eta, per thread count, with the record each line comes from."""
+    from lpsph.studies.solution import newest_rows, summary
 
     page.add("### Time to solution against SPlisHSPlasH", "")
-    rec = newest_record(records, "time_to_solution", ".csv")
-    if rec is None:
+    found = newest_rows(records)
+    if not found:
         page.add(f"**not run**: no time_to_solution record in {records_name} "
                  "(`make bench-solution`).", "")
         return
-    df = pd.DataFrame(summary(read_csv(rec)), dtype=str)
+    df = pd.DataFrame([{**row, "record": rec.name} for rec, rows in found
+                       for row in summary(rows)], dtype=str)
     page.table("time_to_solution", df, [
-        f"The newest committed record, {records_name}/{rec.name} (`make bench-solution`): one "
-        "scene run to its end by each code at its own adaptive step; ours at the eta whose "
-        "measured mean density error matches SPlisHSPlasH's (both measured from the particle "
-        "positions with one kernel; docs/time-to-solution.md). Every run of the record, "
-        "the tries of the match included, is in the record itself."])
+        f"From the newest committed records in {records_name} of each case and solver "
+        "(`make bench-solution`; the record column): one scene run to its end by each code at "
+        "its own adaptive step; ours at the eta whose measured mean density error matches "
+        "SPlisHSPlasH's (both measured from the particle positions with one kernel; "
+        "docs/time-to-solution.md). Every run, the match's tries included, is in the records."])

@@ -678,6 +678,30 @@ def summary(rows: list[dict]) -> list[dict]:
     return out
 
 
+def newest_rows(directory: Path | str) -> list[tuple[Path, list[dict]]]:
+    """The committed records of ``directory`` (``time_to_solution-<date>-<commit>.csv``) that
+    hold the newest rows of some (case, solver): for each, the record with the latest date in
+    its name (then the later name) wins. Returns [(record, its rows for those pairs)], oldest
+    first; [] without records."""
+    import re
+
+    found = []
+    for p in Path(directory).glob("time_to_solution-*.csv"):
+        m = re.search(r"-(\d{4}-\d{2}-\d{2})-", p.name)
+        if m and not p.name.startswith("time_to_solution-quick"):
+            found.append((m.group(1), p.name, p))
+    best: dict[tuple, Path] = {}
+    for _, _, p in sorted(found):
+        for r in read_csv(p):
+            best[(r["case"], r["solver"])] = p
+    out = []
+    for _, _, p in sorted(found):
+        keep = [r for r in read_csv(p) if best.get((r["case"], r["solver"])) == p]
+        if keep:
+            out.append((p, keep))
+    return out
+
+
 def summary_markdown(rows: list[dict]) -> str:
     """``summary`` as a markdown table."""
     lines = ["| " + " | ".join(SUMMARY_COLUMNS) + " |", "|" + "---|" * len(SUMMARY_COLUMNS)]

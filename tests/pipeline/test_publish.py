@@ -516,11 +516,19 @@ def test_time_to_solution_section_from_the_newest_record_or_not_run(tmp_path):
     assert "**not run**: no time_to_solution record in records" in "\n".join(empty.lines)
     done = {"status": "complete", "wall_seconds": 8.0, "steps": 10, "dt_mean": 1e-3,
             "iterations_mean": 2.0, "error_mean": 1e-3}
-    rows = [tts.to_row("c", "dfsph", 1, "splishsplash", "run", done, 1.0, 0.1),
-            tts.to_row("c", "dfsph", 1, "lpsph", "matched", dict(done, wall_seconds=2.0), 1.0)]
-    tts.write_csv(rows, tmp_path / "time_to_solution-2026-01-01-abc1234.csv", {})
+
+    def record(name, solver, ours):
+        rows = [tts.to_row("c", solver, 1, "splishsplash", "run", done, 1.0, 0.1),
+                tts.to_row("c", solver, 1, "lpsph", "matched", dict(done, wall_seconds=ours),
+                           1.0)]
+        tts.write_csv(rows, tmp_path / name, {})
+
+    record("time_to_solution-2026-01-01-abc1234.csv", "dfsph", 4.0)  # older DFSPH rows
+    record("time_to_solution-2026-01-02-def5678.csv", "dfsph", 2.0)
+    record("time_to_solution-2026-01-01-0aa1111.csv", "pcisph", 1.0)  # the only PCISPH rows
     page = Page()
     section_time_to_solution(page, tmp_path, "records")
     text = "\n".join(page.lines)
-    assert "time_to_solution-2026-01-01-abc1234.csv" in page.csvs["time_to_solution"]
-    assert "| 0.25 |" in text and "| 8 | 2 |" in text
+    assert "| 0.25 |" in text and "| 0.12 |" in text and "| 0.50 |" not in text
+    csv = page.csvs["time_to_solution"]
+    assert "time_to_solution-2026-01-02-def5678.csv" in csv and "abc1234" not in csv
