@@ -115,13 +115,15 @@ class PairData(NamedTuple):
     The passes that visit each fluid pair once (``lpsph.solvers.pairs.rate_pairs``) read row i
     from ``nf.k0[i]`` on, its neighbours j > i (``neighbors.Neighbors``). ``slabs`` are the
     first particles of the grid's slabs, one cell thick across the slowest axis of the cell
-    order, so every such j lies in i's slab or the next."""
+    order, so every such j lies in i's slab or the next; ``slab_wrap`` is 1 where that axis
+    is periodic (a j > i of the first slab may then lie in the last), 0 otherwise."""
 
     off: np.ndarray  # (n,) int64 first entry of particle i's fluid pairs in f
     f: np.ndarray  # (>= pairs,) F(r_ij) [m^-(d+2)]
     fw: np.ndarray  # (>= wall pairs,) Psi_b F(r_ib) [kg m^-(d+2)] (2D: per metre)
     gb: np.ndarray  # (n, 3) float64 G_b,i [kg m^-(d+1)]
     slabs: np.ndarray  # (slabs + 1,) int64 first particle of each slab, then n
+    slab_wrap: int  # 1: the slab axis is periodic (``pairs.slab_starts``), 0: it is not
 
 
 class Predictor(NamedTuple):

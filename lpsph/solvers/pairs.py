@@ -27,10 +27,11 @@ x_if of a pair i < f once and adds it to both ends (it is symmetric), reading ro
 first neighbour j > i (``Neighbors.k0``, which the list build gives once a solver asks for
 it, ``State.mark_lists``; the solver has them marked before it calls the pass). The
 particles are sorted by cell, so such a j lies in i's cell layer across the slowest axis of
-the cell order or the next (``slab_starts``): the even layers run in parallel, then the odd
-ones, each layer one task in a fixed order, so no two tasks write to one particle and a
-particle's sum comes in the same order at any thread count (results identical across thread
-counts). The pass costs about 0.65 of its full-row form; the pressure and density passes gain
+the cell order or the next (``slab_starts``; where that axis is periodic, also in the last
+layer for the first: ``slab_wraps``): the even layers run in parallel, then the odd ones
+(then the first alone where the axis wraps), each layer one task in a fixed order, so no
+two tasks write to one particle and a particle's sum comes in the same order at any thread
+count (results identical across thread counts). The pass costs about 0.65 of its full-row form; the pressure and density passes gain
 too little the same way to be worth it (their terms cost more than the scatter saves:
 ``benchmarks/experiments/pair_layouts/``, docs/floors.md).
 
@@ -260,15 +261,19 @@ def rate_pairs(x, u, nf, pd, consts, base, s, out):
     holds the pair sums before the last loop: it must not be ``base``). Each fluid pair once:
     its term F_if (u_i - u_f) . x_if is the same for f, added to both (module docstring)."""
     nf_idx, nf_cnt, k0 = nf.idx, nf.cnt, nf.k0
-    off, fp, gb, slabs = pd.off, pd.f, pd.gb, pd.slabs
+    off, fp, gb, slabs, wrap = pd.off, pd.f, pd.gb, pd.slabs, pd.slab_wrap
     m = consts.m
     n = u.shape[0]
     for i in prange(n):
         out[i] = 0.0
     ns = slabs.shape[0] - 1
-    for parity in range(2):
-        for h in prange((ns - parity + 1) // 2):
-            z = 2 * h + parity
+    # the phases (``slab_starts``): the even slabs, then the odd ones; where the slab axis
+    # wraps, the even ones from the third on, the odd ones, then the first slab alone
+    for phase in range(2 + wrap):
+        first = 0 if phase == 2 else 1 if phase == 1 else 2 * wrap
+        tasks = 1 if phase == 2 else (ns - first + 1) // 2
+        for h in prange(tasks):
+            z = first + 2 * h
             for i in range(slabs[z], slabs[z + 1]):
                 xi0 = x[i, 0]
                 xi1 = x[i, 1]
@@ -291,6 +296,18 @@ def rate_pairs(x, u, nf, pd, consts, base, s, out):
                                 + u[i, 2] * gb[i, 2])
 
 
+def slab_axis(grid) -> int:
+    """The slowest axis of the cell order with more than one cell (z, y, then x)."""
+    dims = [int(d) for d in grid.dims]
+    return 2 if dims[2] > 1 else 1 if dims[1] > 1 else 0
+
+
+def slab_wraps(grid) -> int:
+    """1 where the slab axis (``slab_axis``) is periodic, else 0."""
+    period = getattr(grid, "period", None)
+    return int(period is not None and period[slab_axis(grid)] > 0.0)
+
+
 def slab_starts(grid) -> np.ndarray:
     """The first particle of each slab of ``grid`` (``neighbors.Grid``, particles sorted by
     it), then n: the slabs are the cell layers across the slowest axis of the cell order
@@ -298,14 +315,13 @@ def slab_starts(grid) -> np.ndarray:
     > i of i (within one cell on every axis, later in the cell order) is in i's slab or the
     next, so the slabs of one parity touch disjoint particles.
 
-    A grid periodic across that axis (``periodic.PeriodicGrid``) gives one slab, all
-    particles in one task: across the seam, a j > i of the first slab lies in the last one,
-    and the first and the second-to-last slab would both write to it in one parity."""
+    On a grid periodic across that axis (``periodic.PeriodicGrid``, at least 3 cells) a j > i
+    of the first slab may lie in the last one across the seam, so the first slab writes to
+    the last, the second and itself, while the last writes only to itself (its j > i across
+    the seam have lower indices): ``rate_pairs`` then runs the even slabs from the third on,
+    the odd ones, and the first slab alone (``slab_wrap``), each phase of disjoint writes."""
     dims = [int(d) for d in grid.dims]
-    axis = 2 if dims[2] > 1 else 1 if dims[1] > 1 else 0
-    period = getattr(grid, "period", None)
-    if period is not None and period[axis] > 0.0:
-        return np.array([0, int(grid.cell_start[-1])], dtype=np.int64)
+    axis = slab_axis(grid)
     stride = int(np.prod(dims[:axis]))
     return np.ascontiguousarray(grid.cell_start[np.arange(dims[axis] + 1) * stride],
                                 dtype=np.int64)
@@ -325,6 +341,7 @@ class PairStore:
         width = np.float64 if dtype is None else dtype
         self.off = np.zeros(0, np.int64)
         self.slabs = np.zeros(1, np.int64)
+        self.slab_wrap = 0
         self.gb = np.zeros((0, 3))
         self.f = np.zeros(0, width)
         self.fw = np.zeros(0, width)
@@ -342,13 +359,14 @@ class PairStore:
         if self._version != state.lists_version:
             pairs = row_offsets(state.nf, self.off)
             self.slabs = slab_starts(state.grid)
+            self.slab_wrap = slab_wraps(state.grid)
             wall_pairs = state.nb.pairs()
             if self.f.shape[0] < pairs:
                 self.f = np.zeros(int(SLACK * pairs) + 1, self.dtype)
             if self.fw.shape[0] < wall_pairs:
                 self.fw = np.zeros(int(SLACK * wall_pairs) + 1, self.dtype)
             self._version = state.lists_version
-        return PairData(self.off, self.f, self.fw, self.gb, self.slabs)
+        return PairData(self.off, self.f, self.fw, self.gb, self.slabs, self.slab_wrap)
 
     def nbytes(self) -> int:
         return (self.off.nbytes + self.gb.nbytes + self.f.nbytes + self.fw.nbytes

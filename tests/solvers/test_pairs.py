@@ -179,7 +179,7 @@ def test_row_offsets_and_the_store_follow_the_lists():
     pd2 = ps.bundle(st)
     assert st.nf.pairs() > small and pd2.f.shape[0] >= st.nf.pairs()
     assert pd2.off[-1] + st.nf.cnt[-1] == st.nf.pairs()
-    assert ps.nbytes() == sum(a.nbytes for a in pd2)
+    assert ps.nbytes() == sum(a.nbytes for a in pd2 if isinstance(a, np.ndarray))
 
 
 def test_diagonal_sums_matches_the_opening_pass():

@@ -89,7 +89,8 @@ def test_rate_pairs_across_a_seam_on_one_and_two_threads(axes):
     """The pass that visits each pair once (IISPH/DFSPH's divergence) on a perturbed,
     moving periodic lattice: the same bits at 1 and 2 threads, and the recomputing full-row
     pass's values. Periodic in x only the slabs (rows across y) stay, and the seam runs
-    through each of them; periodic in y too, the slab axis wraps and the pass is one task."""
+    through each of them; periodic in y too, the slab axis wraps: the even slabs from the
+    third on, the odd ones, then the first alone (``slab_wrap``), at 2 threads as well."""
     run = _run("periodic_box_2d", "iisph", "0.5", periodic=axes, pair_data="float64")
     st, s = run.state, run.solver
     rng = np.random.default_rng(4)
@@ -100,11 +101,12 @@ def test_rate_pairs_across_a_seam_on_one_and_two_threads(axes):
     st.invalidate_lists()
     s.update_lists(st)
     slabs = slab_starts(st.grid)
-    assert (slabs.shape[0] - 1 >= 4) == (axes == "x")
+    assert slabs.shape[0] - 1 >= 4
     walls = s.walls.bundle(st)
     fl = st.fluid
     n = st.n
     pd = PairStore(np.float64).bundle(st)
+    assert pd.slab_wrap == (axes == "xy")
     junk = np.zeros(n), np.zeros(n), np.zeros(n, np.int64)
     density_diagonal(st.x, st.nf, walls, fl.consts, pd, None, *junk, junk[0][:0])
     out = []

@@ -98,7 +98,13 @@ def markdown(rows: list[dict]) -> str:
 
 
 def newest(records: Path = RECORDS) -> Path | None:
-    found = sorted(records.glob("periodic-cost-*.jsonl"))
+    """The record measured last (by the date and time in its rows' environment: two records
+    of one day differ only by their commits in their names)."""
+    def when(p: Path) -> str:
+        first = next((ln for ln in p.read_text().splitlines() if ln.strip()), "{}")
+        return json.loads(first).get("environment", {}).get("date", "")
+
+    found = sorted(records.glob("periodic-cost-*.jsonl"), key=lambda p: (when(p), p.name))
     return found[-1] if found else None
 
 
