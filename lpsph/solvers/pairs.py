@@ -32,8 +32,9 @@ layer for the first: ``slab_wraps``): the even layers run in parallel, then the 
 (then the first alone where the axis wraps), each layer one task in a fixed order, so no
 two tasks write to one particle and a particle's sum comes in the same order at any thread
 count (results identical across thread counts). The pass costs about 0.65 of its full-row
-form; the pressure and density passes gain too little the same way to be worth it (their terms cost more than the scatter saves:
-``benchmarks/experiments/pair_layouts/``, docs/floors.md).
+form; the pressure and density passes gain too little the same way to be worth it (their
+terms cost more than the scatter saves: ``benchmarks/experiments/pair_layouts/``,
+docs/floors.md).
 
 Rounding against the recomputing form: the terms are the same, but a stored F is rounded to
 float32 (relative 6e-8) or float64 before it is used, the compiler orders each loop's sums as
