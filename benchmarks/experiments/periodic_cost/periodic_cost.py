@@ -6,8 +6,8 @@ same box without them (docs/periodic.md).
     python benchmarks/experiments/periodic_cost/periodic_cost.py page     (docs/periodic.md)
 
 ``run`` measures ``periodic_box_3d`` (a box of fluid at rest, no walls, no gravity) with
-``periodic = xyz`` and ``periodic = none`` for each solver and thread count, every
-configuration in its own process (``lpsph.studies.bench.run_isolated``: warm-up steps, then
+``periodic = xyz`` and ``periodic = none`` for each solver and thread count, ``--repeats``
+times alternating, the fastest of each kept, every run in its own process (``lpsph.studies.bench.run_isolated``: warm-up steps, then
 timed steps), and writes ``RECORD/periodic-cost-<date>-<commit>.jsonl``. The pair terms are
 what the passes over the neighbour lists evaluated (``Solver.count_pass``), so the figure
 compared is the step's wall time over its pair terms [ns], which takes out that a box
@@ -35,19 +35,29 @@ GOAL = 1.1  # [1] the periodic box's ns per pair term over the other's, at most
 BLOCK = re.compile(r"(<!-- table periodic-cost -->\n)(.*?)(<!-- /table -->)", re.S)
 
 
-def run(resolution: str, solvers, threads, steps: int, warmup: int, record: Path) -> Path:
+def run(resolution: str, solvers, threads, steps: int, warmup: int, repeats: int,
+        record: Path) -> Path:
+    """Each configuration ``repeats`` times, the two boxes alternating, the fastest kept
+    (the machine's noise only ever slows a run; ``repeats`` in each row)."""
     from lpsph.studies.bench import run_isolated, write_rows
 
     rows = []
     for solver in solvers:
         for th in threads:
-            for per in ("xyz", "none"):
-                r = run_isolated("periodic_box_3d", solver, th, resolution, steps, warmup,
-                                 {"periodic": per})
-                r["periodic"] = per
-                print(f"{solver} {th} thread(s) periodic={per}: {r.get('status')} "
-                      f"{r.get('ms_per_step', float('nan')):.2f} ms/step", file=sys.stderr)
-                rows.append(r)
+            best: dict[str, dict] = {}
+            for _ in range(repeats):
+                for per in ("xyz", "none"):
+                    r = run_isolated("periodic_box_3d", solver, th, resolution, steps, warmup,
+                                     {"periodic": per})
+                    r.update(periodic=per, repeats=repeats)
+                    print(f"{solver} {th} thread(s) periodic={per}: {r.get('status')} "
+                          f"{r.get('ms_per_step', float('nan')):.2f} ms/step", file=sys.stderr)
+                    old = best.get(per)
+                    if old is None or (r.get("status") == "complete" and (
+                            old.get("status") != "complete"
+                            or r["ms_per_step"] < old["ms_per_step"])):
+                        best[per] = r
+            rows += [best["xyz"], best["none"]]
     from lpsph.run.provenance import source_commit
 
     record.mkdir(parents=True, exist_ok=True)
@@ -145,13 +155,15 @@ def main(argv=None) -> int:
     r.add_argument("--threads", type=int, action="append", help="threads (default 1)")
     r.add_argument("--steps", type=int, default=20, help="[steps] timed steps (default 20)")
     r.add_argument("--warmup", type=int, default=3, help="[steps] untimed steps (default 3)")
+    r.add_argument("--repeats", type=int, default=3,
+                   help="runs of each configuration, the fastest kept (default 3)")
     r.add_argument("--record", type=Path, default=RECORDS, help="record directory")
     sub.add_parser("page")
     a = ap.parse_args(argv)
     if a.cmd == "page":
         return page()
     print(run(a.resolution, a.solver or ["dfsph"], a.threads or [1], a.steps, a.warmup,
-              a.record))
+              a.repeats, a.record))
     return 0
 
 
