@@ -8,12 +8,13 @@ same box without them (docs/periodic.md).
 ``run`` measures ``periodic_box_3d`` (a box of fluid at rest, no walls, no gravity) with
 ``periodic = xyz`` and ``periodic = none`` for each solver and thread count, ``--repeats``
 times alternating, the fastest of each kept, every run in its own process
-(``lpsph.studies.bench.run_isolated``: warm-up steps, then timed steps), and writes ``RECORD/periodic-cost-<date>-<commit>.jsonl``. The pair terms are
-what the passes over the neighbour lists evaluated (``Solver.count_pass``), so the figure
-compared is the step's wall time over its pair terms [ns], which takes out that a box
-without periodic axes has fewer pairs at its faces (its surface particles lack neighbours).
-The pressure phase's own figure (``ns_per_pair_term_pressure``) is beside it. Goal: the
-periodic figure at most 1.1 times the other.
+(``lpsph.studies.bench.run_isolated``: warm-up steps, then timed steps), and writes
+``RECORD/periodic-cost-<date>-<commit>.jsonl``. The pair terms are what the passes over the
+neighbour lists evaluated (``Solver.count_pass``), so the figure compared is the step's wall
+time over its pair terms [ns], which takes out that a box without periodic axes has fewer
+pairs at its faces (its surface particles lack neighbours). The pressure phase's own figure
+(``ns_per_pair_term_pressure``) is beside it. Goal: the periodic figure at most 1.1 times
+the other.
 
 ``page`` renders the newest record into docs/periodic.md between ``<!-- table
 periodic-cost -->`` and ``<!-- /table -->``.
