@@ -62,9 +62,10 @@ REFERENCES = {
     "lpsph.core.neighbors._cell_ranges": "tests/core/test_neighbors.py::test_gather_and_distances_match_numpy",
     "lpsph.core.neighbors.append_row":
         "tests/core/test_neighbors.py::test_gather_and_distances_match_numpy > lpsph.core.neighbors._cell_ranges",
-    "lpsph.core.neighbors._candidates": "tests/core/test_neighbors.py::test_gather_and_distances_match_numpy",
+    "lpsph.core.neighbors.candidate_count": "tests/core/test_neighbors.py::test_gather_and_distances_match_numpy",
     "lpsph.core.neighbors._gather": "tests/core/test_neighbors.py::test_gather_and_distances_match_numpy",
-    "lpsph.core.neighbors._distances": "tests/core/test_neighbors.py::test_gather_and_distances_match_numpy",
+    "lpsph.core.neighbors.squared_distances":
+        "tests/core/test_neighbors.py::test_gather_and_distances_match_numpy",
     "lpsph.core.neighbors._position": "tests/core/test_neighbors.py::test_gather_and_distances_match_numpy",
     "lpsph.core.neighbors._query_cells": "tests/core/test_neighbors.py::test_random_points_match_kdtree"
                                          " > tests/core/test_neighbors.py::_pairs_lpsph"

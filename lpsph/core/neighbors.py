@@ -236,7 +236,7 @@ def _cell_ranges(cx, cy, cz, t_start, tdims, rs, re):
 
 
 @njit(inline="always")
-def _candidates(rs, re, nr):
+def candidate_count(rs, re, nr):
     """The number of target points in the first nr ranges of ``_cell_ranges``."""
     m = 0
     for q in range(nr):
@@ -247,7 +247,7 @@ def _candidates(rs, re, nr):
 @njit(inline="always")
 def _gather(xt, rs, re, nr, bx, by, bz, bj):
     """Copy the target points of the first nr ranges of ``_cell_ranges`` into the buffers bx,
-    by, bz (coordinates) and bj (indices), which hold at least ``_candidates(rs, re, nr)``.
+    by, bz (coordinates) and bj (indices), which hold at least ``candidate_count(rs, re, nr)``.
     Returns the count."""
     m = 0
     for q in range(nr):
@@ -261,7 +261,7 @@ def _gather(xt, rs, re, nr, bx, by, bz, bj):
 
 
 @njit(inline="always")
-def _distances(xi0, xi1, xi2, m, bx, by, bz, dd):
+def squared_distances(xi0, xi1, xi2, m, bx, by, bz, dd):
     for a in range(m):  # all squared distances first: a loop the compiler vectorises
         d0 = xi0 - bx[a]
         d1 = xi1 - by[a]
@@ -288,7 +288,7 @@ def _query_cells(xq, gq, chunks, xt, gt, off, r2, rows, k0):  # noqa: C901
     buffer (structure of arrays), then test every query point of the cell against it: all
     squared distances first (a SIMD loop), then the compaction (about 1.25x faster than the
     fused test, 1 thread, 48^3 lattice, h = dx). Each chunk sizes its buffers once, to its
-    largest candidate count (``_cell_ranges``, ``_candidates``), so the gather never
+    largest candidate count (``_cell_ranges``, ``candidate_count``), so the gather never
     reallocates; the helpers are inlined into the loop. Fills the fixed-stride ``rows``
     (``Neighbors``: ``idx[i, :cnt[i]]``).
 
@@ -314,7 +314,7 @@ def _query_cells(xq, gq, chunks, xt, gt, off, r2, rows, k0):  # noqa: C901
             if q_start[c + 1] > q_start[c]:
                 nr = _cell_ranges(c % qnx + off[0], (c // qnx) % qny + off[1],
                                   c // (qnx * qny) + off[2], t_start, tdims, rs, re)
-                size = max(size, _candidates(rs, re, nr))
+                size = max(size, candidate_count(rs, re, nr))
         bx = np.empty(size)
         by = np.empty(size)
         bz = np.empty(size)
@@ -332,7 +332,7 @@ def _query_cells(xq, gq, chunks, xt, gt, off, r2, rows, k0):  # noqa: C901
             if k0 is not None:
                 first = _position(rs, re, nr, qs)  # the buffer entry of point qs itself
             for i in range(qs, qe):
-                _distances(xq[i, 0], xq[i, 1], xq[i, 2], m, bx, by, bz, dd)
+                squared_distances(xq[i, 0], xq[i, 1], xq[i, 2], m, bx, by, bz, dd)
                 last = first + (i - qs)  # the entry of point i itself
                 k = 0
                 low = 0

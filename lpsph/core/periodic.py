@@ -44,10 +44,12 @@ from lpsph.core.neighbors import (
     CSRNeighbors,
     GridWork,
     Neighbors,
+    candidate_count,
     cell_chunks,
     csr_rows,
     csr_view,
     fixed_rows_search,
+    squared_distances,
 )
 
 
@@ -374,10 +376,7 @@ def _query_periodic_cells(x, grid, chunks, r2, rows, k0):  # noqa: C901
         for c in range(chunks[ch], chunks[ch + 1]):
             if cell_start[c + 1] > cell_start[c]:
                 nr = _periodic_ranges(c % nx, (c // nx) % ny, c // (nx * ny), grid, rs, re, sh)
-                m = 0
-                for q in range(nr):
-                    m += re[q] - rs[q]
-                size = max(size, m)
+                size = max(size, candidate_count(rs, re, nr))
         bx = np.empty(size)
         by = np.empty(size)
         bz = np.empty(size)
@@ -401,14 +400,7 @@ def _query_periodic_cells(x, grid, chunks, r2, rows, k0):  # noqa: C901
                     bj[m] = j
                     m += 1
             for i in range(qs, qe):
-                xi0 = x[i, 0]
-                xi1 = x[i, 1]
-                xi2 = x[i, 2]
-                for a in range(m):  # all squared distances first: a loop the compiler vectorises
-                    d0 = xi0 - bx[a]
-                    d1 = xi1 - by[a]
-                    d2 = xi2 - bz[a]
-                    dd[a] = d0 * d0 + d1 * d1 + d2 * d2
+                squared_distances(x[i, 0], x[i, 1], x[i, 2], m, bx, by, bz, dd)
                 k = 0
                 low = 0
                 for a in range(m):

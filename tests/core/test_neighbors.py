@@ -176,11 +176,11 @@ def test_grid_binning_kernels_match_numpy(rng):
 
 @pytest.mark.parametrize("dim", [2, 3])
 def test_gather_and_distances_match_numpy(dim, rng):
-    """_cell_ranges gives the index ranges of the 3^d cells around a cell, _candidates their
+    """_cell_ranges gives the index ranges of the 3^d cells around a cell, candidate_count their
     size, _gather copies them (into buffers of exactly that size) in cell order, _position
-    finds a point's entry in those buffers, _distances gives their squared distances to a
+    finds a point's entry in those buffers, squared_distances gives their squared distances to a
     point."""
-    from lpsph.core.neighbors import _candidates, _cell_ranges, _distances, _gather, _position
+    from lpsph.core.neighbors import _cell_ranges, _gather, _position, candidate_count, squared_distances
 
     x = np.zeros((1500, 3))
     x[:, :dim] = rng.uniform(0, 1, (1500, dim))
@@ -193,7 +193,7 @@ def test_gather_and_distances_match_numpy(dim, rng):
         rs, re = np.full(9, -1, np.int64), np.full(9, -1, np.int64)
         nr = _cell_ranges(cx, cy, cz, g.cell_start, g.dims, rs, re)
         assert nr <= 3 ** (dim - 1) and (re[:nr] > rs[:nr]).all()
-        size = _candidates(rs, re, nr)
+        size = candidate_count(rs, re, nr)
         assert size == near.sum()
         bx, by, bz, dd = (np.full(size, np.nan) for _ in range(4))
         bj = np.full(size, -1, np.int32)
@@ -203,7 +203,7 @@ def test_gather_and_distances_match_numpy(dim, rng):
         np.testing.assert_array_equal(np.stack([bx, by, bz], 1), xs[bj])
         if m:
             p = xs[17]
-            _distances(p[0], p[1], p[2], m, bx, by, bz, dd)
+            squared_distances(p[0], p[1], p[2], m, bx, by, bz, dd)
             np.testing.assert_allclose(dd, ((xs[bj] - p) ** 2).sum(1), rtol=1e-14)
             for a in (0, m // 2, m - 1):  # an int64 index, as the query passes (not bj's int32)
                 assert _position(rs, re, nr, int(bj[a])) == a
