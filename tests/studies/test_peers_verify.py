@@ -113,6 +113,18 @@ def test_our_taylor_green_hook_says_not_run_without_its_scene():
     assert r["code"] == "lpsph" and r["case"] == "taylor_green"
 
 
+def test_a_refusing_solver_is_refused_and_a_diverged_row_prints_no_measurement(tmp_path):
+    r = peers.ours_taylor_green("lpsph", resolution="0.3", outdir=tmp_path)
+    assert r["status"] == "refused" and "periodic" in r["reason"]
+    rows = [{"code": "lpsph", "case": "taylor_green", "solver": "dfsph", "status": "diverged",
+             "reason": "step 9: density error 0.8", "dx_m": 0.02, "n_particles": 2500,
+             "steps": 10, "t_s": 0.27, "wall_s": 3.0, "measured": 2.0e6, "exact": 0.65,
+             "error_pct": 3.1e8}, r]
+    md = peers.markdown(rows).splitlines()
+    assert "3.1e+08" not in md[2] and "2e+06" not in md[2] and "| 0.27 |" in md[2]
+    assert "| refused: " in md[3] and "failed" not in md[3]
+
+
 def test_our_drop_row_leaves_compilation_out_of_the_wall_time(tmp_path):
     """ours_drop at dx = 0.1 m (316 particles): a complete record row whose b matches the
     validation part's measure, with the kernels warmed before the run."""

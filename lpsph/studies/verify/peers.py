@@ -33,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from lpsph import LpsphError
 from lpsph.studies.verify import elliptical_drop as ed
 
 TG_T_END = 0.5  # [s] the Taylor–Green vortex's verification time (docs/verification.md, Goals)
@@ -172,12 +173,15 @@ def _f(v, spec=".4g"):
 
 
 def markdown(rows: list[dict]) -> str:
-    """The record's rows as a markdown table."""
+    """The record's rows as a markdown table; a run that did not complete shows where it
+    stopped and why, not its measurement (never a statistic of a failed run)."""
     head = ("| code | case | solver / scheme | status | dx [m] | particles | steps | t [s] | "
             "wall [s] | measured | exact | error [%] |")
     lines = [head, "|" + "---|" * 12]
     for r in rows:
         st = r.get("status", "") + (f": {r['reason']}" if r.get("reason") else "")
+        if r.get("status") != "complete":
+            r = {**r, "measured": None, "error_pct": None}
         lines.append(
             f"| {r['code']} | {r['case']} | {r['solver']} | {st} | {_f(r.get('dx_m'))} | "
             f"{r.get('n_particles') or '-'} | {r.get('steps') or '-'} | {_f(r.get('t_s'))} | "
@@ -220,7 +224,10 @@ def ours_taylor_green(solver: str, resolution: str = "1", outdir: Path | str = "
     cfg = resolve(scene, {"solver": solver, "resolution": resolution, "t_end": t_end})
     sc = SCENES[scene].make(resolution, **cfg.scene_params)
     out = Path(outdir) / f"taylor_green_{solver}_r{resolution}.nc"
-    r = simulate(cfg, Outputs(out, overwrite=True), threads=threads, warm=True)
+    try:
+        r = simulate(cfg, Outputs(out, overwrite=True), threads=threads, warm=True)
+    except LpsphError as e:  # a solver that refuses the scene (LPSPH's periodic images)
+        return {**row, "status": "refused", "reason": str(e)}
     m = taylor_green_measure(sc.v_fluid, np.asarray(r.state.v)[:, :2], r.t, nu)
     attrs = r.dataset.attrs
     return {**row, "status": r.status, "reason": r.reason, "dx_m": sc.dx, "h_m": sc.h,
