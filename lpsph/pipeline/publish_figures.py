@@ -240,9 +240,9 @@ def section_performance(page: Page, results: Path, ran: dict, records: Path,
 
 
 def section_time_to_solution(page: Page, records: Path, records_name: str) -> None:
-    """The newest committed time-to-solution rows of each case and solver (``lpsph bench
-    --to-solution``; ``solution.newest_rows``): SPlisHSPlasH's run beside ours at the matched
-    eta, per thread count, with the record each line comes from."""
+    """The newest committed time-to-solution rows of each case, solver and match route
+    (``lpsph bench --to-solution``; ``solution.newest_rows``): SPlisHSPlasH's run beside ours
+    at the matched eta or dt, per thread count, with the record each line comes from."""
     from lpsph.studies.solution import newest_rows, summary
 
     page.add("### Time to solution against SPlisHSPlasH", "")
@@ -256,6 +256,7 @@ def section_time_to_solution(page: Page, records: Path, records_name: str) -> No
     page.table("time_to_solution", df, [
         f"From the newest committed records in {records_name} of each case and solver "
         "(`make bench-solution`; the record column): one scene run to its end by each code at "
-        "its own adaptive step; ours at the eta whose measured mean density error matches "
-        "SPlisHSPlasH's (both measured from the particle positions with one kernel; "
-        "docs/time-to-solution.md). Every run, the match's tries included, is in the records."])
+        "its own adaptive step; ours at the eta, or in a record matched on dt the largest "
+        "step, whose measured mean density error matches SPlisHSPlasH's (both measured from "
+        "the particle positions with one kernel; docs/time-to-solution.md). Every run, the "
+        "match's tries included, is in the records."])

@@ -72,6 +72,28 @@ def read_csv(path: Path | str) -> list[dict]:
         return list(csv.DictReader(ln for ln in fh if not ln.startswith("#")))
 
 
+def read_settings(path: Path | str) -> dict:
+    """The '# key: value' header of a record written by ``write_csv`` (a JSON value parsed)."""
+    out = {}
+    with open(path) as fh:
+        for ln in fh:
+            if not ln.startswith("#"):
+                break
+            key, _, value = ln[1:].strip().partition(": ")
+            try:
+                out[key] = json.loads(value) if value.startswith("{") else value
+            except ValueError:
+                out[key] = value
+    return out
+
+
+def matched_on(settings: dict) -> str:
+    """What ours was matched on in a record (its header's ``lpsph.match_error``): ``eta``,
+    ``dt``, or ``none`` (one run of ours at the given settings)."""
+    ours = settings.get("lpsph")
+    return str(ours.get("match_error") or "none") if isinstance(ours, dict) else "none"
+
+
 def _f(v, spec=".3g"):
     try:
         return format(float(v), spec)
@@ -102,7 +124,7 @@ SUMMARY_COLUMNS = ("case", "solver", "threads", "SPlisHSPlasH wall [s]", "lpsph 
                    "wall ratio (lpsph / SPlisHSPlasH)", "steps (SPlisHSPlasH / lpsph)",
                    "dt mean [s] (SPlisHSPlasH / lpsph)",
                    "iterations (SPlisHSPlasH / lpsph)",
-                   "measured error mean [%] (SPlisHSPlasH / lpsph, lpsph's eta)")
+                   "measured error mean [%] (SPlisHSPlasH / lpsph, lpsph's eta and dt max)")
 
 
 def _done(r: dict | None) -> bool:
@@ -121,7 +143,7 @@ def _pair(them: dict | None, us: dict | None, key: str, spec: str = ".3g") -> st
 
 def summary(rows: list[dict]) -> list[dict]:
     """One row per (case, solver, thread count): SPlisHSPlasH's run beside ours at the matched
-    eta (role ``matched``, else ``run``), the wall ratio lpsph / SPlisHSPlasH where both
+    eta or dt (role ``matched``, else ``run``), the wall ratio lpsph / SPlisHSPlasH where both
     completed (otherwise each status, never a ratio of a failed run)."""
     keys = []
     for r in rows:
@@ -139,7 +161,8 @@ def summary(rows: list[dict]) -> list[dict]:
         ratio = _f(float(us["wall_s"]) / float(them["wall_s"]), ".2f") if both else "-"
         err = _pair(them, us, "error_mean_pct")
         if _done(us):
-            err += f" (eta {_f(us['eta'])})"
+            dt = f", dt max {_f(us['dt_max_s'])} s" if us.get("dt_max_s") else ""
+            err += f" (eta {_f(us['eta'])}{dt})"
         out.append(dict(zip(SUMMARY_COLUMNS, (
             *k, _wall(them), _wall(us), ratio, _pair(them, us, "steps", ".0f"),
             _pair(them, us, "dt_mean_s"), _pair(them, us, "iterations_mean"), err), strict=True)))
@@ -148,23 +171,27 @@ def summary(rows: list[dict]) -> list[dict]:
 
 def newest_rows(directory: Path | str) -> list[tuple[Path, list[dict]]]:
     """The committed records of ``directory`` (``time_to_solution-<date>-<commit>.csv``) that
-    hold the newest rows of some (case, solver): for each, the record with the latest date in
-    its name (then the later name) wins. Returns [(record, its rows for those pairs)], oldest
-    first; [] without records."""
+    hold the newest rows of some (case, solver, what ours was matched on: ``matched_on``):
+    for each, the record written last wins (the date and time in its header, else the date
+    in its name). A solver matched on eta and on dt keeps a record of each. Returns
+    [(record, its rows for those keys)], oldest first; [] without records."""
     import re
 
     found = []
     for p in Path(directory).glob("time_to_solution-*.csv"):
         m = re.search(r"-(\d{4}-\d{2}-\d{2})-", p.name)
         if m and not p.name.startswith("time_to_solution-quick"):
-            found.append((m.group(1), p.name, p))
+            settings = read_settings(p)
+            found.append((str(settings.get("date") or m.group(1)), p.name, p,
+                          matched_on(settings)))
+    found.sort()
     best: dict[tuple, Path] = {}
-    for _, _, p in sorted(found):
+    for _, _, p, route in found:
         for r in read_csv(p):
-            best[(r["case"], r["solver"])] = p
+            best[(r["case"], r["solver"], route)] = p
     out = []
-    for _, _, p in sorted(found):
-        keep = [r for r in read_csv(p) if best.get((r["case"], r["solver"])) == p]
+    for _, _, p, route in found:
+        keep = [r for r in read_csv(p) if best.get((r["case"], r["solver"], route)) == p]
         if keep:
             out.append((p, keep))
     return out

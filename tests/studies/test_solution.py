@@ -3,6 +3,7 @@ against a NumPy reference and on the sampled-positions path, the time means, the
 the record; the quick run of both codes end to end is marked ``bench`` (make bench-test)."""
 
 import math
+import re
 import subprocess
 import sys
 
@@ -147,6 +148,29 @@ def test_summary_sets_the_matched_run_beside_theirs_and_no_ratio_of_a_failed_run
     assert two[cols[3]] == "diverged" and two[cols[5]] == "-" and two[cols[4]] == "3"
     table = tts.summary_markdown(back).splitlines()
     assert len(table) == 4 and len(table[0].split(" | ")) == len(cols) <= 10
+
+
+def test_newest_rows_order_one_days_records_by_their_time_and_keep_each_match_route(tmp_path):
+    """Of one day's records the later written wins (not the later name), and a solver matched
+    on eta and on dt keeps the newest record of each."""
+    done = {"status": "complete", "steps": 10, "dt_mean": 1e-3, "iterations_mean": 2.0,
+            "error_mean": 1e-3, "wall_seconds": 1.0}
+
+    def record(name, when, route, eta):
+        rows = [tts.to_row("c", "dfsph", 1, "splishsplash", "run", done, 1.0, 0.1),
+                tts.to_row("c", "dfsph", 1, "lpsph", "matched", dict(done, eta=eta), 1.0)]
+        p = tts.write_csv(rows, tmp_path / name, {"lpsph": {"match_error": route}})
+        p.write_text(re.sub(r"# date: \S+", f"# date: 2026-01-01T{when}", p.read_text()))
+        return p
+
+    record("time_to_solution-2026-01-01-fff0000.csv", "09:00:00", "eta", 0.003)  # older
+    record("time_to_solution-2026-01-01-0000aaa.csv", "10:00:00", "eta", 0.002)  # newer
+    record("time_to_solution-2026-01-01-bbb1111.csv", "11:00:00", "dt", 0.01)
+    found = {p.name: rows for p, rows in tts.newest_rows(tmp_path)}
+    assert set(found) == {"time_to_solution-2026-01-01-0000aaa.csv",
+                          "time_to_solution-2026-01-01-bbb1111.csv"}
+    assert tts.matched_on(tts.read_settings(tmp_path / "time_to_solution-2026-01-01-bbb1111.csv")) == "dt"
+    assert tts.matched_on({}) == "none"
 
 
 def test_to_solution_refuses_an_unknown_case():
