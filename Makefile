@@ -16,10 +16,14 @@ $(STAMP): pyproject.toml
 venv: $(STAMP)
 
 # two pytest workers (pytest-xdist): the tests are independent, each worker compiles or
-# loads what its tests use; TEST_WORKERS=0 runs them in one process
+# loads what its tests use (--dist loadgroup: the tests of one shared session fixture run in
+# one worker, tests/conftest.py); TEST_WORKERS=0 runs them in one process. Python's bytecode is
+# written even where the environment sets PYTHONDONTWRITEBYTECODE: the tests' many
+# subprocesses and the next run then skip recompiling the sources and pytest's assertion
+# rewriting (git ignores __pycache__)
 TEST_WORKERS ?= 2
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -n $(TEST_WORKERS)
+	PYTHONDONTWRITEBYTECODE= $(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadgroup
 
 test-slow: $(STAMP)
 	$(BIN)/python -m pytest -q -m slow
