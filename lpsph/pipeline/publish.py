@@ -65,6 +65,7 @@ from lpsph.pipeline.publish_catalogue import (
     SpecRuns,
     claims_variant,
     newest_record,
+    record_time,
     spec_runs,
     validation_runs,
 )
@@ -103,7 +104,7 @@ __all__ = ["APPENDICES", "LEAD_ERROR", "MAX_APPENDIX_BYTES", "MAX_MAIN_BYTES", "
            "MAX_TOTAL_FIGURE_BYTES", "PAGE", "PAGE_MARK", "PAGE_SPECS", "README_BEGIN",
            "README_END", "SpecRuns", "build_page", "claims_variant", "figure_runs",
            "figure_statements", "fit_png", "newest_record", "page_text", "publish",
-           "readme_block", "readme_link", "spec_runs", "write_readme"]
+           "readme_block", "record_time", "readme_link", "spec_runs", "write_readme"]
 
 
 def _appendix(name: str, limit: int) -> Page:

@@ -14,6 +14,7 @@ from pathlib import Path
 
 CLAIM_SPECS = ("table1", "table2", "table2_3d")  # the specs the claims read
 RECORD_DATE = re.compile(r"-(\d{4}-\d{2}-\d{2})-")
+RECORD_TIME = re.compile(r"\d{4}-\d{2}-\d{2}[T ]\d{2}:\d{2}(:\d{2})?")
 VERSION_ATTRS = (("lpsph", "lpsph_version"), ("numba", "numba_version"),
                  ("Python", "python_version"), ("NumPy", "numpy_version"))
 RUN_COLUMNS = ("spec", "run_id", "label", "in_current_spec", "variant", "status", "reason",
@@ -21,17 +22,29 @@ RUN_COLUMNS = ("spec", "run_id", "label", "in_current_spec", "variant", "status"
                "machine")
 
 
+def record_time(path: Path) -> str:
+    """The first date and time (``YYYY-MM-DD[T ]HH:MM[:SS]``) in the first 4 KB of a record,
+    where its writer put when it was made (a header line, a JSON ``when``); '' if none."""
+    try:
+        with open(path, errors="replace") as fh:
+            m = RECORD_TIME.search(fh.read(4096))
+    except OSError:
+        return ""
+    return m.group(0).replace(" ", "T") if m else ""
+
+
 def newest_record(records: Path, kind: str, suffix: str) -> Path | None:
-    """The newest record ``KIND-...-<YYYY-MM-DD>-<commit>.SUFFIX`` in records (by the date in
-    its name, then by name), or None."""
+    """The newest record ``KIND-...-<YYYY-MM-DD>-<commit>.SUFFIX`` in records: by the date in
+    its name, then, among one day's records, by the time written in it (``record_time``),
+    then by name; or None."""
     if not records.is_dir():
         return None
     found = []
     for p in records.glob(f"{kind}-*{suffix}"):
         m = RECORD_DATE.search(p.name)
         if m:
-            found.append((m.group(1), p.name, p))
-    return max(found)[2] if found else None
+            found.append((m.group(1), record_time(p), p.name, p))
+    return max(found)[3] if found else None
 
 
 def _attrs(path: Path) -> dict | None:

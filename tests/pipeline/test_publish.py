@@ -388,6 +388,16 @@ def test_newest_record_by_the_date_in_its_name(tmp_path):
     assert pub.newest_record(tmp_path / "none", "peers", ".jsonl") is None
 
 
+def test_newest_record_of_one_day_by_the_time_written_in_it(tmp_path):
+    """Two records of one day: the later written wins, whatever their commits' names."""
+    (tmp_path / "peers-2026-12-22-0000aaa.jsonl").write_text(
+        '{"meta": {"when": "2026-12-22 06:42, 182 s in all"}}\n')
+    (tmp_path / "peers-2026-12-22-fff0000.jsonl").write_text(
+        '{"meta": {"when": "2026-12-22 00:56, 182 s in all"}}\n')
+    assert pub.newest_record(tmp_path, "peers", ".jsonl").name == "peers-2026-12-22-0000aaa.jsonl"
+    assert pub.record_time(tmp_path / "peers-2026-12-22-fff0000.jsonl") == "2026-12-22T00:56"
+
+
 def test_reproduction_folder_is_not_ignored():
     if not (ROOT / ".git").exists():
         pytest.skip("not a git checkout")
