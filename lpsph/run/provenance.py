@@ -43,3 +43,18 @@ def provenance() -> dict:
     return {"lpsph_commit": source_commit(),
             "machine": f"{cpu}, {os.cpu_count()} CPUs, {platform.system()} {platform.machine()}",
             "python_version": platform.python_version(), "numpy_version": numpy.__version__}
+
+
+def new_record_path(directory: Path | str, kind: str, suffix: str) -> Path:
+    """``<directory>/<kind>-<date>-<commit><suffix>`` (today's date, ``source_commit``), with
+    ``-2``, ``-3``, ... before the suffix where a record of that name exists already: a second
+    record made at one commit on one day never replaces the first."""
+    import time
+
+    stem = Path(directory) / f"{kind}-{time.strftime('%Y-%m-%d')}-{source_commit()}"
+    path = stem.with_name(stem.name + suffix)
+    k = 2
+    while path.exists():
+        path = stem.with_name(f"{stem.name}-{k}{suffix}")
+        k += 1
+    return path

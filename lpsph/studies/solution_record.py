@@ -61,9 +61,11 @@ def write_csv(rows: list[dict], path: Path | str, settings: dict) -> Path:
 
 
 def record_path(directory: Path | str) -> Path:
-    from lpsph.run.provenance import source_commit
+    """``<directory>/time_to_solution-<date>-<commit>[-k].csv``, a name no record has yet
+    (``provenance.new_record_path``)."""
+    from lpsph.run.provenance import new_record_path
 
-    return Path(directory) / f"time_to_solution-{time.strftime('%Y-%m-%d')}-{source_commit()}.csv"
+    return new_record_path(directory, "time_to_solution", ".csv")
 
 
 def read_csv(path: Path | str) -> list[dict]:

@@ -152,11 +152,11 @@ def write_csv(rows: list[dict], path: Path | str, settings: dict) -> Path:
 
 
 def record_path(directory: Path | str) -> Path:
-    """``<directory>/peers-verification-<date>-<commit>.csv``."""
-    from lpsph.run.provenance import source_commit
+    """``<directory>/peers-verification-<date>-<commit>[-k].csv``, a name no record has yet
+    (``provenance.new_record_path``)."""
+    from lpsph.run.provenance import new_record_path
 
-    return Path(directory) / (f"peers-verification-{time.strftime('%Y-%m-%d')}-"
-                              f"{source_commit()}.csv")
+    return new_record_path(directory, "peers-verification", ".csv")
 
 
 def read_csv(path: Path | str) -> list[dict]:
