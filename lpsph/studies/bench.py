@@ -225,13 +225,15 @@ def environment() -> dict:
 
 
 def write_record(rows: list[dict], directory: Path, tag: str) -> Path:
-    """Write a benchmark record: DIRECTORY/bench-TAG-<date>-<commit>.jsonl, one measured
-    configuration per line with the commit, the date, the machine and the versions."""
+    """Write a benchmark record: DIRECTORY/bench-TAG-<date>-<commit>[-k].jsonl (a name no
+    record has yet, ``provenance.new_record_path``), one measured configuration per line with
+    the commit, the date, the machine and the versions."""
+    from lpsph.run.provenance import new_record_path
+
     env = {**environment(), "commit": source_commit(), "tag": tag}
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
-    path = directory / f"bench-{tag}-{env['date'][:10]}-{env['commit']}.jsonl"
-    return write_rows(rows, path, env)
+    return write_rows(rows, new_record_path(directory, f"bench-{tag}", ".jsonl"), env)
 
 
 def write_rows(rows: list[dict], path: Path | str, env: dict | None = None) -> Path:

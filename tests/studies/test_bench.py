@@ -118,6 +118,8 @@ def test_records_carry_the_machine_and_render_side_by_side(tmp_path):
     env = json.loads(a.read_text().splitlines()[0])["environment"]
     assert a.name == f"bench-t-{env['date'][:10]}-{env['commit']}.jsonl"
     assert {"host", "cpu_count", "python", "numba", "numpy", "commit"} <= set(env)
+    again = write_record([row], tmp_path / "a", "t")  # one commit, one day: a record of its own
+    assert again.name == a.name.replace(".jsonl", "-2.jsonl") and a.read_text() != ""
     text = render_records([a, b])
     assert text.count(f"host {env['host']}") == 2
     last = text.strip().splitlines()[-1]

@@ -9,7 +9,7 @@ same box without them (docs/periodic.md).
 ``periodic = xyz`` and ``periodic = none`` for each solver and thread count, ``--repeats``
 times alternating, the fastest of each kept, every run in its own process
 (``lpsph.studies.bench.run_isolated``: warm-up steps, then timed steps), and writes
-``RECORD/periodic-cost-<date>-<commit>.jsonl``. The pair terms are what the passes over the
+``RECORD/periodic-cost-<date>-<commit>[-k].jsonl``. The pair terms are what the passes over the
 neighbour lists evaluated (``Solver.count_pass``), so the figure compared is the step's wall
 time over its pair terms [ns], which takes out that a box without periodic axes has fewer
 pairs at its faces (its surface particles lack neighbours). The pressure phase's own figure
@@ -26,7 +26,6 @@ import argparse
 import json
 import re
 import sys
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[3]
@@ -59,11 +58,10 @@ def run(resolution: str, solvers, threads, steps: int, warmup: int, repeats: int
                             or r["ms_per_step"] < old["ms_per_step"])):
                         best[per] = r
             rows += [best["xyz"], best["none"]]
-    from lpsph.run.provenance import source_commit
+    from lpsph.run.provenance import new_record_path
 
     record.mkdir(parents=True, exist_ok=True)
-    path = record / f"periodic-cost-{time.strftime('%Y-%m-%d')}-{source_commit()}.jsonl"
-    return write_rows(rows, path)
+    return write_rows(rows, new_record_path(record, "periodic-cost", ".jsonl"))
 
 
 def ns_per_pair(r: dict) -> float:
