@@ -113,23 +113,9 @@ def pytest_sessionfinish(session):
         json.dump(rows, f, indent=1, sort_keys=True)
 
 
-# the session fixtures worth making once per run, not once per pytest-xdist worker: a test
-# that uses one is put in its group (``--dist loadgroup``, make test), so that every test of
-# a group runs in the worker that made the fixture
-SHARED_FIXTURE_GROUPS = {"published_world": "published", "published_page": "published",
-                         "tiny_swept": "tiny_sweep", "tiny_swept_copy": "tiny_sweep",
-                         "run2d": "run2d"}
-
-
 def pytest_collection_modifyitems(config, items):
     """The tests marked fresh_process last: their processes load the kernels from numba's
     cache, which the tests in this one fill first (on a cold cache they compiled them
     again, each process for itself). The order is stable otherwise, the same in every
-    pytest-xdist worker. A test that uses a shared session fixture gets its
-    ``xdist_group`` (SHARED_FIXTURE_GROUPS)."""
+    pytest-xdist worker."""
     items.sort(key=lambda item: item.get_closest_marker("fresh_process") is not None)
-    for item in items:
-        names = getattr(item, "fixturenames", ())
-        groups = sorted({g for f, g in SHARED_FIXTURE_GROUPS.items() if f in names})
-        if groups:
-            item.add_marker(pytest.mark.xdist_group("_".join(groups)))
