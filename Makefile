@@ -16,15 +16,10 @@ $(STAMP): pyproject.toml
 venv: $(STAMP)
 
 # two pytest workers (pytest-xdist): the tests are independent, each worker compiles or
-# loads what its tests use (the default scheduling starts the two workers on different
-# modules, so on a cold cache they seldom compile one kernel twice; --dist loadgroup starts
-# both on the same tests, and they compile the same kernels side by side); TEST_WORKERS=0
-# runs them in one process. Python's bytecode is written even where the environment sets
-# PYTHONDONTWRITEBYTECODE: the tests' many subprocesses and the next run then skip
-# recompiling the sources and pytest's assertion rewriting (git ignores __pycache__)
+# loads what its tests use; TEST_WORKERS=0 runs them in one process
 TEST_WORKERS ?= 2
 test: $(STAMP)
-	PYTHONDONTWRITEBYTECODE= $(BIN)/python -m pytest -q -n $(TEST_WORKERS)
+	$(BIN)/python -m pytest -q -n $(TEST_WORKERS)
 
 test-slow: $(STAMP)
 	$(BIN)/python -m pytest -q -m slow
