@@ -58,3 +58,31 @@ def new_record_path(directory: Path | str, kind: str, suffix: str) -> Path:
         path = stem.with_name(f"{stem.name}-{k}{suffix}")
         k += 1
     return path
+
+
+def write_record_csv(path: Path | str, header: dict, columns, rows) -> Path:
+    """A record as CSV: each header item as a '# key: value' line first (a dict or list as
+    JSON), then the rows under ``columns`` (a missing key empty); through a temporary file,
+    so that an interrupted write leaves no half record."""
+    import csv
+    import json
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "w", newline="") as fh:
+        for k, v in header.items():
+            fh.write(f"# {k}: {json.dumps(v) if isinstance(v, (dict, list)) else v}\n")
+        w = csv.DictWriter(fh, fieldnames=list(columns), extrasaction="ignore")
+        w.writeheader()
+        w.writerows({k: r.get(k, "") for k in columns} for r in rows)
+    tmp.replace(path)
+    return path
+
+
+def read_record_csv(path: Path | str) -> list[dict]:
+    """The rows of a record written by ``write_record_csv`` (its comment lines skipped)."""
+    import csv
+
+    with open(path) as fh:
+        return list(csv.DictReader(ln for ln in fh if not ln.startswith("#")))

@@ -4,7 +4,6 @@ SPlisHSPlasH's run beside ours at the matched eta (docs/time-to-solution.md)."""
 
 from __future__ import annotations
 
-import csv
 import json
 import os
 import platform
@@ -36,10 +35,8 @@ def write_csv(rows: list[dict], path: Path | str, settings: dict) -> Path:
     '#' comment lines first; through a temporary file."""
     import numba
 
-    from lpsph.run.provenance import source_commit
+    from lpsph.run.provenance import source_commit, write_record_csv
 
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     head = {"generated_by": "lpsph bench --to-solution", "commit": source_commit(),
             "date": time.strftime("%Y-%m-%dT%H:%M:%S"), "host": platform.node(),
             "cpu_count": os.cpu_count(), "python": platform.python_version(),
@@ -47,17 +44,7 @@ def write_csv(rows: list[dict], path: Path | str, settings: dict) -> Path:
             "lpsph_version": lpsph_version(),
             "splishsplash_version": next((r["version"] for r in rows
                                   if r["code"] == "splishsplash" and r["version"]), "not run")}
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w", newline="") as fh:
-        for k, v in head.items():
-            fh.write(f"# {k}: {v}\n")
-        for k, v in settings.items():
-            fh.write(f"# {k}: {json.dumps(v) if isinstance(v, dict) else v}\n")
-        w = csv.DictWriter(fh, fieldnames=list(COLUMNS))
-        w.writeheader()
-        w.writerows(rows)
-    tmp.replace(path)
-    return path
+    return write_record_csv(path, {**head, **settings}, COLUMNS, rows)
 
 
 def record_path(directory: Path | str) -> Path:
@@ -70,8 +57,9 @@ def record_path(directory: Path | str) -> Path:
 
 def read_csv(path: Path | str) -> list[dict]:
     """The rows of a record written by ``write_csv`` (its comment lines skipped)."""
-    with open(path) as fh:
-        return list(csv.DictReader(ln for ln in fh if not ln.startswith("#")))
+    from lpsph.run.provenance import read_record_csv
+
+    return read_record_csv(path)
 
 
 def read_settings(path: Path | str) -> dict:

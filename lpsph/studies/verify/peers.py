@@ -22,8 +22,6 @@ versions and settings in '#' comment lines first.
 
 from __future__ import annotations
 
-import csv
-import json
 import math
 import os
 import platform
@@ -132,23 +130,13 @@ def lpsph_version() -> str:
 def write_csv(rows: list[dict], path: Path | str, settings: dict) -> Path:
     """The rows as CSV (COLUMNS; a missing key is empty), with the machine, the commit and
     the settings in '#' comment lines first; through a temporary file."""
-    from lpsph.run.provenance import source_commit
+    from lpsph.run.provenance import source_commit, write_record_csv
 
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     head = {"generated_by": "benchmarks/peers/run_peers.py --cases drop,tg",
             "commit": source_commit(), "date": time.strftime("%Y-%m-%dT%H:%M:%S"),
             "host": platform.node(), "cpu_count": os.cpu_count(),
             "python": platform.python_version(), "numpy": np.__version__}
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w", newline="") as fh:
-        for k, v in {**head, **settings}.items():
-            fh.write(f"# {k}: {json.dumps(v) if isinstance(v, (dict, list)) else v}\n")
-        w = csv.DictWriter(fh, fieldnames=list(COLUMNS), extrasaction="ignore")
-        w.writeheader()
-        w.writerows({k: r.get(k, "") for k in COLUMNS} for r in rows)
-    tmp.replace(path)
-    return path
+    return write_record_csv(path, {**head, **settings}, COLUMNS, rows)
 
 
 def record_path(directory: Path | str) -> Path:
@@ -161,8 +149,9 @@ def record_path(directory: Path | str) -> Path:
 
 def read_csv(path: Path | str) -> list[dict]:
     """The rows of a record written by ``write_csv`` (its comment lines skipped)."""
-    with open(path) as fh:
-        return list(csv.DictReader(ln for ln in fh if not ln.startswith("#")))
+    from lpsph.run.provenance import read_record_csv
+
+    return read_record_csv(path)
 
 
 def _f(v, spec=".4g"):
